@@ -1,0 +1,75 @@
+"""The ``cptlogs`` command: a click group whose sub-commands load on first use.
+
+Every sub-command is a few lines in its own module calling a library function.
+A :class:`~cptlogs.errors.CptlogsError` becomes a one-line message on stderr
+and exit status 2; anything else is a bug and shows its traceback.
+"""
+
+import importlib
+import logging
+import sys
+
+import click
+
+from cptlogs import __version__
+from cptlogs.errors import CptlogsError
+
+# name -> "module:attribute"; each module is imported only when its command runs.
+COMMANDS = {
+    "ingest": "cli.ingest:ingest",
+    "validate": "cli.dataset:validate",
+    "info": "cli.dataset:info",
+}
+
+
+class LazyGroup(click.Group):
+    """A group that imports each command's module only when the command is used."""
+
+    def __init__(self, *args, lazy: dict[str, str] | None = None, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.lazy = dict(lazy or {})
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted({*super().list_commands(ctx), *self.lazy})
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name in self.lazy:
+            module, attr = self.lazy[cmd_name].split(":")
+            return getattr(importlib.import_module(module), attr)
+        return super().get_command(ctx, cmd_name)
+
+    def invoke(self, ctx: click.Context):
+        try:
+            return super().invoke(ctx)
+        except CptlogsError as err:
+            message = " ".join(str(err).split())
+            click.echo(f"cptlogs: error: {message}", err=True)
+            ctx.exit(2)
+
+
+class _StderrFormatter(logging.Formatter):
+    def format(self, record: logging.LogRecord) -> str:
+        return f"cptlogs: {record.levelname.lower()}: {record.getMessage()}"
+
+
+def _setup_logging(verbose: bool) -> None:
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(_StderrFormatter())
+    for name in ("cptlogs", "sim"):
+        logger = logging.getLogger(name)
+        logger.handlers[:] = [handler]
+        logger.setLevel(logging.DEBUG if verbose else logging.INFO)
+        logger.propagate = False
+
+
+@click.group(cls=LazyGroup, lazy=COMMANDS, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="cptlogs")
+@click.option("-v", "--verbose", is_flag=True, help="Print debug messages.")
+def cli(verbose: bool) -> None:
+    """Chemical plume tracing mission logs: ingest, declare, simulate, report."""
+    _setup_logging(verbose)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    cli(prog_name="cptlogs")

@@ -1,0 +1,17 @@
+"""The mission dataset: format version 1 (schema), metadata records and the Mission API."""
+
+from cptlogs.dataset.meta import ChemInfo, MissionMeta, Origin, Provenance, Source, StreamInfo
+from cptlogs.dataset.mission import Mission
+from cptlogs.dataset.schema import FORMAT, STREAMS
+
+__all__ = [
+    "FORMAT",
+    "STREAMS",
+    "ChemInfo",
+    "Mission",
+    "MissionMeta",
+    "Origin",
+    "Provenance",
+    "Source",
+    "StreamInfo",
+]

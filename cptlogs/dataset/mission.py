@@ -1,0 +1,232 @@
+"""The mission dataset in Python: open, build, query and write a mission directory."""
+
+import json
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from cptlogs import __version__
+from cptlogs.angles import flow_direction_speed
+from cptlogs.atomic import atomic_dir
+from cptlogs.dataset.meta import ChemInfo, MissionMeta, Origin, Provenance, Source, StreamInfo
+from cptlogs.dataset.schema import STREAMS, TABLES, arrow_schema, table_file
+from cptlogs.errors import CptlogsError, DatasetError
+from cptlogs.timefmt import NS_PER_S, iso_utc, series_ns
+
+META_FILE = "mission.json"
+
+
+@dataclass
+class Mission:
+    """A mission: its metadata and one DataFrame per stream (``None`` when absent).
+
+    Tables have exactly the columns of ``docs/dataset.md``, sorted by ``time``
+    (``datetime64[ns, UTC]``); nulls read as NaN in float columns.
+    """
+
+    meta: MissionMeta
+    nav: pd.DataFrame | None = None
+    flow: pd.DataFrame | None = None
+    chem: pd.DataFrame | None = None
+    behavior: pd.DataFrame | None = None
+    path: Path | None = field(default=None, compare=False)
+
+    @classmethod
+    def open(cls, path: Path | str) -> "Mission":
+        """Read a mission directory; raises :class:`DatasetError` if it is not a valid dataset."""
+        path = Path(path)
+        meta_path = path / META_FILE
+        if not meta_path.is_file():
+            raise DatasetError(
+                f"{path}: not a mission dataset (no {META_FILE}); see docs/dataset.md"
+            )
+        try:
+            doc = json.loads(meta_path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+            raise DatasetError(f"{meta_path}: cannot read JSON: {err}") from err
+        try:
+            meta = MissionMeta.from_json(doc)
+        except DatasetError as err:
+            raise DatasetError(f"{path}: {err}") from err
+        unknown = set(meta.streams) - set(STREAMS)
+        if unknown:
+            raise DatasetError(f"{meta_path}: unknown streams {sorted(unknown)}")
+        tables = {name: read_table(path, name) for name in meta.streams}
+        return cls(meta=meta, path=path, **tables)
+
+    @classmethod
+    def build(
+        cls,
+        mission_id: str,
+        *,
+        nav: pd.DataFrame | None = None,
+        flow: pd.DataFrame | None = None,
+        chem: pd.DataFrame | None = None,
+        behavior: pd.DataFrame | None = None,
+        origin: Origin | None = None,
+        chem_info: ChemInfo | None = None,
+        source: Source | None = None,
+        provenance: tuple[Provenance, ...] = (),
+        attributes: dict[str, Any] | None = None,
+    ) -> "Mission":
+        """A mission from stream tables; fills absent optional columns and derives the metadata.
+
+        Each table needs ``time`` and its required columns (see ``dataset.schema``).
+        ``t0`` is the earliest sample of any stream.
+        """
+        given = {"nav": nav, "flow": flow, "chem": chem, "behavior": behavior}
+        tables = {k: normalise_table(k, v) for k, v in given.items() if v is not None}
+        if not tables:
+            raise DatasetError(f"mission {mission_id!r}: no stream at all")
+        starts = [int(series_ns(t["time"]).min()) for t in tables.values() if len(t)]
+        if not starts:
+            raise DatasetError(f"mission {mission_id!r}: every stream is empty")
+        meta = MissionMeta(
+            mission_id=mission_id,
+            t0_ns=min(starts),
+            origin=origin,
+            chem=chem_info or ChemInfo(),
+            source=source,
+            streams={name: stream_info(t) for name, t in tables.items()},
+            provenance=tuple(provenance),
+            created_by=f"cptlogs {__version__}",
+            attributes=dict(attributes or {}),
+        )
+        return cls(meta=meta, **tables)
+
+    def with_meta(self, **changes: Any) -> "Mission":
+        """A copy whose metadata has the given fields replaced."""
+        return replace(self, meta=replace(self.meta, **changes))
+
+    def write(self, path: Path | str, force: bool = False) -> Path:
+        """Write the dataset atomically; an existing ``path`` is replaced only with ``force``."""
+        path = Path(path)
+        try:
+            with atomic_dir(path, force=force) as tmp:
+                for name in STREAMS:
+                    table = self.table_or_none(name)
+                    if table is not None:
+                        pq.write_table(to_arrow(name, table), tmp / table_file(name),
+                                       compression="zstd")
+                text = json.dumps(self.meta.to_json(), indent=2, allow_nan=False)
+                (tmp / META_FILE).write_text(text + "\n", encoding="utf-8")
+        except CptlogsError as err:
+            raise DatasetError(str(err)) from err
+        return path
+
+    def table_or_none(self, stream: str) -> pd.DataFrame | None:
+        """The table of ``stream`` or ``None`` when the mission has none."""
+        if stream not in STREAMS:
+            raise ValueError(f"unknown stream {stream!r}")
+        return getattr(self, stream)
+
+    def table(self, stream: str) -> pd.DataFrame:
+        """The table of ``stream``; raises :class:`DatasetError` when the mission has none."""
+        table = self.table_or_none(stream)
+        if table is None:
+            raise DatasetError(f"mission {self.meta.mission_id!r} has no {stream} stream")
+        return table
+
+    @property
+    def streams(self) -> tuple[str, ...]:
+        """Names of the streams present, in the documented order."""
+        return tuple(s for s in STREAMS if self.table_or_none(s) is not None)
+
+    def t_s(self, stream: str) -> np.ndarray:
+        """Sample times of ``stream`` in seconds since the mission's ``t0``."""
+        return (series_ns(self.table(stream)["time"]) - self.meta.t0_ns) / NS_PER_S
+
+    def position_at(self, t_s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Vehicle x, y (m) at times ``t_s`` (s since t0), linear in x and y.
+
+        Outside the nav span the first or last fix is held.
+        """
+        nav = self.table("nav")
+        return _interp(t_s, self.t_s("nav"), nav["x_m"], nav["y_m"])
+
+    def flow_at(self, t_s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Water velocity east, north (m/s) at times ``t_s``, linear in each component.
+
+        Outside the flow span the first or last sample is held.
+        """
+        flow = self.table("flow")
+        return _interp(t_s, self.t_s("flow"), flow["east_mps"], flow["north_mps"])
+
+    def flow_polar(self) -> pd.DataFrame:
+        """The flow as ``time``, ``direction_deg`` (toward, clockwise from north), ``speed_mps``."""
+        flow = self.table("flow")
+        direction, speed = flow_direction_speed(flow["east_mps"], flow["north_mps"])
+        return pd.DataFrame({"time": flow["time"], "direction_deg": direction, "speed_mps": speed})
+
+
+def _interp(t: Any, ts: np.ndarray, *columns: pd.Series) -> tuple[np.ndarray, ...]:
+    if len(ts) == 0:
+        raise DatasetError("cannot interpolate an empty stream")
+    t = np.asarray(t, dtype=float)
+    return tuple(np.interp(t, ts, c.to_numpy(dtype=float)) for c in columns)
+
+
+def normalise_table(stream: str, df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with exactly the stream's columns and types, sorted by time, index reset."""
+    specs = TABLES[stream]
+    missing = [c.name for c in specs if not c.nullable and c.name not in df.columns]
+    if missing:
+        raise DatasetError(f"{stream} table lacks required columns {missing}")
+    unknown = sorted(set(df.columns) - {c.name for c in specs})
+    if unknown:
+        raise DatasetError(f"{stream} table has unknown columns {unknown}")
+    out = {}
+    for spec in specs:
+        if spec.name == "time":
+            out["time"] = pd.to_datetime(df["time"], utc=True).dt.as_unit("ns")
+        elif spec.type == pa.string():
+            out[spec.name] = df[spec.name].astype("string")
+        else:
+            values = df[spec.name] if spec.name in df.columns else np.nan
+            out[spec.name] = pd.Series(values, index=df.index, dtype="float64")
+    table = pd.DataFrame(out)
+    return table.sort_values("time", kind="stable").reset_index(drop=True)
+
+
+def to_arrow(stream: str, df: pd.DataFrame) -> pa.Table:
+    """The Arrow table of a normalised stream DataFrame, with the documented schema."""
+    schema = arrow_schema(stream)
+    arrays = [pa.array(df[f.name], type=f.type, from_pandas=True) for f in schema]
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def read_table(path: Path, stream: str) -> pd.DataFrame:
+    """Read and check one stream's Parquet table of the mission at ``path``."""
+    file = path / table_file(stream)
+    try:
+        table = pq.read_table(file)
+    except (OSError, pa.ArrowException) as err:
+        raise DatasetError(f"{file}: cannot read the {stream} table: {err}") from err
+    expected = arrow_schema(stream)
+    if not table.schema.equals(expected, check_metadata=False):
+        raise DatasetError(
+            f"{file}: columns {table.schema.names} with types "
+            f"{[str(t) for t in table.schema.types]} do not match format 1: "
+            f"expected {expected.names} with types {[str(t) for t in expected.types]}"
+        )
+    return table.to_pandas()
+
+
+def stream_info(table: pd.DataFrame) -> StreamInfo:
+    """Rows, span and median rate of a normalised table."""
+    t = series_ns(table["time"])
+    if len(t) == 0:
+        raise DatasetError("a stream table is empty; leave the stream out instead")
+    steps = np.diff(t)
+    median = float(np.median(steps)) if len(steps) else 0.0
+    return StreamInfo(
+        rows=len(t),
+        start_utc=iso_utc(t[0]),
+        end_utc=iso_utc(t[-1]),
+        median_rate_hz=round(NS_PER_S / median, 6) if median > 0 else None,
+    )

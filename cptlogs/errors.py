@@ -1,0 +1,36 @@
+"""The exceptions cptlogs raises for bad input; anything else is a bug.
+
+The command line catches :class:`CptlogsError` alone, prints its message on one
+line and exits with status 2.  Messages name the offending path or value and
+say what to do about it.
+"""
+
+
+class CptlogsError(Exception):
+    """Base of every error caused by the user's input rather than by a bug."""
+
+
+class DatasetError(CptlogsError):
+    """A mission dataset is missing, malformed, or would be overwritten."""
+
+
+class IngestError(CptlogsError):
+    """An input log cannot be read or mapped onto the mission dataset."""
+
+
+class ProfileError(IngestError):
+    """An ingest profile (TOML) is malformed or names an unknown key."""
+
+
+class ReplayError(CptlogsError):
+    """A replay (LCDP extraction, SIZ_M declaration, sweep) cannot run on its input."""
+
+
+class MissingExtraError(CptlogsError):
+    """An optional dependency is needed for this input; the message names the extra."""
+
+    def __init__(self, package: str, extra: str, purpose: str) -> None:
+        super().__init__(
+            f"{purpose} needs the optional package {package!r}: "
+            f"install it with: pip install 'cptlogs[{extra}]'"
+        )

@@ -1,0 +1,50 @@
+"""Local metric coordinates of a mission: metres east/north of a fixed origin.
+
+The projection is azimuthal equidistant on WGS84 centred on the origin (pyproj,
+``always_xy=True``): distances from the origin are exact and a round trip
+lat/lon -> x/y -> lat/lon is exact to well under a millimetre over kilometres.
+"""
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import numpy.typing as npt
+import pyproj
+
+from cptlogs.errors import CptlogsError
+
+
+@dataclass(frozen=True)
+class LocalFrame:
+    """A local tangent frame centred on (``lat0``, ``lon0``), degrees WGS84."""
+
+    lat0: float
+    lon0: float
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.lat0) and -90.0 <= self.lat0 <= 90.0):
+            raise CptlogsError(f"origin latitude {self.lat0!r} is not in [-90, 90] degrees")
+        if not (np.isfinite(self.lon0) and -180.0 <= self.lon0 <= 360.0):
+            raise CptlogsError(f"origin longitude {self.lon0!r} is not in [-180, 360] degrees")
+
+    @cached_property
+    def _transformer(self) -> pyproj.Transformer:
+        local = pyproj.CRS.from_proj4(
+            f"+proj=aeqd +lat_0={self.lat0!r} +lon_0={self.lon0!r} +datum=WGS84 +units=m"
+        )
+        return pyproj.Transformer.from_crs("EPSG:4326", local, always_xy=True)
+
+    def to_xy(self, lat: npt.ArrayLike, lon: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Metres east (x) and north (y) of the origin for positions in degrees."""
+        x, y = self._transformer.transform(
+            np.asarray(lon, dtype=float), np.asarray(lat, dtype=float)
+        )
+        return np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+
+    def to_latlon(self, x_m: npt.ArrayLike, y_m: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Latitude and longitude (degrees) of positions in metres east/north of the origin."""
+        lon, lat = self._transformer.transform(
+            np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float), direction="INVERSE"
+        )
+        return np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)

@@ -1,0 +1,35 @@
+"""Timestamps as int64 nanoseconds since the Unix epoch (UTC) and their ISO 8601 text."""
+
+import numpy as np
+import pandas as pd
+
+from cptlogs.errors import CptlogsError
+
+NS_PER_S = 1_000_000_000
+
+
+def iso_utc(t_ns: int) -> str:
+    """ISO 8601 text of a UTC time in ns, with nanosecond digits and a ``Z`` suffix."""
+    return str(np.datetime_as_string(np.datetime64(int(t_ns), "ns"), unit="ns")) + "Z"
+
+
+def parse_iso_ns(text: str, what: str) -> int:
+    """Nanoseconds since the epoch of an ISO 8601 time; naive times are taken as UTC."""
+    try:
+        stamp = pd.Timestamp(text)
+    except (ValueError, TypeError) as err:
+        raise CptlogsError(f"{what}: {text!r} is not an ISO 8601 time") from err
+    if stamp.tzinfo is None:
+        stamp = stamp.tz_localize("UTC")
+    return int(stamp.tz_convert("UTC").as_unit("ns").value)
+
+
+def to_utc_series(t_ns: np.ndarray) -> pd.Series:
+    """A pandas datetime64[ns, UTC] series of int64 nanosecond times."""
+    return pd.Series(pd.to_datetime(np.asarray(t_ns, dtype=np.int64), unit="ns", utc=True))
+
+
+def series_ns(times: pd.Series) -> np.ndarray:
+    """int64 nanoseconds of a datetime series (any unit; naive taken as UTC)."""
+    values = pd.to_datetime(times, utc=True)
+    return values.dt.as_unit("ns").astype("int64").to_numpy()
