@@ -1,0 +1,240 @@
+"""Ingest profiles: how the topics, files and fields of a log map onto the dataset.
+
+A profile is TOML with one table per stream (``[nav]``, ``[flow]``, ``[chem]``,
+``[behavior]``) and a ``[mission]`` table.  Streams a profile does not name keep
+the default layout (``/nav``, ``/adcp``, ``/fluorometer``, ``/behavior`` topics;
+``nav.csv``, ``adcp.csv``, ``fluorometer.csv``, ``behavior.csv`` files).  Every
+key is documented in ``docs/ingest.md``; an unknown key is an error.
+"""
+
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any, ClassVar
+
+from cptlogs.errors import ProfileError
+
+MISSION_KEYS = (
+    "mission_id", "origin_lat", "origin_lon", "full_scale", "threshold", "units",
+    "source_lat", "source_lon", "source_x", "source_y",
+)
+TIME_UNITS = {"s": 1e9, "ms": 1e6, "us": 1e3, "ns": 1.0}
+
+
+@dataclass(frozen=True)
+class StreamSpec:
+    """Where one stream comes from and how its time is read.
+
+    ``fields`` maps each role (``lat``, ``east``, ``value`` ...) to a dotted field
+    path or a CSV column; roles in ``required`` were named by the user and must
+    exist in the data, the others are taken when present.
+    """
+
+    STREAM: ClassVar[str] = ""
+    ROLES: ClassVar[tuple[str, ...]] = ()
+    DEFAULT_TOPIC: ClassVar[str] = ""
+    DEFAULT_FILE: ClassVar[str] = ""
+
+    topic: str | None = None
+    file: str | None = None
+    time: str = "log_time"
+    time_units: str = "s"
+    time_offset_s: float = 0.0
+    fields: dict[str, str] = field(default_factory=dict)
+    required: frozenset[str] = frozenset()
+    from_profile: bool = False
+
+    @classmethod
+    def default(cls) -> "StreamSpec":
+        """The default layout of this stream: every role under its own name, none required."""
+        return cls(fields={role: role for role in cls.ROLES})
+
+    @property
+    def stream(self) -> str:
+        return self.STREAM
+
+    def topic_name(self) -> str:
+        """The MCAP topic to read."""
+        return self.topic or self.DEFAULT_TOPIC
+
+    def file_name(self) -> str:
+        """The CSV (or instrument) file to read."""
+        return self.file or self.DEFAULT_FILE
+
+    def time_scale_ns(self) -> float:
+        """Nanoseconds per unit of a numeric time field."""
+        return TIME_UNITS[self.time_units]
+
+
+@dataclass(frozen=True)
+class NavSpec(StreamSpec):
+    """Navigation: lat/lon (degrees) or x/y (metres east/north), depth, altitude, heading, speed.
+
+    ``heading_quaternion`` names an orientation object with ``x, y, z, w`` (ENU);
+    its yaw becomes the heading.
+    """
+
+    STREAM: ClassVar[str] = "nav"
+    ROLES: ClassVar[tuple[str, ...]] = (
+        "lat", "lon", "x", "y", "depth", "altitude", "heading", "speed",
+    )
+    DEFAULT_TOPIC: ClassVar[str] = "/nav"
+    DEFAULT_FILE: ClassVar[str] = "nav.csv"
+    heading_units: str = "deg"
+    heading_ref: str = "compass"
+    heading_quaternion: str | None = None
+
+
+@dataclass(frozen=True)
+class FlowSpec(StreamSpec):
+    """Water velocity: east/north (m/s, earth frame) or direction and speed.
+
+    ``bins`` and ``bottom_track`` apply to ADCP profile files (``docs/ingest.md``).
+    """
+
+    STREAM: ClassVar[str] = "flow"
+    ROLES: ClassVar[tuple[str, ...]] = ("east", "north", "direction", "speed")
+    DEFAULT_TOPIC: ClassVar[str] = "/adcp"
+    DEFAULT_FILE: ClassVar[str] = "adcp.csv"
+    direction_units: str = "deg"
+    direction_ref: str = "compass"
+    direction_sense: str = "toward"
+    bins: str | None = None
+    bottom_track: str = "auto"
+
+
+@dataclass(frozen=True)
+class ChemSpec(StreamSpec):
+    """Chemical sensor: ``value`` converted to ``units`` as ``raw * scale + offset``."""
+
+    STREAM: ClassVar[str] = "chem"
+    ROLES: ClassVar[tuple[str, ...]] = ("value",)
+    DEFAULT_TOPIC: ClassVar[str] = "/fluorometer"
+    DEFAULT_FILE: ClassVar[str] = "fluorometer.csv"
+    scale: float = 1.0
+    offset: float = 0.0
+    full_scale: float | None = None
+    threshold: float | None = None
+    units: str | None = None
+
+
+@dataclass(frozen=True)
+class BehaviorSpec(StreamSpec):
+    """The vehicle's own behaviour log: ``mode`` (text)."""
+
+    STREAM: ClassVar[str] = "behavior"
+    ROLES: ClassVar[tuple[str, ...]] = ("mode",)
+    DEFAULT_TOPIC: ClassVar[str] = "/behavior"
+    DEFAULT_FILE: ClassVar[str] = "behavior.csv"
+
+
+SPECS: dict[str, type[StreamSpec]] = {
+    s.STREAM: s for s in (NavSpec, FlowSpec, ChemSpec, BehaviorSpec)
+}
+CHOICES = {
+    "time_units": tuple(TIME_UNITS),
+    "heading_units": ("deg", "rad"),
+    "heading_ref": ("compass", "math"),
+    "direction_units": ("deg", "rad"),
+    "direction_ref": ("compass", "math"),
+    "direction_sense": ("toward", "from"),
+    "bottom_track": ("auto", "on", "off"),
+}
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A complete mapping: one spec per stream and the ``[mission]`` values.
+
+    ``base_dir`` is the folder the profile's relative ``file`` paths start from.
+    """
+
+    nav: NavSpec = field(default_factory=NavSpec.default)
+    flow: FlowSpec = field(default_factory=FlowSpec.default)
+    chem: ChemSpec = field(default_factory=ChemSpec.default)
+    behavior: BehaviorSpec = field(default_factory=BehaviorSpec.default)
+    mission: dict[str, Any] = field(default_factory=dict)
+    base_dir: Path | None = None
+    name: str = "default"
+
+    def specs(self) -> tuple[StreamSpec, ...]:
+        """The stream specs in the documented order."""
+        return (self.nav, self.flow, self.chem, self.behavior)
+
+
+def load_profile(path: Path | str) -> Profile:
+    """Read a profile from a TOML file; raises :class:`ProfileError` naming the bad key."""
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as err:
+        raise ProfileError(f"cannot read profile {path}: {err.strerror}") from err
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        raise ProfileError(f"profile {path} is not valid TOML: {err}") from err
+    return parse_profile(doc, str(path), base_dir=path.parent)
+
+
+def parse_profile(doc: dict[str, Any], name: str, base_dir: Path | None = None) -> Profile:
+    """Build a profile from its parsed TOML tables."""
+    unknown = set(doc) - {*SPECS, "mission"}
+    if unknown:
+        raise ProfileError(
+            f"profile {name}: unknown table(s) {sorted(unknown)}; "
+            f"expected {sorted({*SPECS, 'mission'})}"
+        )
+    specs = {
+        stream: _parse_stream(SPECS[stream], doc[stream], name)
+        for stream in SPECS
+        if stream in doc
+    }
+    mission = _table(doc.get("mission", {}), f"profile {name} [mission]")
+    bad = set(mission) - set(MISSION_KEYS)
+    if bad:
+        raise ProfileError(
+            f"profile {name} [mission]: unknown key(s) {sorted(bad)}; known: {list(MISSION_KEYS)}"
+        )
+    return Profile(**specs, mission=mission, base_dir=base_dir, name=name)
+
+
+def _table(value: Any, where: str) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise ProfileError(f"{where} must be a table, got {value!r}")
+    return value
+
+
+def _parse_stream(spec: type[StreamSpec], doc: Any, name: str) -> StreamSpec:
+    where = f"profile {name} [{spec.STREAM}]"
+    doc = _table(doc, where)
+    options = {f.name for f in fields(spec)} - {"fields", "required", "from_profile"}
+    known = set(spec.ROLES) | options
+    bad = set(doc) - known
+    if bad:
+        raise ProfileError(
+            f"{where}: unknown key(s) {sorted(bad)}; known: {sorted(known)}"
+        )
+    roles = {k: _text(v, f"{where} {k}") for k, v in doc.items() if k in spec.ROLES}
+    values = {k: _option(k, v, where) for k, v in doc.items() if k in options}
+    if spec is NavSpec and values.get("heading_quaternion") and "heading" in roles:
+        raise ProfileError(f"{where}: give heading or heading_quaternion, not both")
+    return replace(
+        spec.default(), fields=roles or dict(spec.default().fields),
+        required=frozenset(roles), from_profile=True, **values,
+    )
+
+
+def _text(value: Any, where: str) -> str:
+    if not isinstance(value, str) or not value:
+        raise ProfileError(f"{where} must be a field name (text), got {value!r}")
+    return value
+
+
+def _option(key: str, value: Any, where: str) -> Any:
+    if key in CHOICES:
+        if value not in CHOICES[key]:
+            raise ProfileError(f"{where} {key} = {value!r}: expected one of {list(CHOICES[key])}")
+        return value
+    if key in ("scale", "offset", "full_scale", "threshold", "time_offset_s"):
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ProfileError(f"{where} {key} must be a number, got {value!r}")
+        return float(value)
+    return _text(value, f"{where} {key}")
