@@ -1,0 +1,143 @@
+"""SIZ_M kernel and parameters against hand-computed cases."""
+
+import math
+
+import numba
+import numpy as np
+import pytest
+
+from cptlogs.errors import ReplayError
+from cptlogs.replay.siz import SizParams, siz_evaluate
+
+
+def evaluate(xy, k=None, flow=(1.0, 0.0), eps=4.0, n_dec=3, n_m=6, n_ini=3, upflow=False):
+    pts = np.asarray(xy, dtype=float)
+    k = len(pts) - 1 if k is None else k
+    return siz_evaluate(pts[:, 0].copy(), pts[:, 1].copy(), k, flow[0], flow[1],
+                        eps, n_dec, n_m, n_ini, upflow)
+
+
+def test_east_flow_box_is_earth_box_and_mean_estimate():
+    declared, r, ex, ey, x0, x1, y0, y1 = evaluate([(0, 0), (1, 0), (2, 1)], eps=3.0)
+    assert declared
+    assert r == pytest.approx(math.hypot(2, 1))
+    assert (ex, ey) == pytest.approx((1.0, 1 / 3))
+    assert (x0, x1, y0, y1) == pytest.approx((0, 2, 0, 1))
+
+
+def test_r_equal_to_eps_declares_and_just_above_does_not():
+    pts = [(0, 0), (3, 4), (3, 0)]  # box 3 x 4 m: R = 5 exactly
+    assert evaluate(pts, eps=5.0)[0]
+    assert evaluate(pts, eps=5.0)[1] == 5.0
+    assert not evaluate(pts, eps=float(np.nextafter(5.0, 0.0)))[0]
+
+
+def test_fewer_than_n_ini_kept_is_not_evaluated():
+    result = evaluate([(0, 0), (0.1, 0)], n_ini=3)
+    assert result[0] is False
+    assert all(math.isnan(v) for v in result[1:])
+    assert evaluate([(0, 0), (0.1, 0)], n_ini=2)[0]
+
+
+def test_n_dec_larger_than_kept_uses_all_kept():
+    declared, r, ex, ey, *_ = evaluate([(0, 0), (2, 0)], n_dec=3, n_ini=2)
+    assert declared and r == 2.0 and (ex, ey) == (1.0, 0.0)
+
+
+def test_n_m_drops_the_oldest():
+    # LCDP 0 is far up-flow; with n_m=3 at k=3 it is no longer kept.
+    pts = [(-100, 0), (0, 0), (1, 0), (2, 0)]
+    declared, r, ex, *_ = evaluate(pts, n_m=3, n_dec=3)
+    assert declared and r == 2.0 and ex == 1.0
+    declared, r, ex, *_ = evaluate(pts, n_m=4, n_dec=3)
+    assert not declared and r == 101.0 and ex == pytest.approx(-99 / 3)
+
+
+def test_only_indices_up_to_k_are_used():
+    pts = [(0, 0), (1, 0), (2, 0), (-50, 0)]
+    declared, r, *_ = evaluate(pts, k=2)
+    assert declared and r == 2.0
+
+
+def test_flow_turning_90_degrees_changes_the_most_upflow_points():
+    pts = [(0, 10), (1, 10), (10, 0), (10, 1)]
+    east = evaluate(pts, flow=(1.0, 0.0), n_dec=2, upflow=False)
+    assert east[0] and east[1] == pytest.approx(1.0)
+    assert east[2:4] == pytest.approx((0.5, 10.0))
+    assert east[4:] == pytest.approx((0, 1, 10, 10))
+    # Flow toward north: x_flow = y (downstream), y_flow = -x (to the left, west).
+    north = evaluate(pts, flow=(0.0, 0.7), n_dec=2, upflow=False)
+    assert north[0] and north[1] == pytest.approx(1.0)
+    assert north[2:4] == pytest.approx((10.0, 0.5))
+    assert north[4:] == pytest.approx((0, 1, -10, -10))
+
+
+def test_upflow_estimate_is_the_smallest_x_flow():
+    pts = [(5, 0), (3, 1), (4, -1)]
+    assert evaluate(pts, upflow=True)[2:4] == (3.0, 1.0)
+    assert evaluate(pts, upflow=False)[2:4] == pytest.approx((4.0, 0.0))
+    # Against the flow (toward west) the most up-flow point is the largest x.
+    assert evaluate(pts, flow=(-0.3, 0.0), upflow=True)[2:4] == (5.0, 0.0)
+
+
+def test_diagonal_flow_frame():
+    s = math.sqrt(0.5)
+    declared, r, ex, ey, x0, x1, y0, y1 = evaluate(
+        [(0, 0), (1, 1), (1, -1)], flow=(s, s), n_dec=2, upflow=True)
+    # x_flow = (x + y) / sqrt(2): 0, sqrt(2), 0; y_flow = (y - x) / sqrt(2): 0, 0, -sqrt(2)
+    assert (ex, ey) == (0.0, 0.0)
+    assert (x0, x1) == pytest.approx((0, 0), abs=1e-12)
+    assert (y0, y1) == pytest.approx((-math.sqrt(2), 0))
+    assert r == pytest.approx(math.sqrt(2)) and declared
+
+
+def test_ties_in_x_flow_keep_the_older_lcdp_first():
+    assert evaluate([(0, 1), (0, 2), (5, 0)], upflow=True, n_dec=1, n_ini=1)[2:4] == (0.0, 1.0)
+
+
+def test_flow_speed_does_not_matter():
+    pts = [(0, 0), (1, 2), (3, 1), (2, 2)]
+    assert evaluate(pts, flow=(0.2, 0.1)) == pytest.approx(evaluate(pts, flow=(2.0, 1.0)))
+
+
+@pytest.mark.parametrize("flow", [(0.0, 0.0), (np.nan, 0.0), (np.inf, 1.0)])
+def test_zero_or_invalid_flow_does_not_declare(flow):
+    result = evaluate([(0, 0), (0, 0), (0, 0)], flow=flow)
+    assert result[0] is False and all(math.isnan(v) for v in result[1:])
+
+
+@numba.njit
+def _first_declaration(x, y, fe, fn):
+    for k in range(len(x)):
+        if siz_evaluate(x, y, k, fe, fn, 4.0, 3, 6, 3, False)[0]:
+            return k
+    return -1
+
+
+def test_callable_from_other_njit_code():
+    # k=3: most up-flow 0, 1, 50 (R=50); k=4: 0, 1, 2 (R=2) declares.
+    x = np.array([0.0, 50.0, 100.0, 1.0, 2.0, 1.5])
+    y = np.zeros(6)
+    assert _first_declaration(x, y, 1.0, 0.0) == 4
+
+
+def test_params_defaults_are_table_ii():
+    p = SizParams()
+    assert (p.eps_m, p.n_dec, p.n_m, p.n_ini, p.estimate, p.upflow) == (4.0, 3, 6, 3, "mean", False)
+    assert SizParams(estimate="upflow").upflow
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"eps_m": 0.0}, r"eps_m .* got 0\.0"),
+    ({"eps_m": -1.0}, r"eps_m .* got -1\.0"),
+    ({"eps_m": float("nan")}, "eps_m .* got nan"),
+    ({"n_dec": 0}, "n_dec must be a positive integer, got 0"),
+    ({"n_m": 2.5}, "n_m must be a positive integer, got 2.5"),
+    ({"n_ini": True}, "n_ini must be a positive integer, got True"),
+    ({"n_dec": 7}, r"n_dec \(7\) must not exceed n_m \(6\)"),
+    ({"n_ini": 4, "n_m": 3, "n_dec": 3}, r"n_ini \(4\) must not exceed n_m \(3\)"),
+    ({"estimate": "median"}, "estimate must be one of mean, upflow, got 'median'"),
+])
+def test_params_validation(kwargs, match):
+    with pytest.raises(ReplayError, match=match):
+        SizParams(**kwargs)
