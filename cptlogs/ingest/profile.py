@@ -27,7 +27,9 @@ class StreamSpec:
 
     ``fields`` maps each role (``lat``, ``east``, ``value`` ...) to a dotted field
     path or a CSV column; roles in ``required`` were named by the user and must
-    exist in the data, the others are taken when present.
+    exist in the data, the others are taken when present.  ``time`` is
+    ``log_time``, ``publish_time`` (MCAP) or a field path; ``None`` means the
+    reader's own clock (``log_time`` in MCAP, the ``time`` column in CSV).
     """
 
     STREAM: ClassVar[str] = ""
@@ -37,7 +39,7 @@ class StreamSpec:
 
     topic: str | None = None
     file: str | None = None
-    time: str = "log_time"
+    time: str | None = None
     time_units: str = "s"
     time_offset_s: float = 0.0
     fields: dict[str, str] = field(default_factory=dict)

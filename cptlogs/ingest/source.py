@@ -6,6 +6,7 @@ merged or projected.  ``cptlogs.ingest.formats`` picks the reader by content
 (magic bytes) or suffix.
 """
 
+import hashlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,6 +27,17 @@ RAW_COLUMNS: dict[str, tuple[str, ...]] = {
     "behavior": ("mode",),
 }
 
+def file_provenance(path: Path, fmt: str, complete: bool, messages: int,
+                    ignored: tuple[str, ...] = ()) -> Provenance:
+    """The provenance entry of one file, with its SHA-256."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return Provenance(file=str(path), sha256=digest.hexdigest(), format=fmt,
+                      complete=complete, messages=messages, ignored=ignored)
+
+
 Progress = Callable[[int], None]
 """Called with the number of input bytes consumed since the last call."""
 
@@ -34,15 +46,20 @@ Progress = Callable[[int], None]
 class InputData:
     """What one input yields: raw streams, its ``cpt`` metadata, provenance and notes.
 
+    ``provenance`` has one entry per file read (a CSV folder has several).
+
     ``metadata`` holds the ``[mission]`` keys the input itself carries (an MCAP
     ``cpt`` record, a CSV folder's ``mission.toml``); ``notes`` are one-line
     facts for the ingest summary (dropped ensembles, bins used, ...).
+    Streams named in ``fallback`` are used only when no other input holds them
+    (e.g. the GPS fixes of an ADCP file when a vehicle log has its own nav).
     """
 
-    provenance: Provenance
+    provenance: list[Provenance]
     streams: dict[str, pd.DataFrame] = field(default_factory=dict)
     metadata: dict[str, object] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    fallback: frozenset[str] = frozenset()
 
 
 class Reader(Protocol):
@@ -50,9 +67,13 @@ class Reader(Protocol):
 
     name: str
     description: str
+    suffixes: tuple[str, ...]
 
     def sniff(self, path: Path, head: bytes) -> bool:
-        """Whether ``path`` (whose first bytes are ``head``; empty for folders) is this format."""
+        """Whether the content says ``path`` is this format (``head``: its first bytes).
+
+        Suffixes are only a fallback, tried when no reader recognises the content.
+        """
         ...
 
     def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:

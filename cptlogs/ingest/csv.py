@@ -1,0 +1,95 @@
+"""CSV inputs: a folder in the default layout, or single CSV files named by a profile.
+
+The default folder holds ``nav.csv``, ``adcp.csv``, ``fluorometer.csv`` and
+optionally ``behavior.csv`` (first column ``time``: ISO 8601 UTC or Unix
+seconds) and ``mission.toml`` (the ``[mission]`` keys at top level).
+Files are parsed with Arrow's multi-threaded CSV reader.
+"""
+
+import tomllib
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.csv as pacsv
+
+from cptlogs.errors import IngestError
+from cptlogs.ingest.extract import extract_stream
+from cptlogs.ingest.profile import MISSION_KEYS, Profile, StreamSpec
+from cptlogs.ingest.source import InputData, Progress, file_provenance
+
+MISSION_FILE = "mission.toml"
+
+
+class CsvReader:
+    """The CSV reader (``format = "csv"``): a folder or one ``.csv`` file."""
+
+    name = "csv"
+    description = "CSV folder (nav.csv, adcp.csv, fluorometer.csv, behavior.csv) or CSV file"
+    suffixes = (".csv",)
+
+    def sniff(self, path: Path, head: bytes) -> bool:
+        return path.is_dir()
+
+    def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
+        data = InputData(provenance=[])
+        tables: dict[Path, pa.Table] = {}
+        for spec in profile.specs():
+            file = spec_file(spec, path, profile)
+            if file is None:
+                continue
+            if file not in tables:
+                tables[file] = read_csv(file)
+                data.provenance.append(
+                    file_provenance(file, self.name, True, tables[file].num_rows))
+                if progress is not None:
+                    progress(file.stat().st_size)
+            data.streams[spec.stream] = extract_stream(
+                spec, tables[file], str(file), default_time="time")
+        if path.is_dir() and (path / MISSION_FILE).is_file():
+            data.metadata = read_mission_toml(path / MISSION_FILE)
+        if not data.streams:
+            expected = [s.file_name() for s in profile.specs()]
+            raise IngestError(f"{path}: no CSV file of the layout found (looked for {expected}); "
+                              "name the files in a profile ([nav] file = ...)")
+        return data
+
+
+def spec_file(spec: StreamSpec, path: Path, profile: Profile) -> Path | None:
+    """The CSV file of ``spec`` in input ``path`` (a folder or a file), or None.
+
+    A folder contributes ``folder / file``; a file input is used by a spec whose
+    ``file`` (relative to the profile) is that file, or that has its name.
+    """
+    candidates = [path / spec.file_name()] if path.is_dir() else []
+    if spec.file and profile.base_dir is not None:
+        candidates.append(profile.base_dir / spec.file)
+    for candidate in candidates:
+        if candidate.is_file():
+            inside = candidate.parent if path.is_dir() else candidate
+            if inside.samefile(path):
+                return candidate
+    if path.is_file() and path.name == Path(spec.file_name()).name:
+        return path
+    return None
+
+
+def read_csv(file: Path) -> pa.Table:
+    """Parse one CSV file; IngestError naming the file when it is malformed."""
+    try:
+        return pacsv.read_csv(file)
+    except OSError as err:
+        raise IngestError(f"cannot read {file}: {err}") from err
+    except pa.ArrowInvalid as err:
+        raise IngestError(f"{file}: malformed CSV: {err}") from err
+
+
+def read_mission_toml(file: Path) -> dict[str, object]:
+    """The ``[mission]`` keys of a CSV folder's ``mission.toml``."""
+    try:
+        doc = tomllib.loads(file.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        raise IngestError(f"{file}: cannot read TOML: {err}") from err
+    unknown = set(doc) - set(MISSION_KEYS)
+    if unknown:
+        raise IngestError(f"{file}: unknown key(s) {sorted(unknown)}; known: {list(MISSION_KEYS)}")
+    return doc

@@ -1,0 +1,209 @@
+"""MCAP logs: JSON messages (and ROS 2 CDR messages with ``cptlogs[ros2]``).
+
+Records are streamed in file order with ``mcap.stream_reader.StreamReader``
+(chunk CRCs checked), batched per channel, decoded a batch at a time into Arrow
+tables and reduced to the mapped fields, so memory stays flat with log length.
+A file cut short or damaged keeps every message before the damage and is
+marked incomplete.
+"""
+
+import io
+import json
+import logging
+import struct
+from array import array
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.json as pj
+from mcap.exceptions import McapError
+from mcap.records import Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+
+from cptlogs.errors import IngestError
+from cptlogs.ingest.extract import extract_stream
+from cptlogs.ingest.profile import Profile, StreamSpec
+from cptlogs.ingest.source import InputData, Progress, file_provenance
+
+MAGIC = b"\x89MCAP0\r\n"
+BATCH_MESSAGES = 65536
+METADATA_NAME = "cpt"
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class _Route:
+    """A mapped channel: its specs and the messages waiting to be decoded."""
+
+    channel: Channel
+    schema: Schema | None
+    specs: list[StreamSpec]
+    payloads: list[bytes] = field(default_factory=list)
+    log_time: array = field(default_factory=lambda: array("q"))
+    publish_time: array = field(default_factory=lambda: array("q"))
+
+
+class McapReader:
+    """The MCAP reader (``format = "mcap"``)."""
+
+    name = "mcap"
+    description = "MCAP log: JSON messages, ROS 2 CDR messages with cptlogs[ros2]"
+    suffixes = (".mcap",)
+
+    def sniff(self, path: Path, head: bytes) -> bool:
+        return head.startswith(MAGIC)
+
+    def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
+        specs = [s for s in profile.specs() if not (s.from_profile and s.file and not s.topic)]
+        scan = _Scan(path, specs)
+        complete = scan.run(progress)
+        found = {s.stream for route in scan.routes.values() for s in route.specs}
+        for spec in specs:
+            if spec.from_profile and spec.topic and spec.stream not in found:
+                raise IngestError(f"{path}: no topic {spec.topic!r} for [{spec.stream}]; "
+                                  f"the file has topics {sorted(scan.counts)}")
+        ignored = tuple(sorted(set(scan.counts) - {r.channel.topic for r in scan.routes.values()}))
+        messages = sum(scan.counts.values())
+        return InputData(
+            provenance=[file_provenance(path, self.name, complete, messages, ignored)],
+            streams={k: pd.concat(v, ignore_index=True) for k, v in scan.parts.items()},
+            metadata=scan.metadata,
+            notes=[] if complete else [f"{path}: damaged or cut short; "
+                                       f"{messages} messages before the damage kept"],
+        )
+
+
+class _Scan:
+    """One pass over the records of a file."""
+
+    def __init__(self, path: Path, specs: list[StreamSpec]) -> None:
+        self.path = path
+        self.by_topic: dict[str, list[StreamSpec]] = {}
+        for spec in specs:
+            self.by_topic.setdefault(spec.topic_name(), []).append(spec)
+        self.schemas: dict[int, Schema] = {}
+        self.routes: dict[int, _Route] = {}
+        self.topics: dict[int, str] = {}
+        self.counts: dict[str, int] = {}
+        self.parts: dict[str, list[pd.DataFrame]] = {}
+        self.metadata: dict[str, object] = {}
+
+    def run(self, progress: Progress | None) -> bool:
+        """Read every record; False when the file is damaged or cut short."""
+        try:
+            with open(self.path, "rb") as f:
+                complete = self._records(f, progress)
+        except OSError as err:
+            raise IngestError(f"cannot read {self.path}: {err.strerror}") from err
+        for route in self.routes.values():
+            self._flush(route)
+        return complete
+
+    def _records(self, f: io.BufferedReader, progress: Progress | None) -> bool:
+        done = 0
+        try:
+            for i, record in enumerate(StreamReader(f, validate_crcs=True).records):
+                if type(record) is Message:
+                    self._message(record)
+                elif type(record) is Channel:
+                    self._channel(record)
+                elif type(record) is Schema:
+                    self.schemas[record.id] = record
+                elif type(record) is Metadata and record.name == METADATA_NAME:
+                    self.metadata.update(record.metadata)
+                if progress is not None and i % 4096 == 0:
+                    done = _report(progress, f, done)
+        except (McapError, EOFError, struct.error, ValueError, MemoryError) as err:
+            log.warning("%s: damaged or cut short (%s); keeping the messages before it",
+                        self.path, err or type(err).__name__)
+            return False
+        finally:
+            if progress is not None:
+                _report(progress, f, done)
+        return True
+
+    def _channel(self, channel: Channel) -> None:
+        if channel.id in self.topics:  # repeated in the summary section
+            return
+        self.topics[channel.id] = channel.topic
+        self.counts.setdefault(channel.topic, 0)
+        specs = self.by_topic.get(channel.topic)
+        if specs:
+            self.routes[channel.id] = _Route(channel, self.schemas.get(channel.schema_id), specs)
+
+    def _message(self, message: Message) -> None:
+        topic = self.topics.get(message.channel_id)
+        if topic is None:
+            raise IngestError(f"{self.path}: message on unknown channel {message.channel_id}")
+        self.counts[topic] += 1
+        route = self.routes.get(message.channel_id)
+        if route is None:
+            return
+        route.payloads.append(message.data)
+        route.log_time.append(message.log_time)
+        route.publish_time.append(message.publish_time)
+        if len(route.payloads) >= BATCH_MESSAGES:
+            self._flush(route)
+
+    def _flush(self, route: _Route) -> None:
+        if not route.payloads:
+            return
+        where = f"{self.path}: topic {route.channel.topic}"
+        table = decode(route.channel, route.schema, route.payloads, where)
+        clocks = {"log_time": _ns(route.log_time), "publish_time": _ns(route.publish_time)}
+        for spec in route.specs:
+            part = extract_stream(spec, table, where, clocks)
+            self.parts.setdefault(spec.stream, []).append(part)
+        route.payloads.clear()
+        route.log_time = array("q")
+        route.publish_time = array("q")
+
+
+def _ns(values: array) -> np.ndarray:
+    return np.frombuffer(values, dtype=np.int64).copy()
+
+
+def _report(progress: Progress, f: io.BufferedReader, done: int) -> int:
+    position = f.tell()
+    progress(position - done)
+    return position
+
+
+def decode(channel: Channel, schema: Schema | None, payloads: list[bytes], where: str) -> pa.Table:
+    """Decode one channel's message payloads into an Arrow table, one row per message."""
+    encoding = channel.message_encoding
+    if encoding == "json":
+        return decode_json(payloads, where)
+    if encoding == "cdr":
+        from cptlogs.ingest import ros2
+
+        return ros2.decode_batch(schema, channel, payloads)
+    raise IngestError(f"{where}: message encoding {encoding!r} is not supported "
+                      "(supported: json, and cdr with cptlogs[ros2])")
+
+
+def decode_json(payloads: list[bytes], where: str) -> pa.Table:
+    """JSON payloads as a table; a batch Arrow cannot parse is decoded one by one to say why."""
+    try:
+        table = pj.read_json(io.BytesIO(b"\n".join(payloads)))
+        if table.num_rows == len(payloads):
+            return table
+    except pa.ArrowInvalid:
+        pass
+    rows = []
+    for i, payload in enumerate(payloads):
+        try:
+            row = json.loads(payload)
+        except (UnicodeDecodeError, json.JSONDecodeError) as err:
+            raise IngestError(f"{where}: message {i} of this batch is not JSON: {err}") from err
+        if not isinstance(row, dict):
+            raise IngestError(f"{where}: message {i} is JSON {type(row).__name__}, "
+                              "expected an object")
+        rows.append(row)
+    try:
+        return pa.Table.from_pylist(rows)
+    except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
+        raise IngestError(f"{where}: messages disagree on a field's type: {err}") from err

@@ -1,0 +1,238 @@
+"""``ingest``: read inputs, merge their streams by time, project nav, write a mission."""
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from cptlogs.dataset.meta import ChemInfo, Origin, Source
+from cptlogs.dataset.mission import Mission
+from cptlogs.errors import CptlogsError, IngestError
+from cptlogs.geo import LocalFrame
+from cptlogs.ingest.clean import CleanReport, clean_stream
+from cptlogs.ingest.formats import detect
+from cptlogs.ingest.profile import Profile
+from cptlogs.ingest.source import InputData, Progress
+from cptlogs.timefmt import NS_PER_S, to_utc_series
+
+log = logging.getLogger(__name__)
+FAR_APART_S = 60.0
+"""A stream starting or ending this much later/earlier than the others gets a warning."""
+
+
+@dataclass
+class IngestResult:
+    """The mission built and what the ingest did: per-stream cleaning and notes."""
+
+    mission: Mission
+    path: Path | None
+    streams: list[CleanReport]
+    notes: list[str] = field(default_factory=list)
+
+
+def ingest(
+    inputs: Sequence[Path | str],
+    output: Path | str | None,
+    *,
+    profile: Profile | None = None,
+    origin: Origin | None = None,
+    mission_id: str | None = None,
+    force: bool = False,
+    strict: bool = False,
+    progress: Progress | None = None,
+) -> IngestResult:
+    """Ingest ``inputs`` (MCAP files, CSV folders or files, ...) into a mission dataset.
+
+    The mission is written atomically to ``output`` (never over an existing one
+    unless ``force``); with ``output=None`` nothing is written.  ``origin`` is
+    used when the logs carry none; ``strict`` turns a damaged input into an error.
+    """
+    if not inputs:
+        raise IngestError("no input given")
+    paths = [Path(p) for p in inputs]
+    if output is not None and Path(output).exists() and not force:
+        raise IngestError(f"{output} already exists: pass --force to replace it")
+    profile = profile or Profile()
+    datas = [detect(p).read(p, profile, progress) for p in paths]
+    result = assemble(datas, profile, origin=origin, mission_id=mission_id or paths[0].stem,
+                      strict=strict)
+    if output is not None:
+        try:
+            result.path = result.mission.write(output, force=force)
+        except CptlogsError as err:
+            raise IngestError(str(err)) from err
+    return result
+
+
+def assemble(datas: list[InputData], profile: Profile, *, origin: Origin | None,
+             mission_id: str, strict: bool) -> IngestResult:
+    """Merge what the inputs read into one mission (nothing written)."""
+    notes = [note for d in datas for note in d.notes]
+    damaged = [p.file for d in datas for p in d.provenance if not p.complete]
+    if damaged and strict:
+        raise IngestError(f"{damaged[0]} is damaged or cut short (--strict)")
+    _check_named_files(datas, profile)
+    meta = _merge_metadata(datas, profile, notes)
+    tables, reports = {}, []
+    for spec in profile.specs():
+        raw = _merged_stream(datas, spec.stream)
+        if raw is not None:
+            tables[spec.stream], report = clean_stream(spec.stream, raw, spec.time_offset_s)
+            reports.append(report)
+    if not tables:
+        raise IngestError("no stream found in the inputs; see `cptlogs ingest --help` "
+                          "for the default layouts, or give a --profile")
+    frame = _frame(meta, origin, tables.get("nav"), notes)
+    if "nav" in tables:
+        tables["nav"] = _project_nav(tables["nav"], frame)
+    notes.extend(_span_warnings(tables))
+    mission = Mission.build(
+        str(meta.get("mission_id", mission_id)),
+        **{name: _dataset_table(t) for name, t in tables.items()},
+        origin=Origin(frame.lat0, frame.lon0) if frame else None,
+        chem_info=_chem_info(meta, profile),
+        source=_source(meta, frame),
+        provenance=tuple(p for d in datas for p in d.provenance),
+    )
+    return IngestResult(mission=mission, path=None, streams=reports, notes=notes)
+
+
+def _check_named_files(datas: list[InputData], profile: Profile) -> None:
+    found = {s for d in datas for s in d.streams}
+    for spec in profile.specs():
+        if spec.from_profile and spec.file and not spec.topic and spec.stream not in found:
+            raise IngestError(f"[{spec.stream}] file = {spec.file!r} matches no input; give it "
+                              "on the command line (paths are relative to the profile)")
+
+
+def _merged_stream(datas: list[InputData], stream: str) -> pd.DataFrame | None:
+    own = [d.streams[stream] for d in datas if stream in d.streams and stream not in d.fallback]
+    parts = own or [d.streams[stream] for d in datas if stream in d.streams]
+    return pd.concat(parts, ignore_index=True) if parts else None
+
+
+def _merge_metadata(datas: list[InputData], profile: Profile, notes: list[str]) -> dict:
+    merged: dict[str, object] = {}
+    for data in datas:
+        for key, value in data.metadata.items():
+            if key in merged and str(merged[key]) != str(value):
+                notes.append(f"metadata {key}: inputs disagree ({merged[key]} vs {value}); "
+                             f"using {merged[key]}")
+                continue
+            merged.setdefault(key, value)
+    merged.update(profile.mission)
+    return merged
+
+
+def _number(meta: dict, key: str) -> float | None:
+    if key not in meta:
+        return None
+    try:
+        value = float(meta[key])  # type: ignore[arg-type]
+    except (TypeError, ValueError) as err:
+        raise IngestError(f"mission metadata {key} = {meta[key]!r} is not a number") from err
+    if not np.isfinite(value):
+        raise IngestError(f"mission metadata {key} = {meta[key]!r} is not finite")
+    return value
+
+
+def _frame(meta: dict, origin: Origin | None, nav: pd.DataFrame | None,
+           notes: list[str]) -> LocalFrame | None:
+    lat, lon = _number(meta, "origin_lat"), _number(meta, "origin_lon")
+    if (lat is None) != (lon is None):
+        raise IngestError("mission metadata gives only one of origin_lat and origin_lon")
+    try:
+        if lat is not None:
+            if origin and (origin.lat, origin.lon) != (lat, lon):
+                notes.append(f"--origin ignored: the log's metadata defines origin {lat}, {lon}")
+            return LocalFrame(lat, lon)
+        if origin is not None:
+            return LocalFrame(origin.lat, origin.lon)
+        if nav is not None and "lat" in nav and nav["lat"].notna().any():
+            first = nav.loc[nav["lat"].notna() & nav["lon"].notna()].iloc[0]
+            return LocalFrame(float(first["lat"]), float(first["lon"]))
+    except CptlogsError as err:
+        raise IngestError(str(err)) from err
+    return None
+
+
+def _project_nav(nav: pd.DataFrame, frame: LocalFrame | None) -> pd.DataFrame:
+    nav = nav.copy()
+    has_ll = "lat" in nav and "lon" in nav
+    has_xy = "x_m" in nav and "y_m" in nav
+    if has_ll and frame is not None:
+        x, y = frame.to_xy(nav["lat"], nav["lon"])
+        if has_xy:
+            x = np.where(nav["x_m"].notna(), nav["x_m"], x)
+            y = np.where(nav["y_m"].notna(), nav["y_m"], y)
+        nav["x_m"], nav["y_m"] = x, y
+    if has_xy and frame is not None:
+        lat, lon = frame.to_latlon(nav["x_m"], nav["y_m"])
+        if has_ll:
+            lat = np.where(nav["lat"].notna(), nav["lat"], lat)
+            lon = np.where(nav["lon"].notna(), nav["lon"], lon)
+        nav["lat"], nav["lon"] = lat, lon
+    ok = nav["x_m"].notna() & nav["y_m"].notna() if "x_m" in nav else None
+    if ok is None:
+        raise IngestError("nav has lat/lon but no origin could be set")
+    return nav[ok].reset_index(drop=True)
+
+
+def _dataset_table(raw: pd.DataFrame) -> pd.DataFrame:
+    table = raw.drop(columns="time_ns")
+    table.insert(0, "time", to_utc_series(raw["time_ns"].to_numpy()))
+    return table
+
+
+def _chem_info(meta: dict, profile: Profile) -> ChemInfo:
+    spec, default = profile.chem, ChemInfo()
+    return ChemInfo(
+        units=str(spec.units or meta.get("units") or default.units),
+        full_scale=_first(spec.full_scale, _number(meta, "full_scale"), default.full_scale),
+        threshold=_first(spec.threshold, _number(meta, "threshold"), default.threshold),
+    )
+
+
+def _first(*values: float | None) -> float:
+    return next(float(v) for v in values if v is not None)
+
+
+def _source(meta: dict, frame: LocalFrame | None) -> Source | None:
+    lat, lon = _number(meta, "source_lat"), _number(meta, "source_lon")
+    x, y = _number(meta, "source_x"), _number(meta, "source_y")
+    if lat is not None and lon is not None:
+        if frame is not None:
+            sx, sy = frame.to_xy(lat, lon)
+            x, y = float(sx), float(sy)
+        return Source(lat=lat, lon=lon, x_m=x, y_m=y)
+    if x is not None and y is not None:
+        if frame is not None:
+            slat, slon = frame.to_latlon(x, y)
+            lat, lon = float(slat), float(slon)
+        return Source(lat=lat, lon=lon, x_m=x, y_m=y)
+    if any(v is not None for v in (lat, lon, x, y)):
+        raise IngestError("mission metadata gives only part of the source: "
+                          "give source_lat and source_lon, or source_x and source_y")
+    return None
+
+
+def _span_warnings(tables: dict[str, pd.DataFrame]) -> list[str]:
+    if len(tables) < 2:
+        return []
+    spans = {k: (int(t["time_ns"].iloc[0]), int(t["time_ns"].iloc[-1])) for k, t in tables.items()}
+    start = max(s for s, _ in spans.values())
+    end = min(e for _, e in spans.values())
+    notes = [f"streams overlap for {(end - start) / NS_PER_S:.1f} s" if end > start
+             else "streams do not overlap in time"]
+    first, last = min(s for s, _ in spans.values()), max(e for _, e in spans.values())
+    for name, (s, e) in spans.items():
+        late, early = (s - first) / NS_PER_S, (last - e) / NS_PER_S
+        if late > FAR_APART_S or early > FAR_APART_S:
+            message = (f"{name} starts {late:.1f} s after and ends {early:.1f} s before "
+                       "the earliest/latest stream; check the clocks (time_offset_s)")
+            log.warning(message)
+            notes.append(message)
+    return notes
