@@ -17,6 +17,12 @@ from cptlogs.errors import ReplayError
 ESTIMATES = ("mean", "upflow")
 
 
+def check_count(name: str, value: object) -> None:
+    """Raise :class:`ReplayError` unless ``value`` is a positive integer (a count of LCDPs)."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise ReplayError(f"{name} must be a positive integer, got {value!r}")
+
+
 @dataclass(frozen=True)
 class SizParams:
     """SIZ_M parameters; the defaults are the paper's Table II.
@@ -39,9 +45,7 @@ class SizParams:
                 and self.eps_m > 0):
             raise ReplayError(f"eps_m must be a positive number of metres, got {self.eps_m!r}")
         for name in ("n_dec", "n_m", "n_ini"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-                raise ReplayError(f"{name} must be a positive integer, got {value!r}")
+            check_count(name, getattr(self, name))
         if self.n_dec > self.n_m:
             raise ReplayError(f"n_dec ({self.n_dec}) must not exceed n_m ({self.n_m})")
         if self.n_ini > self.n_m:

@@ -1,0 +1,95 @@
+"""Last chemical detection points (LCDPs): where the vehicle lost the plume for ``lam`` seconds.
+
+:func:`find_lcdps` is the rule on plain arrays (integer nanoseconds, so the
+"gap of exactly lam" edge is exact); :func:`extract_lcdps` applies it to a
+mission and attaches position and flow.  ``docs/algorithm.md`` defines both.
+"""
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from cptlogs.angles import flow_direction_speed
+from cptlogs.dataset import Mission
+from cptlogs.errors import ReplayError
+from cptlogs.timefmt import NS_PER_S, series_ns
+
+REQUIRED_STREAMS = ("chem", "nav", "flow")
+
+LCDP_COLUMNS = (
+    "t_last_s", "x_m", "y_m", "value", "f_dir_deg", "f_mag_mps",
+    "t_eval_s", "eval_east_mps", "eval_north_mps",
+)
+
+
+def lam_ns(lam_s: float) -> int:
+    """``lam_s`` seconds as integer nanoseconds; raises :class:`ReplayError` unless >= 0."""
+    if isinstance(lam_s, bool) or not isinstance(lam_s, int | float) or not (
+        math.isfinite(lam_s) and lam_s >= 0
+    ):
+        raise ReplayError(f"lam must be a finite number of seconds >= 0, got {lam_s!r}")
+    return round(lam_s * NS_PER_S)
+
+
+def find_lcdps(
+    t_ns: np.ndarray, value: np.ndarray, threshold: float, lam: int, t_end_ns: int
+) -> tuple[np.ndarray, int]:
+    """Indices into ``t_ns`` of the LCDPs, in time order, and the number of hits.
+
+    ``t_ns``: sorted sample times (int64 ns); a hit is ``value > threshold``.  A hit
+    is an LCDP when the next hit comes ``lam`` ns or more after it, or, for the last
+    hit, when ``t_end_ns`` (the end of the log) is ``lam`` ns or more after it.
+    """
+    hits = np.flatnonzero(np.asarray(value, dtype=float) > threshold)
+    if len(hits) == 0:
+        return hits, 0
+    t_hit = np.asarray(t_ns, dtype=np.int64)[hits]
+    following = np.append(t_hit[1:], np.int64(t_end_ns))
+    ends = (following - t_hit) >= lam
+    if t_end_ns - t_hit[-1] < lam:
+        ends[-1] = False
+    return hits[ends], len(hits)
+
+
+def check_streams(mission: Mission) -> None:
+    """Raise :class:`ReplayError` naming the missing streams a replay needs."""
+    missing = [s for s in REQUIRED_STREAMS if mission.table_or_none(s) is None]
+    if missing:
+        raise ReplayError(
+            f"mission {mission.meta.mission_id!r} has no {' or '.join(missing)} stream: "
+            "a replay needs chem, nav and flow (see docs/dataset.md)"
+        )
+
+
+def extract_lcdps(
+    mission: Mission, lam_s: float, threshold: float | None = None
+) -> tuple[pd.DataFrame, int]:
+    """The LCDPs of ``mission`` as a DataFrame of :data:`LCDP_COLUMNS`, and the number of hits.
+
+    Times are seconds since the mission's ``t0``; ``t_eval_s = t_last_s + lam_s``.
+    Position is nav interpolated at ``t_last``; ``f_dir_deg`` (compass, toward) and
+    ``f_mag_mps`` are the flow at ``t_last``; ``eval_east_mps``, ``eval_north_mps``
+    the flow at ``t_eval``.  ``threshold`` defaults to ``mission.meta.chem.threshold``.
+    """
+    check_streams(mission)
+    lam = lam_ns(lam_s)
+    threshold = mission.meta.chem.threshold if threshold is None else threshold
+    if not math.isfinite(threshold):
+        raise ReplayError(f"threshold must be a finite number, got {threshold!r}")
+    chem = mission.table("chem")
+    t_ns = series_ns(chem["time"])
+    if len(t_ns) == 0:
+        raise ReplayError(f"mission {mission.meta.mission_id!r}: the chem stream is empty")
+    index, n_hits = find_lcdps(t_ns, chem["value"].to_numpy(float), threshold, lam, t_ns[-1])
+    t_last = (t_ns[index] - mission.meta.t0_ns) / NS_PER_S
+    t_eval = (t_ns[index] + lam - mission.meta.t0_ns) / NS_PER_S
+    x, y = mission.position_at(t_last)
+    east, north = mission.flow_at(t_last)
+    f_dir, f_mag = flow_direction_speed(east, north)
+    eval_east, eval_north = mission.flow_at(t_eval)
+    columns = (t_last, x, y, chem["value"].to_numpy(float)[index], f_dir, f_mag,
+               t_eval, eval_east, eval_north)
+    table = pd.DataFrame({name: np.asarray(c, dtype=float)
+                          for name, c in zip(LCDP_COLUMNS, columns, strict=True)})
+    return table, n_hits
