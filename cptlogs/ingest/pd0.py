@@ -1,0 +1,388 @@
+"""Teledyne RDI PD0 ADCP files: earth-frame water velocity, and GPS nav when the file has it.
+
+The binary is decoded by MHKiT's DOLfYN (extra ``cptlogs[adcp]``) and rotated to
+earth coordinates with the instrument's own heading, pitch and roll.  Per
+ensemble, the chosen depth cells (``[flow] bins``) that pass the quality screen
+are averaged; with bottom track the platform's motion is removed.  Conventions,
+the ``bins`` syntax and what was found on real files: ``docs/ingest-instruments.md``.
+"""
+
+import contextlib
+import io
+import logging
+import re
+import struct
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from cptlogs.errors import IngestError, MissingExtraError, ProfileError
+from cptlogs.ingest.profile import FlowSpec, Profile
+from cptlogs.ingest.source import InputData, Progress, file_provenance
+
+log = logging.getLogger(__name__)
+
+MAGIC = b"\x7f\x7f"
+SENTINEL_MPS = -32.768
+"""RDI's bad-velocity value (-32768 mm/s)."""
+MIN_PERCENT_GOOD = 50.0
+"""A cell is good when at least this percentage of its pings gave a valid velocity."""
+DEFAULT_CELLS = 3
+"""Without ``bins``: the first this-many good cells of each ensemble are averaged."""
+MIN_GPS_SPEED_MPS = 0.5
+"""GPS fixes slower than this are not used to compare GPS and bottom-track courses."""
+
+_CELLS = re.compile(r"^\s*(\d+)\s*(?:-\s*(\d+)\s*)?$")
+_METRES = re.compile(r"^\s*(\d+(?:\.\d*)?)\s*m?\s*-\s*(\d+(?:\.\d*)?)\s*m\s*$")
+
+
+@dataclass(frozen=True)
+class BinSelection:
+    """The depth cells to average: 1-based cell numbers or cell-centre distances (m).
+
+    Distances are from the transducer to the cell centre along the instrument
+    axis (DOLfYN's ``range``); both ends are inclusive.
+    """
+
+    text: str
+    first_cell: int | None = None
+    last_cell: int | None = None
+    min_range_m: float | None = None
+    max_range_m: float | None = None
+
+    def mask(self, range_m: np.ndarray) -> np.ndarray:
+        """Which cells (one per entry of ``range_m``) this selection takes."""
+        if self.first_cell is not None and self.last_cell is not None:
+            number = np.arange(1, len(range_m) + 1)
+            return (number >= self.first_cell) & (number <= self.last_cell)
+        return (range_m >= self.min_range_m - 1e-6) & (range_m <= self.max_range_m + 1e-6)
+
+
+def parse_bins(text: str | None) -> BinSelection | None:
+    """Parse ``[flow] bins``: ``"3"``, ``"1-3"`` (cells) or ``"2.0m-4.5m"`` (metres).
+
+    None (no ``bins`` key) means the default, the first good cells.
+    """
+    if text is None:
+        return None
+    cells, metres = _CELLS.match(text), _METRES.match(text)
+    if cells:
+        first = int(cells.group(1))
+        last = int(cells.group(2) or first)
+        if 1 <= first <= last:
+            return BinSelection(text, first_cell=first, last_cell=last)
+    elif metres:
+        low, high = float(metres.group(1)), float(metres.group(2))
+        if low <= high:
+            return BinSelection(text, min_range_m=low, max_range_m=high)
+    raise ProfileError(
+        f"[flow] bins = {text!r}: expected cell numbers from 1 like '1-3' or '4', "
+        "or a range in metres from the transducer like '2.0m-4.5m'"
+    )
+
+
+def good_cells(vel: np.ndarray, percent_good: np.ndarray, coord_sys: str) -> np.ndarray:
+    """Which (cell, ensemble) velocities are valid, from the data as recorded.
+
+    ``vel`` and ``percent_good`` have shape (4, cells, ensembles) in the recorded
+    coordinates.  In beam coordinates every beam must be good; otherwise the
+    percent-good fields are RDI's transformation statistics and the good share
+    is 3-beam plus 4-beam solutions (fields 1 and 4).
+    """
+    finite = np.isfinite(vel[:3]).all(axis=0) & (np.abs(vel[:3] - SENTINEL_MPS) > 1e-4).all(axis=0)
+    pg = percent_good.astype(float)
+    if coord_sys == "beam":
+        enough = (pg >= MIN_PERCENT_GOOD).all(axis=0)
+    else:
+        enough = pg[0] + pg[3] >= MIN_PERCENT_GOOD
+    return finite & enough
+
+
+def sidelobe_limit_m(dist_bt: np.ndarray, beam_angle_deg: float) -> np.ndarray:
+    """Per ensemble, the distance (m) beyond which bottom side-lobe echoes contaminate cells.
+
+    ``dist_bt`` (beams, ensembles) is the bottom-track range per beam, 0 when
+    not found; an ensemble without any bottom range has no limit (inf).
+    """
+    ranges = np.where(dist_bt > 0, dist_bt, np.nan)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        nearest = np.nanmin(ranges, axis=0)
+    return np.where(np.isfinite(nearest), nearest * np.cos(np.radians(beam_angle_deg)), np.inf)
+
+
+def cells_to_use(good: np.ndarray, selection: np.ndarray | None) -> np.ndarray:
+    """The (cell, ensemble) entries to average: the selected good ones, or the first good ones."""
+    if selection is not None:
+        return good & selection[:, None]
+    return good & (np.cumsum(good, axis=0) <= DEFAULT_CELLS)
+
+
+def average_cells(component: np.ndarray, use: np.ndarray) -> np.ndarray:
+    """Per ensemble, the mean of ``component`` (cells, ensembles) over used cells; NaN if none."""
+    count = use.sum(axis=0)
+    total = np.where(use, component, 0.0).sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+
+class Pd0Reader:
+    """The RDI PD0 reader (``format = "pd0"``)."""
+
+    name = "pd0"
+    description = "Teledyne RDI PD0 ADCP file: earth-frame flow (+ GPS nav), needs cptlogs[adcp]"
+    suffixes = (".000", ".pd0", ".adc")
+
+    def sniff(self, path: Path, head: bytes) -> bool:
+        """PD0 content: 0x7F 0x7F, then a header whose first offset follows its offset table."""
+        if not head.startswith(MAGIC):
+            return False
+        if len(head) < 8:
+            return path.suffix.lower() in self.suffixes
+        n_types = head[5]
+        first_offset = struct.unpack_from("<H", head, 6)[0]
+        return 1 <= n_types <= 32 and first_offset == 6 + 2 * n_types
+
+    def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
+        spec: FlowSpec = profile.flow
+        selection = parse_bins(spec.bins)
+        complete_ensembles, cut_at = scan_ensembles(path)
+        ds = _earth(_load(path), path)
+        notes: list[str] = []
+        offset_ns = _gps_clock_offset_ns(ds, notes)
+        flow = _flow(ds, path, spec, selection, offset_ns, notes)
+        streams = {"flow": flow}
+        if "latitude_gps" in ds:
+            streams["nav"] = _nav(ds, offset_ns, notes)
+            _compare_gps_bottom_track(ds, streams["nav"], offset_ns, notes)
+        n_read = ds.sizes["time"]
+        if cut_at is not None:
+            notes.append(f"file ends inside an ensemble at byte {cut_at}; the partial ensemble "
+                         "is ignored")
+        if n_read < complete_ensembles:
+            notes.append(f"DOLfYN decoded {n_read} of the {complete_ensembles} complete "
+                         "ensembles in the file")
+        if progress is not None:
+            progress(path.stat().st_size)
+        return InputData(
+            provenance=[file_provenance(path, self.name, cut_at is None, n_read)],
+            streams=streams,
+            notes=[f"{path}: {note}" for note in notes],
+            fallback=frozenset({"nav"}),
+        )
+
+
+def scan_ensembles(path: Path) -> tuple[int, int | None]:
+    """Walk the ensemble headers: (complete ensembles, byte where a cut-short one starts | None)."""
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise IngestError(f"cannot read {path}: {err.strerror}") from err
+    pos = count = 0
+    while pos + 4 <= len(data) and data[pos:pos + 2] == MAGIC:
+        end = pos + struct.unpack_from("<H", data, pos + 2)[0] + 2
+        if end > len(data):
+            return count, pos
+        count, pos = count + 1, end
+    return count, (pos if pos < len(data) else None)
+
+
+def _load(path: Path) -> Any:
+    """The DOLfYN dataset of ``path``, with DOLfYN's prints and warnings sent to logging."""
+    try:
+        from mhkit import dolfyn
+    except ImportError as err:
+        raise MissingExtraError("mhkit", "adcp", "reading RDI PD0 files") from err
+    try:
+        with _quiet():
+            return dolfyn.read(str(path), userdata=False)
+    except Exception as err:  # the decoder's failure on these bytes is bad input
+        raise IngestError(f"{path}: not a readable RDI PD0 file "
+                          f"({type(err).__name__}: {err})") from err
+
+
+@contextlib.contextmanager
+def _quiet():
+    """Capture DOLfYN's stdout and warnings; log the warnings."""
+    with warnings.catch_warnings(record=True) as caught, contextlib.redirect_stdout(io.StringIO()):
+        warnings.simplefilter("always")
+        warnings.simplefilter("ignore", ResourceWarning)
+        yield
+    for warning in caught:
+        log.warning("DOLfYN: %s", warning.message)
+
+
+def _earth(ds: Any, path: Path) -> Any:
+    """``ds`` with ``vel`` (and ``vel_bt``) in earth coordinates; IngestError without a heading.
+
+    The quality mask needs the recorded coordinates, so it is stored first as
+    ``cpt_good``; bottom-track sentinels become NaN before the rotation mixes them.
+    """
+    from mhkit import dolfyn
+
+    coord_sys = ds.attrs.get("coord_sys")
+    ds["cpt_good"] = (("range", "time"), good_cells(
+        ds["vel"].values, ds["prcnt_gd"].values, coord_sys))
+    if "vel_bt" in ds:
+        ds["vel_bt"] = ds["vel_bt"].where(np.abs(ds["vel_bt"] - SENTINEL_MPS) > 1e-4)
+    if coord_sys == "earth":
+        return ds
+    if not _has_heading(ds):
+        raise IngestError(
+            f"{path}: velocities are in {coord_sys} coordinates and the file has no heading "
+            "(no compass data), so they cannot be rotated to east/north; "
+            "record in earth coordinates or with the heading sensor on"
+        )
+    try:
+        with _quiet():
+            return dolfyn.rotate2(ds, "earth", inplace=False)
+    except Exception as err:  # the rotation's failure on this file's attitude data
+        raise IngestError(f"{path}: cannot rotate {coord_sys} velocities to earth "
+                          f"({type(err).__name__}: {err})") from err
+
+
+def _has_heading(ds: Any) -> bool:
+    """Whether the file holds a usable heading: finite, and from a sensor or not all zero."""
+    if "heading" not in ds or "orientmat" not in ds:
+        return False
+    heading = ds["heading"].values.astype(float)
+    if not np.isfinite(heading).any():
+        return False
+    source = str(ds.attrs.get("sensors_src", ""))
+    from_sensor = len(source) == 8 and source[3] == "1"
+    return from_sensor or bool(np.any(heading[np.isfinite(heading)] != 0.0))
+
+
+def _gps_clock_offset_ns(ds: Any, notes: list[str]) -> int:
+    """GPS UTC minus the ADCP clock (ns, median over fixes); 0 when the file cannot tell."""
+    if "time_gps" not in ds or "hdwtime_gps" not in ds:
+        notes.append("ensemble times are the instrument clock, taken as UTC "
+                     "(give time_offset_s if it ran on local time)")
+        return 0
+    diff = (ds["time_gps"].values.astype("int64") - ds["hdwtime_gps"].values.astype("int64"))
+    valid = ~(np.isnat(ds["time_gps"].values) | np.isnat(ds["hdwtime_gps"].values))
+    if not valid.any():
+        return 0
+    offset = int(_round_ms(np.median(diff[valid])))
+    notes.append(f"GPS UTC minus ADCP clock: {offset / 1e9:+.2f} s (median of {valid.sum()} "
+                 "fixes); ensemble times corrected to UTC")
+    return offset
+
+
+def _round_ms(t_ns: Any) -> np.ndarray:
+    """Integer nanoseconds rounded to the millisecond (PD0 clocks count hundredths of a second)."""
+    return (np.asarray(t_ns, dtype="int64") + 500_000) // 1_000_000 * 1_000_000
+
+
+def _times_ns(times: Any) -> np.ndarray:
+    """A DOLfYN time coordinate as int64 ns since the epoch, freed of its float round-off."""
+    return _round_ms(times.values.astype("datetime64[ns]").astype("int64"))
+
+
+def _flow(ds: Any, path: Path, spec: FlowSpec, selection: BinSelection | None,
+          offset_ns: int, notes: list[str]) -> pd.DataFrame:
+    """Per ensemble: earth-frame water velocity over ground from the used cells."""
+    range_m = ds["range"].values.astype(float)
+    good = ds["cpt_good"].values
+    has_bt = "vel_bt" in ds and bool(np.isfinite(ds["vel_bt"].values[:2]).any())
+    if has_bt and "dist_bt" in ds:
+        limit = sidelobe_limit_m(ds["dist_bt"].values.astype(float), ds.attrs["beam_angle"])
+        beyond = good & ((range_m[:, None] + ds.attrs["cell_size"] / 2.0) > limit[None, :])
+        good = good & ~beyond
+        notes.append(f"{int(beyond.sum())} cells beyond the side-lobe limit "
+                     f"(bottom range x cos {ds.attrs['beam_angle']} deg) set missing")
+    chosen = None if selection is None else selection.mask(range_m)
+    if chosen is not None and not chosen.any():
+        raise IngestError(f"{path}: [flow] bins = {selection.text!r} selects no cell; the file "
+                          f"has cells 1-{len(range_m)} at {range_m[0]:.2f}-{range_m[-1]:.2f} m")
+    use = cells_to_use(good, chosen)
+    vel = ds["vel"].values.astype(float)
+    east, north = average_cells(vel[0], use), average_cells(vel[1], use)
+    notes.append(_bins_note(selection, use, range_m))
+    no_cell = ~use.any(axis=0)
+    drop = no_cell.copy()
+    apply_bt = _bottom_track_mode(spec.bottom_track, has_bt, path)
+    if apply_bt:
+        bt = ds["vel_bt"].values.astype(float)
+        east, north = east - bt[0], north - bt[1]
+        no_bt = ~no_cell & ~(np.isfinite(bt[0]) & np.isfinite(bt[1]))
+        drop |= no_bt
+        notes.append(f"bottom track applied (water = measured - bottom-track velocity); "
+                     f"{int(no_bt.sum())} ensembles without bottom track dropped")
+    else:
+        notes.append("bottom track not applied: velocities are relative to the instrument"
+                     if has_bt else "no bottom track in the file: velocities as measured")
+    notes.append(f"{int(no_cell.sum())} of {len(no_cell)} ensembles dropped: no good cell")
+    time_ns = _times_ns(ds["time"]) + offset_ns
+    keep = ~drop
+    return pd.DataFrame({"time_ns": time_ns[keep], "east_mps": east[keep],
+                         "north_mps": north[keep]})
+
+
+def _bins_note(selection: BinSelection | None, use: np.ndarray, range_m: np.ndarray) -> str:
+    used = np.flatnonzero(use.any(axis=1))
+    span = (f"cells {used[0] + 1}-{used[-1] + 1} ({range_m[used[0]]:.2f}-"
+            f"{range_m[used[-1]]:.2f} m)" if len(used) else "no cell")
+    if selection is None:
+        return f"bins: default, the first {DEFAULT_CELLS} good cells of each ensemble; used {span}"
+    return f"bins: {selection.text!r}; used {span}"
+
+
+def _bottom_track_mode(mode: str, has_bt: bool, path: Path) -> bool:
+    """Whether to remove the platform's motion: ``auto`` when present, ``on`` requires it."""
+    if mode == "on" and not has_bt:
+        raise IngestError(f"{path}: [flow] bottom_track = 'on' but the file has no bottom-track "
+                          "velocity; use 'auto' or 'off'")
+    return has_bt and mode != "off"
+
+
+def _nav(ds: Any, offset_ns: int, notes: list[str]) -> pd.DataFrame:
+    """The GPS fixes (WinRiver ``latitude_gps``/``longitude_gps``), on the ensembles' UTC clock."""
+    lat = ds["latitude_gps"].values.astype(float)
+    lon = ds["longitude_gps"].values.astype(float)
+    if "hdwtime_gps" in ds:
+        time_ns = _times_ns(ds["hdwtime_gps"]) + offset_ns
+    else:
+        time_ns = _times_ns(ds["time_gps"])
+    ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90) & (np.abs(lon) <= 360)
+    if "fix_gps" in ds:
+        ok &= ds["fix_gps"].values > 0
+    notes.append(f"nav: {int(ok.sum())} GPS fixes, {int((~ok).sum())} without a fix dropped")
+    return pd.DataFrame({"time_ns": time_ns[ok], "lat": lat[ok], "lon": lon[ok]})
+
+
+def _compare_gps_bottom_track(ds: Any, nav: pd.DataFrame, offset_ns: int,
+                              notes: list[str]) -> None:
+    """Note how the platform velocity from GPS compares with minus the bottom-track velocity.
+
+    Equal speeds confirm the bottom-track sign; the course difference is the
+    error of the compass-based earth frame (magnetic declination, deviation).
+    """
+    if "vel_bt" not in ds or len(nav) < 3:
+        return
+    t_s = (nav["time_ns"].to_numpy() - nav["time_ns"].iloc[0]) / 1e9
+    lat0 = np.radians(nav["lat"].mean())
+    x = np.radians(nav["lon"].to_numpy()) * 6371008.8 * np.cos(lat0)
+    y = np.radians(nav["lat"].to_numpy()) * 6371008.8
+    gps_e, gps_n = np.gradient(x, t_s), np.gradient(y, t_s)
+    ens_s = (_times_ns(ds["time"]) + offset_ns
+             - nav["time_ns"].iloc[0]) / 1e9
+    bt = ds["vel_bt"].values.astype(float)
+    ok_bt = np.isfinite(bt[0]) & np.isfinite(bt[1])
+    bt_e = -np.interp(t_s, ens_s[ok_bt], bt[0][ok_bt])
+    bt_n = -np.interp(t_s, ens_s[ok_bt], bt[1][ok_bt])
+    moving = np.hypot(gps_e, gps_n) > MIN_GPS_SPEED_MPS
+    if moving.sum() < 3:
+        return
+    turn = np.degrees(np.arctan2(gps_e, gps_n) - np.arctan2(bt_e, bt_n))[moving]
+    notes.append(
+        f"GPS vs bottom track over {int(moving.sum())} fixes: platform speed "
+        f"{np.hypot(gps_e, gps_n)[moving].mean():.2f} m/s (GPS), "
+        f"{np.hypot(bt_e, bt_n)[moving].mean():.2f} m/s (-bottom track); GPS course minus "
+        f"compass-frame course {np.median((turn + 180) % 360 - 180):+.1f} deg "
+        f"(declination in the file: {ds.attrs.get('declination', 0.0)} deg)"
+    )
