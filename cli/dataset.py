@@ -1,0 +1,29 @@
+"""``cptlogs validate`` and ``cptlogs info``: check and summarise a mission dataset."""
+
+import click
+
+from cptlogs.dataset.mission import Mission
+from cptlogs.dataset.summary import summarize
+from cptlogs.dataset.validate import validate as validate_mission
+from cptlogs.errors import DatasetError
+
+MISSION = click.Path(file_okay=False, path_type=str)
+
+
+@click.command()
+@click.argument("mission", type=MISSION)
+def validate(mission: str) -> None:
+    """Check MISSION against the dataset format; list every problem found."""
+    problems = validate_mission(mission)
+    for problem in problems:
+        click.echo(f"- {problem}")
+    if problems:
+        raise DatasetError(f"{mission}: {len(problems)} problem(s); see docs/dataset.md")
+    click.echo(f"{mission}: valid cptlogs.mission/1 dataset")
+
+
+@click.command()
+@click.argument("mission", type=MISSION)
+def info(mission: str) -> None:
+    """Summarise MISSION: duration, rates, extents, gaps, chemical hits."""
+    click.echo(summarize(Mission.open(mission)).to_text())

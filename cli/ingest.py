@@ -1,0 +1,72 @@
+"""``cptlogs ingest``: mission logs into a mission dataset."""
+
+from pathlib import Path
+
+import click
+
+from cptlogs.dataset.meta import Origin
+from cptlogs.errors import IngestError
+from cptlogs.ingest import IngestResult, load_profile
+from cptlogs.ingest import ingest as ingest_logs
+
+PROGRESS_BYTES = 4 << 20
+"""Inputs larger than this in total get a progress bar."""
+
+
+def parse_origin(text: str | None) -> Origin | None:
+    """``LAT,LON`` in degrees."""
+    if text is None:
+        return None
+    try:
+        lat, lon = (float(v) for v in text.split(","))
+    except ValueError as err:
+        raise IngestError(f"--origin {text!r}: expected LAT,LON in degrees") from err
+    return Origin(lat, lon)
+
+
+def _size(path: Path) -> int:
+    if path.is_dir():
+        return sum(p.stat().st_size for p in path.iterdir() if p.is_file())
+    return path.stat().st_size if path.exists() else 0
+
+
+@click.command()
+@click.argument("inputs", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
+              help="Mission directory to write.")
+@click.option("--profile", "profile_path", type=click.Path(path_type=Path),
+              help="TOML profile mapping the logs onto the dataset.")
+@click.option("--origin", help="LAT,LON of the local frame when the logs give none.")
+@click.option("--mission-id", help="Mission id (default: the log's, else the first input's name).")
+@click.option("--force", is_flag=True, help="Replace an existing mission directory.")
+@click.option("--strict", is_flag=True, help="Fail on a damaged or truncated input.")
+def ingest(inputs: tuple[Path, ...], output: Path, profile_path: Path | None,
+           origin: str | None, mission_id: str | None, force: bool, strict: bool) -> None:
+    """Ingest INPUTS (MCAP files, CSV folders or files) into a mission dataset."""
+    profile = load_profile(profile_path) if profile_path else None
+    kwargs = dict(profile=profile, origin=parse_origin(origin), mission_id=mission_id,
+                  force=force, strict=strict)
+    total = sum(_size(p) for p in inputs)
+    if total > PROGRESS_BYTES:
+        with click.progressbar(length=total, label="reading", file=click.get_text_stream("stderr")
+                               ) as bar:
+            result = ingest_logs(inputs, output, progress=bar.update, **kwargs)
+    else:
+        result = ingest_logs(inputs, output, **kwargs)
+    click.echo(format_result(result))
+
+
+def format_result(result: IngestResult) -> str:
+    """The ingest summary: per-stream rows and what cleaning dropped, notes, ignored topics."""
+    lines = [f"wrote {result.path} (mission {result.mission.meta.mission_id})"]
+    for r in result.streams:
+        dropped = [f"{n} {what}" for n, what in ((r.out_of_order, "out of order (sorted)"),
+                   (r.duplicates, "duplicates dropped"), (r.non_finite, "non-finite dropped"),
+                   (r.nulled, "missing optional values")) if n]
+        lines.append(f"  {r.stream:<9} {r.rows} rows" + (f" ({', '.join(dropped)})" if dropped
+                                                          else ""))
+    ignored = sorted({t for p in result.mission.meta.provenance for t in p.ignored})
+    if ignored:
+        lines.append(f"  ignored: {', '.join(ignored)}")
+    lines += [f"  note: {n}" for n in result.notes]
+    return "\n".join(lines)

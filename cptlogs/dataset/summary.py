@@ -1,0 +1,109 @@
+"""``cptlogs info``: a mission's duration, rates, extents, gaps and chemical hits."""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cptlogs.dataset.mission import Mission
+from cptlogs.timefmt import iso_utc
+
+GAP_S = 5.0
+"""A pause between two samples of a stream longer than this is reported as a gap."""
+
+
+@dataclass(frozen=True)
+class StreamSummary:
+    """One stream: rows, span (s since t0), median rate (Hz) and gaps longer than GAP_S."""
+
+    name: str
+    rows: int
+    start_s: float
+    end_s: float
+    rate_hz: float | None
+    gaps: int
+    longest_gap_s: float
+
+
+@dataclass(frozen=True)
+class MissionSummary:
+    """What ``cptlogs info`` prints."""
+
+    mission_id: str
+    t0_utc: str
+    duration_s: float
+    streams: tuple[StreamSummary, ...]
+    x_range_m: tuple[float, float] | None
+    y_range_m: tuple[float, float] | None
+    depth_range_m: tuple[float, float] | None
+    flow_speed_range_mps: tuple[float, float] | None
+    hits: int | None
+    threshold: float
+    units: str
+    ignored: tuple[str, ...]
+    has_origin: bool
+    has_source: bool
+
+    def to_text(self) -> str:
+        """A few aligned lines for a terminal."""
+        lines = [f"mission    {self.mission_id}",
+                 f"t0         {self.t0_utc}",
+                 f"duration   {self.duration_s:.1f} s"]
+        for s in self.streams:
+            rate = f"{s.rate_hz:g} Hz" if s.rate_hz else "-"
+            gaps = f", {s.gaps} gaps > {GAP_S:g} s (longest {s.longest_gap_s:.1f} s)" if s.gaps \
+                else ""
+            lines.append(f"{s.name:<10} {s.rows} rows, {rate}, "
+                         f"{s.start_s:.1f}-{s.end_s:.1f} s{gaps}")
+        for label, rng, unit in (("x", self.x_range_m, "m"), ("y", self.y_range_m, "m"),
+                                 ("depth", self.depth_range_m, "m"),
+                                 ("current", self.flow_speed_range_mps, "m/s")):
+            if rng is not None:
+                lines.append(f"{label:<10} {rng[0]:.2f} .. {rng[1]:.2f} {unit}")
+        if self.hits is not None:
+            lines.append(f"hits       {self.hits} samples > {self.threshold:g} {self.units}")
+        lines.append(f"origin     {'yes' if self.has_origin else 'none (local x/y only)'}")
+        lines.append(f"source     {'known' if self.has_source else 'unknown'}")
+        if self.ignored:
+            lines.append(f"ignored    {', '.join(self.ignored)}")
+        return "\n".join(lines)
+
+
+def summarize(mission: Mission) -> MissionSummary:
+    """The summary of ``mission``."""
+    streams = tuple(_stream(mission, s) for s in mission.streams)
+    nav, flow, chem = mission.nav, mission.flow, mission.chem
+    meta = mission.meta
+    return MissionSummary(
+        mission_id=meta.mission_id,
+        t0_utc=iso_utc(meta.t0_ns),
+        duration_s=max(s.end_s for s in streams),
+        streams=streams,
+        x_range_m=_range(nav["x_m"]) if nav is not None else None,
+        y_range_m=_range(nav["y_m"]) if nav is not None else None,
+        depth_range_m=_range(nav["depth_m"]) if nav is not None else None,
+        flow_speed_range_mps=_range(mission.flow_polar()["speed_mps"]) if flow is not None
+        else None,
+        hits=int((chem["value"] > meta.chem.threshold).sum()) if chem is not None else None,
+        threshold=meta.chem.threshold,
+        units=meta.chem.units,
+        ignored=tuple(sorted({t for p in meta.provenance for t in p.ignored})),
+        has_origin=meta.origin is not None,
+        has_source=meta.source is not None,
+    )
+
+
+def _stream(mission: Mission, name: str) -> StreamSummary:
+    t = mission.t_s(name)
+    steps = np.diff(t)
+    long = steps[steps > GAP_S]
+    return StreamSummary(
+        name=name, rows=len(t), start_s=float(t[0]), end_s=float(t[-1]),
+        rate_hz=mission.meta.streams[name].median_rate_hz,
+        gaps=len(long), longest_gap_s=float(long.max()) if len(long) else 0.0,
+    )
+
+
+def _range(values) -> tuple[float, float] | None:
+    finite = np.asarray(values, dtype=float)
+    finite = finite[np.isfinite(finite)]
+    return (float(finite.min()), float(finite.max())) if len(finite) else None
