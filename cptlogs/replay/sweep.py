@@ -1,0 +1,216 @@
+"""Parameter sweeps: SIZ_M replayed for every parameter combination on every mission.
+
+LCDPs depend only on ``lam`` and the threshold, so they are extracted once per
+``(mission, lam)``; a numba kernel then runs every combination of that ``lam``
+through :func:`~cptlogs.replay.siz.siz_evaluate`, stopping at the first
+declaration, so each row equals what :func:`~cptlogs.replay.declare.declare` gives.
+"""
+
+import itertools
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from decimal import Decimal, InvalidOperation
+from pathlib import Path
+
+import numba
+import numpy as np
+import pandas as pd
+
+from cptlogs.atomic import atomic_file
+from cptlogs.dataset import Mission
+from cptlogs.errors import ReplayError
+from cptlogs.replay.declare import DEFAULT_LAM_S, lcdp_arrays
+from cptlogs.replay.lcdp import check_streams, extract_lcdps, lam_ns
+from cptlogs.replay.siz import SizParams, check_count, siz_evaluate
+
+PARAM_COLUMNS = ("eps_m", "n_dec", "n_m", "n_ini", "estimate", "lam_s")
+RESULT_COLUMNS = ("declared", "t_s", "x_m", "y_m", "error_m", "n_lcdps_seen", "truth_known")
+OPTION_NAMES = {"eps_m": "eps", "n_dec": "n-dec", "n_m": "n-m", "n_ini": "n-ini",
+                "lam_s": "lam"}
+MAX_VALUES = 100_000
+
+
+def parse_values(text: str, name: str, kind: type = float) -> tuple:
+    """Values of a sweep option: ``a:b:step`` or ``a:b`` (inclusive, step 1) or ``v1,v2,...``.
+
+    ``kind`` is ``float`` or ``int``; decimal arithmetic keeps ``0:1:0.1`` exact.
+    Raises :class:`ReplayError` naming the option on malformed text.
+    """
+    text = text.strip()
+    try:
+        if ":" in text:
+            values = _range(text, name)
+        else:
+            values = [Decimal(v.strip()) for v in text.split(",")]
+    except InvalidOperation as err:
+        raise ReplayError(f"--{name}: {text!r} is not a list v1,v2,... or a range a:b:step") \
+            from err
+    if not all(v.is_finite() for v in values):
+        raise ReplayError(f"--{name}: {text!r} has a value that is not a finite number")
+    if kind is int:
+        if any(v != v.to_integral_value() for v in values):
+            raise ReplayError(f"--{name}: {text!r} must contain whole numbers only")
+        return tuple(dict.fromkeys(int(v) for v in values))
+    return tuple(dict.fromkeys(float(v) for v in values))
+
+
+def _range(text: str, name: str) -> list[Decimal]:
+    parts = text.split(":")
+    if len(parts) not in (2, 3):
+        raise ReplayError(f"--{name}: {text!r} is not a range a:b or a:b:step")
+    start, stop = Decimal(parts[0]), Decimal(parts[1])
+    step = Decimal(parts[2]) if len(parts) == 3 else Decimal(1)
+    if not (step.is_finite() and step > 0) or not (start.is_finite() and stop.is_finite()):
+        raise ReplayError(f"--{name}: {text!r} needs finite bounds and a step > 0")
+    if stop < start:
+        raise ReplayError(f"--{name}: {text!r} is empty: the end is below the start")
+    count = int((stop - start) / step) + 1
+    if count > MAX_VALUES:
+        raise ReplayError(f"--{name}: {text!r} has {count} values, more than {MAX_VALUES}")
+    return [start + i * step for i in range(count)]
+
+
+@dataclass(frozen=True)
+class SweepGrid:
+    """The values swept for each parameter; every valid combination is replayed.
+
+    Combinations with ``n_dec > n_m`` or ``n_ini > n_m`` are skipped; any other
+    invalid value (see :class:`SizParams`, ``lam_s >= 0``) raises :class:`ReplayError`.
+    """
+
+    eps_m: tuple[float, ...] = (4.0,)
+    n_dec: tuple[int, ...] = (3,)
+    n_m: tuple[int, ...] = (6,)
+    n_ini: tuple[int, ...] = (3,)
+    estimate: tuple[str, ...] = ("mean",)
+    lam_s: tuple[float, ...] = (DEFAULT_LAM_S,)
+
+    def __post_init__(self) -> None:
+        for name in PARAM_COLUMNS:
+            if not getattr(self, name):
+                raise ReplayError(f"sweep: no value given for {name}")
+        for eps in self.eps_m:
+            SizParams(eps_m=eps)
+        for name in ("n_dec", "n_m", "n_ini"):
+            for value in getattr(self, name):
+                check_count(name, value)
+        for estimate in self.estimate:
+            SizParams(estimate=estimate)
+        for lam in self.lam_s:
+            lam_ns(lam)
+
+    @classmethod
+    def parse(cls, **texts: str) -> "SweepGrid":
+        """A grid from option texts keyed by field name (see :func:`parse_values`);
+        ``estimate`` is a comma-separated list of names."""
+        values = {}
+        for name, text in texts.items():
+            if name == "estimate":
+                values[name] = tuple(dict.fromkeys(e.strip() for e in text.split(",")))
+            else:
+                kind = int if name in ("n_dec", "n_m", "n_ini") else float
+                values[name] = parse_values(text, OPTION_NAMES[name], kind)
+        return cls(**values)
+
+    def combinations(self) -> pd.DataFrame:
+        """One row per valid combination, columns :data:`PARAM_COLUMNS`."""
+        rows = [c for c in itertools.product(*(getattr(self, n) for n in PARAM_COLUMNS))
+                if c[1] <= c[2] and c[3] <= c[2]]
+        if not rows:
+            raise ReplayError("sweep: no combination has n_dec <= n_m and n_ini <= n_m")
+        combos = pd.DataFrame(rows, columns=list(PARAM_COLUMNS))
+        return combos.astype({"eps_m": float, "n_dec": np.int64, "n_m": np.int64,
+                              "n_ini": np.int64, "lam_s": float})
+
+
+@numba.njit(cache=True)
+def first_declarations(x, y, flow_east, flow_north, eps_m, n_dec, n_m, n_ini, upflow):
+    """For each combination ``c`` (parallel parameter arrays), the index of the first
+    declaring LCDP (-1 if none) and the estimate there (NaN if none)."""
+    m = len(eps_m)
+    first = np.full(m, -1, dtype=np.int64)
+    est = np.full((m, 2), np.nan)
+    for c in range(m):
+        for k in range(len(x)):
+            out = siz_evaluate(x, y, k, flow_east[k], flow_north[k], eps_m[c], n_dec[c],
+                               n_m[c], n_ini[c], upflow[c])
+            if out[0]:
+                first[c] = k
+                est[c, 0] = out[2]
+                est[c, 1] = out[3]
+                break
+    return first, est
+
+
+def sweep(
+    missions: Iterable[Mission], grid: SweepGrid, threshold: float | None = None
+) -> pd.DataFrame:
+    """One row per (mission, combination): ``mission``, :data:`PARAM_COLUMNS`,
+    ``threshold`` and :data:`RESULT_COLUMNS` (times in seconds since each mission's t0).
+
+    ``threshold`` defaults to each mission's own.
+    """
+    combos = grid.combinations()
+    frames = []
+    for mission in missions:
+        check_streams(mission)
+        for lam, group in combos.groupby("lam_s", sort=False):
+            frames.append(_sweep_one(mission, group, float(lam), threshold))
+    if not frames:
+        raise ReplayError("sweep: no mission given")
+    return pd.concat(frames, ignore_index=True)
+
+
+def _sweep_one(
+    mission: Mission, combos: pd.DataFrame, lam_s: float, threshold: float | None
+) -> pd.DataFrame:
+    lcdps, _ = extract_lcdps(mission, lam_s, threshold)
+    first, est = first_declarations(
+        *lcdp_arrays(lcdps), combos["eps_m"].to_numpy(float), combos["n_dec"].to_numpy(np.int64),
+        combos["n_m"].to_numpy(np.int64), combos["n_ini"].to_numpy(np.int64),
+        (combos["estimate"] == "upflow").to_numpy(bool),
+    )
+    declared = first >= 0
+    t_eval = np.append(lcdps["t_eval_s"].to_numpy(float), np.nan)  # first == -1 reads NaN
+    source = mission.meta.source
+    known = source is not None and source.x_m is not None and source.y_m is not None
+    error = np.hypot(est[:, 0] - source.x_m, est[:, 1] - source.y_m) if known \
+        else np.full(len(first), np.nan)
+    rows = combos.reset_index(drop=True).assign(
+        threshold=mission.meta.chem.threshold if threshold is None else float(threshold),
+        declared=declared, t_s=t_eval[first], x_m=est[:, 0], y_m=est[:, 1], error_m=error,
+        n_lcdps_seen=np.where(declared, first + 1, len(lcdps)), truth_known=known,
+    )
+    rows.insert(0, "mission", mission.meta.mission_id)
+    return rows
+
+
+def summarize(rows: pd.DataFrame, radius_m: float = 10.0) -> pd.DataFrame:
+    """Per combination of :data:`PARAM_COLUMNS`, over all missions (with each mission's
+    own threshold unless one was given): ``missions``, ``declarations``, ``success_rate``
+    (declared within ``radius_m`` of the truth, over the missions whose truth is known;
+    NaN when none is), ``mean_error_m`` and ``mean_t_s`` over declarations; best first."""
+    if not (math.isfinite(radius_m) and radius_m > 0):
+        raise ReplayError(f"radius must be a positive number of metres, got {radius_m!r}")
+    keys = list(PARAM_COLUMNS)
+    data = rows.assign(success=rows["declared"] & (rows["error_m"] <= radius_m))
+    summary = data.groupby(keys, sort=False).agg(
+        missions=("mission", "size"), declarations=("declared", "sum"),
+        successes=("success", "sum"), known=("truth_known", "sum"),
+        mean_error_m=("error_m", "mean"), mean_t_s=("t_s", "mean"),
+    ).reset_index()
+    rate = (summary["successes"] / summary["known"]).where(summary["known"] > 0)
+    summary.insert(len(keys) + 2, "success_rate", rate)
+    summary = summary.drop(columns=["successes", "known"])
+    order = ["success_rate", "declarations", "mean_error_m", "mean_t_s"]
+    return summary.sort_values(order, ascending=[False, False, True, True],
+                               na_position="last", kind="stable").reset_index(drop=True)
+
+
+def write_sweep(rows: pd.DataFrame, path: Path | str, force: bool = False) -> Path:
+    """Write the sweep rows as Parquet atomically; an existing file needs ``force``."""
+    path = Path(path)
+    with atomic_file(path, force=force) as tmp:
+        rows.to_parquet(tmp, index=False)
+    return path
