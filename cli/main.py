@@ -19,6 +19,8 @@ COMMANDS = {
     "ingest": "cli.ingest:ingest",
     "validate": "cli.dataset:validate",
     "info": "cli.dataset:info",
+    "declare": "cli.replay:declare",
+    "sweep": "cli.replay:sweep_cmd",
 }
 
 

@@ -1,0 +1,72 @@
+"""``cptlogs declare`` and ``cptlogs sweep``: offline SIZ_M replay (cptlogs.replay)."""
+
+import json
+from pathlib import Path
+
+import click
+
+from cptlogs.atomic import check_writable
+from cptlogs.dataset import Mission
+from cptlogs.replay.declare import declare as run_declare
+from cptlogs.replay.declare import write_evaluations
+from cptlogs.replay.siz import ESTIMATES, SizParams
+from cptlogs.replay.sweep import SweepGrid, summarize, sweep, write_sweep
+
+PATH = click.Path(path_type=Path)
+
+
+@click.command()
+@click.argument("mission", type=PATH)
+@click.option("--eps", default=4.0, show_default=True, help="SIZ box diagonal to declare, m.")
+@click.option("--n-dec", default=3, show_default=True, help="Most up-flow LCDPs in the box.")
+@click.option("--n-m", default=6, show_default=True, help="Most recent LCDPs kept.")
+@click.option("--n-ini", default=3, show_default=True, help="LCDPs needed before evaluating.")
+@click.option("--lam", default=5.0, show_default=True, help="Plume-loss wait lambda, s.")
+@click.option("--threshold", type=float, help="Hit threshold (default: mission.json's).")
+@click.option("--estimate", type=click.Choice(ESTIMATES), default="mean", show_default=True)
+@click.option("--all", "all_", is_flag=True, help="Report every evaluation.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@click.option("-o", "--output", type=PATH, help="Write LCDPs and evaluations (Parquet).")
+@click.option("--force", is_flag=True, help="Replace an existing output.")
+def declare(mission: Path, eps: float, n_dec: int, n_m: int, n_ini: int, lam: float,
+            threshold: float | None, estimate: str, all_: bool, as_json: bool,
+            output: Path | None, force: bool) -> None:
+    """Replay SIZ_M over MISSION and report the first source declaration."""
+    params = SizParams(eps_m=eps, n_dec=n_dec, n_m=n_m, n_ini=n_ini, estimate=estimate)
+    if output is not None:
+        check_writable(output, force)
+    result = run_declare(Mission.open(mission), params, lam_s=lam, threshold=threshold)
+    if output is not None:
+        write_evaluations(result, output, force=force)
+    if as_json:
+        click.echo(json.dumps(result.to_json(evaluations=all_)))
+    else:
+        click.echo(result.summary(evaluations=all_))
+
+
+@click.command("sweep")
+@click.argument("missions", nargs=-1, required=True, type=PATH)
+@click.option("--eps", default="4", show_default=True, help="Values, m: a:b:step or v1,v2.")
+@click.option("--n-dec", default="3", show_default=True, help="Values: a:b[:step] or v1,v2.")
+@click.option("--n-m", default="6", show_default=True, help="Values: a:b[:step] or v1,v2.")
+@click.option("--n-ini", default="3", show_default=True, help="Values: a:b[:step] or v1,v2.")
+@click.option("--lam", default="5", show_default=True, help="Values, s: a:b:step or v1,v2.")
+@click.option("--estimate", default="mean", show_default=True, help="mean, upflow or both.")
+@click.option("--threshold", type=float, help="Hit threshold (default: each mission's).")
+@click.option("--radius", default=10.0, show_default=True, help="Success radius, m.")
+@click.option("--top", default=10, show_default=True, help="Summary rows printed.")
+@click.option("-o", "--output", type=PATH, required=True, help="Sweep rows (Parquet).")
+@click.option("--force", is_flag=True, help="Replace an existing output.")
+def sweep_cmd(missions: tuple[Path, ...], eps: str, n_dec: str, n_m: str, n_ini: str, lam: str,
+              estimate: str, threshold: float | None, radius: float, top: int, output: Path,
+              force: bool) -> None:
+    """Replay SIZ_M for every parameter combination on every MISSION."""
+    grid = SweepGrid.parse(eps_m=eps, n_dec=n_dec, n_m=n_m, n_ini=n_ini, lam_s=lam,
+                           estimate=estimate)
+    check_writable(output, force)
+    rows = sweep((Mission.open(p) for p in missions), grid, threshold=threshold)
+    summary = summarize(rows, radius_m=radius)
+    write_sweep(rows, output, force=force)
+    click.echo(f"{len(summary)} combinations x {len(missions)} missions: "
+               f"{len(rows)} rows written to {output}")
+    click.echo(summary.head(top).to_string(index=False))
