@@ -185,7 +185,7 @@ def normalise_table(stream: str, df: pd.DataFrame) -> pd.DataFrame:
         if spec.name == "time":
             out["time"] = pd.to_datetime(df["time"], utc=True).dt.as_unit("ns")
         elif spec.type == pa.string():
-            out[spec.name] = df[spec.name].astype("string")
+            out[spec.name] = df[spec.name].astype("str")
         else:
             values = df[spec.name] if spec.name in df.columns else np.nan
             out[spec.name] = pd.Series(values, index=df.index, dtype="float64")

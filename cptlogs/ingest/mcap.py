@@ -65,6 +65,9 @@ class McapReader:
             if spec.from_profile and spec.topic and spec.stream not in found:
                 raise IngestError(f"{path}: no topic {spec.topic!r} for [{spec.stream}]; "
                                   f"the file has topics {sorted(scan.counts)}")
+        if not scan.routes:
+            raise IngestError(f"{path}: no topic of the layout ({sorted(scan.by_topic)}); "
+                              f"the file has topics {sorted(scan.counts)}; give a --profile")
         ignored = tuple(sorted(set(scan.counts) - {r.channel.topic for r in scan.routes.values()}))
         messages = sum(scan.counts.values())
         return InputData(
@@ -103,7 +106,7 @@ class _Scan:
         return complete
 
     def _records(self, f: io.BufferedReader, progress: Progress | None) -> bool:
-        done = 0
+        done, i = 0, -1
         try:
             for i, record in enumerate(StreamReader(f, validate_crcs=True).records):
                 if type(record) is Message:
@@ -117,6 +120,8 @@ class _Scan:
                 if progress is not None and i % 4096 == 0:
                     done = _report(progress, f, done)
         except (McapError, EOFError, struct.error, ValueError, MemoryError) as err:
+            if i < 0:
+                raise IngestError(f"{self.path}: not an MCAP file ({err})") from err
             log.warning("%s: damaged or cut short (%s); keeping the messages before it",
                         self.path, err or type(err).__name__)
             return False
