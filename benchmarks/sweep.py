@@ -75,6 +75,7 @@ def main() -> None:
     warm = min(timed(lambda: sweep([mission], grid))[0] for _ in range(3))
     print(f"warm sweep: {warm:.3f} s = {n / warm:,.0f} combinations/s "
           f"({rows['declared'].mean():.0%} declared)")
+    declare(mission)  # compile or load the declare kernel outside the timing
     subset = grid.combinations().sample(BASELINE_COMBINATIONS, random_state=0)
     base, _ = timed(lambda: [
         declare(mission, SizParams(eps_m=c.eps_m, n_dec=int(c.n_dec), n_m=int(c.n_m),

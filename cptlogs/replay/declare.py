@@ -112,12 +112,15 @@ class Declaration:
         else:
             lines.append(f"no declaration after {self.n_lcdps} LCDPs")
         if evaluations:
-            lines.extend(
-                f"  t_eval {row.t_eval_s:10.3f} s  R {row.r_m:8.2f} m"
-                + ("  declared" if row.declared else "")
-                for row in self.lcdps.itertuples()
-            )
+            lines.extend(_evaluation_line(row) for row in self.lcdps.itertuples())
         return "\n".join(lines)
+
+
+def _evaluation_line(row: Any) -> str:
+    if math.isnan(row.r_m):
+        return f"  t_eval {row.t_eval_s:10.3f} s  not evaluated (< n_ini LCDPs or zero flow)"
+    return (f"  t_eval {row.t_eval_s:10.3f} s  R {row.r_m:8.2f} m"
+            + ("  declared" if row.declared else ""))
 
 
 def _evaluation_json(row: Any) -> dict[str, Any]:
