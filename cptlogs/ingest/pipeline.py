@@ -57,8 +57,8 @@ def ingest(
         raise IngestError(f"{output} already exists: pass --force to replace it")
     profile = profile or Profile()
     datas = [detect(p).read(p, profile, progress) for p in paths]
-    result = assemble(datas, profile, origin=origin, mission_id=mission_id or paths[0].stem,
-                      strict=strict)
+    result = assemble(datas, profile, origin=origin, mission_id=mission_id,
+                      default_id=paths[0].stem, strict=strict)
     if output is not None:
         try:
             result.path = result.mission.write(output, force=force)
@@ -68,8 +68,11 @@ def ingest(
 
 
 def assemble(datas: list[InputData], profile: Profile, *, origin: Origin | None,
-             mission_id: str, strict: bool) -> IngestResult:
-    """Merge what the inputs read into one mission (nothing written)."""
+             mission_id: str | None, default_id: str, strict: bool) -> IngestResult:
+    """Merge what the inputs read into one mission (nothing written).
+
+    The mission id is ``mission_id``, else the logs' own, else ``default_id``.
+    """
     notes = [note for d in datas for note in d.notes]
     damaged = [p.file for d in datas for p in d.provenance if not p.complete]
     if damaged and strict:
@@ -90,7 +93,7 @@ def assemble(datas: list[InputData], profile: Profile, *, origin: Origin | None,
         tables["nav"] = _project_nav(tables["nav"], frame)
     notes.extend(_span_warnings(tables))
     mission = Mission.build(
-        str(meta.get("mission_id", mission_id)),
+        mission_id or str(meta.get("mission_id", default_id)),
         **{name: _dataset_table(t) for name, t in tables.items()},
         origin=Origin(frame.lat0, frame.lon0) if frame else None,
         chem_info=_chem_info(meta, profile),

@@ -1,0 +1,66 @@
+"""``cptlogs ingest``, ``validate`` and ``info`` through click's CliRunner."""
+
+import pytest
+from click.testing import CliRunner
+
+from cli.main import cli
+from cptlogs import Mission
+from cptlogs.export import write_csv, write_mcap
+
+
+@pytest.fixture
+def runner():
+    return CliRunner()
+
+
+def test_ingest_info_validate(runner, mission, tmp_path):
+    log = write_mcap(mission, tmp_path / "log.mcap")
+    out = tmp_path / "m"
+    result = runner.invoke(cli, ["ingest", str(log), "-o", str(out), "--mission-id", "dive3"])
+    assert result.exit_code == 0, result.output
+    assert f"wrote {out} (mission dive3)" in result.output
+    assert "nav       60 rows" in result.output
+    assert Mission.open(out).meta.mission_id == "dive3"
+    info = runner.invoke(cli, ["info", str(out)])
+    assert info.exit_code == 0
+    assert "hits       " in info.output and "duration   5.9 s" in info.output
+    valid = runner.invoke(cli, ["validate", str(out)])
+    assert valid.exit_code == 0 and "valid cptlogs.mission/1 dataset" in valid.output
+
+
+def test_mixed_inputs_merge_streams(runner, mission, tmp_path):
+    nav_only = Mission.build("n", nav=mission.nav)
+    chem_only = Mission.build("c", chem=mission.chem, flow=mission.flow)
+    log = write_mcap(nav_only, tmp_path / "nav.mcap")
+    folder = write_csv(chem_only, tmp_path / "sensors")
+    result = runner.invoke(cli, ["ingest", str(log), str(folder), "-o", str(tmp_path / "m")])
+    assert result.exit_code == 0, result.output
+    assert Mission.open(tmp_path / "m").streams == ("nav", "flow", "chem")
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["ingest", "{tmp}/absent.mcap", "-o", "{tmp}/m"], "absent.mcap does not exist"),
+    (["ingest", "{log}", "-o", "{tmp}/m", "--origin", "north"], "--origin 'north': expected"),
+    (["ingest", "{log}", "-o", "{tmp}/m", "--profile", "{tmp}/none.toml"], "cannot read profile"),
+    (["ingest", "{log}", "-o", "{tmp}"], "already exists: pass --force"),
+    (["info", "{tmp}"], "not a mission dataset"),
+    (["validate", "{tmp}"], "1 problem(s)"),
+])
+def test_bad_input_is_one_line_and_exit_2(runner, mission, tmp_path, args, message):
+    log = write_mcap(mission, tmp_path / "log.mcap")
+    argv = [a.format(tmp=tmp_path, log=log) for a in args]
+    result = runner.invoke(cli, argv)
+    assert result.exit_code == 2
+    assert message in result.output
+    assert "Traceback" not in result.output
+    errors = [line for line in result.output.splitlines() if line.startswith("cptlogs: error:")]
+    assert len(errors) == 1
+
+
+def test_profile_option(runner, tmp_path, json_mcap):
+    log = json_mcap(tmp_path / "a.mcap", [("/fluoro", 10**18 + i, {"v": 2.0}) for i in range(3)])
+    (tmp_path / "p.toml").write_text('[chem]\ntopic = "/fluoro"\nvalue = "v"\nscale = 0.5\n')
+    result = runner.invoke(cli, ["ingest", str(log), "-o", str(tmp_path / "m"),
+                                 "--profile", str(tmp_path / "p.toml")])
+    assert result.exit_code == 0, result.output
+    assert Mission.open(tmp_path / "m").chem["value"].tolist() == [1.0, 1.0, 1.0]

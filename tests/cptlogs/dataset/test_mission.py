@@ -1,0 +1,139 @@
+"""Mission datasets: write -> open round trip, interpolation, and every open/validate error."""
+
+import json
+import re
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from cptlogs import Mission
+from cptlogs.dataset.summary import summarize
+from cptlogs.dataset.validate import validate
+from cptlogs.errors import DatasetError
+
+
+def test_write_open_round_trip(mission, tmp_path):
+    mission.write(tmp_path / "m")
+    back = Mission.open(tmp_path / "m")
+    assert back.meta == mission.meta
+    for stream in mission.streams:
+        pd.testing.assert_frame_equal(back.table(stream), mission.table(stream))
+    assert validate(tmp_path / "m") == []
+
+
+def test_mission_json_has_the_documented_keys(mission, tmp_path):
+    mission.write(tmp_path / "m")
+    doc = json.loads((tmp_path / "m" / "mission.json").read_text())
+    assert list(doc)[:9] == ["format", "mission_id", "t0_utc", "origin", "chem", "source",
+                             "streams", "provenance", "created_by"]
+    assert doc["format"] == "cptlogs.mission/1"
+    assert doc["t0_utc"] == "2023-11-14T22:13:20.000000000Z"  # 1.7e9 s after the epoch
+    assert doc["streams"]["nav"] == {"rows": 60, "start_utc": "2023-11-14T22:13:20.000000000Z",
+                                     "end_utc": "2023-11-14T22:13:25.900000000Z",
+                                     "median_rate_hz": 10.0}
+    assert doc["chem"] == {"units": "V", "full_scale": 5.0, "threshold": 0.2}
+
+
+def test_parquet_schema_is_exact(mission, tmp_path):
+    mission.write(tmp_path / "m")
+    schema = pq.read_schema(tmp_path / "m" / "nav.parquet")
+    assert schema.names == ["time", "x_m", "y_m", "lat", "lon", "depth_m", "altitude_m",
+                            "heading_deg", "speed_mps"]
+    assert schema.field("time").type == pa.timestamp("ns", tz="UTC")
+
+
+def test_interpolation_is_linear_in_components(mission):
+    x, y = mission.position_at([0.05, 1.0, 100.0])
+    assert x == pytest.approx([0.25, 5.0, 29.5])  # 0.5 m per 0.1 s; held after the end
+    assert y == pytest.approx([0.125, 2.5, 14.75])
+    east, north = mission.flow_at([0.5, 2.5])
+    assert east == pytest.approx([1.0, 1.0]) and north == pytest.approx([-0.1, -0.1])
+    polar = mission.flow_polar()
+    assert polar["direction_deg"].iloc[0] == pytest.approx(np.degrees(np.arctan2(1.0, -0.1)))
+    assert polar["speed_mps"].iloc[0] == pytest.approx(np.hypot(1.0, 0.1))
+
+
+def test_t_s_counts_from_t0(mission):
+    assert mission.t_s("flow").tolist() == pytest.approx([0, 1, 2, 3, 4, 5])
+
+
+def test_missing_stream_is_a_dataset_error(make_mission):
+    m = Mission.build("x", chem=make_mission().chem)
+    with pytest.raises(DatasetError, match="mission 'x' has no nav stream"):
+        m.position_at(1.0)
+
+
+def test_build_rejects_bad_tables(mission):
+    with pytest.raises(DatasetError, match=r"nav table lacks required columns \['y_m'\]"):
+        Mission.build("x", nav=mission.nav.drop(columns="y_m"))
+    with pytest.raises(DatasetError, match=r"chem table has unknown columns \['volts'\]"):
+        Mission.build("x", chem=mission.chem.assign(volts=1.0))
+    with pytest.raises(DatasetError, match="no stream at all"):
+        Mission.build("x")
+
+
+def test_existing_dataset_needs_force(mission, tmp_path):
+    mission.write(tmp_path / "m")
+    with pytest.raises(DatasetError, match="already exists: pass --force"):
+        mission.write(tmp_path / "m")
+    mission.write(tmp_path / "m", force=True)
+
+
+@pytest.mark.parametrize(("edit", "match"), [
+    (lambda d: d.pop("chem"), "missing key 'chem'"),
+    (lambda d: d.update(format="cptlogs.mission/2"), "format is 'cptlogs.mission/2'"),
+    (lambda d: d.update(t0_utc="noon"), "'noon' is not an ISO 8601 time"),
+    (lambda d: d["chem"].update(gain=2), r"chem: unknown keys \['gain'\]"),
+    (lambda d: d.update(streams={"sonar": {}}), "streams.sonar: unknown keys"),
+])
+def test_open_names_the_bad_key(mission, tmp_path, edit, match):
+    mission.write(tmp_path / "m")
+    path = tmp_path / "m" / "mission.json"
+    doc = json.loads(path.read_text())
+    edit(doc)
+    path.write_text(json.dumps(doc))
+    with pytest.raises(DatasetError, match=match):
+        Mission.open(tmp_path / "m")
+    (problem,) = validate(tmp_path / "m")
+    assert re.search(match, problem)
+
+
+def test_open_rejects_a_table_with_other_columns(mission, tmp_path):
+    mission.write(tmp_path / "m")
+    pq.write_table(pa.table({"time": [1], "volts": [0.1]}), tmp_path / "m" / "chem.parquet")
+    with pytest.raises(DatasetError, match=r"chem.parquet: columns \['time', 'volts'\]"):
+        Mission.open(tmp_path / "m")
+
+
+def test_not_a_dataset(tmp_path):
+    with pytest.raises(DatasetError, match="not a mission dataset"):
+        Mission.open(tmp_path)
+    (tmp_path / "mission.json").write_text("{")
+    with pytest.raises(DatasetError, match="cannot read JSON"):
+        Mission.open(tmp_path)
+
+
+def test_validate_lists_content_problems(mission, tmp_path):
+    bad = mission.with_meta(t0_ns=mission.meta.t0_ns - 1)
+    bad.nav.loc[3, "heading_deg"] = 360.0
+    bad.nav.loc[4, "x_m"] += 1.0  # no longer the projection of its lat/lon
+    bad.write(tmp_path / "m")
+    problems = validate(tmp_path / "m")
+    assert "t0_utc is not the earliest sample of any stream" in problems
+    assert "nav: heading_deg outside [0, 360)" in problems
+    assert any("differ from the projected lat/lon by up to 1.000 m" in p for p in problems)
+
+
+def test_summary_counts_hits_and_gaps(mission):
+    chem = mission.chem.drop(index=range(10, 20))  # a 1.1 s pause, not a gap
+    chem = pd.concat([chem, pd.DataFrame({"time": [chem["time"].iloc[-1] + pd.Timedelta(6, "s")],
+                                          "value": [0.1]})], ignore_index=True)
+    summary = summarize(Mission.build("g", chem=chem))
+    (stream,) = summary.streams
+    assert (stream.gaps, stream.longest_gap_s) == (1, pytest.approx(6.0))
+    expected_hits = int((chem["value"] > 0.2).sum())
+    assert summary.hits == expected_hits
+    assert f"hits       {expected_hits} samples > 0.2 V" in summary.to_text()
