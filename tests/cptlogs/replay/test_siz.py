@@ -141,3 +141,19 @@ def test_params_defaults_are_table_ii():
 def test_params_validation(kwargs, match):
     with pytest.raises(ReplayError, match=match):
         SizParams(**kwargs)
+
+
+@pytest.mark.parametrize("phi_deg", [0.0, 37.0, 90.0, 180.0, 251.0, 300.0])
+def test_flow_frame_is_the_transpose_of_eq_4_with_the_from_direction(phi_deg):
+    # docs/algorithm.md: with f_dir the direction the flow comes from, f_dir + 180 deg
+    # is the math angle phi it goes toward, and (x_flow, y_flow) = R(phi)^T (x, y).
+    phi = math.radians(phi_deg)
+    rot = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]])
+    pts = np.array([(3.0, -1.0), (0.5, 2.0), (-2.0, 0.25)])
+    flow = rot.T @ pts.T
+    out = evaluate(pts, flow=(0.6 * math.cos(phi), 0.6 * math.sin(phi)), eps=100.0)
+    assert out[4:] == pytest.approx((flow[0].min(), flow[0].max(), flow[1].min(),
+                                     flow[1].max()))
+    up = pts[np.argmin(flow[0])]
+    assert evaluate(pts, flow=(math.cos(phi), math.sin(phi)), upflow=True)[2:4] == \
+        pytest.approx(tuple(up))
