@@ -1,0 +1,344 @@
+"""The RDI PD0 reader on the three real ADCP files, and on copies patched byte by byte."""
+
+import functools
+import struct
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cptlogs.errors import IngestError, MissingExtraError, ProfileError
+from cptlogs.geo import LocalFrame
+from cptlogs.ingest.pd0 import (
+    Pd0Reader,
+    average_cells,
+    cells_to_use,
+    good_cells,
+    parse_bins,
+    sidelobe_limit_m,
+)
+from cptlogs.ingest.profile import FlowSpec, Profile
+from cptlogs.ingest.source import InputData
+
+ADCP = Path(__file__).parents[4] / "shared" / "data" / "adcp"
+BEAM = ADCP / "RDI_test01.000"  # beam coordinates, no bottom track
+WITH_BT = ADCP / "RDI_withBT.000"  # earth coordinates, bottom track
+WINRIVER = ADCP / "winriver01.PD0"  # ship coordinates, bottom track, GPS
+
+pytestmark = pytest.mark.skipif(not ADCP.is_dir(), reason=f"real ADCP files not in {ADCP}")
+
+
+@functools.cache
+def read(path: Path, bins: str | None = None, bottom_track: str = "auto") -> InputData:
+    profile = Profile(flow=FlowSpec(bins=bins, bottom_track=bottom_track))
+    return Pd0Reader().read(path, profile, None)
+
+
+def speeds(flow: pd.DataFrame) -> np.ndarray:
+    return np.hypot(flow["east_mps"], flow["north_mps"]).to_numpy()
+
+
+def coherence(flow: pd.DataFrame) -> float:
+    """Length of the mean unit vector of the flow directions: 1 = all one direction."""
+    s = speeds(flow)
+    return float(np.hypot(np.mean(flow["east_mps"] / s), np.mean(flow["north_mps"] / s)))
+
+
+def note(data: InputData, text: str) -> str:
+    found = [n for n in data.notes if text in n]
+    assert found, f"no note with {text!r} in {data.notes}"
+    return found[0]
+
+
+# --- PD0 bytes, for patched copies (RDI "WorkHorse Commands and Output Data Format") ------
+
+def ensembles(data: bytes) -> list[tuple[int, int]]:
+    """(start, length without checksum) of every complete ensemble."""
+    out, pos = [], 0
+    while pos + 4 <= len(data):
+        length = struct.unpack_from("<H", data, pos + 2)[0]
+        if pos + length + 2 > len(data):
+            break
+        out.append((pos, length))
+        pos += length + 2
+    return out
+
+
+def block(data: bytearray, start: int, type_id: int) -> int:
+    """Start of the data type ``type_id`` (0x0000 fixed leader, 0x0080 variable leader, ...)."""
+    for i in range(data[start + 5]):
+        offset = start + struct.unpack_from("<H", data, start + 6 + 2 * i)[0]
+        if struct.unpack_from("<H", data, offset)[0] == type_id:
+            return offset
+    raise KeyError(type_id)
+
+
+def patched(src: Path, dst: Path, edit: Callable[[bytearray, int, int], None]) -> Path:
+    """A copy of ``src`` with ``edit(data, start, index)`` run on each ensemble; checksums fixed."""
+    data = bytearray(src.read_bytes())
+    for index, (start, length) in enumerate(ensembles(data)):
+        edit(data, start, index)
+        struct.pack_into("<H", data, start + length, sum(data[start:start + length]) & 0xFFFF)
+    dst.write_bytes(bytes(data))
+    return dst
+
+
+N_BEAMS = 4
+
+
+def cell_offset(data: bytearray, start: int, type_id: int, cell: int, size: int) -> int:
+    """Byte of beam 1 of 0-based ``cell`` in a per-cell data type of ``size`` bytes per beam."""
+    return block(data, start, type_id) + 2 + cell * N_BEAMS * size
+
+
+# --- the real files -------------------------------------------------------------------
+
+@pytest.mark.parametrize(("path", "complete", "ensembles_read"), [
+    (BEAM, False, 22), (WITH_BT, False, 1721), (WINRIVER, True, 261),
+])
+def test_provenance_and_counts(path, complete, ensembles_read):
+    data = read(path)
+    prov = data.provenance[0]
+    assert (prov.format, prov.complete, prov.messages) == ("pd0", complete, ensembles_read)
+    assert prov.file == str(path) and len(prov.sha256) == 64
+    assert len(ensembles(path.read_bytes())) >= ensembles_read
+    if not complete:  # README: 20000 and 1000000 bytes, cut inside the last ensemble
+        assert "file ends inside an ensemble" in note(data, "ends inside")
+
+
+@pytest.mark.parametrize("path", [BEAM, WITH_BT, WINRIVER])
+def test_flow_is_a_valid_raw_stream(path):
+    flow = read(path).streams["flow"]
+    assert list(flow.columns) == ["time_ns", "east_mps", "north_mps"]
+    assert flow["time_ns"].dtype == np.int64
+    assert np.isfinite(flow[["east_mps", "north_mps"]].to_numpy()).all()
+    assert (np.diff(flow["time_ns"]) > 0).all()
+    assert speeds(flow).max() < 5.0  # no sentinel (-32.768) or wild value survives
+
+
+def test_beam_file_rotated_to_earth():
+    # A Workhorse at 215 m in beam coordinates; README: 22 ensembles of 2 Hz pings.
+    flow = read(BEAM).streams["flow"]
+    assert len(flow) == 22
+    assert np.median(np.diff(flow["time_ns"])) == 500_000_000
+    assert pd.Timestamp(flow["time_ns"].iloc[0], tz="UTC") == pd.Timestamp("2011-02-10T18:00Z")
+    # One steady current: speed ~0.9 m/s toward the south-east, all in one direction.
+    assert 0.7 < speeds(flow).mean() < 1.1
+    assert coherence(flow) > 0.95
+    assert (flow["east_mps"] > 0).all() and (flow["north_mps"] < 0).all()
+
+
+def test_bottom_track_sign_against_gps():
+    """Removing the bottom track must add the boat's own velocity, which GPS measures."""
+    on, off = read(WINRIVER, bottom_track="on"), read(WINRIVER, bottom_track="off")
+    nav = on.streams["nav"]
+    frame = LocalFrame(float(nav["lat"].iloc[0]), float(nav["lon"].iloc[0]))
+    x, y = frame.to_xy(nav["lat"].to_numpy(), nav["lon"].to_numpy())
+    t_s = nav["time_ns"].to_numpy() / 1e9
+    gps = np.array([np.gradient(x, t_s), np.gradient(y, t_s)])  # boat over ground, m/s
+    assert on.streams["flow"]["time_ns"].equals(off.streams["flow"]["time_ns"])
+    t_flow = on.streams["flow"]["time_ns"].to_numpy() / 1e9
+    boat = [np.interp(t_s, t_flow, on.streams["flow"][c] - off.streams["flow"][c])
+            for c in ("east_mps", "north_mps")]
+    boat = np.array(boat)
+    ratio = np.hypot(*boat).mean() / np.hypot(*gps).mean()
+    cos = (boat * gps).sum(axis=0) / (np.hypot(*boat) * np.hypot(*gps))
+    assert 0.9 < ratio < 1.1  # ~1.9 m/s both ways
+    # Same direction up to the compass error (~21 deg); the wrong sign would give ~180 deg.
+    assert np.median(cos) > np.cos(np.radians(35))
+    # The corrected current is slower than the boat and keeps one direction (a tidal flow).
+    current = on.streams["flow"]
+    assert 0.3 < speeds(current).mean() < 1.0
+    assert coherence(current) > 0.7
+    assert speeds(off.streams["flow"]).mean() > 1.5  # relative to the boat: boat motion inside
+
+
+def test_with_bt_speeds_plausible_for_a_coastal_site():
+    data = read(WITH_BT)
+    flow = data.streams["flow"]
+    assert 0.1 < speeds(flow).mean() < 0.5
+    assert np.percentile(speeds(flow), 99) < 1.0
+    assert coherence(flow) > 0.8
+    # The first ~500 ensembles hold no valid cell (instrument not yet in the water).
+    assert "809 of 1721 ensembles dropped: no good cell" in note(data, "no good cell")
+    assert "11 ensembles without bottom track dropped" in note(data, "bottom track applied")
+    assert len(flow) == 1721 - 809 - 11
+
+
+def test_winriver_gps_nav_and_utc_clock():
+    data = read(WINRIVER)
+    nav = data.streams["nav"]
+    assert list(nav.columns) == ["time_ns", "lat", "lon"] and len(nav) == 34
+    assert nav["lat"].between(44.91, 44.93).all() and nav["lon"].between(-67.0, -66.98).all()
+    # The ADCP clock ran on local time (UTC-4) plus 26 s; the GPS gives UTC.
+    assert "+14425.92 s" in note(data, "GPS UTC minus ADCP clock")
+    first = pd.Timestamp(data.streams["flow"]["time_ns"].iloc[0], tz="UTC")
+    assert first == pd.Timestamp("2017-04-05T12:09:44.64Z")
+    assert data.fallback == frozenset({"nav"})
+
+
+def test_winriver_notes_compare_gps_and_bottom_track():
+    text = note(read(WINRIVER), "GPS vs bottom track")
+    assert "1.98 m/s (GPS), 1.92 m/s (-bottom track)" in text
+    assert "-21.4 deg" in text
+
+
+def test_bottom_track_off_and_on_without_it():
+    assert "not applied" in note(read(WINRIVER, bottom_track="off"), "bottom track")
+    with pytest.raises(IngestError, match=r"RDI_test01.000: \[flow\] bottom_track = 'on' but "
+                                          r"the file has no bottom-track velocity"):
+        read(BEAM, bottom_track="on")
+
+
+# --- bins -----------------------------------------------------------------------------
+
+def test_bins_cells_and_metres_agree():
+    # RDI_test01 cells are 0.5 m: cell centres 2.0, 2.5, 3.0 m are cells 1-3.
+    cells = read(BEAM, bins="1-3").streams["flow"]
+    metres = read(BEAM, bins="2.0m-3.0m").streams["flow"]
+    pd.testing.assert_frame_equal(cells, metres)
+    singles = [read(BEAM, bins=str(i)).streams["flow"] for i in (1, 2, 3)]
+    mean_east = sum(s["east_mps"] for s in singles) / 3  # all three cells good here
+    np.testing.assert_allclose(cells["east_mps"], mean_east, rtol=1e-6)
+    assert "bins: '1-3'; used cells 1-3 (2.00-3.00 m)" in note(read(BEAM, bins="1-3"), "bins")
+    far = read(BEAM, bins="30-36").streams["flow"]
+    assert not np.allclose(far["east_mps"].to_numpy()[:5], cells["east_mps"].to_numpy()[:5])
+
+
+def test_default_bins_are_the_first_good_cells():
+    text = note(read(BEAM), "bins")
+    assert "bins: default, the first 3 good cells" in text
+    default, cells = read(BEAM).streams["flow"], read(BEAM, bins="1-3").streams["flow"]
+    pd.testing.assert_frame_equal(default, cells)
+
+
+@pytest.mark.parametrize(("text", "cells"), [
+    ("2", (2, 2)), ("1-3", (1, 3)), (" 4 - 6 ", (4, 6)),
+])
+def test_parse_bins_cells(text, cells):
+    selection = parse_bins(text)
+    assert (selection.first_cell, selection.last_cell) == cells
+
+
+@pytest.mark.parametrize(("text", "metres"), [
+    ("2.0m-4.5m", (2.0, 4.5)), ("2-4.5m", (2.0, 4.5)), ("3m - 3m", (3.0, 3.0)),
+])
+def test_parse_bins_metres(text, metres):
+    selection = parse_bins(text)
+    assert (selection.min_range_m, selection.max_range_m) == metres
+
+
+@pytest.mark.parametrize("text", ["0-2", "3-1", "a", "2m-1m", "1.5", "2.0m-4.5", "-3", ""])
+def test_parse_bins_rejects(text):
+    with pytest.raises(ProfileError, match=r"\[flow\] bins = .*: expected cell numbers"):
+        parse_bins(text)
+
+
+def test_bins_selecting_no_cell():
+    with pytest.raises(IngestError, match=r"bins = '40-45' selects no cell; the file has "
+                                          r"cells 1-36 at 2.00-19.50 m"):
+        read(BEAM, bins="40-45")
+
+
+# --- the quality screen, on hand-made arrays and on patched files ---------------------
+
+def test_good_cells_beam_and_earth():
+    vel = np.zeros((4, 3, 2))
+    vel[1, 0, 0] = np.nan  # cell 1, ensemble 1: a missing component
+    vel[2, 1, 1] = -32.768  # cell 2, ensemble 2: the RDI sentinel
+    pg = np.full((4, 3, 2), 100)
+    pg[3, 2, 0] = 40  # cell 3, ensemble 1: one beam below 50 %
+    beam = good_cells(vel, pg, "beam")
+    assert beam.tolist() == [[False, True], [True, False], [False, True]]
+    # Earth coordinates: fields 1 (3-beam) + 4 (4-beam solutions) are the good share.
+    pg_earth = np.zeros((4, 3, 2))
+    pg_earth[3] = 100
+    pg_earth[3, 2, 1], pg_earth[0, 2, 1] = 20, 30  # 20 % 4-beam + 30 % 3-beam = 50 %: good
+    pg_earth[3, 0, 1] = 49
+    earth = good_cells(vel, pg_earth, "earth")
+    assert earth.tolist() == [[False, False], [True, False], [True, True]]
+
+
+def test_sidelobe_limit():
+    dist = np.array([[10.0, 0.0], [12.0, 0.0], [11.0, 0.0], [0.0, 0.0]])
+    limit = sidelobe_limit_m(dist, 20.0)
+    assert limit[0] == pytest.approx(10.0 * np.cos(np.radians(20.0)))
+    assert limit[1] == np.inf
+
+
+def test_first_good_cells_and_average():
+    good = np.array([[False, True], [True, True], [True, False], [True, True], [True, True]])
+    use = cells_to_use(good, None)
+    assert use.tolist() == [[False, True], [True, True], [True, False], [True, True],
+                            [False, False]]
+    component = np.arange(10.0).reshape(5, 2)
+    np.testing.assert_allclose(average_cells(component, use), [(2 + 4 + 6) / 3, (1 + 3 + 7) / 3])
+    none = np.zeros((5, 2), bool)
+    assert np.isnan(average_cells(component, none)).all()
+
+
+def test_sentinel_and_low_percent_good_cells_are_dropped(tmp_path):
+    def edit(data: bytearray, start: int, index: int) -> None:
+        if index == 0:  # cell 1, beam 2: bad velocity (-32768 mm/s)
+            struct.pack_into("<h", data, cell_offset(data, start, 0x0100, 0, 2) + 2, -32768)
+        if index == 1:  # cell 1, beam 4: 0 % good
+            data[cell_offset(data, start, 0x0400, 0, 1) + 3] = 0
+
+    path = patched(BEAM, tmp_path / "bad.000", edit)
+    data = Pd0Reader().read(path, Profile(flow=FlowSpec(bins="1")), None)
+    original = read(BEAM, bins="1").streams["flow"]
+    assert "2 of 22 ensembles dropped: no good cell" in note(data, "no good cell")
+    np.testing.assert_array_equal(data.streams["flow"]["time_ns"], original["time_ns"][2:])
+    # With cells 1-2 both ensembles keep cell 2 alone.
+    two = Pd0Reader().read(path, Profile(flow=FlowSpec(bins="1-2")), None).streams["flow"]
+    np.testing.assert_allclose(two["east_mps"][:2], read(BEAM, bins="2").streams["flow"][
+        "east_mps"][:2])
+
+
+def test_no_heading_is_no_earth_reference(tmp_path):
+    def edit(data: bytearray, start: int, index: int) -> None:
+        data[block(data, start, 0x0000) + 30] &= ~0x10  # sensor source: no heading sensor
+        struct.pack_into("<H", data, block(data, start, 0x0080) + 18, 0)  # heading 0.00 deg
+
+    path = patched(BEAM, tmp_path / "nohead.000", edit)
+    with pytest.raises(IngestError, match=r"nohead.000: velocities are in beam coordinates and "
+                                          r"the file has no heading"):
+        Pd0Reader().read(path, Profile(), None)
+
+
+# --- detection, damaged input, missing extra ------------------------------------------
+
+def test_sniff_by_content(tmp_path):
+    renamed = tmp_path / "adcp_log.bin"
+    renamed.write_bytes(WINRIVER.read_bytes())
+    reader = Pd0Reader()
+    assert reader.sniff(renamed, renamed.read_bytes()[:16])
+    assert len(reader.read(renamed, Profile(), None).streams["flow"]) == 261
+    assert not reader.sniff(tmp_path / "x.000", b"\x89MCAP0\r\n" + bytes(8))
+    assert not reader.sniff(tmp_path / "x.000", b"\x7f\x7f\x10\x00\x00\x07\x05\x00" + bytes(8))
+    assert reader.sniff(tmp_path / "x.pd0", b"\x7f\x7f")
+    assert not reader.sniff(tmp_path / "x.txt", b"\x7f\x7f")
+    assert set(reader.suffixes) == {".000", ".pd0", ".adc"}
+
+
+def test_not_a_pd0_file(tmp_path):
+    path = tmp_path / "junk.000"
+    path.write_bytes(b"\x7f\x7f" + bytes(range(256)) * 4)
+    with pytest.raises(IngestError, match=r"junk.000: not a readable RDI PD0 file"):
+        Pd0Reader().read(path, Profile(), None)
+
+
+def test_missing_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "mhkit", None)
+    with pytest.raises(MissingExtraError, match=r"reading RDI PD0 files needs the optional "
+                                                r"package 'mhkit'.*pip install 'cptlogs\[adcp\]'"):
+        Pd0Reader().read(BEAM, Profile(), None)
+
+
+def test_progress_reports_the_file_size():
+    sizes = []
+    Pd0Reader().read(BEAM, Profile(), sizes.append)
+    assert sum(sizes) == BEAM.stat().st_size == 20000
