@@ -49,7 +49,7 @@ def evaluate_all(x, y, flow_east, flow_north, eps_m, n_dec, n_m, n_ini, upflow):
     return declared, values
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Declaration:
     """The outcome of replaying SIZ_M over one mission.
 

@@ -5,6 +5,7 @@
 mission and attaches position and flow.  ``docs/algorithm.md`` defines both.
 """
 
+import logging
 import math
 
 import numpy as np
@@ -14,6 +15,8 @@ from cptlogs.angles import flow_direction_speed
 from cptlogs.dataset import Mission
 from cptlogs.errors import ReplayError
 from cptlogs.timefmt import NS_PER_S, series_ns
+
+log = logging.getLogger(__name__)
 
 REQUIRED_STREAMS = ("chem", "nav", "flow")
 
@@ -62,6 +65,15 @@ def check_streams(mission: Mission) -> None:
         )
 
 
+def _warn_outside(mission: Mission, stream: str, t_s: np.ndarray, what: str) -> None:
+    span = mission.t_s(stream)
+    outside = int(np.count_nonzero((t_s < span[0]) | (t_s > span[-1]))) if len(span) else 0
+    if outside:
+        log.warning("mission %r: %d LCDP %s fall outside the %s stream (%.3f..%.3f s); "
+                    "its first or last sample is held", mission.meta.mission_id, outside,
+                    what, stream, span[0], span[-1])
+
+
 def extract_lcdps(
     mission: Mission, lam_s: float, threshold: float | None = None
 ) -> tuple[pd.DataFrame, int]:
@@ -84,6 +96,8 @@ def extract_lcdps(
     index, n_hits = find_lcdps(t_ns, chem["value"].to_numpy(float), threshold, lam, t_ns[-1])
     t_last = (t_ns[index] - mission.meta.t0_ns) / NS_PER_S
     t_eval = (t_ns[index] + lam - mission.meta.t0_ns) / NS_PER_S
+    _warn_outside(mission, "nav", t_last, "positions")
+    _warn_outside(mission, "flow", np.concatenate([t_last, t_eval]), "flows")
     x, y = mission.position_at(t_last)
     east, north = mission.flow_at(t_last)
     f_dir, f_mag = flow_direction_speed(east, north)

@@ -8,6 +8,7 @@ code) all call it; ``docs/algorithm.md`` defines the rule and the flow frame.
 
 import math
 from dataclasses import dataclass
+from numbers import Real
 
 import numba
 import numpy as np
@@ -41,8 +42,8 @@ class SizParams:
     estimate: str = "mean"
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.eps_m, int | float) and math.isfinite(self.eps_m)
-                and self.eps_m > 0):
+        eps = self.eps_m
+        if isinstance(eps, bool) or not (isinstance(eps, Real) and math.isfinite(eps) and eps > 0):
             raise ReplayError(f"eps_m must be a positive number of metres, got {self.eps_m!r}")
         for name in ("n_dec", "n_m", "n_ini"):
             check_count(name, getattr(self, name))

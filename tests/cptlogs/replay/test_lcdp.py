@@ -1,5 +1,7 @@
 """LCDP extraction: the hit and plume-loss rules at their edges, position and flow."""
 
+import logging
+
 import numpy as np
 import pytest
 
@@ -105,3 +107,13 @@ def test_missing_stream_is_a_replay_error(five_lcdps, stream):
 def test_bad_threshold(five_lcdps):
     with pytest.raises(ReplayError, match="threshold must be a finite number, got nan"):
         extract_lcdps(five_lcdps, 5.0, threshold=float("nan"))
+
+
+def test_positions_and_flows_outside_their_stream_are_held_with_a_warning(build_mission, caplog):
+    m = build_mission([7], [(0, 0, 0), (5, 5, 5)], [(0, 1.0, 0.0), (10, 0.0, 1.0)], end_s=20)
+    with caplog.at_level(logging.WARNING, logger="cptlogs"):
+        table, _ = extract_lcdps(m, 5.0)
+    assert (table["x_m"][0], table["y_m"][0]) == (5.0, 5.0)
+    assert (table["eval_east_mps"][0], table["eval_north_mps"][0]) == (0.0, 1.0)
+    assert "1 LCDP positions fall outside the nav stream (0.000..5.000 s)" in caplog.text
+    assert "1 LCDP flows fall outside the flow stream (0.000..10.000 s)" in caplog.text

@@ -157,3 +157,8 @@ def test_flow_frame_is_the_transpose_of_eq_4_with_the_from_direction(phi_deg):
     up = pts[np.argmin(flow[0])]
     assert evaluate(pts, flow=(math.cos(phi), math.sin(phi)), upflow=True)[2:4] == \
         pytest.approx(tuple(up))
+
+
+def test_params_accept_numpy_scalars():
+    p = SizParams(eps_m=np.float64(2.0), n_dec=np.int64(2), n_m=np.int64(4), n_ini=np.int64(2))
+    assert (p.eps_m, p.n_dec) == (2.0, 2)
