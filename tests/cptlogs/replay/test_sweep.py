@@ -9,7 +9,15 @@ from cptlogs.dataset import Mission, Source
 from cptlogs.errors import CptlogsError, ReplayError
 from cptlogs.replay.declare import declare
 from cptlogs.replay.siz import SizParams
-from cptlogs.replay.sweep import SweepGrid, parse_values, summarize, sweep, write_sweep
+from cptlogs.replay.sweep import (
+    PARAM_COLUMNS,
+    RESULT_COLUMNS,
+    SweepGrid,
+    parse_values,
+    summarize,
+    sweep,
+    write_sweep,
+)
 
 
 def times(seconds: np.ndarray) -> pd.Series:
@@ -148,6 +156,7 @@ def test_sweep_rows_hand_checked(five_lcdps):
     assert list(rows["t_s"][1:]) == [38.0, 25.0] and np.isnan(rows["t_s"][0])
     assert list(rows["n_lcdps_seen"]) == [5, 4, 3]
     assert list(rows["threshold"]) == [0.2] * 3 and rows["truth_known"].all()
+    assert list(rows.columns) == ["mission", *PARAM_COLUMNS, "threshold", *RESULT_COLUMNS]
 
 
 def test_summary_rates_and_order():
