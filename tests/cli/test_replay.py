@@ -162,3 +162,26 @@ def test_sweep_refuses_existing_output_and_bad_ranges(mission, tmp_path):
     assert bad.exit_code == 2 and "--n-m: '3:1' is empty" in bad.stderr
     assert not (tmp_path / "x.parquet").exists()
     assert run("sweep", "-o", tmp_path / "y.parquet").exit_code == 2
+
+
+def test_ingest_a_csv_folder_then_declare(tmp_path):
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    t = np.arange(0.0, 61.0)
+    stamp = 1_767_225_600.0  # 2026-01-01T00:00:00Z in Unix seconds
+    pd.DataFrame({"time": stamp + t, "value": np.where(np.isin(t, HITS), 1.0, 0.0)}).to_csv(
+        logs / "fluorometer.csv", index=False)
+    pd.DataFrame({"time": stamp + NAV[:, 0], "x": NAV[:, 1], "y": NAV[:, 2]}).to_csv(
+        logs / "nav.csv", index=False)
+    pd.DataFrame({"time": [stamp, stamp + 60], "east": [1.0, 1.0], "north": [0.0, 0.0]}
+                 ).to_csv(logs / "adcp.csv", index=False)
+    (logs / "mission.toml").write_text(
+        'mission_id = "csv-m"\norigin_lat = 36.18\norigin_lon = -75.75\n'
+        "threshold = 0.2\nsource_x = 20.0\nsource_y = 0.0\n", encoding="utf-8")
+    ingest = run("ingest", logs, "-o", tmp_path / "mission")
+    assert ingest.exit_code == 0, ingest.output
+    doc = json.loads(run("declare", tmp_path / "mission", "--json").stdout)
+    assert (doc["mission"], doc["declared"], doc["t_s"]) == ("csv-m", True, 38.0)
+    assert doc["time_utc"] == "2026-01-01T00:00:38.000000000Z"
+    assert (doc["x_m"], doc["y_m"]) == pytest.approx(MEAN)
+    assert doc["error_m"] == pytest.approx(math.hypot(MEAN[0] - 20, MEAN[1]))
