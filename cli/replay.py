@@ -39,7 +39,7 @@ def declare(mission: Path, eps: float, n_dec: int, n_m: int, n_ini: int, lam: fl
     if output is not None:
         write_evaluations(result, output, force=force)
     if as_json:
-        click.echo(json.dumps(result.to_json(evaluations=all_)))
+        click.echo(json.dumps(result.to_json(evaluations=all_), allow_nan=False))
     else:
         click.echo(result.summary(evaluations=all_))
 
