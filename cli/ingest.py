@@ -6,8 +6,9 @@ import click
 
 from cptlogs.dataset.meta import Origin
 from cptlogs.errors import IngestError
-from cptlogs.ingest import IngestResult, load_profile
+from cptlogs.ingest import IngestResult, combine, resolve_profile
 from cptlogs.ingest import ingest as ingest_logs
+from cptlogs.timefmt import NS_PER_S, iso_utc
 
 PROGRESS_BYTES = 4 << 20
 """Inputs larger than this in total get a progress bar."""
@@ -32,28 +33,54 @@ def _size(path: Path) -> int:
 
 @click.command()
 @click.argument("inputs", nargs=-1, required=True, type=click.Path(path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
-              help="Mission directory to write.")
-@click.option("--profile", "profile_path", type=click.Path(path_type=Path),
-              help="TOML profile mapping the logs onto the dataset.")
+@click.option("-o", "--output", type=click.Path(path_type=Path),
+              help="Mission directory to write (not needed with --dry-run).")
+@click.option("--profile", "profiles", multiple=True, metavar="FILE|NAME",
+              help="TOML profile, or a shipped profile's name (`cptlogs formats`); repeatable, "
+                   "later ones win per stream.")
 @click.option("--origin", help="LAT,LON of the local frame when the logs give none.")
 @click.option("--mission-id", help="Mission id (default: the log's, else the first input's name).")
 @click.option("--force", is_flag=True, help="Replace an existing mission directory.")
 @click.option("--strict", is_flag=True, help="Fail on a damaged or truncated input.")
-def ingest(inputs: tuple[Path, ...], output: Path, profile_path: Path | None,
-           origin: str | None, mission_id: str | None, force: bool, strict: bool) -> None:
-    """Ingest INPUTS (MCAP files, CSV folders or files) into a mission dataset."""
-    profile = load_profile(profile_path) if profile_path else None
+@click.option("--dry-run", is_flag=True, help="Read and report what would be ingested; write "
+                                              "nothing.")
+def ingest(inputs: tuple[Path, ...], output: Path | None, profiles: tuple[str, ...],
+           origin: str | None, mission_id: str | None, force: bool, strict: bool,
+           dry_run: bool) -> None:
+    """Ingest INPUTS (MCAP files, CSV folders or files, PD0 files) into a mission dataset."""
+    if output is None and not dry_run:
+        raise IngestError("give the mission directory to write with -o/--output")
+    profile = combine([resolve_profile(p) for p in profiles]) if profiles else None
     kwargs = dict(profile=profile, origin=parse_origin(origin), mission_id=mission_id,
                   force=force, strict=strict)
+    target = None if dry_run else output
     total = sum(_size(p) for p in inputs)
     if total > PROGRESS_BYTES:
-        with click.progressbar(length=total, label="reading", file=click.get_text_stream("stderr")
-                               ) as bar:
-            result = ingest_logs(inputs, output, progress=bar.update, **kwargs)
+        with click.progressbar(length=total, label="reading",
+                               file=click.get_text_stream("stderr")) as bar:
+            result = ingest_logs(inputs, target, progress=bar.update, **kwargs)
     else:
-        result = ingest_logs(inputs, output, **kwargs)
-    click.echo(format_result(result))
+        result = ingest_logs(inputs, target, **kwargs)
+    click.echo(format_inputs(result) if dry_run else format_result(result))
+
+
+def format_inputs(result: IngestResult) -> str:
+    """The dry-run report: per input, its format and what each stream would take from it."""
+    lines = []
+    for report in result.inputs:
+        lines.append(f"{report.path} ({report.format})")
+        for name, (rows, start, end) in report.streams.items():
+            lines.append(f"  {name:<9} {rows} rows, {iso_utc(start)} .. {iso_utc(end)} "
+                         f"({(end - start) / NS_PER_S:.1f} s): {', '.join(report.columns[name])}")
+            if name in report.fields:
+                mapping = ", ".join(f"{k} = {v}" for k, v in report.fields[name].items())
+                lines.append(f"            from fields {mapping}")
+    ignored = sorted({t for p in result.mission.meta.provenance for t in p.ignored})
+    if ignored:
+        lines.append(f"  ignored: {', '.join(ignored)}")
+    lines += [f"  note: {n}" for n in result.notes]
+    lines.append("dry run: nothing written")
+    return "\n".join(lines)
 
 
 def format_result(result: IngestResult) -> str:

@@ -19,6 +19,7 @@ COMMANDS = {
     "ingest": "cli.ingest:ingest",
     "validate": "cli.dataset:validate",
     "info": "cli.dataset:info",
+    "formats": "cli.formats:formats",
     "declare": "cli.replay:declare",
     "sweep": "cli.replay:sweep_cmd",
 }

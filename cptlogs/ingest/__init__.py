@@ -5,7 +5,8 @@ input format (``mcap``, ``csv``, ...) implements the reader interface of
 ``source``; ``profile`` maps a log's topics and fields onto the dataset.
 """
 
-from cptlogs.ingest.pipeline import IngestResult, ingest
-from cptlogs.ingest.profile import Profile, load_profile
+from cptlogs.ingest.pipeline import IngestResult, InputReport, ingest
+from cptlogs.ingest.profile import Profile, combine, load_profile, resolve_profile
 
-__all__ = ["IngestResult", "Profile", "ingest", "load_profile"]
+__all__ = ["IngestResult", "InputReport", "Profile", "combine", "ingest", "load_profile",
+           "resolve_profile"]

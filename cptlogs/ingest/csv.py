@@ -34,7 +34,7 @@ class CsvReader:
         data = InputData(provenance=[])
         tables: dict[Path, pa.Table] = {}
         for spec in profile.specs():
-            file = spec_file(spec, path, profile)
+            file = spec_file(spec, path)
             if file is None:
                 continue
             if file not in tables:
@@ -54,21 +54,20 @@ class CsvReader:
         return data
 
 
-def spec_file(spec: StreamSpec, path: Path, profile: Profile) -> Path | None:
+def spec_file(spec: StreamSpec, path: Path) -> Path | None:
     """The CSV file of ``spec`` in input ``path`` (a folder or a file), or None.
 
-    A folder contributes ``folder / file``; a file input is used by a spec whose
-    ``file`` (relative to the profile) is that file, or that has its name.
+    A folder contributes the file of that name inside it (or the profile's
+    path when it points into the folder); a file input is used by the spec
+    whose ``file`` is that file or has its name.
     """
-    candidates = [path / spec.file_name()] if path.is_dir() else []
-    if spec.file and profile.base_dir is not None:
-        candidates.append(profile.base_dir / spec.file)
-    for candidate in candidates:
-        if candidate.is_file():
-            inside = candidate.parent if path.is_dir() else candidate
-            if inside.samefile(path):
+    wanted = Path(spec.file_name())
+    if path.is_dir():
+        for candidate in (wanted, path / wanted.name):
+            if candidate.is_file() and candidate.parent.samefile(path):
                 return candidate
-    if path.is_file() and path.name == Path(spec.file_name()).name:
+        return None
+    if (wanted.is_file() and wanted.samefile(path)) or wanted.name == path.name:
         return path
     return None
 

@@ -5,9 +5,10 @@ from pathlib import Path
 from cptlogs.errors import IngestError
 from cptlogs.ingest.csv import CsvReader
 from cptlogs.ingest.mcap import McapReader
+from cptlogs.ingest.pd0 import Pd0Reader
 from cptlogs.ingest.source import Reader
 
-READERS: tuple[Reader, ...] = (McapReader(), CsvReader())
+READERS: tuple[Reader, ...] = (McapReader(), Pd0Reader(), CsvReader())
 HEAD_BYTES = 16
 
 

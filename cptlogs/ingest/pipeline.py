@@ -23,14 +23,30 @@ FAR_APART_S = 60.0
 """A stream starting or ending this much later/earlier than the others gets a warning."""
 
 
+@dataclass(frozen=True)
+class InputReport:
+    """What was read from one input: its format and, per stream, rows and time span (ns).
+
+    ``columns`` are the dataset columns each stream got from this input; ``fields``
+    the field mapping of the streams a profile named.
+    """
+
+    path: Path
+    format: str
+    streams: dict[str, tuple[int, int, int]]
+    columns: dict[str, tuple[str, ...]]
+    fields: dict[str, dict[str, str]]
+
+
 @dataclass
 class IngestResult:
-    """The mission built and what the ingest did: per-stream cleaning and notes."""
+    """The mission built and what the ingest did: inputs read, per-stream cleaning, notes."""
 
     mission: Mission
     path: Path | None
     streams: list[CleanReport]
     notes: list[str] = field(default_factory=list)
+    inputs: list[InputReport] = field(default_factory=list)
 
 
 def ingest(
@@ -56,9 +72,12 @@ def ingest(
     if output is not None and Path(output).exists() and not force:
         raise IngestError(f"{output} already exists: pass --force to replace it")
     profile = profile or Profile()
-    datas = [detect(p).read(p, profile, progress) for p in paths]
+    readers = [detect(p) for p in paths]
+    datas = [r.read(p, profile, progress) for r, p in zip(readers, paths, strict=True)]
     result = assemble(datas, profile, origin=origin, mission_id=mission_id,
                       default_id=paths[0].stem, strict=strict)
+    result.inputs = [_input_report(p, r.name, d, profile)
+                     for p, r, d in zip(paths, readers, datas, strict=True)]
     if output is not None:
         try:
             result.path = result.mission.write(output, force=force)
@@ -101,6 +120,16 @@ def assemble(datas: list[InputData], profile: Profile, *, origin: Origin | None,
         provenance=tuple(p for d in datas for p in d.provenance),
     )
     return IngestResult(mission=mission, path=None, streams=reports, notes=notes)
+
+
+def _input_report(path: Path, fmt: str, data: InputData, profile: Profile) -> InputReport:
+    spans = {name: (len(t), int(t["time_ns"].min()), int(t["time_ns"].max()))
+             for name, t in data.streams.items() if len(t)}
+    columns = {name: tuple(c for c in t.columns if c != "time_ns")
+               for name, t in data.streams.items() if name in spans}
+    fields = {s.stream: dict(s.fields) for s in profile.specs()
+              if s.stream in spans and s.from_profile}
+    return InputReport(path=path, format=fmt, streams=spans, columns=columns, fields=fields)
 
 
 def _check_named_files(datas: list[InputData], profile: Profile) -> None:
@@ -228,14 +257,12 @@ def _span_warnings(tables: dict[str, pd.DataFrame]) -> list[str]:
     spans = {k: (int(t["time_ns"].iloc[0]), int(t["time_ns"].iloc[-1])) for k, t in tables.items()}
     start = max(s for s, _ in spans.values())
     end = min(e for _, e in spans.values())
-    notes = [f"streams overlap for {(end - start) / NS_PER_S:.1f} s" if end > start
-             else "streams do not overlap in time"]
     first, last = min(s for s, _ in spans.values()), max(e for _, e in spans.values())
     for name, (s, e) in spans.items():
         late, early = (s - first) / NS_PER_S, (last - e) / NS_PER_S
         if late > FAR_APART_S or early > FAR_APART_S:
-            message = (f"{name} starts {late:.1f} s after and ends {early:.1f} s before "
-                       "the earliest/latest stream; check the clocks (time_offset_s)")
-            log.warning(message)
-            notes.append(message)
-    return notes
+            log.warning("%s starts %.1f s after the first stream and ends %.1f s before the "
+                        "last; check the clocks (time_offset_s)", name, late, early)
+    if end > start:
+        return [f"streams overlap for {(end - start) / NS_PER_S:.1f} s"]
+    return ["streams do not overlap in time"]

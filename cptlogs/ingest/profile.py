@@ -148,7 +148,7 @@ CHOICES = {
 class Profile:
     """A complete mapping: one spec per stream and the ``[mission]`` values.
 
-    ``base_dir`` is the folder the profile's relative ``file`` paths start from.
+    A ``file`` read from a profile file is already resolved against its folder.
     """
 
     nav: NavSpec = field(default_factory=NavSpec.default)
@@ -156,12 +156,51 @@ class Profile:
     chem: ChemSpec = field(default_factory=ChemSpec.default)
     behavior: BehaviorSpec = field(default_factory=BehaviorSpec.default)
     mission: dict[str, Any] = field(default_factory=dict)
-    base_dir: Path | None = None
     name: str = "default"
 
     def specs(self) -> tuple[StreamSpec, ...]:
         """The stream specs in the documented order."""
         return (self.nav, self.flow, self.chem, self.behavior)
+
+
+SHIPPED_DIR = Path(__file__).resolve().parent.parent / "profiles"
+
+
+def shipped_profiles() -> dict[str, Path]:
+    """The profiles shipped with cptlogs, by name (file name without ``.toml``)."""
+    return {p.stem: p for p in sorted(SHIPPED_DIR.glob("*.toml"))}
+
+
+def shipped_summary(path: Path) -> str:
+    """The first comment line of a shipped profile: what it maps."""
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if line.startswith("#"):
+            return line.lstrip("# ").strip()
+    return ""
+
+
+def resolve_profile(name_or_path: str | Path) -> Profile:
+    """A profile file, or the shipped profile of that name (``ros2-navsat``)."""
+    path = Path(name_or_path)
+    shipped = shipped_profiles()
+    if not path.exists() and str(name_or_path) in shipped:
+        return load_profile(shipped[str(name_or_path)])
+    if not path.exists():
+        raise ProfileError(f"no profile file {path} and no shipped profile of that name "
+                           f"(shipped: {', '.join(shipped)})")
+    return load_profile(path)
+
+
+def combine(profiles: list[Profile]) -> Profile:
+    """One profile from several: each stream and mission key from the last that names it."""
+    if not profiles:
+        return Profile()
+    merged = profiles[0]
+    for later in profiles[1:]:
+        named = {s.stream: s for s in later.specs() if s.from_profile}
+        merged = replace(merged, **named, mission={**merged.mission, **later.mission},
+                         name=f"{merged.name}+{later.name}")
+    return merged
 
 
 def load_profile(path: Path | str) -> Profile:
@@ -177,7 +216,7 @@ def load_profile(path: Path | str) -> Profile:
 
 
 def parse_profile(doc: dict[str, Any], name: str, base_dir: Path | None = None) -> Profile:
-    """Build a profile from its parsed TOML tables."""
+    """Build a profile from its parsed TOML tables; ``file`` paths start at ``base_dir``."""
     unknown = set(doc) - {*SPECS, "mission"}
     if unknown:
         raise ProfileError(
@@ -185,7 +224,7 @@ def parse_profile(doc: dict[str, Any], name: str, base_dir: Path | None = None) 
             f"expected {sorted({*SPECS, 'mission'})}"
         )
     specs = {
-        stream: _parse_stream(SPECS[stream], doc[stream], name)
+        stream: _parse_stream(SPECS[stream], doc[stream], name, base_dir)
         for stream in SPECS
         if stream in doc
     }
@@ -195,7 +234,7 @@ def parse_profile(doc: dict[str, Any], name: str, base_dir: Path | None = None) 
         raise ProfileError(
             f"profile {name} [mission]: unknown key(s) {sorted(bad)}; known: {list(MISSION_KEYS)}"
         )
-    return Profile(**specs, mission=mission, base_dir=base_dir, name=name)
+    return Profile(**specs, mission=mission, name=name)
 
 
 def _table(value: Any, where: str) -> dict[str, Any]:
@@ -204,7 +243,8 @@ def _table(value: Any, where: str) -> dict[str, Any]:
     return value
 
 
-def _parse_stream(spec: type[StreamSpec], doc: Any, name: str) -> StreamSpec:
+def _parse_stream(spec: type[StreamSpec], doc: Any, name: str,
+                  base_dir: Path | None) -> StreamSpec:
     where = f"profile {name} [{spec.STREAM}]"
     doc = _table(doc, where)
     options = {f.name for f in fields(spec)} - {"fields", "required", "from_profile"}
@@ -216,6 +256,8 @@ def _parse_stream(spec: type[StreamSpec], doc: Any, name: str) -> StreamSpec:
         )
     roles = {k: _text(v, f"{where} {k}") for k, v in doc.items() if k in spec.ROLES}
     values = {k: _option(k, v, where) for k, v in doc.items() if k in options}
+    if "file" in values and base_dir is not None:
+        values["file"] = str(base_dir / values["file"])
     if spec is NavSpec and values.get("heading_quaternion") and "heading" in roles:
         raise ProfileError(f"{where}: give heading or heading_quaternion, not both")
     return replace(

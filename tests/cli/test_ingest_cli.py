@@ -41,7 +41,7 @@ def test_mixed_inputs_merge_streams(runner, mission, tmp_path):
 @pytest.mark.parametrize(("args", "message"), [
     (["ingest", "{tmp}/absent.mcap", "-o", "{tmp}/m"], "absent.mcap does not exist"),
     (["ingest", "{log}", "-o", "{tmp}/m", "--origin", "north"], "--origin 'north': expected"),
-    (["ingest", "{log}", "-o", "{tmp}/m", "--profile", "{tmp}/none.toml"], "cannot read profile"),
+    (["ingest", "{log}", "-o", "{tmp}/m", "--profile", "{tmp}/none.toml"], "no shipped profile"),
     (["ingest", "{log}", "-o", "{tmp}"], "already exists: pass --force"),
     (["info", "{tmp}"], "not a mission dataset"),
     (["validate", "{tmp}"], "1 problem(s)"),
@@ -64,3 +64,35 @@ def test_profile_option(runner, tmp_path, json_mcap):
                                  "--profile", str(tmp_path / "p.toml")])
     assert result.exit_code == 0, result.output
     assert Mission.open(tmp_path / "m").chem["value"].tolist() == [1.0, 1.0, 1.0]
+
+
+def test_formats_lists_readers_and_shipped_profiles(runner):
+    result = runner.invoke(cli, ["formats"])
+    assert result.exit_code == 0
+    for name in ("mcap", "csv", "pd0", "ros2-navsat", "ros2-odometry"):
+        assert f"  {name} " in result.output
+
+
+def test_dry_run_writes_nothing(runner, mission, tmp_path):
+    log = write_mcap(mission, tmp_path / "log.mcap")
+    result = runner.invoke(cli, ["ingest", str(log), "--dry-run"])
+    assert result.exit_code == 0, result.output
+    assert "nav       60 rows, 2023-11-14T22:13:20.000000000Z .. " in result.output
+    assert "dry run: nothing written" in result.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["log.mcap"]
+
+
+def test_several_profiles_combine_per_stream(runner, tmp_path, json_mcap):
+    msgs = [("/gps/fix", 10**18 + i * 10**9, {"latitude": 36.0, "longitude": -75.0 + i * 1e-5,
+                                             "header": {"stamp": {"sec": 10**9 + i,
+                                                                  "nanosec": 0}}})
+            for i in range(3)]
+    msgs += [("/fluoro", 10**18 + i * 10**9, {"v": 0.5}) for i in range(3)]
+    log = json_mcap(tmp_path / "a.mcap", msgs)
+    (tmp_path / "chem.toml").write_text('[chem]\ntopic = "/fluoro"\nvalue = "v"\n')
+    result = runner.invoke(cli, ["ingest", str(log), "-o", str(tmp_path / "m"), "--profile",
+                                 "ros2-navsat", "--profile", str(tmp_path / "chem.toml")])
+    assert result.exit_code == 0, result.output
+    back = Mission.open(tmp_path / "m")
+    assert back.streams == ("nav", "chem")
+    assert back.nav["time"].iloc[0].value == 10**18  # header.stamp, as the shipped profile says

@@ -175,5 +175,5 @@ def test_csv_file_named_by_profile(tmp_path):
 def test_profile_file_that_matches_no_input(tmp_path, json_mcap):
     log = json_mcap(tmp_path / "a.mcap", [("/nav", LOG0, {"x": 0.0, "y": 0.0})])
     (tmp_path / "p.toml").write_text('[chem]\nfile = "fluoro.csv"\n')
-    with pytest.raises(IngestError, match=r"\[chem\] file = 'fluoro.csv' matches no input"):
+    with pytest.raises(IngestError, match=r"\[chem\] file = '.*/fluoro.csv' matches no input"):
         ingest([log], tmp_path / "m", profile=load_profile(tmp_path / "p.toml"))

@@ -1,0 +1,17 @@
+"""``cptlogs formats``: the input formats and the shipped profiles, one line each."""
+
+import click
+
+from cptlogs.ingest.formats import READERS
+from cptlogs.ingest.profile import shipped_profiles, shipped_summary
+
+
+@click.command()
+def formats() -> None:
+    """List the input formats and the profiles shipped with cptlogs."""
+    click.echo("formats:")
+    for reader in READERS:
+        click.echo(f"  {reader.name:<16} {reader.description}")
+    click.echo("profiles (--profile NAME):")
+    for name, path in shipped_profiles().items():
+        click.echo(f"  {name:<16} {shipped_summary(path)}")
