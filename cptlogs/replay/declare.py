@@ -96,7 +96,6 @@ class Declaration:
             doc["evaluations"] = [_evaluation_json(row) for row in self.lcdps.itertuples()]
         return doc
 
-
     def summary(self, evaluations: bool = False) -> str:
         """A few lines for people; ``evaluations`` adds one line per evaluation."""
         lines = [f"mission {self.mission_id}: {self.n_hits} hits, {self.n_lcdps} LCDPs "
