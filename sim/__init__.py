@@ -1,0 +1,7 @@
+"""The bundled simulator: a filament plume in a meandering flow, a REMUS-like vehicle
+and the moth-inspired plume-tracing behaviours, writing synthetic mission datasets.
+
+``docs/simulator.md`` documents every equation and constant.  Entry points:
+:func:`sim.run.run` (one run, a pure function of parameters and seed) and
+:func:`sim.mission.to_mission` (a run as a mission dataset).
+"""

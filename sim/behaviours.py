@@ -1,0 +1,256 @@
+"""The moth-inspired plume-tracing controller: Find, Maintain (Track-In/Out), Reacquire, Declare.
+
+One call of :func:`control` per step turns the step's measurements (hit or not,
+measured position, measured flow, own heading) into a heading and speed
+command, following the paper's section II.A and the protocol of section III;
+``docs/simulator.md`` gives the rules and the offsets chosen.  An LCDP becomes
+known exactly ``lam`` after its hit, whether or not that step is itself a hit
+(the offline rule of ``cptlogs.replay.lcdp``: a gap of ``lam`` or more); SIZ_M is
+then evaluated by the project's one implementation,
+:func:`cptlogs.replay.siz.siz_evaluate`, with the flow measured at that step.
+
+State: a float64 array ``c`` (indices below); LCDPs go into the arrays of
+:class:`Lcdps` (``lx``, ``ly`` positions, ``lk`` hit step, ``le`` evaluation
+step, ``lf`` measured flow at evaluation, ``lr`` SIZ_M diagonal and estimate x, y,
+``ld`` declared).
+"""
+
+import math
+
+import numba
+import numpy as np
+
+from cptlogs.replay.siz import siz_evaluate
+from sim.vehicle import wrap_pi
+
+FIND, TRACK_IN, TRACK_OUT, REACQUIRE, DECLARE, RETURN = 0, 1, 2, 3, 4, 5
+MODE_NAMES = ("find", "track_in", "track_out", "reacquire", "declare", "return")
+
+# Controller parameters, packed by control_array() in this order.
+CONTROL_PARAMS = (
+    "find_speed_mps", "maintain_speed_mps", "reacquire_speed_mps", "return_speed_mps",
+    "track_in_offset_rad", "track_out_offset_rad", "lam_steps", "d_leaf_m", "leaf_angle_rad",
+    "subgoal_radius_m", "reacquire_timeout_steps", "arrive_radius_m", "find_y_min_m",
+    "find_y_max_m", "find_step_m", "x_min_m", "x_max_m", "start_x_m", "start_y_m",
+    "eps_m", "n_dec", "n_m", "n_ini", "upflow", "observe",
+)
+(P_V_FIND, P_V_MAINTAIN, P_V_REACQUIRE, P_V_RETURN, P_IN, P_OUT, P_LAM, P_LEAF, P_LEAF_ANGLE,
+ P_GOAL_R, P_REACQ_TIMEOUT, P_ARRIVE_R, P_FIND_Y0, P_FIND_Y1, P_FIND_STEP, P_X_MIN, P_X_MAX,
+ P_START_X, P_START_Y, P_EPS, P_N_DEC, P_N_M, P_N_INI, P_UPFLOW, P_OBSERVE) = range(25)
+
+# Controller state indices.
+(C_MODE, C_K_LAST, C_HIT_X, C_HIT_Y, C_SIDE_IN, C_SIDE_HIT, C_CX, C_CY, C_UP, C_LEAF, C_GX,
+ C_GY, C_OX, C_OY, C_K_MODE, C_FIND_DIR, C_FIND_X, C_FIND_STEP_DIR, C_N_LCDP, C_DECLARED,
+ C_DONE) = range(21)
+N_CONTROL_STATE = 21
+
+
+def control_array(params, observe: bool) -> np.ndarray:
+    """The packed controller parameters of ``params`` (:class:`sim.params.SimParams`)."""
+    p = params
+    values = {
+        "find_speed_mps": p.find_speed_mps, "maintain_speed_mps": p.maintain_speed_mps,
+        "reacquire_speed_mps": p.reacquire_speed_mps, "return_speed_mps": p.return_speed_mps,
+        "track_in_offset_rad": math.radians(p.track_in_offset_deg),
+        "track_out_offset_rad": math.radians(p.track_out_offset_deg),
+        "lam_steps": p.lam_steps, "d_leaf_m": p.d_leaf_m,
+        "leaf_angle_rad": math.radians(p.leaf_angle_deg), "subgoal_radius_m": p.subgoal_radius_m,
+        "reacquire_timeout_steps": round(p.reacquire_timeout_s / p.dt_s),
+        "arrive_radius_m": p.arrive_radius_m, "find_y_min_m": p.find_y_min_m,
+        "find_y_max_m": p.find_y_max_m, "find_step_m": p.find_step_m, "x_min_m": p.x_min_m,
+        "x_max_m": p.x_max_m, "start_x_m": p.start_x_m, "start_y_m": p.start_y_m,
+        "eps_m": p.siz.eps_m, "n_dec": p.siz.n_dec, "n_m": p.siz.n_m, "n_ini": p.siz.n_ini,
+        "upflow": float(p.siz.upflow), "observe": float(observe),
+    }
+    return np.array([float(values[name]) for name in CONTROL_PARAMS])
+
+
+@numba.njit(cache=True)
+def control_init(q, x, y):
+    """The controller state at the start: Find-Plume, first leg toward the farther edge."""
+    c = np.zeros(N_CONTROL_STATE)
+    c[C_MODE] = FIND
+    c[C_K_LAST] = -1.0
+    c[C_SIDE_IN] = 1.0
+    c[C_SIDE_HIT] = 1.0
+    _start_find(c, q, x, y, 0)
+    c[C_FIND_STEP_DIR] = -1.0
+    return c
+
+
+@numba.njit(cache=True)
+def _start_find(c, q, x, y, k):
+    c[C_MODE] = FIND
+    c[C_K_MODE] = k
+    c[C_FIND_X] = x
+    middle = 0.5 * (q[P_FIND_Y0] + q[P_FIND_Y1])
+    c[C_FIND_DIR] = 1.0 if y < middle else -1.0
+    c[C_OX] = x
+    c[C_OY] = y
+    c[C_GX] = x
+    c[C_GY] = q[P_FIND_Y1] if c[C_FIND_DIR] > 0 else q[P_FIND_Y0]
+
+
+@numba.njit(cache=True)
+def _next_find_leg(c, q):
+    step = c[C_FIND_STEP_DIR] * q[P_FIND_STEP]
+    if not q[P_X_MIN] <= c[C_FIND_X] + step <= q[P_X_MAX]:
+        c[C_FIND_STEP_DIR] = -c[C_FIND_STEP_DIR]
+        step = -step
+    c[C_OX] = c[C_GX]
+    c[C_OY] = c[C_GY]
+    c[C_FIND_X] += step
+    c[C_FIND_DIR] = -c[C_FIND_DIR]
+    c[C_GX] = c[C_FIND_X]
+    c[C_GY] = q[P_FIND_Y1] if c[C_FIND_DIR] > 0 else q[P_FIND_Y0]
+
+
+@numba.njit(cache=True)
+def _leaf_goal(c, q):
+    """Set the goal of cloverleaf sub-goal ``C_LEAF``: even = a leaf tip, odd = the centre."""
+    leaf = int(c[C_LEAF]) % 8
+    if leaf % 2 == 1:
+        c[C_GX] = c[C_CX]
+        c[C_GY] = c[C_CY]
+        return
+    toward = -c[C_SIDE_HIT]  # the side of the plume when it was lost
+    a = q[P_LEAF_ANGLE]
+    tip = leaf // 2
+    if tip == 0:
+        angle = c[C_UP] + toward * a
+    elif tip == 1:
+        angle = c[C_UP] - toward * a
+    elif tip == 2:
+        angle = c[C_UP] + math.pi - toward * a
+    else:
+        angle = c[C_UP] + math.pi + toward * a
+    c[C_GX] = c[C_CX] + q[P_LEAF] * math.cos(angle)
+    c[C_GY] = c[C_CY] + q[P_LEAF] * math.sin(angle)
+
+
+@numba.njit(cache=True)
+def _goal_reached(c, x, y, radius):
+    """Within ``radius`` of the goal, or past it along the leg from the origin."""
+    gx = c[C_GX]
+    gy = c[C_GY]
+    if math.hypot(x - gx, y - gy) <= radius:
+        return True
+    return (x - gx) * (gx - c[C_OX]) + (y - gy) * (gy - c[C_OY]) > 0.0
+
+
+@numba.njit(cache=True)
+def _advance_leaf(c, q):
+    c[C_OX] = c[C_GX]
+    c[C_OY] = c[C_GY]
+    c[C_LEAF] += 1.0
+    _leaf_goal(c, q)
+
+
+@numba.njit(cache=True)
+def _new_lcdp(c, q, k, fe, fn, lx, ly, lk, le, lf, lr, ld):
+    """Record the LCDP of the last hit, evaluate SIZ_M; returns True on a first declaration."""
+    i = int(c[C_N_LCDP])
+    lx[i] = c[C_HIT_X]
+    ly[i] = c[C_HIT_Y]
+    lk[i] = int(c[C_K_LAST])
+    le[i] = k
+    lf[i, 0] = fe
+    lf[i, 1] = fn
+    c[C_N_LCDP] = i + 1
+    out = siz_evaluate(lx, ly, i, fe, fn, q[P_EPS], int(q[P_N_DEC]), int(q[P_N_M]),
+                       int(q[P_N_INI]), q[P_UPFLOW] > 0.5)
+    lr[i, 0] = out[1]
+    lr[i, 1] = out[2]
+    lr[i, 2] = out[3]
+    ld[i] = out[0]
+    first = out[0] and c[C_DECLARED] == 0.0
+    if first:
+        c[C_DECLARED] = 1.0
+    return first
+
+
+@numba.njit(cache=True)
+def control(c, q, k, hit, x, y, fe, fn, psi, lx, ly, lk, le, lf, lr, ld):
+    """One controller step at step ``k``; returns ``(heading_cmd_rad, speed_cmd_mps)``.
+
+    ``hit``: this step's fluorometer sample is above the threshold; ``x``, ``y``:
+    measured position; ``fe``, ``fn``: measured flow; ``psi``: own heading (math
+    rad).  Updates the mode in ``c[C_MODE]`` and sets ``c[C_DONE]`` when the run ends.
+    """
+    up = math.atan2(-fn, -fe)
+    mode = int(c[C_MODE])
+    if mode == DECLARE:
+        mode = RETURN
+        c[C_MODE] = RETURN
+    if mode in (TRACK_IN, TRACK_OUT) and k - c[C_K_LAST] >= q[P_LAM]:
+        declared = _new_lcdp(c, q, k, fe, fn, lx, ly, lk, le, lf, lr, ld)
+        if declared and q[P_OBSERVE] < 0.5:
+            c[C_MODE] = DECLARE
+            return _track_to(x, y, q[P_START_X], q[P_START_Y], q[P_V_RETURN], fe, fn)
+        mode = REACQUIRE
+        c[C_MODE] = REACQUIRE
+        c[C_K_MODE] = k
+        c[C_CX] = c[C_HIT_X]
+        c[C_CY] = c[C_HIT_Y]
+        c[C_UP] = up
+        c[C_LEAF] = 0.0
+        c[C_OX] = x
+        c[C_OY] = y
+        _leaf_goal(c, q)
+    if mode != RETURN and hit:
+        cross = 1.0 if math.sin(wrap_pi(psi - up)) >= 0.0 else -1.0
+        if mode != TRACK_IN:
+            c[C_SIDE_IN] = cross
+        c[C_SIDE_HIT] = cross
+        c[C_K_LAST] = k
+        c[C_HIT_X] = x
+        c[C_HIT_Y] = y
+        c[C_MODE] = TRACK_IN
+        return up + c[C_SIDE_IN] * q[P_IN], q[P_V_MAINTAIN]
+    if mode in (TRACK_IN, TRACK_OUT):
+        c[C_MODE] = TRACK_OUT
+        return up - c[C_SIDE_HIT] * q[P_OUT], q[P_V_MAINTAIN]
+    if mode == REACQUIRE:
+        if k - c[C_K_MODE] >= q[P_REACQ_TIMEOUT]:
+            _start_find(c, q, x, y, k)
+            return _track_to(x, y, c[C_GX], c[C_GY], q[P_V_FIND], fe, fn)
+        for _ in range(8):
+            if not _goal_reached(c, x, y, q[P_GOAL_R]):
+                break
+            _advance_leaf(c, q)
+        return _toward(x, y, c[C_GX], c[C_GY], q[P_V_REACQUIRE])
+    if mode == FIND:
+        if _goal_reached(c, x, y, q[P_GOAL_R]):
+            _next_find_leg(c, q)
+        return _track_to(x, y, c[C_GX], c[C_GY], q[P_V_FIND], fe, fn)
+    if math.hypot(x - q[P_START_X], y - q[P_START_Y]) <= q[P_ARRIVE_R]:
+        c[C_DONE] = 1.0
+    return _track_to(x, y, q[P_START_X], q[P_START_Y], q[P_V_RETURN], fe, fn)
+
+
+@numba.njit(cache=True)
+def _toward(x, y, gx, gy, speed):
+    """Equation (3): heading straight at the goal ``atan2(gy - y, gx - x)``, at ``speed``."""
+    return math.atan2(gy - y, gx - x), speed
+
+
+@numba.njit(cache=True)
+def _track_to(x, y, gx, gy, speed, fe, fn):
+    """Heading whose ground track points at the goal, compensating the measured current.
+
+    Water velocity ``w = g d - f`` with ``|w| = speed`` (``d`` unit vector to the goal,
+    ``f`` measured flow); when the current is too strong, equation (3) instead.
+    """
+    dist = math.hypot(gx - x, gy - y)
+    if dist == 0.0:
+        return _toward(x, y, gx, gy, speed)
+    dx = (gx - x) / dist
+    dy = (gy - y) / dist
+    along = dx * fe + dy * fn
+    disc = speed * speed - (fe * fe + fn * fn) + along * along
+    if disc < 0.0:
+        return _toward(x, y, gx, gy, speed)
+    g = along + math.sqrt(disc)
+    if g <= 0.0:
+        return _toward(x, y, gx, gy, speed)
+    return math.atan2(g * dy - fn, g * dx - fe), speed

@@ -1,0 +1,130 @@
+"""The meandering flow field of Farrell et al. 2002 on a coarse regular grid.
+
+The velocity ``(u, v)`` (m/s, east and north) lives on ``n x n`` nodes covering the
+operating area; node ``[i, j]`` is at ``x_min + i dx``, ``y_min + j dy``.  Each step:
+the corner deviations advance (:mod:`sim.noise`), the boundary is set to the mean
+flow plus the corner deviations interpolated linearly along each edge, and the
+interior advances by the explicit, central-difference form of
+``du/dt = -(u d/dx + v d/dy) u + K/2 (d2/dx2 + d2/dy2) u`` (the same for ``v``).
+Between nodes the velocity is bilinear; outside the area the edge value holds.
+"""
+
+import numba
+import numpy as np
+
+from sim.noise import noise_init, noise_step
+from sim.rng import kernel_state
+
+# Corner order of the noise state rows: (x_min, y_min), (x_max, y_min), (x_min, y_max),
+# (x_max, y_max); rows 2c and 2c + 1 are corner c's u and v deviations.
+N_CORNERS = 4
+
+
+@numba.njit(cache=True)
+def flow_init(n, mean_u, mean_v, g, zeta, omega, s):
+    """A uniform mean field, its second buffer, and steady-state corner noise.
+
+    Returns ``(u, v, u_next, v_next, noise)``; the boundary already holds the noise.
+    """
+    u = np.full((n, n), mean_u)
+    v = np.full((n, n), mean_v)
+    noise = np.zeros((2 * N_CORNERS, 2))
+    noise_init(noise, g, zeta, omega, s)
+    set_boundary(u, v, mean_u, mean_v, noise)
+    return u, v, u.copy(), v.copy(), noise
+
+
+@numba.njit(cache=True)
+def set_boundary(u, v, mean_u, mean_v, noise):
+    """Boundary nodes = mean + corner deviations, linear along each edge."""
+    _edges(u, mean_u, noise[0, 0], noise[2, 0], noise[4, 0], noise[6, 0])
+    _edges(v, mean_v, noise[1, 0], noise[3, 0], noise[5, 0], noise[7, 0])
+
+
+@numba.njit(cache=True)
+def _edges(field, mean, c00, c10, c01, c11):
+    last = field.shape[0] - 1
+    for k in range(last + 1):
+        a = k / last
+        field[k, 0] = mean + (1.0 - a) * c00 + a * c10
+        field[k, last] = mean + (1.0 - a) * c01 + a * c11
+        field[0, k] = mean + (1.0 - a) * c00 + a * c01
+        field[last, k] = mean + (1.0 - a) * c10 + a * c11
+
+
+@numba.njit(cache=True)
+def interior_step(u, v, u_next, v_next, dt, half_k, dx, dy):
+    """One explicit step of the interior into ``u_next``, ``v_next`` (boundary untouched)."""
+    n = u.shape[0]
+    ax = 1.0 / (2.0 * dx)
+    ay = 1.0 / (2.0 * dy)
+    lx = half_k / (dx * dx)
+    ly = half_k / (dy * dy)
+    for i in range(1, n - 1):
+        for j in range(1, n - 1):
+            uc = u[i, j]
+            vc = v[i, j]
+            du = -(uc * (u[i + 1, j] - u[i - 1, j]) * ax + vc * (u[i, j + 1] - u[i, j - 1]) * ay)
+            du += lx * (u[i + 1, j] - 2.0 * uc + u[i - 1, j])
+            du += ly * (u[i, j + 1] - 2.0 * uc + u[i, j - 1])
+            dv = -(uc * (v[i + 1, j] - v[i - 1, j]) * ax + vc * (v[i, j + 1] - v[i, j - 1]) * ay)
+            dv += lx * (v[i + 1, j] - 2.0 * vc + v[i - 1, j])
+            dv += ly * (v[i, j + 1] - 2.0 * vc + v[i, j - 1])
+            u_next[i, j] = uc + dt * du
+            v_next[i, j] = vc + dt * dv
+
+
+@numba.njit(cache=True)
+def flow_advance(u, v, u_next, v_next, noise, mean_u, mean_v, g, zeta, omega, half_k,
+                 dx, dy, dt, s):
+    """Advance the field by ``dt``; returns the new ``(u, v, u_next, v_next)`` (swapped)."""
+    interior_step(u, v, u_next, v_next, dt, half_k, dx, dy)
+    noise_step(noise, g, zeta, omega, dt, s)
+    set_boundary(u_next, v_next, mean_u, mean_v, noise)
+    return u_next, v_next, u, v
+
+
+@numba.njit(cache=True, inline="always")
+def velocity_at(u, v, x, y, x0, y0, dx, dy):
+    """Bilinear velocity ``(east, north)`` (m/s) at ``(x, y)``; clamped to the grid."""
+    n = u.shape[0]
+    fx = min(max((x - x0) / dx, 0.0), n - 1.0)
+    fy = min(max((y - y0) / dy, 0.0), n - 1.0)
+    i = min(int(fx), n - 2)
+    j = min(int(fy), n - 2)
+    a = fx - i
+    b = fy - j
+    w00 = (1.0 - a) * (1.0 - b)
+    w10 = a * (1.0 - b)
+    w01 = (1.0 - a) * b
+    w11 = a * b
+    ue = w00 * u[i, j] + w10 * u[i + 1, j] + w01 * u[i, j + 1] + w11 * u[i + 1, j + 1]
+    vn = w00 * v[i, j] + w10 * v[i + 1, j] + w01 * v[i, j + 1] + w11 * v[i + 1, j + 1]
+    return ue, vn
+
+
+@numba.njit(cache=True)
+def _probe(n, mean_u, mean_v, g, zeta, omega, half_k, x0, y0, dx, dy, dt, n_spin, n_steps,
+           px, py, s):
+    u, v, un, vn, noise = flow_init(n, mean_u, mean_v, g, zeta, omega, s)
+    out = np.empty((n_steps, 2))
+    for k in range(n_spin + n_steps):
+        if k >= n_spin:
+            out[k - n_spin, 0], out[k - n_spin, 1] = velocity_at(u, v, px, py, x0, y0, dx, dy)
+        u, v, un, vn = flow_advance(u, v, un, vn, noise, mean_u, mean_v, g, zeta, omega,
+                                    half_k, dx, dy, dt, s)
+    return out
+
+
+def flow_at_point(params, rng: np.random.Generator, x_m: float, y_m: float,
+                  duration_s: float) -> np.ndarray:
+    """The flow alone, sampled every step at a fixed point after ``params.spinup_s``.
+
+    Returns an array of shape (steps, 2): east and north velocity (m/s).  Used to
+    calibrate and test the flow variation (paper Fig. 5(a)).
+    """
+    p = params
+    return _probe(p.grid_n, p.mean_u_mps, p.mean_v_mps, p.noise_g_mps05, p.noise_zeta,
+                  p.noise_omega_radps, 0.5 * p.k_m2ps, p.x_min_m, p.y_min_m, p.grid_dx_m,
+                  p.grid_dy_m, p.dt_s, round(p.spinup_s / p.dt_s), round(duration_s / p.dt_s),
+                  float(x_m), float(y_m), kernel_state(rng))

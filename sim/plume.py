@@ -1,0 +1,82 @@
+"""The filament plume of Farrell et al. 2002: release, advection, dispersion, concentration.
+
+Filaments are puffs of ``q`` units of chemical released at the source at a fixed
+rate.  Each step a filament moves with the bilinear flow velocity at its centre
+plus a centre-relative random walk of standard deviation ``sigma sqrt(dt)`` per
+axis (so the spread after time ``t`` is ``sigma sqrt(t)`` whatever ``dt``), and its
+radius is ``r^2 = r0^2 + gamma age``.  Filaments leaving the operating area are
+dropped.  The concentration at a point is the sum of 3-D Gaussian puffs
+``q / ((2 pi)^(3/2) r^3) exp(-d^2 / (2 r^2))`` (units per m^3).
+
+State: arrays ``fx``, ``fy`` (m) and ``ft`` (release time, s) whose first ``n``
+entries are the live filaments; removal swaps the last live filament in.
+"""
+
+import math
+
+import numba
+import numpy as np
+
+from sim.flowfield import velocity_at
+from sim.rng import normal_pair
+
+_GAUSS_3D = 1.0 / (2.0 * math.pi) ** 1.5
+
+
+@numba.njit(cache=True)
+def release(fx, fy, ft, n, x, y, t):
+    """Add a filament at ``(x, y)`` released at ``t``; returns the arrays (grown if full) and n."""
+    if n == fx.shape[0]:
+        fx = _grown(fx, n)
+        fy = _grown(fy, n)
+        ft = _grown(ft, n)
+    fx[n] = x
+    fy[n] = y
+    ft[n] = t
+    return fx, fy, ft, n + 1
+
+
+@numba.njit(cache=True)
+def _grown(a, n):
+    out = np.empty(2 * a.shape[0])
+    out[:n] = a[:n]
+    return out
+
+
+@numba.njit(cache=True)
+def advect(fx, fy, ft, n, u, v, x0, y0, dx, dy, dt, step_sd, x_min, x_max, y_min, y_max, s):
+    """Move the live filaments one step and drop those outside the area; returns the new n."""
+    i = 0
+    while i < n:
+        ue, vn = velocity_at(u, v, fx[i], fy[i], x0, y0, dx, dy)
+        ex, ey = normal_pair(s)
+        x = fx[i] + ue * dt + step_sd * ex
+        y = fy[i] + vn * dt + step_sd * ey
+        if x < x_min or x > x_max or y < y_min or y > y_max:
+            n -= 1
+            fx[i] = fx[n]
+            fy[i] = fy[n]
+            ft[i] = ft[n]
+            continue
+        fx[i] = x
+        fy[i] = y
+        i += 1
+    return n
+
+
+@numba.njit(cache=True)
+def concentration(fx, fy, ft, n, t, x, y, r0_sq, gamma, q, cutoff_radii):
+    """Concentration (units/m^3) at ``(x, y)`` at time ``t``: the sum over live filaments.
+
+    Filaments farther than ``cutoff_radii`` of their radii are skipped.
+    """
+    cut2 = cutoff_radii * cutoff_radii
+    total = 0.0
+    for i in range(n):
+        ddx = fx[i] - x
+        ddy = fy[i] - y
+        d2 = ddx * ddx + ddy * ddy
+        r2 = r0_sq + gamma * (t - ft[i])
+        if d2 < cut2 * r2:
+            total += q * _GAUSS_3D / (r2 * math.sqrt(r2)) * math.exp(-0.5 * d2 / r2)
+    return total

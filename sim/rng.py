@@ -1,0 +1,63 @@
+"""The random numbers inside the compiled kernels: xoshiro256++ seeded from a numpy Generator.
+
+A run's :class:`numpy.random.Generator` draws the four 64-bit words of the state
+once (:func:`kernel_state`); every draw inside the kernels then comes from that
+state, in a fixed order, so a run is determined by its seed.  The state is a
+plain array owned by the run (no global RNG state), so runs in threads or
+processes never interfere.  Normals are Box-Muller pairs.
+"""
+
+import math
+
+import numba
+import numpy as np
+from numba import uint64
+
+_TWO_POW_M53 = 1.0 / 9007199254740992.0
+
+
+def kernel_state(rng: np.random.Generator) -> np.ndarray:
+    """A fresh xoshiro256++ state (four uint64 words, not all zero) drawn from ``rng``."""
+    state = rng.integers(0, 2**64, size=4, dtype=np.uint64, endpoint=False)
+    if not state.any():
+        state[0] = 1
+    return state
+
+
+@numba.njit(cache=True, inline="always")
+def _rotl(x, k):
+    return (x << uint64(k)) | (x >> uint64(64 - k))
+
+
+@numba.njit(cache=True, inline="always")
+def next_u64(s):
+    """The next 64-bit output of xoshiro256++ (Blackman & Vigna 2018); advances ``s``."""
+    result = _rotl(s[0] + s[3], 23) + s[0]
+    t = s[1] << uint64(17)
+    s[2] ^= s[0]
+    s[3] ^= s[1]
+    s[1] ^= s[2]
+    s[0] ^= s[3]
+    s[2] ^= t
+    s[3] = _rotl(s[3], 45)
+    return result
+
+
+@numba.njit(cache=True, inline="always")
+def uniform(s):
+    """A uniform double in [0, 1) from the top 53 bits of one output."""
+    return (next_u64(s) >> uint64(11)) * _TWO_POW_M53
+
+
+@numba.njit(cache=True, inline="always")
+def normal_pair(s):
+    """Two independent standard normal numbers (Box-Muller)."""
+    radius = math.sqrt(-2.0 * math.log(1.0 - uniform(s)))
+    angle = 2.0 * math.pi * uniform(s)
+    return radius * math.cos(angle), radius * math.sin(angle)
+
+
+@numba.njit(cache=True, inline="always")
+def normal(s):
+    """One standard normal number (the first of a Box-Muller pair)."""
+    return normal_pair(s)[0]

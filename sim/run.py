@@ -1,0 +1,159 @@
+"""One simulated CPT run: a pure function of ``(params, seed)``, returning plain arrays.
+
+:func:`run` is what a Monte Carlo worker calls: it builds the run's
+:class:`numpy.random.Generator` from the seed, draws the kernel's RNG state from
+it (:mod:`sim.rng`) and steps the whole mission in :func:`sim.kernel.run_kernel`.
+:func:`simulate` takes the Generator itself.  :func:`sim.mission.to_mission`
+turns a :class:`SimResult` into a mission dataset.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from cptlogs.angles import compass_from_math_deg
+from sim import kernel
+from sim.behaviours import MODE_NAMES, control_array
+from sim.errors import SimError
+from sim.params import SimParams
+from sim.rng import kernel_state
+
+LCDP_COLUMNS = ("t_last_s", "x_m", "y_m", "t_eval_s", "eval_east_mps", "eval_north_mps",
+                "r_m", "est_x_m", "est_y_m", "declared")
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """The record of one run; times are seconds since the vehicle started (step ``k * dt_s``).
+
+    Per step: true position ``x_m``, ``y_m``; measured (nav) position ``nav_x_m``,
+    ``nav_y_m``; compass ``heading_deg``; ``speed_mps`` through the water; measured
+    flow ``flow_east_mps``, ``flow_north_mps``; fluorometer ``chem_v``; controller
+    ``mode`` (index into :data:`sim.behaviours.MODE_NAMES`).  ``lcdps``: one row per
+    LCDP with its online SIZ_M evaluation (:data:`LCDP_COLUMNS`).  ``declared``,
+    ``decl_t_s``, ``decl_x_m``, ``decl_y_m``, ``decl_r_m``, ``decl_n_lcdps``: the first
+    declaration (NaN / 0 when none).  ``end``: ``"returned"`` (back at the start after a
+    declaration) or ``"t_max"``.  ``snapshots``: filament rows ``t_s, x_m, y_m, r_m``
+    when requested, else ``None``.
+    """
+
+    params: SimParams
+    seed: int | None
+    observe: bool
+    t_s: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    nav_x_m: np.ndarray
+    nav_y_m: np.ndarray
+    heading_deg: np.ndarray
+    speed_mps: np.ndarray
+    flow_east_mps: np.ndarray
+    flow_north_mps: np.ndarray
+    chem_v: np.ndarray
+    mode: np.ndarray
+    lcdps: pd.DataFrame
+    declared: bool
+    decl_t_s: float
+    decl_x_m: float
+    decl_y_m: float
+    decl_r_m: float
+    decl_n_lcdps: int
+    end: str
+    snapshots: pd.DataFrame | None
+
+    @property
+    def hits(self) -> np.ndarray:
+        """Boolean per step: the fluorometer sample is above the threshold."""
+        return self.chem_v > self.params.threshold_v
+
+    @property
+    def n_hits(self) -> int:
+        """Number of odor-hit samples in the whole run."""
+        return int(self.hits.sum())
+
+    @property
+    def error_m(self) -> float:
+        """Distance (m) of the declared position from the true source (NaN if none)."""
+        p = self.params
+        return math.hypot(self.decl_x_m - p.source_x_m, self.decl_y_m - p.source_y_m)
+
+    def first_time_within_s(self, radius_m: float) -> float:
+        """First time (s) the vehicle's true position was within ``radius_m`` of the source."""
+        d = np.hypot(self.x_m - self.params.source_x_m, self.y_m - self.params.source_y_m)
+        inside = np.flatnonzero(d <= radius_m)
+        return float(self.t_s[inside[0]]) if len(inside) else math.nan
+
+    def mode_names(self) -> np.ndarray:
+        """The mode of each step as text."""
+        return np.asarray(MODE_NAMES, dtype=object)[self.mode]
+
+
+def run(params: SimParams, seed: int, observe: bool = False,
+        snapshot_every_s: float | None = None) -> SimResult:
+    """Simulate one run; the result is determined by ``params`` and ``seed`` alone.
+
+    ``observe``: never stop on a declaration (record the first one and keep tracing
+    until ``t_max_s``).  ``snapshot_every_s``: also keep every filament's state at
+    this interval.
+    """
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise SimError(f"seed must be a non-negative integer, got {seed!r}")
+    return simulate(params, np.random.default_rng(int(seed)), observe, snapshot_every_s,
+                    seed=int(seed))
+
+
+def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
+             snapshot_every_s: float | None = None, seed: int | None = None) -> SimResult:
+    """Simulate one run drawing every random number from ``rng`` (see :func:`run`).
+
+    ``seed`` is only recorded in the result (the seed ``rng`` was made from, if any).
+    """
+    snap_every = _snapshot_steps(params, snapshot_every_s)
+    n_spin = round(params.spinup_s / params.dt_s)
+    n_max = round(params.t_max_s / params.dt_s) + 1
+    out = kernel.run_kernel(kernel.kernel_params(params), control_array(params, observe),
+                            kernel_state(rng), n_spin, n_max, snap_every)
+    rec, mode, n_steps, returned, lx, ly, lk, le, lf, lr, ld, n_lcdp, snap, n_snap = out
+    rec = rec[:n_steps]
+    dt = params.dt_s
+    lcdps = pd.DataFrame({
+        "t_last_s": lk[:n_lcdp] * dt, "x_m": lx[:n_lcdp], "y_m": ly[:n_lcdp],
+        "t_eval_s": le[:n_lcdp] * dt, "eval_east_mps": lf[:n_lcdp, 0],
+        "eval_north_mps": lf[:n_lcdp, 1], "r_m": lr[:n_lcdp, 0], "est_x_m": lr[:n_lcdp, 1],
+        "est_y_m": lr[:n_lcdp, 2], "declared": ld[:n_lcdp],
+    })
+    first = np.flatnonzero(ld[:n_lcdp])
+    declared = len(first) > 0
+    row = lcdps.iloc[first[0]] if declared else None
+    return SimResult(
+        params=params, seed=seed, observe=observe, t_s=np.arange(n_steps) * dt,
+        x_m=rec[:, kernel.REC_X].copy(), y_m=rec[:, kernel.REC_Y].copy(),
+        nav_x_m=rec[:, kernel.REC_NAV_X].copy(), nav_y_m=rec[:, kernel.REC_NAV_Y].copy(),
+        heading_deg=compass_from_math_deg(np.degrees(rec[:, kernel.REC_PSI])),
+        speed_mps=rec[:, kernel.REC_SPEED].copy(), flow_east_mps=rec[:, kernel.REC_FE].copy(),
+        flow_north_mps=rec[:, kernel.REC_FN].copy(), chem_v=rec[:, kernel.REC_VOLTS].copy(),
+        mode=mode[:n_steps].copy(), lcdps=lcdps, declared=declared,
+        decl_t_s=float(row.t_eval_s) if declared else math.nan,
+        decl_x_m=float(row.est_x_m) if declared else math.nan,
+        decl_y_m=float(row.est_y_m) if declared else math.nan,
+        decl_r_m=float(row.r_m) if declared else math.nan,
+        decl_n_lcdps=int(first[0]) + 1 if declared else 0,
+        end="returned" if returned else "t_max",
+        snapshots=_snapshots(snap[:n_snap], dt) if snap_every else None,
+    )
+
+
+def _snapshot_steps(params: SimParams, every_s: float | None) -> int:
+    if every_s is None:
+        return 0
+    if not (isinstance(every_s, int | float) and math.isfinite(every_s) and every_s > 0):
+        raise SimError(f"snapshot interval must be a positive number of seconds, got {every_s!r}")
+    return max(1, round(every_s / params.dt_s))
+
+
+def _snapshots(snap: np.ndarray, dt: float) -> pd.DataFrame:
+    return pd.DataFrame({"t_s": snap[:, 0] * dt, "x_m": snap[:, 1], "y_m": snap[:, 2],
+                         "r_m": snap[:, 3]})
+

@@ -1,0 +1,38 @@
+"""The vehicle's sensors: fluorometer (volts), ADCP (flow with direction noise), nav fix.
+
+All three sample at every simulation step.  The fluorometer maps concentration
+linearly to volts, adds white normal noise and clips to ``[0, full_scale]``; the
+ADCP rotates the true local flow by a white normal angle (its speed is exact);
+the nav fix adds white normal noise to each coordinate (none by default).
+"""
+
+import math
+
+import numba
+
+from sim.rng import normal, normal_pair
+
+
+@numba.njit(cache=True)
+def fluorometer_v(conc, gain_v_m3, full_scale_v, noise_v, s):
+    """Sensor volts of concentration ``conc`` (units/m^3)."""
+    volts = gain_v_m3 * conc + noise_v * normal(s)
+    return min(max(volts, 0.0), full_scale_v)
+
+
+@numba.njit(cache=True)
+def adcp(east, north, dir_sigma_rad, s):
+    """The measured flow ``(east, north)`` (m/s): the true flow turned by N(0, sigma^2) rad."""
+    a = dir_sigma_rad * normal(s)
+    c = math.cos(a)
+    sn = math.sin(a)
+    return east * c - north * sn, east * sn + north * c
+
+
+@numba.njit(cache=True)
+def nav_fix(x, y, sigma_m, s):
+    """The measured position (m): true position plus N(0, sigma^2) per axis when sigma > 0."""
+    if sigma_m <= 0.0:
+        return x, y
+    ex, ey = normal_pair(s)
+    return x + sigma_m * ex, y + sigma_m * ey
