@@ -33,6 +33,13 @@ MIN_PERCENT_GOOD = 50.0
 """A cell is good when at least this percentage of its pings gave a valid velocity."""
 DEFAULT_CELLS = 3
 """Without ``bins``: the first this-many good cells of each ensemble are averaged."""
+SPIKE_MPS = 1.5
+"""A cell this far (m/s, horizontal) from the median of its neighbours is a spike.
+
+About five times the single-ping horizontal noise of a 300 kHz ADCP in 1 m cells.
+"""
+SPIKE_WINDOW = 5
+"""Cells in the neighbourhood of the spike test (centred on the cell)."""
 MIN_GPS_SPEED_MPS = 0.5
 """GPS fixes slower than this are not used to compare GPS and bottom-track courses."""
 
@@ -287,26 +294,19 @@ def _flow(ds: Any, path: Path, spec: FlowSpec, selection: BinSelection | None,
           offset_ns: int, notes: list[str]) -> pd.DataFrame:
     """Per ensemble: earth-frame water velocity over ground from the used cells."""
     range_m = ds["range"].values.astype(float)
-    good = ds["cpt_good"].values
     has_bt = "vel_bt" in ds and bool(np.isfinite(ds["vel_bt"].values[:2]).any())
-    if has_bt and "dist_bt" in ds:
-        limit = sidelobe_limit_m(ds["dist_bt"].values.astype(float), ds.attrs["beam_angle"])
-        beyond = good & ((range_m[:, None] + ds.attrs["cell_size"] / 2.0) > limit[None, :])
-        good = good & ~beyond
-        notes.append(f"{int(beyond.sum())} cells beyond the side-lobe limit "
-                     f"(bottom range x cos {ds.attrs['beam_angle']} deg) set missing")
+    vel = ds["vel"].values.astype(float)
+    good = _screen(ds, vel, has_bt, notes)
     chosen = None if selection is None else selection.mask(range_m)
     if chosen is not None and not chosen.any():
         raise IngestError(f"{path}: [flow] bins = {selection.text!r} selects no cell; the file "
                           f"has cells 1-{len(range_m)} at {range_m[0]:.2f}-{range_m[-1]:.2f} m")
     use = cells_to_use(good, chosen)
-    vel = ds["vel"].values.astype(float)
     east, north = average_cells(vel[0], use), average_cells(vel[1], use)
     notes.append(_bins_note(selection, use, range_m))
     no_cell = ~use.any(axis=0)
     drop = no_cell.copy()
-    apply_bt = _bottom_track_mode(spec.bottom_track, has_bt, path)
-    if apply_bt:
+    if _bottom_track_mode(spec.bottom_track, has_bt, path):
         bt = ds["vel_bt"].values.astype(float)
         east, north = east - bt[0], north - bt[1]
         no_bt = ~no_cell & ~(np.isfinite(bt[0]) & np.isfinite(bt[1]))
@@ -317,10 +317,47 @@ def _flow(ds: Any, path: Path, spec: FlowSpec, selection: BinSelection | None,
         notes.append("bottom track not applied: velocities are relative to the instrument"
                      if has_bt else "no bottom track in the file: velocities as measured")
     notes.append(f"{int(no_cell.sum())} of {len(no_cell)} ensembles dropped: no good cell")
-    time_ns = _times_ns(ds["time"]) + offset_ns
     keep = ~drop
-    return pd.DataFrame({"time_ns": time_ns[keep], "east_mps": east[keep],
-                         "north_mps": north[keep]})
+    return pd.DataFrame({"time_ns": (_times_ns(ds["time"]) + offset_ns)[keep],
+                         "east_mps": east[keep], "north_mps": north[keep]})
+
+
+def _screen(ds: Any, vel: np.ndarray, has_bt: bool, notes: list[str]) -> np.ndarray:
+    """The good (cell, ensemble) entries: recorded quality, side-lobe limit, spikes."""
+    good = ds["cpt_good"].values
+    if has_bt and "dist_bt" in ds:
+        limit = sidelobe_limit_m(ds["dist_bt"].values.astype(float), ds.attrs["beam_angle"])
+        far_edge = ds["range"].values.astype(float) + ds.attrs["cell_size"] / 2.0
+        beyond = good & (far_edge[:, None] > limit[None, :])
+        good = good & ~beyond
+        notes.append(f"{int(beyond.sum())} cells beyond the side-lobe limit "
+                     f"(bottom range x cos {ds.attrs['beam_angle']} deg) set missing")
+    spikes = spike_cells(vel[0], vel[1], good)
+    notes.append(f"{int(spikes.sum())} spike cells (more than {SPIKE_MPS} m/s from the median "
+                 f"of their {SPIKE_WINDOW}-cell neighbourhood) set missing")
+    return good & ~spikes
+
+
+def spike_cells(east: np.ndarray, north: np.ndarray, good: np.ndarray) -> np.ndarray:
+    """Good cells whose horizontal velocity is far from the median of their neighbourhood.
+
+    ``east``, ``north`` and ``good`` have shape (cells, ensembles).  The median
+    runs over the good cells among the ``SPIKE_WINDOW`` centred on each cell
+    (itself included); a cell with fewer than 3 good cells there is not judged.
+    """
+    half = SPIKE_WINDOW // 2
+    pad = ((half, half), (0, 0))
+    cells = good.shape[0]
+    window_e = np.pad(np.where(good, east, np.nan), pad, constant_values=np.nan)
+    window_n = np.pad(np.where(good, north, np.nan), pad, constant_values=np.nan)
+    stack_e = np.stack([window_e[i:i + cells] for i in range(SPIKE_WINDOW)])
+    stack_n = np.stack([window_n[i:i + cells] for i in range(SPIKE_WINDOW)])
+    judged = good & (np.isfinite(stack_e).sum(axis=0) >= 3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        deviation = np.hypot(east - np.nanmedian(stack_e, axis=0),
+                             north - np.nanmedian(stack_n, axis=0))
+    return judged & (deviation > SPIKE_MPS)
 
 
 def _bins_note(selection: BinSelection | None, use: np.ndarray, range_m: np.ndarray) -> str:

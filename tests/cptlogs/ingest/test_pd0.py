@@ -19,6 +19,7 @@ from cptlogs.ingest.pd0 import (
     good_cells,
     parse_bins,
     sidelobe_limit_m,
+    spike_cells,
 )
 from cptlogs.ingest.profile import FlowSpec, Profile
 from cptlogs.ingest.source import InputData
@@ -278,6 +279,28 @@ def test_first_good_cells_and_average():
     np.testing.assert_allclose(average_cells(component, use), [(2 + 4 + 6) / 3, (1 + 3 + 7) / 3])
     none = np.zeros((5, 2), bool)
     assert np.isnan(average_cells(component, none)).all()
+
+
+def test_spike_cells():
+    # One ensemble, 6 cells: cell 3 is 2 m/s off the median 0.6 of cells 1-5; cell 5 (1.6)
+    # is the median of its own window (2.6, 0.6, 1.6); cell 6 is bad at first.
+    east = np.array([[0.5], [0.6], [2.6], [0.6], [1.6], [9.0]])
+    north = np.zeros_like(east)
+    good = np.array([[True], [True], [True], [True], [True], [False]])
+    assert spike_cells(east, north, good)[:, 0].tolist() == [False, False, True, False, False,
+                                                             False]
+    east[5, 0], good[5, 0] = 9.0, True  # 9 m/s vs the median 1.6 of cells 4-6: a spike
+    assert spike_cells(east, north, good)[:, 0].tolist() == [False, False, True, False, False,
+                                                             True]
+    north[0, 0] = 1.2  # 1.2 m/s north of its neighbours: below the 1.5 m/s limit
+    assert not spike_cells(east, north, good)[0, 0]
+
+
+def test_spikes_on_the_real_files():
+    assert note(read(WINRIVER), "spike cells").startswith(f"{WINRIVER}: 515 spike cells")
+    assert note(read(WITH_BT), "spike cells").startswith(f"{WITH_BT}: 0 spike cells")
+    # Without the screen, 3-beam spikes of 5-6 m/s reach the first cells of winriver01.
+    assert speeds(read(WINRIVER).streams["flow"]).max() < 2.0
 
 
 def test_sentinel_and_low_percent_good_cells_are_dropped(tmp_path):
