@@ -10,8 +10,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from cptlogs.dataset.mission import Mission
+from cptlogs.dataset.validate import validate
 from cptlogs.errors import IngestError, MissingExtraError, ProfileError
 from cptlogs.geo import LocalFrame
+from cptlogs.ingest import ingest
 from cptlogs.ingest.pd0 import (
     Pd0Reader,
     average_cells,
@@ -365,3 +368,22 @@ def test_progress_reports_the_file_size():
     sizes = []
     Pd0Reader().read(BEAM, Profile(), sizes.append)
     assert sum(sizes) == BEAM.stat().st_size == 20000
+
+
+# --- end to end through cptlogs.ingest ------------------------------------------------
+
+def test_ingest_winriver_into_a_valid_mission(tmp_path):
+    renamed = tmp_path / "transect.bin"  # recognised by content, not by name
+    renamed.write_bytes(WINRIVER.read_bytes())
+    out = tmp_path / "M"
+    ingest([renamed], out)
+    assert validate(out) == []
+    mission = Mission.open(out)
+    assert len(mission.flow) == 261 and len(mission.nav) == 34
+    assert mission.flow["time"].iloc[0] == pd.Timestamp("2017-04-05T12:09:44.64Z")
+    assert mission.meta.provenance[0].format == "pd0"
+    # The origin is the first GPS fix, so the first nav position is (0, 0) m.
+    assert mission.nav["x_m"].iloc[0] == pytest.approx(0.0, abs=1e-6)
+    assert mission.nav["lat"].between(44.91, 44.93).all()
+    np.testing.assert_allclose(mission.flow["east_mps"], read(WINRIVER).streams["flow"][
+        "east_mps"])
