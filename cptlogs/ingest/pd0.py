@@ -92,15 +92,18 @@ def parse_bins(text: str | None) -> BinSelection | None:
     )
 
 
-def good_cells(vel: np.ndarray, percent_good: np.ndarray, coord_sys: str) -> np.ndarray:
+def good_cells(vel: np.ndarray, percent_good: np.ndarray | None, coord_sys: str) -> np.ndarray:
     """Which (cell, ensemble) velocities are valid, from the data as recorded.
 
     ``vel`` and ``percent_good`` have shape (4, cells, ensembles) in the recorded
     coordinates.  In beam coordinates every beam must be good; otherwise the
     percent-good fields are RDI's transformation statistics and the good share
-    is 3-beam plus 4-beam solutions (fields 1 and 4).
+    is 3-beam plus 4-beam solutions (fields 1 and 4).  ``None``: the file has
+    no percent-good data, only sentinels and missing values count.
     """
     finite = np.isfinite(vel[:3]).all(axis=0) & (np.abs(vel[:3] - SENTINEL_MPS) > 1e-4).all(axis=0)
+    if percent_good is None:
+        return finite
     pg = percent_good.astype(float)
     if coord_sys == "beam":
         enough = (pg >= MIN_PERCENT_GOOD).all(axis=0)
@@ -232,8 +235,10 @@ def _earth(ds: Any, path: Path) -> Any:
     from mhkit import dolfyn
 
     coord_sys = ds.attrs.get("coord_sys")
-    ds["cpt_good"] = (("range", "time"), good_cells(
-        ds["vel"].values, ds["prcnt_gd"].values, coord_sys))
+    if "vel" not in ds:
+        raise IngestError(f"{path}: the file has no water-profile velocities (no 0x0100 data)")
+    percent_good = ds["prcnt_gd"].values if "prcnt_gd" in ds else None
+    ds["cpt_good"] = (("range", "time"), good_cells(ds["vel"].values, percent_good, coord_sys))
     if "vel_bt" in ds:
         ds["vel_bt"] = ds["vel_bt"].where(np.abs(ds["vel_bt"] - SENTINEL_MPS) > 1e-4)
     if coord_sys == "earth":
@@ -273,6 +278,7 @@ def _gps_clock_offset_ns(ds: Any, notes: list[str]) -> int:
     diff = (ds["time_gps"].values.astype("int64") - ds["hdwtime_gps"].values.astype("int64"))
     valid = ~(np.isnat(ds["time_gps"].values) | np.isnat(ds["hdwtime_gps"].values))
     if not valid.any():
+        notes.append("no GPS fix has both times: ensemble times are the instrument clock")
         return 0
     offset = int(_round_ms(np.median(diff[valid])))
     notes.append(f"GPS UTC minus ADCP clock: {offset / 1e9:+.2f} s (median of {valid.sum()} "
@@ -399,7 +405,7 @@ def _compare_gps_bottom_track(ds: Any, nav: pd.DataFrame, offset_ns: int,
     Equal speeds confirm the bottom-track sign; the course difference is the
     error of the compass-based earth frame (magnetic declination, deviation).
     """
-    if "vel_bt" not in ds or len(nav) < 3:
+    if "vel_bt" not in ds or "hdwtime_gps" not in ds or len(nav) < 3:
         return
     t_s = (nav["time_ns"].to_numpy() - nav["time_ns"].iloc[0]) / 1e9
     lat0 = np.radians(nav["lat"].mean())

@@ -264,6 +264,8 @@ def test_good_cells_beam_and_earth():
     pg_earth[3, 0, 1] = 49
     earth = good_cells(vel, pg_earth, "earth")
     assert earth.tolist() == [[False, False], [True, False], [True, True]]
+    # No percent-good data in the file: only missing values and sentinels count.
+    assert good_cells(vel, None, "earth").tolist() == [[False, True], [True, False], [True, True]]
 
 
 def test_sidelobe_limit():
