@@ -1,0 +1,118 @@
+"""A simulated run as a mission dataset: which samples are written, and the metadata.
+
+Streams (times are ``t0 + k dt``, integer nanoseconds):
+
+- ``chem``: every step (the fluorometer samples at the simulation rate), so the
+  offline replay sees exactly the hits and gaps the vehicle saw online;
+- ``nav``: measured position, compass heading and speed through the water at
+  ``nav_rate_hz``, plus every odor-hit step (the vehicle logs its position with
+  each detection), so an LCDP's position needs no interpolation;
+- ``flow``: the ADCP measurement (with its direction noise) at ``flow_rate_hz``,
+  plus every step at which SIZ_M was evaluated online (the measurement it used);
+- ``behavior``: one row per mode change.
+
+Every stream also holds the last step.  ``source`` is the true source in the
+local frame (no origin: lat/lon null); ``attributes.simulator`` holds the
+parameters, the seed and the online result.  ``filaments.parquet`` (optional)
+holds filament snapshots (``t_s, x_m, y_m, r_m``).
+"""
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from cptlogs.atomic import atomic_dir
+from cptlogs.dataset import ChemInfo, Mission, Source
+from cptlogs.errors import CptlogsError
+from cptlogs.timefmt import NS_PER_S, parse_iso_ns, to_utc_series
+from sim.behaviours import MODE_NAMES
+from sim.errors import SimError
+from sim.run import SimResult
+
+T0_UTC = "2026-01-01T00:00:00Z"
+SNAPSHOT_FILE = "filaments.parquet"
+
+
+def to_mission(result: SimResult, mission_id: str | None = None,
+               t0_utc: str = T0_UTC) -> Mission:
+    """The mission dataset of ``result`` (see the module docstring for what is written)."""
+    p = result.params
+    t0_ns = parse_iso_ns(t0_utc, "t0_utc")
+    step_ns = round(p.dt_s * NS_PER_S)
+    n = len(result.t_s)
+    steps = np.arange(n)
+    times = to_utc_series(t0_ns + steps * step_ns)
+    last = steps == n - 1
+    nav_rows = _every(steps, p.nav_rate_hz, p.dt_s) | result.hits | last
+    flow_rows = _every(steps, p.flow_rate_hz, p.dt_s) | last
+    flow_rows[np.rint(result.lcdps["t_eval_s"].to_numpy() / p.dt_s).astype(int)] = True
+    changes = np.flatnonzero(np.r_[True, result.mode[1:] != result.mode[:-1]])
+    nav = pd.DataFrame({"time": times[nav_rows].to_numpy(), "x_m": result.nav_x_m[nav_rows],
+                        "y_m": result.nav_y_m[nav_rows],
+                        "heading_deg": result.heading_deg[nav_rows],
+                        "speed_mps": result.speed_mps[nav_rows]})
+    flow = pd.DataFrame({"time": times[flow_rows].to_numpy(),
+                         "east_mps": result.flow_east_mps[flow_rows],
+                         "north_mps": result.flow_north_mps[flow_rows]})
+    chem = pd.DataFrame({"time": times.to_numpy(), "value": result.chem_v})
+    behavior = pd.DataFrame({"time": times[changes].to_numpy(),
+                             "mode": np.asarray(MODE_NAMES, dtype=object)[result.mode[changes]]})
+    return Mission.build(
+        mission_id or f"sim-seed{result.seed}", nav=nav, flow=flow, chem=chem,
+        behavior=behavior, origin=None,
+        chem_info=ChemInfo(units="V", full_scale=p.full_scale_v, threshold=p.threshold_v),
+        source=Source(lat=None, lon=None, x_m=p.source_x_m, y_m=p.source_y_m),
+        attributes={"simulator": simulator_attributes(result)},
+    )
+
+
+def _every(steps: np.ndarray, rate_hz: float, dt_s: float) -> np.ndarray:
+    every = max(1, round(1.0 / (rate_hz * dt_s)))
+    return steps % every == 0
+
+
+def simulator_attributes(result: SimResult) -> dict[str, Any]:
+    """``attributes.simulator`` of ``mission.json``: parameters, seed and online result."""
+    return {
+        "seed": result.seed,
+        "observe": result.observe,
+        "params": result.params.to_json(),
+        "online": {
+            "declared": result.declared,
+            "t_s": _num(result.decl_t_s),
+            "x_m": _num(result.decl_x_m),
+            "y_m": _num(result.decl_y_m),
+            "r_m": _num(result.decl_r_m),
+            "error_m": _num(result.error_m),
+            "n_lcdps_seen": result.decl_n_lcdps,
+            "n_lcdps": len(result.lcdps),
+            "n_hits": result.n_hits,
+            "end": result.end,
+            "duration_s": float(result.t_s[-1]),
+        },
+    }
+
+
+def _num(value: float) -> float | None:
+    return None if math.isnan(value) else float(value)
+
+
+def write_mission(result: SimResult, path: Path | str, force: bool = False,
+                  mission_id: str | None = None) -> Path:
+    """Write ``result`` as a mission dataset (and its snapshots, if any), atomically."""
+    path = Path(path)
+    mission = to_mission(result, mission_id)
+    try:
+        with atomic_dir(path, force=force) as tmp:
+            mission.write(tmp, force=True)
+            if result.snapshots is not None:
+                pq.write_table(pa.Table.from_pandas(result.snapshots, preserve_index=False),
+                               tmp / SNAPSHOT_FILE, compression="zstd")
+    except CptlogsError as err:
+        raise SimError(str(err)) from err
+    return path

@@ -1,0 +1,72 @@
+"""Simulation parameters: the paper's defaults, validation and TOML loading."""
+
+import dataclasses
+
+import pytest
+
+from cptlogs.replay.siz import SizParams
+from sim.errors import SimError
+from sim.params import SimParams, load_params, params_from_dict
+
+
+def test_defaults_are_the_papers_section_iii():
+    p = SimParams()
+    assert (p.dt_s, p.t_max_s, p.release_rate_hz) == (0.01, 1000.0, 5.0)
+    assert (p.x_min_m, p.x_max_m, p.y_min_m, p.y_max_m) == (0.0, 100.0, -50.0, 50.0)
+    assert (p.source_x_m, p.source_y_m, p.start_x_m, p.start_y_m) == (20.0, 0.0, 80.0, -30.0)
+    assert (p.mean_u_mps, p.mean_v_mps, p.threshold_v, p.full_scale_v) == (1.0, 0.0, 0.2, 5.0)
+    assert (p.find_speed_mps, p.maintain_speed_mps, p.reacquire_speed_mps) == (2.0, 1.0, 1.4)
+    assert (p.return_speed_mps, p.max_speed_mps, p.max_turn_rate_dps) == (2.0, 2.6, 10.0)
+    assert (p.grid_n, p.k_m2ps, p.noise_zeta, p.noise_omega_radps) == (21, 10.0, 0.1, 0.2)
+    assert (p.r0_sq_m2, p.gamma_m2ps, p.sigma_mps05) == (0.001, 0.001, 0.2)
+    assert p.siz == SizParams(eps_m=4.0, n_dec=3, n_m=6, n_ini=3, estimate="mean")
+    assert p.grid_dx_m == p.grid_dy_m == 5.0
+    assert p.lam_steps == 500
+
+
+def test_frozen():
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        SimParams().dt_s = 0.02
+
+
+def test_toml_file_sets_fields_and_siz(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text('t_max_s = 300\nlam_s = 6.5\n[siz]\neps_m = 5.0\nestimate = "upflow"\n')
+    p = load_params(path)
+    assert (p.t_max_s, p.lam_s, p.lam_steps) == (300, 6.5, 650)
+    assert p.siz == SizParams(eps_m=5.0, estimate="upflow")
+    assert p.dt_s == 0.01
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("speed = 2\n", r"unknown key\(s\) \['speed'\]"),
+        ("[siz]\neps = 4\n", r"unknown key\(s\) \['eps'\] in \[siz\]"),
+        ("[siz]\nn_dec = 9\n", r"\[siz\]: n_dec \(9\) must not exceed n_m"),
+        ("siz = 3\n", "siz must be a table"),
+        ("dt_s = -0.01\n", "dt_s must be > 0"),
+        ("dt_s = 2.5\n", "stability limit"),
+        ("lam_s = 5.005\n", "whole number of steps"),
+        ("find_speed_mps = 3.0\n", r"find_speed_mps must be in \(0, max_speed_mps"),
+        ("source_x_m = 120.0\n", "source .* outside the operating area"),
+        ('t_max_s = "long"\n', "t_max_s must be a finite number"),
+        ("grid_n = 2\n", "grid_n must be an integer >= 3"),
+        ("t_max_s = \n", "not valid TOML"),
+    ],
+)
+def test_bad_parameter_files(tmp_path, text, match):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(SimError, match=match):
+        load_params(path)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(SimError, match="cannot read simulation parameters"):
+        load_params(tmp_path / "none.toml")
+
+
+def test_json_of_params_reads_back():
+    p = SimParams(t_max_s=200.0, siz=SizParams(eps_m=3.0))
+    assert params_from_dict(p.to_json()) == p

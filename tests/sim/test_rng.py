@@ -1,0 +1,37 @@
+"""The kernels' random numbers: seeded from a Generator, reproducible, right moments."""
+
+import numba
+import numpy as np
+
+from sim.rng import kernel_state, normal_pair, uniform
+
+
+@numba.njit
+def _draws(s, n):
+    u = np.empty(n)
+    z = np.empty(2 * n)
+    for i in range(n):
+        u[i] = uniform(s)
+        z[2 * i], z[2 * i + 1] = normal_pair(s)
+    return u, z
+
+
+def test_same_seed_same_numbers_different_seed_different():
+    a = _draws(kernel_state(np.random.default_rng(7)), 1000)
+    b = _draws(kernel_state(np.random.default_rng(7)), 1000)
+    c = _draws(kernel_state(np.random.default_rng(8)), 1000)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert not np.array_equal(a[0], c[0])
+
+
+def test_moments():
+    u, z = _draws(kernel_state(np.random.default_rng(1)), 200_000)
+    assert u.min() >= 0.0 and u.max() < 1.0
+    assert abs(u.mean() - 0.5) < 0.003 and abs(u.var() - 1 / 12) < 0.002
+    assert abs(z.mean()) < 0.01 and abs(z.var() - 1.0) < 0.01
+    assert abs(np.corrcoef(z[0::2], z[1::2])[0, 1]) < 0.01
+    assert abs(np.mean(z**4) - 3.0) < 0.05  # normal kurtosis
+
+
+def test_state_is_never_all_zero():
+    assert kernel_state(np.random.default_rng(0)).any()
