@@ -12,8 +12,15 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test,adcp,ros2]'
 	touch $(STAMP)
 
+CPTLOGS := $(VENV)/bin/cptlogs
+
 demo: $(STAMP)
-	$(PY) data_samples/demo.py
+	$(CPTLOGS) ingest data_samples/duck_mission.mcap -o out/duck --force
+	$(CPTLOGS) ingest data_samples/sci_mission -o out/sci --force
+	$(CPTLOGS) validate out/duck
+	$(CPTLOGS) info out/duck
+	$(CPTLOGS) declare out/duck
+	$(CPTLOGS) declare out/sci --json
 
 test: $(STAMP)
 	$(VENV)/bin/ruff check .

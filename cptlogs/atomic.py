@@ -14,6 +14,12 @@ from pathlib import Path
 from cptlogs.errors import CptlogsError
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def check_writable(target: Path, force: bool) -> None:
     """Raise if ``target`` exists and ``force`` is false."""
     if target.exists() and not force:
@@ -27,6 +33,7 @@ def atomic_dir(target: Path | str, force: bool = False) -> Iterator[Path]:
     check_writable(target, force)
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+    os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; results are not
     try:
         yield tmp
         _replace(tmp, target, force)
@@ -44,6 +51,7 @@ def atomic_file(target: Path | str, force: bool = False) -> Iterator[Path]:
     fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     os.close(fd)
     tmp = Path(name)
+    os.chmod(tmp, 0o666 & ~_umask())
     try:
         yield tmp
         check_writable(target, force)

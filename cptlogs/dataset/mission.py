@@ -112,7 +112,7 @@ class Mission:
                     table = self.table_or_none(name)
                     if table is not None:
                         pq.write_table(to_arrow(name, table), tmp / table_file(name),
-                                       compression="zstd")
+                                       compression="zstd", use_dictionary=["mode"])
                 text = json.dumps(self.meta.to_json(), indent=2, allow_nan=False)
                 (tmp / META_FILE).write_text(text + "\n", encoding="utf-8")
         except CptlogsError as err:

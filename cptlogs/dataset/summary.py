@@ -9,6 +9,8 @@ from cptlogs.timefmt import iso_utc
 
 GAP_S = 5.0
 """A pause between two samples of a stream longer than this is reported as a gap."""
+SAMPLED = ("nav", "flow", "chem")
+"""Streams sampled at a rate; ``behavior`` is a log of events and has no gaps."""
 
 
 @dataclass(frozen=True)
@@ -94,7 +96,7 @@ def summarize(mission: Mission) -> MissionSummary:
 
 def _stream(mission: Mission, name: str) -> StreamSummary:
     t = mission.t_s(name)
-    steps = np.diff(t)
+    steps = np.diff(t) if name in SAMPLED else np.array([])
     long = steps[steps > GAP_S]
     return StreamSummary(
         name=name, rows=len(t), start_s=float(t[0]), end_s=float(t[-1]),

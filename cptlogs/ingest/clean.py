@@ -35,11 +35,20 @@ def clean_stream(stream: str, raw: pd.DataFrame, offset_s: float = 0.0
     t = df["time_ns"].to_numpy()
     out_of_order = int(np.count_nonzero(np.diff(t) < 0))
     df = df.sort_values("time_ns", kind="stable").reset_index(drop=True)
-    dup = df.duplicated(keep="first").to_numpy()
+    dup = _exact_duplicates(df)
     df = df[~dup].reset_index(drop=True)
     report = CleanReport(stream, len(raw), len(df), out_of_order, int(dup.sum()),
                          int((~keep).sum()), nulled)
     return df, report
+
+
+def _exact_duplicates(df: pd.DataFrame) -> np.ndarray:
+    """Rows equal in every column to an earlier row (only rows sharing a time can be)."""
+    dup = np.zeros(len(df), dtype=bool)
+    shared = df["time_ns"].duplicated(keep=False).to_numpy()
+    if shared.any():
+        dup[shared] = df[shared].duplicated(keep="first").to_numpy()
+    return dup
 
 
 def _core_ok(stream: str, df: pd.DataFrame) -> np.ndarray:

@@ -74,10 +74,11 @@ def ingest(
     profile = profile or Profile()
     readers = [detect(p) for p in paths]
     datas = [r.read(p, profile, progress) for r, p in zip(readers, paths, strict=True)]
+    reports = [_input_report(p, r.name, d, profile)
+               for p, r, d in zip(paths, readers, datas, strict=True)]
     result = assemble(datas, profile, origin=origin, mission_id=mission_id,
                       default_id=paths[0].stem, strict=strict)
-    result.inputs = [_input_report(p, r.name, d, profile)
-                     for p, r, d in zip(paths, readers, datas, strict=True)]
+    result.inputs = reports
     if output is not None:
         try:
             result.path = result.mission.write(output, force=force)
@@ -141,8 +142,13 @@ def _check_named_files(datas: list[InputData], profile: Profile) -> None:
 
 
 def _merged_stream(datas: list[InputData], stream: str) -> pd.DataFrame | None:
-    own = [d.streams[stream] for d in datas if stream in d.streams and stream not in d.fallback]
-    parts = own or [d.streams[stream] for d in datas if stream in d.streams]
+    """The stream from every input that has it (fallbacks only if no other has it).
+
+    The inputs' tables are handed over (removed from ``datas``) to keep one copy.
+    """
+    holders = [d for d in datas if stream in d.streams]
+    own = [d for d in holders if stream not in d.fallback]
+    parts = [d.streams.pop(stream) for d in (own or holders)]
     return pd.concat(parts, ignore_index=True) if parts else None
 
 

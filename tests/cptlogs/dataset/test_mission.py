@@ -137,3 +137,16 @@ def test_summary_counts_hits_and_gaps(mission):
     expected_hits = int((chem["value"] > 0.2).sum())
     assert summary.hits == expected_hits
     assert f"hits       {expected_hits} samples > 0.2 V" in summary.to_text()
+
+
+def test_written_files_follow_the_umask(mission, tmp_path):
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        mission.write(tmp_path / "m")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "m").stat().st_mode) == 0o755
+    assert stat.S_IMODE((tmp_path / "m" / "nav.parquet").stat().st_mode) == 0o644
