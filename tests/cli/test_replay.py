@@ -7,6 +7,7 @@ of (20,1) (21,-1) (19.5,0.5) (box 1.5 x 2 m, R = 2.5 m); the source is at (20, 0
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -185,3 +186,26 @@ def test_ingest_a_csv_folder_then_declare(tmp_path):
     assert doc["time_utc"] == "2026-01-01T00:00:38.000000000Z"
     assert (doc["x_m"], doc["y_m"]) == pytest.approx(MEAN)
     assert doc["error_m"] == pytest.approx(math.hypot(MEAN[0] - 20, MEAN[1]))
+
+
+SAMPLES = Path(__file__).resolve().parents[2] / "data_samples"
+
+
+@pytest.mark.parametrize(("sample", "has_origin"), [("duck_mission.mcap", True),
+                                                   ("sci_mission", False)])
+def test_ingest_a_data_sample_and_declare(tmp_path, sample, has_origin):
+    # The samples' source is at (20, 0) m; the paper counts a declaration within 10 m
+    # of it as valid.
+    ingest = run("ingest", SAMPLES / sample, "-o", tmp_path / "mission")
+    assert ingest.exit_code == 0, ingest.output
+    result = run("declare", tmp_path / "mission", "--json", "--all")
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["declared"] and doc["error_m"] < 10.0
+    assert doc["error_m"] == pytest.approx(math.hypot(doc["x_m"] - 20.0, doc["y_m"]), abs=1e-6)
+    assert 3 <= doc["n_lcdps_seen"] <= doc["n_lcdps"] < doc["n_hits"]
+    first = next(e for e in doc["evaluations"] if e["declared"])
+    assert first["t_eval"] == doc["t_s"] and first["r_m"] <= 4.0
+    assert all(e["r_m"] is None or e["r_m"] > 4.0 for e in doc["evaluations"]
+               if e["t_eval"] < doc["t_s"])
+    assert (doc["lat"] is not None) == has_origin
