@@ -24,6 +24,7 @@ from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 from cptlogs.errors import IngestError
+from cptlogs.ingest import ros2
 from cptlogs.ingest.extract import extract_stream
 from cptlogs.ingest.profile import Profile, StreamSpec
 from cptlogs.ingest.source import InputData, Progress, file_provenance
@@ -157,10 +158,15 @@ class _Scan:
         if not route.payloads:
             return
         where = f"{self.path}: topic {route.channel.topic}"
-        table = decode(route.channel, route.schema, route.payloads, where)
+        table = decode(route.channel, route.schema, route.payloads, str(self.path))
         clocks = {"log_time": _ns(route.log_time), "publish_time": _ns(route.publish_time)}
         for spec in route.specs:
-            part = extract_stream(spec, table, where, clocks)
+            try:
+                part = extract_stream(spec, table, where, clocks)
+            except IngestError as err:
+                if route.channel.message_encoding != "cdr":
+                    raise
+                raise IngestError(f"{err}; {ros2.profile_hint(route.schema)}") from err
             self.parts.setdefault(spec.stream, []).append(part)
         route.payloads.clear()
         route.log_time = array("q")
@@ -177,17 +183,16 @@ def _report(progress: Progress, f: io.BufferedReader, done: int) -> int:
     return position
 
 
-def decode(channel: Channel, schema: Schema | None, payloads: list[bytes], where: str) -> pa.Table:
+def decode(channel: Channel, schema: Schema | None, payloads: list[bytes], file: str
+           ) -> pa.Table:
     """Decode one channel's message payloads into an Arrow table, one row per message."""
     encoding = channel.message_encoding
     if encoding == "json":
-        return decode_json(payloads, where)
+        return decode_json(payloads, f"{file}: topic {channel.topic}")
     if encoding == "cdr":
-        from cptlogs.ingest import ros2
-
-        return ros2.decode_batch(schema, channel, payloads)
-    raise IngestError(f"{where}: message encoding {encoding!r} is not supported "
-                      "(supported: json, and cdr with cptlogs[ros2])")
+        return ros2.decode_batch(schema, channel, payloads, file)
+    raise IngestError(f"{file}: topic {channel.topic}: message encoding {encoding!r} is not "
+                      "supported (supported: json, and cdr with cptlogs[ros2])")
 
 
 def decode_json(payloads: list[bytes], where: str) -> pa.Table:

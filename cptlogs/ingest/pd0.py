@@ -4,7 +4,7 @@ The binary is decoded by MHKiT's DOLfYN (extra ``cptlogs[adcp]``) and rotated to
 earth coordinates with the instrument's own heading, pitch and roll.  Per
 ensemble, the chosen depth cells (``[flow] bins``) that pass the quality screen
 are averaged; with bottom track the platform's motion is removed.  Conventions,
-the ``bins`` syntax and what was found on real files: ``docs/ingest-instruments.md``.
+the ``bins`` syntax and what was found on real files: ``docs/ingest.md``.
 """
 
 import contextlib

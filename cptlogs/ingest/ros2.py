@@ -17,6 +17,15 @@ from mcap.records import Channel, Schema
 from cptlogs.errors import IngestError, MissingExtraError
 
 ROS2MSG = "ros2msg"
+SHIPPED_FOR_TYPE = {
+    "sensor_msgs/msg/NavSatFix": "ros2-navsat",
+    "nav_msgs/msg/Odometry": "ros2-odometry",
+    "geometry_msgs/msg/TwistStamped": "ros2-twist",
+    "geometry_msgs/msg/Vector3Stamped": "ros2-vector3",
+    "std_msgs/msg/Float32": "ros2-fluorometer",
+    "std_msgs/msg/Float64": "ros2-fluorometer",
+}
+"""The shipped profile (``cptlogs/profiles/NAME.toml``) for each common message type."""
 
 Decoder = Callable[[bytes], Any]
 _DECODERS: dict[tuple[str, bytes], Decoder] = {}
@@ -96,3 +105,12 @@ def _plan(message: Any) -> tuple[tuple[str, bool, bool], ...]:
     )
     _PLANS[type(message)] = plan
     return plan
+
+
+def profile_hint(schema: Schema | None) -> str:
+    """What to do when a ROS 2 topic does not fit the layout: the shipped profile, if any."""
+    name = schema.name if schema is not None else "an unknown message type"
+    if name in SHIPPED_FOR_TYPE:
+        return f"the topic carries {name}: try --profile {SHIPPED_FOR_TYPE[name]}"
+    return (f"the topic carries {name}, for which cptlogs ships no profile: write one that "
+            "maps its fields (docs/ingest.md, Profiles)")

@@ -298,3 +298,29 @@ def test_odometry_vector3_float64_ingest(tmp_path):
     np.testing.assert_allclose(mission.flow["east_mps"], [0.3] * N)
     np.testing.assert_allclose(mission.flow["north_mps"], [0.05 * i for i in range(N)])
     np.testing.assert_allclose(mission.chem["value"], [0.5 * i for i in range(N)])
+
+
+def test_ros2_type_in_the_default_layout_suggests_the_shipped_profile(tmp_path):
+    path = write_mcap(tmp_path / "gps.mcap", {"/nav": "sensor_msgs/msg/NavSatFix"})
+    with pytest.raises(IngestError, match=r"topic /nav: needs fields for lat and lon.*the topic "
+                                          r"carries sensor_msgs/msg/NavSatFix: try --profile "
+                                          r"ros2-navsat"):
+        ingest([path], None)
+
+
+def test_ros2_type_with_no_matching_profile(tmp_path):
+    with open(tmp_path / "custom.mcap", "wb") as f:
+        writer = Writer(f)
+        schema = writer.register_msgdef("cpt_msgs/msg/Fluor", "float64 volts")
+        writer.write_message("/fluorometer", schema, {"volts": 0.3}, log_time=T0 * 10**9)
+        writer.finish()
+    with pytest.raises(IngestError, match=r"no field 'value'.*keys \['volts'\]; the topic "
+                                          r"carries cpt_msgs/msg/Fluor, for which cptlogs ships "
+                                          r"no profile"):
+        ingest([tmp_path / "custom.mcap"], None)
+
+
+def test_every_shipped_type_has_its_profile():
+    for datatype, name in ros2.SHIPPED_FOR_TYPE.items():
+        text = (PROFILES / f"{name}.toml").read_text()
+        assert datatype.rsplit("/", 1)[-1] in text.splitlines()[0]
