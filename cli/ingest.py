@@ -1,5 +1,6 @@
 """``cptlogs ingest``: mission logs into a mission dataset."""
 
+import sys
 from pathlib import Path
 
 import click
@@ -56,8 +57,7 @@ def ingest(inputs: tuple[Path, ...], output: Path | None, profiles: tuple[str, .
     target = None if dry_run else output
     total = sum(_size(p) for p in inputs)
     if total > PROGRESS_BYTES:
-        with click.progressbar(length=total, label="reading",
-                               file=click.get_text_stream("stderr")) as bar:
+        with click.progressbar(length=total, label="reading", file=sys.stderr) as bar:
             result = ingest_logs(inputs, target, progress=bar.update, **kwargs)
     else:
         result = ingest_logs(inputs, target, **kwargs)

@@ -1,5 +1,6 @@
 """``cptlogs ingest``, ``validate`` and ``info`` through click's CliRunner."""
 
+import pandas as pd
 import pytest
 from click.testing import CliRunner
 
@@ -96,3 +97,22 @@ def test_several_profiles_combine_per_stream(runner, tmp_path, json_mcap):
     back = Mission.open(tmp_path / "m")
     assert back.streams == ("nav", "chem")
     assert back.nav["time"].iloc[0].value == 10**18  # header.stamp, as the shipped profile says
+
+
+def test_progress_bar_on_large_inputs(runner, mission, tmp_path, monkeypatch):
+    import cli.ingest as command
+
+    monkeypatch.setattr(command, "PROGRESS_BYTES", 0)
+    log = write_mcap(mission, tmp_path / "log.mcap")
+    result = runner.invoke(cli, ["ingest", str(log), "-o", str(tmp_path / "m")])
+    assert result.exit_code == 0, result.output
+    assert result.output.startswith("reading")  # a terminal would show the bar itself
+
+
+def test_streams_far_apart_in_time_warn(runner, mission, tmp_path):
+    late = mission.chem.assign(time=mission.chem["time"] + pd.Timedelta(10, "min"))
+    log = write_mcap(Mission.build("x", nav=mission.nav, chem=late), tmp_path / "log.mcap")
+    result = runner.invoke(cli, ["ingest", str(log), "-o", str(tmp_path / "m")])
+    assert result.exit_code == 0
+    assert "streams do not overlap in time" in result.output
+    assert "warning: chem starts 600.0 s after the first stream" in result.output
