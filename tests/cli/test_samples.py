@@ -1,7 +1,6 @@
-"""The data_samples/ missions: what make_samples.py says they are, and they ingest and declare."""
+"""The data_samples/ missions are what make_samples.py says (declare on them: test_replay.py)."""
 
 import importlib.util
-import json
 from pathlib import Path
 
 import pandas as pd
@@ -37,16 +36,3 @@ def test_committed_samples_match_the_script(tmp_path, sample, mission_id, seed, 
         pd.testing.assert_frame_equal(back.table(stream), expected.table(stream),
                                       check_exact=False, rtol=0, atol=1e-6)
     assert back.meta.source.x_m == pytest.approx(20.0, abs=1e-6)
-
-
-@pytest.mark.parametrize("sample", ["duck_mission.mcap", "sci_mission"])
-def test_sample_ingests_and_declares_near_the_source(tmp_path, sample):
-    runner = CliRunner()
-    assert runner.invoke(cli, ["ingest", str(SAMPLES / sample), "-o",
-                               str(tmp_path / "m")]).exit_code == 0
-    result = runner.invoke(cli, ["declare", str(tmp_path / "m"), "--json"])
-    assert result.exit_code == 0, result.output
-    answer = json.loads(result.output)
-    assert answer["declared"] is True
-    assert answer["error_m"] < 10.0  # the paper's validity radius
-    assert (answer["lat"] is None) == (sample == "sci_mission")
