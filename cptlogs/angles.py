@@ -63,3 +63,13 @@ def heading_from_quaternion(
     x, y, z, w = (np.asarray(q, dtype=float) for q in (qx, qy, qz, qw))
     yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     return compass_from_math_deg(np.degrees(yaw))
+
+
+def rotate_clockwise(
+    east: ArrayLike, north: ArrayLike, deg: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Vectors (east, north) turned clockwise by ``deg`` degrees (magnetic to true north
+    when ``deg`` is the local declination, positive east)."""
+    rad = np.radians(deg)
+    e, n = np.asarray(east, dtype=float), np.asarray(north, dtype=float)
+    return e * np.cos(rad) + n * np.sin(rad), -e * np.sin(rad) + n * np.cos(rad)

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from cptlogs.angles import rotate_clockwise, wrap360
 from cptlogs.dataset.meta import ChemInfo, Origin, Source
 from cptlogs.dataset.mission import Mission
 from cptlogs.errors import CptlogsError, IngestError
@@ -103,6 +104,7 @@ def assemble(datas: list[InputData], profile: Profile, *, origin: Origin | None,
     for spec in profile.specs():
         raw = _merged_stream(datas, spec.stream)
         if raw is not None:
+            raw = _true_north(raw, getattr(spec, "declination_deg", 0.0))
             tables[spec.stream], report = clean_stream(spec.stream, raw, spec.time_offset_s)
             reports.append(report)
     if not tables:
@@ -131,6 +133,19 @@ def _input_report(path: Path, fmt: str, data: InputData, profile: Profile) -> In
     fields = {s.stream: dict(s.fields) for s in profile.specs()
               if s.stream in spans and s.from_profile}
     return InputReport(path=path, format=fmt, streams=spans, columns=columns, fields=fields)
+
+
+def _true_north(raw: pd.DataFrame, declination_deg: float) -> pd.DataFrame:
+    """Headings and velocities referred to magnetic north turned to true north."""
+    if not declination_deg:
+        return raw
+    raw = raw.copy()
+    if "heading_deg" in raw:
+        raw["heading_deg"] = wrap360(raw["heading_deg"] + declination_deg)
+    if "east_mps" in raw:
+        raw["east_mps"], raw["north_mps"] = rotate_clockwise(raw["east_mps"], raw["north_mps"],
+                                                             declination_deg)
+    return raw
 
 
 def _check_named_files(datas: list[InputData], profile: Profile) -> None:

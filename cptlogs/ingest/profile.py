@@ -73,7 +73,8 @@ class NavSpec(StreamSpec):
     """Navigation: lat/lon (degrees) or x/y (metres east/north), depth, altitude, heading, speed.
 
     ``heading_quaternion`` names an orientation object with ``x, y, z, w`` (ENU);
-    its yaw becomes the heading.
+    its yaw becomes the heading.  ``declination_deg`` (degrees, east positive) is
+    added to a heading that refers to magnetic north.
     """
 
     STREAM: ClassVar[str] = "nav"
@@ -85,13 +86,15 @@ class NavSpec(StreamSpec):
     heading_units: str = "deg"
     heading_ref: str = "compass"
     heading_quaternion: str | None = None
+    declination_deg: float = 0.0
 
 
 @dataclass(frozen=True)
 class FlowSpec(StreamSpec):
     """Water velocity: east/north (m/s, earth frame) or direction and speed.
 
-    ``bins`` and ``bottom_track`` apply to ADCP profile files (``docs/ingest.md``).
+    ``bins`` and ``bottom_track`` apply to ADCP profile files (``docs/ingest.md``);
+    ``declination_deg`` (east positive) turns velocities from magnetic to true north.
     """
 
     STREAM: ClassVar[str] = "flow"
@@ -103,6 +106,7 @@ class FlowSpec(StreamSpec):
     direction_sense: str = "toward"
     bins: str | None = None
     bottom_track: str = "auto"
+    declination_deg: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -277,7 +281,7 @@ def _option(key: str, value: Any, where: str) -> Any:
         if value not in CHOICES[key]:
             raise ProfileError(f"{where} {key} = {value!r}: expected one of {list(CHOICES[key])}")
         return value
-    if key in ("scale", "offset", "full_scale", "threshold", "time_offset_s"):
+    if key in ("scale", "offset", "full_scale", "threshold", "time_offset_s", "declination_deg"):
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ProfileError(f"{where} {key} must be a number, got {value!r}")
         return float(value)

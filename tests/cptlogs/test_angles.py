@@ -35,3 +35,9 @@ def test_direction_speed_inverts_components():
 def test_quaternion_yaw_of_ninety_degrees_math_is_north():
     half = np.radians(90.0) / 2
     assert angles.heading_from_quaternion(0, 0, np.sin(half), np.cos(half)) == pytest.approx(0.0)
+
+
+def test_rotate_clockwise_quarter_turn():
+    east, north = angles.rotate_clockwise([0.0, 1.0], [1.0, 0.0], 90.0)
+    assert east == pytest.approx([1.0, 0.0], abs=1e-12)  # north -> east, east -> south
+    assert north == pytest.approx([0.0, -1.0], abs=1e-12)

@@ -177,3 +177,17 @@ def test_profile_file_that_matches_no_input(tmp_path, json_mcap):
     (tmp_path / "p.toml").write_text('[chem]\nfile = "fluoro.csv"\n')
     with pytest.raises(IngestError, match=r"\[chem\] file = '.*/fluoro.csv' matches no input"):
         ingest([log], tmp_path / "m", profile=load_profile(tmp_path / "p.toml"))
+
+
+def test_declination_turns_magnetic_headings_and_currents_to_true_north(tmp_path, json_mcap):
+    msgs = [("/nav", LOG0, {"x": 0.0, "y": 0.0, "heading": 350.0}),
+            ("/adcp", LOG0, {"east": 0.0, "north": 1.0})]  # toward magnetic north
+    (tmp_path / "p.toml").write_text("[nav]\ndeclination_deg = 15.0\n"
+                                     "[flow]\ndeclination_deg = -90.0\n")
+    ingest([json_mcap(tmp_path / "a.mcap", msgs)], tmp_path / "m",
+           profile=load_profile(tmp_path / "p.toml"))
+    back = Mission.open(tmp_path / "m")
+    assert back.nav["heading_deg"].tolist() == pytest.approx([5.0])  # 350 + 15, wrapped
+    # 90 degrees west declination: magnetic north is true west
+    assert back.flow["east_mps"].tolist() == pytest.approx([-1.0])
+    assert back.flow["north_mps"].tolist() == pytest.approx([0.0], abs=1e-12)
