@@ -6,7 +6,6 @@ seconds) and ``mission.toml`` (the ``[mission]`` keys at top level).
 Files are parsed with Arrow's multi-threaded CSV reader.
 """
 
-import tomllib
 from pathlib import Path
 
 import pyarrow as pa
@@ -16,6 +15,7 @@ from cptlogs.errors import IngestError
 from cptlogs.ingest.extract import extract_stream
 from cptlogs.ingest.profile import MISSION_KEYS, Profile, StreamSpec
 from cptlogs.ingest.source import InputData, Progress, file_provenance
+from cptlogs.tomlfile import read_toml
 
 MISSION_FILE = "mission.toml"
 
@@ -84,10 +84,7 @@ def read_csv(file: Path) -> pa.Table:
 
 def read_mission_toml(file: Path) -> dict[str, object]:
     """The ``[mission]`` keys of a CSV folder's ``mission.toml``."""
-    try:
-        doc = tomllib.loads(file.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
-        raise IngestError(f"{file}: cannot read TOML: {err}") from err
+    doc = read_toml(file, "mission metadata", IngestError)
     unknown = set(doc) - set(MISSION_KEYS)
     if unknown:
         raise IngestError(f"{file}: unknown key(s) {sorted(unknown)}; known: {list(MISSION_KEYS)}")

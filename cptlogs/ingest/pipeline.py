@@ -1,7 +1,7 @@
 """``ingest``: read inputs, merge their streams by time, project nav, write a mission."""
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -213,25 +213,29 @@ def _frame(meta: dict, origin: Origin | None, nav: pd.DataFrame | None,
 
 
 def _project_nav(nav: pd.DataFrame, frame: LocalFrame | None) -> pd.DataFrame:
+    """Nav with x/y and lat/lon filled from each other where the frame allows."""
     nav = nav.copy()
-    has_ll = "lat" in nav and "lon" in nav
-    has_xy = "x_m" in nav and "y_m" in nav
-    if has_ll and frame is not None:
-        x, y = frame.to_xy(nav["lat"], nav["lon"])
-        if has_xy:
-            x = np.where(nav["x_m"].notna(), nav["x_m"], x)
-            y = np.where(nav["y_m"].notna(), nav["y_m"], y)
-        nav["x_m"], nav["y_m"] = x, y
-    if has_xy and frame is not None:
-        lat, lon = frame.to_latlon(nav["x_m"], nav["y_m"])
-        if has_ll:
-            lat = np.where(nav["lat"].notna(), nav["lat"], lat)
-            lon = np.where(nav["lon"].notna(), nav["lon"], lon)
-        nav["lat"], nav["lon"] = lat, lon
-    ok = nav["x_m"].notna() & nav["y_m"].notna() if "x_m" in nav else None
-    if ok is None:
+    if frame is not None:
+        _fill(nav, ("x_m", "y_m"), ("lat", "lon"), frame.to_xy)
+        _fill(nav, ("lat", "lon"), ("x_m", "y_m"), frame.to_latlon)
+    if "x_m" not in nav:
         raise IngestError("nav has lat/lon but no origin could be set")
-    return nav[ok].reset_index(drop=True)
+    return nav[nav["x_m"].notna() & nav["y_m"].notna()].reset_index(drop=True)
+
+
+def _fill(nav: pd.DataFrame, targets: tuple[str, str], sources: tuple[str, str],
+          transform: Callable) -> None:
+    """Set ``targets`` from ``transform(*sources)`` in the rows where they are missing."""
+    if not set(sources) <= set(nav.columns):
+        return
+    for name in targets:
+        if name not in nav:
+            nav[name] = np.nan
+    rows = (nav[list(targets)].isna().any(axis=1) & nav[list(sources)].notna().all(axis=1))
+    if rows.any():
+        values = transform(nav.loc[rows, sources[0]], nav.loc[rows, sources[1]])
+        for name, value in zip(targets, values, strict=True):
+            nav.loc[rows, name] = value
 
 
 def _dataset_table(raw: pd.DataFrame) -> pd.DataFrame:

@@ -7,12 +7,12 @@ the default layout (``/nav``, ``/adcp``, ``/fluorometer``, ``/behavior`` topics;
 key is documented in ``docs/ingest.md``; an unknown key is an error.
 """
 
-import tomllib
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, ClassVar
 
 from cptlogs.errors import ProfileError
+from cptlogs.tomlfile import read_toml
 
 MISSION_KEYS = (
     "mission_id", "origin_lat", "origin_lon", "full_scale", "threshold", "units",
@@ -210,12 +210,7 @@ def combine(profiles: list[Profile]) -> Profile:
 def load_profile(path: Path | str) -> Profile:
     """Read a profile from a TOML file; raises :class:`ProfileError` naming the bad key."""
     path = Path(path)
-    try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as err:
-        raise ProfileError(f"cannot read profile {path}: {err.strerror}") from err
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
-        raise ProfileError(f"profile {path} is not valid TOML: {err}") from err
+    doc = read_toml(path, "profile", ProfileError)
     return parse_profile(doc, str(path), base_dir=path.parent)
 
 

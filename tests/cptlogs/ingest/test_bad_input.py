@@ -161,3 +161,16 @@ def test_file_that_is_not_mcap_despite_its_suffix(tmp_path):
     (tmp_path / "a.mcap").write_bytes(b"garbage" * 10)
     with pytest.raises(IngestError, match=r"a\.mcap: not an MCAP file \(not a valid MCAP"):
         ingest([tmp_path / "a.mcap"], tmp_path / "m")
+
+
+@pytest.mark.parametrize(("text", "match"), [
+    ("origin = 1\n", r"mission.toml: unknown key\(s\) \['origin'\]"),
+    ("origin_lat = \n", r"mission metadata .*mission.toml is not valid TOML"),
+    ("origin_lat = 'north'\norigin_lon = 3.0\n", r"origin_lat = 'north' is not a number"),
+])
+def test_bad_mission_toml(tmp_path, text, match):
+    (tmp_path / "logs").mkdir()
+    (tmp_path / "logs" / "nav.csv").write_text("time,lat,lon\n1,36.0,-75.0\n")
+    (tmp_path / "logs" / "mission.toml").write_text(text)
+    with pytest.raises(IngestError, match=match):
+        ingest([tmp_path / "logs"], tmp_path / "m")
