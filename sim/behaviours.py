@@ -30,13 +30,14 @@ MODE_NAMES = ("find", "track_in", "track_out", "reacquire", "declare", "return")
 CONTROL_PARAMS = (
     "find_speed_mps", "maintain_speed_mps", "reacquire_speed_mps", "return_speed_mps",
     "track_in_offset_rad", "track_out_offset_rad", "lam_steps", "d_leaf_m", "leaf_angle_rad",
-    "subgoal_radius_m", "reacquire_timeout_steps", "arrive_radius_m", "find_y_min_m",
+    "subgoal_radius_m", "reacquire_timeout_steps", "leaves", "arrive_radius_m", "find_y_min_m",
     "find_y_max_m", "find_step_m", "x_min_m", "x_max_m", "start_x_m", "start_y_m",
-    "eps_m", "n_dec", "n_m", "n_ini", "upflow", "observe",
+    "eps_m", "n_dec", "n_m", "n_ini", "upflow", "observe", "speed_over_ground",
 )
 (P_V_FIND, P_V_MAINTAIN, P_V_REACQUIRE, P_V_RETURN, P_IN, P_OUT, P_LAM, P_LEAF, P_LEAF_ANGLE,
- P_GOAL_R, P_REACQ_TIMEOUT, P_ARRIVE_R, P_FIND_Y0, P_FIND_Y1, P_FIND_STEP, P_X_MIN, P_X_MAX,
- P_START_X, P_START_Y, P_EPS, P_N_DEC, P_N_M, P_N_INI, P_UPFLOW, P_OBSERVE) = range(25)
+ P_GOAL_R, P_REACQ_TIMEOUT, P_LEAVES, P_ARRIVE_R, P_FIND_Y0, P_FIND_Y1, P_FIND_STEP, P_X_MIN,
+ P_X_MAX, P_START_X, P_START_Y, P_EPS, P_N_DEC, P_N_M, P_N_INI, P_UPFLOW,
+ P_OBSERVE, P_SOG) = range(27)
 
 # Controller state indices.
 (C_MODE, C_K_LAST, C_HIT_X, C_HIT_Y, C_SIDE_IN, C_SIDE_HIT, C_CX, C_CY, C_UP, C_LEAF, C_GX,
@@ -55,12 +56,13 @@ def control_array(params, observe: bool) -> np.ndarray:
         "track_out_offset_rad": math.radians(p.track_out_offset_deg),
         "lam_steps": p.lam_steps, "d_leaf_m": p.d_leaf_m,
         "leaf_angle_rad": math.radians(p.leaf_angle_deg), "subgoal_radius_m": p.subgoal_radius_m,
-        "reacquire_timeout_steps": round(p.reacquire_timeout_s / p.dt_s),
+        "reacquire_timeout_steps": round(p.reacquire_timeout_s / p.dt_s), "leaves": p.leaves,
         "arrive_radius_m": p.arrive_radius_m, "find_y_min_m": p.find_y_min_m,
         "find_y_max_m": p.find_y_max_m, "find_step_m": p.find_step_m, "x_min_m": p.x_min_m,
         "x_max_m": p.x_max_m, "start_x_m": p.start_x_m, "start_y_m": p.start_y_m,
         "eps_m": p.siz.eps_m, "n_dec": p.siz.n_dec, "n_m": p.siz.n_m, "n_ini": p.siz.n_ini,
         "upflow": float(p.siz.upflow), "observe": float(observe),
+        "speed_over_ground": float(p.speed_over_ground),
     }
     return np.array([float(values[name]) for name in CONTROL_PARAMS])
 
@@ -108,7 +110,7 @@ def _next_find_leg(c, q):
 @numba.njit(cache=True)
 def _leaf_goal(c, q):
     """Set the goal of cloverleaf sub-goal ``C_LEAF``: even = a leaf tip, odd = the centre."""
-    leaf = int(c[C_LEAF]) % 8
+    leaf = int(c[C_LEAF]) % (2 * int(q[P_LEAVES]))
     if leaf % 2 == 1:
         c[C_GX] = c[C_CX]
         c[C_GY] = c[C_CY]
@@ -186,7 +188,7 @@ def control(c, q, k, hit, x, y, fe, fn, psi, lx, ly, lk, le, lf, lr, ld):
         declared = _new_lcdp(c, q, k, fe, fn, lx, ly, lk, le, lf, lr, ld)
         if declared and q[P_OBSERVE] < 0.5:
             c[C_MODE] = DECLARE
-            return _track_to(x, y, q[P_START_X], q[P_START_Y], q[P_V_RETURN], fe, fn)
+            return _track_to(q, x, y, q[P_START_X], q[P_START_Y], q[P_V_RETURN], fe, fn)
         mode = REACQUIRE
         c[C_MODE] = REACQUIRE
         c[C_K_MODE] = k
@@ -213,7 +215,8 @@ def control(c, q, k, hit, x, y, fe, fn, psi, lx, ly, lk, le, lf, lr, ld):
     if mode == REACQUIRE:
         if k - c[C_K_MODE] >= q[P_REACQ_TIMEOUT]:
             _start_find(c, q, x, y, k)
-            return _track_to(x, y, c[C_GX], c[C_GY], q[P_V_FIND], fe, fn)
+            c[C_FIND_STEP_DIR] = 1.0  # the source is up-flow of any plume seen: sweep down-flow
+            return _track_to(q, x, y, c[C_GX], c[C_GY], q[P_V_FIND], fe, fn)
         for _ in range(8):
             if not _goal_reached(c, x, y, q[P_GOAL_R]):
                 break
@@ -222,10 +225,10 @@ def control(c, q, k, hit, x, y, fe, fn, psi, lx, ly, lk, le, lf, lr, ld):
     if mode == FIND:
         if _goal_reached(c, x, y, q[P_GOAL_R]):
             _next_find_leg(c, q)
-        return _track_to(x, y, c[C_GX], c[C_GY], q[P_V_FIND], fe, fn)
+        return _track_to(q, x, y, c[C_GX], c[C_GY], q[P_V_FIND], fe, fn)
     if math.hypot(x - q[P_START_X], y - q[P_START_Y]) <= q[P_ARRIVE_R]:
         c[C_DONE] = 1.0
-    return _track_to(x, y, q[P_START_X], q[P_START_Y], q[P_V_RETURN], fe, fn)
+    return _track_to(q, x, y, q[P_START_X], q[P_START_Y], q[P_V_RETURN], fe, fn)
 
 
 @numba.njit(cache=True)
@@ -235,14 +238,15 @@ def _toward(x, y, gx, gy, speed):
 
 
 @numba.njit(cache=True)
-def _track_to(x, y, gx, gy, speed, fe, fn):
+def _track_to(q, x, y, gx, gy, speed, fe, fn):
     """Heading whose ground track points at the goal, compensating the measured current.
 
     Water velocity ``w = g d - f`` with ``|w| = speed`` (``d`` unit vector to the goal,
-    ``f`` measured flow); when the current is too strong, equation (3) instead.
+    ``f`` measured flow); when the current is too strong, or when speeds are over the
+    ground anyway, equation (3).
     """
     dist = math.hypot(gx - x, gy - y)
-    if dist == 0.0:
+    if dist == 0.0 or q[P_SOG] > 0.5:
         return _toward(x, y, gx, gy, speed)
     dx = (gx - x) / dist
     dy = (gy - y) / dist

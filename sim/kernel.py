@@ -19,7 +19,7 @@ from sim.behaviours import C_DONE, C_MODE, C_N_LCDP, P_LAM, control, control_ini
 from sim.flowfield import flow_advance, flow_init, velocity_at
 from sim.plume import advect, concentration, release
 from sim.sensors import adcp, fluorometer_v, nav_fix
-from sim.vehicle import N_STATE, PSI, SPEED, X, Y, vehicle_step
+from sim.vehicle import HEADING, N_STATE, PSI, WATER_SPEED, X, Y, vehicle_step
 
 # Physical parameters, packed by kernel_params() in this order.
 KERNEL_PARAMS = (
@@ -29,11 +29,12 @@ KERNEL_PARAMS = (
     "r0_sq_m2", "gamma_m2ps", "cutoff_radii", "gain_v_m3", "full_scale_v", "threshold_v",
     "chem_noise_v", "flow_dir_sigma_rad", "pos_sigma_m", "start_x_m", "start_y_m",
     "start_psi_rad", "max_speed_mps", "speed_tau_s", "max_turn_rate_radps", "heading_gain_ps",
+    "speed_over_ground",
 )
 (K_DT, K_N, K_MU, K_MV, K_G, K_ZETA, K_OMEGA, K_HALF_K, K_X0, K_X1, K_Y0, K_Y1, K_DX, K_DY,
  K_SX, K_SY, K_RATE, K_Q, K_STEP_SD, K_R0SQ, K_GAMMA, K_CUT, K_GAIN, K_FS, K_THR, K_CHEM_SD,
  K_DIR_SD, K_POS_SD, K_START_X, K_START_Y, K_START_PSI, K_VMAX, K_TAU, K_RATE_MAX,
- K_HGAIN) = range(35)
+ K_HGAIN, K_SOG) = range(36)
 
 # Columns of the per-step record.
 REC_X, REC_Y, REC_NAV_X, REC_NAV_Y, REC_PSI, REC_SPEED, REC_FE, REC_FN, REC_VOLTS = range(9)
@@ -59,7 +60,7 @@ def kernel_params(params) -> np.ndarray:
         "start_psi_rad": math.radians(90.0 - p.start_heading_deg),
         "max_speed_mps": p.max_speed_mps, "speed_tau_s": p.speed_tau_s,
         "max_turn_rate_radps": math.radians(p.max_turn_rate_dps),
-        "heading_gain_ps": p.heading_gain_ps,
+        "heading_gain_ps": p.heading_gain_ps, "speed_over_ground": float(p.speed_over_ground),
     }
     return np.array([float(values[name]) for name in KERNEL_PARAMS])
 
@@ -121,6 +122,7 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
     veh[X] = kp[K_START_X]
     veh[Y] = kp[K_START_Y]
     veh[PSI] = kp[K_START_PSI]
+    veh[HEADING] = kp[K_START_PSI]
     c = control_init(q, veh[X], veh[Y])
     n_lcdp_max = n_max // max(int(q[P_LAM]), 1) + 2
     lx = np.zeros(n_lcdp_max)
@@ -149,8 +151,8 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
         rec[k, REC_Y] = veh[Y]
         rec[k, REC_NAV_X] = mx
         rec[k, REC_NAV_Y] = my
-        rec[k, REC_PSI] = veh[PSI]
-        rec[k, REC_SPEED] = veh[SPEED]
+        rec[k, REC_PSI] = veh[HEADING]
+        rec[k, REC_SPEED] = veh[WATER_SPEED]
         rec[k, REC_FE] = fe
         rec[k, REC_FN] = fn
         rec[k, REC_VOLTS] = volts
@@ -162,7 +164,7 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
             n_steps = k + 1
             break
         vehicle_step(veh, psi_cmd, v_cmd, ce, cn, dt, kp[K_TAU], kp[K_VMAX], kp[K_RATE_MAX],
-                     kp[K_HGAIN])
+                     kp[K_HGAIN], kp[K_SOG] > 0.5)
         fx, fy, ft, nf, released = _plume_step(kp, fx, fy, ft, nf, u, v, t, released, s)
         u, v, un, vn = _flow_step(kp, u, v, un, vn, noise, s)
     n_lcdp = int(c[C_N_LCDP])

@@ -18,6 +18,7 @@ holds filament snapshots (``t_s, x_m, y_m, r_m``).
 """
 
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -103,8 +104,11 @@ def _num(value: float) -> float | None:
 
 
 def write_mission(result: SimResult, path: Path | str, force: bool = False,
-                  mission_id: str | None = None) -> Path:
-    """Write ``result`` as a mission dataset (and its snapshots, if any), atomically."""
+                  mission_id: str | None = None) -> Mission:
+    """Write ``result`` as a mission dataset (and its snapshots, if any), atomically.
+
+    Returns the mission written; an existing ``path`` is replaced only with ``force``.
+    """
     path = Path(path)
     mission = to_mission(result, mission_id)
     try:
@@ -115,4 +119,14 @@ def write_mission(result: SimResult, path: Path | str, force: bool = False,
                                tmp / SNAPSHOT_FILE, compression="zstd")
     except CptlogsError as err:
         raise SimError(str(err)) from err
-    return path
+    return replace(mission, path=path)
+
+
+def export_logs(mission: Mission, fmt: str, path: Path | str, force: bool = False) -> Path:
+    """Write ``mission`` as raw logs in the default ingest layout: ``mcap`` or ``csv`` folder."""
+    from cptlogs.export import write_csv, write_mcap
+
+    writers = {"mcap": write_mcap, "csv": write_csv}
+    if fmt not in writers:
+        raise SimError(f"export format {fmt!r}: expected one of {sorted(writers)}")
+    return writers[fmt](mission, path, force=force)

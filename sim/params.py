@@ -40,7 +40,9 @@ class SimParams:
     ``pos_sigma_m``.  Vehicle: start ``(start_x_m, start_y_m)`` heading
     ``start_heading_deg`` (compass), first-order speed with ``speed_tau_s`` up to
     ``max_speed_mps``, heading rate ``heading_gain_ps`` x error limited to
-    ``max_turn_rate_dps``.  Behaviours: speeds ``find/maintain/reacquire/return_speed_mps``;
+    ``max_turn_rate_dps``; ``speed_over_ground`` makes commanded speeds and
+    headings ground-relative (:mod:`sim.vehicle`).  Behaviours: speeds
+    ``find/maintain/reacquire/return_speed_mps``;
     Find-Plume lawn-mower legs between ``find_y_min_m`` and ``find_y_max_m`` stepping
     ``find_step_m`` up-flow; Track-In/Out offsets ``track_in_offset_deg``,
     ``track_out_offset_deg``; ``lam_s`` without a hit ends Maintain-Plume (an LCDP);
@@ -87,6 +89,7 @@ class SimParams:
     speed_tau_s: float = 1.0
     max_turn_rate_dps: float = 10.0
     heading_gain_ps: float = 1.0
+    speed_over_ground: bool = True
     find_speed_mps: float = 2.0
     maintain_speed_mps: float = 1.0
     reacquire_speed_mps: float = 1.4
@@ -97,9 +100,10 @@ class SimParams:
     track_in_offset_deg: float = 20.0
     track_out_offset_deg: float = 80.0
     lam_s: float = 5.0
-    d_leaf_m: float = 20.0
+    d_leaf_m: float = 15.0
     leaf_angle_deg: float = 45.0
-    subgoal_radius_m: float = 2.0
+    leaves: int = 4
+    subgoal_radius_m: float = 0.5
     reacquire_timeout_s: float = 120.0
     arrive_radius_m: float = 3.0
     nav_rate_hz: float = 10.0
@@ -115,6 +119,12 @@ class SimParams:
             elif f.name == "grid_n":
                 if isinstance(value, bool) or not isinstance(value, int) or value < 3:
                     raise SimError(f"grid_n must be an integer >= 3, got {value!r}")
+            elif f.name == "speed_over_ground":
+                if not isinstance(value, bool):
+                    raise SimError(f"speed_over_ground must be true or false, got {value!r}")
+            elif f.name == "leaves":
+                if value not in (2, 4) or isinstance(value, bool):
+                    raise SimError(f"leaves must be 2 (up-flow leaves) or 4, got {value!r}")
             elif (isinstance(value, bool) or not isinstance(value, int | float)
                   or not math.isfinite(value)):
                 raise SimError(f"{f.name} must be a finite number, got {value!r}")
@@ -195,7 +205,7 @@ def params_from_dict(doc: dict[str, Any], where: str = "parameters") -> SimParam
     values = dict(doc)
     if "siz" in values:
         values["siz"] = _siz_from(values["siz"], where)
-    for name in ("grid_n",):
+    for name in ("grid_n", "leaves"):
         if isinstance(values.get(name), float) and values[name].is_integer():
             values[name] = int(values[name])
     return SimParams(**values)

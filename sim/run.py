@@ -85,6 +85,16 @@ class SimResult:
         inside = np.flatnonzero(d <= radius_m)
         return float(self.t_s[inside[0]]) if len(inside) else math.nan
 
+    def summary(self) -> str:
+        """A few lines for people: counts, the declaration and how the run ended."""
+        head = (f"seed {self.seed}: {self.t_s[-1]:.2f} s simulated, {self.n_hits} hit samples, "
+                f"{len(self.lcdps)} LCDPs")
+        if not self.declared:
+            return f"{head}\nno declaration by t_max ({self.params.t_max_s:g} s): over-time"
+        return (f"{head}\ndeclared at t {self.decl_t_s:.2f} s after {self.decl_n_lcdps} LCDPs: "
+                f"x {self.decl_x_m:.2f} m, y {self.decl_y_m:.2f} m "
+                f"(error {self.error_m:.2f} m, R {self.decl_r_m:.2f} m)\nend: {self.end}")
+
     def mode_names(self) -> np.ndarray:
         """The mode of each step as text."""
         return np.asarray(MODE_NAMES, dtype=object)[self.mode]
