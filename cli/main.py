@@ -22,6 +22,7 @@ COMMANDS = {
     "formats": "cli.formats:formats",
     "declare": "cli.replay:declare",
     "sweep": "cli.replay:sweep_cmd",
+    "sim": "cli.sim:sim",
 }
 
 

@@ -1,0 +1,47 @@
+"""``cptlogs sim run``: simulate one CPT mission into a mission dataset (the ``sim`` package)."""
+
+from dataclasses import replace
+from pathlib import Path
+
+import click
+
+from cptlogs.atomic import check_writable
+
+PATH = click.Path(path_type=Path)
+
+
+@click.group()
+def sim() -> None:
+    """Simulate CPT missions: filament plume, meandering flow, REMUS-like vehicle."""
+
+
+@sim.command("run")
+@click.option("--seed", default=0, show_default=True, help="Random seed of the run.")
+@click.option("--params", "params_file", type=PATH, help="Simulation parameters (TOML).")
+@click.option("--t-max", type=float, help="Mission time limit, s (default: params, 1000).")
+@click.option("--observe", is_flag=True, help="Keep tracing after a declaration until t-max.")
+@click.option("--snapshots", type=float, metavar="EVERY_S",
+              help="Also write filament snapshots every EVERY_S seconds.")
+@click.option("--export", "exports", type=(click.Choice(["mcap", "csv"]), PATH), multiple=True,
+              metavar="FORMAT PATH", help="Also write the raw logs (mcap or csv); repeatable.")
+@click.option("-o", "--output", type=PATH, required=True, help="Mission dataset directory.")
+@click.option("--force", is_flag=True, help="Replace existing outputs.")
+def run_cmd(seed: int, params_file: Path | None, t_max: float | None, observe: bool,
+            snapshots: float | None, exports: tuple[tuple[str, Path], ...], output: Path,
+            force: bool) -> None:
+    """Simulate one run and write it as the mission dataset OUTPUT."""
+    from sim.mission import export_logs, write_mission
+    from sim.params import SimParams, load_params
+    from sim.run import run
+
+    params = load_params(params_file) if params_file else SimParams()
+    if t_max is not None:
+        params = replace(params, t_max_s=t_max)
+    for target in (output, *(path for _, path in exports)):
+        check_writable(target, force)
+    result = run(params, seed, observe=observe, snapshot_every_s=snapshots)
+    mission = write_mission(result, output, force=force)
+    for fmt, path in exports:
+        export_logs(mission, fmt, path, force=force)
+    click.echo(result.summary())
+    click.echo(f"wrote {output}" + "".join(f", {path} ({fmt})" for fmt, path in exports))

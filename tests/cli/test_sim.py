@@ -1,0 +1,79 @@
+"""``cptlogs sim run`` through click's CliRunner."""
+
+import json
+
+from click.testing import CliRunner
+
+from cli.main import cli
+from cptlogs.dataset import Mission
+
+FAST = "t_max_s = 20.0\nspinup_s = 10.0\n"
+
+
+def _params(tmp_path, text=FAST):
+    path = tmp_path / "p.toml"
+    path.write_text(text)
+    return str(path)
+
+
+def test_run_writes_a_mission_with_its_parameters(tmp_path):
+    out = tmp_path / "m"
+    res = CliRunner().invoke(cli, ["sim", "run", "--seed", "3", "--params", _params(tmp_path),
+                                   "--t-max", "15", "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    assert res.output.startswith("seed 3: 15.00 s simulated")
+    mission = Mission.open(out)
+    sim = json.loads((out / "mission.json").read_text())["attributes"]["simulator"]
+    assert sim["seed"] == 3 and sim["params"]["t_max_s"] == 15.0
+    assert sim["params"]["spinup_s"] == 10.0
+    assert mission.t_s("chem")[-1] == 15.0
+
+
+def test_exports_and_snapshots(tmp_path):
+    out = tmp_path / "m"
+    res = CliRunner().invoke(cli, ["sim", "run", "--params", _params(tmp_path), "-o", str(out),
+                                   "--export", "mcap", str(tmp_path / "m.mcap"),
+                                   "--export", "csv", str(tmp_path / "csv"),
+                                   "--snapshots", "5"])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "m.mcap").stat().st_size > 0
+    assert (tmp_path / "csv" / "fluorometer.csv").is_file()
+    assert (out / "filaments.parquet").is_file()
+    ingested = tmp_path / "ing"
+    res = CliRunner().invoke(cli, ["ingest", str(tmp_path / "m.mcap"), "-o", str(ingested)])
+    assert res.exit_code == 0, res.output
+    assert len(Mission.open(ingested).chem) == len(Mission.open(out).chem)
+
+
+def test_existing_output_is_kept_without_force(tmp_path):
+    out = tmp_path / "m"
+    args = ["sim", "run", "--params", _params(tmp_path), "-o", str(out)]
+    assert CliRunner().invoke(cli, args).exit_code == 0
+    res = CliRunner().invoke(cli, args)
+    assert res.exit_code == 2
+    assert "already exists: pass --force" in res.output
+    assert CliRunner().invoke(cli, [*args, "--force"]).exit_code == 0
+
+
+def test_existing_export_target_is_checked_before_simulating(tmp_path):
+    (tmp_path / "m.mcap").write_bytes(b"old")
+    res = CliRunner().invoke(cli, ["sim", "run", "--params", _params(tmp_path),
+                                   "-o", str(tmp_path / "m"),
+                                   "--export", "mcap", str(tmp_path / "m.mcap")])
+    assert res.exit_code == 2 and "m.mcap already exists" in res.output
+    assert not (tmp_path / "m").exists()
+    assert (tmp_path / "m.mcap").read_bytes() == b"old"
+
+
+def test_bad_parameter_file_is_one_line_and_exit_2(tmp_path):
+    res = CliRunner().invoke(cli, ["sim", "run", "--params",
+                                   _params(tmp_path, "turbo = true\n"), "-o",
+                                   str(tmp_path / "m")])
+    assert res.exit_code == 2
+    assert "unknown key(s) ['turbo']" in res.output
+    assert "Traceback" not in res.output and len(res.output.strip().splitlines()) == 1
+
+
+def test_bad_t_max(tmp_path):
+    res = CliRunner().invoke(cli, ["sim", "run", "--t-max", "-5", "-o", str(tmp_path / "m")])
+    assert res.exit_code == 2 and "t_max_s must be > 0" in res.output

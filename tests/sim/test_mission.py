@@ -1,0 +1,99 @@
+"""Simulated missions: what is written, write -> read, and the online/offline round trip."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cptlogs.dataset import Mission
+from cptlogs.ingest import ingest
+from cptlogs.replay.declare import declare
+from sim.errors import SimError
+from sim.mission import SNAPSHOT_FILE, export_logs, to_mission, write_mission
+from sim.params import SimParams
+from sim.run import run
+
+SHORT = SimParams(t_max_s=30.0, spinup_s=20.0)
+
+
+@pytest.fixture(scope="module")
+def declared_run():
+    """The first of seeds 0..9 whose vehicle declares a source online (most do)."""
+    for seed in range(10):
+        result = run(SimParams(), seed)
+        if result.declared:
+            return result
+    raise AssertionError("no seed in 0..9 declared")
+
+
+def test_streams_hold_the_samples_the_replay_needs():
+    r = run(SHORT, 3)
+    m = to_mission(r)
+    steps = len(r.t_s)
+    assert len(m.chem) == steps and np.array_equal(m.chem.value.to_numpy(), r.chem_v)
+    t_nav = np.rint(m.t_s("nav") / 0.01).astype(int)
+    assert set(np.flatnonzero(r.hits)) <= set(t_nav)  # every hit has its nav row
+    assert set(range(0, steps, 10)) <= set(t_nav)  # and 10 Hz
+    t_flow = np.rint(m.t_s("flow") / 0.01).astype(int)
+    assert set(range(0, steps, 100)) | {steps - 1} <= set(t_flow)
+    assert set(np.rint(r.lcdps.t_eval_s / 0.01).astype(int)) <= set(t_flow)
+    assert m.behavior["mode"].iloc[0] == "find"
+    assert (m.behavior["mode"].to_numpy()[1:] != m.behavior["mode"].to_numpy()[:-1]).all()
+    assert (m.meta.source.x_m, m.meta.source.y_m, m.meta.origin) == (20.0, 0.0, None)
+    assert m.meta.chem.threshold == 0.2
+    sim = m.meta.attributes["simulator"]
+    assert sim["seed"] == 3 and sim["params"] == SHORT.to_json()
+    assert sim["online"]["n_hits"] == r.n_hits
+
+
+def test_write_then_open_gives_the_same_tables(tmp_path):
+    r = run(SHORT, 1, snapshot_every_s=10.0)
+    written = write_mission(r, tmp_path / "m")
+    back = Mission.open(tmp_path / "m")
+    for stream in ("nav", "flow", "chem", "behavior"):
+        pd.testing.assert_frame_equal(back.table(stream), written.table(stream),
+                                      check_dtype=False)
+    snaps = pd.read_parquet(tmp_path / "m" / SNAPSHOT_FILE)
+    pd.testing.assert_frame_equal(snaps, r.snapshots)
+    json.loads((tmp_path / "m" / "mission.json").read_text())  # strict JSON (no NaN)
+
+
+def test_existing_output_needs_force(tmp_path):
+    r = run(SHORT, 1)
+    write_mission(r, tmp_path / "m")
+    with pytest.raises(SimError, match="already exists: pass --force"):
+        write_mission(r, tmp_path / "m")
+    write_mission(r, tmp_path / "m", force=True)
+
+
+def test_unknown_export_format(tmp_path):
+    with pytest.raises(SimError, match="export format 'bag'"):
+        export_logs(to_mission(run(SHORT, 1)), "bag", tmp_path / "x")
+
+
+def _same_declaration(offline, online):
+    assert offline.declared and online.declared
+    assert offline.t_s == pytest.approx(online.decl_t_s, abs=1e-6)
+    assert (offline.x_m, offline.y_m) == pytest.approx((online.decl_x_m, online.decl_y_m),
+                                                       abs=1e-9)
+    assert offline.n_lcdps_seen == online.decl_n_lcdps
+    assert offline.n_hits == online.n_hits
+    seen = offline.lcdps.iloc[: online.decl_n_lcdps]
+    assert np.allclose(seen.x_m, online.lcdps.x_m[: online.decl_n_lcdps], atol=1e-9)
+    assert np.allclose(seen.t_last_s, online.lcdps.t_last_s[: online.decl_n_lcdps], atol=1e-6)
+
+
+def test_offline_replay_of_the_dataset_declares_as_the_vehicle_did(declared_run, tmp_path):
+    p = declared_run.params
+    mission = Mission.open(write_mission(declared_run, tmp_path / "m").path)
+    _same_declaration(declare(mission, p.siz, lam_s=p.lam_s), declared_run)
+
+
+@pytest.mark.parametrize("fmt", ["mcap", "csv"])
+def test_export_ingest_declare_round_trip(declared_run, tmp_path, fmt):
+    p = declared_run.params
+    raw = export_logs(to_mission(declared_run), fmt, tmp_path / f"raw.{fmt}")
+    mission = ingest([raw], None).mission
+    assert (mission.meta.source.x_m, mission.meta.source.y_m) == (20.0, 0.0)
+    _same_declaration(declare(mission, p.siz, lam_s=p.lam_s), declared_run)
