@@ -105,7 +105,8 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
     ``kp``: :func:`kernel_params`; ``q``: :func:`sim.behaviours.control_array`;
     ``s``: rng state; ``snap_every``: steps between filament snapshots (0 = none).
     Returns ``(rec, mode, n_steps, returned, lcdp arrays (lx, ly, lk, le, lf, lr, ld),
-    n_lcdps, snapshots, n_snapshot_rows)``; ``returned``: the run ended back at the start.
+    n_lcdps, snapshots, n_snapshot_rows, filament_steps)``; ``returned``: the run ended back
+    at the start; ``filament_steps``: the number of filament advections (for benchmarks).
     """
     dt = kp[K_DT]
     u, v, un, vn, noise = flow_init(int(kp[K_N]), kp[K_MU], kp[K_MV], kp[K_G], kp[K_ZETA],
@@ -114,9 +115,11 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
     fy = np.empty(1024)
     ft = np.empty(1024)
     nf = 0
+    work = 0  # filament-steps advected
     released = 1.0 - 1e-12  # the first filament leaves the source at the first step
     for k in range(n_spin):
         fx, fy, ft, nf, released = _plume_step(kp, fx, fy, ft, nf, u, v, k * dt, released, s)
+        work += nf
         u, v, un, vn = _flow_step(kp, u, v, un, vn, noise, s)
     veh = np.zeros(N_STATE)
     veh[X] = kp[K_START_X]
@@ -166,7 +169,8 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
         vehicle_step(veh, psi_cmd, v_cmd, ce, cn, dt, kp[K_TAU], kp[K_VMAX], kp[K_RATE_MAX],
                      kp[K_HGAIN], kp[K_SOG] > 0.5)
         fx, fy, ft, nf, released = _plume_step(kp, fx, fy, ft, nf, u, v, t, released, s)
+        work += nf
         u, v, un, vn = _flow_step(kp, u, v, un, vn, noise, s)
     n_lcdp = int(c[C_N_LCDP])
     return (rec, mode, n_steps, c[C_DONE] > 0.5, lx, ly, lk, le, lf, lr, ld, n_lcdp, snap,
-            n_snap)
+            n_snap, work)

@@ -36,7 +36,8 @@ class SimResult:
     ``decl_t_s``, ``decl_x_m``, ``decl_y_m``, ``decl_r_m``, ``decl_n_lcdps``: the first
     declaration (NaN / 0 when none).  ``end``: ``"returned"`` (back at the start after a
     declaration) or ``"t_max"``.  ``snapshots``: filament rows ``t_s, x_m, y_m, r_m``
-    when requested, else ``None``.
+    when requested, else ``None``.  ``filament_steps``: filament advections done,
+    spin-up included (a measure of work for benchmarks).
     """
 
     params: SimParams
@@ -62,6 +63,7 @@ class SimResult:
     decl_n_lcdps: int
     end: str
     snapshots: pd.DataFrame | None
+    filament_steps: int
 
     @property
     def hits(self) -> np.ndarray:
@@ -125,7 +127,7 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
     n_max = round(params.t_max_s / params.dt_s) + 1
     out = kernel.run_kernel(kernel.kernel_params(params), control_array(params, observe),
                             kernel_state(rng), n_spin, n_max, snap_every)
-    rec, mode, n_steps, returned, lx, ly, lk, le, lf, lr, ld, n_lcdp, snap, n_snap = out
+    rec, mode, n_steps, returned, lx, ly, lk, le, lf, lr, ld, n_lcdp, snap, n_snap, work = out
     rec = rec[:n_steps]
     dt = params.dt_s
     lcdps = pd.DataFrame({
@@ -152,6 +154,7 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
         decl_n_lcdps=int(first[0]) + 1 if declared else 0,
         end="returned" if returned else "t_max",
         snapshots=_snapshots(snap[:n_snap], dt) if snap_every else None,
+        filament_steps=int(work),
     )
 
 
