@@ -22,6 +22,8 @@ COMMANDS = {
     "formats": "cli.formats:formats",
     "declare": "cli.replay:declare",
     "sweep": "cli.replay:sweep_cmd",
+    "plot": "cli.plot:plot",
+    "report": "cli.report:report",
     "sim": "cli.sim:sim",
 }
 

@@ -1,0 +1,30 @@
+"""``cptlogs report MISSION -o report.html``: the one-file HTML report (cptlogs.report.html)."""
+
+from pathlib import Path
+
+import click
+
+from cli.siz_options import replay, siz_options
+from cptlogs.atomic import check_writable
+from cptlogs.dataset import Mission
+from cptlogs.report.html import SweepSection, report_html, write_report
+from cptlogs.report.sweepplot import read_sweep
+
+PATH = click.Path(path_type=Path)
+
+
+@siz_options
+@click.command()
+@click.argument("mission", type=click.Path(file_okay=False, path_type=Path))
+@click.option("-o", "--output", type=PATH, default=Path("report.html"), show_default=True,
+              help="The HTML file.")
+@click.option("--sweep", "sweep_file", type=PATH,
+              help="Add a section on this sweep (cptlogs sweep -o).")
+@click.option("--force", is_flag=True, help="Replace an existing output.")
+def report(mission: Path, output: Path, sweep_file: Path | None, force: bool, **siz) -> None:
+    """Write one self-contained HTML report of MISSION (figures embedded, no network)."""
+    check_writable(output, force)
+    m = Mission.open(mission)
+    sweep = SweepSection(read_sweep(sweep_file), str(sweep_file)) if sweep_file else None
+    write_report(report_html(m, replay(m, **siz), sweep), output, force=force)
+    click.echo(f"wrote {output}")

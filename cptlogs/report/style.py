@@ -1,0 +1,77 @@
+"""The look shared by every figure: headless Agg figures, the mode palette, labels.
+
+Figures are made with :func:`new_figure`: a :class:`matplotlib.figure.Figure` on
+the Agg canvas, never through ``pyplot``, so they need no display, open no window
+and leave a notebook's pyplot state alone (Jupyter still shows a returned figure).
+Behaviour modes get colours from the Okabe-Ito palette (distinct for the common
+forms of colour blindness) and a line style each, so they also survive
+grey-scale printing.
+"""
+
+import math
+from collections.abc import Iterable
+
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from cptlogs.dataset import Mission
+from cptlogs.timefmt import iso_utc
+
+OKABE_ITO = {
+    "blue": "#0072B2", "vermillion": "#D55E00", "bluish green": "#009E73",
+    "orange": "#E69F00", "reddish purple": "#CC79A7", "sky blue": "#56B4E9",
+    "yellow": "#F0E442", "black": "#000000",
+}
+KNOWN_MODES = {
+    "find": "blue", "track": "vermillion", "track_in": "vermillion", "track_out": "orange",
+    "reacquire": "bluish green", "declare": "reddish purple", "return": "sky blue",
+}
+"""Fixed colours for the modes of the paper and the simulator; others take the rest in turn."""
+LINE_STYLES = ("solid", (0, (5, 1.5)), (0, (1.2, 1.2)), (0, (5, 1.5, 1.2, 1.5)))
+NO_MODE_COLOR = "#444444"
+HIT_COLOR = "#9a9a9a"
+LCDP_COLOR = "#222222"
+SOURCE_COLOR = "#000000"
+DECLARED_COLOR = OKABE_ITO["yellow"]
+BOX_COLOR = "#000000"
+FLOW_COLOR = "#5a5a5a"
+VALID_RADIUS_M = 10.0
+"""A declaration within this distance of the true source is valid (the paper, section III)."""
+
+
+def new_figure(width_in: float, height_in: float) -> Figure:
+    """An empty figure of that size (inches) with constrained layout on the Agg canvas."""
+    fig = Figure(figsize=(width_in, height_in), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def mode_styles(modes: Iterable[str]) -> dict[str, tuple[str, object]]:
+    """``mode -> (colour, line style)`` for the modes in order of first appearance.
+
+    The paper's and the simulator's modes keep one colour across missions; any other
+    mode takes the next unused Okabe-Ito colour.  Line styles cycle in the same order.
+    """
+    ordered = list(dict.fromkeys(modes))
+    taken = {KNOWN_MODES[m] for m in ordered if m in KNOWN_MODES}
+    spare = iter([c for c in OKABE_ITO if c not in taken] + list(OKABE_ITO) * len(ordered))
+    styles = {}
+    for i, mode in enumerate(ordered):
+        name = KNOWN_MODES.get(mode) or next(spare)
+        styles[mode] = (OKABE_ITO[name], LINE_STYLES[i % len(LINE_STYLES)])
+    return styles
+
+
+def time_label(mission: Mission) -> str:
+    """The x-axis label of a time axis in seconds since the mission's t0."""
+    t0 = iso_utc(mission.meta.t0_ns)[:19] + "Z"
+    return f"time since t0 = {t0} (s)"
+
+
+def nice_length(span: float) -> float:
+    """A round length (1, 2 or 5 x 10^k) no longer than a fifth of ``span``, for a scale bar."""
+    if not (span > 0 and math.isfinite(span)):
+        return 1.0
+    target = span / 5
+    power = 10.0 ** math.floor(math.log10(target))
+    return max(m * power for m in (1, 2, 5) if m * power <= target * (1 + 1e-9))
