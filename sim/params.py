@@ -46,8 +46,9 @@ class SimParams:
     Find-Plume lawn-mower legs between ``find_y_min_m`` and ``find_y_max_m`` stepping
     ``find_step_m`` up-flow; Track-In/Out offsets ``track_in_offset_deg``,
     ``track_out_offset_deg``; ``lam_s`` without a hit ends Maintain-Plume (an LCDP);
-    cloverleaf leaves of ``d_leaf_m`` at ``leaf_angle_deg`` either side of up- and
-    down-flow, sub-goals reached within ``subgoal_radius_m``; Reacquire-Plume gives
+    cloverleaf leaves of ``d_leaf_m`` at ``leaf_angle_deg`` either side of up-flow
+    (and of down-flow when ``leaves`` is 4, not 2), sub-goals reached within
+    ``subgoal_radius_m``; Reacquire-Plume gives
     up after ``reacquire_timeout_s`` (back to Find-Plume); the run ends within
     ``arrive_radius_m`` of the start after a declaration.  Logging: nav written at
     ``nav_rate_hz`` and flow at ``flow_rate_hz`` (plus the samples the replay needs,
