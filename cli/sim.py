@@ -5,6 +5,7 @@ from pathlib import Path
 
 import click
 
+from cli.montecarlo import montecarlo
 from cptlogs.atomic import check_writable
 
 PATH = click.Path(path_type=Path)
@@ -45,3 +46,6 @@ def run_cmd(seed: int, params_file: Path | None, t_max: float | None, observe: b
         export_logs(mission, fmt, path, force=force)
     click.echo(result.summary())
     click.echo(f"wrote {output}" + "".join(f", {path} ({fmt})" for fmt, path in exports))
+
+
+sim.add_command(montecarlo)

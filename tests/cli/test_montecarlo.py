@@ -1,0 +1,92 @@
+"""``cptlogs sim montecarlo``: campaign, resume, Table II output and errors, with CliRunner."""
+
+import json
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from cli.main import cli
+from sim.montecarlo import LocalExecutor, run_campaign
+from sim.params import load_params
+
+PARAMS_TOML = """\
+t_max_s = 150.0
+spinup_s = 40.0
+start_x_m = 45.0
+start_y_m = -10.0
+"""
+
+
+@pytest.fixture
+def params_file(tmp_path):
+    path = tmp_path / "short.toml"
+    path.write_text(PARAMS_TOML)
+    return path
+
+
+def invoke(*args: str):
+    return CliRunner().invoke(cli, ["sim", "montecarlo", *args])
+
+
+def test_campaign_prints_table_ii_and_resumes(tmp_path, params_file):
+    out = tmp_path / "mc"
+    result = invoke("--runs", "4", "--seed0", "2", "--params", str(params_file),
+                    "--workers", "2", "-o", str(out))
+    assert result.exit_code == 0, result.output
+    assert "| Success rate |" in result.output
+    assert "968 of 1000 (96.80 %)" in result.output
+    assert "4 runs (4 simulated now)" in result.output
+    table = pd.read_parquet(out / "runs.parquet")
+    assert table["seed"].tolist() == [2, 3, 4, 5]
+    expected = run_campaign(tmp_path / "lib", load_params(params_file), runs=4, seed0=2,
+                            executor=LocalExecutor(1))
+    pd.testing.assert_frame_equal(table, expected.table)
+    assert json.loads((out / "summary.json").read_text())["campaign"]["n_runs"] == 4
+    again = invoke("--runs", "4", "--seed0", "2", "--params", str(params_file), "-o", str(out))
+    assert again.exit_code == 0, again.output
+    assert "4 runs (0 simulated now)" in again.output
+
+
+def test_local_dask_cluster(tmp_path, params_file):
+    out = tmp_path / "mc"
+    result = invoke("--runs", "2", "--params", str(params_file), "--t-max", "30", "--dask",
+                    "--workers", "2", "-o", str(out))
+    assert result.exit_code == 0, result.output
+    table = pd.read_parquet(out / "runs.parquet")
+    assert table["seed"].tolist() == [0, 1]
+    assert (table["total_time_s"] <= 30.0).all()
+
+
+def test_other_parameters_exit_2_unless_force(tmp_path, params_file):
+    out = tmp_path / "mc"
+    args = ("--runs", "1", "--params", str(params_file), "-o", str(out))
+    assert invoke(*args, "--t-max", "20").exit_code == 0
+    result = invoke(*args, "--t-max", "25")
+    assert result.exit_code == 2
+    assert "holds a campaign with other parameters" in result.output
+    assert "Traceback" not in result.output
+    forced = invoke(*args, "--t-max", "25", "--force")
+    assert forced.exit_code == 0, forced.output
+    assert pd.read_parquet(out / "runs.parquet")["total_time_s"].max() <= 25.0
+
+
+@pytest.mark.parametrize("args, message", [
+    (("--scheduler", "tcp://127.0.0.1:1", "--dask"), "either --scheduler ADDRESS or --dask"),
+    (("--runs", "0"), "Invalid value for '--runs'"),
+    (("--workers", "0"), "Invalid value for '--workers'"),
+    (("--t-max", "-1"), "t_max_s must be > 0"),
+])
+def test_bad_options_exit_2(tmp_path, args, message):
+    result = invoke(*args, "-o", str(tmp_path / "mc"))
+    assert result.exit_code == 2
+    assert message in result.output
+
+
+def test_bad_params_file_exit_2(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("no_such_key = 1\n")
+    result = invoke("--params", str(bad), "-o", str(tmp_path / "mc"))
+    assert result.exit_code == 2
+    assert "unknown key(s) ['no_such_key']" in result.output
+    assert not (tmp_path / "mc").exists()
