@@ -32,24 +32,25 @@ def draw_hits(ax: Axes, x: np.ndarray, y: np.ndarray, max_points: int = MAX_HITS
     """The odor-hit points as small grey dots (gid ``hits``), thinned beyond ``max_points``."""
     step = thinning_step(len(x), max_points)
     label = f"odor hits ({len(x):,})" if step == 1 else \
-        f"odor hits ({len(x):,}; every {step}th drawn)"
+        f"odor hits ({len(x):,}; 1 in {step} drawn)"
     ax.scatter(x[::step], y[::step], s=7, c=style.HIT_COLOR, marker="o", linewidths=0,
                alpha=0.7, label=label, gid="hits", zorder=2, rasterized=len(x) > 2000)
 
 
 def draw_lcdps(ax: Axes, lcdps: pd.DataFrame, n_seen: int | None = None) -> None:
-    """The LCDPs as dots (gid ``lcdp-points``), each with its number (1 = first; gid
-    ``lcdp``) beside it.  ``n_seen``: LCDPs known at the declaration; later ones are hollow."""
+    """The LCDPs as dots (gid ``lcdps``), each with its number beside it (1 = first; gids
+    ``lcdp-1``, ``lcdp-2``...).  ``n_seen``: LCDPs known at the declaration; later ones
+    are hollow."""
     n_seen = len(lcdps) if n_seen is None else n_seen
     x, y = lcdps["x_m"].to_numpy(float), lcdps["y_m"].to_numpy(float)
     faces = [style.LCDP_COLOR if i < n_seen else "white" for i in range(len(x))]
     label = f"LCDPs ({len(x)}, numbered in order" + \
         (";\nhollow: after the declaration)" if n_seen < len(x) else ")")
     ax.scatter(x, y, s=26, c=faces, edgecolors=style.LCDP_COLOR, linewidths=0.9, zorder=6,
-               gid="lcdp-points", label=label if len(x) else None)
+               gid="lcdps", label=label if len(x) else None)
     for i in range(len(x)):
         ax.annotate(str(i + 1), (x[i], y[i]), xytext=(3, 3), textcoords="offset points",
-                    fontsize=7, color=style.LCDP_COLOR, gid="lcdp", zorder=6,
+                    fontsize=7, color=style.LCDP_COLOR, gid=f"lcdp-{i + 1}", zorder=6,
                     annotation_clip=True, clip_on=True)
 
 

@@ -147,6 +147,8 @@ def zoom_region(mission: Mission, result: Declaration | None) -> tuple[float, ..
 def _draw_zoom(zax: Axes, ax: Axes, mission: Mission, result: Declaration,
                region: tuple[float, ...], max_hits: int) -> None:
     draw_layers(zax, mission, result, max_hits)
+    for artist in zax.findobj(lambda a: a.get_gid() is not None):
+        artist.set_gid(f"zoom-{artist.get_gid()}")  # ids stay unique in an SVG
     x0, x1, y0, y1 = region
     zax.set_xlim(x0, x1)
     zax.set_ylim(y0, y1)
@@ -222,9 +224,11 @@ def draw_flow_arrows(ax: Axes, mission: Mission, n_arrows: int = N_ARROWS) -> li
     ref = style.nice_length(5 * float(np.median(speed))) if np.median(speed) > 0 else 1.0
     arrows = ax.quiver(px, py, east, north, angles="xy", scale_units="xy",
                        scale=ref / (0.06 * span), color=style.FLOW_COLOR, width=0.003,
-                       gid="flow-arrows", zorder=4)
-    ax.quiverkey(arrows, 0.02, 0.03, ref, f"flow {ref:g} m/s", labelpos="E",
-                 coordinates="axes", fontproperties={"size": 8})
+                       zorder=4)
+    key = ax.quiverkey(arrows, 0.02, 0.03, ref, f"flow {ref:g} m/s", labelpos="E",
+                       coordinates="axes", fontproperties={"size": 8})
+    arrows.set_gid("flow-arrows")
+    key.set_gid("flow-key")
     return []
 
 

@@ -14,6 +14,8 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
+from matplotlib import colormaps
+from matplotlib.colors import Colormap
 from matplotlib.figure import Figure
 
 from cptlogs.replay.sweep import OPTION_NAMES, PARAM_COLUMNS, RESULT_COLUMNS, summarize
@@ -129,12 +131,8 @@ def sweep_figure(rows: pd.DataFrame, x: str = "eps", y: str = "n_dec",
     return fig
 
 
-def _cmap(name: str):
-    from matplotlib import colormaps
-
-    cmap = colormaps[name].copy()
-    cmap.set_bad("0.88")
-    return cmap
+def _cmap(name: str) -> Colormap:
+    return colormaps[name].with_extremes(bad="0.88")
 
 
 def _ticks(ax, grid: pd.DataFrame) -> None:
@@ -156,7 +154,7 @@ def _annotate(ax, values: np.ma.MaskedArray, metric: str) -> None:
         text = "-" if np.isnan(value) else (f"{value:.2f}" if metric == "success"
                                             else f"{value:.3g}")
         ax.text(j + 0.5, i + 0.5, text, ha="center", va="center", fontsize=size, color="0.15",
-                gid="cell", bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none",
+                gid=f"cell-{i}-{j}", bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none",
                                   "alpha": 0.55})
 
 

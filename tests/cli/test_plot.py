@@ -1,0 +1,161 @@
+"""``cptlogs plot ...`` and ``cptlogs report`` through click's CliRunner.
+
+The mission (as in test_replay.py): LCDPs at (30,0) (20,1) (21,-1) (19.5,0.5) (40,0) m
+in an east flow; with the defaults SIZ_M declares at 38 s the mean of LCDPs 2-4.
+"""
+
+import re
+import struct
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from cli.main import cli
+from cptlogs.dataset import Mission, Origin, Source
+from cptlogs.replay.sweep import SweepGrid, sweep, write_sweep
+
+T0 = pd.Timestamp("2026-01-01T00:00:00Z")
+HITS = [2, 3, 4, 10, 11, 20, 30, 33, 45]
+NAV = np.array([(0, 50, 0), (4, 30, 0), (11, 20, 1), (20, 21, -1), (33, 19.5, 0.5),
+                (45, 40, 0), (60, 60, 0)], dtype=float)
+SAMPLES = Path(__file__).resolve().parents[2] / "data_samples"
+
+
+def at(seconds) -> pd.Series:
+    return pd.Series(T0 + pd.to_timedelta(np.asarray(seconds, dtype=float), unit="s"))
+
+
+def write_mission(path, flow=True):
+    t = np.arange(0.0, 61.0)
+    streams = {
+        "chem": pd.DataFrame({"time": at(t), "value": np.where(np.isin(t, HITS), 1.0, 0.0)}),
+        "nav": pd.DataFrame({"time": at(NAV[:, 0]), "x_m": NAV[:, 1], "y_m": NAV[:, 2]}),
+        "behavior": pd.DataFrame({"time": at([0, 4, 12]),
+                                  "mode": ["find", "track", "reacquire"]}),
+    }
+    if flow:
+        streams["flow"] = pd.DataFrame({"time": at([0, 60]), "east_mps": [1.0, 1.0],
+                                        "north_mps": [0.0, 0.0]})
+    Mission.build("cli-m", origin=Origin(36.18, -75.75),
+                  source=Source(lat=None, lon=None, x_m=20.0, y_m=0.0), **streams).write(path)
+    return path
+
+
+@pytest.fixture
+def mission(tmp_path):
+    return write_mission(tmp_path / "m")
+
+
+def run(*args):
+    return CliRunner().invoke(cli, [str(a) for a in args])
+
+
+def png_size(path: Path) -> tuple[int, int]:
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    return struct.unpack(">II", data[16:24])
+
+
+@pytest.mark.parametrize(("command", "size_in"), [("map", (11, 7)), ("flow", (9, 5.5)),
+                                                  ("lcdp", (10, 8))])
+def test_plot_writes_a_png_of_the_asked_resolution(mission, tmp_path, command, size_in):
+    out = tmp_path / f"{command}.png"
+    result = run("plot", command, mission, "-o", out, "--dpi", 20)
+    assert result.exit_code == 0, result.output
+    assert result.stdout == f"wrote {out}\n"
+    assert png_size(out) == (round(size_in[0] * 20), round(size_in[1] * 20))
+
+
+def test_plot_map_svg_and_pdf_by_suffix_and_declare_options(mission, tmp_path):
+    svg = tmp_path / "map.svg"
+    assert run("plot", "map", mission, "-o", svg, "--estimate", "upflow", "--eps", 2.5,
+               "--lam", 6, "--threshold", 0.5, "--n-m", 5, "--n-ini", 2).exit_code == 0
+    ET.parse(svg)
+    # matplotlib writes each text as paths preceded by a comment holding the text
+    assert "<!-- mission cli-m: declared (19.5, 0.5) m at t 39.0 s after 4 LCDPs" in \
+        svg.read_text()
+    assert "<!-- SIZ_M eps 2.5 m, n_dec 3, n_m 5, n_ini 2, upflow estimate; lam 6 s, " \
+        "threshold 0.5 V -->" in svg.read_text()
+    pdf = tmp_path / "map.pdf"
+    assert run("plot", "map", mission, "-o", pdf).exit_code == 0
+    assert pdf.read_bytes()[:5] == b"%PDF-"
+
+
+def test_default_output_name_and_no_overwrite_without_force(mission, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert run("plot", "map", mission, "--dpi", 20).exit_code == 0
+    before = Path("map.png").read_bytes()
+    again = run("plot", "map", mission, "--dpi", 30)
+    assert again.exit_code == 2
+    assert again.stderr == "cptlogs: error: map.png already exists: pass --force to replace it\n"
+    assert Path("map.png").read_bytes() == before
+    assert run("plot", "map", mission, "--dpi", 30, "--force").exit_code == 0
+    assert png_size(Path("map.png")) == (330, 210)
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (("plot", "map", "{tmp}/nothing"), "not a mission dataset"),
+    (("plot", "map", "{m}", "-o", "{tmp}/m.jpg"), "unknown figure format '.jpg'"),
+    (("plot", "map", "{m}", "--dpi", 1, "-o", "{tmp}/a.png"), "--dpi must be between 10"),
+    (("plot", "map", "{m}", "--n-dec", 7, "-o", "{tmp}/b.png"), "n_dec (7) must not exceed"),
+    (("plot", "lcdp", "{noflow}", "-o", "{tmp}/c.png"), "has no flow stream: a replay needs"),
+    (("plot", "flow", "{noflow}", "-o", "{tmp}/d.png"), "has no flow stream: nothing to plot"),
+    (("plot", "sweep", "{tmp}/none.parquet", "-o", "{tmp}/e.png"), "cannot read Parquet"),
+    (("report", "{tmp}/nothing", "-o", "{tmp}/r.html"), "not a mission dataset"),
+])
+def test_bad_input_is_one_line_and_exit_2(mission, tmp_path, args, message):
+    noflow = write_mission(tmp_path / "noflow", flow=False)
+    args = [str(a).format(tmp=tmp_path, m=mission, noflow=noflow) for a in args]
+    result = run(*args)
+    assert result.exit_code == 2, result.output
+    assert result.stderr.startswith("cptlogs: error: ") and result.stderr.count("\n") == 1
+    assert message in result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m", "noflow"]
+
+
+def test_plot_map_of_a_mission_without_flow_still_draws(tmp_path):
+    noflow = write_mission(tmp_path / "noflow", flow=False)
+    assert run("plot", "map", noflow, "-o", tmp_path / "map.png", "--dpi", 20).exit_code == 0
+
+
+def test_plot_sweep_options(mission, tmp_path):
+    rows = sweep([Mission.open(mission)], SweepGrid(eps_m=(1.0, 2.0, 3.0), n_dec=(2, 3),
+                                                    n_m=(5, 6)))
+    write_sweep(rows, tmp_path / "s.parquet")
+    out = tmp_path / "s.png"
+    result = run("plot", "sweep", tmp_path / "s.parquet", "--x", "n-m", "--y", "eps",
+                 "--metric", "error", "--fix", "n-dec=3", "--agg", "best", "-o", out,
+                 "--dpi", 20)
+    assert result.exit_code == 0, result.output
+    assert png_size(out) == (180, 120)
+    bad = run("plot", "sweep", tmp_path / "s.parquet", "--fix", "n-dec", "-o", tmp_path / "x.png")
+    assert bad.exit_code == 2 and "--fix 'n-dec': expected NAME=VALUE" in bad.stderr
+    same = run("plot", "sweep", tmp_path / "s.parquet", "--x", "eps", "--y", "eps_m",
+               "-o", tmp_path / "y.png")
+    assert same.exit_code == 2 and "--x and --y are both eps_m" in same.stderr
+
+
+def test_report_writes_one_self_contained_file(mission, tmp_path):
+    rows = sweep([Mission.open(mission)], SweepGrid(eps_m=(1.0, 4.0)))
+    write_sweep(rows, tmp_path / "s.parquet")
+    out = tmp_path / "r.html"
+    result = run("report", mission, "-o", out, "--sweep", tmp_path / "s.parquet", "--eps", 3)
+    assert result.exit_code == 0, result.output
+    text = out.read_text(encoding="utf-8")
+    assert "http://" not in text and "https://" not in text
+    assert len(re.findall(r'src="data:image/png;base64,', text)) == 4
+    assert '<tr><td>eps_m</td><td class="num">3</td></tr>' in text
+    again = run("report", mission, "-o", out)
+    assert again.exit_code == 2 and "already exists" in again.stderr
+
+
+def test_report_on_the_duck_sample(tmp_path):
+    assert run("ingest", SAMPLES / "duck_mission.mcap", "-o", tmp_path / "duck").exit_code == 0
+    result = run("report", tmp_path / "duck", "-o", tmp_path / "duck.html")
+    assert result.exit_code == 0, result.output
+    text = (tmp_path / "duck.html").read_text(encoding="utf-8")
+    assert "duck-sample" in text and "error 2.0 m" in text

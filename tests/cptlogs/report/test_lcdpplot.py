@@ -1,0 +1,45 @@
+"""Hits and LCDPs with their counts, and R of each evaluation against time."""
+
+import pytest
+
+from cptlogs.replay.declare import declare
+from cptlogs.replay.siz import SizParams
+from cptlogs.report.lcdpplot import lcdp_figure
+
+
+def gid(ax, name):
+    return ax.findobj(lambda a: a.get_gid() == name)
+
+
+def test_counts_markers_and_r_curve(fig_mission):
+    mission = fig_mission()
+    result = declare(mission)
+    top, bottom = lcdp_figure(mission, result).axes
+    labels = top.findobj(lambda a: (a.get_gid() or "").startswith("lcdp-"))
+    assert sorted(t.get_text() for t in labels) == ["1", "2", "3", "4", "5"]
+    assert len(gid(top, "hits")[0].get_offsets()) == 9
+    assert "9 odor-hit points and 5 LCDPs" in top.get_title(loc="left")
+    curve = gid(bottom, "r")[0]
+    # evaluated from the 3rd LCDP on (n_ini 3): boxes of LCDPs (1,2,3), (2,3,4) and (2,3,4)
+    assert curve.get_xdata().tolist() == [25, 38, 50]
+    assert curve.get_ydata()[1:].tolist() == [2.5, 2.5]
+    assert curve.get_ydata()[0] == pytest.approx(((30 - 20) ** 2 + 2 ** 2) ** 0.5)
+    eps_line = next(ln for ln in bottom.get_lines() if "eps = 4 m" in ln.get_label())
+    assert list(eps_line.get_ydata()) == [4, 4]
+    assert gid(bottom, "declaring")[0].get_offsets().tolist() == [[38, 2.5], [50, 2.5]]
+    assert any("first declaration, t 38.0 s" in ln.get_label() for ln in bottom.get_lines())
+    assert bottom.get_ylabel() == "SIZ box diagonal R (m)"
+
+
+def test_no_declaration_has_no_declaration_line(fig_mission):
+    mission = fig_mission()
+    _, bottom = lcdp_figure(mission, declare(mission, SizParams(eps_m=1))).axes
+    assert not any("first declaration" in ln.get_label() for ln in bottom.get_lines())
+    assert len(gid(bottom, "declaring")[0].get_offsets()) == 0
+
+
+def test_no_hit_at_all_still_draws(fig_mission):
+    mission = fig_mission(hits=[])
+    top, bottom = lcdp_figure(mission, declare(mission)).axes
+    assert "0 odor-hit points and 0 LCDPs" in top.get_title(loc="left")
+    assert len(gid(bottom, "r")[0].get_xdata()) == 0

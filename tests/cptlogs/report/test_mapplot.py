@@ -1,0 +1,199 @@
+"""The map: every layer matches the mission and the declaration it was drawn from."""
+
+import math
+import re
+
+import matplotlib.path as mpath
+import numpy as np
+import pytest
+from matplotlib.collections import LineCollection
+from matplotlib.colors import to_rgba
+
+from cptlogs.replay.declare import declare
+from cptlogs.replay.siz import SizParams
+from cptlogs.report import style
+from cptlogs.report.errors import ReportError
+from cptlogs.report.layers import draw_hits
+from cptlogs.report.mapplot import (
+    N_ARROWS,
+    declare_if_possible,
+    map_figure,
+    siz_box_corners,
+    zoom_region,
+)
+
+MEAN = ((20 + 21 + 19.5) / 3, (1 - 1 + 0.5) / 3)
+
+
+def gid(ax, name):
+    return ax.findobj(lambda a: a.get_gid() == name)
+
+
+def lcdp_labels(ax):
+    """The LCDP number labels (gids lcdp-1, lcdp-2...) in the order of their gids."""
+    found = ax.findobj(lambda a: re.fullmatch(r"lcdp-\d+", a.get_gid() or "") is not None)
+    return sorted(found, key=lambda a: int(a.get_gid().split("-")[1]))
+
+
+def one(ax, name):
+    found = gid(ax, name)
+    assert len(found) == 1, f"{len(found)} artists with gid {name!r}"
+    return found[0]
+
+
+@pytest.fixture
+def drawn(fig_mission):
+    mission = fig_mission()
+    result = declare(mission)
+    return mission, result, map_figure(mission, result).axes[0]
+
+
+def test_track_is_one_line_collection_with_one_polyline_per_mode_run(drawn):
+    mission, _, ax = drawn
+    track = one(ax, "track")
+    assert isinstance(track, LineCollection)
+    segments = track.get_segments()
+    assert sum(len(s) - 1 for s in segments) == len(mission.nav) - 1
+    assert len(segments) == 5  # find, track, reacquire, track, return
+    assert segments[0][0].tolist() == [50, 0] and segments[-1][-1].tolist() == [60, 0]
+    assert segments[1][0].tolist() == [30, 0]  # the track run starts at t = 4 s
+    blue, vermillion = style.OKABE_ITO["blue"], style.OKABE_ITO["vermillion"]
+    colours = [tuple(c) for c in track.get_colors()]
+    assert colours[0] == to_rgba(blue) and colours[1] == colours[3] == to_rgba(vermillion)
+    legend = [t for t in ax.get_legend_handles_labels()[1] if t.startswith("track")]
+    assert legend == ["track: find", "track: track", "track: reacquire", "track: return"]
+
+
+def test_numbered_lcdps_in_order_at_their_positions(drawn):
+    _, result, ax = drawn
+    labels = lcdp_labels(ax)
+    assert len(labels) == result.n_lcdps == 5
+    assert [t.get_text() for t in labels] == ["1", "2", "3", "4", "5"]
+    assert [tuple(t.xy) for t in labels] == [(30, 0), (20, 1), (21, -1), (19.5, 0.5), (40, 0)]
+    assert len(one(ax, "lcdps").get_offsets()) == 5
+
+
+def test_siz_box_declared_source_true_source_and_circle(drawn):
+    ax = drawn[2]
+    box = one(ax, "siz-box").get_xy()[:4]
+    assert box.tolist() == [[19.5, -1], [21, -1], [21, 1], [19.5, 1]]
+    star = one(ax, "declared")
+    assert (star.get_xdata()[0], star.get_ydata()[0]) == pytest.approx(MEAN)
+    assert (one(ax, "source").get_xdata()[0], one(ax, "source").get_ydata()[0]) == (20, 0)
+    circle = one(ax, "validity-circle")
+    assert circle.get_radius() == 10 and tuple(circle.get_center()) == (20, 0)
+
+
+def test_hits_arrows_markers_axes_and_title(drawn):
+    _, result, ax = drawn
+    hits = one(ax, "hits").get_offsets()
+    x = np.interp([2, 3, 4, 10, 11, 20, 30, 33, 45], [0, 4, 11, 20, 33, 45, 60],
+                  [50, 30, 20, 21, 19.5, 40, 60])
+    assert np.asarray(hits)[:, 0].tolist() == pytest.approx(x.tolist())
+    arrows = one(ax, "flow-arrows")
+    assert arrows.N == N_ARROWS and set(arrows.U) == {1.0} and set(arrows.V) == {0.0}
+    assert one(ax, "start").get_xydata().tolist() == [[50, 0]]
+    assert one(ax, "end").get_xydata().tolist() == [[60, 0]]
+    assert len(gid(ax, "scale-bar")) == 1
+    assert ax.get_aspect() == 1.0
+    assert "east" in ax.get_xlabel() and "(m" in ax.get_xlabel() and "north" in ax.get_ylabel()
+    title = ax.get_title(loc="left")
+    assert "mission fig-m: declared (20.2, 0.2) m at t 38.0 s after 4 LCDPs" in title
+    assert f"error {result.error_m:.1f} m" in title
+    assert "eps 4 m, n_dec 3, n_m 6, n_ini 3, mean estimate; lam 5 s, threshold 0.2 V" in title
+
+
+def test_the_legend_is_outside_the_map(drawn):
+    _, _, ax = drawn
+    assert ax.get_legend() is None
+    legend_ax = ax.figure.axes[1]
+    assert legend_ax.get_legend() is not None and not legend_ax.axison
+
+
+def test_box_corners_in_a_rotated_flow_contain_the_most_up_flow_lcdps(fig_mission):
+    flow = (math.cos(math.radians(30)), math.sin(math.radians(30)))
+    result = declare(fig_mission(flow=flow), SizParams(eps_m=100))
+    table = result.lcdps
+    xy = table[["x_m", "y_m"]].to_numpy()
+    unit = np.array(flow)
+    for k in np.flatnonzero(np.isfinite(table["r_m"].to_numpy())):
+        corners = siz_box_corners(table.iloc[k])
+        window = xy[max(0, k - 5):k + 1]
+        along = window @ unit  # x_flow, computed here independently of the kernel
+        across = window @ np.array([-unit[1], unit[0]])
+        used = np.argsort(along, kind="stable")[:3]
+        assert mpath.Path(corners).contains_points(window[used], radius=1e-9).all() or \
+            mpath.Path(corners[::-1]).contains_points(window[used], radius=1e-9).all()
+        sides = np.hypot(*np.diff(np.vstack([corners, corners[:1]]), axis=0).T)
+        assert sides[0] == pytest.approx(np.ptp(along[used]), abs=1e-9)
+        assert sides[1] == pytest.approx(np.ptp(across[used]), abs=1e-9)
+        assert np.dot(corners[1] - corners[0], unit) == pytest.approx(sides[0], abs=1e-9)
+        assert math.dist(corners[0], corners[2]) == pytest.approx(table["r_m"].iloc[k])
+
+
+def test_no_declaration_draws_the_smallest_box_dashed(fig_mission):
+    mission = fig_mission()
+    ax = map_figure(mission, declare(mission, SizParams(eps_m=1))).axes[0]
+    box = one(ax, "siz-box")
+    assert box.get_linestyle() == "--" and "smallest SIZ box, LCDP 4 (R 2.5 m > eps)" in \
+        box.get_label()
+    assert not gid(ax, "declared")
+    assert "no declaration (5 LCDPs, 9 hits)" in ax.get_title(loc="left")
+
+
+@pytest.mark.parametrize(("streams", "absent", "note"), [
+    (("nav", "flow", "chem"), [], "no behaviour log"),
+    (("nav", "chem", "behavior"), ["flow-arrows", "siz-box", "lcdps"], "no flow stream"),
+    (("nav", "flow", "behavior"), ["hits", "siz-box"], "no chem stream: no hits"),
+])
+def test_missing_streams_leave_their_layer_out_and_say_so(fig_mission, streams, absent, note):
+    mission = fig_mission(streams=streams)
+    ax = map_figure(mission, declare_if_possible(mission)).axes[0]
+    for name in absent:
+        assert not gid(ax, name)
+    assert note in ax.get_title(loc="left")
+    assert sum(len(s) - 1 for s in one(ax, "track").get_segments()) == len(mission.nav) - 1
+
+
+def test_without_behaviour_the_track_is_one_polyline(fig_mission):
+    mission = fig_mission(streams=("nav", "flow", "chem"))
+    segments = one(map_figure(mission).axes[0], "track").get_segments()
+    assert len(segments) == 1 and len(segments[0]) == len(mission.nav)
+
+
+def test_unknown_source_and_no_replay_are_said(fig_mission):
+    ax = map_figure(fig_mission(source=False)).axes[0]
+    assert not gid(ax, "source") and not gid(ax, "validity-circle")
+    title = ax.get_title(loc="left")
+    assert "true source unknown" in title and "not replayed" in title
+
+
+def test_a_map_needs_nav(fig_mission):
+    with pytest.raises(ReportError, match="mission 'fig-m' has no nav stream: a map needs"):
+        map_figure(fig_mission(streams=("flow", "chem")))
+
+
+def test_many_hits_are_thinned_but_counted():
+    ax = style.new_figure(3, 3).add_subplot()
+    draw_hits(ax, np.arange(50_000.0), np.zeros(50_000), max_points=20_000)
+    scatter = one(ax, "hits")
+    assert len(scatter.get_offsets()) == 16_667  # every 3rd of 50,000
+    assert scatter.get_label() == "odor hits (50,000; 1 in 3 drawn)"
+
+
+def test_zoom_on_the_declaration_when_the_track_is_long(fig_mission):
+    mission = fig_mission(end_x_m=200.0)
+    result = declare(mission)
+    fig = map_figure(mission, result)
+    assert len(fig.axes) == 3
+    zoom = fig.axes[2]
+    x0, x1 = zoom.get_xlim()
+    y0, y1 = zoom.get_ylim()
+    for x, y in [(20, 1), (21, -1), (19.5, 0.5), MEAN, (20, 0)]:
+        assert x0 < x < x1 and y0 < y < y1
+    assert zoom_region(mission, result) == pytest.approx((x0, x1, y0, y1))
+    labels = zoom.findobj(lambda a: (a.get_gid() or "").startswith("zoom-lcdp-"))
+    assert len(labels) == 5 and all(t.get_clip_on() for t in labels)
+    assert not lcdp_labels(zoom) and len(lcdp_labels(fig.axes[0])) == 5
+    assert len(gid(fig.axes[0], "zoom-frame")) == 1
+    assert zoom_region(fig_mission(), declare(fig_mission())) is None
