@@ -1,0 +1,63 @@
+"""Monte Carlo speed: 100 runs with the paper's parameters, extrapolated to the 1000-run campaign.
+
+Prints the fixed cost (process start-up, imports, numba cache load: a campaign of
+one-second runs, one per worker), the 100-run wall time, simulated seconds per wall
+second (mission time, and with the spin-up each run also simulates) and the
+projected 1000-run time ``fixed + 10 x (100-run wall - fixed)``.  Target (issue 5):
+1000 runs in under 10 minutes on the 2-core machine.
+
+    .venv/bin/python benchmarks/montecarlo.py [--runs 100] [--workers N] [--dask]
+"""
+
+import argparse
+import platform
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+SEED0 = 500_000  # away from the seeds of the reported campaign (0-999)
+HERE = Path(__file__).resolve().parent
+
+
+def main() -> None:
+    # benchmarks/sim.py would shadow the sim package (spawned workers inherit sys.path)
+    sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != HERE]
+    from sim.montecarlo import DaskExecutor, LocalExecutor, default_workers, run_campaign
+    from sim.params import SimParams
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=100)
+    parser.add_argument("--workers", type=int, default=default_workers())
+    parser.add_argument("--dask", action="store_true", help="use a local Dask cluster")
+    args = parser.parse_args()
+    executor = (DaskExecutor(workers=args.workers) if args.dask
+                else LocalExecutor(args.workers))
+    params = SimParams()
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        run_campaign(Path(tmp) / "fixed", replace(params, t_max_s=1.0, spinup_s=0.0),
+                     runs=args.workers, seed0=SEED0, executor=executor, batch_size=1)
+        fixed_s = time.perf_counter() - start
+        result = run_campaign(Path(tmp) / "mc", params, runs=args.runs, seed0=SEED0,
+                              executor=executor)
+    wall_s = result.wall_s
+    mission_s = float(result.table["total_time_s"].sum())
+    with_spinup_s = mission_s + args.runs * params.spinup_s
+    projected_s = fixed_s + (wall_s - fixed_s) * 1000 / args.runs
+    print(f"machine: {platform.machine()}, {default_workers()} cores, Python "
+          f"{platform.python_version()}; executor: {type(executor).__name__}, "
+          f"{args.workers} workers")
+    print(f"fixed cost (start-up, imports, cache load): {fixed_s:.1f} s")
+    print(f"{args.runs} runs: {wall_s:.1f} s wall, {mission_s:.0f} s of missions "
+          f"(mean {mission_s / args.runs:.0f} s; outcomes "
+          f"{result.table['outcome'].value_counts().to_dict()})")
+    print(f"simulated s per wall s: {mission_s / wall_s:.0f} (missions), "
+          f"{with_spinup_s / wall_s:.0f} (with the {params.spinup_s:g} s spin-up of each run)")
+    print(f"projected 1000-run campaign: {projected_s:.0f} s = {projected_s / 60:.1f} min "
+          "(target < 10 min)")
+
+
+if __name__ == "__main__":
+    main()
