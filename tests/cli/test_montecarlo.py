@@ -1,6 +1,12 @@
 """``cptlogs sim montecarlo``: campaign, resume, Table II output and errors, with CliRunner."""
 
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
 
 import pandas as pd
 import pytest
@@ -90,3 +96,34 @@ def test_bad_params_file_exit_2(tmp_path):
     assert result.exit_code == 2
     assert "unknown key(s) ['no_such_key']" in result.output
     assert not (tmp_path / "mc").exists()
+
+
+def test_ctrl_c_keeps_finished_runs_and_the_same_command_resumes(tmp_path, params_file):
+    out = tmp_path / "mc"
+    args = ["sim", "montecarlo", "--runs", "12", "--params", str(params_file), "--workers", "2",
+            "--t-max", "100", "-o", str(out)]
+    # a session of its own: SIGINT to its process group is a terminal's Ctrl-C
+    proc = subprocess.Popen([sys.executable, "-c", "from cli.main import main; main()", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while len(list(out.glob("parts/seeds-*.parquet"))) < 2:
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, stderr
+    assert "rerun the same command to resume" in stderr
+    kept = set(pd.read_parquet(out / "parts")["seed"])
+    assert 2 <= len(kept) < 12 and not (out / "runs.parquet").exists()
+    resumed = CliRunner().invoke(cli, args)
+    assert resumed.exit_code == 0, resumed.output
+    assert f"12 runs ({12 - len(kept)} simulated now)" in resumed.output
+    whole = run_campaign(tmp_path / "whole", replace(load_params(params_file), t_max_s=100.0),
+                         runs=12, executor=LocalExecutor(2))
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "runs.parquet"), whole.table)
