@@ -1,10 +1,11 @@
-"""``cptlogs plot map|flow|lcdp|sweep``: one figure each (cptlogs.report), saved as PNG,
+"""``cptlogs plot map|flow|lcdp|sweep|montecarlo``: one figure each (cptlogs.report), saved as PNG,
 SVG or PDF by the output's suffix, atomically and never over a file without --force."""
 
 from pathlib import Path
 
 import click
 
+from cli.sim_results import campaign_section
 from cli.siz_options import replay, siz_options
 from cptlogs.atomic import check_writable
 from cptlogs.dataset import Mission
@@ -12,6 +13,7 @@ from cptlogs.report.errors import ReportError
 from cptlogs.report.flowplot import flow_figure
 from cptlogs.report.lcdpplot import lcdp_figure
 from cptlogs.report.mapplot import map_figure
+from cptlogs.report.montecarlo import montecarlo_figure
 from cptlogs.report.output import DEFAULT_DPI, check_dpi, figure_format, save_figure
 from cptlogs.report.sweepplot import AGGREGATES, METRICS, read_sweep, sweep_figure
 
@@ -105,3 +107,13 @@ def sweep_cmd(sweep: Path, x: str, y: str, metric: str, fix: tuple[str, ...], ag
     _check_output(output, dpi, force)
     fig = sweep_figure(read_sweep(sweep), x, y, metric, _fixed(fix), agg, radius)
     _save(fig, output, dpi, force)
+
+
+@plot.command("montecarlo")
+@click.argument("results", type=click.Path(file_okay=False, path_type=Path))
+@output_options("montecarlo.png")
+def montecarlo_cmd(results: Path, output: Path, dpi: float, force: bool) -> None:
+    """Error, identification time and outcomes of a Monte Carlo campaign beside Table II."""
+    _check_output(output, dpi, force)
+    section = campaign_section(results)
+    _save(montecarlo_figure(section.runs, section.campaign, section.paper), output, dpi, force)

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import click
 
+from cli.sim_results import campaign_section
 from cli.siz_options import replay, siz_options
 from cptlogs.atomic import check_writable
 from cptlogs.dataset import Mission
@@ -20,11 +21,15 @@ PATH = click.Path(path_type=Path)
               help="The HTML file.")
 @click.option("--sweep", "sweep_file", type=PATH,
               help="Add a section on this sweep (cptlogs sweep -o).")
+@click.option("--montecarlo", "results", type=click.Path(file_okay=False, path_type=Path),
+              help="Add a section on this Monte Carlo campaign (cptlogs sim montecarlo -o).")
 @click.option("--force", is_flag=True, help="Replace an existing output.")
-def report(mission: Path, output: Path, sweep_file: Path | None, force: bool, **siz) -> None:
+def report(mission: Path, output: Path, sweep_file: Path | None, results: Path | None,
+           force: bool, **siz) -> None:
     """Write one self-contained HTML report of MISSION (figures embedded, no network)."""
     check_writable(output, force)
     m = Mission.open(mission)
     sweep = SweepSection(read_sweep(sweep_file), str(sweep_file)) if sweep_file else None
-    write_report(report_html(m, replay(m, **siz), sweep), output, force=force)
+    campaign = campaign_section(results) if results else None
+    write_report(report_html(m, replay(m, **siz), sweep, campaign), output, force=force)
     click.echo(f"wrote {output}")

@@ -27,6 +27,7 @@ from cptlogs.report import layers
 from cptlogs.report.flowplot import flow_figure
 from cptlogs.report.lcdpplot import lcdp_figure
 from cptlogs.report.mapplot import map_figure
+from cptlogs.report.montecarlo import TableII, montecarlo_figure
 from cptlogs.report.output import figure_bytes
 from cptlogs.report.sweepplot import sweep_figure
 
@@ -40,6 +41,19 @@ th, td { border: 1px solid #ccc; padding: 0.2em 0.6em; text-align: left; }
 th { background: #eee; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
 img { max-width: 100%; height: auto; } .note { color: #666; font-style: italic; }
 """
+
+
+@dataclass(frozen=True)
+class MonteCarloSection:
+    """A Monte Carlo campaign to add to the report: its per-run table, the campaign's and
+    the paper's Table II (see :mod:`cptlogs.report.montecarlo`) and the table rows
+    ``(heading, campaign, paper)`` to print."""
+
+    runs: pd.DataFrame
+    campaign: TableII
+    paper: TableII | None
+    rows: Sequence[tuple[str, str, str]]
+    source: str
 
 
 @dataclass(frozen=True)
@@ -58,9 +72,10 @@ class SweepSection:
 
 
 def report_html(mission: Mission, result: Declaration | None,
-                sweep: SweepSection | None = None, dpi: float = REPORT_DPI) -> str:
+                sweep: SweepSection | None = None, montecarlo: MonteCarloSection | None = None,
+                dpi: float = REPORT_DPI) -> str:
     """The report of ``mission`` (and of its replay ``result``, ``None`` when it cannot be
-    replayed) as one HTML document; ``sweep`` adds a sweep section."""
+    replayed) as one HTML document; ``sweep`` and ``montecarlo`` add their sections."""
     parts = [f"<h1>cptlogs report: mission {_e(mission.meta.mission_id)}</h1>",
              f"<p>Made by cptlogs {_e(__version__)} from "
              f"<code>{_e(str(mission.path or '(in memory)'))}</code>.</p>",
@@ -73,6 +88,8 @@ def report_html(mission: Mission, result: Declaration | None,
                   f"<pre>{_e(json.dumps(mission.meta.attributes, indent=2))}</pre>"]
     if sweep is not None:
         parts += _sweep(sweep, dpi)
+    if montecarlo is not None:
+        parts += _montecarlo(montecarlo, dpi)
     title = f"cptlogs report: {mission.meta.mission_id}"
     return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
             f"<title>{_e(title)}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n"
@@ -182,3 +199,10 @@ def _sweep(sweep: SweepSection, dpi: float) -> list[str]:
             f"<p>Best {len(best)} combinations over all missions (success within "
             f"{sweep.radius_m:g} m):</p>",
             table_html(best.columns, best.itertuples(index=False))]
+
+
+def _montecarlo(section: MonteCarloSection, dpi: float) -> list[str]:
+    fig = montecarlo_figure(section.runs, section.campaign, section.paper)
+    return [f"<h2>Monte Carlo campaign: <code>{_e(section.source)}</code></h2>",
+            _img(fig, "Monte Carlo error, time and outcomes", dpi),
+            table_html(("Table II", "this campaign", "paper"), section.rows)]

@@ -159,3 +159,29 @@ def test_report_on_the_duck_sample(tmp_path):
     assert result.exit_code == 0, result.output
     text = (tmp_path / "duck.html").read_text(encoding="utf-8")
     assert "duck-sample" in text and "error 2.0 m" in text
+
+
+def write_campaign(path: Path) -> Path:
+    """A results directory with a hand-made per-run table (the columns Table II reads)."""
+    path.mkdir()
+    pd.DataFrame({"outcome": ["valid", "valid", "spurious", "overtime"],
+                  "error_m": [1.0, 3.0, 20.0, float("nan")],
+                  "ident_time_s": [80.0, 120.0, float("nan"), float("nan")]}
+                 ).to_parquet(path / "runs.parquet")
+    return path
+
+
+def test_plot_montecarlo_and_report_section(mission, tmp_path):
+    results = write_campaign(tmp_path / "mc")
+    out = tmp_path / "mc.png"
+    result = run("plot", "montecarlo", results, "-o", out, "--dpi", 20)
+    assert result.exit_code == 0, result.output
+    assert png_size(out) == (260, 92)
+    html = tmp_path / "r.html"
+    assert run("report", mission, "--montecarlo", results, "-o", html).exit_code == 0
+    text = html.read_text(encoding="utf-8")
+    assert f"<h2>Monte Carlo campaign: <code>{results}</code></h2>" in text
+    assert "<td>2 of 4 (50.00 %)</td><td>968 of 1000 (96.80 %)</td>" in text
+    assert len(re.findall(r'src="data:image/png;base64,', text)) == 4
+    bad = run("plot", "montecarlo", tmp_path, "-o", tmp_path / "x.png")
+    assert bad.exit_code == 2 and "not a Monte Carlo results directory" in bad.stderr

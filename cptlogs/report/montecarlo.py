@@ -1,0 +1,164 @@
+"""Monte Carlo figures: the paper's Table II as pictures, the campaign beside the paper.
+
+:func:`montecarlo_figure` takes the per-run table of a campaign (columns ``outcome``
+``valid|spurious|overtime``, ``error_m``, ``ident_time_s``: ``docs/montecarlo.md``)
+and two Table II summaries, the campaign's and the paper's (any objects with the
+fields of :class:`TableII`, such as ``sim.table2.Table2`` and ``sim.table2.PAPER``;
+cptlogs does not import the simulator).
+"""
+
+import math
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from cptlogs.report import style
+from cptlogs.report.errors import ReportError
+
+OUTCOMES = ("valid", "spurious", "overtime")
+ERROR_BANDS_M = ((0.0, 2.0, "n_within_2_m"), (2.0, 5.0, "n_2_5_m"), (5.0, 10.0, "n_5_10_m"))
+"""The paper's error groups [0, 2], (2, 5], (5, 10] m and the Table II field counting each."""
+BAND_COLORS = (style.OKABE_ITO["bluish green"], style.OKABE_ITO["sky blue"],
+               style.OKABE_ITO["orange"])
+MAX_ERROR_SHOWN_M = 30.0
+"""Errors beyond this are counted in the last bin of the error histogram."""
+RUN_COLUMNS = ("outcome", "error_m", "ident_time_s")
+"""The per-run columns the figures read."""
+
+
+class TableII(Protocol):
+    """The Table II figures a Monte Carlo figure needs (counts; errors in m; times in s)."""
+
+    n_runs: int
+    n_valid: int
+    n_spurious: int
+    n_overtime: int
+    error_mean_m: float
+    error_std_m: float
+    n_within_2_m: int
+    n_2_5_m: int
+    n_5_10_m: int
+    ident_mean_s: float
+    ident_std_s: float
+
+
+def read_runs(path: Path | str) -> pd.DataFrame:
+    """The per-run table of a campaign (its ``runs.parquet``); :class:`ReportError` when
+    the file is missing, unreadable or lacks :data:`RUN_COLUMNS`."""
+    path = Path(path)
+    if not path.is_file():
+        raise ReportError(f"{path.parent}: not a Monte Carlo results directory (no {path.name}):"
+                          f" make one with cptlogs sim montecarlo -o {path.parent}")
+    try:
+        runs = pq.read_table(path).to_pandas()
+    except (OSError, pa.ArrowException) as err:
+        raise ReportError(f"{path}: cannot read Parquet: {err}") from err
+    _check_columns(runs)
+    return runs
+
+
+def _check_columns(runs: pd.DataFrame) -> None:
+    missing = [c for c in RUN_COLUMNS if c not in runs.columns]
+    if missing:
+        raise ReportError(f"the Monte Carlo per-run table lacks the columns {missing}")
+
+
+def montecarlo_figure(runs: pd.DataFrame, campaign: TableII, paper: TableII | None = None,
+                      size_in: tuple[float, float] = (13.0, 4.6)) -> Figure:
+    """Three panels: the identification error histogram (declared runs) with the 2/5/10 m
+    bands and their shares of valid runs, the identification time histogram (valid runs),
+    and the outcome counts; the paper's figures are marked on each when given."""
+    _check_columns(runs)
+    fig = style.new_figure(*size_in)
+    ax_error, ax_time, ax_outcome = fig.subplots(1, 3, width_ratios=(1.4, 1.2, 0.8))
+    draw_errors(ax_error, runs, campaign, paper)
+    draw_times(ax_time, runs, campaign, paper)
+    draw_outcomes(ax_outcome, runs, paper)
+    rate = campaign.n_valid / campaign.n_runs if campaign.n_runs else math.nan
+    title = f"Monte Carlo campaign: {campaign.n_runs} runs, success rate {100 * rate:.1f} %"
+    if paper is not None:
+        title += (f" (paper: {paper.n_runs} runs, {100 * paper.n_valid / paper.n_runs:.1f} %;"
+                  " paper's figures in black)")
+    fig.suptitle(title, fontsize=10, x=0.01, ha="left")
+    return fig
+
+
+def _share(table: TableII, count: int) -> str:
+    return f"{100 * count / table.n_valid:.1f} %" if table.n_valid else "n/a"
+
+
+def draw_errors(ax: Axes, runs: pd.DataFrame, campaign: TableII, paper: TableII | None) -> None:
+    """Histogram (gid ``error-hist``) of the declared runs' errors, 0.5 m bins, the bands."""
+    declared = runs["outcome"].isin(("valid", "spurious")).to_numpy()
+    error = runs["error_m"].to_numpy(float)[declared]
+    upper = min(MAX_ERROR_SHOWN_M, max(12.0, math.ceil(np.nanmax(error, initial=0.0))))
+    bins = np.arange(0.0, upper + 0.5, 0.5)
+    ax.hist(np.clip(error, 0, upper - 1e-9), bins=bins, color=style.OKABE_ITO["blue"],
+            gid="error-hist", label=f"declared runs ({len(error)})")
+    for (low, high, field), colour in zip(ERROR_BANDS_M, BAND_COLORS, strict=True):
+        ax.axvspan(low, high, color=colour, alpha=0.18, lw=0, zorder=0)
+        text = f"{low:g}-{high:g} m\n{_share(campaign, getattr(campaign, field))}"
+        if paper is not None:
+            text += f"\npaper {_share(paper, getattr(paper, field))}"
+        ax.text((low + high) / 2, 0.97, text, transform=ax.get_xaxis_transform(), ha="center",
+                va="top", fontsize=7, gid=f"band-{low:g}-{high:g}")
+    ax.axvline(style.VALID_RADIUS_M, color="black", lw=1, ls="--",
+               label=f"{style.VALID_RADIUS_M:g} m: valid / spurious")
+    ax.set_xlim(0, upper)
+    ax.set_ylim(0, ax.get_ylim()[1] * 1.45)
+    ax.set_xlabel(f"distance from the true source (m; > {upper:g} m in the last bin)"
+                  if upper >= MAX_ERROR_SHOWN_M else "distance from the true source (m)")
+    ax.set_ylabel("runs")
+    title = f"error of valid runs: mean {campaign.error_mean_m:.2f} m, " \
+        f"STD {campaign.error_std_m:.2f} m"
+    if paper is not None:
+        title += f"\npaper: {paper.error_mean_m:.2f} m, STD {paper.error_std_m:.2f} m"
+    ax.set_title(title, fontsize=9, loc="left")
+    ax.legend(loc="center right", fontsize=7, frameon=False)
+
+
+def draw_times(ax: Axes, runs: pd.DataFrame, campaign: TableII, paper: TableII | None) -> None:
+    """Histogram (gid ``time-hist``) of the valid runs' identification times, the means."""
+    valid = (runs["outcome"] == "valid").to_numpy()
+    t = runs["ident_time_s"].to_numpy(float)[valid]
+    t = t[np.isfinite(t)]
+    ax.hist(t, bins=min(40, max(5, len(t) // 5)), color=style.OKABE_ITO["vermillion"],
+            gid="time-hist", label=f"valid runs ({len(t)})")
+    ax.axvline(campaign.ident_mean_s, color=style.OKABE_ITO["blue"], lw=1.5,
+               label=f"mean {campaign.ident_mean_s:.1f} s, STD {campaign.ident_std_s:.1f} s")
+    if paper is not None:
+        ax.axvline(paper.ident_mean_s, color="black", lw=1.2, ls="--",
+                   label=f"paper {paper.ident_mean_s:.1f} s, STD {paper.ident_std_s:.1f} s")
+        ax.axvspan(paper.ident_mean_s - paper.ident_std_s,
+                   paper.ident_mean_s + paper.ident_std_s, color="black", alpha=0.07, lw=0,
+                   zorder=0)
+    ax.set_xlabel("identification time (s): declaration - first within 10 m")
+    ax.set_ylabel("runs")
+    ax.set_title("identification time", fontsize=9, loc="left")
+    ax.legend(loc="upper right", fontsize=7, frameon=False)
+
+
+def draw_outcomes(ax: Axes, runs: pd.DataFrame, paper: TableII | None) -> None:
+    """Bars (gid ``outcomes``) of valid, spurious and over-time runs; the paper's shares
+    scaled to this campaign's number of runs as black markers."""
+    counts = [int((runs["outcome"] == o).sum()) for o in OUTCOMES]
+    colours = [style.OKABE_ITO[c] for c in ("bluish green", "vermillion", "orange")]
+    bars = ax.bar(OUTCOMES, counts, color=colours, gid="outcomes")
+    for bar, count in zip(bars, counts, strict=True):
+        ax.annotate(str(count), (bar.get_x() + bar.get_width() / 2, count), ha="center",
+                    va="bottom", fontsize=8, xytext=(0, 2), textcoords="offset points")
+    if paper is not None:
+        scaled = np.array([paper.n_valid, paper.n_spurious, paper.n_overtime]) \
+            * len(runs) / paper.n_runs
+        ax.plot(OUTCOMES, scaled, ls="none", marker="D", color="black", gid="paper-outcomes",
+                label=f"paper, scaled to {len(runs)} runs")
+        ax.legend(loc="upper right", fontsize=7, frameon=False)
+    ax.set_ylim(0, max(*counts, 1) * 1.2)
+    ax.set_ylabel("runs")
+    ax.set_title("outcomes", fontsize=9, loc="left")

@@ -1,0 +1,68 @@
+"""Monte Carlo figures on a hand-made campaign: histogram counts, band shares, outcomes."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cptlogs.report.errors import ReportError
+from cptlogs.report.montecarlo import montecarlo_figure, read_runs
+
+NAN = float("nan")
+# six valid runs, two spurious (12 m and 45 m away), one over-time
+RUNS = pd.DataFrame({
+    "outcome": ["valid"] * 6 + ["spurious"] * 2 + ["overtime"],
+    "error_m": [1.0, 1.5, 3.0, 4.0, 6.0, 9.5, 12.0, 45.0, NAN],
+    "ident_time_s": [50.0, 60.0, 70.0, 80.0, 90.0, 100.0, NAN, NAN, NAN],
+})
+CAMPAIGN = SimpleNamespace(n_runs=9, n_valid=6, n_spurious=2, n_overtime=1, error_mean_m=4.17,
+                           error_std_m=3.2, n_within_2_m=2, n_2_5_m=2, n_5_10_m=2,
+                           ident_mean_s=75.0, ident_std_s=18.7)
+PAPER = SimpleNamespace(n_runs=1000, n_valid=968, n_spurious=31, n_overtime=1,
+                        error_mean_m=2.92, error_std_m=1.53, n_within_2_m=342, n_2_5_m=520,
+                        n_5_10_m=106, ident_mean_s=104.0, ident_std_s=40.6)
+
+
+def gid(ax, name):
+    return ax.findobj(lambda a: a.get_gid() == name)
+
+
+def test_histograms_count_the_runs_and_bands_give_both_shares():
+    fig = montecarlo_figure(RUNS, CAMPAIGN, PAPER)
+    ax_error, ax_time, ax_outcome = fig.axes
+    counts = [p.get_height() for p in ax_error.containers[0].patches]
+    assert sum(counts) == 8 and len(counts) == 60  # 0.5 m bins to 30 m
+    assert counts[-1] == 1  # 45 m lands in the last bin
+    assert counts[2] == 1 and counts[3] == 1  # 1.0 and 1.5 m
+    bands = {t.get_gid(): t.get_text() for t in ax_error.texts}
+    assert bands["band-0-2"] == "0-2 m\n33.3 %\npaper 35.3 %"
+    assert bands["band-5-10"] == "5-10 m\n33.3 %\npaper 11.0 %"
+    assert "> 30 m in the last bin" in ax_error.get_xlabel()
+    assert "mean 4.17 m, STD 3.20 m" in ax_error.get_title(loc="left")
+    assert sum(p.get_height() for p in ax_time.containers[0].patches) == 6
+    assert any("paper 104.0 s" in line.get_label() for line in ax_time.get_lines())
+    assert [p.get_height() for p in ax_outcome.containers[0].patches] == [6, 2, 1]
+    paper = gid(ax_outcome, "paper-outcomes")[0]
+    np.testing.assert_allclose(paper.get_ydata(), [8.712, 0.279, 0.009])
+    assert "9 runs, success rate 66.7 % (paper: 1000 runs, 96.8 %" in fig.get_suptitle()
+
+
+def test_without_the_paper_nothing_of_it_is_drawn():
+    fig = montecarlo_figure(RUNS, CAMPAIGN)
+    assert "paper" not in fig.get_suptitle()
+    assert not gid(fig.axes[2], "paper-outcomes")
+    assert all("paper" not in t.get_text() for t in fig.axes[0].texts)
+
+
+def test_read_runs_and_its_errors(tmp_path):
+    RUNS.to_parquet(tmp_path / "runs.parquet")
+    pd.testing.assert_frame_equal(read_runs(tmp_path / "runs.parquet"), RUNS)
+    with pytest.raises(ReportError, match="not a Monte Carlo results directory"):
+        read_runs(tmp_path / "none" / "runs.parquet")
+    RUNS.drop(columns=["ident_time_s"]).to_parquet(tmp_path / "bad.parquet")
+    with pytest.raises(ReportError, match=r"lacks the columns \['ident_time_s'\]"):
+        read_runs(tmp_path / "bad.parquet")
+    (tmp_path / "junk.parquet").write_bytes(b"junk")
+    with pytest.raises(ReportError, match="cannot read Parquet"):
+        read_runs(tmp_path / "junk.parquet")
