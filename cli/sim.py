@@ -7,6 +7,9 @@ import click
 
 from cli.montecarlo import montecarlo
 from cptlogs.atomic import check_writable
+from sim.mission import export_logs, write_mission
+from sim.params import SimParams, load_params
+from sim.run import run
 
 PATH = click.Path(path_type=Path)
 
@@ -31,10 +34,6 @@ def run_cmd(seed: int, params_file: Path | None, t_max: float | None, observe: b
             snapshots: float | None, exports: tuple[tuple[str, Path], ...], output: Path,
             force: bool) -> None:
     """Simulate one run and write it as the mission dataset OUTPUT."""
-    from sim.mission import export_logs, write_mission
-    from sim.params import SimParams, load_params
-    from sim.run import run
-
     params = load_params(params_file) if params_file else SimParams()
     if t_max is not None:
         params = replace(params, t_max_s=t_max)

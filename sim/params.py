@@ -13,8 +13,6 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from cptlogs.errors import ReplayError
 from cptlogs.replay.siz import SizParams
 from sim.errors import SimError
@@ -236,7 +234,3 @@ def load_params(path: Path | str) -> SimParams:
         raise SimError(f"simulation parameters {path} are not valid TOML: {err}") from err
     return params_from_dict(doc, str(path))
 
-
-def kernel_array(params: SimParams, names: tuple[str, ...]) -> np.ndarray:
-    """The float64 array of the named scalar fields, in order, for the numba kernels."""
-    return np.array([float(getattr(params, name)) for name in names], dtype=np.float64)

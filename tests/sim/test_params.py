@@ -52,6 +52,8 @@ def test_toml_file_sets_fields_and_siz(tmp_path):
         ("source_x_m = 120.0\n", "source .* outside the operating area"),
         ('t_max_s = "long"\n', "t_max_s must be a finite number"),
         ("grid_n = 2\n", "grid_n must be an integer >= 3"),
+        ("leaves = 3\n", r"leaves must be 2 \(up-flow leaves\) or 4"),
+        ("speed_over_ground = 1\n", "speed_over_ground must be true or false"),
         ("t_max_s = \n", "not valid TOML"),
     ],
 )
