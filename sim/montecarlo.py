@@ -207,8 +207,9 @@ class DaskExecutor:
     """A Dask distributed cluster: the scheduler at ``address`` (``tcp://host:8786``).
 
     Without ``address``, a :class:`distributed.LocalCluster` of ``workers``
-    single-threaded processes on the loopback interface (default: one per core),
-    started for the campaign and shut down after it.  Remote workers need the
+    single-threaded processes on the loopback interface (default: one per core; its
+    HTTP endpoint on a free loopback port), started for the campaign and shut down
+    after it.  Remote workers need the
     ``cptlogs`` package and, with ``keep_missions``, the results directory at the
     same path (a shared file system).
     """
@@ -244,7 +245,8 @@ class DaskExecutor:
         if self.address is None:
             cluster = stack.enter_context(distributed.LocalCluster(
                 n_workers=self.workers, threads_per_worker=1, processes=True,
-                host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR))
+                host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                silence_logs=logging.ERROR))
             return distributed.Client(cluster)
         try:
             return distributed.Client(self.address, timeout=f"{self.connect_timeout_s}s")
