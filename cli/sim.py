@@ -7,6 +7,8 @@ import click
 
 from cli.montecarlo import montecarlo
 from cptlogs.atomic import check_writable
+from cptlogs.dataset import Origin
+from cptlogs.geo import LocalFrame
 from sim.mission import export_logs, write_mission
 from sim.params import SimParams, load_params
 from sim.run import run
@@ -28,10 +30,14 @@ def sim() -> None:
               help="Also write filament snapshots every EVERY_S seconds.")
 @click.option("--export", "exports", type=(click.Choice(["mcap", "csv"]), PATH), multiple=True,
               metavar="FORMAT PATH", help="Also write the raw logs (mcap or csv); repeatable.")
+@click.option("--origin", type=(float, float), metavar="LAT LON",
+              help="Geographic origin of the local frame (adds lat/lon), degrees.")
+@click.option("--id", "mission_id", help="Mission id (default: sim-seedN).")
 @click.option("-o", "--output", type=PATH, required=True, help="Mission dataset directory.")
 @click.option("--force", is_flag=True, help="Replace existing outputs.")
 def run_cmd(seed: int, params_file: Path | None, t_max: float | None, observe: bool,
-            snapshots: float | None, exports: tuple[tuple[str, Path], ...], output: Path,
+            snapshots: float | None, exports: tuple[tuple[str, Path], ...],
+            origin: tuple[float, float] | None, mission_id: str | None, output: Path,
             force: bool) -> None:
     """Simulate one run and write it as the mission dataset OUTPUT."""
     params = load_params(params_file) if params_file else SimParams()
@@ -39,8 +45,11 @@ def run_cmd(seed: int, params_file: Path | None, t_max: float | None, observe: b
         params = replace(params, t_max_s=t_max)
     for target in (output, *(path for _, path in exports)):
         check_writable(target, force)
+    anchor = Origin(lat=origin[0], lon=origin[1]) if origin else None
+    if anchor:
+        LocalFrame(anchor.lat, anchor.lon)  # validates the origin before simulating
     result = run(params, seed, observe=observe, snapshot_every_s=snapshots)
-    mission = write_mission(result, output, force=force)
+    mission = write_mission(result, output, force=force, mission_id=mission_id, origin=anchor)
     for fmt, path in exports:
         export_logs(mission, fmt, path, force=force)
     click.echo(result.summary())

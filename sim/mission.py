@@ -12,9 +12,10 @@ Streams (times are ``t0 + k dt``, integer nanoseconds):
 - ``behavior``: one row per mode change.
 
 Every stream also holds the last step.  ``source`` is the true source in the
-local frame (no origin: lat/lon null); ``attributes.simulator`` holds the
-parameters, the seed and the online result.  ``filaments.parquet`` (optional)
-holds filament snapshots (``t_s, x_m, y_m, r_m``).
+local frame; without an ``origin`` lat/lon are null, with one (a geographic anchor
+of the local frame, ``cptlogs.geo``) nav and source also get lat/lon.
+``attributes.simulator`` holds the parameters, the seed and the online result.
+``filaments.parquet`` (optional) holds filament snapshots (``t_s, x_m, y_m, r_m``).
 """
 
 import math
@@ -28,8 +29,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from cptlogs.atomic import atomic_dir
-from cptlogs.dataset import ChemInfo, Mission, Source
+from cptlogs.dataset import ChemInfo, Mission, Origin, Source
 from cptlogs.errors import CptlogsError
+from cptlogs.geo import LocalFrame
 from cptlogs.timefmt import NS_PER_S, parse_iso_ns, to_utc_series
 from sim.behaviours import MODE_NAMES
 from sim.errors import SimError
@@ -40,8 +42,11 @@ SNAPSHOT_FILE = "filaments.parquet"
 
 
 def to_mission(result: SimResult, mission_id: str | None = None,
-               t0_utc: str = T0_UTC) -> Mission:
-    """The mission dataset of ``result`` (see the module docstring for what is written)."""
+               t0_utc: str = T0_UTC, origin: Origin | None = None) -> Mission:
+    """The mission dataset of ``result`` (see the module docstring for what is written).
+
+    ``origin``: degrees WGS84 of the local frame's (0, 0), to add lat/lon.
+    """
     p = result.params
     t0_ns = parse_iso_ns(t0_utc, "t0_utc")
     step_ns = round(p.dt_s * NS_PER_S)
@@ -63,12 +68,17 @@ def to_mission(result: SimResult, mission_id: str | None = None,
     chem = pd.DataFrame({"time": times.to_numpy(), "value": result.chem_v})
     behavior = pd.DataFrame({"time": times[changes].to_numpy(),
                              "mode": np.asarray(MODE_NAMES, dtype=object)[result.mode[changes]]})
+    source = Source(lat=None, lon=None, x_m=p.source_x_m, y_m=p.source_y_m)
+    if origin is not None:
+        frame = LocalFrame(origin.lat, origin.lon)
+        nav["lat"], nav["lon"] = frame.to_latlon(nav["x_m"], nav["y_m"])
+        lat, lon = frame.to_latlon(p.source_x_m, p.source_y_m)
+        source = Source(lat=float(lat), lon=float(lon), x_m=p.source_x_m, y_m=p.source_y_m)
     return Mission.build(
         mission_id or f"sim-seed{result.seed}", nav=nav, flow=flow, chem=chem,
-        behavior=behavior, origin=None,
+        behavior=behavior, origin=origin,
         chem_info=ChemInfo(units="V", full_scale=p.full_scale_v, threshold=p.threshold_v),
-        source=Source(lat=None, lon=None, x_m=p.source_x_m, y_m=p.source_y_m),
-        attributes={"simulator": simulator_attributes(result)},
+        source=source, attributes={"simulator": simulator_attributes(result)},
     )
 
 
@@ -104,13 +114,14 @@ def _num(value: float) -> float | None:
 
 
 def write_mission(result: SimResult, path: Path | str, force: bool = False,
-                  mission_id: str | None = None) -> Mission:
+                  mission_id: str | None = None, origin: Origin | None = None) -> Mission:
     """Write ``result`` as a mission dataset (and its snapshots, if any), atomically.
 
     Returns the mission written; an existing ``path`` is replaced only with ``force``.
+    ``mission_id`` and ``origin`` as for :func:`to_mission`.
     """
     path = Path(path)
-    mission = to_mission(result, mission_id)
+    mission = to_mission(result, mission_id, origin=origin)
     try:
         with atomic_dir(path, force=force) as tmp:
             mission.write(tmp, force=True)

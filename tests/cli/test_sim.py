@@ -77,3 +77,21 @@ def test_bad_parameter_file_is_one_line_and_exit_2(tmp_path):
 def test_bad_t_max(tmp_path):
     res = CliRunner().invoke(cli, ["sim", "run", "--t-max", "-5", "-o", str(tmp_path / "m")])
     assert res.exit_code == 2 and "t_max_s must be > 0" in res.output
+
+
+def test_origin_and_id(tmp_path):
+    out = tmp_path / "m"
+    res = CliRunner().invoke(cli, ["sim", "run", "--params", _params(tmp_path), "-o", str(out),
+                                   "--origin", "36.1833", "-75.75", "--id", "duck-sim"])
+    assert res.exit_code == 0, res.output
+    mission = Mission.open(out)
+    assert mission.meta.mission_id == "duck-sim"
+    assert (mission.meta.origin.lat, mission.meta.origin.lon) == (36.1833, -75.75)
+    assert mission.nav["lat"].notna().all()
+
+
+def test_bad_origin_is_refused_before_simulating(tmp_path):
+    res = CliRunner().invoke(cli, ["sim", "run", "--params", _params(tmp_path), "-o",
+                                   str(tmp_path / "m"), "--origin", "95", "0"])
+    assert res.exit_code == 2 and "origin latitude 95.0 is not in [-90, 90]" in res.output
+    assert not (tmp_path / "m").exists()

@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cptlogs.dataset import Mission
+from cptlogs.dataset import Mission, Origin
+from cptlogs.geo import LocalFrame
 from cptlogs.ingest import ingest
 from cptlogs.replay.declare import declare
 from sim.errors import SimError
@@ -97,3 +98,20 @@ def test_export_ingest_declare_round_trip(declared_run, tmp_path, fmt):
     mission = ingest([raw], None).mission
     assert (mission.meta.source.x_m, mission.meta.source.y_m) == (20.0, 0.0)
     _same_declaration(declare(mission, p.siz, lam_s=p.lam_s), declared_run)
+
+
+def test_origin_adds_lat_lon(declared_run, tmp_path):
+    origin = Origin(36.1833, -75.75)
+    m = to_mission(declared_run, origin=origin)
+    x, y = LocalFrame(origin.lat, origin.lon).to_xy(m.nav["lat"], m.nav["lon"])
+    assert np.allclose(x, m.nav["x_m"], atol=1e-6) and np.allclose(y, m.nav["y_m"], atol=1e-6)
+    source = m.meta.source
+    assert m.meta.origin == origin and source.lon > origin.lon  # 20 m east of the origin
+    assert LocalFrame(origin.lat, origin.lon).to_xy(source.lat, source.lon) == pytest.approx(
+        (20.0, 0.0), abs=1e-6)
+    # exported with lat/lon only, ingested and projected back: the same declaration
+    mission = ingest([export_logs(m, "mcap", tmp_path / "raw.mcap")], None).mission
+    offline = declare(mission, declared_run.params.siz, lam_s=declared_run.params.lam_s)
+    assert offline.declared and offline.n_lcdps_seen == declared_run.decl_n_lcdps
+    assert (offline.x_m, offline.y_m) == pytest.approx(
+        (declared_run.decl_x_m, declared_run.decl_y_m), abs=1e-5)
