@@ -1,11 +1,12 @@
-"""``cptlogs plot map|flow|lcdp|sweep|montecarlo``: one figure each (cptlogs.report), saved as PNG,
-SVG or PDF by the output's suffix, atomically and never over a file without --force."""
+"""``cptlogs plot map|flow|lcdp|sweep|montecarlo|plume``: one figure each (cptlogs.report),
+saved as PNG, SVG or PDF by the output's suffix (plume --animate: GIF), atomically and never
+over a file without --force."""
 
 from pathlib import Path
 
 import click
 
-from cli.sim_results import campaign_section
+from cli.sim_results import ANIMATION_CELLS, FIELD_CELLS, campaign_section, field_maker
 from cli.siz_options import replay, siz_options
 from cptlogs.atomic import check_writable
 from cptlogs.dataset import Mission
@@ -15,18 +16,29 @@ from cptlogs.report.lcdpplot import lcdp_figure
 from cptlogs.report.mapplot import map_figure
 from cptlogs.report.montecarlo import montecarlo_figure
 from cptlogs.report.output import DEFAULT_DPI, check_dpi, figure_format, save_figure
+from cptlogs.report.plume import (
+    animate_plume,
+    frame_times,
+    plume_extent,
+    plume_figure,
+    read_snapshots,
+)
 from cptlogs.report.sweepplot import AGGREGATES, METRICS, read_sweep, sweep_figure
+from sim.mission import SNAPSHOT_FILE
+
+GIF_DPI = 60
 
 PATH = click.Path(path_type=Path)
 MISSION = click.Path(file_okay=False, path_type=Path)
 
 
-def output_options(default: str):
+def output_options(default: str, dpi: float | None = DEFAULT_DPI,
+                   dpi_help: str = "Resolution of PNG output, dots per inch."):
     """``-o/--output`` (default ``default``), ``--dpi`` and ``--force``."""
     def decorate(f):
         f = click.option("--force", is_flag=True, help="Replace an existing output.")(f)
-        f = click.option("--dpi", default=DEFAULT_DPI, show_default=True, type=float,
-                         help="Resolution of PNG output, dots per inch.")(f)
+        f = click.option("--dpi", default=dpi, show_default=dpi is not None, type=float,
+                         help=dpi_help)(f)
         return click.option("-o", "--output", type=PATH, default=Path(default),
                             show_default=True, help="Figure file: .png, .svg or .pdf.")(f)
     return decorate
@@ -117,3 +129,37 @@ def montecarlo_cmd(results: Path, output: Path, dpi: float, force: bool) -> None
     _check_output(output, dpi, force)
     section = campaign_section(results)
     _save(montecarlo_figure(section.runs, section.campaign, section.paper), output, dpi, force)
+
+
+@plot.command("plume")
+@click.argument("mission", type=MISSION)
+@click.option("--t", "t_s", type=float, help="Time, s since t0 (the nearest snapshot is drawn).")
+@click.option("--animate", type=PATH, help="Write an animated GIF of the snapshots instead.")
+@click.option("--from", "start_s", type=float, help="First time of the animation, s.")
+@click.option("--to", "end_s", type=float, help="Last time of the animation, s.")
+@click.option("--every", "every_s", type=float, help="Seconds between animation frames.")
+@click.option("--fps", default=5.0, show_default=True, help="Animation frames per second.")
+@click.option("--no-field", is_flag=True, help="Filaments only, no concentration field.")
+@output_options("plume.png", dpi=None,
+                dpi_help=f"Dots per inch (default {DEFAULT_DPI:g}, {GIF_DPI} for --animate).")
+def plume_cmd(mission: Path, t_s: float | None, animate: Path | None, start_s: float | None,
+              end_s: float | None, every_s: float | None, fps: float, no_field: bool,
+              output: Path, dpi: float | None, force: bool) -> None:
+    """Filaments, concentration field and vehicle of a simulated MISSION at --t, or an
+    animated GIF (--animate OUT.gif) over --from .. --to."""
+    if (t_s is None) == (animate is None):
+        raise ReportError("give --t SECONDS for one figure or --animate OUT.gif for a GIF")
+    target = animate or output
+    figure_format(target, (".gif",) if animate else (".png", ".svg", ".pdf"))
+    dpi = check_dpi(dpi or (GIF_DPI if animate else DEFAULT_DPI))
+    check_writable(target, force)
+    m = Mission.open(mission)
+    filaments = read_snapshots(mission / SNAPSHOT_FILE)
+    cells = ANIMATION_CELLS if animate else FIELD_CELLS
+    field = None if no_field else field_maker(m, plume_extent(m, filaments), cells)
+    if animate is None:
+        _save(plume_figure(m, filaments, t_s, field), output, dpi, force)
+        return
+    times = frame_times(filaments, start_s, end_s, every_s)
+    animate_plume(m, filaments, times, animate, field, fps=fps, dpi=dpi, force=force)
+    click.echo(f"wrote {animate} ({len(times)} frames)")

@@ -4,6 +4,7 @@ The mission (as in test_replay.py): LCDPs at (30,0) (20,1) (21,-1) (19.5,0.5) (4
 in an east flow; with the defaults SIZ_M declares at 38 s the mean of LCDPs 2-4.
 """
 
+import json
 import re
 import struct
 import xml.etree.ElementTree as ET
@@ -13,10 +14,12 @@ import numpy as np
 import pandas as pd
 import pytest
 from click.testing import CliRunner
+from PIL import Image
 
 from cli.main import cli
 from cptlogs.dataset import Mission, Origin, Source
 from cptlogs.replay.sweep import SweepGrid, sweep, write_sweep
+from sim.params import SimParams
 
 T0 = pd.Timestamp("2026-01-01T00:00:00Z")
 HITS = [2, 3, 4, 10, 11, 20, 30, 33, 45]
@@ -185,3 +188,50 @@ def test_plot_montecarlo_and_report_section(mission, tmp_path):
     assert len(re.findall(r'src="data:image/png;base64,', text)) == 4
     bad = run("plot", "montecarlo", tmp_path, "-o", tmp_path / "x.png")
     assert bad.exit_code == 2 and "not a Monte Carlo results directory" in bad.stderr
+
+
+def write_sim_mission(tmp_path: Path) -> Path:
+    """The mission above with the simulator's parameters and three filament snapshots."""
+    path = write_mission(tmp_path / "sim")
+    doc = json.loads((path / "mission.json").read_text(encoding="utf-8"))
+    doc["attributes"] = {"simulator": {"params": SimParams().to_json()}}
+    (path / "mission.json").write_text(json.dumps(doc), encoding="utf-8")
+    pd.DataFrame({"t_s": [0.0, 10.0, 10.0, 20.0], "x_m": [20.0, 20.0, 25.0, 30.0],
+                  "y_m": [0.0, 0.0, 1.0, -1.0], "r_m": [0.1, 0.1, 0.2, 0.3]}
+                 ).to_parquet(path / "filaments.parquet")
+    return path
+
+
+def test_plot_plume_figure_and_animation(tmp_path):
+    path = write_sim_mission(tmp_path)
+    out = tmp_path / "plume.png"
+    result = run("plot", "plume", path, "--t", 12, "-o", out, "--dpi", 20)
+    assert result.exit_code == 0, result.output
+    assert png_size(out) == (200, 120)
+    gif = tmp_path / "p.gif"
+    result = run("plot", "plume", path, "--animate", gif, "--from", 5, "--no-field")
+    assert result.exit_code == 0, result.output
+    assert result.stdout == f"wrote {gif} (2 frames)\n"
+    with Image.open(gif) as image:
+        assert image.n_frames == 2 and image.size == (600, 360)  # 10 x 6 in at 60 dpi
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    ((), "give --t SECONDS for one figure or --animate OUT.gif"),
+    (("--t", 1, "--animate", "{tmp}/a.gif"), "give --t SECONDS for one figure"),
+    (("--t", 99, "-o", "{tmp}/a.png"), "--t 99 s is outside the snapshots (0 .. 20 s)"),
+    (("--animate", "{tmp}/a.png"), "unknown figure format '.png': use one of .gif"),
+    (("--animate", "{tmp}/a.gif", "--from", 50), "no snapshot between 50 and 20 s"),
+])
+def test_plot_plume_bad_input(tmp_path, args, message):
+    path = write_sim_mission(tmp_path)
+    result = run("plot", "plume", path, *[str(a).format(tmp=tmp_path) for a in args])
+    assert result.exit_code == 2 and message in result.stderr, result.output
+    assert result.stderr.count("\n") == 1
+
+
+def test_plot_plume_of_a_field_mission_says_how_to_get_snapshots(mission, tmp_path):
+    result = run("plot", "plume", mission, "--t", 1, "-o", tmp_path / "p.png")
+    assert result.exit_code == 2
+    assert "has no filament snapshots (filaments.parquet): simulate it with cptlogs sim run " \
+        "--snapshots EVERY_S" in result.stderr
