@@ -1,12 +1,17 @@
-"""Drawing pieces shared by the map and the LCDP figure: hits, numbered LCDPs, the true
-source with its validity circle, the scale bar, and the title lines of a declaration."""
+"""Drawing pieces shared by the map and the LCDP figure: hits, numbered LCDPs (numbers
+placed so they never overlap), the true source with its validity circle, the scale bar,
+and the title lines of a declaration."""
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
+from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.patches import Circle
+from matplotlib.text import Text
+from matplotlib.transforms import IdentityTransform
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
 from cptlogs.dataset import Mission
@@ -37,21 +42,78 @@ def draw_hits(ax: Axes, x: np.ndarray, y: np.ndarray, max_points: int = MAX_HITS
                alpha=0.7, label=label, gid="hits", zorder=2, rasterized=len(x) > 2000)
 
 
-def draw_lcdps(ax: Axes, lcdps: pd.DataFrame, n_seen: int | None = None) -> None:
-    """The LCDPs as dots (gid ``lcdps``), each with its number beside it (1 = first; gids
-    ``lcdp-1``, ``lcdp-2``...).  ``n_seen``: LCDPs known at the declaration; later ones
-    are hollow."""
+class LcdpLabels(Artist):
+    """The LCDP numbers (1 = first), placed when the figure is drawn, in display space:
+    each takes the first of eight spots around its dot that overlaps no number already
+    placed and stays inside the axes; with no free spot it is left out, so numbers never
+    overlap.  ``first`` (e.g. the SIZ box's LCDPs) are placed before the others, which
+    go in order.  After a draw, ``placed`` lists the indices drawn (gids ``lcdp-1``...)
+    and ``extents`` their boxes in display pixels (one ``x0, y0, x1, y1`` row each).
+    """
+
+    OFFSETS_PT = ((3, 3, "left", "bottom"), (-3, 3, "right", "bottom"),
+                  (3, -3, "left", "top"), (-3, -3, "right", "top"),
+                  (5, 0, "left", "center"), (-5, 0, "right", "center"),
+                  (0, 5, "center", "bottom"), (0, -5, "center", "top"))
+
+    def __init__(self, x: np.ndarray, y: np.ndarray, first: Sequence[int] = (),
+                 fontsize: float = 7.0) -> None:
+        super().__init__()
+        self.xy = np.column_stack([x, y]).astype(float)
+        self.order = list(dict.fromkeys([*first, *range(len(self.xy))]))
+        self.fontsize = fontsize
+        self.placed: list[int] = []
+        self.extents = np.empty((0, 4))
+        self.set_zorder(6)
+
+    def draw(self, renderer) -> None:
+        if not self.get_visible() or not len(self.xy):
+            return
+        box = self.axes.bbox
+        points = self.axes.transData.transform(self.xy)
+        scale = renderer.points_to_pixels(1.0)
+        taken = np.empty((0, 4))
+        self.placed = []
+        for i in self.order:
+            px, py = points[i]
+            if not (box.x0 <= px <= box.x1 and box.y0 <= py <= box.y1):
+                continue
+            for dx, dy, ha, va in self.OFFSETS_PT:
+                text = Text(px + dx * scale, py + dy * scale, str(i + 1), ha=ha, va=va,
+                            fontsize=self.fontsize, color=style.LCDP_COLOR,
+                            transform=IdentityTransform(), gid=f"lcdp-{i + 1}")
+                text.set_figure(self.figure)
+                e = text.get_window_extent(renderer)
+                inside = box.x0 <= e.x0 and e.x1 <= box.x1 and box.y0 <= e.y0 and e.y1 <= box.y1
+                if inside and not _overlaps(taken, e):
+                    text.draw(renderer)
+                    taken = np.vstack([taken, (e.x0, e.y0, e.x1, e.y1)])
+                    self.placed.append(i)
+                    break
+        self.extents = taken
+
+
+def _overlaps(taken: np.ndarray, e) -> bool:
+    return bool(np.any((taken[:, 0] < e.x1) & (e.x0 < taken[:, 2]) &
+                       (taken[:, 1] < e.y1) & (e.y0 < taken[:, 3])))
+
+
+def draw_lcdps(ax: Axes, lcdps: pd.DataFrame, n_seen: int | None = None,
+               first: Sequence[int] = ()) -> LcdpLabels:
+    """The LCDPs as dots (gid ``lcdps``) and their numbers (:class:`LcdpLabels`, gid
+    ``lcdp-labels``; ``first``: indices numbered before the others).  ``n_seen``: LCDPs
+    known at the declaration; later ones are hollow."""
     n_seen = len(lcdps) if n_seen is None else n_seen
     x, y = lcdps["x_m"].to_numpy(float), lcdps["y_m"].to_numpy(float)
     faces = [style.LCDP_COLOR if i < n_seen else "white" for i in range(len(x))]
-    label = f"LCDPs ({len(x)}, numbered in order" + \
+    label = f"LCDPs ({len(x)}, numbered in order where they fit" + \
         (";\nhollow: after the declaration)" if n_seen < len(x) else ")")
     ax.scatter(x, y, s=26, c=faces, edgecolors=style.LCDP_COLOR, linewidths=0.9, zorder=6,
                gid="lcdps", label=label if len(x) else None)
-    for i in range(len(x)):
-        ax.annotate(str(i + 1), (x[i], y[i]), xytext=(3, 3), textcoords="offset points",
-                    fontsize=7, color=style.LCDP_COLOR, gid=f"lcdp-{i + 1}", zorder=6,
-                    annotation_clip=True, clip_on=True)
+    labels = LcdpLabels(x, y, first)
+    labels.set_gid("lcdp-labels")
+    ax.add_artist(labels)
+    return labels
 
 
 def source_xy(mission: Mission) -> tuple[float, float] | None:

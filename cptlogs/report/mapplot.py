@@ -9,6 +9,7 @@ validity circle, measured flow arrows along the track, start and end, a scale ba
 
 import math
 
+import matplotlib.path as mpath
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
@@ -27,6 +28,8 @@ from cptlogs.report.errors import ReportError
 
 N_ARROWS = 30
 """Flow arrows drawn along the track, evenly spaced in time."""
+ARROW_SHARE = 0.05
+"""A flow arrow of the median speed is this fraction of the map's larger side."""
 UNKNOWN_MODE = "(before the first mode)"
 
 
@@ -219,12 +222,12 @@ def draw_flow_arrows(ax: Axes, mission: Mission, n_arrows: int = N_ARROWS) -> li
     t = np.linspace(start, end, n_arrows)
     px, py = mission.position_at(t)
     east, north = mission.flow_at(t)
-    speed = np.hypot(east, north)
+    median = float(np.median(np.hypot(east, north)))
     span = max(np.ptp(mission.nav["x_m"]), np.ptp(mission.nav["y_m"]), 1.0)
-    ref = style.nice_length(5 * float(np.median(speed))) if np.median(speed) > 0 else 1.0
+    ref = style.nice_length(5 * median * (1 + 1e-6)) if median > 0 else 1.0
     arrows = ax.quiver(px, py, east, north, angles="xy", scale_units="xy",
-                       scale=ref / (0.06 * span), color=style.FLOW_COLOR, width=0.003,
-                       zorder=4)
+                       scale=(median or 1.0) / (ARROW_SHARE * span), color=style.FLOW_COLOR,
+                       width=0.003, zorder=4)
     key = ax.quiverkey(arrows, 0.02, 0.03, ref, f"flow {ref:g} m/s", labelpos="E",
                        coordinates="axes", fontproperties={"size": 8})
     arrows.set_gid("flow-arrows")
@@ -232,9 +235,23 @@ def draw_flow_arrows(ax: Axes, mission: Mission, n_arrows: int = N_ARROWS) -> li
     return []
 
 
+def box_members(result: Declaration, k: int) -> list[int]:
+    """Indices of the LCDPs on or inside the SIZ box of evaluation ``k`` among those it
+    kept (``k - n_m + 1 .. k``): the box's own LCDPs."""
+    corners = siz_box_corners(result.lcdps.iloc[k])
+    kept = np.arange(max(0, k - result.params.n_m + 1), k + 1)
+    xy = result.lcdps[["x_m", "y_m"]].to_numpy(float)[kept]
+    tolerance = 1e-6 * max(1.0, float(np.abs(corners).max()))
+    inside = (mpath.Path(corners).contains_points(xy, radius=tolerance)
+              | mpath.Path(corners[::-1]).contains_points(xy, radius=tolerance))
+    return [int(i) for i in kept[inside]]
+
+
 def _draw_declaration(ax: Axes, result: Declaration) -> None:
-    layers.draw_lcdps(ax, result.lcdps, result.n_lcdps_seen if result.declared else None)
     box = shown_box(result)
+    first = box_members(result, box) if box is not None else []
+    layers.draw_lcdps(ax, result.lcdps, result.n_lcdps_seen if result.declared else None,
+                      first)
     if box is not None:
         row = result.lcdps.iloc[box]
         label = (f"SIZ box at LCDP {box + 1} (R {row['r_m']:.1f} m)" if result.declared else

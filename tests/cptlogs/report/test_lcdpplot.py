@@ -15,8 +15,8 @@ def test_counts_markers_and_r_curve(fig_mission):
     mission = fig_mission()
     result = declare(mission)
     top, bottom = lcdp_figure(mission, result).axes
-    labels = top.findobj(lambda a: (a.get_gid() or "").startswith("lcdp-"))
-    assert sorted(t.get_text() for t in labels) == ["1", "2", "3", "4", "5"]
+    top.figure.canvas.draw()
+    assert sorted(gid(top, "lcdp-labels")[0].placed) == [0, 1, 2, 3, 4]
     assert len(gid(top, "hits")[0].get_offsets()) == 9
     assert "9 odor-hit points and 5 LCDPs" in top.get_title(loc="left")
     curve = gid(bottom, "r")[0]

@@ -1,7 +1,6 @@
 """The map: every layer matches the mission and the declaration it was drawn from."""
 
 import math
-import re
 
 import matplotlib.path as mpath
 import numpy as np
@@ -11,7 +10,7 @@ from matplotlib.colors import to_rgba
 
 from cptlogs.replay.declare import declare
 from cptlogs.replay.siz import SizParams
-from cptlogs.report import style
+from cptlogs.report import layers, style
 from cptlogs.report.errors import ReportError
 from cptlogs.report.layers import draw_hits
 from cptlogs.report.mapplot import (
@@ -30,9 +29,9 @@ def gid(ax, name):
 
 
 def lcdp_labels(ax):
-    """The LCDP number labels (gids lcdp-1, lcdp-2...) in the order of their gids."""
-    found = ax.findobj(lambda a: re.fullmatch(r"lcdp-\d+", a.get_gid() or "") is not None)
-    return sorted(found, key=lambda a: int(a.get_gid().split("-")[1]))
+    """The LCDP numbers artist of ``ax``, after drawing the figure (numbers are placed then)."""
+    ax.figure.canvas.draw()
+    return one(ax, "lcdp-labels")
 
 
 def one(ax, name):
@@ -67,10 +66,30 @@ def test_track_is_one_line_collection_with_one_polyline_per_mode_run(drawn):
 def test_numbered_lcdps_in_order_at_their_positions(drawn):
     _, result, ax = drawn
     labels = lcdp_labels(ax)
-    assert len(labels) == result.n_lcdps == 5
-    assert [t.get_text() for t in labels] == ["1", "2", "3", "4", "5"]
-    assert [tuple(t.xy) for t in labels] == [(30, 0), (20, 1), (21, -1), (19.5, 0.5), (40, 0)]
-    assert len(one(ax, "lcdps").get_offsets()) == 5
+    assert sorted(labels.placed) == list(range(result.n_lcdps)) and result.n_lcdps == 5
+    assert labels.placed[:3] == [1, 2, 3]  # the SIZ box's LCDPs are numbered first
+    assert labels.xy.tolist() == [[30, 0], [20, 1], [21, -1], [19.5, 0.5], [40, 0]]
+    assert np.asarray(one(ax, "lcdps").get_offsets()).tolist() == labels.xy.tolist()
+    dots = ax.transData.transform(labels.xy[labels.placed])
+    centres = (labels.extents[:, :2] + labels.extents[:, 2:]) / 2
+    assert (np.hypot(*(centres - dots).T) < 20).all()  # each number beside its dot (px)
+
+
+def test_crowded_lcdp_numbers_never_overlap(fig_mission):
+    mission = fig_mission()
+    result = declare(mission)
+    crowd = result.lcdps.loc[[1] * 40].reset_index(drop=True)  # 40 LCDPs on one spot
+    ax = style.new_figure(4, 4).add_subplot()
+    layers.draw_lcdps(ax, crowd)
+    ax.set_xlim(0, 40)
+    ax.set_ylim(-20, 20)
+    labels = lcdp_labels(ax)
+    assert 1 <= len(labels.placed) <= len(layers.LcdpLabels.OFFSETS_PT) < 40
+    e = labels.extents
+    for i in range(len(e)):
+        for j in range(i):
+            assert e[i, 2] <= e[j, 0] or e[j, 2] <= e[i, 0] or \
+                e[i, 3] <= e[j, 1] or e[j, 3] <= e[i, 1]
 
 
 def test_siz_box_declared_source_true_source_and_circle(drawn):
@@ -192,8 +211,8 @@ def test_zoom_on_the_declaration_when_the_track_is_long(fig_mission):
     for x, y in [(20, 1), (21, -1), (19.5, 0.5), MEAN, (20, 0)]:
         assert x0 < x < x1 and y0 < y < y1
     assert zoom_region(mission, result) == pytest.approx((x0, x1, y0, y1))
-    labels = zoom.findobj(lambda a: (a.get_gid() or "").startswith("zoom-lcdp-"))
-    assert len(labels) == 5 and all(t.get_clip_on() for t in labels)
-    assert not lcdp_labels(zoom) and len(lcdp_labels(fig.axes[0])) == 5
+    fig.canvas.draw()
+    in_zoom = one(zoom, "zoom-lcdp-labels").placed
+    assert sorted(in_zoom) == [0, 1, 2, 3]  # LCDP 5 at (40, 0) is outside the zoom
     assert len(gid(fig.axes[0], "zoom-frame")) == 1
     assert zoom_region(fig_mission(), declare(fig_mission())) is None
