@@ -3,5 +3,10 @@ and the moth-inspired plume-tracing behaviours, writing synthetic mission datase
 
 ``docs/simulator.md`` documents every equation and constant.  Entry points:
 :func:`sim.run.run` (one run, a pure function of parameters and seed) and
-:func:`sim.mission.to_mission` (a run as a mission dataset).
+:func:`sim.mission.to_mission` (a run as a mission dataset).  Importing the package
+makes sure no compiled kernel is stale (:mod:`sim.jitcache`).
 """
+
+from sim.jitcache import refresh as _refresh
+
+_refresh()

@@ -1,0 +1,62 @@
+"""Numba cache invalidation across files, for the simulator's compiled kernels.
+
+Numba keys each cached function (``cache=True``) on its own source file only: a
+cached kernel that calls a function from another file keeps the old machine code
+when that other file changes (for example ``cptlogs/replay/siz.py``, which the
+vehicle calls online).  :func:`refresh` hashes every source the kernels are built
+from and, when the hash differs from the one stamped next to the cache, flushes the
+cache of every compiled function in those modules, so they are recompiled on their
+next call.  ``sim/__init__.py`` calls it once per process.
+"""
+
+import hashlib
+import importlib
+import logging
+from pathlib import Path
+from types import ModuleType
+
+from numba.core.dispatcher import Dispatcher
+
+log = logging.getLogger(__name__)
+
+KERNEL_MODULES = ("sim.rng", "sim.noise", "sim.flowfield", "sim.plume", "sim.sensors",
+                  "sim.vehicle", "cptlogs.replay.siz", "sim.behaviours", "sim.kernel")
+STAMP_FILE = "sim-kernel-sources.sha256"
+
+
+def sources_digest(modules: list[ModuleType]) -> str:
+    """SHA-256 (hex) of the source files of ``modules``, in order."""
+    digest = hashlib.sha256()
+    for module in modules:
+        digest.update(Path(module.__file__).read_bytes())
+    return digest.hexdigest()
+
+
+def refresh(names: tuple[str, ...] = KERNEL_MODULES) -> bool:
+    """Flush the numba caches of the named modules if any of their sources changed.
+
+    Returns True when the caches were flushed.  An unwritable cache directory is
+    logged and left alone (numba then compiles in memory or elsewhere anyway).
+    """
+    modules = [importlib.import_module(name) for name in names]
+    caches = [obj._cache for m in modules for obj in vars(m).values()
+              if isinstance(obj, Dispatcher) and obj.__module__ == m.__name__
+              and obj._cache.cache_path]
+    if not caches:
+        return False
+    digest = sources_digest(modules)
+    stamp = Path(caches[0].cache_path) / STAMP_FILE
+    try:
+        if stamp.read_text(encoding="ascii") == digest:
+            return False
+    except OSError:
+        pass
+    try:
+        for cache in caches:
+            cache.flush()
+        stamp.parent.mkdir(parents=True, exist_ok=True)
+        stamp.write_text(digest, encoding="ascii")
+    except OSError as err:
+        log.warning("cannot refresh the simulator's numba cache in %s: %s", stamp.parent, err)
+        return False
+    return True
