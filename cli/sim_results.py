@@ -43,7 +43,7 @@ def sim_params(mission: Mission) -> SimParams:
     return params_from_dict(doc, f"mission {mission.meta.mission_id!r} simulator parameters")
 
 
-@numba.njit(cache=True)
+@numba.njit  # not cached: numba would not notice a change to sim.plume.concentration
 def _grid(fx, fy, ft, t, xs, ys, r0_sq, gamma, q, cutoff):
     c = np.empty((len(ys), len(xs)))
     for j in range(len(ys)):
