@@ -57,7 +57,7 @@ def _save(fig, output: Path, dpi: float, force: bool) -> None:
 
 @click.group()
 def plot() -> None:
-    """Figures of a mission or a sweep (PNG by default, SVG or PDF by the -o suffix)."""
+    """Figures of a mission, a sweep or a Monte Carlo campaign (PNG, SVG or PDF by -o)."""
 
 
 @siz_options
