@@ -266,6 +266,10 @@ def _draw_declaration(ax: Axes, result: Declaration) -> None:
 
 
 def _finish(ax: Axes, mission: Mission, span_m: float) -> None:
+    if span_m < 1.0:  # a track of one spot: show 10 m around it
+        x, y = float(mission.nav["x_m"].iloc[0]), float(mission.nav["y_m"].iloc[0])
+        ax.update_datalim([(x - 5, y - 5), (x + 5, y + 5)])
+        span_m = 10.0
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
     frame = "of the origin" if mission.meta.origin is not None else "in the local frame"

@@ -1,13 +1,16 @@
 """The map: every layer matches the mission and the declaration it was drawn from."""
 
 import math
+import warnings
 
 import matplotlib.path as mpath
 import numpy as np
+import pandas as pd
 import pytest
 from matplotlib.collections import LineCollection
 from matplotlib.colors import to_rgba
 
+from cptlogs.dataset import Mission
 from cptlogs.replay.declare import declare
 from cptlogs.replay.siz import SizParams
 from cptlogs.report import layers, style
@@ -216,3 +219,19 @@ def test_zoom_on_the_declaration_when_the_track_is_long(fig_mission):
     assert sorted(in_zoom) == [0, 1, 2, 3]  # LCDP 5 at (40, 0) is outside the zoom
     assert len(gid(fig.axes[0], "zoom-frame")) == 1
     assert zoom_region(fig_mission(), declare(fig_mission())) is None
+
+
+def test_a_track_of_one_fix_shows_ten_metres_around_it():
+    t0 = pd.Timestamp("2026-01-01T00:00:00Z")
+    mission = Mission.build("one", nav=pd.DataFrame({"time": [t0], "x_m": [1.0], "y_m": [2.0]}),
+                            flow=pd.DataFrame({"time": [t0], "east_mps": [0.0],
+                                               "north_mps": [0.0]}))
+    fig = map_figure(mission)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # e.g. "constrained_layout not applied"
+        fig.canvas.draw()
+    ax = fig.axes[0]
+    assert not one(ax, "track").get_segments()
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    assert x0 <= -4 and x1 >= 6 and y0 <= -3 and y1 >= 7
