@@ -21,6 +21,7 @@ demo: $(STAMP)
 	$(CPTLOGS) info out/duck
 	$(CPTLOGS) declare out/duck
 	$(CPTLOGS) declare out/sci --json
+	$(CPTLOGS) report out/duck -o out/report.html --force
 
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
