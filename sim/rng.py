@@ -14,6 +14,8 @@ import numpy as np
 from numba import uint64
 
 _TWO_POW_M53 = 1.0 / 9007199254740992.0
+_TWO_POW_M31 = 1.0 / 2147483648.0
+_LOW32 = uint64(0xFFFFFFFF)
 
 
 def kernel_state(rng: np.random.Generator) -> np.ndarray:
@@ -53,13 +55,14 @@ def uniform(s):
 def normal_pair(s):
     """Two independent standard normal numbers (Marsaglia's polar method).
 
-    Points uniform in the square are kept inside the unit disc (probability pi/4);
-    ``(a, b) sqrt(-2 ln r2 / r2)`` are then independent N(0, 1).  Twice as fast as
-    Box-Muller here (no sine or cosine).
+    Points uniform in the square (the two 32-bit halves of one output) are kept
+    inside the unit disc (probability pi/4); ``(a, b) sqrt(-2 ln r2 / r2)`` are then
+    independent N(0, 1).  About twice as fast as Box-Muller here (no sine, cosine).
     """
     while True:
-        a = 2.0 * uniform(s) - 1.0
-        b = 2.0 * uniform(s) - 1.0
+        bits = next_u64(s)
+        a = (bits >> uint64(32)) * _TWO_POW_M31 - 1.0
+        b = (bits & _LOW32) * _TWO_POW_M31 - 1.0
         r2 = a * a + b * b
         if 0.0 < r2 < 1.0:
             f = math.sqrt(-2.0 * math.log(r2) / r2)
