@@ -4,9 +4,13 @@ and the moth-inspired plume-tracing behaviours, writing synthetic mission datase
 ``docs/simulator.md`` documents every equation and constant.  Entry points:
 :func:`sim.run.run` (one run, a pure function of parameters and seed) and
 :func:`sim.mission.to_mission` (a run as a mission dataset).  Importing the package
-makes sure no compiled kernel is stale (:mod:`sim.jitcache`).
+makes sure no compiled kernel is stale (:mod:`cptlogs.jitcache`).
 """
 
-from sim.jitcache import refresh as _refresh
+from cptlogs.jitcache import refresh as _refresh
 
-_refresh()
+KERNEL_MODULES = ("sim.rng", "sim.noise", "sim.flowfield", "sim.plume", "sim.sensors",
+                  "sim.vehicle", "cptlogs.replay.siz", "sim.behaviours", "sim.kernel")
+"""The modules the simulator's compiled kernels are built from."""
+
+_refresh(KERNEL_MODULES)

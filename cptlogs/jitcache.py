@@ -1,12 +1,13 @@
-"""Numba cache invalidation across files, for the simulator's compiled kernels.
+"""Numba cache invalidation across files, for compiled kernels that call each other.
 
 Numba keys each cached function (``cache=True``) on its own source file only: a
 cached kernel that calls a function from another file keeps the old machine code
-when that other file changes (for example ``cptlogs/replay/siz.py``, which the
-vehicle calls online).  :func:`refresh` hashes every source the kernels are built
-from and, when the hash differs from the one stamped next to the cache, flushes the
-cache of every compiled function in those modules, so they are recompiled on their
-next call.  ``sim/__init__.py`` calls it once per process.
+when that other file changes (the replay's and the simulator's kernels call
+``cptlogs/replay/siz.py``).  :func:`refresh` hashes every source of a group of
+kernel modules and, when the hash differs from the one stamped next to the
+cache, flushes the cache of every compiled function in those modules, so they are
+recompiled on their next call.  ``cptlogs/replay/__init__.py`` and
+``sim/__init__.py`` call it once per process for their kernels.
 """
 
 import hashlib
@@ -19,9 +20,6 @@ from numba.core.dispatcher import Dispatcher
 
 log = logging.getLogger(__name__)
 
-KERNEL_MODULES = ("sim.rng", "sim.noise", "sim.flowfield", "sim.plume", "sim.sensors",
-                  "sim.vehicle", "cptlogs.replay.siz", "sim.behaviours", "sim.kernel")
-STAMP_FILE = "sim-kernel-sources.sha256"
 
 
 def sources_digest(modules: list[ModuleType]) -> str:
@@ -32,7 +30,7 @@ def sources_digest(modules: list[ModuleType]) -> str:
     return digest.hexdigest()
 
 
-def refresh(names: tuple[str, ...] = KERNEL_MODULES) -> bool:
+def refresh(names: tuple[str, ...]) -> bool:
     """Flush the numba caches of the named modules if any of their sources changed.
 
     Returns True when the caches were flushed.  An unwritable cache directory is
@@ -45,7 +43,8 @@ def refresh(names: tuple[str, ...] = KERNEL_MODULES) -> bool:
     if not caches:
         return False
     digest = sources_digest(modules)
-    stamp = Path(caches[0].cache_path) / STAMP_FILE
+    group = hashlib.sha256(" ".join(names).encode()).hexdigest()[:12]
+    stamp = Path(caches[0].cache_path) / f"kernel-sources-{group}.sha256"
     try:
         if stamp.read_text(encoding="ascii") == digest:
             return False
@@ -57,6 +56,6 @@ def refresh(names: tuple[str, ...] = KERNEL_MODULES) -> bool:
         stamp.parent.mkdir(parents=True, exist_ok=True)
         stamp.write_text(digest, encoding="ascii")
     except OSError as err:
-        log.warning("cannot refresh the simulator's numba cache in %s: %s", stamp.parent, err)
+        log.warning("cannot refresh the numba cache in %s: %s", stamp.parent, err)
         return False
     return True

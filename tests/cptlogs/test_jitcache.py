@@ -4,11 +4,13 @@ import os
 import subprocess
 import sys
 
-from sim.jitcache import KERNEL_MODULES, refresh
+import sim
+from cptlogs import replay
+from cptlogs.jitcache import refresh
 
 SCRIPT = """
 import sys
-from sim.jitcache import refresh
+from cptlogs.jitcache import refresh
 if sys.argv[1] == "refresh":
     refresh(("jitpkg.callee", "jitpkg.caller"))
 from jitpkg.caller import f
@@ -42,5 +44,7 @@ def test_refresh_recompiles_after_a_callee_changes(tmp_path):
     assert _run(tmp_path, "refresh") == "22"
 
 
-def test_the_simulator_kernels_are_stamped():
-    assert refresh(KERNEL_MODULES) is False  # sim/__init__ has already refreshed them
+def test_the_replay_and_simulator_kernels_are_stamped():
+    # importing each package has already refreshed (and stamped) its kernels
+    assert refresh(replay.KERNEL_MODULES) is False
+    assert refresh(sim.KERNEL_MODULES) is False
