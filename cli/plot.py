@@ -6,7 +6,6 @@ from pathlib import Path
 
 import click
 
-from cli.sim_results import ANIMATION_CELLS, FIELD_CELLS, campaign_section, field_maker
 from cli.siz_options import replay, siz_options
 from cptlogs.atomic import check_writable
 from cptlogs.dataset import Mission
@@ -25,6 +24,7 @@ from cptlogs.report.plume import (
 )
 from cptlogs.report.sweepplot import AGGREGATES, METRICS, read_sweep, sweep_figure
 from sim.mission import SNAPSHOT_FILE
+from sim.report import ANIMATION_CELLS, FIELD_CELLS, campaign_section, field_maker
 
 GIF_DPI = 60
 

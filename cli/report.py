@@ -4,12 +4,12 @@ from pathlib import Path
 
 import click
 
-from cli.sim_results import campaign_section
 from cli.siz_options import replay, siz_options
 from cptlogs.atomic import check_writable
 from cptlogs.dataset import Mission
 from cptlogs.report.html import SweepSection, report_html, write_report
 from cptlogs.report.sweepplot import read_sweep
+from sim.report import campaign_section
 
 PATH = click.Path(path_type=Path)
 

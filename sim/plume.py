@@ -80,3 +80,14 @@ def concentration(fx, fy, ft, n, t, x, y, r0_sq, gamma, q, cutoff_radii):
         if d2 < cut2 * r2:
             total += q * _GAUSS_3D / (r2 * math.sqrt(r2)) * math.exp(-0.5 * d2 / r2)
     return total
+
+
+@numba.njit(cache=True)
+def concentration_grid(fx, fy, ft, t, xs, ys, r0_sq, gamma, q, cutoff_radii):
+    """:func:`concentration` of all of ``fx, fy, ft`` at every ``(xs[i], ys[j])``: rows are ys."""
+    c = np.empty((len(ys), len(xs)))
+    for j in range(len(ys)):
+        for i in range(len(xs)):
+            c[j, i] = concentration(fx, fy, ft, len(fx), t, xs[i], ys[j], r0_sq, gamma, q,
+                                    cutoff_radii)
+    return c

@@ -6,10 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cli.sim_results import campaign_section, field_maker, sim_params
 from cptlogs.dataset import Mission
 from cptlogs.report.errors import ReportError
 from sim.params import SimParams
+from sim.report import campaign_section, field_maker, sim_params
 
 T0 = pd.Timestamp("2026-01-01T00:00:00Z")
 

@@ -1,11 +1,10 @@
-"""The simulator's results as the report commands need them (cptlogs.report does not import
-sim): a Monte Carlo campaign's per-run table with its Table II beside the paper's, and a
-simulated mission's concentration field computed with the simulator's own formula."""
+"""The simulator's results as the report figures need them (``cptlogs.report`` does not
+import ``sim``): a Monte Carlo campaign's per-run table with its Table II beside the
+paper's, and a simulated mission's concentration field from the simulator's own formula."""
 
 import math
 from pathlib import Path
 
-import numba
 import numpy as np
 import pandas as pd
 
@@ -16,7 +15,7 @@ from cptlogs.report.montecarlo import read_runs
 from cptlogs.report.plume import ConcentrationField, FieldMaker
 from sim.montecarlo import RUNS_FILE
 from sim.params import SimParams, params_from_dict
-from sim.plume import concentration
+from sim.plume import concentration_grid
 from sim.table2 import PAPER, summarize, table_rows
 
 FIELD_CELLS = 300
@@ -43,16 +42,6 @@ def sim_params(mission: Mission) -> SimParams:
     return params_from_dict(doc, f"mission {mission.meta.mission_id!r} simulator parameters")
 
 
-@numba.njit  # not cached: numba would not notice a change to sim.plume.concentration
-def _grid(fx, fy, ft, t, xs, ys, r0_sq, gamma, q, cutoff):
-    c = np.empty((len(ys), len(xs)))
-    for j in range(len(ys)):
-        for i in range(len(xs)):
-            c[j, i] = concentration(fx, fy, ft, len(fx), t, xs[i], ys[j], r0_sq, gamma, q,
-                                    cutoff)
-    return c
-
-
 def field_maker(mission: Mission, extent: tuple[float, float, float, float],
                 cells: int = FIELD_CELLS) -> FieldMaker:
     """A :data:`~cptlogs.report.plume.FieldMaker` sampling the simulator's concentration
@@ -69,8 +58,9 @@ def field_maker(mission: Mission, extent: tuple[float, float, float, float],
     def make(frame: pd.DataFrame, t_s: float) -> ConcentrationField:
         r_sq = frame["r_m"].to_numpy(float) ** 2
         released = t_s - (r_sq - p.r0_sq_m2) / p.gamma_m2ps
-        c = _grid(frame["x_m"].to_numpy(float), frame["y_m"].to_numpy(float), released,
-                  float(t_s), xs, ys, p.r0_sq_m2, p.gamma_m2ps, p.filament_q, p.cutoff_radii)
+        x, y = frame["x_m"].to_numpy(float), frame["y_m"].to_numpy(float)
+        c = concentration_grid(x, y, released, float(t_s), xs, ys, p.r0_sq_m2, p.gamma_m2ps,
+                               p.filament_q, p.cutoff_radii)
         return ConcentrationField(xs, ys, c, hit_level=p.threshold_v / p.gain_v_m3)
 
     return make
