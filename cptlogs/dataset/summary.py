@@ -51,6 +51,9 @@ class MissionSummary:
                  f"t0         {self.t0_utc}",
                  f"duration   {self.duration_s:.1f} s"]
         for s in self.streams:
+            if s.name not in SAMPLED:
+                lines.append(f"{s.name:<10} {s.rows} changes, {s.start_s:.1f}-{s.end_s:.1f} s")
+                continue
             rate = f"{s.rate_hz:g} Hz" if s.rate_hz else "-"
             gaps = f", {s.gaps} gaps > {GAP_S:g} s (longest {s.longest_gap_s:.1f} s)" if s.gaps \
                 else ""

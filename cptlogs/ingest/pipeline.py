@@ -11,6 +11,7 @@ import pandas as pd
 from cptlogs.angles import rotate_clockwise, wrap360
 from cptlogs.dataset.meta import ChemInfo, Origin, Source
 from cptlogs.dataset.mission import Mission
+from cptlogs.dataset.summary import SAMPLED
 from cptlogs.errors import CptlogsError, IngestError
 from cptlogs.geo import LocalFrame
 from cptlogs.ingest.clean import CleanReport, clean_stream
@@ -277,9 +278,15 @@ def _source(meta: dict, frame: LocalFrame | None) -> Source | None:
 
 
 def _span_warnings(tables: dict[str, pd.DataFrame]) -> list[str]:
-    if len(tables) < 2:
+    """The overlap of the sampled streams, and warnings for one far from the others.
+
+    The behaviour log is left out: it records changes, not samples, so its span
+    says nothing about when the instruments were logging.
+    """
+    spans = {k: (int(t["time_ns"].iloc[0]), int(t["time_ns"].iloc[-1]))
+             for k, t in tables.items() if k in SAMPLED}
+    if len(spans) < 2:
         return []
-    spans = {k: (int(t["time_ns"].iloc[0]), int(t["time_ns"].iloc[-1])) for k, t in tables.items()}
     start = max(s for s, _ in spans.values())
     end = min(e for _, e in spans.values())
     first, last = min(s for s, _ in spans.values()), max(e for _, e in spans.values())

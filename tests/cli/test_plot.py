@@ -161,7 +161,8 @@ def test_report_on_the_duck_sample(tmp_path):
     result = run("report", tmp_path / "duck", "-o", tmp_path / "duck.html")
     assert result.exit_code == 0, result.output
     text = (tmp_path / "duck.html").read_text(encoding="utf-8")
-    assert "duck-sample" in text and "error 2.0 m" in text
+    online = json.loads((SAMPLES / "duck_mission.online.json").read_text())  # the vehicle's
+    assert "duck-sample" in text and f"error {online['error_m']:.1f} m" in text
 
 
 def write_campaign(path: Path) -> Path:

@@ -1,9 +1,8 @@
-"""The data_samples/ missions are what make_samples.py says (declare on them: test_replay.py)."""
+"""The data_samples/ logs replay to what the simulated vehicle declared online."""
 
-import importlib.util
+import json
 from pathlib import Path
 
-import pandas as pd
 import pytest
 from click.testing import CliRunner
 
@@ -13,26 +12,21 @@ from cptlogs import Mission
 SAMPLES = Path(__file__).resolve().parents[2] / "data_samples"
 
 
-def _script():
-    spec = importlib.util.spec_from_file_location("make_samples", SAMPLES / "make_samples.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-@pytest.mark.parametrize(("sample", "mission_id", "seed", "has_origin"), [
-    ("duck_mission.mcap", "duck-sample", 7, True),
-    ("sci_mission", "sci-sample", 11, False),
-])
-def test_committed_samples_match_the_script(tmp_path, sample, mission_id, seed, has_origin):
+@pytest.mark.parametrize(("sample", "layout"), [("duck_mission.mcap", "mcap"),
+                                                ("sci_mission", "csv")])
+def test_sample_replays_the_online_declaration(tmp_path, sample, layout):
+    online = json.loads((SAMPLES / f"{sample.split('.')[0]}.online.json").read_text())
     runner = CliRunner()
     result = runner.invoke(cli, ["ingest", str(SAMPLES / sample), "-o", str(tmp_path / "m")])
     assert result.exit_code == 0, result.output
-    back = Mission.open(tmp_path / "m")
-    script = _script()
-    origin = script.Origin(36.1833, -75.75) if has_origin else None
-    expected = script.make_mission(mission_id, seed=seed, origin=origin)
-    for stream in expected.streams:
-        pd.testing.assert_frame_equal(back.table(stream), expected.table(stream),
-                                      check_exact=False, rtol=0, atol=1e-6)
-    assert back.meta.source.x_m == pytest.approx(20.0, abs=1e-6)
+    mission = Mission.open(tmp_path / "m")
+    assert mission.meta.mission_id == online["mission_id"]
+    assert mission.meta.provenance[0].format == layout
+    assert mission.meta.source.x_m == pytest.approx(20.0, abs=1e-6)  # the paper's source
+    declared = json.loads(runner.invoke(cli, ["declare", str(tmp_path / "m"), "--json"]).output)
+    assert declared["declared"] is online["declared"] is True
+    assert declared["t_s"] == pytest.approx(online["t_s"], abs=1e-6)
+    assert (declared["x_m"], declared["y_m"]) == pytest.approx((online["x_m"], online["y_m"]),
+                                                               abs=1e-6)
+    assert declared["n_lcdps_seen"] == online["n_lcdps_seen"]
+    assert declared["n_hits"] == online["n_hits"]
