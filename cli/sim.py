@@ -27,7 +27,7 @@ def sim() -> None:
 @click.option("--t-max", type=float, help="Mission time limit, s (default: params, 1000).")
 @click.option("--observe", is_flag=True, help="Keep tracing after a declaration until t-max.")
 @click.option("--snapshots", type=float, metavar="EVERY_S",
-              help="Also write filament snapshots every EVERY_S seconds.")
+              help="Also write filament and flow-grid snapshots every EVERY_S s.")
 @click.option("--export", "exports", type=(click.Choice(["mcap", "csv"]), PATH), multiple=True,
               metavar="FORMAT PATH", help="Also write the raw logs (mcap or csv); repeatable.")
 @click.option("--origin", type=(float, float), metavar="LAT LON",

@@ -99,14 +99,31 @@ def _snapshot(snap, n_snap, k, fx, fy, ft, nf, t, r0_sq, gamma):
 
 
 @numba.njit(cache=True)
+def _flow_snapshot(flow, n_flow, u, v):
+    """Append the grid ``u``, ``v`` (m/s) as ``flow[n_flow]`` (shape ``2 x n x n``),
+    growing ``flow`` as needed; returns the array and the new count."""
+    if n_flow == flow.shape[0]:
+        grown = np.empty((max(2 * n_flow, 16), 2, u.shape[0], u.shape[1]))
+        grown[:n_flow] = flow[:n_flow]
+        flow = grown
+    flow[n_flow, 0] = u
+    flow[n_flow, 1] = v
+    return flow, n_flow + 1
+
+
+@numba.njit(cache=True)
 def run_kernel(kp, q, s, n_spin, n_max, snap_every):
     """Simulate ``n_spin`` spin-up steps and at most ``n_max`` mission steps.
 
     ``kp``: :func:`kernel_params`; ``q``: :func:`sim.behaviours.control_array`;
-    ``s``: rng state; ``snap_every``: steps between filament snapshots (0 = none).
+    ``s``: rng state; ``snap_every``: steps between snapshots (0 = none).
     Returns ``(rec, mode, n_steps, returned, lcdp arrays (lx, ly, lk, le, lf, lr, ld),
-    n_lcdps, snapshots, n_snapshot_rows, filament_steps)``; ``returned``: the run ended back
-    at the start; ``filament_steps``: the number of filament advections (for benchmarks).
+    n_lcdps, snapshots, n_snapshot_rows, flow_grids, n_flow_grids, filament_steps)``;
+    ``returned``: the run ended back at the start; a snapshot at step ``k`` appends the live
+    filaments' ``(k, x, y, r)`` rows to ``snapshots`` and the flow grid of that step (the
+    field the sensors sampled, before the advance) to ``flow_grids`` (``[m, 0]`` u, ``[m, 1]``
+    v, m/s, node ``[i, j]`` as in :mod:`sim.flowfield`); ``filament_steps``: the number of
+    filament advections (for benchmarks).
     """
     dt = kp[K_DT]
     u, v, un, vn, noise = flow_init(int(kp[K_N]), kp[K_MU], kp[K_MV], kp[K_G], kp[K_ZETA],
@@ -139,6 +156,8 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
     mode = np.empty(n_max, dtype=np.int8)
     snap = np.empty((4096 if snap_every > 0 else 0, 4))
     n_snap = 0
+    grids = np.empty((0, 2, u.shape[0], u.shape[1]))
+    n_grids = 0
     n_steps = n_max
     for k in range(n_max):
         t = (n_spin + k) * dt
@@ -163,6 +182,7 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
         if snap_every > 0 and k % snap_every == 0:
             snap, n_snap = _snapshot(snap, n_snap, k, fx, fy, ft, nf, t, kp[K_R0SQ],
                                      kp[K_GAMMA])
+            grids, n_grids = _flow_snapshot(grids, n_grids, u, v)
         if c[C_DONE] > 0.5:
             n_steps = k + 1
             break
@@ -173,4 +193,4 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
         u, v, un, vn = _flow_step(kp, u, v, un, vn, noise, s)
     n_lcdp = int(c[C_N_LCDP])
     return (rec, mode, n_steps, c[C_DONE] > 0.5, lx, ly, lk, le, lf, lr, ld, n_lcdp, snap,
-            n_snap, work)
+            n_snap, grids, n_grids, work)

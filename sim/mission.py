@@ -15,7 +15,9 @@ Every stream also holds the last step.  ``source`` is the true source in the
 local frame; without an ``origin`` lat/lon are null, with one (a geographic anchor
 of the local frame, ``cptlogs.geo``) nav and source also get lat/lon.
 ``attributes.simulator`` holds the parameters, the seed and the online result.
-``filaments.parquet`` (optional) holds filament snapshots (``t_s, x_m, y_m, r_m``).
+``filaments.parquet`` (optional) holds filament snapshots (``t_s, x_m, y_m, r_m``) and
+``flowfield.parquet`` the flow grid at the same times (``t_s, x_m, y_m, east_mps,
+north_mps``); both are simulator extras, not part of the dataset format.
 """
 
 import math
@@ -39,6 +41,7 @@ from sim.run import SimResult
 
 T0_UTC = "2026-01-01T00:00:00Z"
 SNAPSHOT_FILE = "filaments.parquet"
+FLOWFIELD_FILE = "flowfield.parquet"
 
 
 def to_mission(result: SimResult, mission_id: str | None = None,
@@ -115,7 +118,8 @@ def _num(value: float) -> float | None:
 
 def write_mission(result: SimResult, path: Path | str, force: bool = False,
                   mission_id: str | None = None, origin: Origin | None = None) -> Mission:
-    """Write ``result`` as a mission dataset (and its snapshots, if any), atomically.
+    """Write ``result`` as a mission dataset (and its filament and flow snapshots, if any),
+    atomically.
 
     Returns the mission written; an existing ``path`` is replaced only with ``force``.
     ``mission_id`` and ``origin`` as for :func:`to_mission`.
@@ -125,9 +129,11 @@ def write_mission(result: SimResult, path: Path | str, force: bool = False,
     try:
         with atomic_dir(path, force=force) as tmp:
             mission.write(tmp, force=True)
-            if result.snapshots is not None:
-                pq.write_table(pa.Table.from_pandas(result.snapshots, preserve_index=False),
-                               tmp / SNAPSHOT_FILE, compression="zstd")
+            for table, name in ((result.snapshots, SNAPSHOT_FILE),
+                                (result.flow_snapshots, FLOWFIELD_FILE)):
+                if table is not None:
+                    pq.write_table(pa.Table.from_pandas(table, preserve_index=False),
+                                   tmp / name, compression="zstd")
     except CptlogsError as err:
         raise SimError(str(err)) from err
     return replace(mission, path=path)

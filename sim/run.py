@@ -22,6 +22,9 @@ from sim.rng import kernel_state
 
 LCDP_COLUMNS = ("t_last_s", "x_m", "y_m", "t_eval_s", "eval_east_mps", "eval_north_mps",
                 "r_m", "est_x_m", "est_y_m", "declared")
+FLOW_COLUMNS = ("t_s", "x_m", "y_m", "east_mps", "north_mps")
+"""Columns of :attr:`SimResult.flow_snapshots`: snapshot time (s), node position (m), velocity
+(m/s); per snapshot the nodes ``[i, j]`` of :mod:`sim.flowfield` with ``j`` (y) fastest."""
 
 
 @dataclass(frozen=True)
@@ -36,8 +39,10 @@ class SimResult:
     ``decl_t_s``, ``decl_x_m``, ``decl_y_m``, ``decl_r_m``, ``decl_n_lcdps``: the first
     declaration (NaN / 0 when none).  ``end``: ``"returned"`` (back at the start after a
     declaration) or ``"t_max"``.  ``snapshots``: filament rows ``t_s, x_m, y_m, r_m``
-    when requested, else ``None``.  ``filament_steps``: filament advections done,
-    spin-up included (a measure of work for benchmarks).
+    when requested, else ``None``.  ``flow_snapshots``: at the same times, the flow grid
+    the sensors sampled, one row per node (:data:`FLOW_COLUMNS`: time, node position,
+    velocity m/s), else ``None``.  ``filament_steps``: filament advections done, spin-up
+    included (a measure of work for benchmarks).
     """
 
     params: SimParams
@@ -63,6 +68,7 @@ class SimResult:
     decl_n_lcdps: int
     end: str
     snapshots: pd.DataFrame | None
+    flow_snapshots: pd.DataFrame | None
     filament_steps: int
 
     @property
@@ -107,8 +113,8 @@ def run(params: SimParams, seed: int, observe: bool = False,
     """Simulate one run; the result is determined by ``params`` and ``seed`` alone.
 
     ``observe``: never stop on a declaration (record the first one and keep tracing
-    until ``t_max_s``).  ``snapshot_every_s``: also keep every filament's state at
-    this interval.
+    until ``t_max_s``).  ``snapshot_every_s``: also keep every filament's state and the
+    flow grid at this interval.
     """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise SimError(f"seed must be a non-negative integer, got {seed!r}")
@@ -127,7 +133,8 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
     n_max = round(params.t_max_s / params.dt_s) + 1
     out = kernel.run_kernel(kernel.kernel_params(params), control_array(params, observe),
                             kernel_state(rng), n_spin, n_max, snap_every)
-    rec, mode, n_steps, returned, lx, ly, lk, le, lf, lr, ld, n_lcdp, snap, n_snap, work = out
+    (rec, mode, n_steps, returned, lx, ly, lk, le, lf, lr, ld, n_lcdp, snap, n_snap, grids,
+     n_grids, work) = out
     rec = rec[:n_steps]
     dt = params.dt_s
     lcdps = pd.DataFrame({
@@ -154,6 +161,8 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
         decl_n_lcdps=int(first[0]) + 1 if declared else 0,
         end="returned" if returned else "t_max",
         snapshots=_snapshots(snap[:n_snap], dt) if snap_every else None,
+        flow_snapshots=_flow_snapshots(params, grids[:n_grids], snap_every) if snap_every
+        else None,
         filament_steps=int(work),
     )
 
@@ -170,3 +179,15 @@ def _snapshots(snap: np.ndarray, dt: float) -> pd.DataFrame:
     return pd.DataFrame({"t_s": snap[:, 0] * dt, "x_m": snap[:, 1], "y_m": snap[:, 2],
                          "r_m": snap[:, 3]})
 
+
+
+def _flow_snapshots(params: SimParams, grids: np.ndarray, snap_every: int) -> pd.DataFrame:
+    """Grid ``m`` of ``grids`` (``m x 2 x n x n``, taken every ``snap_every`` steps) as
+    :data:`FLOW_COLUMNS` rows; node ``[i, j]`` is at ``(x_min + i dx, y_min + j dy)``."""
+    m, _, n, _ = grids.shape
+    x = params.x_min_m + np.arange(n) * params.grid_dx_m
+    y = params.y_min_m + np.arange(n) * params.grid_dy_m
+    t = np.arange(m) * snap_every * params.dt_s
+    return pd.DataFrame({"t_s": np.repeat(t, n * n), "x_m": np.tile(np.repeat(x, n), m),
+                         "y_m": np.tile(y, n * m), "east_mps": grids[:, 0].reshape(-1),
+                         "north_mps": grids[:, 1].reshape(-1)})

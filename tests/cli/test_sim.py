@@ -2,6 +2,7 @@
 
 import json
 
+import pandas as pd
 from click.testing import CliRunner
 
 from cli.main import cli
@@ -39,6 +40,8 @@ def test_exports_and_snapshots(tmp_path):
     assert (tmp_path / "m.mcap").stat().st_size > 0
     assert (tmp_path / "csv" / "fluorometer.csv").is_file()
     assert (out / "filaments.parquet").is_file()
+    flow = pd.read_parquet(out / "flowfield.parquet")
+    assert sorted(flow.t_s.unique()) == [0.0, 5.0, 10.0, 15.0, 20.0] and len(flow) == 5 * 441
     ingested = tmp_path / "ing"
     res = CliRunner().invoke(cli, ["ingest", str(tmp_path / "m.mcap"), "-o", str(ingested)])
     assert res.exit_code == 0, res.output

@@ -11,7 +11,7 @@ from cptlogs.geo import LocalFrame
 from cptlogs.ingest import ingest
 from cptlogs.replay.declare import declare
 from sim.errors import SimError
-from sim.mission import SNAPSHOT_FILE, export_logs, to_mission, write_mission
+from sim.mission import FLOWFIELD_FILE, SNAPSHOT_FILE, export_logs, to_mission, write_mission
 from sim.params import SimParams
 from sim.run import run
 
@@ -57,12 +57,17 @@ def test_write_then_open_gives_the_same_tables(tmp_path):
                                       check_dtype=False)
     snaps = pd.read_parquet(tmp_path / "m" / SNAPSHOT_FILE)
     pd.testing.assert_frame_equal(snaps, r.snapshots)
+    flow = pd.read_parquet(tmp_path / "m" / FLOWFIELD_FILE)
+    pd.testing.assert_frame_equal(flow, r.flow_snapshots)
+    assert len(flow) == 4 * 21 * 21  # snapshots at 0, 10, 20, 30 s
     json.loads((tmp_path / "m" / "mission.json").read_text())  # strict JSON (no NaN)
 
 
 def test_existing_output_needs_force(tmp_path):
     r = run(SHORT, 1)
     write_mission(r, tmp_path / "m")
+    assert not (tmp_path / "m" / SNAPSHOT_FILE).exists()
+    assert not (tmp_path / "m" / FLOWFIELD_FILE).exists()
     with pytest.raises(SimError, match="already exists: pass --force"):
         write_mission(r, tmp_path / "m")
     write_mission(r, tmp_path / "m", force=True)

@@ -3,11 +3,13 @@
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from sim.errors import SimError
+from sim.flowfield import interior_step, set_boundary, velocity_at
 from sim.params import SimParams
-from sim.run import run, simulate
+from sim.run import FLOW_COLUMNS, run, simulate
 
 SHORT = SimParams(t_max_s=40.0, spinup_s=20.0)
 
@@ -48,6 +50,65 @@ def test_snapshots_hold_every_live_filament():
     assert r2.min() >= -1e-12 and (r2 / 0.001 <= 20.0 + snaps.t_s + 1e-9).all()
     # 5 filaments per second: about 100 released in the 20 s spin-up, none left the area yet
     assert (snaps.t_s == 0.0).sum() == pytest.approx(100, abs=1)
+
+
+def grids(flow, n=21):
+    """The flow snapshots as (times, u, v) with u[m, i, j] at node (x_min + 5 i, y_min + 5 j)."""
+    times = np.unique(flow.t_s)
+    shape = (len(times), n, n)
+    return (times, flow.east_mps.to_numpy().reshape(shape),
+            flow.north_mps.to_numpy().reshape(shape))
+
+
+def test_flow_snapshots_of_a_uniform_mean_flow_are_the_mean_at_every_node():
+    r = run(SimParams(t_max_s=4.0, spinup_s=2.0, noise_g_mps05=0.0), 1, snapshot_every_s=2.0)
+    flow = r.flow_snapshots
+    assert tuple(flow.columns) == FLOW_COLUMNS and len(flow) == 3 * 21 * 21
+    assert sorted(flow.t_s.unique()) == sorted(r.snapshots.t_s.unique()) == [0.0, 2.0, 4.0]
+    assert sorted(flow.x_m.unique()) == pytest.approx(np.arange(0.0, 101.0, 5.0).tolist())
+    assert sorted(flow.y_m.unique()) == pytest.approx(np.arange(-50.0, 51.0, 5.0).tolist())
+    assert not flow.duplicated(["t_s", "x_m", "y_m"]).any()
+    assert (flow.east_mps == 1.0).all() and (flow.north_mps == 0.0).all()
+    assert run(SimParams(t_max_s=4.0, spinup_s=2.0), 1).flow_snapshots is None
+
+
+def test_flow_snapshots_are_the_field_step_by_step_and_what_the_vehicle_sampled():
+    """Snapshots every step of a short run (no spin-up, exact ADCP): the first is the
+    initial field (uniform mean interior, noisy boundary); each next one is the explicit
+    update of the one before (sim.flowfield) with the boundary linear between its corners;
+    and at each step the bilinear flow at the vehicle is what its ADCP measured."""
+    r = run(SimParams(t_max_s=0.3, spinup_s=0.0, flow_dir_sigma_deg=0.0), 2,
+            snapshot_every_s=0.01)
+    times, u, v = grids(r.flow_snapshots)
+    assert len(times) == len(r.t_s) == 31 and times == pytest.approx(r.t_s)
+    assert (u[0, 1:-1, 1:-1] == 1.0).all() and (v[0, 1:-1, 1:-1] == 0.0).all()
+    assert np.ptp(u[0, 0, :]) > 0.01  # the boundary holds the corner noise from the start
+    for k in range(len(times) - 1):
+        un, vn = u[k].copy(), v[k].copy()
+        interior_step(u[k], v[k], un, vn, 0.01, 5.0, 5.0, 5.0)
+        np.testing.assert_allclose(u[k + 1, 1:-1, 1:-1], un[1:-1, 1:-1], rtol=0, atol=1e-13)
+        np.testing.assert_allclose(v[k + 1, 1:-1, 1:-1], vn[1:-1, 1:-1], rtol=0, atol=1e-13)
+        ub, vb = np.zeros((21, 21)), np.zeros((21, 21))
+        corners = np.zeros((8, 2))
+        for c, (i, j) in enumerate([(0, 0), (-1, 0), (0, -1), (-1, -1)]):
+            corners[2 * c, 0] = u[k + 1, i, j] - 1.0
+            corners[2 * c + 1, 0] = v[k + 1, i, j]
+        set_boundary(ub, vb, 1.0, 0.0, corners)
+        for field, expected in ((u[k + 1], ub), (v[k + 1], vb)):
+            for edge in (np.s_[0, :], np.s_[-1, :], np.s_[:, 0], np.s_[:, -1]):
+                np.testing.assert_allclose(field[edge], expected[edge], rtol=0, atol=1e-13)
+    for k in range(len(times)):
+        east, north = velocity_at(u[k], v[k], r.x_m[k], r.y_m[k], 0.0, -50.0, 5.0, 5.0)
+        assert (east, north) == pytest.approx((r.flow_east_mps[k], r.flow_north_mps[k]),
+                                              abs=1e-12)
+
+
+def test_snapshots_change_nothing_else():
+    plain, snapped = run(SHORT, 6), run(SHORT, 6, snapshot_every_s=5.0)
+    for name in ("x_m", "flow_east_mps", "chem_v", "mode"):
+        assert np.array_equal(getattr(plain, name), getattr(snapped, name)), name
+    pd.testing.assert_frame_equal(run(SHORT, 6, snapshot_every_s=5.0).flow_snapshots,
+                                  snapped.flow_snapshots)
 
 
 def test_bad_arguments():
