@@ -13,6 +13,7 @@ import pytest
 from click.testing import CliRunner
 
 from cli.main import cli
+from cptlogs import Mission
 from sim.montecarlo import LocalExecutor, run_campaign
 from sim.params import load_params
 
@@ -62,6 +63,19 @@ def test_local_dask_cluster(tmp_path, params_file):
     table = pd.read_parquet(out / "runs.parquet")
     assert table["seed"].tolist() == [0, 1]
     assert (table["total_time_s"] <= 30.0).all()
+
+
+def test_observe_keeps_every_mission(tmp_path, params_file):
+    out = tmp_path / "mc"
+    result = invoke("--runs", "2", "--params", str(params_file), "--t-max", "20", "--observe",
+                    "--workers", "1", "-o", str(out))
+    assert result.exit_code == 0, result.output
+    for seed in (0, 1):
+        mission = Mission.open(out / "missions" / f"seed-{seed:06d}")
+        assert mission.meta.attributes["simulator"]["observe"] is True
+    table = pd.read_parquet(out / "runs.parquet")
+    assert not table["returned"].any()
+    assert json.loads((out / "campaign.json").read_text())["keep_missions"] is True
 
 
 def test_other_parameters_exit_2_unless_force(tmp_path, params_file):
