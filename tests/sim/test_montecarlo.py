@@ -138,8 +138,10 @@ def test_more_seeds_extend_fewer_seeds_reuse(local, tmp_path):
     path = tmp_path / "grow"
     first = run_campaign(path, PARAMS, runs=3, seed0=17, executor=LocalExecutor(1))
     assert first.table["seed"].tolist() == [17, 18, 19]
-    grown = run_campaign(path, PARAMS, runs=5, seed0=15, executor=LocalExecutor(1))
-    assert grown.seeds_simulated == (15, 16)
+    counts = []
+    grown = run_campaign(path, PARAMS, runs=5, seed0=15, executor=LocalExecutor(1),
+                         progress=counts.append)
+    assert grown.seeds_simulated == (15, 16) and sum(counts) == 2
     pd.testing.assert_frame_equal(grown.table, local.table.iloc[15:].reset_index(drop=True))
     fewer = run_campaign(path, PARAMS, runs=2, seed0=18)
     assert fewer.seeds_simulated == () and fewer.table["seed"].tolist() == [18, 19]
