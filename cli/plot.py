@@ -20,10 +20,11 @@ from cptlogs.report.plume import (
     frame_times,
     plume_extent,
     plume_figure,
+    read_flowfield,
     read_snapshots,
 )
 from cptlogs.report.sweepplot import AGGREGATES, METRICS, read_sweep, sweep_figure
-from sim.mission import SNAPSHOT_FILE
+from sim.mission import FLOWFIELD_FILE, SNAPSHOT_FILE
 from sim.report import ANIMATION_CELLS, FIELD_CELLS, campaign_section, field_maker
 
 GIF_DPI = 60
@@ -145,8 +146,8 @@ def montecarlo_cmd(results: Path, output: Path, dpi: float, force: bool) -> None
 def plume_cmd(mission: Path, t_s: float | None, animate: Path | None, start_s: float | None,
               end_s: float | None, every_s: float | None, fps: float, no_field: bool,
               output: Path, dpi: float | None, force: bool) -> None:
-    """Filaments, concentration field and vehicle of a simulated MISSION at --t, or an
-    animated GIF (--animate OUT.gif) over --from .. --to."""
+    """Filaments, concentration field, flow field and vehicle of a simulated MISSION at --t,
+    or an animated GIF (--animate OUT.gif) over --from .. --to."""
     if (t_s is None) == (animate is None):
         raise ReportError("give --t SECONDS for one figure or --animate OUT.gif for a GIF")
     target = animate or output
@@ -155,11 +156,13 @@ def plume_cmd(mission: Path, t_s: float | None, animate: Path | None, start_s: f
     check_writable(target, force)
     m = Mission.open(mission)
     filaments = read_snapshots(mission / SNAPSHOT_FILE)
+    flow = read_flowfield(mission / FLOWFIELD_FILE)
     cells = ANIMATION_CELLS if animate else FIELD_CELLS
     field = None if no_field else field_maker(m, plume_extent(m, filaments), cells)
     if animate is None:
-        _save(plume_figure(m, filaments, t_s, field), output, dpi, force)
+        _save(plume_figure(m, filaments, t_s, field, flow=flow), output, dpi, force)
         return
     times = frame_times(filaments, start_s, end_s, every_s)
-    animate_plume(m, filaments, times, animate, field, fps=fps, dpi=dpi, force=force)
+    animate_plume(m, filaments, times, animate, field, fps=fps, dpi=dpi, force=force,
+                  flow=flow)
     click.echo(f"wrote {animate} ({len(times)} frames)")

@@ -1,16 +1,18 @@
 """The plume at one instant of a simulated mission (the paper's Fig. 4): filaments, the
-concentration field, the vehicle and its track so far, the flow it measured, the source;
-and an animated GIF of those frames over a time range.
+concentration field, the flow field, the vehicle and its track so far, the flow it
+measured, the source; and an animated GIF of those frames over a time range.
 
 The simulator writes the filament snapshots as ``filaments.parquet`` in the mission
 directory (``docs/simulator.md``: columns ``t_s``, ``x_m``, ``y_m``, ``r_m``, one row per
-live filament per snapshot).  cptlogs does not import the simulator, so the
-concentration field is computed by the caller (``cli/sim_results.py`` uses the
-simulator's own concentration) and passed in as a :class:`ConcentrationField`.
-The simulator does not record its flow field; the arrow is the flow measured at the
-vehicle, and the title says so.
+live filament per snapshot) and its flow grid at the same times as ``flowfield.parquet``
+(:data:`FLOW_COLUMNS`, one row per grid node per snapshot).  cptlogs does not import the
+simulator, so the concentration field is computed by the caller (``sim/report.py`` uses
+the simulator's own concentration) and passed in as a :class:`ConcentrationField`.
+Missions simulated before the flow grid was recorded have no ``flowfield.parquet``: their
+only arrow is the flow measured at the vehicle, and the title says so.
 """
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,7 +33,16 @@ from cptlogs.report.errors import ReportError
 from cptlogs.report.mapplot import modes_at_nav
 
 SNAPSHOT_COLUMNS = ("t_s", "x_m", "y_m", "r_m")
+FLOW_COLUMNS = ("t_s", "x_m", "y_m", "east_mps", "north_mps")
 MAX_FRAMES = 600
+MAX_ARROWS_ACROSS = 12
+"""Flow-field arrows along the frame's longer side at most: every k-th grid node is drawn."""
+ARROW_SHARE = 0.8
+"""An arrow of the median flow speed is this share of the spacing of the drawn nodes."""
+FIELD_ARROW_COLOR = "#8a8a8a"
+"""Lighter than the track, so the plume and the vehicle stay in front."""
+VEHICLE_SCALE_MPS_PER_M = 0.2
+"""Without a flow field, the vehicle's flow arrow is 5 m long per m/s."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +79,23 @@ def read_snapshots(path: Path | str) -> pd.DataFrame:
     return table
 
 
+def read_flowfield(path: Path | str) -> pd.DataFrame | None:
+    """The flow-grid snapshots of a simulated mission (``MISSION/flowfield.parquet``), or
+    ``None`` when there is no such file (missions simulated before it was recorded)."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    try:
+        table = pq.read_table(path).to_pandas()
+    except (OSError, pa.ArrowException) as err:
+        raise ReportError(f"{path}: cannot read Parquet: {err}") from err
+    missing = [c for c in FLOW_COLUMNS if c not in table.columns]
+    if missing or table.empty:
+        raise ReportError(f"{path}: not flow-field snapshots (columns {FLOW_COLUMNS}, "
+                          "at least one row)")
+    return table
+
+
 def snapshot_at(filaments: pd.DataFrame, t_s: float) -> tuple[float, pd.DataFrame]:
     """The snapshot nearest ``t_s`` (s): its time and its filaments; :class:`ReportError`
     when ``t_s`` is more than one snapshot interval outside the snapshots."""
@@ -98,27 +126,83 @@ def plume_extent(mission: Mission, filaments: pd.DataFrame, pad_m: float = 3.0
             float(np.nanmin(y)) - pad_m, float(np.nanmax(y)) + pad_m)
 
 
+@dataclass(frozen=True)
+class ArrowLayout:
+    """How the flow field is drawn in a frame: an arrow at every ``stride``-th grid node
+    along x and y (counted from the grid's first node ``x0_m``, ``y0_m``; nodes ``dx_m``,
+    ``dy_m`` apart), ``scale`` m/s per metre of arrow, a key arrow of ``key_mps``."""
+
+    stride: int
+    x0_m: float
+    y0_m: float
+    dx_m: float
+    dy_m: float
+    scale: float
+    key_mps: float
+
+
+def arrow_layout(flow: pd.DataFrame, extent: tuple[float, float, float, float]
+                 ) -> ArrowLayout:
+    """The :class:`ArrowLayout` of the flow snapshots ``flow`` in the frame ``extent`` (m):
+    at most :data:`MAX_ARROWS_ACROSS` arrows along its longer side; an arrow of the median
+    speed (over all snapshots, so every frame of an animation has the same scale) is
+    :data:`ARROW_SHARE` of the spacing of the drawn nodes."""
+    xs, ys = (np.unique(flow[c].to_numpy(float)) for c in ("x_m", "y_m"))
+    dx = float(np.diff(xs).min()) if len(xs) > 1 else 1.0
+    dy = float(np.diff(ys).min()) if len(ys) > 1 else 1.0
+    longer = max(extent[1] - extent[0], extent[3] - extent[2])
+    stride = max(1, math.ceil(longer / (MAX_ARROWS_ACROSS * max(dx, dy)) - 1e-9))
+    median = float(np.median(np.hypot(flow["east_mps"], flow["north_mps"])))
+    median = median if median > 0 else 1.0
+    return ArrowLayout(stride, float(xs[0]), float(ys[0]), dx, dy,
+                       scale=median / (ARROW_SHARE * stride * min(dx, dy)),
+                       key_mps=style.nice_length(5 * median * (1 + 1e-6)))
+
+
+def flow_nodes(flow: pd.DataFrame, t_s: float, layout: ArrowLayout,
+               extent: tuple[float, float, float, float]) -> tuple[float, pd.DataFrame]:
+    """The flow snapshot nearest ``t_s`` (s): its time and the nodes of ``layout`` (every
+    ``stride``-th) inside ``extent``."""
+    times = np.unique(flow["t_s"].to_numpy(float))
+    t_flow = float(times[np.argmin(np.abs(times - t_s))])
+    nodes = flow[flow["t_s"] == t_flow]
+    x, y = nodes["x_m"].to_numpy(float), nodes["y_m"].to_numpy(float)
+    ix = np.rint((x - layout.x0_m) / layout.dx_m).astype(int)
+    iy = np.rint((y - layout.y0_m) / layout.dy_m).astype(int)
+    keep = ((ix % layout.stride == 0) & (iy % layout.stride == 0) & (x >= extent[0])
+            & (x <= extent[1]) & (y >= extent[2]) & (y <= extent[3]))
+    return t_flow, nodes[keep]
+
+
 def plume_figure(mission: Mission, filaments: pd.DataFrame, t_s: float,
                  field: ConcentrationField | FieldMaker | None = None,
                  extent: tuple[float, float, float, float] | None = None,
-                 size_in: tuple[float, float] = (10.0, 6.0)) -> Figure:
+                 size_in: tuple[float, float] = (10.0, 6.0),
+                 flow: pd.DataFrame | None = None) -> Figure:
     """The plume at the snapshot nearest ``t_s``: filaments as circles of their radius
     (gid ``filaments``), the concentration field when given (or made by a
-    :data:`FieldMaker`), the track up to then, the vehicle with its measured flow, the
-    true source.  ``extent`` defaults to :func:`plume_extent`."""
+    :data:`FieldMaker`), the flow field at the flow snapshot nearest then when ``flow``
+    (:func:`read_flowfield`) is given (arrows, gid ``flow-field``, key ``flow-field-key``),
+    the track up to then, the vehicle with its measured flow, the true source.
+    ``extent`` defaults to :func:`plume_extent`."""
     t_snap, frame = snapshot_at(filaments, t_s)
     extent = extent or plume_extent(mission, filaments)
     if callable(field):
         field = field(frame, t_snap)
     fig = style.new_figure(*size_in)
+    # constrained layout lets the title of an equal-aspect axes with a colour bar run off
+    # the top; the compressed variant (made for fixed-aspect axes) with a margin does not
+    fig.set_layout_engine("compressed", h_pad=0.08)
     ax = fig.add_subplot()
     if field is not None:
         _draw_field(fig, ax, field)
+    layout = None if flow is None else arrow_layout(flow, extent)
+    notes = [] if layout is None else [_draw_flow_field(ax, flow, t_snap, layout, extent)]
     ax.add_collection(EllipseCollection(
         2 * frame["r_m"].to_numpy(float), 2 * frame["r_m"].to_numpy(float), 0.0, units="xy",
         offsets=frame[["x_m", "y_m"]].to_numpy(float), offset_transform=ax.transData,
         facecolors="none", edgecolors="black", linewidths=0.5, gid="filaments", zorder=3))
-    notes = _draw_vehicle(ax, mission, t_snap)
+    notes += _draw_vehicle(ax, mission, t_snap, layout)
     layers.draw_source(ax, mission)
     ax.set_xlim(extent[0], extent[1])
     ax.set_ylim(extent[2], extent[3])
@@ -134,6 +218,34 @@ def plume_figure(mission: Mission, filaments: pd.DataFrame, t_s: float,
     return fig
 
 
+def _draw_flow_field(ax: Axes, flow: pd.DataFrame, t_s: float, layout: ArrowLayout,
+                     extent: tuple[float, float, float, float]) -> str:
+    t_flow, nodes = flow_nodes(flow, t_s, layout, extent)
+    spacing = f"{layout.stride * layout.dx_m:g} m"
+    if layout.dy_m != layout.dx_m:
+        spacing += f" x {layout.stride * layout.dy_m:g} m"
+    which = "every grid node" if layout.stride == 1 else \
+        f"every {_ordinal(layout.stride)} grid node"
+    arrows = ax.quiver(nodes["x_m"].to_numpy(float), nodes["y_m"].to_numpy(float),
+                       nodes["east_mps"].to_numpy(float), nodes["north_mps"].to_numpy(float),
+                       angles="xy", scale_units="xy", scale=layout.scale,
+                       color=FIELD_ARROW_COLOR, width=0.002, zorder=2,
+                       label=f"flow field at t {t_flow:.1f} s")
+    arrows.set_gid("flow-field")  # not a quiver keyword: the key's arrow would share it
+    key_share = layout.key_mps / layout.scale / (extent[1] - extent[0])
+    key = ax.quiverkey(arrows, 0.995 - key_share, 1.015, layout.key_mps,
+                       f"{layout.key_mps:g} m/s", labelpos="W", coordinates="axes",
+                       fontproperties={"size": 8})
+    key.set_gid("flow-field-key")
+    return (f"grey arrows: the simulator's flow field at t {t_flow:.1f} s, {which} "
+            f"({spacing} apart)")
+
+
+def _ordinal(n: int) -> str:
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
+
+
 def _draw_field(fig: Figure, ax: Axes, field: ConcentrationField) -> None:
     c = np.ma.masked_less_equal(field.c, field.hit_level / 100)
     top = float(c.max()) if c.count() else field.hit_level
@@ -146,7 +258,8 @@ def _draw_field(fig: Figure, ax: Axes, field: ConcentrationField) -> None:
     bar.ax.axhline(field.hit_level, color="white", lw=1.5)
 
 
-def _draw_vehicle(ax: Axes, mission: Mission, t_s: float) -> list[str]:
+def _draw_vehicle(ax: Axes, mission: Mission, t_s: float, layout: ArrowLayout | None
+                  ) -> list[str]:
     if mission.table_or_none("nav") is None:
         return ["no nav stream: no vehicle"]
     t_nav = mission.t_s("nav")
@@ -162,12 +275,14 @@ def _draw_vehicle(ax: Axes, mission: Mission, t_s: float) -> list[str]:
         notes.append(f"mode {modes[np.flatnonzero(before)[-1]]}")
     if mission.table_or_none("flow") is not None:
         east, north = (float(v) for v in mission.flow_at(t_s))
-        ax.quiver([x], [y], [east], [north], angles="xy", scale_units="xy", scale=0.2,
+        ax.quiver([x], [y], [east], [north], angles="xy", scale_units="xy",
+                  scale=VEHICLE_SCALE_MPS_PER_M if layout is None else layout.scale,
                   color=style.OKABE_ITO["blue"], width=0.004, zorder=5,
                   label=f"flow measured at the vehicle ({np.hypot(east, north):.2f} m/s)",
                   gid="flow-at-vehicle")
-        notes.append("arrow: flow measured at the vehicle, 5 m per m/s (the simulator does "
-                     "not record its flow field)")
+        notes.append("blue arrow: flow measured at the vehicle, same scale" if layout else
+                     "arrow: only the flow measured at the vehicle, 5 m per m/s (no "
+                     "flow-field snapshots in this mission)")
     return ["; ".join(notes)] if notes else []
 
 
@@ -197,16 +312,18 @@ def frame_times(filaments: pd.DataFrame, start_s: float | None = None,
 
 def animate_plume(mission: Mission, filaments: pd.DataFrame, times: Sequence[float],
                   path: Path | str, field: FieldMaker | None = None, fps: float = 5.0,
-                  dpi: float = 60, force: bool = False) -> Path:
-    """An animated GIF of :func:`plume_figure` at ``times`` (s), written atomically with
-    Pillow (a matplotlib dependency); an existing ``path`` needs ``force``."""
+                  dpi: float = 60, force: bool = False,
+                  flow: pd.DataFrame | None = None) -> Path:
+    """An animated GIF of :func:`plume_figure` at ``times`` (s) (with the flow field of
+    ``flow``, when given, in every frame), written atomically with Pillow (a matplotlib
+    dependency); an existing ``path`` needs ``force``."""
     from PIL import Image
 
     path = Path(path)
     extent = plume_extent(mission, filaments)
     frames = []
     for t in times:
-        fig = plume_figure(mission, filaments, t, field, extent)
+        fig = plume_figure(mission, filaments, t, field, extent, flow=flow)
         fig.set_dpi(dpi)
         fig.canvas.draw()
         rgba = Image.frombuffer("RGBA", fig.canvas.get_width_height(),

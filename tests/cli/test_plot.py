@@ -231,6 +231,49 @@ def test_plot_plume_bad_input(tmp_path, args, message):
     assert result.stderr.count("\n") == 1
 
 
+def svg_paths(svg: Path, gid: str) -> int:
+    """The number of paths in the SVG group of that id (0 when there is none)."""
+    groups = [g for g in ET.parse(svg).getroot().iter("{http://www.w3.org/2000/svg}g")
+              if g.get("id") == gid]
+    assert len(groups) <= 1, gid
+    return sum(1 for g in groups for _ in g.iter("{http://www.w3.org/2000/svg}path"))
+
+
+def test_plot_plume_draws_the_simulated_flow_field(tmp_path):
+    """A tiny simulated mission: one arrow per drawn grid node of the snapshot nearest --t."""
+    params = tmp_path / "p.toml"
+    params.write_text("t_max_s = 20.0\nspinup_s = 10.0\n")
+    sim = tmp_path / "sim"
+    result = run("sim", "run", "--params", params, "--snapshots", 5, "-o", sim)
+    assert result.exit_code == 0, result.output
+    svg = tmp_path / "p.svg"
+    result = run("plot", "plume", sim, "--t", 9, "-o", svg, "--no-field")
+    assert result.exit_code == 0, result.output
+    # by hand: the frame holds all filaments, the track and the source, 3 m padding; at
+    # most 12 arrows of the 5 m grid along its longer side
+    fil = pd.read_parquet(sim / "filaments.parquet")
+    nav = Mission.open(sim).nav
+    x = np.r_[fil.x_m, nav.x_m, 20.0]
+    y = np.r_[fil.y_m, nav.y_m, 0.0]
+    x0, x1, y0, y1 = x.min() - 3, x.max() + 3, y.min() - 3, y.max() + 3
+    step = 5 * int(np.ceil(max(x1 - x0, y1 - y0) / 60))
+    flow = pd.read_parquet(sim / "flowfield.parquet")
+    nodes = flow[(flow.t_s == 10.0) & (flow.x_m % step == 0) & ((flow.y_m + 50) % step == 0)
+                 & flow.x_m.between(x0, x1) & flow.y_m.between(y0, y1)]
+    assert len(nodes) > 10 and svg_paths(svg, "flow-field") == len(nodes)
+    gif = tmp_path / "p.gif"
+    result = run("plot", "plume", sim, "--animate", gif, "--to", 10, "--no-field")
+    assert result.exit_code == 0 and result.stdout == f"wrote {gif} (3 frames)\n", result.output
+
+
+def test_plot_plume_without_a_flowfield_file_draws_no_field_arrows(tmp_path):
+    path = write_sim_mission(tmp_path)
+    svg = tmp_path / "p.svg"
+    result = run("plot", "plume", path, "--t", 12, "-o", svg, "--no-field")
+    assert result.exit_code == 0, result.output
+    assert svg_paths(svg, "flow-field") == 0 and svg_paths(svg, "flow-at-vehicle") == 1
+
+
 def test_plot_plume_of_a_field_mission_says_how_to_get_snapshots(mission, tmp_path):
     result = run("plot", "plume", mission, "--t", 1, "-o", tmp_path / "p.png")
     assert result.exit_code == 2
