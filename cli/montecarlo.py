@@ -36,9 +36,9 @@ def montecarlo(ctx: click.Context, runs: int, seed0: int, params_file: Path | No
 
     Rerunning the same command resumes an interrupted campaign.
     """
+    from cptlogs.table2 import to_markdown
     from sim.montecarlo import DaskExecutor, LocalExecutor, open_campaign
     from sim.params import SimParams, load_params
-    from sim.table2 import to_markdown
 
     if scheduler and local_dask:
         raise click.UsageError("use either --scheduler ADDRESS or --dask, not both")

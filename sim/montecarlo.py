@@ -13,7 +13,7 @@ The results directory (``docs/montecarlo.md``)::
     parts/seeds-AAAAAA-BBBBBB.parquet   one batch's per-run records, written as it finishes
     missions/seed-NNNNNN/           mission datasets (keep_missions, or observe)
     runs.parquet                    the per-run table of the requested seeds, by seed
-    summary.md, summary.json        Table II beside the paper's (:mod:`sim.table2`)
+    summary.md, summary.json        Table II beside the paper's (:mod:`cptlogs.table2`)
 
 Opening an existing directory with the same parameters and mode resumes it: only
 the seeds missing from ``parts/`` are simulated.  Other parameters are an error
@@ -43,11 +43,7 @@ import pyarrow.parquet as pq
 
 from cptlogs.atomic import atomic_file
 from cptlogs.errors import MissingExtraError
-from sim.errors import SimError
-from sim.mission import to_mission
-from sim.params import SimParams
-from sim.run import SimResult, run
-from sim.table2 import (
+from cptlogs.table2 import (
     RUN_COLUMNS,
     VALID_RADIUS_M,
     Table2,
@@ -56,6 +52,10 @@ from sim.table2 import (
     write_json,
     write_markdown,
 )
+from sim.errors import SimError
+from sim.mission import to_mission
+from sim.params import SimParams
+from sim.run import SimResult, run
 
 MANIFEST = "campaign.json"
 PARTS = "parts"
@@ -84,7 +84,7 @@ def params_hash(params: SimParams) -> str:
 
 
 def run_record(result: SimResult, phash: str) -> dict[str, Any]:
-    """One run's row of the per-run table (:data:`sim.table2.RUN_COLUMNS`); NaN where none.
+    """One run's row of the per-run table (:data:`cptlogs.table2.RUN_COLUMNS`); NaN where none.
 
     ``ident_time_s``: declaration time minus the first time the vehicle came within
     10 m of the source, NaN if it did not before declaring (or never declared).

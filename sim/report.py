@@ -13,10 +13,10 @@ from cptlogs.report.errors import ReportError
 from cptlogs.report.html import MonteCarloSection
 from cptlogs.report.montecarlo import read_runs
 from cptlogs.report.plume import ConcentrationField, FieldMaker
+from cptlogs.table2 import PAPER, summarize, table_rows
 from sim.montecarlo import RUNS_FILE
 from sim.params import SimParams, params_from_dict
 from sim.plume import concentration_grid
-from sim.table2 import PAPER, summarize, table_rows
 
 FIELD_CELLS = 300
 """Grid cells across the longer side of the concentration field (one figure)."""

@@ -27,9 +27,10 @@ from cptlogs.report import layers
 from cptlogs.report.flowplot import flow_figure
 from cptlogs.report.lcdpplot import lcdp_figure
 from cptlogs.report.mapplot import map_figure
-from cptlogs.report.montecarlo import TableII, montecarlo_figure
+from cptlogs.report.montecarlo import montecarlo_figure
 from cptlogs.report.output import figure_bytes
 from cptlogs.report.sweepplot import sweep_figure
+from cptlogs.table2 import Table2
 
 REPORT_DPI = 90
 STYLE = """
@@ -50,8 +51,8 @@ class MonteCarloSection:
     ``(heading, campaign, paper)`` to print."""
 
     runs: pd.DataFrame
-    campaign: TableII
-    paper: TableII | None
+    campaign: Table2
+    paper: Table2 | None
     rows: Sequence[tuple[str, str, str]]
     source: str
 

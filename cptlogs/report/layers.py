@@ -17,6 +17,7 @@ from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 from cptlogs.dataset import Mission
 from cptlogs.replay.declare import Declaration
 from cptlogs.report import style
+from cptlogs.table2 import VALID_RADIUS_M
 
 MAX_HITS = 20_000
 """Odor-hit points drawn at most; more are thinned to every k-th (the count stays exact)."""
@@ -131,9 +132,9 @@ def draw_source(ax: Axes, mission: Mission) -> bool:
         return False
     ax.plot(*source, marker="X", ms=10, color=style.SOURCE_COLOR, mec="white",
             ls="none", label="true source", gid="source", zorder=7)
-    ax.add_patch(Circle(source, style.VALID_RADIUS_M, fill=False, lw=1,
+    ax.add_patch(Circle(source, VALID_RADIUS_M, fill=False, lw=1,
                         ls="--", ec=style.SOURCE_COLOR, gid="validity-circle",
-                        label=f"{style.VALID_RADIUS_M:g} m validity circle", zorder=3))
+                        label=f"{VALID_RADIUS_M:g} m validity circle", zorder=3))
     return True
 
 

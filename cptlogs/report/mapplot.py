@@ -25,6 +25,7 @@ from cptlogs.replay.lcdp import REQUIRED_STREAMS
 from cptlogs.replay.siz import SizParams
 from cptlogs.report import layers, style
 from cptlogs.report.errors import ReportError
+from cptlogs.table2 import VALID_RADIUS_M
 
 N_ARROWS = 30
 """Flow arrows drawn along the track, evenly spaced in time."""
@@ -131,12 +132,12 @@ def zoom_region(mission: Mission, result: Declaration | None) -> tuple[float, ..
     corners = siz_box_corners(result.lcdps.iloc[box])
     centre = corners.mean(axis=0)
     lcdps = result.lcdps[["x_m", "y_m"]].to_numpy(float)
-    near = np.hypot(*(lcdps - centre).T) < style.VALID_RADIUS_M
+    near = np.hypot(*(lcdps - centre).T) < VALID_RADIUS_M
     points = [corners, lcdps[near]]
     if result.declared:
         points.append(np.array([[result.x_m, result.y_m]]))
     source = layers.source_xy(mission)
-    if source is not None and math.dist(source, centre) < style.VALID_RADIUS_M:
+    if source is not None and math.dist(source, centre) < VALID_RADIUS_M:
         points.append(np.array([source]))
     xy = np.vstack(points)
     half = max(np.ptp(xy[:, 0]), np.ptp(xy[:, 1]), 4.0) / 2 + 1.5

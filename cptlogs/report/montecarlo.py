@@ -2,14 +2,12 @@
 
 :func:`montecarlo_figure` takes the per-run table of a campaign (columns ``outcome``
 ``valid|spurious|overtime``, ``error_m``, ``ident_time_s``: ``docs/montecarlo.md``)
-and two Table II summaries, the campaign's and the paper's (any objects with the
-fields of :class:`TableII`, such as ``sim.table2.Table2`` and ``sim.table2.PAPER``;
-cptlogs does not import the simulator).
+and two Table II summaries (:class:`cptlogs.table2.Table2`), the campaign's and the
+paper's (``cptlogs.table2.PAPER``).
 """
 
 import math
 from pathlib import Path
-from typing import Protocol
 
 import numpy as np
 import pandas as pd
@@ -20,8 +18,8 @@ from matplotlib.figure import Figure
 
 from cptlogs.report import style
 from cptlogs.report.errors import ReportError
+from cptlogs.table2 import OUTCOMES, VALID_RADIUS_M, Table2
 
-OUTCOMES = ("valid", "spurious", "overtime")
 ERROR_BANDS_M = ((0.0, 2.0, "n_within_2_m"), (2.0, 5.0, "n_2_5_m"), (5.0, 10.0, "n_5_10_m"))
 """The paper's error groups [0, 2], (2, 5], (5, 10] m and the Table II field counting each."""
 BAND_COLORS = (style.OKABE_ITO["bluish green"], style.OKABE_ITO["sky blue"],
@@ -30,22 +28,6 @@ MAX_ERROR_SHOWN_M = 30.0
 """Errors beyond this are counted in the last bin of the error histogram."""
 RUN_COLUMNS = ("outcome", "error_m", "ident_time_s")
 """The per-run columns the figures read."""
-
-
-class TableII(Protocol):
-    """The Table II figures a Monte Carlo figure needs (counts; errors in m; times in s)."""
-
-    n_runs: int
-    n_valid: int
-    n_spurious: int
-    n_overtime: int
-    error_mean_m: float
-    error_std_m: float
-    n_within_2_m: int
-    n_2_5_m: int
-    n_5_10_m: int
-    ident_mean_s: float
-    ident_std_s: float
 
 
 def read_runs(path: Path | str) -> pd.DataFrame:
@@ -69,7 +51,7 @@ def _check_columns(runs: pd.DataFrame) -> None:
         raise ReportError(f"the Monte Carlo per-run table lacks the columns {missing}")
 
 
-def montecarlo_figure(runs: pd.DataFrame, campaign: TableII, paper: TableII | None = None,
+def montecarlo_figure(runs: pd.DataFrame, campaign: Table2, paper: Table2 | None = None,
                       size_in: tuple[float, float] = (13.0, 4.6)) -> Figure:
     """Three panels: the identification error histogram (declared runs) with the 2/5/10 m
     bands and their shares of valid runs, the identification time histogram (valid runs),
@@ -89,11 +71,11 @@ def montecarlo_figure(runs: pd.DataFrame, campaign: TableII, paper: TableII | No
     return fig
 
 
-def _share(table: TableII, count: int) -> str:
+def _share(table: Table2, count: int) -> str:
     return f"{100 * count / table.n_valid:.1f} %" if table.n_valid else "n/a"
 
 
-def draw_errors(ax: Axes, runs: pd.DataFrame, campaign: TableII, paper: TableII | None) -> None:
+def draw_errors(ax: Axes, runs: pd.DataFrame, campaign: Table2, paper: Table2 | None) -> None:
     """Histogram (gid ``error-hist``) of the declared runs' errors, 0.5 m bins, the bands."""
     declared = runs["outcome"].isin(("valid", "spurious")).to_numpy()
     error = runs["error_m"].to_numpy(float)[declared]
@@ -108,8 +90,8 @@ def draw_errors(ax: Axes, runs: pd.DataFrame, campaign: TableII, paper: TableII 
             text += f"\npaper {_share(paper, getattr(paper, field))}"
         ax.text((low + high) / 2, 0.97, text, transform=ax.get_xaxis_transform(), ha="center",
                 va="top", fontsize=7, gid=f"band-{low:g}-{high:g}")
-    ax.axvline(style.VALID_RADIUS_M, color="black", lw=1, ls="--",
-               label=f"{style.VALID_RADIUS_M:g} m: valid / spurious")
+    ax.axvline(VALID_RADIUS_M, color="black", lw=1, ls="--",
+               label=f"{VALID_RADIUS_M:g} m: valid / spurious")
     ax.set_xlim(0, upper)
     ax.set_ylim(0, ax.get_ylim()[1] * 1.45)
     ax.set_xlabel(f"distance from the true source (m; > {upper:g} m in the last bin)"
@@ -123,7 +105,7 @@ def draw_errors(ax: Axes, runs: pd.DataFrame, campaign: TableII, paper: TableII 
     ax.legend(loc="center right", fontsize=7, frameon=False)
 
 
-def draw_times(ax: Axes, runs: pd.DataFrame, campaign: TableII, paper: TableII | None) -> None:
+def draw_times(ax: Axes, runs: pd.DataFrame, campaign: Table2, paper: Table2 | None) -> None:
     """Histogram (gid ``time-hist``) of the valid runs' identification times, the means."""
     valid = (runs["outcome"] == "valid").to_numpy()
     t = runs["ident_time_s"].to_numpy(float)[valid]
@@ -144,7 +126,7 @@ def draw_times(ax: Axes, runs: pd.DataFrame, campaign: TableII, paper: TableII |
     ax.legend(loc="upper right", fontsize=7, frameon=False)
 
 
-def draw_outcomes(ax: Axes, runs: pd.DataFrame, paper: TableII | None) -> None:
+def draw_outcomes(ax: Axes, runs: pd.DataFrame, paper: Table2 | None) -> None:
     """Bars (gid ``outcomes``) of valid, spurious and over-time runs; the paper's shares
     scaled to this campaign's number of runs as black markers."""
     counts = [int((runs["outcome"] == o).sum()) for o in OUTCOMES]

@@ -35,8 +35,6 @@ SOURCE_COLOR = "#000000"
 DECLARED_COLOR = OKABE_ITO["yellow"]
 BOX_COLOR = "#000000"
 FLOW_COLOR = "#5a5a5a"
-VALID_RADIUS_M = 10.0
-"""A declaration within this distance of the true source is valid (the paper, section III)."""
 
 
 def new_figure(width_in: float, height_in: float) -> Figure:

@@ -20,6 +20,7 @@ from cptlogs import Mission
 from cptlogs.errors import MissingExtraError
 from cptlogs.replay.declare import declare
 from cptlogs.replay.siz import SizParams
+from cptlogs.table2 import read_json, summarize, to_markdown
 from sim.errors import SimError
 from sim.montecarlo import (
     DaskExecutor,
@@ -31,7 +32,6 @@ from sim.montecarlo import (
 )
 from sim.params import SimParams
 from sim.run import run
-from sim.table2 import read_json, summarize, to_markdown
 
 PARAMS = replace(SimParams(), t_max_s=150.0, spinup_s=40.0, start_x_m=45.0, start_y_m=-10.0)
 RUNS = 20

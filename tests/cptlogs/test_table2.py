@@ -6,8 +6,8 @@ import math
 import pandas as pd
 import pytest
 
-from sim.errors import SimError
-from sim.table2 import (
+from cptlogs.errors import DatasetError
+from cptlogs.table2 import (
     PAPER,
     Table2,
     classify,
@@ -86,7 +86,7 @@ def test_one_valid_run_has_no_std():
     (lambda d: d.assign(error_m=[NAN] * 10), "marked valid has an error above 10 m or none"),
 ])
 def test_summarize_rejects_bad_tables(change, match):
-    with pytest.raises(SimError, match=match):
+    with pytest.raises(DatasetError, match=match):
         summarize(change(hand_table()))
 
 
@@ -145,12 +145,12 @@ def test_markdown_writer_round_trip_and_no_overwrite(tmp_path):
 
 
 def test_read_json_errors(tmp_path):
-    with pytest.raises(SimError, match="cannot read the Table II summary"):
+    with pytest.raises(DatasetError, match="cannot read the Table II summary"):
         read_json(tmp_path / "missing.json")
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
-    with pytest.raises(SimError, match="is not a Table II summary"):
+    with pytest.raises(DatasetError, match="is not a Table II summary"):
         read_json(bad)
     bad.write_text(json.dumps({"campaign": {"n_runs": 3}}))
-    with pytest.raises(SimError, match="lacks the field 'n_valid'"):
+    with pytest.raises(DatasetError, match="lacks the field 'n_valid'"):
         read_json(bad)

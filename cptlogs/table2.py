@@ -1,7 +1,8 @@
-"""The paper's Table II from a Monte Carlo per-run table: outcomes, error and time statistics.
+"""The paper's Table II from a per-run table: outcomes, error and time statistics.
 
-Pure functions on the per-run DataFrame that :mod:`sim.montecarlo` writes (one
-row per run, columns :data:`RUN_COLUMNS`).  Definitions (``docs/montecarlo.md``):
+Pure functions on a per-run DataFrame (one row per run, columns
+:data:`RUN_COLUMNS`), such as the one a Monte Carlo campaign (:mod:`sim.montecarlo`)
+writes; the report figures read the same records.  Definitions (``docs/montecarlo.md``):
 
 - a run is ``valid`` if it declared within ``radius_m`` (10 m, inclusive) of the
   true source, ``spurious`` if it declared farther away, ``overtime`` if it made
@@ -25,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from cptlogs.atomic import atomic_file
-from sim.errors import SimError
+from cptlogs.errors import DatasetError
 
 OUTCOMES = ("valid", "spurious", "overtime")
 VALID_RADIUS_M = 10.0
@@ -86,7 +87,7 @@ class Table2:
         try:
             values = {f.name: doc[f.name] for f in fields(cls)}
         except KeyError as err:
-            raise SimError(f"Table II summary lacks the field {err.args[0]!r}") from err
+            raise DatasetError(f"Table II summary lacks the field {err.args[0]!r}") from err
         for name in ("error_mean_m", "error_std_m", "ident_mean_s", "ident_std_s"):
             values[name] = math.nan if values[name] is None else float(values[name])
         return cls(**values)
@@ -101,17 +102,17 @@ def summarize(runs: pd.DataFrame) -> Table2:
     """Table II of the per-run table ``runs`` (uses ``outcome``, ``error_m``, ``ident_time_s``)."""
     missing = sorted({"outcome", "error_m", "ident_time_s"} - set(runs.columns))
     if missing:
-        raise SimError(f"per-run table lacks the column(s) {missing}")
+        raise DatasetError(f"per-run table lacks the column(s) {missing}")
     outcome = runs["outcome"].astype(object)
     unknown = sorted(set(outcome) - set(OUTCOMES))
     if unknown:
-        raise SimError(f"unknown outcome(s) {unknown}: expected one of {list(OUTCOMES)}")
+        raise DatasetError(f"unknown outcome(s) {unknown}: expected one of {list(OUTCOMES)}")
     valid = (outcome == "valid").to_numpy()
     error = runs["error_m"].to_numpy(dtype=float)[valid]
     ident = runs["ident_time_s"].to_numpy(dtype=float)[valid]
     ident = ident[np.isfinite(ident)]
     if np.any(~(error <= VALID_RADIUS_M)):
-        raise SimError(f"a run marked valid has an error above {VALID_RADIUS_M:g} m or none")
+        raise DatasetError(f"a run marked valid has an error above {VALID_RADIUS_M:g} m or none")
     groups = np.bincount(np.searchsorted(ERROR_EDGES_M, error, side="left"), minlength=3)
     return Table2(
         n_runs=len(runs), n_valid=int(valid.sum()),
@@ -203,9 +204,9 @@ def read_json(path: Path | str) -> Table2:
         doc = json.loads(path.read_text(encoding="utf-8"))
         return Table2.from_json(doc["campaign"])
     except OSError as err:
-        raise SimError(f"cannot read the Table II summary {path}: {err.strerror}") from err
+        raise DatasetError(f"cannot read the Table II summary {path}: {err.strerror}") from err
     except (json.JSONDecodeError, KeyError, TypeError) as err:
-        raise SimError(f"{path} is not a Table II summary written by cptlogs: {err}") from err
+        raise DatasetError(f"{path} is not a Table II summary written by cptlogs: {err}") from err
 
 
 def _mean(values: np.ndarray) -> float:
