@@ -11,13 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from cptlogs.report import style
 from cptlogs.report.errors import ReportError
+from cptlogs.report.tables import read_table, require_columns
 from cptlogs.table2 import OUTCOMES, VALID_RADIUS_M, Table2
 
 ERROR_BANDS_M = ((0.0, 2.0, "n_within_2_m"), (2.0, 5.0, "n_2_5_m"), (5.0, 10.0, "n_5_10_m"))
@@ -37,18 +36,7 @@ def read_runs(path: Path | str) -> pd.DataFrame:
     if not path.is_file():
         raise ReportError(f"{path.parent}: not a Monte Carlo results directory (no {path.name}):"
                           f" make one with cptlogs sim montecarlo -o {path.parent}")
-    try:
-        runs = pq.read_table(path).to_pandas()
-    except (OSError, pa.ArrowException) as err:
-        raise ReportError(f"{path}: cannot read Parquet: {err}") from err
-    _check_columns(runs)
-    return runs
-
-
-def _check_columns(runs: pd.DataFrame) -> None:
-    missing = [c for c in RUN_COLUMNS if c not in runs.columns]
-    if missing:
-        raise ReportError(f"the Monte Carlo per-run table lacks the columns {missing}")
+    return read_table(path, RUN_COLUMNS, "a Monte Carlo per-run table")
 
 
 def montecarlo_figure(runs: pd.DataFrame, campaign: Table2, paper: Table2 | None = None,
@@ -56,7 +44,7 @@ def montecarlo_figure(runs: pd.DataFrame, campaign: Table2, paper: Table2 | None
     """Three panels: the identification error histogram (declared runs) with the 2/5/10 m
     bands and their shares of valid runs, the identification time histogram (valid runs),
     and the outcome counts; the paper's figures are marked on each when given."""
-    _check_columns(runs)
+    require_columns(runs, RUN_COLUMNS, "a Monte Carlo per-run table", "montecarlo_figure")
     fig = style.new_figure(*size_in)
     ax_error, ax_time, ax_outcome = fig.subplots(1, 3, width_ratios=(1.4, 1.2, 0.8))
     draw_errors(ax_error, runs, campaign, paper)

@@ -19,8 +19,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 from matplotlib.axes import Axes
 from matplotlib.collections import EllipseCollection
 from matplotlib.colors import LogNorm
@@ -31,6 +29,7 @@ from cptlogs.dataset import Mission
 from cptlogs.report import layers, style
 from cptlogs.report.errors import ReportError
 from cptlogs.report.mapplot import modes_at_nav
+from cptlogs.report.tables import read_table
 
 SNAPSHOT_COLUMNS = ("t_s", "x_m", "y_m", "r_m")
 FLOW_COLUMNS = ("t_s", "x_m", "y_m", "east_mps", "north_mps")
@@ -68,15 +67,7 @@ def read_snapshots(path: Path | str) -> pd.DataFrame:
     if not path.is_file():
         raise ReportError(f"{path.parent} has no filament snapshots ({path.name}): simulate "
                           "it with cptlogs sim run --snapshots EVERY_S")
-    try:
-        table = pq.read_table(path).to_pandas()
-    except (OSError, pa.ArrowException) as err:
-        raise ReportError(f"{path}: cannot read Parquet: {err}") from err
-    missing = [c for c in SNAPSHOT_COLUMNS if c not in table.columns]
-    if missing or table.empty:
-        raise ReportError(f"{path}: not filament snapshots (columns {SNAPSHOT_COLUMNS}, "
-                          "at least one row)")
-    return table
+    return read_table(path, SNAPSHOT_COLUMNS, "filament snapshots", min_rows=1)
 
 
 def read_flowfield(path: Path | str) -> pd.DataFrame | None:
@@ -85,15 +76,7 @@ def read_flowfield(path: Path | str) -> pd.DataFrame | None:
     path = Path(path)
     if not path.exists():
         return None
-    try:
-        table = pq.read_table(path).to_pandas()
-    except (OSError, pa.ArrowException) as err:
-        raise ReportError(f"{path}: cannot read Parquet: {err}") from err
-    missing = [c for c in FLOW_COLUMNS if c not in table.columns]
-    if missing or table.empty:
-        raise ReportError(f"{path}: not flow-field snapshots (columns {FLOW_COLUMNS}, "
-                          "at least one row)")
-    return table
+    return read_table(path, FLOW_COLUMNS, "flow-field snapshots", min_rows=1)
 
 
 def snapshot_at(filaments: pd.DataFrame, t_s: float) -> tuple[float, pd.DataFrame]:

@@ -12,8 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 from matplotlib import colormaps
 from matplotlib.colors import Colormap
 from matplotlib.figure import Figure
@@ -21,6 +19,7 @@ from matplotlib.figure import Figure
 from cptlogs.replay.sweep import OPTION_NAMES, PARAM_COLUMNS, RESULT_COLUMNS, summarize
 from cptlogs.report import style
 from cptlogs.report.errors import ReportError
+from cptlogs.report.tables import read_table
 
 
 @dataclass(frozen=True)
@@ -48,14 +47,8 @@ MAX_ANNOTATED_CELLS = 250
 
 def read_sweep(path: Path | str) -> pd.DataFrame:
     """The rows of a ``cptlogs sweep -o`` Parquet file; :class:`ReportError` if it is not one."""
-    try:
-        rows = pq.read_table(path).to_pandas()
-    except (OSError, pa.ArrowException) as err:
-        raise ReportError(f"{path}: cannot read Parquet: {err}") from err
-    missing = [c for c in ("mission", *PARAM_COLUMNS, *RESULT_COLUMNS) if c not in rows.columns]
-    if missing:
-        raise ReportError(f"{path}: not a cptlogs sweep output (no columns {missing})")
-    return rows
+    return read_table(path, ("mission", *PARAM_COLUMNS, *RESULT_COLUMNS),
+                      "a cptlogs sweep output")
 
 
 def param_column(name: str) -> str:
