@@ -8,13 +8,13 @@ unknown key is a :class:`~sim.errors.SimError`.
 """
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 from cptlogs.errors import ReplayError
 from cptlogs.replay.siz import SizParams
+from cptlogs.tomlfile import read_toml
 from sim.errors import SimError
 
 
@@ -225,12 +225,5 @@ def _siz_from(doc: Any, where: str) -> SizParams:
 
 def load_params(path: Path | str) -> SimParams:
     """Read :class:`SimParams` from a TOML file; raises :class:`SimError` naming the bad key."""
-    path = Path(path)
-    try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as err:
-        raise SimError(f"cannot read simulation parameters {path}: {err.strerror}") from err
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
-        raise SimError(f"simulation parameters {path} are not valid TOML: {err}") from err
-    return params_from_dict(doc, str(path))
+    return params_from_dict(read_toml(path, "simulation parameters", SimError), str(path))
 
