@@ -17,15 +17,6 @@ import pandas as pd
 from cptlogs.dataset.meta import Provenance
 from cptlogs.ingest.profile import Profile
 
-# Raw stream columns: ``time_ns`` (int64, ns since the Unix epoch, UTC, before
-# the profile's ``time_offset_s``) plus, per stream, the dataset-unit columns
-# below; nav has lat/lon or x_m/y_m (or both).
-RAW_COLUMNS: dict[str, tuple[str, ...]] = {
-    "nav": ("lat", "lon", "x_m", "y_m", "depth_m", "altitude_m", "heading_deg", "speed_mps"),
-    "flow": ("east_mps", "north_mps"),
-    "chem": ("value",),
-    "behavior": ("mode",),
-}
 
 def file_provenance(path: Path, fmt: str, complete: bool, messages: int,
                     ignored: tuple[str, ...] = ()) -> Provenance:
@@ -45,6 +36,12 @@ Progress = Callable[[int], None]
 @dataclass
 class InputData:
     """What one input yields: raw streams, its ``cpt`` metadata, provenance and notes.
+
+    A raw stream is a DataFrame with ``time_ns`` (int64, ns since the Unix epoch,
+    UTC, before the profile's ``time_offset_s``) and the stream's dataset-unit
+    columns: nav ``lat``, ``lon`` and/or ``x_m``, ``y_m``, optionally ``depth_m``,
+    ``altitude_m``, ``heading_deg`` (compass), ``speed_mps``; flow ``east_mps``,
+    ``north_mps``; chem ``value`` (in ``chem.units``); behavior ``mode``.
 
     ``provenance`` has one entry per file read (a CSV folder has several).
 
