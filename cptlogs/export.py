@@ -16,7 +16,7 @@ from mcap.writer import Writer
 from cptlogs.atomic import atomic_dir, atomic_file
 from cptlogs.dataset.mission import Mission
 from cptlogs.ingest.profile import SPECS
-from cptlogs.timefmt import series_ns
+from cptlogs.timefmt import iso_utc_array, series_ns
 
 TEXT_KEYS = ("mission_id", "units")
 # dataset column -> default-layout field, per stream
@@ -94,17 +94,12 @@ def write_csv(mission: Mission, folder: Path | str, force: bool = False) -> Path
         for stream in mission.streams:
             table = mission.table(stream)
             cols = _columns(mission, stream)
-            out = pd.DataFrame({"time": _iso(table["time"])})
+            out = pd.DataFrame({"time": iso_utc_array(series_ns(table["time"]))})
             for c, f in cols.items():
                 out[f] = table[c]
             out.to_csv(tmp / SPECS[stream].DEFAULT_FILE, index=False)
         (tmp / "mission.toml").write_text(_toml(layout_metadata(mission)), encoding="utf-8")
     return folder
-
-
-def _iso(times: pd.Series) -> np.ndarray:
-    ns = series_ns(times)
-    return np.char.add(np.datetime_as_string(ns.astype("datetime64[ns]"), unit="ns"), "Z")
 
 
 def _toml(meta: dict[str, str]) -> str:

@@ -8,9 +8,15 @@ from cptlogs.errors import CptlogsError
 NS_PER_S = 1_000_000_000
 
 
+def iso_utc_array(t_ns: np.ndarray) -> np.ndarray:
+    """ISO 8601 text of UTC times in ns, with nanosecond digits and a ``Z`` suffix."""
+    stamps = np.asarray(t_ns, dtype=np.int64).astype("datetime64[ns]")
+    return np.char.add(np.datetime_as_string(stamps, unit="ns"), "Z")
+
+
 def iso_utc(t_ns: int) -> str:
-    """ISO 8601 text of a UTC time in ns, with nanosecond digits and a ``Z`` suffix."""
-    return str(np.datetime_as_string(np.datetime64(int(t_ns), "ns"), unit="ns")) + "Z"
+    """ISO 8601 text of one UTC time in ns (see :func:`iso_utc_array`)."""
+    return str(iso_utc_array(np.array([int(t_ns)]))[0])
 
 
 def parse_iso_ns(text: str, what: str) -> int:
