@@ -75,10 +75,7 @@ def format_inputs(result: IngestResult) -> str:
             if name in report.fields:
                 mapping = ", ".join(f"{k} = {v}" for k, v in report.fields[name].items())
                 lines.append(f"            from fields {mapping}")
-    ignored = sorted({t for p in result.mission.meta.provenance for t in p.ignored})
-    if ignored:
-        lines.append(f"  ignored: {', '.join(ignored)}")
-    lines += [f"  note: {n}" for n in result.notes]
+    lines += _ignored_and_notes(result)
     lines.append("dry run: nothing written")
     return "\n".join(lines)
 
@@ -92,8 +89,12 @@ def format_result(result: IngestResult) -> str:
                    (r.nulled, "missing optional values")) if n]
         lines.append(f"  {r.stream:<9} {r.rows} rows" + (f" ({', '.join(dropped)})" if dropped
                                                           else ""))
-    ignored = sorted({t for p in result.mission.meta.provenance for t in p.ignored})
-    if ignored:
-        lines.append(f"  ignored: {', '.join(ignored)}")
-    lines += [f"  note: {n}" for n in result.notes]
+    lines += _ignored_and_notes(result)
     return "\n".join(lines)
+
+
+def _ignored_and_notes(result: IngestResult) -> list[str]:
+    """The summary's closing lines: topics nobody mapped, then the notes."""
+    ignored = sorted({t for p in result.mission.meta.provenance for t in p.ignored})
+    lines = [f"  ignored: {', '.join(ignored)}"] if ignored else []
+    return lines + [f"  note: {n}" for n in result.notes]
