@@ -13,8 +13,7 @@ from cli.main import cli
 from cptlogs import Mission
 from cptlogs.export import write_csv, write_mcap
 
-ADCP = Path(__file__).resolve().parents[3] / "shared" / "data" / "adcp"
-WINRIVER = ADCP / "winriver01.PD0"
+WINRIVER = Path(__file__).parents[1] / "data" / "adcp" / "winriver01.PD0"  # see its README.md
 START_NS = 1_491_394_184_640_000_000  # the first ensemble of winriver01.PD0, UTC (see docs)
 
 
@@ -22,7 +21,6 @@ def _utc(t_s: np.ndarray) -> pd.Series:
     return pd.Series(pd.to_datetime(START_NS + (t_s * 1e9).astype(np.int64), utc=True))
 
 
-@pytest.mark.skipif(not WINRIVER.is_file(), reason=f"real ADCP files not in {ADCP}")
 def test_pd0_mcap_csv_merge_and_declare(tmp_path):
     t = np.arange(0.0, 330.0, 0.1)
     x = 40.0 - 0.1 * t + 3.0 * np.sin(t / 5.0)  # zig-zags up-stream, 4 m across

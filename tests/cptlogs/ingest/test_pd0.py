@@ -27,12 +27,10 @@ from cptlogs.ingest.pd0 import (
 from cptlogs.ingest.profile import FlowSpec, Profile
 from cptlogs.ingest.source import InputData
 
-ADCP = Path(__file__).parents[4] / "shared" / "data" / "adcp"
+ADCP = Path(__file__).parents[2] / "data" / "adcp"  # real files, see its README.md
 BEAM = ADCP / "RDI_test01.000"  # beam coordinates, no bottom track
 WITH_BT = ADCP / "RDI_withBT.000"  # earth coordinates, bottom track
 WINRIVER = ADCP / "winriver01.PD0"  # ship coordinates, bottom track, GPS
-
-pytestmark = pytest.mark.skipif(not ADCP.is_dir(), reason=f"real ADCP files not in {ADCP}")
 
 
 @functools.cache
