@@ -12,7 +12,10 @@ import io
 import logging
 import re
 import struct
+import tempfile
 import warnings
+from collections import Counter
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,12 +24,15 @@ import numpy as np
 import pandas as pd
 
 from cptlogs.errors import IngestError, MissingExtraError, ProfileError
+from cptlogs.ingest.pd0scan import MAX_DATA_TYPES, Pd0Layout, intact_bytes, read_layout
 from cptlogs.ingest.profile import FlowSpec, Profile
 from cptlogs.ingest.source import InputData, Progress, file_provenance
 
 log = logging.getLogger(__name__)
 
 MAGIC = b"\x7f\x7f"
+END_BLOCK = b"\x7f\x79\x02\x00"
+"""An empty 0x7F79 block: ends the intact copy of a damaged file (see ``_intact_copy``)."""
 SENTINEL_MPS = -32.768
 """RDI's bad-velocity value (-32768 mm/s)."""
 MIN_PERCENT_GOOD = 50.0
@@ -155,14 +161,18 @@ class Pd0Reader:
             return path.suffix.lower() in self.suffixes
         n_types = head[5]
         first_offset = struct.unpack_from("<H", head, 6)[0]
-        return 1 <= n_types <= 32 and first_offset == 6 + 2 * n_types
+        return 1 <= n_types <= MAX_DATA_TYPES and first_offset == 6 + 2 * n_types
 
     def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
         spec: FlowSpec = profile.flow
         selection = parse_bins(spec.bins)
-        complete_ensembles, cut_at = scan_ensembles(path)
-        ds = _earth(_load(path), path)
-        notes: list[str] = []
+        data, found = read_layout(path)
+        if not len(found.ensembles):
+            raise IngestError(f"{path}: not a readable RDI PD0 file: no ensemble with a "
+                              "consistent header and a matching checksum")
+        with _intact_copy(path, data, found) as source:
+            ds = _earth(_load(source, path), path)
+        notes = _layout_notes(found)
         offset_ns = _gps_clock_offset_ns(ds, notes)
         flow = _flow(ds, path, spec, selection, offset_ns, notes)
         streams = {"flow": flow}
@@ -170,60 +180,102 @@ class Pd0Reader:
             streams["nav"] = _nav(ds, offset_ns, notes)
             _compare_gps_bottom_track(ds, streams["nav"], offset_ns, notes)
         n_read = ds.sizes["time"]
-        if cut_at is not None:
-            notes.append(f"file ends inside an ensemble at byte {cut_at}; the partial ensemble "
-                         "is ignored")
-        if n_read < complete_ensembles:
-            notes.append(f"DOLfYN decoded {n_read} of the {complete_ensembles} complete "
+        if n_read < len(found.ensembles):
+            notes.append(f"DOLfYN decoded {n_read} of the {len(found.ensembles)} intact "
                          "ensembles in the file")
         if progress is not None:
             progress(path.stat().st_size)
+        complete = found.cut_at is None and not len(found.damaged)
         return InputData(
-            provenance=[file_provenance(path, self.name, cut_at is None, n_read)],
+            provenance=[file_provenance(path, self.name, complete, n_read)],
             streams=streams,
             notes=[f"{path}: {note}" for note in notes],
             fallback=frozenset({"nav"}),
         )
 
 
-def scan_ensembles(path: Path) -> tuple[int, int | None]:
-    """Walk the ensemble headers: (complete ensembles, byte where a cut-short one starts | None)."""
-    try:
-        data = path.read_bytes()
-    except OSError as err:
-        raise IngestError(f"cannot read {path}: {err.strerror}") from err
-    pos = count = 0
-    while pos + 4 <= len(data) and data[pos:pos + 2] == MAGIC:
-        end = pos + struct.unpack_from("<H", data, pos + 2)[0] + 2
-        if end > len(data):
-            return count, pos
-        count, pos = count + 1, end
-    return count, (pos if pos < len(data) else None)
+def _layout_notes(found: Pd0Layout) -> list[str]:
+    """What the scan of the ensembles found: damage, skipped blocks, a cut-short end."""
+    notes = []
+    if len(found.damaged):
+        lost = found.damaged_ensembles
+        notes.append(f"{lost} of {lost + len(found.ensembles)} ensembles damaged (checksum or "
+                     f"header) and dropped, bytes {found.damage_text()}")
+    if found.other_blocks:
+        notes.append(f"{found.other_blocks} 0x7F79 blocks between ensembles skipped")
+    if found.cut_at is not None:
+        notes.append(f"file ends inside an ensemble at byte {found.cut_at}; the partial "
+                     "ensemble is ignored")
+    return notes
 
 
-def _load(path: Path) -> Any:
-    """The DOLfYN dataset of ``path``, with DOLfYN's prints and warnings sent to logging."""
+@contextlib.contextmanager
+def _intact_copy(path: Path, data: np.ndarray, found: Pd0Layout) -> Iterator[Path]:
+    """``path`` itself when nothing is damaged, else a temporary file of its intact ensembles.
+
+    A file that has bytes after its last intact ensemble gets a 4-byte 0x7F79
+    block after it in the copy: DOLfYN decodes an ensemble only when another
+    header (or the cut-short ensemble of the original) follows it.
+    """
+    if not len(found.damaged):
+        yield path
+        return
+    ends_on_last = found.ensembles[-1, 1] == found.size
+    with tempfile.TemporaryDirectory(prefix="cptlogs-pd0-") as tmp:
+        copy = Path(tmp) / path.name
+        copy.write_bytes(intact_bytes(data, found) + (b"" if ends_on_last else END_BLOCK))
+        yield copy
+
+
+def _load(source: Path, path: Path) -> Any:
+    """The DOLfYN dataset of ``source`` (``path`` or its intact copy); its output logged."""
     try:
         from mhkit import dolfyn
     except ImportError as err:
         raise MissingExtraError("mhkit", "adcp", "reading RDI PD0 files") from err
     try:
         with _quiet():
-            return dolfyn.read(str(path), userdata=False)
+            return dolfyn.read(str(source), userdata=False)
     except Exception as err:  # the decoder's failure on these bytes is bad input
         raise IngestError(f"{path}: not a readable RDI PD0 file "
                           f"({type(err).__name__}: {err})") from err
 
 
+class _Collect(logging.Handler):
+    """Keeps the log records it is given."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.records: list[logging.LogRecord] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.records.append(record)
+
+
 @contextlib.contextmanager
-def _quiet():
-    """Capture DOLfYN's stdout and warnings; log the warnings."""
-    with warnings.catch_warnings(record=True) as caught, contextlib.redirect_stdout(io.StringIO()):
-        warnings.simplefilter("always")
-        warnings.simplefilter("ignore", ResourceWarning)
-        yield
-    for warning in caught:
-        log.warning("DOLfYN: %s", warning.message)
+def _quiet() -> Iterator[None]:
+    """Run DOLfYN with its prints, warnings and root-logger lines captured, then log them.
+
+    DOLfYN logs through the root logger (``logging.warning``), which installs a
+    stderr handler on first use when the root has none; during the call the
+    root's handlers are replaced by a collector.  Repeated lines are logged
+    once with their count, through this module's logger.
+    """
+    root = logging.getLogger()
+    collect, saved = _Collect(), root.handlers[:]
+    root.handlers[:] = [collect]
+    try:
+        with (warnings.catch_warnings(record=True) as caught,
+              contextlib.redirect_stdout(io.StringIO())):
+            warnings.simplefilter("always")
+            warnings.simplefilter("ignore", ResourceWarning)
+            yield
+    finally:
+        root.handlers[:] = saved
+        lines = [(record.levelno, record.getMessage().strip()) for record in collect.records]
+        lines += [(logging.WARNING, str(warning.message)) for warning in caught]
+        for (level, message), count in Counter(lines).items():
+            log.log(level, "DOLfYN: %s%s", message, f" ({count} times)" if count > 1 else "")
 
 
 def _earth(ds: Any, path: Path) -> Any:
@@ -298,11 +350,16 @@ def _times_ns(times: Any) -> np.ndarray:
 
 def _flow(ds: Any, path: Path, spec: FlowSpec, selection: BinSelection | None,
           offset_ns: int, notes: list[str]) -> pd.DataFrame:
-    """Per ensemble: earth-frame water velocity over ground from the used cells."""
+    """Per ensemble: earth-frame water velocity over ground from the used cells.
+
+    IngestError when no ensemble is left: a PD0 file is read for its flow.
+    """
     range_m = ds["range"].values.astype(float)
     has_bt = "vel_bt" in ds and bool(np.isfinite(ds["vel_bt"].values[:2]).any())
     vel = ds["vel"].values.astype(float)
-    good = _screen(ds, vel, has_bt, notes)
+    recorded = ds["cpt_good"].values
+    rotated = recorded & np.isfinite(vel[0]) & np.isfinite(vel[1])
+    good = _screen(ds, vel, rotated, has_bt, notes)
     chosen = None if selection is None else selection.mask(range_m)
     if chosen is not None and not chosen.any():
         raise IngestError(f"{path}: [flow] bins = {selection.text!r} selects no cell; the file "
@@ -322,15 +379,43 @@ def _flow(ds: Any, path: Path, spec: FlowSpec, selection: BinSelection | None,
     else:
         notes.append("bottom track not applied: velocities are relative to the instrument"
                      if has_bt else "no bottom track in the file: velocities as measured")
-    notes.append(f"{int(no_cell.sum())} of {len(no_cell)} ensembles dropped: no good cell")
+    notes.append(_no_cell_note(recorded, rotated, use, chosen))
     keep = ~drop
+    if not keep.any():
+        raise IngestError(f"{path}: no ensemble gives a usable water velocity; {notes[-1]}"
+                          + ("" if no_cell.all() else f"; {notes[-2]}"))
     return pd.DataFrame({"time_ns": (_times_ns(ds["time"]) + offset_ns)[keep],
                          "east_mps": east[keep], "north_mps": north[keep]})
 
 
-def _screen(ds: Any, vel: np.ndarray, has_bt: bool, notes: list[str]) -> np.ndarray:
-    """The good (cell, ensemble) entries: recorded quality, side-lobe limit, spikes."""
-    good = ds["cpt_good"].values
+def _no_cell_note(recorded: np.ndarray, rotated: np.ndarray, use: np.ndarray,
+                  chosen: np.ndarray | None) -> str:
+    """How many ensembles have no cell to average, and at which stage they lost the last one.
+
+    The (cell, ensemble) masks are the cells valid as recorded, those with an
+    earth velocity after the rotation, and those used after the screen.
+    """
+    if chosen is not None:
+        recorded, rotated = recorded & chosen[:, None], rotated & chosen[:, None]
+    had_recorded, had_rotated = recorded.any(axis=0), rotated.any(axis=0)
+    no_cell = ~use.any(axis=0)
+    return (f"{int(no_cell.sum())} of {len(no_cell)} ensembles dropped: no good cell "
+            f"({int((~had_recorded).sum())} with no valid cell as recorded, "
+            f"{int((had_recorded & ~had_rotated).sum())} with no earth velocity after the "
+            f"rotation, {int((had_rotated & no_cell).sum())} with every cell screened out)")
+
+
+def _screen(ds: Any, vel: np.ndarray, rotated: np.ndarray, has_bt: bool,
+            notes: list[str]) -> np.ndarray:
+    """The good (cell, ensemble) entries among ``rotated``: side-lobe limit, spikes.
+
+    ``rotated`` are the cells valid as recorded that have an earth velocity
+    after the rotation (a bad fourth beam in beam coordinates leaves none).
+    """
+    good = rotated
+    lost = int((ds["cpt_good"].values & ~rotated).sum())
+    notes.append(f"{lost} cells valid as recorded but without an earth velocity after the "
+                 "rotation set missing")
     if has_bt and "dist_bt" in ds:
         limit = sidelobe_limit_m(ds["dist_bt"].values.astype(float), ds.attrs["beam_angle"])
         far_edge = ds["range"].values.astype(float) + ds.attrs["cell_size"] / 2.0

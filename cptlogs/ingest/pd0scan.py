@@ -1,0 +1,175 @@
+"""The byte layout of an RDI PD0 file: its intact ensembles, its damage and a cut-short end.
+
+A PD0 ensemble is ``0x7F 0x7F``, a 2-byte little-endian length ``n`` (the bytes
+from the first 0x7F up to, not including, the checksum), a spare byte, the number
+of data types, their offsets (the first one right after the offset table), the
+data, and a 2-byte checksum: the sum of the ``n`` bytes modulo 65536 (RDI
+"WorkHorse Commands and Output Data Format").  An ensemble is *intact* when its
+header is consistent and its checksum matches.  After anything else the scan
+resynchronises on the next intact ensemble, so damage costs only the ensembles
+it touches.  ``0x7F 0x79`` blocks (written between ensembles by some RDI
+software; DOLfYN skips them by their length) are skipped the same way.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from cptlogs.errors import IngestError
+
+MAX_DATA_TYPES = 32
+"""More data types than this in one header is not a PD0 header."""
+
+_ENSEMBLE, _OTHER, _DAMAGED, _CUT = 0, 1, 2, 3
+_NOT_ONE, _RUNS_PAST_END = -1, -2
+
+
+@dataclass(frozen=True)
+class Pd0Layout:
+    """Where the intact ensembles, the damaged stretches and a cut-short ensemble lie.
+
+    ``ensembles`` and ``damaged`` are (rows, 2) int64 arrays of [start, end)
+    byte ranges, in file order; ``cut_at`` is the byte where an ensemble starts
+    that the end of the file cuts short (None when the file ends cleanly).
+    """
+
+    size: int
+    ensembles: np.ndarray
+    damaged: np.ndarray
+    other_blocks: int
+    cut_at: int | None
+
+    @property
+    def damaged_ensembles(self) -> int:
+        """How many ensembles the damaged stretches held, at the median ensemble length.
+
+        Each stretch counts at least one.  Ensembles of one file have (nearly)
+        the same length, so this is exact for damage inside ensembles.
+        """
+        if not len(self.damaged):
+            return 0
+        if len(self.ensembles):
+            typical = float(np.median(self.ensembles[:, 1] - self.ensembles[:, 0]))
+        else:
+            typical = float(self.size)
+        lengths = self.damaged[:, 1] - self.damaged[:, 0]
+        return int(np.maximum(1, np.rint(lengths / typical)).sum())
+
+    def damage_text(self, shown: int = 5) -> str:
+        """The first ``shown`` damaged byte ranges as ``"a-b, c-d"`` (ends inclusive)."""
+        ranges = [f"{start}-{end - 1}" for start, end in self.damaged[:shown]]
+        more = len(self.damaged) - shown
+        return ", ".join(ranges) + (f" and {more} more" if more > 0 else "")
+
+
+def read_layout(path: Path) -> tuple[np.ndarray, Pd0Layout]:
+    """The bytes of ``path`` (uint8 array) and their :class:`Pd0Layout`."""
+    try:
+        data = np.fromfile(path, dtype=np.uint8)
+    except OSError as err:
+        raise IngestError(f"cannot read {path}: {err.strerror}") from err
+    return data, layout(data)
+
+
+def layout(data: np.ndarray) -> Pd0Layout:
+    """The :class:`Pd0Layout` of PD0 bytes (a uint8 array)."""
+    sums = np.zeros(len(data) + 1, dtype=np.uint16)
+    np.cumsum(data, dtype=np.uint16, out=sums[1:])  # wraps modulo 65536, as the checksum
+    kinds, starts, ends = _walk(data, sums)
+    spans = np.stack([starts, ends], axis=1)
+    cut = spans[kinds == _CUT]
+    return Pd0Layout(size=len(data), ensembles=spans[kinds == _ENSEMBLE],
+                     damaged=spans[kinds == _DAMAGED], other_blocks=int((kinds == _OTHER).sum()),
+                     cut_at=int(cut[0, 0]) if len(cut) else None)
+
+
+def intact_bytes(data: np.ndarray, found: Pd0Layout) -> bytes:
+    """The intact ensembles of ``data`` back to back, nothing else."""
+    return b"".join(data[start:end].tobytes() for start, end in found.ensembles)
+
+
+@numba.njit(cache=True)
+def _u16(data, pos):
+    return np.int64(data[pos]) | (np.int64(data[pos + 1]) << 8)
+
+
+@numba.njit(cache=True)
+def _ensemble_end(data, sums, pos):
+    """End of the intact ensemble at ``pos``; -1: none starts there, -2: it runs past the end."""
+    n = len(data)
+    if pos + 2 > n or data[pos] != 0x7F or data[pos + 1] != 0x7F:
+        return _NOT_ONE
+    if pos + 6 > n:
+        return _RUNS_PAST_END
+    length = _u16(data, pos + 2)
+    n_types = np.int64(data[pos + 5])
+    header = 6 + 2 * n_types
+    if n_types < 1 or n_types > MAX_DATA_TYPES or length < header + 2:
+        return _NOT_ONE
+    if pos + header > n:
+        return _RUNS_PAST_END
+    previous = 0
+    for i in range(n_types):
+        offset = _u16(data, pos + 6 + 2 * i)
+        if (i == 0 and offset != header) or offset <= previous or offset + 2 > length:
+            return _NOT_ONE
+        previous = offset
+    if pos + length + 2 > n:
+        return _RUNS_PAST_END
+    total = (np.int64(sums[pos + length]) - np.int64(sums[pos])) & 0xFFFF
+    return pos + length + 2 if total == _u16(data, pos + length) else _NOT_ONE
+
+
+@numba.njit(cache=True)
+def _other_end(data, pos):
+    """End of a 0x7F79 block at ``pos`` that is followed by a header or the end; else -1."""
+    n = len(data)
+    if pos + 4 > n or data[pos] != 0x7F or data[pos + 1] != 0x79:
+        return _NOT_ONE
+    end = pos + _u16(data, pos + 2) + 2
+    if end < pos + 4 or end > n:
+        return _NOT_ONE
+    if end == n:
+        return end
+    follows = end + 2 <= n and data[end] == 0x7F
+    return end if follows and (data[end + 1] == 0x7F or data[end + 1] == 0x79) else _NOT_ONE
+
+
+@numba.njit(cache=True)
+def _next_start(data, sums, pos):
+    """The first byte after ``pos`` where an intact ensemble or a 0x7F79 block starts; or -1."""
+    for q in range(pos + 1, len(data) - 1):
+        if data[q] == 0x7F and (_ensemble_end(data, sums, q) > 0 or _other_end(data, q) > 0):
+            return q
+    return -1
+
+
+@numba.njit(cache=True)
+def _walk(data, sums):
+    """Segments of the file in order: (kind, start, end) arrays; kinds as the module constants."""
+    n = len(data)
+    kinds = np.empty(n // 4 + 4, dtype=np.int64)
+    starts = np.empty_like(kinds)
+    ends = np.empty_like(kinds)
+    count = 0
+    pos = 0
+    while pos < n:
+        end = _ensemble_end(data, sums, pos)
+        kind = _ENSEMBLE
+        if end < 0:
+            other = _other_end(data, pos)
+            if other > 0:
+                end, kind = other, _OTHER
+        if end < 0:
+            following = _next_start(data, sums, pos)
+            if following > 0:
+                end, kind = following, _DAMAGED
+            else:
+                kind = _CUT if _ensemble_end(data, sums, pos) == _RUNS_PAST_END else _DAMAGED
+                end = n
+        kinds[count], starts[count], ends[count] = kind, pos, end
+        count += 1
+        pos = end
+    return kinds[:count], starts[:count], ends[:count]
