@@ -1,7 +1,9 @@
-"""The RDI PD0 reader on the three real ADCP files, and on copies patched byte by byte."""
+"""The RDI PD0 reader on the real ADCP files, and on copies patched or damaged byte by byte."""
 
 import functools
+import logging
 import struct
+import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -9,7 +11,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from click.testing import CliRunner
 
+from cli.main import cli
 from cptlogs.dataset.mission import Mission
 from cptlogs.dataset.validate import validate
 from cptlogs.errors import IngestError, MissingExtraError, ProfileError
@@ -387,3 +391,172 @@ def test_ingest_winriver_into_a_valid_mission(tmp_path):
     assert mission.nav["lat"].between(44.91, 44.93).all()
     np.testing.assert_allclose(mission.flow["east_mps"], read(WINRIVER).streams["flow"][
         "east_mps"])
+
+
+# --- damage: single-bit flips in real files keep every intact ensemble ------------------
+
+WINDOW_ENSEMBLES = 15
+FLIPS_PER_WINDOW = 10
+
+
+def window(path: Path, first: int) -> bytes:
+    """Ensembles ``first`` .. ``first + WINDOW_ENSEMBLES - 1`` of a real file, to its end if
+    they reach the last one (keeping its cut-short tail); a short file whole."""
+    data = path.read_bytes()
+    spans = ensembles(data)
+    last = min(first + WINDOW_ENSEMBLES, len(spans)) - 1
+    end = len(data) if last == len(spans) - 1 else spans[last][0] + spans[last][1] + 2
+    return data[spans[first][0]:end]
+
+
+def checksum_ok(data: bytes, spans: list[tuple[int, int]]) -> list[bool]:
+    """Per ensemble of the undamaged layout ``spans``: does its checksum still match?"""
+    return [sum(data[start:start + length]) & 0xFFFF
+            == struct.unpack_from("<H", data, start + length)[0] for start, length in spans]
+
+
+def is_subsequence(rows: np.ndarray, reference: np.ndarray) -> bool:
+    """Every row of ``rows`` appears in ``reference``, exactly and in the same order."""
+    remaining = iter(map(tuple, reference))
+    return all(row in remaining for row in map(tuple, rows))
+
+
+@pytest.mark.parametrize(("path", "first", "seed"), [
+    (BEAM, 0, 0), (BEAM, 0, 1), (BEAM, 0, 2),  # 22 ensembles and a cut-short one: all of it
+    (WITH_BT, 1000, 3), (WITH_BT, 1400, 4), (WITH_BT, 1706, 5),  # the last: to the cut end
+    (WINRIVER, 0, 6), (WINRIVER, 120, 7), (WINRIVER, 247, 8),  # the last: to the clean end
+])
+def test_single_bit_flips_keep_every_intact_ensemble(tmp_path, path, first, seed):
+    original = window(path, first)
+    spans = ensembles(original)
+    (tmp_path / "intact.000").write_bytes(original)
+    reference = Pd0Reader().read(tmp_path / "intact.000", Profile(), None)
+    reference_rows = reference.streams["flow"][["east_mps", "north_mps"]].to_numpy()
+    ends_on_last = spans[-1][0] + spans[-1][1] + 2 == len(original)
+    rng = np.random.default_rng(seed)
+    for flip in range(FLIPS_PER_WINDOW):
+        byte, bit = int(rng.integers(len(original))), int(rng.integers(8))
+        damaged = bytearray(original)
+        damaged[byte] ^= 1 << bit
+        target = tmp_path / f"flip{flip}.000"
+        target.write_bytes(damaged)
+        where = f"byte {byte} bit {bit} of {path.name} from ensemble {first}"
+        data = Pd0Reader().read(target, Profile(), None)
+        ok = checksum_ok(bytes(damaged), spans)
+        # DOLfYN never decodes the very last ensemble of a file that ends on it (see docs).
+        expected = sum(ok) - (ok[-1] and ends_on_last)
+        prov = data.provenance[0]
+        assert prov.messages == expected, where
+        rows = data.streams["flow"][["east_mps", "north_mps"]].to_numpy()
+        assert is_subsequence(rows, reference_rows), where  # untouched ensembles: identical
+        assert len(reference_rows) - len(rows) <= ok.count(False), where
+        if not all(ok):
+            assert not prov.complete, where
+            text = " ".join(data.notes)
+            assert (f"1 of {len(spans)} ensembles damaged (checksum or header) and dropped"
+                    in text or (not ok[-1] and "file ends inside an ensemble" in text)), where
+
+
+def test_damage_note_names_the_bytes(tmp_path):
+    data = bytearray(BEAM.read_bytes())
+    start, length = ensembles(data)[5]
+    data[start + 300] ^= 0x10  # inside the velocities of ensemble 6
+    (tmp_path / "flip.000").write_bytes(data)
+    damaged = Pd0Reader().read(tmp_path / "flip.000", Profile(), None)
+    assert (f"1 of 22 ensembles damaged (checksum or header) and dropped, bytes "
+            f"{start}-{start + length + 1}") in note(damaged, "damaged")
+    assert damaged.provenance[0].messages == 21
+    times = read(BEAM).streams["flow"]["time_ns"].to_numpy()
+    np.testing.assert_array_equal(damaged.streams["flow"]["time_ns"], np.delete(times, 5))
+
+
+def test_no_intact_ensemble_is_not_a_pd0_file(tmp_path):
+    data = bytearray(BEAM.read_bytes()[:872 * 3])  # three ensembles, each with a flipped bit
+    for i in range(3):
+        data[872 * i + 100] ^= 1
+    (tmp_path / "broken.000").write_bytes(data)
+    with pytest.raises(IngestError, match=r"broken.000: not a readable RDI PD0 file: no "
+                                          r"ensemble with a consistent header and a matching"):
+        Pd0Reader().read(tmp_path / "broken.000", Profile(), None)
+
+
+# --- DOLfYN's own log lines -------------------------------------------------------------
+
+def unknown_id(data: bytearray, start: int, index: int) -> None:
+    """Echo intensity (0x0300) relabelled 0x0E00, an ID DOLfYN does not know: it warns."""
+    struct.pack_into("<H", data, block(data, start, 0x0300), 0x0E00)
+
+
+def test_dolfyn_log_lines_go_through_our_logger(tmp_path, caplog):
+    path = patched(BEAM, tmp_path / "unknown_id.000", unknown_id)
+    with caplog.at_level(logging.INFO):
+        data = Pd0Reader().read(path, Profile(), None)
+    assert [r.getMessage() for r in caplog.records if r.name == "root"] == []
+    ours = [r.getMessage() for r in caplog.records if r.name == "cptlogs.ingest.pd0"]
+    assert any("DOLfYN: Unrecognized ID code: 0E00 (" in m and " times)" in m for m in ours)
+    assert len(data.streams["flow"]) == 22
+
+
+def test_dolfyn_log_lines_do_not_reach_stderr(tmp_path):
+    """In a fresh process, as a user runs it: the root logger has no handler there."""
+    path = patched(BEAM, tmp_path / "unknown_id.000", unknown_id)
+    done = subprocess.run([sys.executable, "-c", "from cli.main import main; main()", "ingest",
+                           str(path), "-o", str(tmp_path / "m")],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "WARNING:root" not in done.stderr
+    assert all(line.startswith("cptlogs: ") for line in done.stderr.splitlines()), done.stderr
+    assert "cptlogs: warning: DOLfYN: Unrecognized ID code: 0E00" in done.stderr
+
+
+# --- ensembles without a usable velocity --------------------------------------------------
+
+JUNK_BLOCK = b"\x7f\x79\x0a\x00" + bytes(8)
+"""A 0x7F79 block, as RDI_7f79.000 (MHKiT) starts with; DOLfYN skips it by its length."""
+
+
+def bad_velocities(beams: range, every: int) -> Callable[[bytearray, int, int], None]:
+    """An edit setting ``beams`` (0-based) of every cell to the sentinel in every ``every``-th
+    ensemble."""
+    def edit(data: bytearray, start: int, index: int) -> None:
+        if index % every == 0:
+            for cell in range(36):
+                for beam in beams:
+                    struct.pack_into("<h", data, cell_offset(data, start, 0x0100, cell, 2)
+                                     + 2 * beam, -32768)
+    return edit
+
+
+def test_ensembles_without_earth_velocity_are_counted_as_dropped(tmp_path):
+    # Beam 4 bad, beams 1-3 good: valid as recorded, NaN after the rotation to earth.
+    path = patched(BEAM, tmp_path / "half.000", bad_velocities(range(3, 4), 2))
+    path.write_bytes(JUNK_BLOCK + path.read_bytes())
+    data = Pd0Reader().read(path, Profile(), None)
+    assert ("11 of 22 ensembles dropped: no good cell (0 with no valid cell as recorded, "
+            "11 with no earth velocity after the rotation, 0 with every cell screened out)"
+            ) in note(data, "no good cell")
+    flow = data.streams["flow"]
+    assert np.isfinite(flow[["east_mps", "north_mps"]].to_numpy()).all()
+    times = read(BEAM).streams["flow"]["time_ns"].to_numpy()
+    np.testing.assert_array_equal(flow["time_ns"], times[1::2])
+    assert "1 0x7F79 blocks between ensembles skipped" in note(data, "0x7F79")
+    assert f"at byte {19228 + len(JUNK_BLOCK)};" in note(data, "ends inside")
+    assert not [n for n in data.notes if "byte 0" in n]
+
+
+@pytest.mark.parametrize(("beams", "counts"), [
+    (range(3, 4), "0 with no valid cell as recorded, 22 with no earth velocity after the "
+                  "rotation"),
+    (range(4), "22 with no valid cell as recorded, 0 with no earth velocity"),
+])
+def test_no_usable_ensemble_is_a_one_line_error(tmp_path, beams, counts):
+    path = patched(BEAM, tmp_path / "bad.000", bad_velocities(beams, 1))
+    path.write_bytes(JUNK_BLOCK + path.read_bytes())
+    with pytest.raises(IngestError, match=r"bad.000: no ensemble gives a usable water "
+                                          r"velocity; 22 of 22 ensembles dropped: no good "
+                                          r"cell \(" + counts):
+        Pd0Reader().read(path, Profile(), None)
+    result = CliRunner().invoke(cli, ["ingest", str(path), "-o", str(tmp_path / "m")])
+    assert result.exit_code == 2
+    assert result.stderr.startswith("cptlogs: error: ") and result.stderr.count("\n") == 1
+    assert not (tmp_path / "m").exists()
