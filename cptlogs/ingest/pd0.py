@@ -24,7 +24,14 @@ import numpy as np
 import pandas as pd
 
 from cptlogs.errors import IngestError, MissingExtraError, ProfileError
-from cptlogs.ingest.pd0scan import MAX_DATA_TYPES, Pd0Layout, intact_bytes, read_layout
+from cptlogs.ingest.pd0scan import (
+    MAX_DATA_TYPES,
+    Pd0Layout,
+    dropping,
+    intact_bytes,
+    lone_data_types,
+    read_layout,
+)
 from cptlogs.ingest.profile import FlowSpec, Profile
 from cptlogs.ingest.source import InputData, Progress, file_provenance
 
@@ -170,8 +177,11 @@ class Pd0Reader:
         if not len(found.ensembles):
             raise IngestError(f"{path}: not a readable RDI PD0 file: no ensemble with a "
                               "consistent header and a matching checksum")
-        with _intact_copy(path, data, found) as source:
-            ds = _earth(_load(source, path), path)
+        if len(found.ensembles) < 2:
+            raise IngestError(f"{path}: only 1 intact PD0 ensemble in the file; DOLfYN "
+                              "decodes files of two or more")
+        ds, found = _decode(path, data, found)
+        ds = _earth(ds, path)
         notes = _layout_notes(found)
         offset_ns = _gps_clock_offset_ns(ds, notes)
         flow = _flow(ds, path, spec, selection, offset_ns, notes)
@@ -207,6 +217,28 @@ def _layout_notes(found: Pd0Layout) -> list[str]:
         notes.append(f"file ends inside an ensemble at byte {found.cut_at}; the partial "
                      "ensemble is ignored")
     return notes
+
+
+def _decode(path: Path, data: np.ndarray, found: Pd0Layout) -> tuple[Any, Pd0Layout]:
+    """DOLfYN's dataset of the intact ensembles, and the layout it was decoded from.
+
+    When DOLfYN fails, a second try leaves out the ensembles that hold a data
+    type no other ensemble holds (errors that cancel in the checksum); they
+    then count as damaged.
+    """
+    try:
+        return _decode_intact(path, data, found), found
+    except IngestError:
+        suspect = lone_data_types(data, found)
+        if not suspect.any():
+            raise
+    found = dropping(found, suspect)
+    return _decode_intact(path, data, found), found
+
+
+def _decode_intact(path: Path, data: np.ndarray, found: Pd0Layout) -> Any:
+    with _intact_copy(path, data, found) as source:
+        return _load(source, path)
 
 
 @contextlib.contextmanager

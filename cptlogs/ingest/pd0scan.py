@@ -11,6 +11,7 @@ it touches.  ``0x7F 0x79`` blocks (written between ensembles by some RDI
 software; DOLfYN skips them by their length) are skipped the same way.
 """
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -85,9 +86,42 @@ def layout(data: np.ndarray) -> Pd0Layout:
                      cut_at=int(cut[0, 0]) if len(cut) else None)
 
 
+def lone_data_types(data: np.ndarray, found: Pd0Layout) -> np.ndarray:
+    """Per intact ensemble: does it hold a data-type ID that no other ensemble holds?
+
+    A 16-bit sum misses two errors that cancel; when one of them changes an ID,
+    that ID is then the only one of its kind in the file (and DOLfYN stops on
+    an ID its first ensemble lacks).  A real but rare data type looks the same,
+    so this is only a suspicion.  With fewer than 3 ensembles nothing is judged.
+    """
+    ids = _data_type_ids(data, found.ensembles[:, 0])
+    if len(ids) < 3:
+        return np.zeros(len(ids), dtype=bool)
+    values, counts = np.unique(ids[ids >= 0], return_counts=True)
+    return np.isin(ids, values[counts == 1]).any(axis=1)
+
+
+def dropping(found: Pd0Layout, drop: np.ndarray) -> Pd0Layout:
+    """``found`` with the intact ensembles where ``drop`` is true counted as damaged."""
+    damaged = np.concatenate([found.damaged, found.ensembles[drop]])
+    return dataclasses.replace(found, ensembles=found.ensembles[~drop],
+                               damaged=damaged[np.argsort(damaged[:, 0], kind="stable")])
+
+
 def intact_bytes(data: np.ndarray, found: Pd0Layout) -> bytes:
     """The intact ensembles of ``data`` back to back, nothing else."""
     return b"".join(data[start:end].tobytes() for start, end in found.ensembles)
+
+
+@numba.njit(cache=True)
+def _data_type_ids(data, starts):
+    """The data-type IDs of the (intact) ensembles at ``starts``: (ensembles, MAX_DATA_TYPES)."""
+    ids = np.full((len(starts), MAX_DATA_TYPES), -1, dtype=np.int64)
+    for row in range(len(starts)):
+        pos = starts[row]
+        for i in range(data[pos + 5]):
+            ids[row, i] = _u16(data, pos + _u16(data, pos + 6 + 2 * i))
+    return ids
 
 
 @numba.njit(cache=True)

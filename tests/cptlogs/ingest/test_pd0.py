@@ -471,13 +471,36 @@ def test_damage_note_names_the_bytes(tmp_path):
 
 
 def test_no_intact_ensemble_is_not_a_pd0_file(tmp_path):
-    data = bytearray(BEAM.read_bytes()[:872 * 3])  # three ensembles, each with a flipped bit
+    data = bytearray(BEAM.read_bytes()[:874 * 3])  # three ensembles, each with a flipped bit
     for i in range(3):
-        data[872 * i + 100] ^= 1
+        data[874 * i + 100] ^= 1
     (tmp_path / "broken.000").write_bytes(data)
     with pytest.raises(IngestError, match=r"broken.000: not a readable RDI PD0 file: no "
                                           r"ensemble with a consistent header and a matching"):
         Pd0Reader().read(tmp_path / "broken.000", Profile(), None)
+
+
+def test_a_single_intact_ensemble(tmp_path):
+    data = bytearray(BEAM.read_bytes()[:874 * 2])
+    data[100] ^= 1
+    (tmp_path / "one.000").write_bytes(data)
+    with pytest.raises(IngestError, match=r"one.000: only 1 intact PD0 ensemble in the file"):
+        Pd0Reader().read(tmp_path / "one.000", Profile(), None)
+
+
+def test_errors_that_cancel_in_the_checksum(tmp_path):
+    """Two flips the 16-bit sum cannot see, one of them in a data-type ID: the ensemble goes."""
+    data = bytearray(BEAM.read_bytes())
+    start, length = ensembles(data)[2]
+    correlation = block(data, start, 0x0200)
+    data[correlation + 1] += 0x20  # ID 0x0200 -> 0x2200: +0x20 to the sum
+    low = next(i for i in range(correlation + 2, start + length) if data[i] >= 0x20)
+    data[low] -= 0x20  # and -0x20 elsewhere: the checksum still matches
+    assert checksum_ok(bytes(data), ensembles(data))[2]
+    (tmp_path / "cancel.000").write_bytes(data)
+    damaged = Pd0Reader().read(tmp_path / "cancel.000", Profile(), None)
+    assert damaged.provenance[0].messages == 21 and not damaged.provenance[0].complete
+    assert f"bytes {start}-{start + length + 1}" in note(damaged, "damaged")
 
 
 # --- DOLfYN's own log lines -------------------------------------------------------------

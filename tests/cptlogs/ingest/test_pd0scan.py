@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from cptlogs.errors import IngestError
-from cptlogs.ingest.pd0scan import intact_bytes, layout, read_layout
+from cptlogs.ingest.pd0scan import dropping, intact_bytes, layout, lone_data_types, read_layout
 
 ADCP = Path(__file__).parents[2] / "data" / "adcp"  # real files, see its README.md
 BEAM = (ADCP / "RDI_test01.000").read_bytes()  # 22 ensembles of 872 + 2 bytes, then a cut one
@@ -113,3 +113,21 @@ def test_intact_bytes_round_trip():
 def test_unreadable_file(tmp_path):
     with pytest.raises(IngestError, match=r"cannot read .*missing.000"):
         read_layout(tmp_path / "missing.000")
+
+
+def test_lone_data_types_and_dropping():
+    data, found = read_layout(ADCP / "winriver01.PD0")  # 34 ensembles also hold GPS types
+    assert not lone_data_types(data, found).any()
+    changed = bytearray(BEAM)
+    correlation = 3 * SIZE + struct.unpack_from("<H", changed, 3 * SIZE + 6 + 2 * 3)[0]
+    assert changed[correlation:correlation + 2] == b"\x00\x02"
+    changed[correlation + 1] = 0x22  # data type 0x0200 of ensemble 4 becomes 0x2200 (+0x20)
+    low = next(i for i in range(correlation + 2, 4 * SIZE) if changed[i] >= 0x20)
+    changed[low] -= 0x20  # the two errors cancel in the checksum
+    array = np.frombuffer(bytes(changed), dtype=np.uint8).copy()
+    found = layout(array)
+    assert len(found.ensembles) == 22
+    lone = lone_data_types(array, found)
+    assert np.flatnonzero(lone).tolist() == [3]
+    found = dropping(found, lone)
+    assert len(found.ensembles) == 21 and found.damaged.tolist() == [[3 * SIZE, 4 * SIZE]]
