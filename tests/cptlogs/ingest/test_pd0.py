@@ -470,6 +470,25 @@ def test_damage_note_names_the_bytes(tmp_path):
     np.testing.assert_array_equal(damaged.streams["flow"]["time_ns"], np.delete(times, 5))
 
 
+def test_cli_ingests_a_damaged_file_into_a_valid_mission(tmp_path):
+    data = bytearray(WINRIVER.read_bytes())
+    start = ensembles(data)[100][0]
+    data[start + 1000] ^= 0x01
+    (tmp_path / "transect.PD0").write_bytes(data)
+    runner = CliRunner()
+    result = runner.invoke(cli, ["ingest", str(tmp_path / "transect.PD0"), "-o",
+                                 str(tmp_path / "m")])
+    assert result.exit_code == 0, result.output
+    assert "1 of 262 ensembles damaged (checksum or header) and dropped" in result.output
+    assert validate(tmp_path / "m") == []
+    mission = Mission.open(tmp_path / "m")
+    assert len(mission.flow) == 260 and not mission.meta.provenance[0].complete
+    strict = runner.invoke(cli, ["ingest", str(tmp_path / "transect.PD0"), "-o",
+                                 str(tmp_path / "s"), "--strict"])
+    assert strict.exit_code == 2 and "is damaged or cut short" in strict.stderr
+    assert not (tmp_path / "s").exists()
+
+
 def test_no_intact_ensemble_is_not_a_pd0_file(tmp_path):
     data = bytearray(BEAM.read_bytes()[:874 * 3])  # three ensembles, each with a flipped bit
     for i in range(3):
