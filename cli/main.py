@@ -12,7 +12,7 @@ import sys
 import click
 
 from cptlogs import __version__
-from cptlogs.errors import CptlogsError
+from cptlogs.errors import CptlogsError, OutputExistsError
 
 # name -> "module:attribute"; each module is imported only when its command runs.
 COMMANDS = {
@@ -49,6 +49,8 @@ class LazyGroup(click.Group):
             return super().invoke(ctx)
         except CptlogsError as err:
             message = " ".join(str(err).split())
+            if isinstance(err, OutputExistsError):
+                message += " (--force)"
             click.echo(f"cptlogs: error: {message}", err=True)
             ctx.exit(2)
 

@@ -7,14 +7,19 @@ from pathlib import Path
 import click
 
 from cli.siz_options import replay, siz_options
-from cptlogs.atomic import check_writable
 from cptlogs.dataset import Mission
 from cptlogs.report.errors import ReportError
 from cptlogs.report.flowplot import flow_figure
 from cptlogs.report.lcdpplot import lcdp_figure
 from cptlogs.report.mapplot import map_figure
 from cptlogs.report.montecarlo import montecarlo_figure
-from cptlogs.report.output import DEFAULT_DPI, check_dpi, figure_format, save_figure
+from cptlogs.report.output import (
+    DEFAULT_DPI,
+    STILL_FORMATS,
+    check_dpi,
+    check_figure_output,
+    save_figure,
+)
 from cptlogs.report.plume import (
     animate_plume,
     frame_times,
@@ -45,10 +50,10 @@ def output_options(default: str, dpi: float | None = DEFAULT_DPI,
     return decorate
 
 
-def _check_output(output: Path, dpi: float, force: bool) -> None:
-    figure_format(output)
+def _check_output(output: Path, dpi: float, force: bool, source: Path) -> None:
+    """Check the figure file ``output`` (it may not be inside ``source``, the input) and dpi."""
+    check_figure_output(output, force, inputs=(source,))
     check_dpi(dpi)
-    check_writable(output, force)
 
 
 def _save(fig, output: Path, dpi: float, force: bool) -> None:
@@ -67,7 +72,7 @@ def plot() -> None:
 @output_options("map.png")
 def map_cmd(mission: Path, output: Path, dpi: float, force: bool, **siz) -> None:
     """Map of MISSION: track by behaviour, hits, LCDPs, SIZ box, declared and true source."""
-    _check_output(output, dpi, force)
+    _check_output(output, dpi, force, mission)
     m = Mission.open(mission)
     _save(map_figure(m, replay(m, **siz)), output, dpi, force)
 
@@ -77,7 +82,7 @@ def map_cmd(mission: Path, output: Path, dpi: float, force: bool, **siz) -> None
 @output_options("flow.png")
 def flow_cmd(mission: Path, output: Path, dpi: float, force: bool) -> None:
     """Flow speed and direction of MISSION against time."""
-    _check_output(output, dpi, force)
+    _check_output(output, dpi, force, mission)
     _save(flow_figure(Mission.open(mission)), output, dpi, force)
 
 
@@ -87,7 +92,7 @@ def flow_cmd(mission: Path, output: Path, dpi: float, force: bool) -> None:
 @output_options("lcdp.png")
 def lcdp_cmd(mission: Path, output: Path, dpi: float, force: bool, **siz) -> None:
     """Odor hits and LCDPs of MISSION, and R of each SIZ_M evaluation against time."""
-    _check_output(output, dpi, force)
+    _check_output(output, dpi, force, mission)
     m = Mission.open(mission)
     _save(lcdp_figure(m, replay(m, **siz, required=True)), output, dpi, force)
 
@@ -117,7 +122,7 @@ def _fixed(values: tuple[str, ...]) -> dict[str, str]:
 def sweep_cmd(sweep: Path, x: str, y: str, metric: str, fix: tuple[str, ...], agg: str,
               radius: float, output: Path, dpi: float, force: bool) -> None:
     """Heatmap of a sweep metric (cptlogs sweep -o SWEEP) over two parameters."""
-    _check_output(output, dpi, force)
+    _check_output(output, dpi, force, sweep)
     fig = sweep_figure(read_sweep(sweep), x, y, metric, _fixed(fix), agg, radius)
     _save(fig, output, dpi, force)
 
@@ -127,7 +132,7 @@ def sweep_cmd(sweep: Path, x: str, y: str, metric: str, fix: tuple[str, ...], ag
 @output_options("montecarlo.png")
 def montecarlo_cmd(results: Path, output: Path, dpi: float, force: bool) -> None:
     """Error, identification time and outcomes of a Monte Carlo campaign beside Table II."""
-    _check_output(output, dpi, force)
+    _check_output(output, dpi, force, results)
     section = campaign_section(results)
     _save(montecarlo_figure(section.runs, section.campaign, section.paper), output, dpi, force)
 
@@ -150,10 +155,9 @@ def plume_cmd(mission: Path, t_s: float | None, animate: Path | None, start_s: f
     or an animated GIF (--animate OUT.gif) over --from .. --to."""
     if (t_s is None) == (animate is None):
         raise ReportError("give --t SECONDS for one figure or --animate OUT.gif for a GIF")
-    target = animate or output
-    figure_format(target, (".gif",) if animate else (".png", ".svg", ".pdf"))
+    check_figure_output(animate or output, force, inputs=(mission,),
+                        allowed=(".gif",) if animate else STILL_FORMATS)
     dpi = check_dpi(dpi or (GIF_DPI if animate else DEFAULT_DPI))
-    check_writable(target, force)
     m = Mission.open(mission)
     filaments = read_snapshots(mission / SNAPSHOT_FILE)
     flow = read_flowfield(mission / FLOWFIELD_FILE)

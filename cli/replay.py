@@ -5,8 +5,8 @@ from pathlib import Path
 
 import click
 
-from cptlogs.atomic import check_writable
 from cptlogs.dataset import Mission
+from cptlogs.outputs import PARQUET, check_output
 from cptlogs.replay.declare import declare as run_declare
 from cptlogs.replay.declare import write_evaluations
 from cptlogs.replay.siz import ESTIMATES, SizParams
@@ -34,7 +34,7 @@ def declare(mission: Path, eps: float, n_dec: int, n_m: int, n_ini: int, lam: fl
     """Replay SIZ_M over MISSION and report the first source declaration."""
     params = SizParams(eps_m=eps, n_dec=n_dec, n_m=n_m, n_ini=n_ini, estimate=estimate)
     if output is not None:
-        check_writable(output, force)
+        check_output(output, PARQUET, force, inputs=(mission,))
     result = run_declare(Mission.open(mission), params, lam_s=lam, threshold=threshold)
     if output is not None:
         write_evaluations(result, output, force=force)
@@ -63,7 +63,7 @@ def sweep_cmd(missions: tuple[Path, ...], eps: str, n_dec: str, n_m: str, n_ini:
     """Replay SIZ_M for every parameter combination on every MISSION."""
     grid = SweepGrid.parse(eps_m=eps, n_dec=n_dec, n_m=n_m, n_ini=n_ini, lam_s=lam,
                            estimate=estimate)
-    check_writable(output, force)
+    check_output(output, PARQUET, force, inputs=missions)
     rows = sweep((Mission.open(p) for p in missions), grid, threshold=threshold)
     summary = summarize(rows, radius_m=radius)
     write_sweep(rows, output, force=force)

@@ -5,8 +5,8 @@ from pathlib import Path
 import click
 
 from cli.siz_options import replay, siz_options
-from cptlogs.atomic import check_writable
 from cptlogs.dataset import Mission
+from cptlogs.outputs import HTML, check_output
 from cptlogs.report.html import SweepSection, report_html, write_report
 from cptlogs.report.sweepplot import read_sweep
 from sim.report import campaign_section
@@ -27,7 +27,8 @@ PATH = click.Path(path_type=Path)
 def report(mission: Path, output: Path, sweep_file: Path | None, results: Path | None,
            force: bool, **siz) -> None:
     """Write one self-contained HTML report of MISSION (figures embedded, no network)."""
-    check_writable(output, force)
+    inputs = [p for p in (mission, sweep_file, results) if p is not None]
+    check_output(output, HTML, force, inputs)
     m = Mission.open(mission)
     sweep = SweepSection(read_sweep(sweep_file), str(sweep_file)) if sweep_file else None
     campaign = campaign_section(results) if results else None

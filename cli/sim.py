@@ -6,14 +6,17 @@ from pathlib import Path
 import click
 
 from cli.montecarlo import montecarlo
-from cptlogs.atomic import check_writable
 from cptlogs.dataset import Origin
+from cptlogs.dataset.mission import MISSION_OUTPUT
+from cptlogs.export import CSV_OUTPUT
 from cptlogs.geo import LocalFrame
+from cptlogs.outputs import MCAP, check_output
 from sim.mission import export_logs, write_mission
 from sim.params import SimParams, load_params
 from sim.run import run
 
 PATH = click.Path(path_type=Path)
+EXPORT_KINDS = {"mcap": MCAP, "csv": CSV_OUTPUT}
 
 
 @click.group()
@@ -43,8 +46,10 @@ def run_cmd(seed: int, params_file: Path | None, t_max: float | None, observe: b
     params = load_params(params_file) if params_file else SimParams()
     if t_max is not None:
         params = replace(params, t_max_s=t_max)
-    for target in (output, *(path for _, path in exports)):
-        check_writable(target, force)
+    check_output(output, MISSION_OUTPUT, force, inputs=[params_file] if params_file else [])
+    for i, (fmt, path) in enumerate(exports):
+        others = [output, *(p for j, (_, p) in enumerate(exports) if j != i)]
+        check_output(path, EXPORT_KINDS[fmt], force, inputs=others)
     anchor = Origin(lat=origin[0], lon=origin[1]) if origin else None
     if anchor:
         LocalFrame(anchor.lat, anchor.lon)  # validates the origin before simulating

@@ -1,17 +1,40 @@
 """Atomic outputs: write into a temporary sibling, rename into place when complete.
 
-An interrupted writer leaves no half-written result, and an existing result is
-never replaced unless the caller passes ``force=True``.
+An interrupted writer leaves no half-written result.  Whether an existing
+target may be replaced is :func:`cptlogs.outputs.check_output`'s decision.  A
+file replaces its target in one rename; a directory needs two (target to
+``.NAME.PID.XXXXXXXX.old``, then the new one into place), so a journal
+``.NAME.cptlogs-replace.json`` is written beside the target first and
+:func:`recover` — run by every writer and by ``Mission.open`` — finishes or
+rolls back a replace a killed process left, and removes the temporary siblings
+(``.NAME.PID.XXXXXXXX.tmp``) of processes that are gone.  Every such action is
+logged as a warning.
 """
 
 import contextlib
+import json
+import logging
 import os
+import re
 import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from cptlogs.errors import CptlogsError
+from cptlogs.errors import OutputError
+from cptlogs.outputs import (
+    ANY_FILE,
+    DirOutput,
+    FileOutput,
+    check_output,
+    os_error,
+    write_manifest,
+)
+
+log = logging.getLogger(__name__)
+TMP = ".tmp"
+OLD = ".old"
+JOURNAL = ".cptlogs-replace.json"
 
 
 def _umask() -> int:
@@ -20,57 +43,193 @@ def _umask() -> int:
     return mask
 
 
-def check_writable(target: Path, force: bool) -> None:
-    """Raise if ``target`` exists and ``force`` is false."""
-    if target.exists() and not force:
-        raise CptlogsError(f"{target} already exists: pass --force to replace it")
-
-
 @contextlib.contextmanager
-def atomic_dir(target: Path | str, force: bool = False) -> Iterator[Path]:
-    """Yield an empty temporary directory that replaces ``target`` when the block succeeds."""
+def atomic_dir(target: Path | str, kind: DirOutput, force: bool = False) -> Iterator[Path]:
+    """Yield an empty temporary directory that replaces ``target`` when the block succeeds.
+
+    The directory's manifest lists what the block wrote; see :mod:`cptlogs.outputs`.
+    """
     target = Path(target)
-    check_writable(target, force)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
-    os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; results are not
+    with _os_errors(target):
+        recover(target)
+        check_output(target, kind, force)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=_prefix(target), suffix=TMP, dir=target.parent))
+        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; results are not
     try:
-        yield tmp
-        _replace(tmp, target, force)
+        with _os_errors(target):
+            yield tmp
+            write_manifest(tmp)
+            check_output(target, kind, force)
+            _replace(tmp, target)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
 
 
 @contextlib.contextmanager
-def atomic_file(target: Path | str, force: bool = False) -> Iterator[Path]:
-    """Yield a temporary file path that replaces ``target`` when the block succeeds."""
+def atomic_file(target: Path | str, force: bool = False,
+                kind: FileOutput = ANY_FILE) -> Iterator[Path]:
+    """Yield a temporary file path that replaces ``target`` when the block succeeds.
+
+    ``kind`` says how an existing target is recognised as cptlogs' own; the
+    default, any regular file, is for files inside a directory cptlogs owns.
+    """
     target = Path(target)
-    check_writable(target, force)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
-    tmp = Path(name)
-    os.chmod(tmp, 0o666 & ~_umask())
+    with _os_errors(target):
+        recover(target)
+        check_output(target, kind, force)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=_prefix(target), suffix=TMP, dir=target.parent)
+        os.close(fd)
+        tmp = Path(name)
+        os.chmod(tmp, 0o666 & ~_umask())
     try:
-        yield tmp
-        check_writable(target, force)
-        os.replace(tmp, target)
+        with _os_errors(target):
+            yield tmp
+            check_output(target, kind, force)
+            os.replace(tmp, target)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
 
 
-def _replace(tmp: Path, target: Path, force: bool) -> None:
-    check_writable(target, force)
-    if not target.exists():
+@contextlib.contextmanager
+def _os_errors(target: Path) -> Iterator[None]:
+    try:
+        yield
+    except OSError as err:
+        raise os_error(target, err) from err
+
+
+def _prefix(target: Path) -> str:
+    return f".{target.name}.{os.getpid()}."
+
+
+def _replace(tmp: Path, target: Path) -> None:
+    if not os.path.lexists(target):
         os.rename(tmp, target)
         return
-    old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=target.parent))
-    os.rmdir(old)
+    old = tmp.with_name(tmp.name.removesuffix(TMP) + OLD)
+    journal = journal_path(target)
+    _write_journal(journal, tmp, old)
     os.rename(target, old)
     os.rename(tmp, target)
-    if old.is_dir():
-        shutil.rmtree(old)
+    _remove(old)
+    journal.unlink()
+
+
+def journal_path(target: Path) -> Path:
+    """The journal of a replace of ``target`` in progress."""
+    return target.with_name(f".{target.name}{JOURNAL}")
+
+
+def _write_journal(journal: Path, new: Path, old: Path) -> None:
+    text = json.dumps({"pid": os.getpid(), "new": new.name, "old": old.name})
+    fd = os.open(journal, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
+        f.write(text + "\n")
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
     else:
-        old.unlink()
+        path.unlink(missing_ok=True)
+
+
+def _siblings(target: Path, suffix: str) -> list[tuple[Path, int | None]]:
+    """Our temporary siblings of ``target`` ending in ``suffix``, with the writer's pid
+    (``None`` for names of cptlogs versions that put none in)."""
+    pattern = re.compile(rf"\.{re.escape(target.name)}\.(?:(\d+)\.)?[a-z0-9_]{{8}}"
+                         rf"{re.escape(suffix)}")
+    try:
+        names = os.listdir(target.parent)
+    except (FileNotFoundError, NotADirectoryError):
+        return []
+    found = [(name, pattern.fullmatch(name)) for name in sorted(names)]
+    return [(target.parent / name, int(m[1]) if m[1] else None) for name, m in found if m]
+
+
+def _alive(pid: int | None) -> bool:
+    if pid is None or pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def recover(target: Path | str) -> None:
+    """Finish or roll back an interrupted replace of ``target`` and remove the temporary
+    siblings dead writers left (a warning for each); the siblings of a live writer stay."""
+    target = Path(os.path.abspath(target))
+    if not target.name:
+        return
+    with _os_errors(target):
+        journal = journal_path(target)
+        if journal.is_file():
+            _resume(target, journal)
+        for tmp, pid in _siblings(target, TMP):
+            if not _alive(pid):
+                _remove(tmp)
+                log.warning("removed %s, left by an interrupted write of %s", tmp, target)
+        olds = _siblings(target, OLD)
+        if not os.path.lexists(target) and len(olds) == 1 and not journal.exists():
+            os.rename(olds[0][0], target)
+            log.warning("restored %s from %s, left by an interrupted replace", target,
+                        olds[0][0])
+
+
+def _resume(target: Path, journal: Path) -> None:
+    try:
+        doc = json.loads(journal.read_text(encoding="utf-8"))
+        pid, new, old = doc["pid"], target.parent / doc["new"], target.parent / doc["old"]
+    except (UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as err:
+        raise OutputError(f"{journal}, left by an interrupted replace of {target}, cannot be "
+                          f"read ({err}): check {target} and its hidden siblings, then "
+                          "delete the journal") from err
+    if _alive(pid):
+        return
+    ours = {p for p, _ in _siblings(target, TMP)} | {p for p, _ in _siblings(target, OLD)}
+    if not {new, old} <= ours:
+        raise OutputError(f"{journal} names files that are not {target}'s temporary siblings: "
+                          "check them, then delete the journal")
+    if os.path.lexists(target):
+        if old.exists():
+            _remove(old)
+            log.warning("finished the interrupted replace of %s", target)
+        elif new.exists():
+            _remove(new)
+            log.warning("rolled back the interrupted replace of %s: kept the old one", target)
+    elif new.exists():
+        os.rename(new, target)
+        _remove(old)
+        log.warning("finished the interrupted replace of %s", target)
+    elif old.exists():
+        os.rename(old, target)
+        log.warning("rolled back the interrupted replace of %s: kept the old one", target)
+    journal.unlink()
+
+
+def leftovers(target: Path | str) -> list[str]:
+    """What interrupted writes left beside ``target`` that :func:`recover` did not resolve."""
+    target = Path(os.path.abspath(target))
+    if not target.name:
+        return []
+    found = []
+    if journal_path(target).exists():
+        found.append(f"{journal_path(target)}: a replace of {target} is in progress or was "
+                     "interrupted")
+    for path, pid in _siblings(target, TMP):
+        found.append(f"{path}: the temporary output of a write of {target} "
+                     + ("still running" if _alive(pid) else "that was interrupted"))
+    for path, _ in _siblings(target, OLD):
+        found.append(f"{path}: a previous {target} kept by an interrupted replace; delete it "
+                     "if the current one is right")
+    return found

@@ -14,6 +14,15 @@ class DatasetError(CptlogsError):
     """A mission dataset is missing, malformed, or would be overwritten."""
 
 
+class OutputError(CptlogsError):
+    """An output cannot be written where asked: it is an input, a foreign file or an
+    unwritable path, or an interrupted replace left something cptlogs cannot resolve."""
+
+
+class OutputExistsError(OutputError):
+    """The output already exists and replacing it was not asked for (no force)."""
+
+
 class IngestError(CptlogsError):
     """An input log cannot be read or mapped onto the mission dataset."""
 

@@ -15,10 +15,14 @@ from mcap.writer import Writer
 
 from cptlogs.atomic import atomic_dir, atomic_file
 from cptlogs.dataset.mission import Mission
+from cptlogs.ingest.csv import MISSION_FILE
 from cptlogs.ingest.profile import SPECS
+from cptlogs.outputs import MCAP, MCAP_LIBRARY, DirOutput, read_manifest
 from cptlogs.timefmt import iso_utc_array, series_ns
 
 TEXT_KEYS = ("mission_id", "units")
+CSV_OUTPUT = DirOutput("a CSV export folder", lambda path: read_manifest(path) is not None)
+"""A CSV folder as an output: ours when it has cptlogs' manifest (see ``cptlogs.outputs``)."""
 # dataset column -> default-layout field, per stream
 FIELDS = {
     "nav": {"lat": "lat", "lon": "lon", "x_m": "x", "y_m": "y", "depth_m": "depth",
@@ -72,9 +76,9 @@ def write_mcap(mission: Mission, path: Path | str, force: bool = False) -> Path:
     """Write ``mission`` as an MCAP log with JSON messages in the default layout."""
     path = Path(path)
     streams = mission.streams
-    with atomic_file(path, force=force) as tmp, open(tmp, "wb") as f:
+    with atomic_file(path, force=force, kind=MCAP) as tmp, open(tmp, "wb") as f:
         writer = Writer(f)
-        writer.start(profile="", library="cptlogs export")
+        writer.start(profile="", library=MCAP_LIBRARY)
         schema = writer.register_schema("cptlogs.json", "jsonschema", b'{"type": "object"}')
         channels = {s: writer.register_channel(SPECS[s].DEFAULT_TOPIC, "json", schema)
                     for s in streams}
@@ -90,7 +94,7 @@ def write_mcap(mission: Mission, path: Path | str, force: bool = False) -> Path:
 def write_csv(mission: Mission, folder: Path | str, force: bool = False) -> Path:
     """Write ``mission`` as a CSV folder in the default layout (ISO 8601 times, ns digits)."""
     folder = Path(folder)
-    with atomic_dir(folder, force=force) as tmp:
+    with atomic_dir(folder, CSV_OUTPUT, force=force) as tmp:
         for stream in mission.streams:
             table = mission.table(stream)
             cols = _columns(mission, stream)
@@ -98,7 +102,7 @@ def write_csv(mission: Mission, folder: Path | str, force: bool = False) -> Path
             for c, f in cols.items():
                 out[f] = table[c]
             out.to_csv(tmp / SPECS[stream].DEFAULT_FILE, index=False)
-        (tmp / "mission.toml").write_text(_toml(layout_metadata(mission)), encoding="utf-8")
+        (tmp / MISSION_FILE).write_text(_toml(layout_metadata(mission)), encoding="utf-8")
     return folder
 
 

@@ -27,6 +27,7 @@ import pandas as pd
 
 from cptlogs.atomic import atomic_file
 from cptlogs.errors import DatasetError
+from cptlogs.outputs import GENERATOR, JSON, MARKDOWN, MARKDOWN_STAMP
 
 OUTCOMES = ("valid", "spurious", "overtime")
 VALID_RADIUS_M = 10.0
@@ -184,16 +185,16 @@ def to_json(table: Table2, paper: Table2 = PAPER) -> dict[str, Any]:
 
 def write_markdown(table: Table2, path: Path | str, force: bool = False) -> Path:
     """Write :func:`to_markdown` to ``path`` atomically."""
-    with atomic_file(path, force=force) as tmp:
-        tmp.write_text(to_markdown(table), encoding="utf-8")
+    with atomic_file(path, force=force, kind=MARKDOWN) as tmp:
+        tmp.write_text(to_markdown(table) + f"\n{MARKDOWN_STAMP}\n", encoding="utf-8")
     return Path(path)
 
 
 def write_json(table: Table2, path: Path | str, force: bool = False) -> Path:
     """Write :func:`to_json` to ``path`` atomically."""
-    with atomic_file(path, force=force) as tmp:
-        tmp.write_text(json.dumps(to_json(table), indent=2, allow_nan=False) + "\n",
-                       encoding="utf-8")
+    doc = {"generator": GENERATOR, **to_json(table)}
+    with atomic_file(path, force=force, kind=JSON) as tmp:
+        tmp.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n", encoding="utf-8")
     return Path(path)
 
 

@@ -32,7 +32,7 @@ import pyarrow.parquet as pq
 
 from cptlogs.atomic import atomic_dir
 from cptlogs.dataset import ChemInfo, Mission, Origin, Source
-from cptlogs.errors import CptlogsError
+from cptlogs.dataset.mission import MISSION_OUTPUT
 from cptlogs.geo import LocalFrame
 from cptlogs.timefmt import NS_PER_S, parse_iso_ns, to_utc_series
 from sim.behaviours import MODE_NAMES
@@ -126,16 +126,13 @@ def write_mission(result: SimResult, path: Path | str, force: bool = False,
     """
     path = Path(path)
     mission = to_mission(result, mission_id, origin=origin)
-    try:
-        with atomic_dir(path, force=force) as tmp:
-            mission.write(tmp, force=True)
-            for table, name in ((result.snapshots, SNAPSHOT_FILE),
-                                (result.flow_snapshots, FLOWFIELD_FILE)):
-                if table is not None:
-                    pq.write_table(pa.Table.from_pandas(table, preserve_index=False),
-                                   tmp / name, compression="zstd")
-    except CptlogsError as err:
-        raise SimError(str(err)) from err
+    with atomic_dir(path, MISSION_OUTPUT, force=force) as tmp:
+        mission.write_files(tmp)
+        for table, name in ((result.snapshots, SNAPSHOT_FILE),
+                            (result.flow_snapshots, FLOWFIELD_FILE)):
+            if table is not None:
+                pq.write_table(pa.Table.from_pandas(table, preserve_index=False),
+                               tmp / name, compression="zstd")
     return replace(mission, path=path)
 
 

@@ -12,13 +12,32 @@ import pyarrow.parquet as pq
 
 from cptlogs import __version__
 from cptlogs.angles import flow_direction_speed
-from cptlogs.atomic import atomic_dir
+from cptlogs.atomic import atomic_dir, recover
 from cptlogs.dataset.meta import ChemInfo, MissionMeta, Origin, Provenance, Source, StreamInfo
-from cptlogs.dataset.schema import STREAMS, TABLES, arrow_schema, table_file
-from cptlogs.errors import CptlogsError, DatasetError
+from cptlogs.dataset.schema import FORMAT, STREAMS, TABLES, arrow_schema, table_file
+from cptlogs.errors import DatasetError
+from cptlogs.outputs import DirOutput
 from cptlogs.timefmt import NS_PER_S, iso_utc, series_ns
 
 META_FILE = "mission.json"
+
+
+def _is_mission(path: Path) -> bool:
+    """Whether ``path`` holds a ``mission.json`` of this format (its marker as an output)."""
+    try:
+        doc = json.loads((path / META_FILE).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+        return False
+    return isinstance(doc, dict) and doc.get("format") == FORMAT
+
+
+def _legacy_entries(path: Path) -> set[str]:
+    """What a mission written before output manifests may hold: its metadata and tables."""
+    return {META_FILE, *(table_file(s) for s in STREAMS)}
+
+
+MISSION_OUTPUT = DirOutput("a mission dataset", _is_mission, _legacy_entries)
+"""A mission directory as an output: what ``force`` may replace (see ``cptlogs.outputs``)."""
 
 
 @dataclass
@@ -40,6 +59,7 @@ class Mission:
     def open(cls, path: Path | str) -> "Mission":
         """Read a mission directory; raises :class:`DatasetError` if it is not a valid dataset."""
         path = Path(path)
+        recover(path)
         meta_path = path / META_FILE
         if not meta_path.is_file():
             raise DatasetError(
@@ -104,20 +124,23 @@ class Mission:
         return replace(self, meta=replace(self.meta, **changes))
 
     def write(self, path: Path | str, force: bool = False) -> Path:
-        """Write the dataset atomically; an existing ``path`` is replaced only with ``force``."""
+        """Write the dataset atomically; an existing ``path`` is replaced only with ``force``,
+        and only if it is a mission dataset cptlogs wrote (:data:`MISSION_OUTPUT`)."""
         path = Path(path)
-        try:
-            with atomic_dir(path, force=force) as tmp:
-                for name in STREAMS:
-                    table = self.table_or_none(name)
-                    if table is not None:
-                        pq.write_table(to_arrow(name, table), tmp / table_file(name),
-                                       compression="zstd", use_dictionary=["mode"])
-                text = json.dumps(self.meta.to_json(), indent=2, allow_nan=False)
-                (tmp / META_FILE).write_text(text + "\n", encoding="utf-8")
-        except CptlogsError as err:
-            raise DatasetError(str(err)) from err
+        with atomic_dir(path, MISSION_OUTPUT, force=force) as tmp:
+            self.write_files(tmp)
         return path
+
+    def write_files(self, folder: Path) -> None:
+        """Write the tables and ``mission.json`` into the existing directory ``folder``
+        (not atomic: for a producer filling the temporary directory of ``atomic_dir``)."""
+        for name in STREAMS:
+            table = self.table_or_none(name)
+            if table is not None:
+                pq.write_table(to_arrow(name, table), folder / table_file(name),
+                               compression="zstd", use_dictionary=["mode"])
+        text = json.dumps(self.meta.to_json(), indent=2, allow_nan=False)
+        (folder / META_FILE).write_text(text + "\n", encoding="utf-8")
 
     def table_or_none(self, stream: str) -> pd.DataFrame | None:
         """The table of ``stream`` or ``None`` when the mission has none."""

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cptlogs.atomic import leftovers
 from cptlogs.dataset.mission import Mission, stream_info
 from cptlogs.dataset.schema import STREAMS, TABLES, table_file
 from cptlogs.errors import DatasetError
@@ -18,16 +19,18 @@ def validate(path: Path | str) -> list[str]:
     """Problems found in the mission at ``path`` (empty when it is valid).
 
     A structural problem (unreadable metadata, a table with the wrong columns)
-    stops the check at the first one; content problems are all listed.
+    stops the check at the first one; content problems are all listed.  Opening
+    the mission finishes an interrupted replace of it; what such a write left
+    that cptlogs could not resolve is listed too.
     """
     path = Path(path)
     try:
         mission = Mission.open(path)
     except DatasetError as err:
-        return [str(err)]
+        return [str(err), *leftovers(path)]
     problems = [f"{path / table_file(s)} exists but mission.json does not list {s!r}"
                 for s in STREAMS if (path / table_file(s)).exists() and s not in mission.streams]
-    return problems + check_mission(mission)
+    return leftovers(path) + problems + check_mission(mission)
 
 
 def check_mission(mission: Mission) -> list[str]:

@@ -10,7 +10,7 @@ import pandas as pd
 
 from cptlogs.angles import rotate_clockwise, wrap360
 from cptlogs.dataset.meta import ChemInfo, Origin, Source
-from cptlogs.dataset.mission import Mission
+from cptlogs.dataset.mission import MISSION_OUTPUT, Mission
 from cptlogs.dataset.summary import SAMPLED
 from cptlogs.errors import CptlogsError, IngestError
 from cptlogs.geo import LocalFrame
@@ -18,6 +18,7 @@ from cptlogs.ingest.clean import CleanReport, clean_stream
 from cptlogs.ingest.formats import detect
 from cptlogs.ingest.profile import Profile
 from cptlogs.ingest.source import InputData, Progress
+from cptlogs.outputs import check_output
 from cptlogs.timefmt import NS_PER_S, to_utc_series
 
 log = logging.getLogger(__name__)
@@ -71,8 +72,8 @@ def ingest(
     if not inputs:
         raise IngestError("no input given")
     paths = [Path(p) for p in inputs]
-    if output is not None and Path(output).exists() and not force:
-        raise IngestError(f"{output} already exists: pass --force to replace it")
+    if output is not None:
+        check_output(output, MISSION_OUTPUT, force, inputs=paths)
     profile = profile or Profile()
     readers = [detect(p) for p in paths]
     datas = [r.read(p, profile, progress) for r, p in zip(readers, paths, strict=True)]

@@ -22,6 +22,7 @@ from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.errors import ReplayError
 from cptlogs.geo import LocalFrame
+from cptlogs.outputs import PARQUET, stamp_parquet
 from cptlogs.replay.lcdp import extract_lcdps
 from cptlogs.replay.siz import SizParams, siz_evaluate
 from cptlogs.timefmt import NS_PER_S, iso_utc
@@ -206,8 +207,8 @@ def write_evaluations(result: Declaration, path: Path | str, force: bool = False
     meta = json.dumps(result.to_json(), allow_nan=False).encode()
     table = table.replace_schema_metadata({**(table.schema.metadata or {}),
                                            PARQUET_META_KEY: meta})
-    with atomic_file(path, force=force) as tmp:
-        pq.write_table(table, tmp)
+    with atomic_file(path, force=force, kind=PARQUET) as tmp:
+        pq.write_table(stamp_parquet(table), tmp)
     return path
 
 

@@ -16,10 +16,13 @@ from pathlib import Path
 import numba
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.errors import ReplayError
+from cptlogs.outputs import PARQUET, stamp_parquet
 from cptlogs.replay.declare import DEFAULT_LAM_S, lcdp_arrays
 from cptlogs.replay.lcdp import check_streams, extract_lcdps, lam_ns
 from cptlogs.replay.siz import SizParams, check_count, siz_evaluate
@@ -211,6 +214,7 @@ def summarize(rows: pd.DataFrame, radius_m: float = 10.0) -> pd.DataFrame:
 def write_sweep(rows: pd.DataFrame, path: Path | str, force: bool = False) -> Path:
     """Write the sweep rows as Parquet atomically; an existing file needs ``force``."""
     path = Path(path)
-    with atomic_file(path, force=force) as tmp:
-        rows.to_parquet(tmp, index=False)
+    table = stamp_parquet(pa.Table.from_pandas(rows, preserve_index=False))
+    with atomic_file(path, force=force, kind=PARQUET) as tmp:
+        pq.write_table(table, tmp)
     return path

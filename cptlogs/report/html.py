@@ -20,6 +20,7 @@ from cptlogs import __version__
 from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.dataset.summary import summarize
+from cptlogs.outputs import HTML, HTML_META
 from cptlogs.replay.declare import Declaration
 from cptlogs.replay.lcdp import REQUIRED_STREAMS
 from cptlogs.replay.sweep import summarize as summarize_sweep
@@ -93,6 +94,7 @@ def report_html(mission: Mission, result: Declaration | None,
         parts += _montecarlo(montecarlo, dpi)
     title = f"cptlogs report: {mission.meta.mission_id}"
     return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+            f"{HTML_META}\n"
             f"<title>{_e(title)}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n"
             + "\n".join(parts) + "\n</body>\n</html>\n")
 
@@ -100,7 +102,7 @@ def report_html(mission: Mission, result: Declaration | None,
 def write_report(text: str, path: Path | str, force: bool = False) -> Path:
     """Write the HTML ``text`` to ``path`` atomically; an existing file needs ``force``."""
     path = Path(path)
-    with atomic_file(path, force=force) as tmp:
+    with atomic_file(path, force=force, kind=HTML) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return path
 

@@ -2,18 +2,22 @@
 without ``force``; and the bytes of a figure for embedding in the HTML report."""
 
 import io
+from collections.abc import Iterable
 from pathlib import Path
 
 from matplotlib.figure import Figure
 
 from cptlogs.atomic import atomic_file
+from cptlogs.outputs import GENERATOR, GIF, PDF, PNG, SVG, check_output
 from cptlogs.report.errors import ReportError
 
 FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf", ".gif": "gif"}
 STILL_FORMATS = (".png", ".svg", ".pdf")
-# No time stamp or software URL in the files: the same figure gives the same bytes.
-METADATA = {"png": {"Software": None}, "svg": {"Date": None},
-            "pdf": {"CreationDate": None, "Producer": None}}
+# No time stamp or software version in the files: the same figure gives the same bytes;
+# cptlogs' stamp (see cptlogs.outputs) marks a file as one force may replace.
+METADATA = {"png": {"Software": GENERATOR}, "svg": {"Date": None, "Creator": GENERATOR},
+            "pdf": {"CreationDate": None, "Producer": None, "Creator": GENERATOR}}
+KINDS = {"png": PNG, "svg": SVG, "pdf": PDF, "gif": GIF}
 DEFAULT_DPI = 150
 
 
@@ -24,6 +28,16 @@ def figure_format(path: Path | str, allowed: tuple[str, ...] = STILL_FORMATS) ->
         raise ReportError(f"{path}: unknown figure format {suffix or '(no suffix)'!r}: "
                           f"use one of {', '.join(allowed)}")
     return FORMATS[suffix]
+
+
+def check_figure_output(path: Path | str, force: bool = False, inputs: Iterable[Path | str] = (),
+                        allowed: tuple[str, ...] = STILL_FORMATS) -> str:
+    """The format of figure file ``path`` after :func:`cptlogs.outputs.check_output` allowed
+    writing it (``inputs``: what the command reads); raises :class:`ReportError` for a format
+    not in ``allowed``."""
+    fmt = figure_format(path, allowed)
+    check_output(path, KINDS[fmt], force, inputs)
+    return fmt
 
 
 def check_dpi(dpi: float) -> float:
@@ -42,7 +56,7 @@ def save_figure(fig: Figure, path: Path | str, dpi: float = DEFAULT_DPI,
     path = Path(path)
     fmt = figure_format(path)
     dpi = check_dpi(dpi)
-    with atomic_file(path, force=force) as tmp:
+    with atomic_file(path, force=force, kind=KINDS[fmt]) as tmp:
         fig.savefig(tmp, format=fmt, dpi=dpi, metadata=METADATA[fmt])
     return path
 

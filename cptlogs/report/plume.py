@@ -26,6 +26,7 @@ from matplotlib.figure import Figure
 
 from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
+from cptlogs.outputs import GENERATOR, GIF
 from cptlogs.report import layers, style
 from cptlogs.report.errors import ReportError
 from cptlogs.report.mapplot import modes_at_nav
@@ -312,7 +313,7 @@ def animate_plume(mission: Mission, filaments: pd.DataFrame, times: Sequence[flo
         rgba = Image.frombuffer("RGBA", fig.canvas.get_width_height(),
                                 fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
         frames.append(rgba.convert("RGB").quantize(colors=128))
-    with atomic_file(path, force=force) as tmp:
+    with atomic_file(path, force=force, kind=GIF) as tmp:
         frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
-                       duration=round(1000 / fps), loop=0)
+                       duration=round(1000 / fps), loop=0, comment=GENERATOR.encode())
     return path

@@ -43,7 +43,7 @@ def test_mixed_inputs_merge_streams(runner, mission, tmp_path):
     (["ingest", "{tmp}/absent.mcap", "-o", "{tmp}/m"], "absent.mcap does not exist"),
     (["ingest", "{log}", "-o", "{tmp}/m", "--origin", "north"], "--origin 'north': expected"),
     (["ingest", "{log}", "-o", "{tmp}/m", "--profile", "{tmp}/none.toml"], "no shipped profile"),
-    (["ingest", "{log}", "-o", "{tmp}"], "already exists: pass --force"),
+    (["ingest", "{log}", "-o", "{tmp}"], "holds or lies inside"),
     (["info", "{tmp}"], "not a mission dataset"),
     (["validate", "{tmp}"], "1 problem(s)"),
 ])

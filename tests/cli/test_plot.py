@@ -94,7 +94,8 @@ def test_default_output_name_and_no_overwrite_without_force(mission, tmp_path, m
     before = Path("map.png").read_bytes()
     again = run("plot", "map", mission, "--dpi", 30)
     assert again.exit_code == 2
-    assert again.stderr == "cptlogs: error: map.png already exists: pass --force to replace it\n"
+    assert again.stderr == ("cptlogs: error: map.png already exists: choose another path, or "
+                            "replace it with force (--force)\n")
     assert Path("map.png").read_bytes() == before
     assert run("plot", "map", mission, "--dpi", 30, "--force").exit_code == 0
     assert png_size(Path("map.png")) == (330, 210)
@@ -187,7 +188,7 @@ def test_plot_montecarlo_and_report_section(mission, tmp_path):
     assert f"<h2>Monte Carlo campaign: <code>{results}</code></h2>" in text
     assert "<td>2 of 4 (50.00 %)</td><td>968 of 1000 (96.80 %)</td>" in text
     assert len(re.findall(r'src="data:image/png;base64,', text)) == 4
-    bad = run("plot", "montecarlo", tmp_path, "-o", tmp_path / "x.png")
+    bad = run("plot", "montecarlo", mission, "-o", tmp_path / "x.png")
     assert bad.exit_code == 2 and "not a Monte Carlo results directory" in bad.stderr
 
 

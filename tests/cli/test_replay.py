@@ -99,7 +99,7 @@ def test_declare_output_parquet_atomic_and_no_overwrite(mission, tmp_path):
     table = pd.read_parquet(out)
     assert list(table["t_last_s"]) == [4, 11, 20, 33, 45] and table["declared"].sum() == 2
     again = run("declare", mission, "-o", out, "--eps", 1)
-    assert again.exit_code == 2 and "already exists: pass --force" in again.stderr
+    assert again.exit_code == 2 and "replace it with force (--force)" in again.stderr
     assert pd.read_parquet(out)["declared"].sum() == 2
     assert run("declare", mission, "-o", out, "--eps", 1, "--force").exit_code == 0
     assert pd.read_parquet(out)["declared"].sum() == 0

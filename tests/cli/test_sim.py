@@ -54,7 +54,7 @@ def test_existing_output_is_kept_without_force(tmp_path):
     assert CliRunner().invoke(cli, args).exit_code == 0
     res = CliRunner().invoke(cli, args)
     assert res.exit_code == 2
-    assert "already exists: pass --force" in res.output
+    assert "replace it with force (--force)" in res.output
     assert CliRunner().invoke(cli, [*args, "--force"]).exit_code == 0
 
 

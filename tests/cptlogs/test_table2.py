@@ -7,6 +7,7 @@ import pandas as pd
 import pytest
 
 from cptlogs.errors import DatasetError
+from cptlogs.outputs import MARKDOWN_STAMP
 from cptlogs.table2 import (
     PAPER,
     Table2,
@@ -135,10 +136,10 @@ def test_json_round_trip(tmp_path, rows):
 def test_markdown_writer_round_trip_and_no_overwrite(tmp_path):
     table = summarize(hand_table())
     path = write_markdown(table, tmp_path / "summary.md")
-    assert path.read_text(encoding="utf-8") == to_markdown(table)
-    with pytest.raises(Exception, match="already exists: pass --force"):
+    assert path.read_text(encoding="utf-8") == to_markdown(table) + f"\n{MARKDOWN_STAMP}\n"
+    with pytest.raises(Exception, match="already exists: choose another path"):
         write_markdown(table, path)
-    with pytest.raises(Exception, match="already exists: pass --force"):
+    with pytest.raises(Exception, match="already exists: choose another path"):
         write_json(table, path)
     write_markdown(summarize(hand_table().iloc[:3]), path, force=True)
     assert "3 of 3" in path.read_text(encoding="utf-8")

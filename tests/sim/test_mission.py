@@ -7,6 +7,7 @@ import pandas as pd
 import pytest
 
 from cptlogs.dataset import Mission, Origin
+from cptlogs.errors import OutputExistsError
 from cptlogs.geo import LocalFrame
 from cptlogs.ingest import ingest
 from cptlogs.replay.declare import declare
@@ -68,7 +69,7 @@ def test_existing_output_needs_force(tmp_path):
     write_mission(r, tmp_path / "m")
     assert not (tmp_path / "m" / SNAPSHOT_FILE).exists()
     assert not (tmp_path / "m" / FLOWFIELD_FILE).exists()
-    with pytest.raises(SimError, match="already exists: pass --force"):
+    with pytest.raises(OutputExistsError, match="already exists: choose another path"):
         write_mission(r, tmp_path / "m")
     write_mission(r, tmp_path / "m", force=True)
 

@@ -18,6 +18,7 @@ import pytest
 
 from cptlogs import Mission
 from cptlogs.errors import MissingExtraError
+from cptlogs.outputs import MARKDOWN_STAMP
 from cptlogs.replay.declare import declare
 from cptlogs.replay.siz import SizParams
 from cptlogs.table2 import read_json, summarize, to_markdown
@@ -89,7 +90,8 @@ def test_outputs_round_trip(local):
     path = local.campaign.path
     pd.testing.assert_frame_equal(pd.read_parquet(path / "runs.parquet"), local.table)
     assert read_json(path / "summary.json") == summarize(local.table) == local.summary
-    assert (path / "summary.md").read_text(encoding="utf-8") == to_markdown(local.summary)
+    assert (path / "summary.md").read_text(encoding="utf-8") == (to_markdown(local.summary)
+                                                                 + f"\n{MARKDOWN_STAMP}\n")
     manifest = json.loads((path / "campaign.json").read_text())
     assert manifest["params_hash"] == params_hash(PARAMS)
     assert manifest["params"]["t_max_s"] == 150.0

@@ -12,7 +12,7 @@ import pytest
 from cptlogs import Mission
 from cptlogs.dataset.summary import summarize
 from cptlogs.dataset.validate import validate
-from cptlogs.errors import DatasetError
+from cptlogs.errors import DatasetError, OutputExistsError
 
 
 def test_write_open_round_trip(mission, tmp_path):
@@ -77,7 +77,7 @@ def test_build_rejects_bad_tables(mission):
 
 def test_existing_dataset_needs_force(mission, tmp_path):
     mission.write(tmp_path / "m")
-    with pytest.raises(DatasetError, match="already exists: pass --force"):
+    with pytest.raises(OutputExistsError, match="already exists: choose another path"):
         mission.write(tmp_path / "m")
     mission.write(tmp_path / "m", force=True)
 

@@ -7,9 +7,10 @@ import pandas as pd
 import pytest
 
 from cptlogs import Mission
-from cptlogs.errors import IngestError
+from cptlogs.errors import OutputExistsError
 from cptlogs.export import write_csv, write_mcap
 from cptlogs.ingest import ingest
+from cptlogs.outputs import MANIFEST
 
 WRITERS = {"mcap": lambda m, p: write_mcap(m, p / "log.mcap"),
            "csv": lambda m, p: write_csv(m, p / "logcsv")}
@@ -46,7 +47,7 @@ def test_same_input_twice_gives_byte_identical_parquet(fmt, mission, tmp_path):
                         for f in sorted((tmp_path / out).iterdir())})
     assert digests[0] == digests[1]
     assert set(digests[0]) == {"mission.json", "nav.parquet", "flow.parquet", "chem.parquet",
-                               "behavior.parquet"}
+                               "behavior.parquet", MANIFEST}
 
 
 def test_local_only_nav_has_null_lat_lon_and_no_origin(make_mission, tmp_path):
@@ -95,12 +96,12 @@ def test_split_logs_are_merged_by_time(mission, tmp_path):
 def test_existing_output_needs_force(mission, tmp_path):
     log = write_mcap(mission, tmp_path / "l.mcap")
     ingest([log], tmp_path / "m")
-    (tmp_path / "m" / "marker").write_text("old")
-    with pytest.raises(IngestError, match="already exists: pass --force"):
-        ingest([log], tmp_path / "m")
-    assert (tmp_path / "m" / "marker").exists()
-    ingest([log], tmp_path / "m", force=True)
-    assert not (tmp_path / "m" / "marker").exists()
+    before = (tmp_path / "m" / "mission.json").read_bytes()
+    with pytest.raises(OutputExistsError, match="already exists: choose another path"):
+        ingest([log], tmp_path / "m", mission_id="other")
+    assert (tmp_path / "m" / "mission.json").read_bytes() == before
+    ingest([log], tmp_path / "m", mission_id="other", force=True)
+    assert Mission.open(tmp_path / "m").meta.mission_id == "other"
 
 
 def test_interrupted_write_leaves_no_half_dataset(mission, tmp_path, monkeypatch):

@@ -122,7 +122,7 @@ def test_evaluations_round_trip_and_overwrite(five_lcdps, tmp_path):
     table, summary = read_evaluations(out)
     assert table.equals(r.lcdps)
     assert summary == r.to_json()
-    with pytest.raises(CptlogsError, match="already exists: pass --force"):
+    with pytest.raises(CptlogsError, match="already exists: choose another path"):
         write_evaluations(r, out)
     write_evaluations(declare(five_lcdps, SizParams(eps_m=1.0)), out, force=True)
     assert read_evaluations(out)[1]["declared"] is False

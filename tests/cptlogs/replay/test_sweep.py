@@ -190,7 +190,7 @@ def test_sweep_round_trip_and_overwrite(five_lcdps, tmp_path):
     rows = sweep([five_lcdps], SweepGrid(eps_m=(1.0, 3.0)))
     out = write_sweep(rows, tmp_path / "s.parquet")
     assert pd.read_parquet(out).equals(rows)
-    with pytest.raises(CptlogsError, match="already exists: pass --force"):
+    with pytest.raises(CptlogsError, match="already exists: choose another path"):
         write_sweep(rows, out)
     write_sweep(rows.head(1), out, force=True)
     assert len(pd.read_parquet(out)) == 1

@@ -7,6 +7,7 @@ from html.parser import HTMLParser
 import pytest
 
 from cptlogs.errors import CptlogsError
+from cptlogs.outputs import HTML_META
 from cptlogs.replay.declare import declare
 from cptlogs.replay.sweep import SweepGrid, sweep
 from cptlogs.report.html import SweepSection, report_html, table_html, write_report
@@ -96,9 +97,10 @@ def test_sweep_section(fig_mission):
 
 def test_write_report_is_atomic_and_keeps_existing_files(tmp_path):
     path = tmp_path / "r.html"
-    write_report("<p>one</p>", path)
+    one, two = f"{HTML_META}<p>one</p>", f"{HTML_META}<p>two</p>"
+    write_report(one, path)
     with pytest.raises(CptlogsError, match="already exists"):
-        write_report("<p>two</p>", path)
-    assert path.read_text() == "<p>one</p>"
-    write_report("<p>two</p>", path, force=True)
-    assert path.read_text() == "<p>two</p>" and [p.name for p in tmp_path.iterdir()] == ["r.html"]
+        write_report(two, path)
+    assert path.read_text() == one
+    write_report(two, path, force=True)
+    assert path.read_text() == two and [p.name for p in tmp_path.iterdir()] == ["r.html"]

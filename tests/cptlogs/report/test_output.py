@@ -49,10 +49,11 @@ def test_svg_parses_and_pdf_has_its_header(tmp_path, fig_mission):
 
 def test_existing_files_are_kept_without_force(tmp_path):
     path = tmp_path / "f.png"
-    path.write_bytes(b"keep")
-    with pytest.raises(CptlogsError, match="already exists: pass --force to replace it"):
-        save_figure(small_figure(), path)
-    assert path.read_bytes() == b"keep"
+    save_figure(small_figure(), path)
+    before = path.read_bytes()
+    with pytest.raises(CptlogsError, match="already exists: choose another path"):
+        save_figure(small_figure(), path, dpi=20)
+    assert path.read_bytes() == before
     save_figure(small_figure(), path, dpi=20, force=True)
     assert png_size(path.read_bytes()) == (40, 30)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.png"]  # no temporary left
