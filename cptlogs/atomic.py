@@ -24,6 +24,7 @@ from pathlib import Path
 from cptlogs.errors import OutputError
 from cptlogs.outputs import (
     ANY_FILE,
+    MAX_NAME_BYTES,
     DirOutput,
     FileOutput,
     check_output,
@@ -143,14 +144,19 @@ def _remove(path: Path) -> None:
 def _siblings(target: Path, suffix: str) -> list[tuple[Path, int | None]]:
     """Our temporary siblings of ``target`` ending in ``suffix``, with the writer's pid
     (``None`` for names of cptlogs versions that put none in)."""
-    pattern = re.compile(rf"\.{re.escape(target.name)}\.(?:(\d+)\.)?[a-z0-9_]{{8}}"
-                         rf"{re.escape(suffix)}")
+    pattern = _sibling_name(target, suffix)
     try:
         names = os.listdir(target.parent)
     except (FileNotFoundError, NotADirectoryError):
         return []
     found = [(name, pattern.fullmatch(name)) for name in sorted(names)]
     return [(target.parent / name, int(m[1]) if m[1] else None) for name, m in found if m]
+
+
+def _sibling_name(target: Path, suffix: str) -> re.Pattern[str]:
+    """The names of ``target``'s temporary siblings ending in ``suffix``."""
+    return re.compile(rf"\.{re.escape(target.name)}\.(?:(\d+)\.)?[a-z0-9_]{{8}}"
+                      rf"{re.escape(suffix)}")
 
 
 def _alive(pid: int | None) -> bool:
@@ -169,8 +175,8 @@ def recover(target: Path | str) -> None:
     """Finish or roll back an interrupted replace of ``target`` and remove the temporary
     siblings dead writers left (a warning for each); the siblings of a live writer stay."""
     target = Path(os.path.abspath(target))
-    if not target.name:
-        return
+    if not target.name or len(os.fsencode(target.name)) > MAX_NAME_BYTES:
+        return  # no output of that name, so nothing to recover
     with _os_errors(target):
         journal = journal_path(target)
         if journal.is_file():
@@ -196,8 +202,8 @@ def _resume(target: Path, journal: Path) -> None:
                           "delete the journal") from err
     if _alive(pid):
         return
-    ours = {p for p, _ in _siblings(target, TMP)} | {p for p, _ in _siblings(target, OLD)}
-    if not {new, old} <= ours:
+    if not (_sibling_name(target, TMP).fullmatch(new.name)
+            and _sibling_name(target, OLD).fullmatch(old.name)):
         raise OutputError(f"{journal} names files that are not {target}'s temporary siblings: "
                           "check them, then delete the journal")
     if os.path.lexists(target):
@@ -220,7 +226,7 @@ def _resume(target: Path, journal: Path) -> None:
 def leftovers(target: Path | str) -> list[str]:
     """What interrupted writes left beside ``target`` that :func:`recover` did not resolve."""
     target = Path(os.path.abspath(target))
-    if not target.name:
+    if not target.name or len(os.fsencode(target.name)) > MAX_NAME_BYTES:
         return []
     found = []
     if journal_path(target).exists():

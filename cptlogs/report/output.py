@@ -5,6 +5,7 @@ import io
 from collections.abc import Iterable
 from pathlib import Path
 
+from matplotlib import rc_context
 from matplotlib.figure import Figure
 
 from cptlogs.atomic import atomic_file
@@ -56,7 +57,8 @@ def save_figure(fig: Figure, path: Path | str, dpi: float = DEFAULT_DPI,
     path = Path(path)
     fmt = figure_format(path)
     dpi = check_dpi(dpi)
-    with atomic_file(path, force=force, kind=KINDS[fmt]) as tmp:
+    with atomic_file(path, force=force, kind=KINDS[fmt]) as tmp, \
+            rc_context({"svg.hashsalt": GENERATOR}):
         fig.savefig(tmp, format=fmt, dpi=dpi, metadata=METADATA[fmt])
     return path
 
