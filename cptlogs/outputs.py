@@ -78,7 +78,7 @@ class DirOutput:
         if not entries:
             return None
         if not self.marker(path):
-            return f"is not {self.description}"
+            return f"is not {self.description} (it holds {_some(sorted(entries))})"
         owned = read_manifest(path)
         if owned is None and self.legacy is not None:
             owned = self.legacy(path)
@@ -86,9 +86,14 @@ class DirOutput:
             return f"has no {MANIFEST}, so it is not {self.description} cptlogs wrote"
         foreign = sorted(entries - owned - {MANIFEST})
         if foreign:
-            more = f" and {len(foreign) - 1} more" if len(foreign) > 1 else ""
-            return f"holds {foreign[0]!r}{more}, which cptlogs did not write"
+            return f"holds {_some(foreign)}, which cptlogs did not write"
         return None
+
+
+def _some(names: list[str]) -> str:
+    """The first of ``names`` and how many more there are."""
+    more = f" and {len(names) - 1} more" if len(names) > 1 else ""
+    return f"{names[0]!r}{more}"
 
 
 ANY_FILE = FileOutput("a file", lambda path: True)

@@ -4,11 +4,8 @@ import hashlib
 import os
 from pathlib import Path
 
-import matplotlib
 import pandas as pd
 import pytest
-
-matplotlib.use("Agg")
 from matplotlib.figure import Figure
 
 from cptlogs.dataset.mission import MISSION_OUTPUT
@@ -38,7 +35,8 @@ def test_force_refuses_a_directory_with_a_foreign_file_naming_it(mission, tmp_pa
     out.mkdir()
     (out / "thesis.tex").write_text("years of work")
     (out / "sub").mkdir()
-    with pytest.raises(OutputError, match=r"user_dir is not a mission dataset: cptlogs"):
+    with pytest.raises(OutputError, match=r"user_dir is not a mission dataset \(it holds 'sub' "
+                                          r"and 1 more\): cptlogs replaces only"):
         mission.write(out, force=True)
     mission.write(tmp_path / "m")
     (tmp_path / "m" / "thesis.tex").write_text("years of work")
@@ -152,7 +150,8 @@ def test_csv_export_folder_round_trip(tmp_path):
     sensors = tmp_path / "sensors"
     sensors.mkdir()
     (sensors / "nav.csv").write_text("time,x,y\n")
-    with pytest.raises(OutputError, match=r"sensors is not a CSV export folder"):
+    with pytest.raises(OutputError, match=r"sensors is not a CSV export folder \(it holds "
+                                          r"'nav.csv'\)"):
         write_csv(small_mission(), sensors, force=True)
 
 
