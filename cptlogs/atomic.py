@@ -96,11 +96,11 @@ def atomic_file(target: Path | str, force: bool = False,
 
 
 @contextlib.contextmanager
-def _os_errors(target: Path) -> Iterator[None]:
+def _os_errors(target: Path, doing: str = "write") -> Iterator[None]:
     try:
         yield
     except OSError as err:
-        raise os_error(target, err) from err
+        raise os_error(target, err, doing) from err
 
 
 def _prefix(target: Path) -> str:
@@ -177,7 +177,7 @@ def recover(target: Path | str) -> None:
     target = Path(os.path.abspath(target))
     if not target.name or len(os.fsencode(target.name)) > MAX_NAME_BYTES:
         return  # no output of that name, so nothing to recover
-    with _os_errors(target):
+    with _os_errors(target, "check for an interrupted write of"):
         journal = journal_path(target)
         if journal.is_file():
             _resume(target, journal)

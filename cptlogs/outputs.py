@@ -156,10 +156,10 @@ def _check_name(target: Path) -> None:
                           f"{MAX_NAME_BYTES} an output name may have; choose a shorter one")
 
 
-def os_error(target: Path, err: OSError) -> OutputError:
-    """The :class:`OutputError` of an operating-system error checking or writing ``target``."""
+def os_error(target: Path, err: OSError, doing: str = "write") -> OutputError:
+    """The :class:`OutputError` of an operating-system error while ``doing`` ``target``."""
     where = f" ({err.filename})" if err.filename and str(err.filename) != str(target) else ""
-    return OutputError(f"cannot write {target}: {err.strerror or err}{where}")
+    return OutputError(f"cannot {doing} {target}: {err.strerror or err}{where}")
 
 
 def read_manifest(path: Path) -> set[str] | None:

@@ -50,10 +50,13 @@ def kill_mid_replace(target: Path, stop: int) -> None:
     marker = target.parent / "reached"
     child = subprocess.Popen([sys.executable, "-c", CHILD, str(target), str(marker), str(stop)],
                              cwd=ROOT, stderr=subprocess.PIPE)
+    give_up = time.monotonic() + 120  # a hung child fails the test instead of hanging it
     try:
         while not marker.exists():
             if child.poll() is not None:
                 raise AssertionError(f"child ended early: {child.stderr.read().decode()}")
+            if time.monotonic() > give_up:
+                raise AssertionError("child never reached the replace")
             time.sleep(0.02)
     finally:
         child.send_signal(signal.SIGKILL)
