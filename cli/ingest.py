@@ -41,7 +41,7 @@ def _size(path: Path) -> int:
                    "later ones win per stream.")
 @click.option("--origin", help="LAT,LON of the local frame when the logs give none.")
 @click.option("--mission-id", help="Mission id (default: the log's, else the first input's name).")
-@click.option("--force", is_flag=True, help="Replace an existing mission directory.")
+@click.option("--force", is_flag=True, help="Replace a mission directory cptlogs wrote.")
 @click.option("--strict", is_flag=True, help="Fail on a damaged or truncated input.")
 @click.option("--dry-run", is_flag=True, help="Read and report what would be ingested; write "
                                               "nothing.")

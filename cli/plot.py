@@ -42,7 +42,8 @@ def output_options(default: str, dpi: float | None = DEFAULT_DPI,
                    dpi_help: str = "Resolution of PNG output, dots per inch."):
     """``-o/--output`` (default ``default``), ``--dpi`` and ``--force``."""
     def decorate(f):
-        f = click.option("--force", is_flag=True, help="Replace an existing output.")(f)
+        f = click.option("--force", is_flag=True,
+                         help="Replace an existing output cptlogs wrote.")(f)
         f = click.option("--dpi", default=dpi, show_default=dpi is not None, type=float,
                          help=dpi_help)(f)
         return click.option("-o", "--output", type=PATH, default=Path(default),

@@ -27,7 +27,7 @@ PATH = click.Path(path_type=Path)
 @click.option("--all", "all_", is_flag=True, help="Report every evaluation.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option("-o", "--output", type=PATH, help="Write LCDPs and evaluations (Parquet).")
-@click.option("--force", is_flag=True, help="Replace an existing output.")
+@click.option("--force", is_flag=True, help="Replace an existing output cptlogs wrote.")
 def declare(mission: Path, eps: float, n_dec: int, n_m: int, n_ini: int, lam: float,
             threshold: float | None, estimate: str, all_: bool, as_json: bool,
             output: Path | None, force: bool) -> None:
@@ -56,7 +56,7 @@ def declare(mission: Path, eps: float, n_dec: int, n_m: int, n_ini: int, lam: fl
 @click.option("--radius", default=10.0, show_default=True, help="Success radius, m.")
 @click.option("--top", default=10, show_default=True, help="Summary rows printed.")
 @click.option("-o", "--output", type=PATH, required=True, help="Sweep rows (Parquet).")
-@click.option("--force", is_flag=True, help="Replace an existing output.")
+@click.option("--force", is_flag=True, help="Replace an existing output cptlogs wrote.")
 def sweep_cmd(missions: tuple[Path, ...], eps: str, n_dec: str, n_m: str, n_ini: str, lam: str,
               estimate: str, threshold: float | None, radius: float, top: int, output: Path,
               force: bool) -> None:

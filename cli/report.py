@@ -23,7 +23,7 @@ PATH = click.Path(path_type=Path)
               help="Add a section on this sweep (cptlogs sweep -o).")
 @click.option("--montecarlo", "results", type=click.Path(file_okay=False, path_type=Path),
               help="Add a section on this Monte Carlo campaign (cptlogs sim montecarlo -o).")
-@click.option("--force", is_flag=True, help="Replace an existing output.")
+@click.option("--force", is_flag=True, help="Replace an existing output cptlogs wrote.")
 def report(mission: Path, output: Path, sweep_file: Path | None, results: Path | None,
            force: bool, **siz) -> None:
     """Write one self-contained HTML report of MISSION (figures embedded, no network)."""

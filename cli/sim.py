@@ -37,7 +37,7 @@ def sim() -> None:
               help="Geographic origin of the local frame (adds lat/lon), degrees.")
 @click.option("--id", "mission_id", help="Mission id (default: sim-seedN).")
 @click.option("-o", "--output", type=PATH, required=True, help="Mission dataset directory.")
-@click.option("--force", is_flag=True, help="Replace existing outputs.")
+@click.option("--force", is_flag=True, help="Replace existing outputs cptlogs wrote.")
 def run_cmd(seed: int, params_file: Path | None, t_max: float | None, observe: bool,
             snapshots: float | None, exports: tuple[tuple[str, Path], ...],
             origin: tuple[float, float] | None, mission_id: str | None, output: Path,

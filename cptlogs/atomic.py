@@ -160,8 +160,11 @@ def _sibling_name(target: Path, suffix: str) -> re.Pattern[str]:
 
 
 def _alive(pid: int | None) -> bool:
-    if pid is None or pid == os.getpid():
+    """Whether writer ``pid`` may still be running (this process counts: another thread)."""
+    if pid is None:
         return False
+    if pid == os.getpid():
+        return True
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
