@@ -1,4 +1,6 @@
-"""Timestamps as int64 nanoseconds since the Unix epoch (UTC) and their ISO 8601 text."""
+"""Timestamps as int64 nanoseconds since the Unix epoch (UTC), their ISO 8601 text,
+and the range of times a mission can plausibly have.
+"""
 
 import numpy as np
 import pandas as pd
@@ -6,6 +8,13 @@ import pandas as pd
 from cptlogs.errors import CptlogsError
 
 NS_PER_S = 1_000_000_000
+PLAUSIBLE_START_NS = 631_152_000 * NS_PER_S
+"""1990-01-01T00:00:00Z: no mission time is earlier (a clock in other units or unset)."""
+PLAUSIBLE_END_NS = 4_102_444_800 * NS_PER_S
+"""2100-01-01T00:00:00Z: no mission time is this late or later."""
+PLAUSIBLE_RANGE = "1990-2100 UTC"
+"""The text naming the plausible range in messages and docs."""
+_SECONDS_PER_YEAR = 365.2425 * 86400
 
 
 def iso_utc_array(t_ns: np.ndarray) -> np.ndarray:
@@ -39,3 +48,15 @@ def series_ns(times: pd.Series) -> np.ndarray:
     """int64 nanoseconds of a datetime series (any unit; naive taken as UTC)."""
     values = pd.to_datetime(times, utc=True)
     return values.dt.as_unit("ns").astype("int64").to_numpy()
+
+
+def plausible(t_ns: int) -> bool:
+    """Whether a time (int ns, any size) lies in the plausible range of mission times."""
+    return PLAUSIBLE_START_NS <= t_ns < PLAUSIBLE_END_NS
+
+
+def describe_ns(t_ns: int) -> str:
+    """ISO 8601 UTC text of a time in ns, or its approximate year when int64 cannot hold it."""
+    if np.iinfo(np.int64).min < t_ns <= np.iinfo(np.int64).max:
+        return iso_utc(t_ns)
+    return f"about the year {1970 + t_ns / NS_PER_S / _SECONDS_PER_YEAR:.4g}"

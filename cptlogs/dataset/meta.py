@@ -1,15 +1,23 @@
 """``mission.json``: the metadata of a mission dataset, as typed records.
 
 The records mirror the JSON keys of ``docs/dataset.md`` one to one; parsing
-checks every key and type and raises :class:`DatasetError` naming the key.
+checks every key and the type of every value (a number is never a bool or a
+text) and raises :class:`DatasetError` naming the key.
 """
 
-from dataclasses import asdict, dataclass, field
-from typing import Any
+import types
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any, get_args, get_origin
+
+import numpy as np
 
 from cptlogs.dataset.schema import FORMAT
 from cptlogs.errors import CptlogsError, DatasetError
-from cptlogs.timefmt import iso_utc, parse_iso_ns
+from cptlogs.timefmt import NS_PER_S, iso_utc, parse_iso_ns
+
+KIND_NAMES = {float: "number", int: "whole number", str: "text", bool: "true or false",
+              dict: "JSON object", list: "JSON array"}
+"""How messages name the JSON type a key must have."""
 
 
 @dataclass(frozen=True)
@@ -47,6 +55,20 @@ class StreamInfo:
     start_utc: str
     end_utc: str
     median_rate_hz: float | None
+
+    @classmethod
+    def of(cls, t_ns: np.ndarray) -> "StreamInfo":
+        """The entry of a stream whose sorted sample times (int64 ns) are ``t_ns``."""
+        if len(t_ns) == 0:
+            raise DatasetError("a stream table is empty; leave the stream out instead")
+        steps = np.diff(t_ns)
+        median = float(np.median(steps)) if len(steps) else 0.0
+        return cls(
+            rows=len(t_ns),
+            start_utc=iso_utc(t_ns[0]),
+            end_utc=iso_utc(t_ns[-1]),
+            median_rate_hz=round(NS_PER_S / median, 6) if median > 0 else None,
+        )
 
 
 @dataclass(frozen=True)
@@ -130,9 +152,7 @@ def _provenance_json(p: Provenance) -> dict[str, Any]:
 
 
 def _parse_provenance(doc: Any) -> Provenance:
-    values = _fields(doc, "provenance entry", Provenance, optional=("ignored",))
-    values["ignored"] = tuple(values.get("ignored", ()))
-    return Provenance(**values)
+    return Provenance(**_fields(doc, "provenance entry", Provenance, optional=("ignored",)))
 
 
 def _object(doc: Any, where: str) -> dict[str, Any]:
@@ -145,7 +165,8 @@ def _get(obj: dict[str, Any], key: str, kind: type) -> Any:
     if key not in obj:
         raise DatasetError(f"mission.json: missing key {key!r}")
     if not isinstance(obj[key], kind):
-        raise DatasetError(f"mission.json: {key!r} must be a {kind.__name__}, got {obj[key]!r}")
+        raise DatasetError(f"mission.json: {key!r} must be a {KIND_NAMES[kind]}, "
+                           f"got {_short(obj[key])}")
     return obj[key]
 
 
@@ -166,5 +187,28 @@ def _fields(
         raise DatasetError(
             f"mission.json {where}: unknown keys {sorted(unknown)}, missing keys {sorted(missing)}"
         )
-    return dict(obj)
+    kinds = {f.name: f.type for f in fields(record)}
+    return {key: _typed(value, kinds[key], f"{where}.{key}") for key, value in obj.items()}
+
+
+def _typed(value: Any, kind: Any, where: str) -> Any:
+    """``value`` as a field of type ``kind``; a bool is not a number, a text never one."""
+    if isinstance(kind, types.UnionType):
+        if value is None:
+            return None
+        (kind,) = (k for k in get_args(kind) if k is not type(None))
+    if get_origin(kind) is tuple:
+        if isinstance(value, list) and all(isinstance(v, str) for v in value):
+            return tuple(value)
+        raise DatasetError(f"mission.json {where}: must be a list of texts, got {_short(value)}")
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if isinstance(value, kind) and (kind is bool or not isinstance(value, bool)):
+        return value
+    raise DatasetError(f"mission.json {where}: must be a {KIND_NAMES[kind]}, got {_short(value)}")
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else f"{text[:57]}..."
 

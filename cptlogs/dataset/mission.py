@@ -13,12 +13,15 @@ import pyarrow.parquet as pq
 from cptlogs import __version__
 from cptlogs.angles import flow_direction_speed
 from cptlogs.atomic import atomic_dir
+from cptlogs.dataset.checks import check_mission
 from cptlogs.dataset.meta import ChemInfo, MissionMeta, Origin, Provenance, Source, StreamInfo
 from cptlogs.dataset.schema import STREAMS, TABLES, arrow_schema, table_file
 from cptlogs.errors import CptlogsError, DatasetError
-from cptlogs.timefmt import NS_PER_S, iso_utc, series_ns
+from cptlogs.timefmt import NS_PER_S, series_ns
 
 META_FILE = "mission.json"
+SHOWN_PROBLEMS = 3
+"""How many content problems an open error names (``validate`` lists them all)."""
 
 
 @dataclass
@@ -37,8 +40,13 @@ class Mission:
     path: Path | None = field(default=None, compare=False)
 
     @classmethod
-    def open(cls, path: Path | str) -> "Mission":
-        """Read a mission directory; raises :class:`DatasetError` if it is not a valid dataset."""
+    def open(cls, path: Path | str, check: bool = True) -> "Mission":
+        """Read a mission directory; raises :class:`DatasetError` if it is not a valid dataset.
+
+        With ``check`` (the default) the content rules of ``dataset.checks`` are
+        applied too and any problem is an error; ``check=False`` reads whatever
+        is structurally readable (for ``validate``, which lists the problems).
+        """
         path = Path(path)
         meta_path = path / META_FILE
         if not meta_path.is_file():
@@ -49,6 +57,8 @@ class Mission:
             doc = json.loads(meta_path.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
             raise DatasetError(f"{meta_path}: cannot read JSON: {err}") from err
+        except RecursionError as err:
+            raise DatasetError(f"{meta_path}: cannot read JSON: nested too deeply") from err
         try:
             meta = MissionMeta.from_json(doc)
         except DatasetError as err:
@@ -57,7 +67,12 @@ class Mission:
         if unknown:
             raise DatasetError(f"{meta_path}: unknown streams {sorted(unknown)}")
         tables = {name: read_table(path, name) for name in meta.streams}
-        return cls(meta=meta, path=path, **tables)
+        mission = cls(meta=meta, path=path, **tables)
+        if check:
+            problems = check_mission(mission)
+            if problems:
+                raise DatasetError(f"{path} is not a valid dataset: {summary_line(problems)}")
+        return mission
 
     @classmethod
     def build(
@@ -92,7 +107,7 @@ class Mission:
             origin=origin,
             chem=chem_info or ChemInfo(),
             source=source,
-            streams={name: stream_info(t) for name, t in tables.items()},
+            streams={name: StreamInfo.of(series_ns(t["time"])) for name, t in tables.items()},
             provenance=tuple(provenance),
             created_by=f"cptlogs {__version__}",
             attributes=dict(attributes or {}),
@@ -164,6 +179,14 @@ class Mission:
         return pd.DataFrame({"time": flow["time"], "direction_deg": direction, "speed_mps": speed})
 
 
+def summary_line(problems: list[str]) -> str:
+    """The first problems of a dataset on one line, pointing to ``validate`` for the rest."""
+    shown = "; ".join(problems[:SHOWN_PROBLEMS])
+    more = len(problems) - SHOWN_PROBLEMS
+    rest = f"; and {more} more" if more > 0 else ""
+    return f"{shown}{rest} (run `validate` for the list)"
+
+
 def _interp(t: Any, ts: np.ndarray, *columns: pd.Series) -> tuple[np.ndarray, ...]:
     if len(ts) == 0:
         raise DatasetError("cannot interpolate an empty stream")
@@ -215,18 +238,3 @@ def read_table(path: Path, stream: str) -> pd.DataFrame:
             f"expected {expected.names} with types {[str(t) for t in expected.types]}"
         )
     return table.to_pandas()
-
-
-def stream_info(table: pd.DataFrame) -> StreamInfo:
-    """Rows, span and median rate of a normalised table."""
-    t = series_ns(table["time"])
-    if len(t) == 0:
-        raise DatasetError("a stream table is empty; leave the stream out instead")
-    steps = np.diff(t)
-    median = float(np.median(steps)) if len(steps) else 0.0
-    return StreamInfo(
-        rows=len(t),
-        start_utc=iso_utc(t[0]),
-        end_utc=iso_utc(t[-1]),
-        median_rate_hz=round(NS_PER_S / median, 6) if median > 0 else None,
-    )

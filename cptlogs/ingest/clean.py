@@ -1,9 +1,17 @@
-"""Cleaning a raw stream: clock offset, non-finite values, order and exact duplicates."""
+"""Cleaning a raw stream: clock offset, non-finite values, order and exact duplicates.
 
+A stream left with no row, or with a time outside the plausible range of
+``cptlogs.timefmt`` once the offset is added, is an :class:`IngestError`.
+"""
+
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+
+from cptlogs.errors import IngestError
+from cptlogs.timefmt import NS_PER_S, PLAUSIBLE_RANGE, describe_ns, plausible
 
 # Columns without which a row means nothing; other non-finite values become null.
 CORE = {"nav": (("lat", "lon"), ("x_m", "y_m")), "flow": (("east_mps", "north_mps"),),
@@ -23,14 +31,21 @@ class CleanReport:
     nulled: int
 
 
-def clean_stream(stream: str, raw: pd.DataFrame, offset_s: float = 0.0
-                 ) -> tuple[pd.DataFrame, CleanReport]:
-    """Sorted, de-duplicated rows with finite core values; ``time_ns`` shifted by ``offset_s``."""
+def clean_stream(stream: str, raw: pd.DataFrame, offset_s: float = 0.0,
+                 time_from: str = "field 'time'") -> tuple[pd.DataFrame, CleanReport]:
+    """Sorted, de-duplicated rows with finite core values; ``time_ns`` shifted by ``offset_s``.
+
+    ``time_from`` says where the times came from, for the error when one is
+    not plausible.
+    """
     df = raw.reset_index(drop=True)
-    if offset_s:
-        df["time_ns"] = df["time_ns"] + np.int64(round(offset_s * 1e9))
     keep = _core_ok(stream, df)
+    if not keep.any():
+        wanted = " or ".join("/".join(group) for group in CORE[stream])
+        raise IngestError(f"{stream}: none of the {len(raw)} rows read has a finite {wanted}; "
+                          f"check the field mapping and the profile's [{stream}] keys")
     df = df[keep].reset_index(drop=True)
+    df["time_ns"] = _shifted(df["time_ns"].to_numpy(), offset_s, stream, time_from)
     nulled = _null_non_finite(df)
     t = df["time_ns"].to_numpy()
     out_of_order = int(np.count_nonzero(np.diff(t) < 0))
@@ -40,6 +55,20 @@ def clean_stream(stream: str, raw: pd.DataFrame, offset_s: float = 0.0
     report = CleanReport(stream, len(raw), len(df), out_of_order, int(dup.sum()),
                          int((~keep).sum()), nulled)
     return df, report
+
+
+def _shifted(t_ns: np.ndarray, offset_s: float, stream: str, time_from: str) -> np.ndarray:
+    """``t_ns`` plus ``offset_s``, every time checked plausible (exact integer arithmetic)."""
+    if not math.isfinite(offset_s):
+        raise IngestError(f"{stream}: time_offset_s = {offset_s!r} is not a finite number")
+    offset_ns = round(offset_s * NS_PER_S)
+    for t in (int(t_ns.min()) + offset_ns, int(t_ns.max()) + offset_ns):
+        if not plausible(t):
+            raise IngestError(
+                f"{stream}: time {describe_ns(t)} (from {time_from}, time_offset_s = "
+                f"{offset_s:g}) is outside {PLAUSIBLE_RANGE}; check the profile's "
+                f"[{stream}] time_units and time_offset_s")
+    return t_ns + np.int64(offset_ns) if offset_ns else t_ns
 
 
 def _exact_duplicates(df: pd.DataFrame) -> np.ndarray:

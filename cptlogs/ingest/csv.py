@@ -13,7 +13,7 @@ import pyarrow.csv as pacsv
 
 from cptlogs.errors import IngestError
 from cptlogs.ingest.extract import extract_stream
-from cptlogs.ingest.profile import MISSION_KEYS, Profile, StreamSpec
+from cptlogs.ingest.profile import Profile, StreamSpec, mission_values
 from cptlogs.ingest.source import InputData, Progress, file_provenance
 from cptlogs.tomlfile import read_toml
 
@@ -73,19 +73,41 @@ def spec_file(spec: StreamSpec, path: Path) -> Path | None:
 
 
 def read_csv(file: Path) -> pa.Table:
-    """Parse one CSV file; IngestError naming the file when it is malformed."""
+    """Parse one CSV file; IngestError naming the file when it is malformed or not UTF-8."""
     try:
-        return pacsv.read_csv(file)
+        table = pacsv.read_csv(file)
+        names = table.column_names
     except OSError as err:
         raise IngestError(f"cannot read {file}: {err}") from err
     except pa.ArrowInvalid as err:
         raise IngestError(f"{file}: malformed CSV: {err}") from err
+    except UnicodeDecodeError as err:
+        raise IngestError(f"{file}: the header is not UTF-8 text ({err.reason}); "
+                          "save the file as UTF-8") from err
+    for name, kind in zip(names, table.schema.types, strict=True):
+        if pa.types.is_binary(kind) or pa.types.is_large_binary(kind):
+            raise IngestError(f"{file}: column {name!r} is not UTF-8 text in data row "
+                              f"{_first_not_utf8(table.column(name)) + 1}; save the file as UTF-8")
+    return table
+
+
+def _first_not_utf8(column: pa.ChunkedArray) -> int:
+    """The row of the first value in ``column`` that does not decode as UTF-8."""
+    for row, value in enumerate(column.to_pylist()):
+        if value is not None and not _is_utf8(value):
+            return row
+    return 0
+
+
+def _is_utf8(value: bytes) -> bool:
+    try:
+        value.decode("utf-8")
+    except UnicodeDecodeError:
+        return False
+    return True
 
 
 def read_mission_toml(file: Path) -> dict[str, object]:
     """The ``[mission]`` keys of a CSV folder's ``mission.toml``."""
-    doc = read_toml(file, "mission metadata", IngestError)
-    unknown = set(doc) - set(MISSION_KEYS)
-    if unknown:
-        raise IngestError(f"{file}: unknown key(s) {sorted(unknown)}; known: {list(MISSION_KEYS)}")
-    return doc
+    return mission_values(read_toml(file, "mission metadata", IngestError), str(file),
+                          IngestError)

@@ -9,16 +9,17 @@ import numpy as np
 import pandas as pd
 
 from cptlogs.angles import rotate_clockwise, wrap360
+from cptlogs.dataset.checks import check_mission
 from cptlogs.dataset.meta import ChemInfo, Origin, Source
-from cptlogs.dataset.mission import Mission
+from cptlogs.dataset.mission import Mission, summary_line
 from cptlogs.dataset.summary import SAMPLED
 from cptlogs.errors import CptlogsError, IngestError
 from cptlogs.geo import LocalFrame
 from cptlogs.ingest.clean import CleanReport, clean_stream
 from cptlogs.ingest.formats import detect
-from cptlogs.ingest.profile import Profile
+from cptlogs.ingest.profile import MISSION_KEYS, Profile, mission_values
 from cptlogs.ingest.source import InputData, Progress
-from cptlogs.timefmt import NS_PER_S, to_utc_series
+from cptlogs.timefmt import NS_PER_S, iso_utc, to_utc_series
 
 log = logging.getLogger(__name__)
 FAR_APART_S = 60.0
@@ -106,11 +107,15 @@ def assemble(datas: list[InputData], profile: Profile, *, origin: Origin | None,
         raw = _merged_stream(datas, spec.stream)
         if raw is not None:
             raw = _true_north(raw, getattr(spec, "declination_deg", 0.0))
-            tables[spec.stream], report = clean_stream(spec.stream, raw, spec.time_offset_s)
+            time_from = f"field {spec.time!r}" if spec.time else "the default time"
+            tables[spec.stream], report = clean_stream(spec.stream, raw, spec.time_offset_s,
+                                                       time_from)
             reports.append(report)
     if not tables:
         raise IngestError("no stream found in the inputs; see `cptlogs ingest --help` "
                           "for the default layouts, or give a --profile")
+    if "nav" in tables:
+        _check_latlon(tables["nav"])
     frame = _frame(meta, origin, tables.get("nav"), notes)
     if "nav" in tables:
         tables["nav"] = _project_nav(tables["nav"], frame)
@@ -123,6 +128,10 @@ def assemble(datas: list[InputData], profile: Profile, *, origin: Origin | None,
         source=_source(meta, frame),
         provenance=tuple(p for d in datas for p in d.provenance),
     )
+    problems = check_mission(mission)
+    if problems:
+        raise IngestError(f"the mission built from the inputs would not validate: "
+                          f"{summary_line(problems)}")
     return IngestResult(mission=mission, path=None, streams=reports, notes=notes)
 
 
@@ -169,10 +178,16 @@ def _merged_stream(datas: list[InputData], stream: str) -> pd.DataFrame | None:
 
 
 def _merge_metadata(datas: list[InputData], profile: Profile, notes: list[str]) -> dict:
+    """The ``[mission]`` values of the inputs' metadata and the profile, checked and typed.
+
+    The profile's win; an input's ``cpt`` keys that are not ``[mission]`` keys are ignored.
+    """
     merged: dict[str, object] = {}
     for data in datas:
-        for key, value in data.metadata.items():
-            if key in merged and str(merged[key]) != str(value):
+        where = f"{data.provenance[0].file} metadata" if data.provenance else "metadata"
+        known = {k: v for k, v in data.metadata.items() if k in MISSION_KEYS}
+        for key, value in mission_values(known, where, IngestError, text_ok=True).items():
+            if key in merged and merged[key] != value:
                 notes.append(f"metadata {key}: inputs disagree ({merged[key]} vs {value}); "
                              f"using {merged[key]}")
                 continue
@@ -181,21 +196,9 @@ def _merge_metadata(datas: list[InputData], profile: Profile, notes: list[str]) 
     return merged
 
 
-def _number(meta: dict, key: str) -> float | None:
-    if key not in meta:
-        return None
-    try:
-        value = float(meta[key])  # type: ignore[arg-type]
-    except (TypeError, ValueError) as err:
-        raise IngestError(f"mission metadata {key} = {meta[key]!r} is not a number") from err
-    if not np.isfinite(value):
-        raise IngestError(f"mission metadata {key} = {meta[key]!r} is not finite")
-    return value
-
-
 def _frame(meta: dict, origin: Origin | None, nav: pd.DataFrame | None,
            notes: list[str]) -> LocalFrame | None:
-    lat, lon = _number(meta, "origin_lat"), _number(meta, "origin_lon")
+    lat, lon = meta.get("origin_lat"), meta.get("origin_lon")
     if (lat is None) != (lon is None):
         raise IngestError("mission metadata gives only one of origin_lat and origin_lon")
     try:
@@ -205,12 +208,33 @@ def _frame(meta: dict, origin: Origin | None, nav: pd.DataFrame | None,
             return LocalFrame(lat, lon)
         if origin is not None:
             return LocalFrame(origin.lat, origin.lon)
-        if nav is not None and "lat" in nav and nav["lat"].notna().any():
-            first = nav.loc[nav["lat"].notna() & nav["lon"].notna()].iloc[0]
-            return LocalFrame(float(first["lat"]), float(first["lon"]))
+        fixes = _fixes(nav)
+        if fixes is not None and len(fixes):
+            return LocalFrame(float(fixes["lat"].iloc[0]), float(fixes["lon"].iloc[0]))
     except CptlogsError as err:
         raise IngestError(str(err)) from err
     return None
+
+
+def _fixes(nav: pd.DataFrame | None) -> pd.DataFrame | None:
+    """The nav rows with both lat and lon, or None when the nav has no lat/lon columns."""
+    if nav is None or not {"lat", "lon"} <= set(nav.columns):
+        return None
+    return nav.loc[nav["lat"].notna() & nav["lon"].notna()]
+
+
+def _check_latlon(nav: pd.DataFrame) -> None:
+    """An IngestError naming the first nav latitude or longitude out of range."""
+    for column, limit in (("lat", 90.0), ("lon", 180.0)):
+        if column not in nav:
+            continue
+        bad = np.abs(nav[column].to_numpy()) > limit
+        if bad.any():
+            row = int(np.argmax(bad))
+            raise IngestError(f"nav: {column} = {nav[column].iloc[row]!r} at "
+                              f"{iso_utc(int(nav['time_ns'].iloc[row]))} is outside "
+                              f"[-{limit:g}, {limit:g}] degrees ({int(bad.sum())} rows); "
+                              "check the [nav] field mapping and units")
 
 
 def _project_nav(nav: pd.DataFrame, frame: LocalFrame | None) -> pd.DataFrame:
@@ -246,21 +270,33 @@ def _dataset_table(raw: pd.DataFrame) -> pd.DataFrame:
 
 
 def _chem_info(meta: dict, profile: Profile) -> ChemInfo:
+    """Units, full scale and threshold from the profile's [chem], else the mission's, else defaults.
+
+    A threshold above the full scale is an error naming where each came from.
+    """
     spec, default = profile.chem, ChemInfo()
-    return ChemInfo(
-        units=str(spec.units or meta.get("units") or default.units),
-        full_scale=_first(spec.full_scale, _number(meta, "full_scale"), default.full_scale),
-        threshold=_first(spec.threshold, _number(meta, "threshold"), default.threshold),
-    )
+    full_scale, full_from = _first(("[chem]", spec.full_scale),
+                                   ("mission metadata", meta.get("full_scale")),
+                                   ("default", default.full_scale))
+    threshold, threshold_from = _first(("[chem]", spec.threshold),
+                                       ("mission metadata", meta.get("threshold")),
+                                       ("default", default.threshold))
+    if threshold > full_scale:
+        raise IngestError(f"chem threshold {threshold:g} ({threshold_from}) is above full_scale "
+                          f"{full_scale:g} ({full_from}); set both in the profile's [chem] "
+                          "or the mission metadata")
+    return ChemInfo(units=str(spec.units or meta.get("units") or default.units),
+                    full_scale=full_scale, threshold=threshold)
 
 
-def _first(*values: float | None) -> float:
-    return next(float(v) for v in values if v is not None)
+def _first(*values: tuple[str, float | None]) -> tuple[float, str]:
+    """The first value given and where it came from."""
+    return next((float(v), where) for where, v in values if v is not None)
 
 
 def _source(meta: dict, frame: LocalFrame | None) -> Source | None:
-    lat, lon = _number(meta, "source_lat"), _number(meta, "source_lon")
-    x, y = _number(meta, "source_x"), _number(meta, "source_y")
+    lat, lon = meta.get("source_lat"), meta.get("source_lon")
+    x, y = meta.get("source_x"), meta.get("source_y")
     if lat is not None and lon is not None:
         if frame is not None:
             sx, sy = frame.to_xy(lat, lon)

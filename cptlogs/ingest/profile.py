@@ -7,11 +7,14 @@ the default layout (``/nav``, ``/adcp``, ``/fluorometer``, ``/behavior`` topics;
 key is documented in ``docs/ingest.md``; an unknown key is an error.
 """
 
+import contextlib
+import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, ClassVar
 
-from cptlogs.errors import ProfileError
+from cptlogs.errors import IngestError, ProfileError
 from cptlogs.tomlfile import read_toml
 
 MISSION_KEYS = (
@@ -19,6 +22,84 @@ MISSION_KEYS = (
     "source_lat", "source_lon", "source_x", "source_y",
 )
 TIME_UNITS = {"s": 1e9, "ms": 1e6, "us": 1e3, "ns": 1.0}
+
+
+def _any(value: float) -> bool:
+    return True
+
+
+def _latitude(value: float) -> bool:
+    return -90.0 <= value <= 90.0
+
+
+def _longitude(value: float) -> bool:
+    return -180.0 <= value <= 180.0
+
+
+def _positive(value: float) -> bool:
+    return value > 0.0
+
+
+def _angle(value: float) -> bool:
+    return -180.0 <= value <= 180.0
+
+
+NUMBERS: dict[str, tuple[Callable[[float], bool], str]] = {
+    "origin_lat": (_latitude, "a latitude in [-90, 90] degrees"),
+    "origin_lon": (_longitude, "a longitude in [-180, 180] degrees"),
+    "source_lat": (_latitude, "a latitude in [-90, 90] degrees"),
+    "source_lon": (_longitude, "a longitude in [-180, 180] degrees"),
+    "source_x": (_any, "a finite number of metres"),
+    "source_y": (_any, "a finite number of metres"),
+    "full_scale": (_positive, "a finite number above 0"),
+    "threshold": (_positive, "a finite number above 0"),
+    "scale": (_any, "a finite number"),
+    "offset": (_any, "a finite number"),
+    "time_offset_s": (_any, "a finite number of seconds"),
+    "declination_deg": (_angle, "an angle in [-180, 180] degrees"),
+}
+"""Every numeric key of a profile, ``mission.toml`` or ``cpt`` metadata: its rule and its text."""
+TEXTS = ("mission_id", "units")
+"""The keys of ``[mission]`` that hold text."""
+
+
+def number(key: str, value: Any, where: str, error: type[IngestError] = ProfileError,
+           text_ok: bool = False) -> float:
+    """``value`` of numeric ``key`` as a float, or ``error`` naming ``where``, the key and value.
+
+    A bool is not a number; text is read as a number only with ``text_ok`` (MCAP
+    metadata, whose values are all text).  The number must be finite and meet
+    the key's rule in :data:`NUMBERS`.
+    """
+    rule, wanted = NUMBERS[key]
+    parsed = math.nan
+    if isinstance(value, str) and text_ok:
+        with contextlib.suppress(ValueError):
+            parsed = float(value)
+    elif isinstance(value, int | float) and not isinstance(value, bool):
+        with contextlib.suppress(OverflowError):
+            parsed = float(value)
+    if not (math.isfinite(parsed) and rule(parsed)):
+        raise error(f"{where} {key} = {_shown(value)}: expected {wanted}")
+    return parsed
+
+
+def mission_values(doc: dict[str, Any], where: str, error: type[IngestError] = ProfileError,
+                   text_ok: bool = False) -> dict[str, float | str]:
+    """The ``[mission]`` keys of ``doc`` checked and typed (see :func:`number`).
+
+    An unknown key is an ``error``; ``mission_id`` and ``units`` must be text.
+    """
+    bad = set(doc) - set(MISSION_KEYS)
+    if bad:
+        raise error(f"{where}: unknown key(s) {sorted(bad)}; known: {list(MISSION_KEYS)}")
+    return {key: _text(value, f"{where} {key}", "text", error) if key in TEXTS
+            else number(key, value, where, error, text_ok) for key, value in doc.items()}
+
+
+def _shown(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else f"{text[:57]}..."
 
 
 @dataclass(frozen=True)
@@ -227,12 +308,8 @@ def parse_profile(doc: dict[str, Any], name: str, base_dir: Path | None = None) 
         for stream in SPECS
         if stream in doc
     }
-    mission = _table(doc.get("mission", {}), f"profile {name} [mission]")
-    bad = set(mission) - set(MISSION_KEYS)
-    if bad:
-        raise ProfileError(
-            f"profile {name} [mission]: unknown key(s) {sorted(bad)}; known: {list(MISSION_KEYS)}"
-        )
+    where = f"profile {name} [mission]"
+    mission = mission_values(_table(doc.get("mission", {}), where), where)
     return Profile(**specs, mission=mission, name=name)
 
 
@@ -265,9 +342,10 @@ def _parse_stream(spec: type[StreamSpec], doc: Any, name: str,
     )
 
 
-def _text(value: Any, where: str) -> str:
+def _text(value: Any, where: str, kind: str = "a field name (text)",
+          error: type[IngestError] = ProfileError) -> str:
     if not isinstance(value, str) or not value:
-        raise ProfileError(f"{where} must be a field name (text), got {value!r}")
+        raise error(f"{where} must be {kind}, got {_shown(value)}")
     return value
 
 
@@ -276,8 +354,6 @@ def _option(key: str, value: Any, where: str) -> Any:
         if value not in CHOICES[key]:
             raise ProfileError(f"{where} {key} = {value!r}: expected one of {list(CHOICES[key])}")
         return value
-    if key in ("scale", "offset", "full_scale", "threshold", "time_offset_s", "declination_deg"):
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ProfileError(f"{where} {key} must be a number, got {value!r}")
-        return float(value)
+    if key in NUMBERS:
+        return number(key, value, where)
     return _text(value, f"{where} {key}")

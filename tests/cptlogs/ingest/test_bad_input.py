@@ -166,7 +166,7 @@ def test_file_that_is_not_mcap_despite_its_suffix(tmp_path):
 @pytest.mark.parametrize(("text", "match"), [
     ("origin = 1\n", r"mission.toml: unknown key\(s\) \['origin'\]"),
     ("origin_lat = \n", r"mission metadata .*mission.toml is not valid TOML"),
-    ("origin_lat = 'north'\norigin_lon = 3.0\n", r"origin_lat = 'north' is not a number"),
+    ("origin_lat = 'north'\norigin_lon = 3.0\n", r"origin_lat = 'north': expected a latitude"),
 ])
 def test_bad_mission_toml(tmp_path, text, match):
     (tmp_path / "logs").mkdir()

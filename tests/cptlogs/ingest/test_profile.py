@@ -137,7 +137,7 @@ def test_unknown_profile_key_is_an_error(tmp_path):
     ("[navigation]\n", r"unknown table\(s\) \['navigation'\]"),
     ('[mission]\norigin = "x"\n', r"\[mission\]: unknown key\(s\) \['origin'\]"),
     ('[nav]\nheading_ref = "north"\n', r"heading_ref = 'north': expected one of"),
-    ('[chem]\nscale = "big"\n', "scale must be a number"),
+    ('[chem]\nscale = "big"\n', "scale = 'big': expected a finite number"),
     ("[nav\n", "not valid TOML"),
 ])
 def test_malformed_profiles(tmp_path, text, match):

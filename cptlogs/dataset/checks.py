@@ -1,0 +1,151 @@
+"""The content rules of a mission dataset: what ``validate`` lists and every reader checks first.
+
+:func:`check_mission` looks at an opened mission (its tables and ``mission.json``
+records) and returns every problem found, one line each; it never raises on
+what a file may hold. It is cheap (vectorised, one pass per column) because
+``Mission.open`` runs it before any command uses a dataset.
+"""
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pandas as pd
+
+from cptlogs.dataset.meta import StreamInfo
+from cptlogs.dataset.schema import TABLES
+from cptlogs.errors import CptlogsError
+from cptlogs.geo import LocalFrame
+from cptlogs.timefmt import PLAUSIBLE_RANGE, iso_utc, plausible, series_ns
+
+if TYPE_CHECKING:
+    from cptlogs.dataset.mission import Mission
+
+POSITION_TOLERANCE_M = 0.01
+"""How far stored x/y may be from the projection of stored lat/lon."""
+
+
+def check_mission(mission: "Mission") -> list[str]:
+    """Content problems of an opened mission: rows, times, values, metadata, consistency."""
+    problems: list[str] = []
+    starts = []
+    for stream in mission.streams:
+        found, start = _check_stream(mission, stream)
+        problems += found
+        if start is not None:
+            starts.append(start)
+    if starts and min(starts) != mission.meta.t0_ns:
+        problems.append("t0_utc is not the earliest sample of any stream")
+    frame, found = _frame(mission)
+    problems += found
+    if mission.nav is not None and len(mission.nav):
+        problems += _check_nav(mission.nav, frame)
+    problems += _check_chem_info(mission)
+    problems += _check_source(mission, frame)
+    return problems
+
+
+def _check_stream(mission: "Mission", stream: str) -> tuple[list[str], int | None]:
+    """Problems of one table, and its earliest time when its times are readable."""
+    table = mission.table(stream)
+    if len(table) == 0:
+        return [f"{stream}: the table has 0 rows (a stream that is present has at least one)"], None
+    problems = _check_values(stream, table)
+    times = table["time"]
+    if times.isna().any():
+        return [*problems, f"{stream}: time has nulls"], None
+    t = series_ns(times)
+    first, last = int(t.min()), int(t.max())
+    if not (plausible(first) and plausible(last)):
+        problems.append(f"{stream}: times {iso_utc(first)} to {iso_utc(last)} are not all "
+                        f"within {PLAUSIBLE_RANGE}")
+    if np.any(np.diff(t) < 0):
+        problems.append(f"{stream}: times are not in order")
+    elif StreamInfo.of(t) != mission.meta.streams[stream]:
+        problems.append(f"{stream}: mission.json streams entry does not match the table")
+    return problems, first
+
+
+def _check_values(stream: str, table: pd.DataFrame) -> list[str]:
+    """Required columns complete and finite; optional float columns null or finite."""
+    problems = []
+    for spec in TABLES[stream]:
+        if spec.name == "time":
+            continue
+        column = table[spec.name]
+        if column.dtype.kind != "f":
+            bad = int(column.isna().sum())
+        elif spec.nullable:
+            bad = int(np.isinf(column.to_numpy()).sum())
+        else:
+            bad = int((~np.isfinite(column.to_numpy())).sum())
+        if not bad:
+            continue
+        if spec.nullable:
+            problems.append(f"{stream}: {spec.name} has {bad} infinite values "
+                            "(an unknown value is null)")
+        else:
+            problems.append(f"{stream}: required column {spec.name!r} has {bad} null or "
+                            "non-finite values")
+    return problems
+
+
+def _frame(mission: "Mission") -> tuple[LocalFrame | None, list[str]]:
+    origin = mission.meta.origin
+    if origin is None:
+        return None, []
+    try:
+        return LocalFrame(origin.lat, origin.lon), []
+    except CptlogsError as err:
+        return None, [f"origin: {err}"]
+
+
+def _check_nav(nav: pd.DataFrame, frame: LocalFrame | None) -> list[str]:
+    problems = []
+    heading = nav["heading_deg"].dropna()
+    if ((heading < 0) | (heading >= 360)).any():
+        problems.append("nav: heading_deg outside [0, 360)")
+    if (nav["lat"].abs() > 90).any() or (nav["lon"].abs() > 180).any():
+        problems.append("nav: lat/lon outside [-90, 90] / [-180, 180]")
+        return problems
+    both = (np.isfinite(nav["lat"]) & np.isfinite(nav["lon"]) & np.isfinite(nav["x_m"])
+            & np.isfinite(nav["y_m"]))
+    if both.any() and frame is None:
+        problems.append("nav has lat/lon but mission.json has no valid origin")
+    elif both.any():
+        x, y = frame.to_xy(nav.loc[both, "lat"], nav.loc[both, "lon"])
+        worst = float(np.max(np.hypot(x - nav.loc[both, "x_m"], y - nav.loc[both, "y_m"])))
+        if not worst <= POSITION_TOLERANCE_M:
+            problems.append(f"nav: x_m/y_m differ from the projected lat/lon by up to "
+                            f"{worst:.3f} m")
+    return problems
+
+
+def _check_chem_info(mission: "Mission") -> list[str]:
+    chem = mission.meta.chem
+    if not np.isfinite(chem.full_scale) or chem.full_scale <= 0:
+        return [f"chem: full_scale {chem.full_scale} must be a finite number above 0"]
+    if not 0 < chem.threshold <= chem.full_scale:
+        return [f"chem: threshold {chem.threshold} must be in (0, full_scale "
+                f"{chem.full_scale}]"]
+    return []
+
+
+def _check_source(mission: "Mission", frame: LocalFrame | None) -> list[str]:
+    source = mission.meta.source
+    if source is None:
+        return []
+    given = {k: v for k, v in vars(source).items() if v is not None}
+    if not np.isfinite(list(given.values())).all():
+        return [f"source: values must be finite, got {given}"]
+    if source.lat is not None and not -90 <= source.lat <= 90:
+        return [f"source: lat {source.lat} outside [-90, 90]"]
+    if source.lon is not None and not -180 <= source.lon <= 180:
+        return [f"source: lon {source.lon} outside [-180, 180]"]
+    if (source.x_m is None or source.y_m is None) and (source.lat is None or source.lon is None):
+        return ["source: neither x_m/y_m nor lat/lon given"]
+    if None in (source.x_m, source.y_m, source.lat, source.lon) or frame is None:
+        return []
+    x, y = frame.to_xy(source.lat, source.lon)
+    if not np.hypot(x - source.x_m, y - source.y_m) <= POSITION_TOLERANCE_M:
+        return ["source: x_m/y_m do not match lat/lon in the mission's frame"]
+    return []
