@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 from mcap.writer import Writer
 
@@ -81,3 +83,95 @@ def make_mission():
 def json_mcap():
     """The ``write_json_mcap`` helper."""
     return write_json_mcap
+
+
+def rewrite_table(mission_dir: Path, stream: str, edit) -> None:
+    """Replace one Parquet table of a written mission by ``edit(DataFrame)``, keeping its schema.
+
+    NaN and inf stay floats (not nulls), as a tampered or foreign file may hold them.
+    """
+    file = mission_dir / f"{stream}.parquet"
+    table = pq.read_table(file)
+    df = edit(table.to_pandas())
+    arrays = [pa.array(df[f.name] if f.name == "time" else df[f.name].to_numpy(), type=f.type)
+              for f in table.schema]
+    pq.write_table(pa.Table.from_arrays(arrays, schema=table.schema), file)
+
+
+def rewrite_meta(mission_dir: Path, edit) -> None:
+    """Replace ``mission.json`` of a written mission by ``edit(doc)`` (which changes ``doc``)."""
+    file = mission_dir / "mission.json"
+    doc = json.loads(file.read_text())
+    edit(doc)
+    file.write_text(json.dumps(doc))
+
+
+def _set(df: pd.DataFrame, column: str, rows, value) -> pd.DataFrame:
+    df.loc[rows, column] = value
+    return df
+
+
+def _table(stream: str, edit):
+    return lambda path: rewrite_table(path, stream, edit)
+
+
+def _meta(edit):
+    return lambda path: rewrite_meta(path, edit)
+
+
+def _deep(path: Path) -> None:
+    (path / "mission.json").write_text("[" * 50_000 + "]" * 50_000)
+
+
+TAMPERINGS = {
+    "nav times reversed": (_table("nav", lambda d: d.assign(time=d["time"].to_numpy()[::-1])),
+                           r"nav: times are not in order"),
+    "chem rows shuffled": (_table("chem", lambda d: d.sample(frac=1.0, random_state=3)),
+                           r"chem: times are not in order"),
+    "NaN in chem": (_table("chem", lambda d: _set(d, "value", d.index[::10], np.nan)),
+                    r"chem: required column 'value' has 6 null or non-finite values"),
+    "inf in every 7th chem": (_table("chem", lambda d: _set(d, "value", d.index[::7], np.inf)),
+                              r"chem: required column 'value' has 9 null or non-finite"),
+    "-inf in flow": (_table("flow", lambda d: _set(d, "north_mps", 2, -np.inf)),
+                     r"flow: required column 'north_mps' has 1 null or non-finite"),
+    "flow all NaN": (_table("flow", lambda d: d.assign(east_mps=np.nan, north_mps=np.nan)),
+                     r"flow: required column 'east_mps' has 6 null or non-finite"),
+    "inf depth": (_table("nav", lambda d: _set(d, "depth_m", 4, np.inf)),
+                  r"nav: depth_m has 1 infinite values"),
+    "latitude 1000": (_table("nav", lambda d: _set(d, "lat", 5, 1000.0)),
+                      r"nav: lat/lon outside \[-90, 90\]"),
+    "times in 1853": (_table("nav", lambda d: d.assign(time=d["time"] - pd.Timedelta(days=62000))),
+                      r"nav: times 1854-.* are not all within 1990-2100 UTC"),
+    "chem with 0 rows": (_table("chem", lambda d: d.iloc[:0]), r"chem: the table has 0 rows"),
+    "threshold -0.5": (_meta(lambda d: d["chem"].update(threshold=-0.5)),
+                       r"chem: threshold -0.5 must be in \(0, full_scale 5.0\]"),
+    "full scale inf": (_meta(lambda d: d["chem"].update(full_scale=float("inf"))),
+                       r"chem: full_scale inf must be a finite number above 0"),
+    "threshold as text": (_meta(lambda d: d["chem"].update(threshold="0.2")),
+                          r"chem.threshold: must be a number, got '0.2'"),
+    "rows as text": (_meta(lambda d: d["streams"]["nav"].update(rows="60")),
+                     r"streams.nav.rows: must be a whole number, got '60'"),
+    "origin latitude true": (_meta(lambda d: d["origin"].update(lat=True)),
+                             r"origin.lat: must be a number, got True"),
+    "origin latitude 1000": (_meta(lambda d: d["origin"].update(lat=1000.0)),
+                             r"origin: origin latitude 1000.0 is not in \[-90, 90\]"),
+    "source x inf": (_meta(lambda d: d["source"].update(x_m=float("inf"))),
+                     r"source: values must be finite"),
+    "50,000 nesting levels": (_deep, r"mission.json: cannot read JSON: nested too deeply"),
+}
+"""Ways to damage a written ``small_mission`` and the problem ``validate`` must list for each."""
+
+
+@pytest.fixture(name="rewrite_table")
+def rewrite_table_fixture():
+    """The ``rewrite_table`` helper."""
+    return rewrite_table
+
+
+@pytest.fixture(params=sorted(TAMPERINGS))
+def tampered(request, tmp_path) -> tuple[Path, str]:
+    """A ``small_mission`` written to tmp_path and tampered: its path and the expected problem."""
+    edit, problem = TAMPERINGS[request.param]
+    path = small_mission().write(tmp_path / "m")
+    edit(path)
+    return path, problem
