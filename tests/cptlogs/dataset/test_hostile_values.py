@@ -11,9 +11,8 @@ import numpy as np
 import pytest
 
 from cptlogs import Mission
-from cptlogs.dataset.checks import check_mission
 from cptlogs.dataset.summary import summarize
-from cptlogs.dataset.validate import validate
+from cptlogs.dataset.validate import check_mission, validate
 from cptlogs.errors import DatasetError
 
 
