@@ -231,7 +231,7 @@ def _check_latlon(nav: pd.DataFrame) -> None:
         bad = np.abs(nav[column].to_numpy()) > limit
         if bad.any():
             row = int(np.argmax(bad))
-            raise IngestError(f"nav: {column} = {nav[column].iloc[row]!r} at "
+            raise IngestError(f"nav: {column} = {float(nav[column].iloc[row])!r} at "
                               f"{iso_utc(int(nav['time_ns'].iloc[row]))} is outside "
                               f"[-{limit:g}, {limit:g}] degrees ({int(bad.sum())} rows); "
                               "check the [nav] field mapping and units")
