@@ -29,14 +29,21 @@ def iso_utc(t_ns: int) -> str:
 
 
 def parse_iso_ns(text: str, what: str) -> int:
-    """Nanoseconds since the epoch of an ISO 8601 time; naive times are taken as UTC."""
+    """Nanoseconds since the epoch of an ISO 8601 time; naive times are taken as UTC.
+
+    Words pandas also reads (``now``, ``NaT``) and times beyond the years
+    1677-2262 of int64 nanoseconds are errors.
+    """
     try:
+        if not text[:4].isdigit():
+            raise ValueError(text)
         stamp = pd.Timestamp(text)
+        if stamp.tzinfo is None:
+            stamp = stamp.tz_localize("UTC")
+        return int(stamp.tz_convert("UTC").as_unit("ns").value)
     except (ValueError, TypeError) as err:
-        raise CptlogsError(f"{what}: {text!r} is not an ISO 8601 time") from err
-    if stamp.tzinfo is None:
-        stamp = stamp.tz_localize("UTC")
-    return int(stamp.tz_convert("UTC").as_unit("ns").value)
+        raise CptlogsError(f"{what}: {text!r} is not an ISO 8601 time between the years "
+                           "1677 and 2262") from err
 
 
 def to_utc_series(t_ns: np.ndarray) -> pd.Series:

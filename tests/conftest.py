@@ -158,6 +158,10 @@ TAMPERINGS = {
     "source x inf": (_meta(lambda d: d["source"].update(x_m=float("inf"))),
                      r"source: values must be finite"),
     "50,000 nesting levels": (_deep, r"mission.json: cannot read JSON: nested too deeply"),
+    "t0 in the year 2500": (_meta(lambda d: d.update(t0_utc="2500-01-01T00:00:00Z")),
+                            r"t0_utc: '2500-01-01T00:00:00Z' is not an ISO 8601 time between "
+                            r"the years 1677 and 2262"),
+    "t0 now": (_meta(lambda d: d.update(t0_utc="now")), r"'now' is not an ISO 8601 time"),
 }
 """Ways to damage a written ``small_mission`` and the problem ``validate`` must list for each."""
 
