@@ -64,7 +64,7 @@ def numbers(table: pa.Table, path: str, where: str) -> np.ndarray:
     if not (pa.types.is_integer(array.type) or pa.types.is_floating(array.type)
             or pa.types.is_boolean(array.type)):
         raise IngestError(f"{where}: field {path!r} holds {array.type}, expected numbers")
-    return array.cast(pa.float64()).to_numpy(zero_copy_only=False)
+    return array.cast(pa.float64(), safe=False).to_numpy(zero_copy_only=False)
 
 
 def texts(table: pa.Table, path: str, where: str) -> np.ndarray:
@@ -87,13 +87,15 @@ def times_ns(table: pa.Table, path: str, scale_ns: float, where: str) -> np.ndar
     elif pa.types.is_integer(kind):
         values = _scaled_integers(array, scale_ns, path, where)
     elif pa.types.is_floating(kind):
-        values = np.round(array.to_numpy(zero_copy_only=False) * scale_ns)
+        raw = array.to_numpy(zero_copy_only=False)
+        _refuse_beyond(np.abs(raw) >= 2.0**63 / scale_ns, raw, path, where, scale_ns)
+        values = np.round(raw * scale_ns)
     elif pa.types.is_string(kind) or pa.types.is_large_string(kind) or pa.types.is_timestamp(kind):
         values = _iso_ns(array, path, where)
     else:
         raise IngestError(f"{where}: time field {path!r} holds {kind}; expected Unix seconds, "
                           "ISO 8601 text or a {sec, nanosec} object")
-    return _checked_ns(values, array, path, where, scale_ns)
+    return _checked_ns(values, array, path, where)
 
 
 def _scaled_integers(array: pa.Array, scale_ns: float, path: str, where: str) -> np.ndarray:
@@ -101,10 +103,7 @@ def _scaled_integers(array: pa.Array, scale_ns: float, path: str, where: str) ->
     raw = array.cast(pa.int64()) if array.type != pa.uint64() else array
     filled = raw.fill_null(0).to_numpy(zero_copy_only=False)
     limit = INT64_MAX // int(scale_ns)
-    too_big = (filled > limit) | (filled < -limit)
-    if too_big.any():
-        row = int(np.argmax(too_big))
-        raise _beyond_int64(where, path, int(filled[row]), row, scale_ns)
+    _refuse_beyond((filled > limit) | (filled < -limit), filled, path, where, scale_ns)
     values = filled.astype(np.int64) * np.int64(scale_ns)
     if array.null_count:
         values = values.astype(float)
@@ -112,15 +111,21 @@ def _scaled_integers(array: pa.Array, scale_ns: float, path: str, where: str) ->
     return values
 
 
-def _beyond_int64(where: str, path: str, value: float, row: int, scale_ns: float
-                  ) -> IngestError:
+def _refuse_beyond(too_big: np.ndarray, values: np.ndarray, path: str, where: str,
+                   scale_ns: float) -> None:
+    """An IngestError for the first of ``values`` (in units of ``scale_ns``) beyond int64 ns."""
+    if not too_big.any():
+        return
+    row = int(np.argmax(too_big))
+    value = values[row].item()
     units = next(u for u, ns in TIME_UNITS.items() if ns == scale_ns)
-    fits = [u for u, ns in TIME_UNITS.items() if plausible(round(value * ns))]
+    fits = [u for u, ns in TIME_UNITS.items()
+            if abs(value * ns) < 2.0**63 and plausible(round(value * ns))]
     hint = f" ({fits[0]!r} would make it {iso_utc(round(value * TIME_UNITS[fits[0]]))})" \
         if fits else ""
-    return IngestError(f"{where}: {value!r} {units} in field {path!r} at message {row} is "
-                       "beyond the years 1677-2262 that nanosecond times can hold; check the "
-                       f"profile's time_units (now {units!r}){hint}")
+    raise IngestError(f"{where}: {value!r} {units} in field {path!r} at message {row} is "
+                      "beyond the years 1677-2262 that nanosecond times can hold; check the "
+                      f"profile's time_units (now {units!r}){hint}")
 
 
 def _stamp_ns(array: pa.Array, path: str, where: str) -> np.ndarray:
@@ -130,10 +135,8 @@ def _stamp_ns(array: pa.Array, path: str, where: str) -> np.ndarray:
             s = pc.struct_field(array, sec).cast(pa.float64()).to_numpy(zero_copy_only=False)
             n = pc.struct_field(array, nsec).cast(pa.float64()).to_numpy(zero_copy_only=False)
             bad = ~(np.isfinite(s) & np.isfinite(n))
-            too_big = ~bad & (np.abs(s) >= INT64_MAX // 1_000_000_000)
-            if too_big.any():
-                row = int(np.argmax(too_big))
-                raise _beyond_int64(where, f"{path}.{sec}", float(s[row]), row, 1e9)
+            seconds = np.where(bad, 0.0, s + n / 1e9)
+            _refuse_beyond(np.abs(seconds) >= 2.0**63 / 1e9, seconds, path, where, 1e9)
             out = np.where(bad, 0, s).astype(np.int64) * 1_000_000_000
             out = out + np.where(bad, 0, n).astype(np.int64)
             return np.where(bad, np.nan, out) if bad.any() else out
@@ -152,17 +155,12 @@ def _iso_ns(array: pa.Array, path: str, where: str) -> np.ndarray:
     return np.where(stamps.isna().to_numpy(), np.nan, out) if stamps.isna().any() else out
 
 
-def _checked_ns(values: np.ndarray, array: pa.Array, path: str, where: str,
-                scale_ns: float) -> np.ndarray:
+def _checked_ns(values: np.ndarray, array: pa.Array, path: str, where: str) -> np.ndarray:
     if values.dtype.kind == "f":
         bad = ~np.isfinite(values)
         if bad.any():
             row = int(np.argmax(bad))
             raise IngestError(f"{where}: unreadable time in field {path!r} at message {row}: "
                               f"{array[row].as_py()!r}")
-        too_big = np.abs(values) >= 2.0**63
-        if too_big.any():
-            row = int(np.argmax(too_big))
-            raise _beyond_int64(where, path, array[row].as_py(), row, scale_ns)
         return values.astype(np.int64)
     return values

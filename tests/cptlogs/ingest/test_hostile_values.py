@@ -208,7 +208,8 @@ def test_mcap_stamps_in_seconds_beyond_int64(tmp_path, json_mcap):
     msgs = [("/fluorometer", T_NS + i, {"stamp": {"sec": T_S * 10**6, "nanosec": 0},
                                         "value": 0.1}) for i in range(3)]
     profile = with_profile(tmp_path, "[chem]\ntime = 'stamp'\n")
-    with pytest.raises(IngestError, match=r"in field 'stamp.sec' at message 0 is beyond"):
+    with pytest.raises(IngestError, match=r"1700000000000000.0 s in field 'stamp' at message 0 "
+                                          r"is beyond"):
         ingest([json_mcap(tmp_path / "a.mcap", msgs)], tmp_path / "m", profile=profile)
 
 
