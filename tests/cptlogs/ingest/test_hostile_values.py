@@ -261,3 +261,16 @@ def test_what_ingest_writes_validates(tmp_path):
     assert result.mission.meta.mission_id == "dive-1"
     assert result.mission.meta.chem == ChemInfo(units="V", full_scale=1.0, threshold=0.05)
     assert np.all(result.mission.chem["value"] == 0.1)
+
+
+def test_time_of_1e308_seconds(tmp_path):
+    logs = csv_folder(tmp_path / "logs", times=["1e308"] + [str(T_S + i) for i in range(1, 10)])
+    with pytest.raises(IngestError, match=r"nav.csv time: 1e\+308 s in field 'time' at message 0 "
+                                          r"is beyond the years 1677-2262"):
+        ingest([logs], tmp_path / "m")
+
+
+def test_integers_beyond_2_53_in_a_number_column(tmp_path):
+    logs = csv_folder(tmp_path / "logs", values=("-9223372036854775808", "1"))
+    chem = ingest([logs], tmp_path / "m").mission.chem
+    assert chem["value"].iloc[0] == -9.223372036854775808e18 and chem["value"].iloc[1] == 1.0
