@@ -180,7 +180,8 @@ def _merged_stream(datas: list[InputData], stream: str) -> pd.DataFrame | None:
 def _merge_metadata(datas: list[InputData], profile: Profile, notes: list[str]) -> dict:
     """The ``[mission]`` values of the inputs' metadata and the profile, checked and typed.
 
-    The profile's win; an input's ``cpt`` keys that are not ``[mission]`` keys are ignored.
+    The profile's win (checked again: a ``Profile`` may be built in Python); an
+    input's ``cpt`` keys that are not ``[mission]`` keys are ignored.
     """
     merged: dict[str, object] = {}
     for data in datas:
@@ -192,7 +193,7 @@ def _merge_metadata(datas: list[InputData], profile: Profile, notes: list[str]) 
                              f"using {merged[key]}")
                 continue
             merged.setdefault(key, value)
-    merged.update(profile.mission)
+    merged.update(mission_values(profile.mission, f"profile {profile.name} [mission]"))
     return merged
 
 

@@ -24,39 +24,28 @@ MISSION_KEYS = (
 TIME_UNITS = {"s": 1e9, "ms": 1e6, "us": 1e3, "ns": 1.0}
 
 
-def _any(value: float) -> bool:
-    return True
-
-
-def _latitude(value: float) -> bool:
-    return -90.0 <= value <= 90.0
-
-
-def _longitude(value: float) -> bool:
-    return -180.0 <= value <= 180.0
+def _within(limit: float) -> Callable[[float], bool]:
+    """The rule ``-limit <= value <= limit``."""
+    return lambda value: -limit <= value <= limit
 
 
 def _positive(value: float) -> bool:
     return value > 0.0
 
 
-def _angle(value: float) -> bool:
-    return -180.0 <= value <= 180.0
-
-
 NUMBERS: dict[str, tuple[Callable[[float], bool], str]] = {
-    "origin_lat": (_latitude, "a latitude in [-90, 90] degrees"),
-    "origin_lon": (_longitude, "a longitude in [-180, 180] degrees"),
-    "source_lat": (_latitude, "a latitude in [-90, 90] degrees"),
-    "source_lon": (_longitude, "a longitude in [-180, 180] degrees"),
-    "source_x": (_any, "a finite number of metres"),
-    "source_y": (_any, "a finite number of metres"),
+    "origin_lat": (_within(90.0), "a latitude in [-90, 90] degrees"),
+    "origin_lon": (_within(180.0), "a longitude in [-180, 180] degrees"),
+    "source_lat": (_within(90.0), "a latitude in [-90, 90] degrees"),
+    "source_lon": (_within(180.0), "a longitude in [-180, 180] degrees"),
+    "source_x": (_within(math.inf), "a finite number of metres"),
+    "source_y": (_within(math.inf), "a finite number of metres"),
     "full_scale": (_positive, "a finite number above 0"),
     "threshold": (_positive, "a finite number above 0"),
-    "scale": (_any, "a finite number"),
-    "offset": (_any, "a finite number"),
-    "time_offset_s": (_any, "a finite number of seconds"),
-    "declination_deg": (_angle, "an angle in [-180, 180] degrees"),
+    "scale": (_within(math.inf), "a finite number"),
+    "offset": (_within(math.inf), "a finite number"),
+    "time_offset_s": (_within(math.inf), "a finite number of seconds"),
+    "declination_deg": (_within(180.0), "an angle in [-180, 180] degrees"),
 }
 """Every numeric key of a profile, ``mission.toml`` or ``cpt`` metadata: its rule and its text."""
 TEXTS = ("mission_id", "units")

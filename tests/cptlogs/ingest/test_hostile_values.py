@@ -15,6 +15,7 @@ import pytest
 from cptlogs.dataset.meta import ChemInfo
 from cptlogs.errors import IngestError, ProfileError
 from cptlogs.ingest import ingest, load_profile, pipeline
+from cptlogs.ingest.profile import Profile
 
 T_S = 1_700_000_000
 """2023-11-14T22:13:20Z, in Unix seconds."""
@@ -274,3 +275,10 @@ def test_integers_beyond_2_53_in_a_number_column(tmp_path):
     logs = csv_folder(tmp_path / "logs", values=("-9223372036854775808", "1"))
     chem = ingest([logs], tmp_path / "m").mission.chem
     assert chem["value"].iloc[0] == -9.223372036854775808e18 and chem["value"].iloc[1] == 1.0
+
+
+def test_a_profile_built_in_python_is_checked_too(tmp_path):
+    logs = csv_folder(tmp_path / "logs")
+    profile = Profile(mission={"origin_lat": True, "origin_lon": 1.0})
+    with pytest.raises(ProfileError, match=r"profile default \[mission\] origin_lat = True"):
+        ingest([logs], tmp_path / "m", profile=profile)
