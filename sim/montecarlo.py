@@ -10,14 +10,17 @@ order the runs were made.  Runs go in batches of consecutive seeds to an
 The results directory (``docs/montecarlo.md``)::
 
     campaign.json                   what the campaign is: parameters, their hash, mode
-    parts/seeds-AAAAAA-BBBBBB.parquet   one batch's per-run records, written as it finishes
+    parts/seeds-AAAAAA-BBBBBB.parquet   finished runs' records (with their SHA-256), as they come
     missions/seed-NNNNNN/           mission datasets (keep_missions, or observe)
     runs.parquet                    the per-run table of the requested seeds, by seed
     summary.md, summary.json        Table II beside the paper's (:mod:`cptlogs.table2`)
 
 Opening an existing directory with the same parameters and mode resumes it: only
-the seeds missing from ``parts/`` are simulated.  Other parameters are an error
-unless ``force``, which discards the old results.
+the seeds missing from ``parts/`` are simulated; a part that fails its checksum is
+simulated again.  Other parameters are an error unless ``force``, which discards the
+old results.  A dead worker costs only the runs it was running: they are retried on
+fresh workers (:data:`MAX_ATTEMPTS` times).  Ctrl-C starts no new run, lets the runs
+in progress finish and keeps every finished run.
 """
 
 import contextlib
@@ -29,9 +32,11 @@ import multiprocessing
 import os
 import shutil
 import signal
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, ClassVar, Protocol
@@ -55,7 +60,7 @@ from cptlogs.table2 import (
 from sim.errors import SimError
 from sim.mission import to_mission
 from sim.params import SimParams
-from sim.run import SimResult, run
+from sim.run import MAX_SEED, SimResult, run
 
 MANIFEST = "campaign.json"
 PARTS = "parts"
@@ -65,8 +70,16 @@ SUMMARY_MD = "summary.md"
 SUMMARY_JSON = "summary.json"
 OWNED = (MANIFEST, PARTS, MISSIONS, RUNS_FILE, SUMMARY_MD, SUMMARY_JSON)
 FORMAT = "cptlogs-montecarlo/1"
-MAX_BATCH = 10
-BATCHES_PER_WORKER = 8
+RUNS_PER_PART = 10
+"""Finished runs gathered into one part file (fewer written if the campaign stops)."""
+MAX_ATTEMPTS = 3
+"""Times the runs lost to dead workers are handed out (on fresh workers) before giving up."""
+MAX_RUNS = 1_000_000
+"""The most runs one campaign may request (the seed list and the table stay in memory)."""
+CHECKSUM_KEY = b"cptlogs.sha256"
+"""The part file's Parquet key-value metadata entry holding :func:`records_digest`."""
+POLL_S = 0.2
+"""How often (s) a local executor looks at the stop flag while runs are in progress."""
 
 _TYPES = {"seed": pa.int64(), "outcome": pa.string(), "decl_x_m": pa.float64(),
           "decl_y_m": pa.float64(), "error_m": pa.float64(), "decl_t_s": pa.float64(),
@@ -107,6 +120,12 @@ def records_table(rows: list[dict[str, Any]]) -> pa.Table:
     return pa.Table.from_pandas(frame, schema=RUN_SCHEMA, preserve_index=False)
 
 
+def records_digest(table: pa.Table) -> str:
+    """SHA-256 (hex) of a part's records: their canonical JSON (rows in order, nulls)."""
+    text = json.dumps(table.to_pylist(), separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
 def mission_name(seed: int) -> str:
     """The directory name of a seed's mission dataset under ``missions/``."""
     return f"seed-{seed:06d}"
@@ -144,8 +163,23 @@ class Executor(Protocol):
     @property
     def shares_local_cache(self) -> bool: ...
 
-    def imap_unordered(self, fn: Callable[..., Any], tasks: Sequence[tuple]) -> Iterator[Any]:
-        """Yield ``fn(*task)`` for every task as each finishes; closing the iterator cancels."""
+    def imap_unordered(self, fn: Callable[..., Any], tasks: Sequence[tuple],
+                       stop: threading.Event | None = None) -> Iterator[Any]:
+        """Yield ``fn(*task)`` for every task as each finishes; closing the iterator cancels.
+
+        Once ``stop`` is set no further task starts (a local executor still yields
+        the ones running when they finish).  If a worker dies, the results that did
+        finish are yielded, then :class:`WorkerLost` is raised.
+        """
+
+
+class WorkerLost(Exception):
+    """A worker died (killed, out of memory): the tasks it was running did not finish.
+
+    An executor raises it after yielding every result that did finish;
+    :meth:`Campaign.run` retries the lost runs.  Not a user error: it never
+    leaves :mod:`sim.montecarlo`.
+    """
 
 
 def default_workers() -> int:
@@ -168,8 +202,10 @@ def _ignore_sigint() -> None:
 class LocalExecutor:
     """``workers`` spawned processes on this machine.
 
-    Workers ignore Ctrl-C: the parent stops handing out batches, lets the running
-    ones finish and stops, so every finished batch is kept.
+    Workers ignore Ctrl-C; the campaign's ``stop`` flag cancels the tasks not
+    started and the running ones are still yielded when they finish.  Each call of
+    :meth:`imap_unordered` starts a fresh pool; a dead worker breaks it
+    (:class:`WorkerLost`).
     """
 
     workers: int | None = None
@@ -180,18 +216,35 @@ class LocalExecutor:
             object.__setattr__(self, "workers", default_workers())
         _check_count("workers", self.workers)
 
-    def imap_unordered(self, fn: Callable[..., Any], tasks: Sequence[tuple]) -> Iterator[Any]:
+    def imap_unordered(self, fn: Callable[..., Any], tasks: Sequence[tuple],
+                       stop: threading.Event | None = None) -> Iterator[Any]:
         """See :class:`Executor`."""
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(self.workers, mp_context=context,
                                  initializer=_ignore_sigint) as pool:
             futures = [pool.submit(fn, *task) for task in tasks]
+            pending = set(futures)
+            broken: BrokenProcessPool | None = None
             try:
-                for future in as_completed(futures):
-                    yield future.result()
+                while pending:
+                    done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
+                    for future in done:
+                        if future.cancelled():
+                            continue
+                        try:
+                            result = future.result()
+                        except BrokenProcessPool as err:
+                            broken = err
+                            continue
+                        yield result
+                    if stop is not None and stop.is_set():
+                        for future in pending:
+                            future.cancel()  # refused by those already running
             finally:
                 for future in futures:
                     future.cancel()
+            if broken is not None:
+                raise WorkerLost(f"a worker process died ({broken})") from broken
 
 
 def _distributed() -> Any:
@@ -229,17 +282,32 @@ class DaskExecutor:
         """True for a local cluster."""
         return self.address is None
 
-    def imap_unordered(self, fn: Callable[..., Any], tasks: Sequence[tuple]) -> Iterator[Any]:
-        """See :class:`Executor`."""
+    def imap_unordered(self, fn: Callable[..., Any], tasks: Sequence[tuple],
+                       stop: threading.Event | None = None) -> Iterator[Any]:
+        """See :class:`Executor`; the scheduler reruns the tasks of a dead worker itself,
+        and on ``stop`` the runs in progress are abandoned (Dask cannot tell them from
+        queued ones)."""
         distributed = _distributed()
         with contextlib.ExitStack() as stack:
             client = stack.enter_context(self._client(distributed, stack))
             futures = [client.submit(fn, *task, pure=False) for task in tasks]
+            killed = None
             try:
                 for future in distributed.as_completed(futures):
-                    yield future.result()
+                    if stop is not None and stop.is_set():
+                        client.cancel([f for f in futures if not f.done()])
+                    if future.cancelled():
+                        continue
+                    try:
+                        result = future.result()
+                    except distributed.KilledWorker as err:
+                        killed = err
+                        continue
+                    yield result
             finally:
                 client.cancel(futures)
+            if killed is not None:
+                raise WorkerLost(f"the Dask scheduler gave up on a task ({killed})") from killed
 
     def _client(self, distributed: Any, stack: contextlib.ExitStack) -> Any:
         if self.address is None:
@@ -288,8 +356,12 @@ class Campaign:
         return params_hash(self.params)
 
     def done_seeds(self) -> set[int]:
-        """Seeds whose records are already in ``parts/``."""
-        return set(self._parts().column("seed").to_pylist())
+        """Seeds whose records are already in ``parts/`` (in parts that pass their checksum)."""
+        return set(self._parts()[0].column("seed").to_pylist())
+
+    def damaged_parts(self) -> list[tuple[Path, str]]:
+        """The parts that fail their checksum or cannot be read, with the reason."""
+        return self._parts()[1]
 
     def missing_seeds(self) -> list[int]:
         """The requested seeds not simulated yet, in order."""
@@ -301,17 +373,25 @@ class Campaign:
             batch_size: int | None = None) -> CampaignResult:
         """Simulate the missing seeds, then write ``runs.parquet`` and the summaries.
 
-        ``executor``: default :class:`LocalExecutor` on every core.  ``progress`` is
-        called with the number of runs of each batch as its part is written; if it
-        (or anything) raises, the remaining batches are cancelled and the parts
-        written so far stay for a resume.  ``batch_size``: seeds per task (default:
-        about 8 batches per worker, at most :data:`MAX_BATCH`).
+        ``executor``: default :class:`LocalExecutor` on every core.  Parts that fail
+        their checksum are deleted, with a warning, and their runs simulated again.
+        ``progress`` is called with the number of runs of each finished task; if it
+        (or anything) raises, the remaining tasks are cancelled and every finished
+        run is written to ``parts/`` for a resume.  Ctrl-C (SIGINT, when called from
+        the main thread) starts no further run, keeps the runs in progress as they
+        finish, then raises :class:`KeyboardInterrupt`.  Runs lost to dead workers are
+        retried; :class:`SimError` names them if :data:`MAX_ATTEMPTS` did not do.
+        ``batch_size``: seeds per task (default 1).
         """
         start = time.perf_counter()
+        for path, reason in self.damaged_parts():
+            log.warning("campaign part %s %s: deleting it; its runs are simulated again",
+                        path, reason)
+            path.unlink()
         missing = self.missing_seeds()
         if missing:
             executor = executor if executor is not None else LocalExecutor()
-            self._simulate(missing, executor, progress, batch_size)
+            self._simulate(missing, executor, progress, batch_size or 1)
         table = self.table()
         summary = summarize(table)
         self._write_outputs(table, summary)
@@ -319,7 +399,7 @@ class Campaign:
 
     def table(self) -> pd.DataFrame:
         """The per-run table of the requested seeds, sorted by seed; raises if any is missing."""
-        parts = self._parts()
+        parts = self._parts()[0]
         wanted = pa.array(list(self.seeds), type=pa.int64())
         rows = parts.filter(pc.is_in(parts.column("seed"), value_set=wanted)).sort_by("seed")
         if rows.num_rows != len(self.seeds):
@@ -328,39 +408,61 @@ class Campaign:
         return rows.to_pandas()
 
     def _simulate(self, missing: list[int], executor: Executor,
-                  progress: Callable[[int], None] | None, batch_size: int | None) -> None:
-        size = batch_size or _batch_size(len(missing), executor.workers)
-        _check_count("batch_size", size)
+                  progress: Callable[[int], None] | None, batch_size: int) -> None:
+        _check_count("batch_size", batch_size)
         missions = None
         if self.keep_missions:
             (self.path / MISSIONS).mkdir(exist_ok=True)
             missions = str((self.path / MISSIONS).resolve())
         if executor.shares_local_cache:
             warm_up(self.params)
-        tasks = [(self.params, batch, self.observe, missions)
-                 for batch in _batches(missing, size)]
-        log.debug("%d runs in %d batches", len(missing), len(tasks))
-        with contextlib.closing(executor.imap_unordered(run_batch, tasks)) as results:
-            for part in results:
-                self._write_part(part)
-                if progress is not None:
-                    progress(part.num_rows)
+        stop = threading.Event()
+        with _PartWriter(self.path / PARTS) as parts, _stop_on_sigint(stop):
+            lost = None
+            for attempt in range(1, MAX_ATTEMPTS + 1):
+                todo = [seed for seed in missing if seed not in parts.seeds]
+                tasks = [(self.params, batch, self.observe, missions)
+                         for batch in _batches(todo, batch_size)]
+                log.debug("attempt %d: %d runs in %d tasks", attempt, len(todo), len(tasks))
+                try:
+                    with contextlib.closing(executor.imap_unordered(run_batch, tasks,
+                                                                    stop)) as results:
+                        for records in results:
+                            parts.add(records)
+                            if progress is not None:
+                                progress(records.num_rows)
+                except WorkerLost as err:
+                    lost = err
+                    log.warning("%s: %d runs lost; %s", err,
+                                sum(seed not in parts.seeds for seed in todo),
+                                "handing them out again" if attempt < MAX_ATTEMPTS
+                                else "giving up")
+                    continue
+                lost = None
+                break
+        if stop.is_set():
+            raise KeyboardInterrupt
+        if lost is not None:
+            gone = [seed for seed in missing if seed not in parts.seeds]
+            raise SimError(f"{len(gone)} runs (seeds {_seed_list(gone)}) were lost: worker "
+                           f"processes died {MAX_ATTEMPTS} times while running them; the "
+                           f"{len(missing) - len(gone)} runs that finished are kept in "
+                           f"{self.path}: rerun the same command to resume")
 
-    def _write_part(self, part: pa.Table) -> None:
-        seeds = part.column("seed").to_pylist()
-        path = self.path / PARTS / f"seeds-{seeds[0]:06d}-{seeds[-1]:06d}.parquet"
-        with atomic_file(path) as tmp:
-            pq.write_table(part, tmp)
-
-    def _parts(self) -> pa.Table:
-        tables = [_read_part(path, self.params_hash)
-                  for path in sorted((self.path / PARTS).glob("seeds-*.parquet"))]
+    def _parts(self) -> tuple[pa.Table, list[tuple[Path, str]]]:
+        tables, damaged = [], []
+        for path in sorted((self.path / PARTS).glob("seeds-*.parquet")):
+            table, problem = _read_part(path, self.params_hash)
+            if problem is None:
+                tables.append(table)
+            else:
+                damaged.append((path, problem))
         table = pa.concat_tables(tables) if tables else RUN_SCHEMA.empty_table()
         seeds = table.column("seed")
         if len(pc.unique(seeds)) != len(seeds):
             raise SimError(f"{self.path / PARTS}: a seed appears in more than one part; "
-                           "rerun with --force to start the campaign again")
-        return table
+                           "rerun with force to start the campaign again")
+        return table, damaged
 
     def _write_outputs(self, table: pd.DataFrame, summary: Table2) -> None:
         with atomic_file(self.path / RUNS_FILE, force=True) as tmp:
@@ -370,23 +472,83 @@ class Campaign:
         write_json(summary, self.path / SUMMARY_JSON, force=True)
 
 
-def _read_part(path: Path, phash: str) -> pa.Table:
+class _PartWriter:
+    """Finished runs' records, written to ``parts/`` every :data:`RUNS_PER_PART` runs
+    and, on leaving the ``with`` block for any reason, whatever is left."""
+
+    def __init__(self, parts_dir: Path) -> None:
+        self.parts_dir = parts_dir
+        self.seeds: set[int] = set()
+        self._pending: list[pa.Table] = []
+
+    def __enter__(self) -> "_PartWriter":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.flush()
+
+    def add(self, records: pa.Table) -> None:
+        """Keep ``records``; write a part once :data:`RUNS_PER_PART` runs are waiting."""
+        self._pending.append(records)
+        self.seeds.update(records.column("seed").to_pylist())
+        if sum(t.num_rows for t in self._pending) >= RUNS_PER_PART:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the waiting records as one part (sorted by seed) with its checksum."""
+        if not self._pending:
+            return
+        part = pa.concat_tables(self._pending).sort_by("seed")
+        seeds = part.column("seed")
+        metadata = {**(part.schema.metadata or {}), CHECKSUM_KEY: records_digest(part).encode()}
+        path = (self.parts_dir /
+                f"seeds-{pc.min(seeds).as_py():06d}-{pc.max(seeds).as_py():06d}.parquet")
+        with atomic_file(path) as tmp:
+            pq.write_table(part.replace_schema_metadata(metadata), tmp)
+        self._pending = []
+
+
+@contextlib.contextmanager
+def _stop_on_sigint(stop: threading.Event) -> Iterator[None]:
+    """While inside, a first SIGINT sets ``stop`` (a second raises KeyboardInterrupt)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: object) -> None:
+        if stop.is_set():
+            raise KeyboardInterrupt
+        stop.set()
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _read_part(path: Path, phash: str) -> tuple[pa.Table | None, str | None]:
+    """A part's records, or ``None`` and why it is damaged; other parameters raise."""
     try:
         table = pq.read_table(path, schema=RUN_SCHEMA)
+        stored = (pq.read_metadata(path).metadata or {}).get(CHECKSUM_KEY)
     except (OSError, pa.ArrowException) as err:
-        raise SimError(f"cannot read the campaign part {path} ({err}): delete it and rerun "
-                       "to simulate its seeds again") from err
+        return None, f"cannot be read ({err})"
+    if stored is None:
+        return None, "has no checksum"
+    if stored.decode("ascii", "replace") != records_digest(table):
+        return None, "fails its checksum (its records were changed)"
     hashes = set(table.column("params_hash").to_pylist())
     if hashes - {phash}:
         raise SimError(f"{path} holds runs of other parameters (hash {sorted(hashes)}, "
-                       f"campaign {phash}): rerun with --force to start again")
-    return table
+                       f"campaign {phash}): rerun with force to start again")
+    return table, None
 
 
-def _batch_size(n_runs: int, workers: int | None) -> int:
-    if workers is None:
-        return MAX_BATCH
-    return max(1, min(MAX_BATCH, math.ceil(n_runs / (workers * BATCHES_PER_WORKER))))
+def _seed_list(seeds: list[int], shown: int = 5) -> str:
+    """``1, 2, 7 and 3 more``: the first ``shown`` seeds of a list."""
+    head = ", ".join(str(seed) for seed in seeds[:shown])
+    return head if len(seeds) <= shown else f"{head} and {len(seeds) - shown} more"
 
 
 def _batches(seeds: list[int], size: int) -> list[tuple[int, ...]]:
@@ -411,23 +573,27 @@ def open_campaign(path: Path | str, params: SimParams, runs: int = 1000, seed0: 
                   force: bool = False) -> Campaign:
     """Create or reopen the results directory ``path`` for seeds ``seed0 .. seed0 + runs - 1``.
 
-    A directory holding a campaign with other parameters or mode, or other files
-    and no campaign, raises :class:`SimError` unless ``force``, which deletes the
-    campaign's own files and folders there (:data:`OWNED`) and starts again.
+    At most :data:`MAX_RUNS` runs, seeds at most :data:`sim.run.MAX_SEED`.  A
+    directory holding a campaign with other parameters or mode raises
+    :class:`SimError` unless ``force``, which deletes what the campaign wrote there
+    (:data:`OWNED`; other files stay) and starts again.  A non-empty directory that
+    holds no campaign is always refused.
     """
-    for name, value, least in (("runs", runs, 1), ("seed0", seed0, 0)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < least:
-            raise SimError(f"{name} must be an integer >= {least}, got {value!r}")
+    _check_seeds(runs, seed0)
     path = Path(path)
     keep_missions = keep_missions or observe
     wanted = manifest(params, observe, keep_missions)
     if path.exists() and not path.is_dir():
         raise SimError(f"{path} is a file: the results directory must be a directory")
     if path.is_dir() and any(path.iterdir()):
-        problem = _mismatch(path, wanted)
+        found, foreign = _read_manifest(path)
+        if foreign:
+            raise SimError(f"{path} {foreign}: choose another (or an empty) results directory; "
+                           "force replaces only a Monte Carlo campaign")
+        problem = _mismatch(found, wanted)
         if problem and not force:
-            raise SimError(f"{path} {problem}: choose another results directory, or pass "
-                           "--force to discard what is there")
+            raise SimError(f"{path} {problem}: choose another results directory, or rerun "
+                           "with force to discard this campaign's results")
         if problem:
             _clear(path)
     if not (path / MANIFEST).is_file():
@@ -438,15 +604,32 @@ def open_campaign(path: Path | str, params: SimParams, runs: int = 1000, seed0: 
     return Campaign(path, params, range(seed0, seed0 + runs), observe, keep_missions)
 
 
-def _mismatch(path: Path, wanted: dict[str, Any]) -> str | None:
+def _check_seeds(runs: int, seed0: int) -> None:
+    for name, value, least in (("runs", runs, 1), ("seed0", seed0, 0)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < least:
+            raise SimError(f"{name} must be an integer >= {least}, got {value!r}")
+    if runs > MAX_RUNS:
+        raise SimError(f"runs = {runs} is more than the {MAX_RUNS} runs one campaign may hold: "
+                       "split it into campaigns of other seeds")
+    if seed0 + runs - 1 > MAX_SEED:
+        raise SimError(f"the last seed {seed0 + runs - 1} (seed0 {seed0} + runs - 1) exceeds "
+                       f"the largest seed {MAX_SEED} (2^63 - 1): choose a smaller seed0")
+
+
+def _read_manifest(path: Path) -> tuple[dict[str, Any], str | None]:
+    """``path``'s campaign document, or why the directory does not hold a campaign."""
     try:
         found = json.loads((path / MANIFEST).read_text(encoding="utf-8"))
     except FileNotFoundError:
-        return f"is not empty and holds no Monte Carlo campaign ({MANIFEST})"
-    except (OSError, json.JSONDecodeError) as err:
-        return f"has an unreadable {MANIFEST} ({err})"
+        return {}, f"is not empty and holds no Monte Carlo campaign ({MANIFEST})"
+    except (OSError, ValueError, RecursionError) as err:
+        return {}, f"has an unreadable {MANIFEST} ({err})"
     if not isinstance(found, dict) or found.get("format") != FORMAT:
-        return f"has a {MANIFEST} that is not a {FORMAT} campaign"
+        return {}, f"has a {MANIFEST} that is not a {FORMAT} campaign"
+    return found, None
+
+
+def _mismatch(found: dict[str, Any], wanted: dict[str, Any]) -> str | None:
     if found.get("params_hash") != wanted["params_hash"] or found.get("params") != \
             wanted["params"]:
         return (f"holds a campaign with other parameters (hash {found.get('params_hash')}, "
@@ -458,8 +641,23 @@ def _mismatch(path: Path, wanted: dict[str, Any]) -> str | None:
 
 
 def _clear(path: Path) -> None:
-    for name in OWNED:
-        target = path / name
+    """Delete what a campaign writes in ``path`` (and its unfinished temporary files):
+    the files of :data:`OWNED`, the parts in ``parts/``, the missions in ``missions/``;
+    those two folders only if nothing else is left in them."""
+    for name in (MANIFEST, RUNS_FILE, SUMMARY_MD, SUMMARY_JSON):
+        _remove([path / name, *path.glob(f".{name}.*.tmp")])
+    for folder, pattern in ((PARTS, "seeds-*.parquet"), (MISSIONS, "seed-*")):
+        target = path / folder
+        if target.is_symlink():
+            target.unlink()
+        elif target.is_dir():
+            _remove([*target.glob(pattern), *target.glob(f".{pattern}.*.tmp")])
+            if not any(target.iterdir()):
+                target.rmdir()
+
+
+def _remove(targets: list[Path]) -> None:
+    for target in targets:
         if target.is_dir() and not target.is_symlink():
             shutil.rmtree(target)
         elif target.exists() or target.is_symlink():

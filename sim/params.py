@@ -17,6 +17,15 @@ from cptlogs.replay.siz import SizParams
 from cptlogs.tomlfile import read_toml
 from sim.errors import SimError
 
+MAX_STEPS = 2_000_000
+"""Most steps of one run, spin-up included (``(spinup_s + t_max_s) / dt_s``): the record
+of every mission step is held in memory, about 80 bytes a step (160 MB at the limit)."""
+MAX_FILAMENTS = 50_000
+"""Most filaments alive at once, estimated as ``release_rate_hz`` x their lifetime
+(:attr:`SimParams.filament_lifetime_s`): each step moves every one of them."""
+MAX_FILAMENT_STEPS = 5_000_000_000
+"""Most filament moves in one run (steps x filaments alive): about a minute of CPU."""
+
 
 @dataclass(frozen=True)
 class SimParams:
@@ -159,6 +168,34 @@ class SimParams:
         if self.dt_s > self.stable_dt_s:
             raise SimError(f"dt_s = {self.dt_s} s exceeds the flow grid's explicit stability "
                            f"limit {self.stable_dt_s:.3g} s: use a smaller step")
+        self._check_size()
+
+    def _check_size(self) -> None:
+        """Refuse runs that cannot fit in memory or finish in minutes (the ``MAX_*`` limits)."""
+        steps = (self.spinup_s + self.t_max_s) / self.dt_s
+        if steps > MAX_STEPS:
+            raise SimError(f"spinup_s + t_max_s = {self.spinup_s + self.t_max_s:g} s at "
+                           f"dt_s = {self.dt_s:g} s is {steps:.3g} steps, more than the limit "
+                           f"of {MAX_STEPS} steps per run: shorten t_max_s or use a larger dt_s")
+        alive = self.release_rate_hz * self.filament_lifetime_s
+        if alive > MAX_FILAMENTS:
+            raise SimError(f"release_rate_hz = {self.release_rate_hz:g} keeps about {alive:.3g} "
+                           f"filaments alive (each lives about {self.filament_lifetime_s:.3g} s), "
+                           f"more than the limit of {MAX_FILAMENTS}: lower release_rate_hz")
+        if steps * alive > MAX_FILAMENT_STEPS:
+            raise SimError(f"{steps:.3g} steps x about {alive:.3g} filaments alive is "
+                           f"{steps * alive:.3g} filament moves, more than the limit of "
+                           f"{MAX_FILAMENT_STEPS:.3g} per run: lower release_rate_hz or "
+                           "t_max_s, or use a larger dt_s")
+
+    @property
+    def filament_lifetime_s(self) -> float:
+        """How long a filament stays in the area, estimated: the area's diagonal at the
+        mean flow speed, at most the whole run (spin-up included) in still water."""
+        run_s = self.spinup_s + self.t_max_s
+        speed = math.hypot(self.mean_u_mps, self.mean_v_mps)
+        diagonal = math.hypot(self.x_max_m - self.x_min_m, self.y_max_m - self.y_min_m)
+        return min(run_s, diagonal / speed) if speed > 0 else run_s
 
     @property
     def lam_steps(self) -> int:

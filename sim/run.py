@@ -22,6 +22,8 @@ from sim.rng import kernel_state
 
 LCDP_COLUMNS = ("t_last_s", "x_m", "y_m", "t_eval_s", "eval_east_mps", "eval_north_mps",
                 "r_m", "est_x_m", "est_y_m", "declared")
+MAX_SEED = 2**63 - 1
+"""The largest seed: seeds are stored as int64 (the Monte Carlo per-run table, ``mission.json``)."""
 FLOW_COLUMNS = ("t_s", "x_m", "y_m", "east_mps", "north_mps")
 """Columns of :attr:`SimResult.flow_snapshots`: snapshot time (s), node position (m), velocity
 (m/s); per snapshot the nodes ``[i, j]`` of :mod:`sim.flowfield` with ``j`` (y) fastest."""
@@ -118,6 +120,8 @@ def run(params: SimParams, seed: int, observe: bool = False,
     """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise SimError(f"seed must be a non-negative integer, got {seed!r}")
+    if seed > MAX_SEED:
+        raise SimError(f"seed {seed} is too large: seeds must be at most {MAX_SEED} (2^63 - 1)")
     return simulate(params, np.random.default_rng(int(seed)), observe, snapshot_every_s,
                     seed=int(seed))
 

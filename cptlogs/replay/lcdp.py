@@ -20,6 +20,10 @@ log = logging.getLogger(__name__)
 
 REQUIRED_STREAMS = ("chem", "nav", "flow")
 
+MAX_LAM_S = 1e6
+"""The longest ``lam`` (s, about 11.6 days): longer than any mission, and its nanoseconds
+fit int64 with room for the times it is added to."""
+
 LCDP_COLUMNS = (
     "t_last_s", "x_m", "y_m", "value", "f_dir_deg", "f_mag_mps",
     "t_eval_s", "eval_east_mps", "eval_north_mps",
@@ -27,11 +31,14 @@ LCDP_COLUMNS = (
 
 
 def lam_ns(lam_s: float) -> int:
-    """``lam_s`` seconds as integer nanoseconds; raises :class:`ReplayError` unless >= 0."""
+    """``lam_s`` seconds as integer nanoseconds; raises :class:`ReplayError` unless in
+    0 .. :data:`MAX_LAM_S`."""
     if isinstance(lam_s, bool) or not isinstance(lam_s, int | float) or not (
         math.isfinite(lam_s) and lam_s >= 0
     ):
         raise ReplayError(f"lam must be a finite number of seconds >= 0, got {lam_s!r}")
+    if lam_s > MAX_LAM_S:
+        raise ReplayError(f"lam = {lam_s:g} s is longer than the limit of {MAX_LAM_S:g} s")
     return round(lam_s * NS_PER_S)
 
 

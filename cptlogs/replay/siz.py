@@ -16,12 +16,18 @@ import numpy as np
 from cptlogs.errors import ReplayError
 
 ESTIMATES = ("mean", "upflow")
+MAX_COUNT = 1_000_000
+"""The largest ``n_dec``, ``n_m`` and ``n_ini``: far more LCDPs than any mission makes,
+and small enough for the kernels' int64 arithmetic."""
 
 
 def check_count(name: str, value: object) -> None:
-    """Raise :class:`ReplayError` unless ``value`` is a positive integer (a count of LCDPs)."""
+    """Raise :class:`ReplayError` unless ``value`` is an integer in 1 .. :data:`MAX_COUNT`
+    (a count of LCDPs)."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
         raise ReplayError(f"{name} must be a positive integer, got {value!r}")
+    if value > MAX_COUNT:
+        raise ReplayError(f"{name} = {value} is more than the limit of {MAX_COUNT} LCDPs")
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,12 @@ RESULT_COLUMNS = ("declared", "t_s", "x_m", "y_m", "error_m", "n_lcdps_seen", "t
 OPTION_NAMES = {"eps_m": "eps", "n_dec": "n-dec", "n_m": "n-m", "n_ini": "n-ini",
                 "lam_s": "lam"}
 MAX_VALUES = 100_000
+"""The most values one swept parameter may take."""
+MAX_COMBINATIONS = 1_000_000
+"""The most combinations a grid may have (the product of the value counts, counted before
+combinations with ``n_dec > n_m`` or ``n_ini > n_m`` are skipped)."""
+MAX_ROWS = 2_000_000
+"""The most rows (missions x combinations) one sweep may hold in memory (about 250 MB)."""
 
 
 def parse_values(text: str, name: str, kind: type = float) -> tuple:
@@ -55,7 +61,21 @@ def parse_values(text: str, name: str, kind: type = float) -> tuple:
     return tuple(dict.fromkeys(float(v) for v in values))
 
 
-def _range(text: str, name: str) -> list[Decimal]:
+def value_count(text: str, name: str) -> int:
+    """How many values :func:`parse_values` makes of ``text`` (at most; duplicates count),
+    computed from the range or list without building it."""
+    text = text.strip()
+    if ":" not in text:
+        return len(text.split(","))
+    try:
+        return _range_spec(text, name)[2]
+    except InvalidOperation as err:
+        raise ReplayError(f"--{name}: {text!r} is not a list v1,v2,... or a range a:b:step") \
+            from err
+
+
+def _range_spec(text: str, name: str) -> tuple[Decimal, Decimal, int]:
+    """``(start, step, count)`` of the range ``a:b[:step]``, checked."""
     parts = text.split(":")
     if len(parts) not in (2, 3):
         raise ReplayError(f"--{name}: {text!r} is not a range a:b or a:b:step")
@@ -68,7 +88,23 @@ def _range(text: str, name: str) -> list[Decimal]:
     count = int((stop - start) / step) + 1
     if count > MAX_VALUES:
         raise ReplayError(f"--{name}: {text!r} has {count} values, more than {MAX_VALUES}")
+    return start, step, count
+
+
+def _range(text: str, name: str) -> list[Decimal]:
+    start, step, count = _range_spec(text, name)
     return [start + i * step for i in range(count)]
+
+
+def check_grid_size(counts: dict[str, int]) -> None:
+    """Raise :class:`ReplayError` if the value ``counts`` (per :data:`PARAM_COLUMNS` name)
+    make more than :data:`MAX_COMBINATIONS` combinations."""
+    total = math.prod(counts.values())
+    if total > MAX_COMBINATIONS:
+        sizes = " x ".join(f"{OPTION_NAMES.get(name, name)} {count}"
+                           for name, count in counts.items() if count > 1)
+        raise ReplayError(f"sweep: the grid has {total} combinations ({sizes}), more than the "
+                          f"limit of {MAX_COMBINATIONS}: sweep fewer values")
 
 
 @dataclass(frozen=True)
@@ -90,6 +126,7 @@ class SweepGrid:
         for name in PARAM_COLUMNS:
             if not getattr(self, name):
                 raise ReplayError(f"sweep: no value given for {name}")
+        check_grid_size({name: len(getattr(self, name)) for name in PARAM_COLUMNS})
         for eps in self.eps_m:
             SizParams(eps_m=eps)
         for name in ("n_dec", "n_m", "n_ini"):
@@ -103,7 +140,11 @@ class SweepGrid:
     @classmethod
     def parse(cls, **texts: str) -> "SweepGrid":
         """A grid from option texts keyed by field name (see :func:`parse_values`);
-        ``estimate`` is a comma-separated list of names."""
+        ``estimate`` is a comma-separated list of names.  The grid's size is checked
+        (:func:`check_grid_size`) before any value list is built."""
+        check_grid_size({name: len(text.split(",")) if name == "estimate"
+                         else value_count(text, OPTION_NAMES[name])
+                         for name, text in texts.items()})
         values = {}
         for name, text in texts.items():
             if name == "estimate":
@@ -149,11 +190,16 @@ def sweep(
     """One row per (mission, combination): ``mission``, :data:`PARAM_COLUMNS`,
     ``threshold`` and :data:`RESULT_COLUMNS` (times in seconds since each mission's t0).
 
-    ``threshold`` defaults to each mission's own.
+    ``threshold`` defaults to each mission's own.  More than :data:`MAX_ROWS` rows
+    raise :class:`ReplayError` before the mission that would exceed them is replayed.
     """
     combos = grid.combinations()
     frames = []
-    for mission in missions:
+    for done, mission in enumerate(missions):
+        if (done + 1) * len(combos) > MAX_ROWS:
+            raise ReplayError(f"sweep: {len(combos)} combinations x {done + 1} missions is more "
+                              f"than the limit of {MAX_ROWS} rows: sweep fewer missions or "
+                              "fewer values at a time")
         check_streams(mission)
         for lam, group in combos.groupby("lam_s", sort=False):
             frames.append(_sweep_one(mission, group, float(lam), threshold))
