@@ -112,19 +112,25 @@ def test_bad_params_file_exit_2(tmp_path):
     assert not (tmp_path / "mc").exists()
 
 
+def finished_runs(out) -> set[int]:
+    """Seeds whose mission a worker has written: each is written when its run has finished."""
+    return {int(p.name.removeprefix("seed-")) for p in out.glob("missions/seed-*")}
+
+
 def test_ctrl_c_keeps_finished_runs_and_the_same_command_resumes(tmp_path, params_file):
     out = tmp_path / "mc"
     args = ["sim", "montecarlo", "--runs", "12", "--params", str(params_file), "--workers", "2",
-            "--t-max", "100", "-o", str(out)]
+            "--t-max", "100", "--keep-missions", "-o", str(out)]
     # a session of its own: SIGINT to its process group is a terminal's Ctrl-C
     proc = subprocess.Popen([sys.executable, "-c", "from cli.main import main; main()", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
         deadline = time.monotonic() + 120
-        while len(list(out.glob("parts/seeds-*.parquet"))) < 2:
+        while len(finished_runs(out)) < 2:
             assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
             time.sleep(0.05)
+        finished_at_signal = finished_runs(out)
         os.killpg(proc.pid, signal.SIGINT)
         _, stderr = proc.communicate(timeout=60)
     finally:
@@ -135,6 +141,9 @@ def test_ctrl_c_keeps_finished_runs_and_the_same_command_resumes(tmp_path, param
     assert "rerun the same command to resume" in stderr
     kept = set(pd.read_parquet(out / "parts")["seed"])
     assert 2 <= len(kept) < 12 and not (out / "runs.parquet").exists()
+    # every run that had finished is kept, and so is every run that was in progress
+    assert kept >= finished_at_signal
+    assert kept == finished_runs(out)
     resumed = CliRunner().invoke(cli, args)
     assert resumed.exit_code == 0, resumed.output
     assert f"12 runs ({12 - len(kept)} simulated now)" in resumed.output

@@ -93,10 +93,13 @@ def test_outputs_round_trip(local):
     manifest = json.loads((path / "campaign.json").read_text())
     assert manifest["params_hash"] == params_hash(PARAMS)
     assert manifest["params"]["t_max_s"] == 150.0
-    parts = sorted(p.name for p in (path / "parts").iterdir())
-    assert parts[:2] == ["seeds-000000-000002.parquet", "seeds-000003-000005.parquet"]
-    assert len(parts) == 7 and not list(path.glob("missions"))
-    assert pq.read_table(path / "parts" / parts[-1]).column("seed").to_pylist() == [18, 19]
+    parts = sorted((path / "parts").iterdir())
+    seeds = [pq.read_table(p).column("seed").to_pylist() for p in parts]
+    assert len(parts) == 2 and not list(path.glob("missions"))
+    assert sorted(s for part in seeds for s in part) == list(range(RUNS))
+    for part, part_seeds in zip(parts, seeds, strict=True):
+        assert part_seeds == sorted(part_seeds)  # >= RUNS_PER_PART runs, then the rest
+        assert part.name == f"seeds-{part_seeds[0]:06d}-{part_seeds[-1]:06d}.parquet"
 
 
 def test_dask_local_cluster_gives_the_same_table(local, tmp_path):
@@ -151,7 +154,7 @@ def test_other_parameters_need_force(local, tmp_path):
     path = tmp_path / "mc"
     run_campaign(path, PARAMS, runs=1, executor=LocalExecutor(1))
     other = replace(PARAMS, t_max_s=100.0)
-    with pytest.raises(SimError, match=r"holds a campaign with other parameters .*--force"):
+    with pytest.raises(SimError, match=r"holds a campaign with other parameters .*with force"):
         open_campaign(path, other, runs=1)
     with pytest.raises(SimError, match="observe = False"):
         open_campaign(path, PARAMS, runs=1, observe=True)
@@ -185,12 +188,9 @@ def test_directory_errors(tmp_path):
             open_campaign(tmp_path / "new", PARAMS, **kwargs)
 
 
-def test_bad_parts_are_reported(tmp_path):
+def test_parts_of_other_parameters_are_reported(tmp_path):
     campaign = open_campaign(tmp_path / "mc", PARAMS, runs=2)
     bad = tmp_path / "mc" / "parts" / "seeds-000000-000000.parquet"
-    bad.write_bytes(b"not parquet")
-    with pytest.raises(SimError, match=r"cannot read the campaign part .*delete it"):
-        campaign.missing_seeds()
     other = run_campaign(tmp_path / "other", replace(PARAMS, t_max_s=5.0), runs=1,
                          executor=LocalExecutor(1))
     (other.campaign.path / "parts" / "seeds-000000-000000.parquet").replace(bad)
