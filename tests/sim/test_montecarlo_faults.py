@@ -9,6 +9,10 @@ import functools
 import logging
 import os
 import signal
+import socket
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 
@@ -16,7 +20,9 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from click.testing import CliRunner
 
+from cli.main import cli
 from sim import montecarlo
 from sim.errors import SimError
 from sim.montecarlo import (
@@ -27,6 +33,7 @@ from sim.montecarlo import (
     records_digest,
     run_batch,
     run_campaign,
+    warm_up,
 )
 from sim.params import SimParams
 from sim.run import MAX_SEED
@@ -66,6 +73,9 @@ def expected():
 
 
 def doom(monkeypatch, tmp_path, seed: int, deaths: int) -> None:
+    """Make the worker that gets ``seed`` kill itself, ``deaths`` times in all."""
+    # spawned workers find this module by name on the sys.path they inherit
+    monkeypatch.syspath_prepend(str(Path(__file__).parents[__name__.count(".")]))
     monkeypatch.setattr(montecarlo, "run_batch",
                         functools.partial(die_on, seed, str(tmp_path), deaths))
 
@@ -182,3 +192,63 @@ def test_force_refuses_a_directory_that_holds_no_campaign(tmp_path, manifest):
         open_campaign(path, PARAMS, runs=1, force=True)
     assert sorted(p.name for p in path.iterdir()) == sorted(
         ["thesis.tex", "runs.parquet", *(["campaign.json"] if manifest else [])])
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+@pytest.fixture
+def dask_cluster(tmp_path):
+    """A real ``dask scheduler`` and two single-threaded ``dask worker`` processes (no
+    nanny, so killing one kills it for good) on loopback ports; all stopped after."""
+    distributed = pytest.importorskip("distributed")
+    warm_up(PARAMS)  # the workers load the compiled kernels from numba's cache
+    dask = [sys.executable, "-m", "dask"]
+    address = f"tcp://127.0.0.1:{free_port()}"
+    logs = (tmp_path / "dask.log").open("w")
+    procs = [subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port",
+                               address.rsplit(":", 1)[1], "--no-dashboard"],
+                              stdout=logs, stderr=logs)]
+    try:
+        for _ in range(2):
+            procs.append(subprocess.Popen(
+                [*dask, "worker", address, "--host", "127.0.0.1", "--nthreads", "1",
+                 "--no-nanny", "--no-dashboard", "--death-timeout", "30"],
+                stdout=logs, stderr=logs))
+        with distributed.Client(address, timeout="30s") as client:
+            client.wait_for_workers(2, timeout=60)
+        yield address, procs[1:]
+    finally:
+        for proc in procs:
+            proc.kill()
+        for proc in procs:
+            proc.wait(timeout=30)
+        logs.close()
+
+
+def test_dask_cluster_survives_a_killed_worker(tmp_path, expected, dask_cluster, monkeypatch):
+    import cloudpickle
+
+    address, workers = dask_cluster
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers get die_on
+    monkeypatch.setattr(montecarlo, "run_batch",
+                        functools.partial(die_on, 3, str(tmp_path), 1))
+    (tmp_path / "p.toml").write_text("t_max_s = 10.0\nspinup_s = 10.0\nstart_x_m = 45.0\n"
+                                     "start_y_m = -10.0\n")
+    out = tmp_path / "mc"
+    args = ["sim", "montecarlo", "--runs", str(RUNS), "--params", str(tmp_path / "p.toml"),
+            "--scheduler", address, "-o", str(out)]
+    thread = ThreadPoolExecutor(1)  # bounded: a hung cluster fails the test, and the
+    try:                            # fixture's clean-up then ends the thread
+        result = thread.submit(CliRunner().invoke, cli, args).result(timeout=120)
+    finally:
+        thread.shutdown(wait=False)
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "death-0").exists()
+    assert sorted(proc.poll() is None for proc in workers) == [False, True]
+    assert [proc.poll() for proc in workers if proc.poll() is not None] == [-signal.SIGKILL]
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "runs.parquet"), expected)
