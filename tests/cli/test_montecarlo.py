@@ -150,3 +150,51 @@ def test_ctrl_c_keeps_finished_runs_and_the_same_command_resumes(tmp_path, param
     whole = run_campaign(tmp_path / "whole", replace(load_params(params_file), t_max_s=100.0),
                          runs=12, executor=LocalExecutor(2))
     pd.testing.assert_frame_equal(pd.read_parquet(out / "runs.parquet"), whole.table)
+
+
+def one_error_line(result) -> str:
+    assert result.exit_code == 2, result.output
+    (line,) = result.stderr.splitlines()
+    assert line.startswith("cptlogs: error: ")
+    return line
+
+
+@pytest.mark.parametrize("args, message", [
+    (("montecarlo", "--seed0", str(2**70), "--runs", "1"),
+     f"the last seed {2**70} (seed0 {2**70} + runs - 1) exceeds the largest seed 2**63"),
+    (("montecarlo", "--runs", "1000001"), "runs = 1000001 is more than the 1000000 runs"),
+    (("montecarlo", "--t-max", "1e9"), "is 1e+11 steps, more than the limit of 2000000 steps"),
+    (("run", "--seed", str(2**70)), f"seed {2**70} is too large: seeds must be at most"),
+    (("run", "--t-max", "1e9"), "is 1e+11 steps, more than the limit of 2000000 steps"),
+])
+def test_what_cannot_fit_exits_2_with_one_line(tmp_path, args, message):
+    message = message.replace("2**63", str(2**63 - 1))
+    result = CliRunner().invoke(cli, ["sim", *args, "-o", str(tmp_path / "out")])
+    assert message in one_error_line(result)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("text, message", [
+    ("dt_s = 1e-9\n", "dt_s = 1e-09 s is 1.12e+12 steps, more than the limit of 2000000"),
+    ("release_rate_hz = 1e7\n", "keeps about 1.41e+09 filaments alive (each lives about 141 s), "
+                                "more than the limit of 50000"),
+])
+def test_params_that_cannot_fit_exit_2_with_one_line(tmp_path, text, message):
+    (tmp_path / "p.toml").write_text(text)
+    for command in ("run", "montecarlo"):
+        result = CliRunner().invoke(cli, ["sim", command, "--params", str(tmp_path / "p.toml"),
+                                          "-o", str(tmp_path / "out")])
+        assert message in one_error_line(result)
+
+
+def test_force_never_deletes_a_directory_that_is_not_a_campaign(tmp_path):
+    out = tmp_path / "thesis"
+    out.mkdir()
+    (out / "thesis.tex").write_text("years of work")
+    (out / "summary.md").write_text("my summary")
+    result = invoke("--runs", "1", "--t-max", "5", "-o", str(out), "--force")
+    assert "holds no Monte Carlo campaign (campaign.json): choose another (or an empty) " \
+           "results directory; force replaces only a Monte Carlo campaign" in \
+           one_error_line(result)
+    assert sorted(p.name for p in out.iterdir()) == ["summary.md", "thesis.tex"]
+    assert (out / "summary.md").read_text() == "my summary"

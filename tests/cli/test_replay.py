@@ -125,6 +125,8 @@ def test_declare_no_hit_is_exit_0_with_a_message(tmp_path):
     (("--n-dec", 7), "n_dec (7) must not exceed n_m (6)"),
     (("--eps", -1), "eps_m must be a positive number of metres, got -1.0"),
     (("--lam", -2), "lam must be a finite number of seconds >= 0, got -2.0"),
+    (("--lam", 1e10), "lam = 1e+10 s is longer than the limit of 1e+06 s"),
+    (("--n-m", 10**30), f"n_m = {10**30} is more than the limit of 1000000 LCDPs"),
 ])
 def test_declare_bad_parameters_exit_2(mission, args, message):
     result = run("declare", mission, *args)
@@ -209,3 +211,20 @@ def test_ingest_a_data_sample_and_declare(tmp_path, sample, has_origin):
     assert all(e["r_m"] is None or e["r_m"] > 4.0 for e in doc["evaluations"]
                if e["t_eval"] < doc["t_s"])
     assert (doc["lat"] is not None) == has_origin
+
+
+def test_sweep_grid_too_large_exits_2_before_building_it(mission, tmp_path, monkeypatch):
+    import cptlogs.replay.sweep as sweep_module
+
+    def refuse(*args):
+        raise AssertionError("the grid was built")
+
+    monkeypatch.setattr(sweep_module.SweepGrid, "combinations", refuse)
+    monkeypatch.setattr(sweep_module, "_range", refuse)
+    result = run("sweep", mission, "--eps", "1:100:0.001", "--n-m", "3:1002",
+                 "-o", tmp_path / "s.parquet")
+    assert result.exit_code == 2
+    assert result.stderr.splitlines() == [
+        "cptlogs: error: sweep: the grid has 99001000 combinations (eps 99001 x n-m 1000), "
+        "more than the limit of 1000000: sweep fewer values"]
+    assert not (tmp_path / "s.parquet").exists()

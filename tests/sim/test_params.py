@@ -6,7 +6,14 @@ import pytest
 
 from cptlogs.replay.siz import SizParams
 from sim.errors import SimError
-from sim.params import SimParams, load_params, params_from_dict
+from sim.params import (
+    MAX_FILAMENT_STEPS,
+    MAX_FILAMENTS,
+    MAX_STEPS,
+    SimParams,
+    load_params,
+    params_from_dict,
+)
 
 
 def test_defaults_are_the_papers_section_iii():
@@ -72,3 +79,41 @@ def test_missing_file(tmp_path):
 def test_json_of_params_reads_back():
     p = SimParams(t_max_s=200.0, siz=SizParams(eps_m=3.0))
     assert params_from_dict(p.to_json()) == p
+
+
+@pytest.mark.parametrize(("changes", "match"), [
+    ({"t_max_s": 1e9}, rf"spinup_s \+ t_max_s = 1e\+09 s at dt_s = 0.01 s is 1e\+11 steps, more "
+                       rf"than the limit of {MAX_STEPS} steps"),
+    ({"dt_s": 1e-9, "lam_s": 5.0}, r"dt_s = 1e-09 s is 1.12e\+12 steps"),
+    ({"release_rate_hz": 1e7}, rf"release_rate_hz = 1e\+07 keeps about 1.41e\+09 filaments alive "
+                               rf"\(each lives about 141 s\), more than the limit of "
+                               rf"{MAX_FILAMENTS}"),
+    ({"release_rate_hz": 300.0, "t_max_s": 18000.0},
+     r"1.81e\+06 steps x about 4.24e\+04 filaments alive is 7.69e\+10 filament moves, more than "
+     r"the limit of 5e\+09"),
+    ({"mean_u_mps": 0.0, "release_rate_hz": 100.0}, r"about 1.12e\+05 filaments alive "
+                                                     r"\(each lives about 1.12e\+03 s\)"),
+])
+def test_runs_that_cannot_fit_are_refused(changes, match):
+    with pytest.raises(SimError, match=match):
+        dataclasses.replace(SimParams(), **changes)
+
+
+def test_size_limits_by_hand():
+    p = SimParams()
+    # defaults: (120 + 1000) / 0.01 steps; filaments cross the 141.4 m diagonal at 1 m/s
+    assert p.filament_lifetime_s == pytest.approx(100 * 2**0.5)
+    assert (p.spinup_s + p.t_max_s) / p.dt_s < MAX_STEPS
+    assert MAX_FILAMENT_STEPS == 5e9
+    assert dataclasses.replace(p, t_max_s=MAX_STEPS * p.dt_s - p.spinup_s).t_max_s == 19880.0
+    still = dataclasses.replace(p, mean_u_mps=0.0, mean_v_mps=0.0)
+    assert still.filament_lifetime_s == 1120.0
+
+
+def test_params_file_limits_are_errors(tmp_path):
+    for text, match in (("dt_s = 1e-9\n", "steps, more than the limit"),
+                        ("release_rate_hz = 1e7\n", "filaments alive")):
+        path = tmp_path / "p.toml"
+        path.write_text(text)
+        with pytest.raises(SimError, match=match):
+            load_params(path)

@@ -10,6 +10,8 @@ from cptlogs.errors import CptlogsError, ReplayError
 from cptlogs.replay.declare import declare
 from cptlogs.replay.siz import SizParams
 from cptlogs.replay.sweep import (
+    MAX_COMBINATIONS,
+    MAX_ROWS,
     PARAM_COLUMNS,
     RESULT_COLUMNS,
     SweepGrid,
@@ -199,3 +201,59 @@ def test_sweep_round_trip_and_overwrite(five_lcdps, tmp_path):
 def test_no_mission():
     with pytest.raises(ReplayError, match="no mission given"):
         sweep([], SweepGrid())
+
+
+@pytest.mark.parametrize(("texts", "total"), [
+    ({"eps_m": "1:100:0.001", "n_m": "3:1002"}, 99001 * 1000),
+    ({"eps_m": "1:1000", "n_dec": "1:30", "n_m": "1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,"
+      "19,20,21,22,23,24,25,26,27,28,29,30,31,32,33,34"}, 1000 * 30 * 34),
+])
+def test_grid_size_is_capped_before_values_are_built(texts, total, monkeypatch):
+    def refuse(*args):
+        raise AssertionError("values were built")
+
+    monkeypatch.setattr(sweep_module, "_range", refuse)
+    with pytest.raises(ReplayError, match=rf"the grid has {total} combinations .* more than "
+                                          rf"the limit of {MAX_COMBINATIONS}"):
+        SweepGrid.parse(**texts)
+
+
+def test_grid_size_is_capped_for_grids_built_from_python():
+    with pytest.raises(ReplayError, match=r"the grid has 1001000 combinations \(eps 1001 x "
+                                          r"n-m 1000\)"):
+        SweepGrid(eps_m=tuple(range(1, 1002)), n_m=tuple(range(3, 1003)))
+    assert len(SweepGrid(eps_m=tuple(range(1, 1001)), n_m=tuple(range(6, 1006)))
+               .eps_m) == 1000  # exactly the limit is accepted
+
+
+def test_rows_are_capped_before_the_mission_that_exceeds_them(monkeypatch):
+    monkeypatch.setattr(sweep_module, "MAX_ROWS", 5)
+    grid = SweepGrid(eps_m=(2.0, 4.0))
+    opened = []
+
+    def missions():
+        for i in range(4):
+            opened.append(i)
+            yield random_mission(np.random.default_rng(i), f"m{i}", truth=True)
+
+    with pytest.raises(ReplayError, match="2 combinations x 3 missions is more than the limit "
+                                          "of 5 rows"):
+        sweep(missions(), grid)
+    assert opened == [0, 1, 2] and MAX_ROWS == 2_000_000
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"n_m": 10**30}, rf"n_m = {10**30} is more than the limit of 1000000 LCDPs"),
+    ({"n_m": 2**63, "n_dec": 2**63 - 1}, "n_dec = 9223372036854775807 is more than the limit"),
+    ({"n_ini": 1_000_001}, "n_ini = 1000001 is more than the limit"),
+])
+def test_siz_counts_are_capped(kwargs, match):
+    with pytest.raises(ReplayError, match=match):
+        SizParams(**kwargs)
+    assert SizParams(n_m=1_000_000).n_m == 1_000_000
+
+
+def test_lam_is_capped():
+    with pytest.raises(ReplayError, match=r"lam = 1e\+10 s is longer than the limit of 1e\+06 s"):
+        SweepGrid(lam_s=(5.0, 1e10))
+    assert SweepGrid(lam_s=(1e6,)).lam_s == (1e6,)
