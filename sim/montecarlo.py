@@ -284,8 +284,9 @@ class DaskExecutor:
 
     def imap_unordered(self, fn: Callable[..., Any], tasks: Sequence[tuple],
                        stop: threading.Event | None = None) -> Iterator[Any]:
-        """See :class:`Executor`; the scheduler reruns the tasks of a dead worker itself,
-        and on ``stop`` the runs in progress are abandoned (Dask cannot tell them from
+        """See :class:`Executor`; the scheduler reruns the tasks of a dead worker itself
+        (:class:`WorkerLost` once it gives up on one), and on ``stop`` the runs still in
+        progress when the next one finishes are abandoned (Dask cannot tell them from
         queued ones)."""
         distributed = _distributed()
         with contextlib.ExitStack() as stack:
@@ -294,16 +295,14 @@ class DaskExecutor:
             killed = None
             try:
                 for future in distributed.as_completed(futures):
-                    if stop is not None and stop.is_set():
-                        client.cancel([f for f in futures if not f.done()])
-                    if future.cancelled():
-                        continue
                     try:
                         result = future.result()
                     except distributed.KilledWorker as err:
                         killed = err
                         continue
                     yield result
+                    if stop is not None and stop.is_set():
+                        break
             finally:
                 client.cancel(futures)
             if killed is not None:

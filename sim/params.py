@@ -23,8 +23,9 @@ of every mission step is held in memory, about 80 bytes a step (160 MB at the li
 MAX_FILAMENTS = 50_000
 """Most filaments alive at once, estimated as ``release_rate_hz`` x their lifetime
 (:attr:`SimParams.filament_lifetime_s`): each step moves every one of them."""
-MAX_FILAMENT_STEPS = 5_000_000_000
-"""Most filament moves in one run (steps x filaments alive): about a minute of CPU."""
+MAX_FILAMENT_STEPS = 2_000_000_000
+"""Most filament moves in one run (steps x filaments alive): about a minute of CPU (a move,
+with its share of the concentration sum, took 34 ns on the project's machine)."""
 
 
 @dataclass(frozen=True)

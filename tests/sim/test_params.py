@@ -90,7 +90,7 @@ def test_json_of_params_reads_back():
                                rf"{MAX_FILAMENTS}"),
     ({"release_rate_hz": 300.0, "t_max_s": 18000.0},
      r"1.81e\+06 steps x about 4.24e\+04 filaments alive is 7.69e\+10 filament moves, more than "
-     r"the limit of 5e\+09"),
+     r"the limit of 2e\+09"),
     ({"mean_u_mps": 0.0, "release_rate_hz": 100.0}, r"about 1.12e\+05 filaments alive "
                                                      r"\(each lives about 1.12e\+03 s\)"),
 ])
@@ -104,7 +104,7 @@ def test_size_limits_by_hand():
     # defaults: (120 + 1000) / 0.01 steps; filaments cross the 141.4 m diagonal at 1 m/s
     assert p.filament_lifetime_s == pytest.approx(100 * 2**0.5)
     assert (p.spinup_s + p.t_max_s) / p.dt_s < MAX_STEPS
-    assert MAX_FILAMENT_STEPS == 5e9
+    assert MAX_FILAMENT_STEPS == 2e9
     assert dataclasses.replace(p, t_max_s=MAX_STEPS * p.dt_s - p.spinup_s).t_max_s == 19880.0
     still = dataclasses.replace(p, mean_u_mps=0.0, mean_v_mps=0.0)
     assert still.filament_lifetime_s == 1120.0
