@@ -80,6 +80,8 @@ CHECKSUM_KEY = b"cptlogs.sha256"
 """The part file's Parquet key-value metadata entry holding :func:`records_digest`."""
 POLL_S = 0.2
 """How often (s) a local executor looks at the stop flag while runs are in progress."""
+WORKERS_PER_CORE = 4
+"""The most local worker processes per core (each holds a run in memory; more gain nothing)."""
 
 _TYPES = {"seed": pa.int64(), "outcome": pa.string(), "decl_x_m": pa.float64(),
           "decl_y_m": pa.float64(), "error_m": pa.float64(), "decl_t_s": pa.float64(),
@@ -194,6 +196,15 @@ def _check_count(name: str, value: int) -> None:
         raise SimError(f"{name} must be a positive integer, got {value!r}")
 
 
+def _check_local_workers(workers: int) -> None:
+    """Refuse more local processes than :data:`WORKERS_PER_CORE` per core."""
+    _check_count("workers", workers)
+    most = WORKERS_PER_CORE * default_workers()
+    if workers > most:
+        raise SimError(f"workers = {workers} is more than {WORKERS_PER_CORE} processes per core "
+                       f"({most} on this machine): use a Dask cluster to run on more cores")
+
+
 def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
@@ -214,7 +225,7 @@ class LocalExecutor:
     def __post_init__(self) -> None:
         if self.workers is None:
             object.__setattr__(self, "workers", default_workers())
-        _check_count("workers", self.workers)
+        _check_local_workers(self.workers)
 
     def imap_unordered(self, fn: Callable[..., Any], tasks: Sequence[tuple],
                        stop: threading.Event | None = None) -> Iterator[Any]:
@@ -274,7 +285,9 @@ class DaskExecutor:
     def __post_init__(self) -> None:
         if self.address is None and self.workers is None:
             object.__setattr__(self, "workers", default_workers())
-        if self.workers is not None:
+        if self.address is None:
+            _check_local_workers(self.workers)
+        elif self.workers is not None:
             _check_count("workers", self.workers)
 
     @property

@@ -164,6 +164,7 @@ def one_error_line(result) -> str:
      f"the last seed {2**70} (seed0 {2**70} + runs - 1) exceeds the largest seed 2**63"),
     (("montecarlo", "--runs", "1000001"), "runs = 1000001 is more than the 1000000 runs"),
     (("montecarlo", "--t-max", "1e9"), "is 1e+11 steps, more than the limit of 2000000 steps"),
+    (("montecarlo", "--workers", "1000000"), "workers = 1000000 is more than 4 processes per"),
     (("run", "--seed", str(2**70)), f"seed {2**70} is too large: seeds must be at most"),
     (("run", "--t-max", "1e9"), "is 1e+11 steps, more than the limit of 2000000 steps"),
 ])

@@ -252,3 +252,13 @@ def test_dask_cluster_survives_a_killed_worker(tmp_path, expected, dask_cluster,
     assert sorted(proc.poll() is None for proc in workers) == [False, True]
     assert [proc.poll() for proc in workers if proc.poll() is not None] == [-signal.SIGKILL]
     pd.testing.assert_frame_equal(pd.read_parquet(out / "runs.parquet"), expected)
+
+
+def test_local_workers_are_capped_per_core(monkeypatch):
+    monkeypatch.setattr(montecarlo, "default_workers", lambda: 2)
+    for make in (LocalExecutor, lambda n: montecarlo.DaskExecutor(workers=n)):
+        with pytest.raises(SimError, match=r"workers = 9 is more than 4 processes per core "
+                                            r"\(8 on this machine\)"):
+            make(9)
+        assert make(8).workers == 8
+    assert montecarlo.DaskExecutor("tcp://127.0.0.1:8786", workers=500).workers == 500
