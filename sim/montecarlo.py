@@ -430,36 +430,41 @@ class Campaign:
             warm_up(self.params)
         stop = threading.Event()
         with _PartWriter(self.path / PARTS) as parts, _stop_on_sigint(stop):
-            lost = None
-            for attempt in range(1, MAX_ATTEMPTS + 1):
-                todo = [seed for seed in missing if seed not in parts.seeds]
-                tasks = [(self.params, batch, self.observe, missions)
-                         for batch in _batches(todo, batch_size)]
-                log.debug("attempt %d: %d runs in %d tasks", attempt, len(todo), len(tasks))
-                try:
-                    with contextlib.closing(executor.imap_unordered(run_batch, tasks,
-                                                                    stop)) as results:
-                        for records in results:
-                            parts.add(records)
-                            if progress is not None:
-                                progress(records.num_rows)
-                except WorkerLost as err:
-                    lost = err
-                    log.warning("%s: %d runs lost; %s", err,
-                                sum(seed not in parts.seeds for seed in todo),
-                                "handing them out again" if attempt < MAX_ATTEMPTS
-                                else "giving up")
-                    continue
-                lost = None
-                break
+            gone = self._attempts(missing, executor, parts, stop, progress, batch_size, missions)
         if stop.is_set():
             raise KeyboardInterrupt
-        if lost is not None:
-            gone = [seed for seed in missing if seed not in parts.seeds]
+        if gone:
             raise SimError(f"{len(gone)} runs (seeds {_seed_list(gone)}) were lost: worker "
                            f"processes died {MAX_ATTEMPTS} times while running them; the "
                            f"{len(missing) - len(gone)} runs that finished are kept in "
                            f"{self.path}: rerun the same command to resume")
+
+    def _attempts(self, missing: list[int], executor: Executor, parts: "_PartWriter",
+                  stop: threading.Event, progress: Callable[[int], None] | None,
+                  batch_size: int, missions: str | None) -> list[int]:
+        """Hand out the runs not in ``parts`` until none is lost to a dead worker, at most
+        :data:`MAX_ATTEMPTS` times; returns the seeds still lost (none if stopped)."""
+        for attempt in range(1, MAX_ATTEMPTS + 1):
+            todo = [seed for seed in missing if seed not in parts.seeds]
+            if not todo or stop.is_set():
+                return []
+            tasks = [(self.params, batch, self.observe, missions)
+                     for batch in _batches(todo, batch_size)]
+            log.debug("attempt %d: %d runs in %d tasks", attempt, len(todo), len(tasks))
+            try:
+                with contextlib.closing(executor.imap_unordered(run_batch, tasks,
+                                                                stop)) as results:
+                    for records in results:
+                        parts.add(records)
+                        if progress is not None:
+                            progress(records.num_rows)
+            except WorkerLost as err:
+                log.warning("%s: %d runs lost; %s", err,
+                            sum(seed not in parts.seeds for seed in todo),
+                            "handing them out again" if attempt < MAX_ATTEMPTS else "giving up")
+                continue
+            return []
+        return [seed for seed in missing if seed not in parts.seeds]
 
     def _parts(self) -> tuple[pa.Table, list[tuple[Path, str]]]:
         tables, damaged = [], []
