@@ -10,7 +10,7 @@ marked incomplete.
 import io
 import json
 import logging
-import struct
+import os
 from array import array
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,17 +19,17 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.json as pj
-from mcap.exceptions import McapError
-from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+from mcap.records import Channel, Metadata, Schema
 
 from cptlogs.errors import IngestError
 from cptlogs.ingest import ros2
 from cptlogs.ingest.extract import extract_stream
+from cptlogs.ingest.jsondepth import MAX_JSON_DEPTH, too_deep
+from cptlogs.ingest.mcaploss import losses, metadata_loss
+from cptlogs.ingest.mcapscan import MAGIC, RecordScanner, Summary, read_summary
 from cptlogs.ingest.profile import Profile, StreamSpec
 from cptlogs.ingest.source import InputData, Progress, file_provenance
 
-MAGIC = b"\x89MCAP0\r\n"
 BATCH_MESSAGES = 65536
 METADATA_NAME = "cpt"
 log = logging.getLogger(__name__)
@@ -60,7 +60,13 @@ class McapReader:
     def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
         specs = [s for s in profile.specs() if not (s.from_profile and s.file and not s.topic)]
         scan = _Scan(path, specs)
-        complete = scan.run(progress)
+        scan.run(progress)
+        notes = losses(scan.path, scan.scanner, scan.summary, scan.counts, scan.bad_times,
+                       scan.orphans)
+        notes.extend(metadata_loss(path, bool(scan.scanner.damage), scan.summary,
+                                   scan.cpt_read, METADATA_NAME, profile))
+        for note in notes:
+            log.warning("%s", note)
         found = {s.stream for route in scan.routes.values() for s in route.specs}
         for spec in specs:
             if spec.from_profile and spec.topic and spec.stream not in found:
@@ -72,11 +78,10 @@ class McapReader:
         ignored = tuple(sorted(set(scan.counts) - {r.channel.topic for r in scan.routes.values()}))
         messages = sum(scan.counts.values())
         return InputData(
-            provenance=[file_provenance(path, self.name, complete, messages, ignored)],
+            provenance=[file_provenance(path, self.name, not notes, messages, ignored)],
             streams={k: pd.concat(v, ignore_index=True) for k, v in scan.parts.items()},
             metadata=scan.metadata,
-            notes=[] if complete else [f"{path}: damaged or cut short; "
-                                       f"{messages} messages before the damage kept"],
+            notes=notes,
         )
 
 
@@ -94,42 +99,48 @@ class _Scan:
         self.counts: dict[str, int] = {}
         self.parts: dict[str, list[pd.DataFrame]] = {}
         self.metadata: dict[str, object] = {}
+        self.cpt_read = False
+        self.summary: Summary | None = None
+        self.scanner: RecordScanner | None = None
+        self.bad_times: dict[str, int] = {}
+        self.orphans = 0
 
-    def run(self, progress: Progress | None) -> bool:
-        """Read every record; False when the file is damaged or cut short."""
+    def run(self, progress: Progress | None) -> None:
+        """Read every record that can be read; what could not is in ``self.scanner.damage``."""
         try:
             with open(self.path, "rb") as f:
-                complete = self._records(f, progress)
+                self._records(f, progress)
         except OSError as err:
             raise IngestError(f"cannot read {self.path}: {err.strerror}") from err
         for route in self.routes.values():
             self._flush(route)
-        return complete
+        for channel in self.summary.channels.values() if self.summary else ():
+            self.counts.setdefault(channel.topic, 0)
 
-    def _records(self, f: io.BufferedReader, progress: Progress | None) -> bool:
-        done, i = 0, -1
+    def _records(self, f: io.BufferedReader, progress: Progress | None) -> None:
+        if f.read(len(MAGIC)) != MAGIC:
+            raise IngestError(f"{self.path}: not an MCAP file (not a valid MCAP magic at "
+                              "its start)")
+        size = os.fstat(f.fileno()).st_size
+        self.summary = read_summary(f, size)
+        self.scanner = RecordScanner(f, size, self.summary)
+        done = 0
         try:
-            for i, record in enumerate(StreamReader(f, validate_crcs=True).records):
-                if type(record) is Message:
-                    self._message(record)
+            for i, record in enumerate(self.scanner.records()):
+                if type(record) is tuple:
+                    self._message(*record)
                 elif type(record) is Channel:
                     self._channel(record)
                 elif type(record) is Schema:
                     self.schemas[record.id] = record
                 elif type(record) is Metadata and record.name == METADATA_NAME:
                     self.metadata.update(record.metadata)
+                    self.cpt_read = True
                 if progress is not None and i % 4096 == 0:
-                    done = _report(progress, f, done)
-        except (McapError, EOFError, struct.error, ValueError, MemoryError) as err:
-            if i < 0:
-                raise IngestError(f"{self.path}: not an MCAP file ({err})") from err
-            log.warning("%s: damaged or cut short (%s); keeping the messages before it",
-                        self.path, err or type(err).__name__)
-            return False
+                    done = _report(progress, self.scanner.position, done)
         finally:
             if progress is not None:
-                _report(progress, f, done)
-        return True
+                _report(progress, size, done)
 
     def _channel(self, channel: Channel) -> None:
         if channel.id in self.topics:  # repeated in the summary section
@@ -140,19 +151,38 @@ class _Scan:
         if specs:
             self.routes[channel.id] = _Route(channel, self.schemas.get(channel.schema_id), specs)
 
-    def _message(self, message: Message) -> None:
-        topic = self.topics.get(message.channel_id)
+    def _message(self, channel_id: int, _sequence: int, log_time: int, publish_time: int,
+                 data: bytes) -> None:
+        topic = self.topics.get(channel_id)
         if topic is None:
-            raise IngestError(f"{self.path}: message on unknown channel {message.channel_id}")
+            topic = self._lost_channel(channel_id)
+            if topic is None:
+                return
+        if (log_time | publish_time) >> 63:
+            self.bad_times[topic] = self.bad_times.get(topic, 0) + 1
+            return
         self.counts[topic] += 1
-        route = self.routes.get(message.channel_id)
+        route = self.routes.get(channel_id)
         if route is None:
             return
-        route.payloads.append(message.data)
-        route.log_time.append(message.log_time)
-        route.publish_time.append(message.publish_time)
+        route.payloads.append(data)
+        route.log_time.append(log_time)
+        route.publish_time.append(publish_time)
         if len(route.payloads) >= BATCH_MESSAGES:
             self._flush(route)
+
+    def _lost_channel(self, channel_id: int) -> str | None:
+        """The topic of a channel whose record was not read: from the summary, else None."""
+        channel = self.summary.channels.get(channel_id) if self.summary else None
+        if channel is not None:
+            if channel.schema_id not in self.schemas and channel.schema_id in self.summary.schemas:
+                self.schemas[channel.schema_id] = self.summary.schemas[channel.schema_id]
+            self._channel(channel)
+            return channel.topic
+        if not self.scanner.damage:
+            raise IngestError(f"{self.path}: message on unknown channel {channel_id}")
+        self.orphans += 1
+        return None
 
     def _flush(self, route: _Route) -> None:
         if not route.payloads:
@@ -177,8 +207,7 @@ def _ns(values: array) -> np.ndarray:
     return np.frombuffer(values, dtype=np.int64).copy()
 
 
-def _report(progress: Progress, f: io.BufferedReader, done: int) -> int:
-    position = f.tell()
+def _report(progress: Progress, position: int, done: int) -> int:
     progress(position - done)
     return position
 
@@ -196,9 +225,15 @@ def decode(channel: Channel, schema: Schema | None, payloads: list[bytes], file:
 
 
 def decode_json(payloads: list[bytes], where: str) -> pa.Table:
-    """JSON payloads as a table; a batch Arrow cannot parse is decoded one by one to say why."""
+    """JSON payloads as a table; a batch Arrow cannot parse is decoded one by one to say why.
+
+    A message nesting deeper than ``MAX_JSON_DEPTH`` levels is refused before parsing.
+    """
+    joined = b"\n".join(payloads)
+    if too_deep(joined):
+        _refuse_deep(payloads, where)
     try:
-        table = pj.read_json(io.BytesIO(b"\n".join(payloads)))
+        table = pj.read_json(io.BytesIO(joined))
         if table.num_rows == len(payloads):
             return table
     except pa.ArrowInvalid:
@@ -217,3 +252,12 @@ def decode_json(payloads: list[bytes], where: str) -> pa.Table:
         return pa.Table.from_pylist(rows)
     except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
         raise IngestError(f"{where}: messages disagree on a field's type: {err}") from err
+
+
+def _refuse_deep(payloads: list[bytes], where: str) -> None:
+    """Raise for the first message nesting too deeply (a batch may only look deep
+    when one message leaves a string or bracket open)."""
+    for i, payload in enumerate(payloads):
+        if too_deep(payload):
+            raise IngestError(f"{where}: message {i} of this batch nests JSON deeper than "
+                              f"{MAX_JSON_DEPTH} levels; refused")

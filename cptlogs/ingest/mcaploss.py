@@ -1,0 +1,102 @@
+"""What a damaged MCAP file lost: the notes that mark its provenance incomplete.
+
+The damage the record scanner found, the messages the summary's Statistics
+record counts but the scan did not read (per topic when it counts per channel),
+messages dropped for times not representable as int64 nanoseconds or for a
+channel record that was lost, and a ``cpt`` metadata record the summary indexes
+but the scan could not read.  Any note at all means ``complete: false``.
+"""
+
+from pathlib import Path
+
+from cptlogs.errors import IngestError
+from cptlogs.ingest.mcapscan import Damage, RecordScanner, Summary
+from cptlogs.ingest.profile import Profile
+
+SHOWN_RANGES = 4
+"""Damaged byte ranges named in a note; the rest are counted."""
+
+
+def losses(path: Path, scanner: RecordScanner, summary: Summary | None,
+           counts: dict[str, int], bad_times: dict[str, int], orphans: int) -> list[str]:
+    """One-line notes on everything of ``path`` that was damaged or dropped (empty: none)."""
+    kept = sum(counts.values())
+    notes = []
+    if scanner.recovered:
+        notes.append(f"{path}: records at bytes {_list(sorted(scanner.recovered))} have a "
+                     "damaged opcode; their bodies are chunks whose CRC matches and were read")
+    stats = summary.statistics if summary else None
+    if scanner.damage:
+        where = f"{path}: damaged or cut short at {_ranges(scanner.damage)}"
+        if stats is None:
+            notes.append(f"{where}; {kept} messages kept (no readable summary to count "
+                         "what was lost)")
+        else:
+            notes.append(f"{where}; {_lost(stats.message_count, kept, summary, counts)}")
+    elif stats is not None and stats.message_count != kept + sum(bad_times.values()):
+        notes.append(f"{path}: the summary's statistics disagree with the records read: "
+                     f"{_lost(stats.message_count, kept, summary, counts)}")
+    notes.extend(f"{path}: {n} messages on {topic} have a time at or after 2**63 ns "
+                 "(not representable as int64 nanoseconds; damaged) and were dropped"
+                 for topic, n in sorted(bad_times.items()))
+    if orphans:
+        notes.append(f"{path}: {orphans} messages on channels whose channel record was "
+                     "damaged were dropped")
+    return notes
+
+
+def metadata_loss(path: Path, damaged: bool, summary: Summary | None, cpt_read: bool,
+                  name: str, profile: Profile) -> list[str]:
+    """A note when the ``name`` metadata record may be lost; an error when it surely is.
+
+    When the summary indexes the record but it could not be read, the origin
+    and source are unknown: ingest refuses (the frame would silently move to
+    the first fix) unless the profile's ``[mission]`` gives the origin.
+    """
+    if cpt_read:
+        return []
+    origin_given = {"origin_lat", "origin_lon"} <= set(profile.mission)
+    offsets = summary.metadata_offsets.get(name) if summary else None
+    if offsets:
+        lost = (f"{path}: the {name} metadata record (byte {offsets[0]}) is damaged: "
+                "origin/source unknown; give the origin explicitly")
+        if not origin_given:
+            raise IngestError(f"{lost} (origin_lat and origin_lon in the profile's "
+                              "[mission] table)")
+        return [f"{lost}; using the profile's origin, the log's source and chem "
+                "settings are lost"]
+    if damaged and summary is None and not origin_given:
+        return [f"{path}: the damaged part could have held a {name} metadata record: if "
+                "the log had one, its origin and source are lost and the origin is the "
+                "first fix; give the origin explicitly if you know it"]
+    return []
+
+
+def _lost(expected: int, kept: int, summary: Summary, counts: dict[str, int]) -> str:
+    text = f"{expected - kept} of {expected} messages lost, {kept} kept"
+    per_topic = {}
+    for cid, n in summary.statistics.channel_message_counts.items():
+        channel = summary.channels.get(cid)
+        if channel is not None:
+            per_topic[channel.topic] = per_topic.get(channel.topic, 0) + n
+    short = {t: n - counts.get(t, 0) for t, n in sorted(per_topic.items())
+             if n != counts.get(t, 0)}
+    if short:
+        text += " (" + ", ".join(f"{t}: {n}" for t, n in short.items()) + ")"
+    return text
+
+
+def _ranges(damage: list[Damage]) -> str:
+    merged: list[list] = []
+    for d in damage:
+        if merged and d.start <= merged[-1][1]:
+            merged[-1][1] = max(merged[-1][1], d.end)
+        else:
+            merged.append([d.start, d.end, d.reason])
+    shown = ", ".join(f"bytes {a}-{b} ({why})" for a, b, why in merged[:SHOWN_RANGES])
+    more = len(merged) - SHOWN_RANGES
+    return shown + (f" and {more} more ranges" if more > 0 else "")
+
+
+def _list(values: list[int]) -> str:
+    return ", ".join(map(str, values))

@@ -1,0 +1,428 @@
+"""The records of an MCAP file, read through damage (MCAP format specification, version 0).
+
+:class:`RecordScanner` walks the data section record by record.  Chunks are
+decompressed with a bounded output (at most the size they declare, itself at most
+:data:`MAX_CHUNK_BYTES`) and checked against their CRC.  A record that does not
+parse -- unknown opcode, a length the file cannot hold, fields that disagree with
+the length, a CRC mismatch, a decompression error, a file cut short -- is
+*damage*: the scanner notes its byte range, searches forward for the next
+plausible record (a known opcode, a length that fits, a body that parses, a CRC
+that matches and, for records without a CRC, a plausible record after it) and
+goes on from there.  A record whose opcode is damaged but whose body is a chunk
+with a matching CRC is read as that chunk.
+
+:func:`read_summary` reads the summary section (schemas, channels, statistics,
+metadata index) when the footer points to one whose CRC matches.
+
+Messages are yielded as plain tuples ``(channel_id, log_time, publish_time,
+data)``; schemas, channels and metadata as ``mcap.records`` objects.
+"""
+
+import io
+import struct
+import zlib
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import lz4.frame
+import numpy as np
+import zstandard
+from mcap.records import Channel, Metadata, Schema, Statistics
+
+MAGIC = b"\x89MCAP0\r\n"
+MAX_CHUNK_BYTES = 256 * 2**20
+"""The largest uncompressed chunk read, in bytes; a chunk declaring more is damage
+(this bounds the memory a small "zstd bomb" can take)."""
+MAX_SUMMARY_BYTES = 256 * 2**20
+"""The largest summary section read, in bytes; a larger one is ignored."""
+SCAN_BLOCK_BYTES = 1 << 20
+"""Bytes searched at a time for the next plausible record after damage."""
+
+(HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX, CHUNK_INDEX, ATTACHMENT,
+ ATTACHMENT_INDEX, STATISTICS, METADATA, METADATA_INDEX, SUMMARY_OFFSET, DATA_END) = range(1, 16)
+_KNOWN = np.zeros(256, dtype=bool)
+_KNOWN[HEADER:DATA_END + 1] = True
+
+_HEAD = struct.Struct("<BQ")
+_MESSAGE = struct.Struct("<HIQQ")
+_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
+_FOOTER_BYTES = 9 + 20
+
+MessageTuple = tuple[int, int, int, bytes]
+Record = Schema | Channel | Metadata | MessageTuple
+
+
+class Damaged(Exception):
+    """A record that does not parse (the reason is the message)."""
+
+
+@dataclass(frozen=True)
+class Damage:
+    """A byte range ``[start, end)`` of the file that could not be read, and why."""
+
+    start: int
+    end: int
+    reason: str
+
+
+@dataclass
+class Summary:
+    """What an intact summary section says about the file."""
+
+    start: int
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    statistics: Statistics | None = None
+    metadata_offsets: dict[str, list[int]] = field(default_factory=dict)
+
+
+class _Cursor:
+    """Fields read in order from ``buf[pos:end]``; running past ``end`` is damage."""
+
+    def __init__(self, buf: bytes, pos: int = 0, end: int | None = None) -> None:
+        self.buf, self.pos = buf, pos
+        self.end = len(buf) if end is None else end
+
+    def take(self, n: int) -> bytes:
+        if n > self.end - self.pos:
+            raise Damaged("fields run past the record's length")
+        self.pos += n
+        return self.buf[self.pos - n:self.pos]
+
+    def u16(self) -> int:
+        return _U16.unpack(self.take(2))[0]
+
+    def u32(self) -> int:
+        return _U32.unpack(self.take(4))[0]
+
+    def u64(self) -> int:
+        return _U64.unpack(self.take(8))[0]
+
+    def text(self) -> str:
+        try:
+            return self.take(self.u32()).decode()
+        except UnicodeDecodeError as err:
+            raise Damaged(f"text field is not UTF-8 ({err.reason})") from err
+
+    def text_map(self) -> dict[str, str]:
+        inner = self.section()
+        out = {}
+        while inner.pos < inner.end:
+            key = inner.text()
+            out[key] = inner.text()
+        return out
+
+    def section(self) -> "_Cursor":
+        """A cursor over the next u32-length-prefixed field."""
+        length = self.u32()
+        self.take(length)
+        return _Cursor(self.buf, self.pos - length, self.pos)
+
+    def done(self) -> None:
+        if self.pos != self.end:
+            raise Damaged("record length disagrees with its fields")
+
+
+def _schema(c: _Cursor) -> Schema:
+    sid, name, encoding = c.u16(), c.text(), c.text()
+    return Schema(id=sid, name=name, encoding=encoding, data=c.take(c.u32()))
+
+
+def _channel(c: _Cursor) -> Channel:
+    cid, schema_id, topic, encoding = c.u16(), c.u16(), c.text(), c.text()
+    return Channel(id=cid, schema_id=schema_id, topic=topic, message_encoding=encoding,
+                   metadata=c.text_map())
+
+
+def _metadata(c: _Cursor) -> Metadata:
+    return Metadata(name=c.text(), metadata=c.text_map())
+
+
+def _statistics(c: _Cursor) -> Statistics:
+    fields = dict(message_count=c.u64(), schema_count=c.u16(), channel_count=c.u32(),
+                  attachment_count=c.u32(), metadata_count=c.u32(), chunk_count=c.u32(),
+                  message_start_time=c.u64(), message_end_time=c.u64())
+    counts = c.section()
+    per_channel = {}
+    while counts.pos < counts.end:
+        cid = counts.u16()
+        per_channel[cid] = counts.u64()
+    return Statistics(channel_message_counts=per_channel, **fields)
+
+
+def _skip_fields(*kinds: str):
+    """A parser that checks a record's fixed layout (``u16``, ``u32``, ``u64``, ``text``)."""
+    def parse(c: _Cursor) -> None:
+        for kind in kinds:
+            getattr(c, kind)()
+    return parse
+
+
+def _message_index(c: _Cursor) -> None:
+    c.u16()
+    entries = c.u32()
+    if entries % 16:
+        raise Damaged("message index length is not a whole number of entries")
+    c.take(entries)
+
+
+_PARSERS = {
+    HEADER: _skip_fields("text", "text"),
+    FOOTER: _skip_fields("u64", "u64", "u32"),
+    SCHEMA: _schema,
+    CHANNEL: _channel,
+    MESSAGE_INDEX: _message_index,
+    STATISTICS: _statistics,
+    METADATA: _metadata,
+    METADATA_INDEX: _skip_fields("u64", "u64", "text"),
+    SUMMARY_OFFSET: _skip_fields("u16", "u64", "u64"),
+    DATA_END: _skip_fields("u32"),
+}
+_OPAQUE = {CHUNK_INDEX, ATTACHMENT, ATTACHMENT_INDEX}
+"""Records skipped by their length without a look inside."""
+
+_ZSTD = zstandard.ZstdDecompressor()
+
+
+def decompress_chunk(body: bytes) -> bytes:
+    """The records of a chunk record's body: decompressed, size- and CRC-checked."""
+    c = _Cursor(body)
+    c.take(16)
+    size, crc, compression = c.u64(), c.u32(), c.text()
+    data = c.take(c.u64())
+    c.done()
+    if size > MAX_CHUNK_BYTES:
+        raise Damaged(f"chunk declares {size} bytes uncompressed, over the limit of "
+                      f"{MAX_CHUNK_BYTES} bytes")
+    try:
+        if compression == "zstd":
+            declared = zstandard.frame_content_size(data)
+            if declared > size:
+                raise Damaged(f"zstd frame declares {declared} bytes, the chunk {size}")
+            data = _ZSTD.decompress(data, max_output_size=size)
+        elif compression == "lz4":
+            data = lz4.frame.LZ4FrameDecompressor().decompress(data, max_length=size)
+        elif compression:
+            raise Damaged(f"unknown chunk compression {compression[:20]!r}")
+    except (zstandard.ZstdError, RuntimeError) as err:
+        raise Damaged(f"{compression} data does not decompress ({err})") from err
+    if len(data) != size:
+        raise Damaged(f"chunk decompresses to {len(data)} bytes, not the {size} it declares")
+    if crc and zlib.crc32(data) != crc:
+        raise Damaged("chunk CRC mismatch")
+    return data
+
+
+def chunk_records(data: bytes) -> Iterator[Record]:
+    """The schemas, channels and messages of a decompressed chunk, in order.
+
+    Raises :class:`Damaged` at the first record that does not parse (after
+    yielding the ones before it).
+    """
+    pos, n = 0, len(data)
+    head, message = _HEAD.unpack_from, _MESSAGE.unpack_from
+    while pos < n:
+        if n - pos < 9:
+            raise Damaged("chunk ends inside a record header")
+        op, length = head(data, pos)
+        end = pos + 9 + length
+        if end > n:
+            raise Damaged(f"record of {length} bytes runs past the end of its chunk")
+        if op == MESSAGE:
+            if length < _MESSAGE.size:
+                raise Damaged("message record shorter than its header")
+            yield (*message(data, pos + 9), data[pos + 9 + _MESSAGE.size:end])
+        elif op in (SCHEMA, CHANNEL):
+            c = _Cursor(data, pos + 9, end)
+            record = _PARSERS[op](c)
+            c.done()
+            yield record
+        elif op not in _PARSERS and op not in _OPAQUE and op < 0x80:
+            raise Damaged(f"unknown opcode 0x{op:02x} inside a chunk")
+        pos = end
+
+
+def read_summary(f: io.BufferedReader, size: int) -> Summary | None:
+    """The summary section, when the footer points to one that parses and whose CRC matches."""
+    footer_at = size - len(MAGIC) - _FOOTER_BYTES
+    if footer_at < len(MAGIC):
+        return None
+    f.seek(footer_at)
+    tail = f.read(_FOOTER_BYTES + len(MAGIC))
+    op, length = _HEAD.unpack_from(tail)
+    if tail[-len(MAGIC):] != MAGIC or op != FOOTER or length != 20:
+        return None
+    start, _, crc = struct.unpack_from("<QQI", tail, 9)
+    if not len(MAGIC) <= start < footer_at or footer_at - start > MAX_SUMMARY_BYTES:
+        return None
+    f.seek(start)
+    section = f.read(footer_at - start)
+    if crc and zlib.crc32(tail[:25], zlib.crc32(section)) != crc:
+        return None
+    try:
+        return _summary(section, start)
+    except Damaged:
+        return None
+
+
+def _summary(section: bytes, start: int) -> Summary:
+    summary = Summary(start=start)
+    pos = 0
+    while pos < len(section):
+        if len(section) - pos < 9:
+            raise Damaged("summary ends inside a record header")
+        op, length = _HEAD.unpack_from(section, pos)
+        c = _Cursor(section, pos + 9, pos + 9 + length)
+        if c.end > len(section):
+            raise Damaged("summary record runs past the footer")
+        if op == SCHEMA:
+            schema = _schema(c)
+            summary.schemas[schema.id] = schema
+        elif op == CHANNEL:
+            channel = _channel(c)
+            summary.channels[channel.id] = channel
+        elif op == STATISTICS:
+            summary.statistics = _statistics(c)
+        elif op == METADATA_INDEX:
+            offset, _, name = c.u64(), c.u64(), c.text()
+            summary.metadata_offsets.setdefault(name, []).append(offset)
+        else:
+            c.pos = c.end
+        c.done()
+        pos = c.end
+    return summary
+
+
+class RecordScanner:
+    """The records of a file's data section, read through damage (see the module docstring).
+
+    ``damage`` lists what could not be read; ``recovered`` the records read
+    despite a damaged opcode.  ``position`` is the byte offset reached.
+    """
+
+    def __init__(self, f: io.BufferedReader, size: int, summary: Summary | None) -> None:
+        self.f = f
+        self.end = summary.start if summary else size
+        self.cut_short_at_end = summary is None  # the last record may be cut off
+        self.damage: list[Damage] = []
+        self.recovered: set[int] = set()
+        self.position = 0
+        self._known_channels = set(summary.channels) if summary else set()
+
+    def records(self) -> Iterator[Record]:
+        """Schemas, channels, metadata and message tuples in file order."""
+        pos = len(MAGIC)
+        while pos < self.end:
+            try:
+                op, body, nxt = self._read(pos)
+            except Damaged as err:
+                nxt = self._resync(pos + 1)
+                self.damage.append(Damage(pos, nxt, str(err)))
+                pos = self.position = nxt
+                continue
+            if op == CHUNK:
+                yield from self._chunk(body, pos, nxt)
+            elif op in (DATA_END, FOOTER):
+                break
+            elif body is not None:
+                yield body
+            pos = self.position = nxt
+
+    def _chunk(self, data: bytes, pos: int, nxt: int) -> Iterator[Record]:
+        try:
+            for record in chunk_records(data):
+                if type(record) is Channel:
+                    self._known_channels.add(record.id)
+                yield record
+        except Damaged as err:
+            self.damage.append(Damage(pos, nxt, f"inside the chunk: {err}"))
+
+    def _read(self, pos: int) -> tuple[int, object, int]:
+        """The record at ``pos``: opcode, parsed body (a chunk's data), next position."""
+        if self.f.tell() != pos:
+            self.f.seek(pos)
+        head = self.f.read(9)
+        if len(head) < 9:
+            raise Damaged("file cut short inside a record header")
+        op, length = _HEAD.unpack(head)
+        if length > self.end - pos - 9:
+            raise Damaged(f"record length {length} runs past the end of the data "
+                          "(file cut short or length damaged)")
+        body = self.f.read(length)
+        nxt = pos + 9 + length
+        if not _KNOWN[op]:
+            return self._as_chunk(pos, body, nxt, Damaged(f"unknown opcode 0x{op:02x}"))
+        if op == MESSAGE:
+            if length < _MESSAGE.size:
+                raise Damaged("message record shorter than its header")
+            record = (*_MESSAGE.unpack_from(body), body[_MESSAGE.size:])
+            if self._known_channels and record[0] not in self._known_channels:
+                raise Damaged(f"message on unknown channel {record[0]}")
+        elif op == CHUNK:
+            return op, decompress_chunk(body), nxt
+        elif op in _OPAQUE:
+            record = None
+        else:
+            c = _Cursor(body)
+            try:
+                record = _PARSERS[op](c)
+                c.done()
+            except Damaged as err:
+                return self._as_chunk(pos, body, nxt, err)
+            if op == CHANNEL:
+                self._known_channels.add(record.id)
+        if not self._followed_by_record(nxt):
+            raise Damaged("record not followed by a plausible record")
+        return op, record, nxt
+
+    def _as_chunk(self, pos: int, body: bytes, nxt: int, err: Damaged
+                  ) -> tuple[int, bytes, int]:
+        """A record with a damaged opcode read as a chunk when its CRC proves it, else ``err``."""
+        if len(body) < 28 or not _U32.unpack_from(body, 24)[0]:
+            raise err
+        try:
+            data = decompress_chunk(body)
+        except Damaged:
+            raise err from None
+        self.recovered.add(pos)
+        return CHUNK, data, nxt
+
+    def _followed_by_record(self, pos: int) -> bool:
+        """Whether a record whose length fits could start at ``pos`` (its opcode is
+        judged when it is read; one cut off by the end of a file without summary counts)."""
+        if pos == self.end:
+            return True
+        head = self.f.read(9)
+        self.f.seek(pos)
+        if len(head) < 9:
+            return self.cut_short_at_end
+        return _HEAD.unpack(head)[1] <= self.end - pos - 9 or self.cut_short_at_end
+
+    def _resync(self, start: int) -> int:
+        """The position of the next record after ``start`` that reads, else the end."""
+        block = start
+        while block < self.end:
+            self.f.seek(block)
+            buf = np.frombuffer(self.f.read(min(SCAN_BLOCK_BYTES + 8, self.end - block)),
+                                dtype=np.uint8)
+            for offset in _candidates(buf, self.end - block):
+                try:
+                    self._read(block + int(offset))
+                except Damaged:
+                    continue
+                return block + int(offset)
+            block += SCAN_BLOCK_BYTES
+        return self.end
+
+
+def _candidates(buf: np.ndarray, room: int) -> np.ndarray:
+    """Offsets in ``buf`` holding a known opcode and a length that fits in ``room`` bytes."""
+    starts = np.flatnonzero(_KNOWN[buf[:max(len(buf) - 8, 0)]])
+    if not len(starts):
+        return starts
+    length = np.zeros(len(starts), dtype=np.uint64)
+    for k in range(8):
+        length |= buf[starts + 1 + k].astype(np.uint64) << np.uint64(8 * k)
+    remaining = room - 9 - starts
+    fits = (remaining >= 0) & (length <= np.maximum(remaining, 0).astype(np.uint64))
+    return starts[fits & (starts < SCAN_BLOCK_BYTES)]
