@@ -24,7 +24,7 @@ from mcap.records import Channel, Metadata, Schema
 from cptlogs.errors import IngestError
 from cptlogs.ingest import ros2
 from cptlogs.ingest.extract import extract_stream
-from cptlogs.ingest.jsondepth import MAX_JSON_DEPTH, too_deep
+from cptlogs.ingest.jsondepth import MAX_JSON_DEPTH, first_too_deep
 from cptlogs.ingest.mcaploss import losses, metadata_loss
 from cptlogs.ingest.mcapscan import MAGIC, RecordScanner, Summary, read_summary
 from cptlogs.ingest.profile import Profile, StreamSpec
@@ -230,8 +230,10 @@ def decode_json(payloads: list[bytes], where: str) -> pa.Table:
     A message nesting deeper than ``MAX_JSON_DEPTH`` levels is refused before parsing.
     """
     joined = b"\n".join(payloads)
-    if too_deep(joined):
-        _refuse_deep(payloads, where)
+    deep = first_too_deep(payloads, joined)
+    if deep is not None:
+        raise IngestError(f"{where}: message {deep} of this batch nests JSON deeper than "
+                          f"{MAX_JSON_DEPTH} levels; refused")
     try:
         table = pj.read_json(io.BytesIO(joined))
         if table.num_rows == len(payloads):
@@ -253,11 +255,3 @@ def decode_json(payloads: list[bytes], where: str) -> pa.Table:
     except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
         raise IngestError(f"{where}: messages disagree on a field's type: {err}") from err
 
-
-def _refuse_deep(payloads: list[bytes], where: str) -> None:
-    """Raise for the first message nesting too deeply (a batch may only look deep
-    when one message leaves a string or bracket open)."""
-    for i, payload in enumerate(payloads):
-        if too_deep(payload):
-            raise IngestError(f"{where}: message {i} of this batch nests JSON deeper than "
-                              f"{MAX_JSON_DEPTH} levels; refused")

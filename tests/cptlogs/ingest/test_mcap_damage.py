@@ -1,0 +1,272 @@
+"""Damaged MCAP files: every intact chunk is kept and what was lost is said (issue #14).
+
+What each chunk holds is found with the ``mcap`` library on the intact file
+(its summary's chunk index and its own chunk decoder), or from how the test
+wrote the file, never from cptlogs' reader.
+"""
+
+import json
+import struct
+import subprocess
+import sys
+import zlib
+from pathlib import Path
+
+import pytest
+import zstandard
+from click.testing import CliRunner
+from mcap.data_stream import ReadDataStream
+from mcap.reader import make_reader
+from mcap.records import Chunk, Message
+from mcap.stream_reader import breakup_chunk
+
+from cli.main import cli
+from cptlogs import Mission
+from cptlogs.errors import IngestError
+from cptlogs.ingest import ingest
+from cptlogs.ingest.jsondepth import MAX_JSON_DEPTH
+from cptlogs.ingest.mcapscan import MAX_CHUNK_BYTES
+from cptlogs.ingest.profile import Profile
+
+T = 1_600_000_000 * 10**9
+DUCK = Path(__file__).parents[3] / "data_samples" / "duck_mission.mcap"
+N = 3000
+CHUNK_DATA = 53
+"""Bytes from a chunk record's start to its compressed data (zstd: 4-byte name)."""
+
+
+def _log(tmp_path, json_mcap, **kw) -> Path:
+    """Chem values 0..N-1 (unique, in order) in several zstd chunks, plus a few nav fixes."""
+    messages = [("/fluorometer", T + i * 10**7, {"value": float(i)}) for i in range(N)]
+    messages += [("/nav", T + i * 10**9, {"x": float(i), "y": 0.0}) for i in range(30)]
+    messages.sort(key=lambda m: m[1])
+    return json_mcap(tmp_path / "a.mcap", messages, chunk_size=8192, **kw)
+
+
+def _chunks(path: Path) -> list[tuple[int, int, list[Message]]]:
+    """``(start, length, messages)`` of every chunk, by the mcap library on the intact file."""
+    with open(path, "rb") as f:
+        indexes = make_reader(f).get_summary().chunk_indexes
+        out = []
+        for index in indexes:
+            f.seek(index.chunk_start_offset + 9)
+            chunk = Chunk.read(ReadDataStream(f))
+            messages = [r for r in breakup_chunk(chunk) if isinstance(r, Message)]
+            out.append((index.chunk_start_offset, index.chunk_length, messages))
+    return out
+
+
+def _flip(path: Path, at: int, mask: int = 0x10) -> None:
+    data = bytearray(path.read_bytes())
+    data[at] ^= mask
+    path.write_bytes(bytes(data))
+
+
+def _chem(messages: list[Message]) -> list[float]:
+    return [json.loads(m.data)["value"] for m in messages if b"value" in m.data]
+
+
+def test_bit_flip_in_chunk_1_keeps_the_other_chunks(tmp_path, json_mcap):
+    log = _log(tmp_path, json_mcap)
+    chunks = _chunks(log)
+    assert len(chunks) >= 4
+    start, length, lost = chunks[0]
+    _flip(log, start + length // 2)
+    result = ingest([log], tmp_path / "m")
+    back = Mission.open(tmp_path / "m")
+    expected = [v for _, _, messages in chunks[1:] for v in _chem(messages)]
+    assert back.chem["value"].tolist() == expected
+    (prov,) = back.meta.provenance
+    assert prov.complete is False
+    assert prov.messages == N + 30 - len(lost)
+    (note,) = [n for n in result.notes if "lost" in n]
+    assert f"{len(lost)} of {N + 30} messages lost" in note
+    assert f"bytes {start}-{start + length}" in note
+
+
+def test_bit_flip_in_chunk_1_of_the_duck_mission(tmp_path):
+    """Chunk 1 holds the channel records: the summary's copies name the channels."""
+    log = tmp_path / "duck.mcap"
+    log.write_bytes(DUCK.read_bytes())
+    chunks = _chunks(log)
+    start, length, lost = chunks[0]
+    _flip(log, start + length // 2)
+    result = ingest([log], tmp_path / "m")
+    (prov,) = Mission.open(tmp_path / "m").meta.provenance
+    assert prov.complete is False
+    assert prov.messages == sum(len(m) for _, _, m in chunks[1:])
+    assert any(f"{len(lost)} of 25692 messages lost" in n for n in result.notes)
+
+
+def test_flipped_chunk_opcode_is_read_as_the_chunk_its_crc_proves(tmp_path, json_mcap):
+    log = _log(tmp_path, json_mcap)
+    start = _chunks(log)[1][0]
+    _flip(log, start)
+    result = ingest([log], tmp_path / "m")
+    back = Mission.open(tmp_path / "m")
+    assert back.chem["value"].tolist() == [float(i) for i in range(N)]
+    assert back.meta.provenance[0].complete is False
+    assert any(f"records at bytes {start} have a damaged opcode" in n for n in result.notes)
+
+
+def test_flipped_chunk_opcode_of_a_damaged_chunk_is_counted_lost(tmp_path, json_mcap):
+    log = _log(tmp_path, json_mcap)
+    chunks = _chunks(log)
+    start, length, lost = chunks[1]
+    _flip(log, start)
+    _flip(log, start + length // 2)
+    result = ingest([log], tmp_path / "m")
+    back = Mission.open(tmp_path / "m")
+    expected = [v for i, (_, _, m) in enumerate(chunks) if i != 1 for v in _chem(m)]
+    assert back.chem["value"].tolist() == expected
+    assert back.meta.provenance[0].complete is False
+    assert any(f"{len(lost)} of {N + 30} messages lost" in n for n in result.notes)
+
+
+def test_corrupt_zstd_data_is_damage_not_a_traceback(tmp_path, json_mcap):
+    log = _log(tmp_path, json_mcap)
+    chunks = _chunks(log)
+    start, _, lost = chunks[0]
+    _flip(log, start + CHUNK_DATA, 0xFF)  # the zstd magic number
+    result = ingest([log], tmp_path / "m")
+    assert any("does not decompress" in n and f"{len(lost)} of" in n for n in result.notes)
+    assert Mission.open(tmp_path / "m").chem["value"].tolist() == [
+        v for _, _, m in chunks[1:] for v in _chem(m)]
+
+
+def test_flipped_metadata_opcode_refuses_instead_of_moving_the_frame(tmp_path):
+    log = tmp_path / "duck.mcap"
+    log.write_bytes(DUCK.read_bytes())
+    with open(log, "rb") as f:
+        (index,) = make_reader(f).get_summary().metadata_indexes
+    _flip(log, index.offset, 0x01)
+    with pytest.raises(IngestError, match=rf"the cpt metadata record \(byte {index.offset}\) is "
+                                          r"damaged: origin/source unknown; give the origin"):
+        ingest([log], tmp_path / "m")
+    out = CliRunner().invoke(cli, ["ingest", str(log), "-o", str(tmp_path / "m")])
+    assert out.exit_code == 2
+    assert "cpt metadata record" in out.output and "Traceback" not in out.output
+    assert not (tmp_path / "m").exists()
+
+
+def test_flipped_metadata_opcode_with_the_origin_given(tmp_path):
+    log = tmp_path / "duck.mcap"
+    log.write_bytes(DUCK.read_bytes())
+    with open(log, "rb") as f:
+        reader = make_reader(f)
+        (index,) = reader.get_summary().metadata_indexes
+        meta = next(reader.iter_metadata()).metadata
+    _flip(log, index.offset, 0x01)
+    profile = Profile(mission={"origin_lat": 36.0, "origin_lon": -75.0})
+    result = ingest([log], tmp_path / "m", profile=profile)
+    back = Mission.open(tmp_path / "m")
+    assert (back.meta.origin.lat, back.meta.origin.lon) == (36.0, -75.0)
+    assert float(meta["origin_lat"]) != 36.0
+    assert back.meta.provenance[0].complete is False
+    assert any("cpt metadata record" in n for n in result.notes)
+
+
+def test_log_time_beyond_int64_is_dropped_as_damage(tmp_path):
+    from mcap.writer import Writer
+
+    with open(tmp_path / "a.mcap", "wb") as f:
+        w = Writer(f)
+        w.start()
+        ch = w.register_channel("/fluorometer", "json", 0)
+        for i in range(10):
+            t = 2**63 + i if i in (3, 7) else T + i
+            w.add_message(ch, log_time=t, publish_time=T + i, data=b'{"value": %d}' % i)
+        w.finish()
+    result = ingest([tmp_path / "a.mcap"], tmp_path / "m")
+    back = Mission.open(tmp_path / "m")
+    assert back.chem["value"].tolist() == [0, 1, 2, 4, 5, 6, 8, 9]
+    assert back.meta.provenance[0].complete is False
+    assert any("2 messages on /fluorometer have a time at or after 2**63" in n
+               for n in result.notes)
+
+
+DEEP = """
+import sys
+from cptlogs.errors import CptlogsError
+from cptlogs.ingest import ingest
+try:
+    ingest([sys.argv[1]], sys.argv[2])
+except CptlogsError as err:
+    print(err, file=sys.stderr)
+    sys.exit(2)
+"""
+
+
+def test_deeply_nested_json_is_refused_in_one_line(tmp_path):
+    """Run in a child process: a segfault there (exit -11) fails the test, not pytest."""
+    from mcap.writer import Writer
+
+    with open(tmp_path / "a.mcap", "wb") as f:
+        w = Writer(f)
+        w.start()
+        ch = w.register_channel("/fluorometer", "json", 0)
+        w.add_message(ch, log_time=T, publish_time=T, data=b'{"value": 1}')
+        deep = b'{"value": 2, "x": ' + b"[" * 100_000 + b"]" * 100_000 + b"}"
+        w.add_message(ch, log_time=T + 1, publish_time=T + 1, data=deep)
+        w.finish()
+    run = subprocess.run([sys.executable, "-c", DEEP, str(tmp_path / "a.mcap"),
+                          str(tmp_path / "m")], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2, run.stderr[-2000:]
+    assert run.stderr.count("\n") == 1
+    assert (f"topic /fluorometer: message 1 of this batch nests JSON deeper than "
+            f"{MAX_JSON_DEPTH} levels; refused") in run.stderr
+
+
+def _record(op: int, body: bytes) -> bytes:
+    return struct.pack("<BQ", op, len(body)) + body
+
+
+def _text(s: str) -> bytes:
+    return struct.pack("<I", len(s)) + s.encode()
+
+
+def _chunk(records: bytes, compressed: bytes, declared: int) -> bytes:
+    body = (struct.pack("<QQQI", T, T, declared, zlib.crc32(records)) + _text("zstd")
+            + struct.pack("<Q", len(compressed)) + compressed)
+    return _record(0x06, body)
+
+
+def _hand_made(path: Path, bomb: bytes) -> None:
+    """Magic, header, a bomb chunk, then an intact chunk of 5 messages (no summary)."""
+    channel = _record(0x04, struct.pack("<HH", 1, 0) + _text("/fluorometer") + _text("json")
+                      + struct.pack("<I", 0))
+    messages = b"".join(_record(0x05, struct.pack("<HIQQ", 1, i, T + i, T + i)
+                                + b'{"value": %d}' % i) for i in range(5))
+    good = channel + messages
+    path.write_bytes(b"\x89MCAP0\r\n" + _record(0x01, _text("") + _text("test")) + bomb
+                     + _chunk(good, zstandard.compress(good), len(good))
+                     + _record(0x0F, struct.pack("<I", 0))
+                     + _record(0x02, struct.pack("<QQI", 0, 0, 0)) + b"\x89MCAP0\r\n")
+
+
+def test_chunk_declaring_more_than_the_limit_is_refused(tmp_path):
+    zeros = b"\0" * 1000
+    _hand_made(tmp_path / "a.mcap", _chunk(zeros, zstandard.compress(zeros), 2**40))
+    result = ingest([tmp_path / "a.mcap"], tmp_path / "m")
+    assert any(f"chunk declares {2**40} bytes uncompressed, over the limit of "
+               f"{MAX_CHUNK_BYTES} bytes" in n for n in result.notes)
+    assert Mission.open(tmp_path / "m").chem["value"].tolist() == [0, 1, 2, 3, 4]
+
+
+def test_zstd_bomb_is_decompressed_only_up_to_the_declared_size(tmp_path):
+    """A 300 MiB zstd frame without a content size in a chunk that declares 1 MiB."""
+    compressor = zstandard.ZstdCompressor(write_content_size=False).compressobj()
+    block = b"\0" * 2**20
+    bomb = b"".join(compressor.compress(block) for _ in range(300)) + compressor.flush()
+    assert len(bomb) < 64 * 1024
+    _hand_made(tmp_path / "a.mcap", _chunk(block, bomb, len(block)))
+    result = ingest([tmp_path / "a.mcap"], tmp_path / "m")
+    assert any("zstd data does not decompress" in n for n in result.notes)
+    assert Mission.open(tmp_path / "m").chem["value"].tolist() == [0, 1, 2, 3, 4]
+
+
+def test_intact_file_is_complete_without_notes(tmp_path, json_mcap):
+    log = _log(tmp_path, json_mcap)
+    result = ingest([log], tmp_path / "m")
+    assert not [n for n in result.notes if str(log) in n]
+    assert Mission.open(tmp_path / "m").meta.provenance[0].complete is True
