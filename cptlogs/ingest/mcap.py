@@ -67,14 +67,7 @@ class McapReader:
                                    scan.cpt_read, METADATA_NAME, profile))
         for note in notes:
             log.warning("%s", note)
-        found = {s.stream for route in scan.routes.values() for s in route.specs}
-        for spec in specs:
-            if spec.from_profile and spec.topic and spec.stream not in found:
-                raise IngestError(f"{path}: no topic {spec.topic!r} for [{spec.stream}]; "
-                                  f"the file has topics {sorted(scan.counts)}")
-        if not scan.routes:
-            raise IngestError(f"{path}: no topic of the layout ({sorted(scan.by_topic)}); "
-                              f"the file has topics {sorted(scan.counts)}; give a --profile")
+        _check_topics(path, specs, scan, notes)
         ignored = tuple(sorted(set(scan.counts) - {r.channel.topic for r in scan.routes.values()}))
         messages = sum(scan.counts.values())
         return InputData(
@@ -83,6 +76,21 @@ class McapReader:
             metadata=scan.metadata,
             notes=notes,
         )
+
+
+def _check_topics(path: Path, specs: list[StreamSpec], scan: "_Scan", notes: list[str]
+                  ) -> None:
+    """Raise when a topic the profile names, or every topic of the layout, is absent."""
+    found = {s.stream for route in scan.routes.values() for s in route.specs}
+    missing = [s for s in specs if s.from_profile and s.topic and s.stream not in found]
+    if (missing or not scan.routes) and scan.scanner.damage:
+        raise IngestError(f"{notes[0]}; no message of the topics asked for could be read")
+    for spec in missing:
+        raise IngestError(f"{path}: no topic {spec.topic!r} for [{spec.stream}]; "
+                          f"the file has topics {sorted(scan.counts)}")
+    if not scan.routes:
+        raise IngestError(f"{path}: no topic of the layout ({sorted(scan.by_topic)}); "
+                          f"the file has topics {sorted(scan.counts)}; give a --profile")
 
 
 class _Scan:
@@ -235,10 +243,11 @@ def decode_json(payloads: list[bytes], where: str) -> pa.Table:
         raise IngestError(f"{where}: message {deep} of this batch nests JSON deeper than "
                           f"{MAX_JSON_DEPTH} levels; refused")
     try:
+        joined.decode()  # Arrow would take invalid UTF-8 into field names
         table = pj.read_json(io.BytesIO(joined))
         if table.num_rows == len(payloads):
             return table
-    except pa.ArrowInvalid:
+    except (pa.ArrowInvalid, UnicodeDecodeError):
         pass
     rows = []
     for i, payload in enumerate(payloads):

@@ -270,3 +270,12 @@ def test_intact_file_is_complete_without_notes(tmp_path, json_mcap):
     result = ingest([log], tmp_path / "m")
     assert not [n for n in result.notes if str(log) in n]
     assert Mission.open(tmp_path / "m").meta.provenance[0].complete is True
+
+
+def test_json_key_that_is_not_utf8_is_a_one_line_error(tmp_path, json_mcap):
+    log = json_mcap(tmp_path / "a.mcap", [("/fluorometer", T, {"value": 1.0})], chunked=False)
+    data = log.read_bytes()
+    log.write_bytes(data.replace(b'{"value": 1.0}', b'{"\xf6alue": 1.0}'))
+    with pytest.raises(IngestError, match=r"topic /fluorometer: message 0 of this batch is not "
+                                          r"JSON: 'utf-8' codec can't decode"):
+        ingest([log], tmp_path / "m")
