@@ -1,10 +1,12 @@
 """MCAP logs: JSON messages (and ROS 2 CDR messages with ``cptlogs[ros2]``).
 
-Records are streamed in file order with ``mcap.stream_reader.StreamReader``
-(chunk CRCs checked), batched per channel, decoded a batch at a time into Arrow
-tables and reduced to the mapped fields, so memory stays flat with log length.
-A file cut short or damaged keeps every message before the damage and is
-marked incomplete.
+Records are streamed in file order by ``cptlogs.ingest.mcapscan`` (chunk sizes
+bounded, CRCs checked, damage skipped), batched per channel, decoded a batch at
+a time into Arrow tables and reduced to the mapped fields, so memory stays flat
+with log length.  A damaged or cut-short file keeps every record that reads;
+``cptlogs.ingest.mcaploss`` says what was lost (against the summary's
+Statistics when there is one) and marks the file incomplete.  Channel and
+schema records lost with a damaged chunk are taken from the summary.
 """
 
 import io
