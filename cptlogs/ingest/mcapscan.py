@@ -388,15 +388,17 @@ class RecordScanner:
         return CHUNK, data, nxt
 
     def _followed_by_record(self, pos: int) -> bool:
-        """Whether a record whose length fits could start at ``pos`` (its opcode is
-        judged when it is read; one cut off by the end of a file without summary counts)."""
+        """Whether a record could start at ``pos``: its length fits, or its opcode is
+        known (a record with a damaged length is then itself the damage).  In a file
+        without summary the last record may be cut off inside its header."""
         if pos == self.end:
             return True
         head = self.f.read(9)
         self.f.seek(pos)
         if len(head) < 9:
             return self.cut_short_at_end
-        return _HEAD.unpack(head)[1] <= self.end - pos - 9 or self.cut_short_at_end
+        op, length = _HEAD.unpack(head)
+        return bool(_KNOWN[op]) or length <= self.end - pos - 9
 
     def _resync(self, start: int) -> int:
         """The position of the next record after ``start`` that reads, else the end."""

@@ -279,3 +279,16 @@ def test_json_key_that_is_not_utf8_is_a_one_line_error(tmp_path, json_mcap):
     with pytest.raises(IngestError, match=r"topic /fluorometer: message 0 of this batch is not "
                                           r"JSON: 'utf-8' codec can't decode"):
         ingest([log], tmp_path / "m")
+
+
+def test_damaged_record_length_in_an_unchunked_file_costs_that_message(tmp_path, json_mcap):
+    log = _log(tmp_path, json_mcap, chunked=False)
+    data = log.read_bytes()
+    record = data.index(b'{"value": 1500.0}') - 31  # opcode, length, message header
+    assert data[record] == 0x05
+    _flip(log, record + 6, 0x01)  # the length now runs past the end of the file
+    result = ingest([log], tmp_path / "m")
+    back = Mission.open(tmp_path / "m")
+    assert back.chem["value"].tolist() == [float(i) for i in range(N) if i != 1500]
+    assert back.meta.provenance[0].complete is False
+    assert any(f"1 of {N + 30} messages lost" in n for n in result.notes)
