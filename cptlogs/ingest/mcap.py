@@ -87,8 +87,8 @@ def _check_topics(path: Path, specs: list[StreamSpec], scan: "_Scan", notes: lis
     missing = [s for s in specs if s.from_profile and s.topic and s.stream not in found]
     if (missing or not scan.routes) and scan.scanner.damage:
         raise IngestError(f"{notes[0]}; no message of the topics asked for could be read")
-    for spec in missing:
-        raise IngestError(f"{path}: no topic {spec.topic!r} for [{spec.stream}]; "
+    if missing:
+        raise IngestError(f"{path}: no topic {missing[0].topic!r} for [{missing[0].stream}]; "
                           f"the file has topics {sorted(scan.counts)}")
     if not scan.routes:
         raise IngestError(f"{path}: no topic of the layout ({sorted(scan.by_topic)}); "
