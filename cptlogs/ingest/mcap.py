@@ -65,8 +65,9 @@ class McapReader:
         scan.run(progress)
         notes = losses(scan.path, scan.scanner, scan.summary, scan.counts, scan.bad_times,
                        scan.orphans)
-        notes.extend(metadata_loss(path, bool(scan.scanner.damage), scan.summary,
-                                   scan.cpt_read, METADATA_NAME, profile))
+        lost_notes, frame_lost = metadata_loss(path, bool(scan.scanner.damage), scan.summary,
+                                               scan.cpt_read, METADATA_NAME)
+        notes.extend(lost_notes)
         for note in notes:
             log.warning("%s", note)
         _check_topics(path, specs, scan, notes)
@@ -77,6 +78,7 @@ class McapReader:
             streams={k: pd.concat(v, ignore_index=True) for k, v in scan.parts.items()},
             metadata=scan.metadata,
             notes=notes,
+            frame_lost=frame_lost,
         )
 
 

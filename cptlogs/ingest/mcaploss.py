@@ -9,9 +9,7 @@ but the scan could not read.  Any note at all means ``complete: false``.
 
 from pathlib import Path
 
-from cptlogs.errors import IngestError
 from cptlogs.ingest.mcapscan import Damage, RecordScanner, Summary
-from cptlogs.ingest.profile import Profile
 
 SHOWN_RANGES = 4
 """Damaged byte ranges named in a note; the rest are counted."""
@@ -46,30 +44,26 @@ def losses(path: Path, scanner: RecordScanner, summary: Summary | None,
 
 
 def metadata_loss(path: Path, damaged: bool, summary: Summary | None, cpt_read: bool,
-                  name: str, profile: Profile) -> list[str]:
-    """A note when the ``name`` metadata record may be lost; an error when it surely is.
+                  name: str) -> tuple[list[str], str | None]:
+    """Notes when the ``name`` metadata record may be lost, and why the origin surely is.
 
-    When the summary indexes the record but it could not be read, the origin
-    and source are unknown: ingest refuses (the frame would silently move to
-    the first fix) unless the profile's ``[mission]`` gives the origin.
+    When the summary indexes the record but it could not be read, the log's
+    origin and source are unknown; the second value says so, and ingest refuses
+    unless the origin is given explicitly (the frame would silently move to the
+    first fix).
     """
     if cpt_read:
-        return []
-    origin_given = {"origin_lat", "origin_lon"} <= set(profile.mission)
+        return [], None
     offsets = summary.metadata_offsets.get(name) if summary else None
     if offsets:
         lost = (f"{path}: the {name} metadata record (byte {offsets[0]}) is damaged: "
-                "origin/source unknown; give the origin explicitly")
-        if not origin_given:
-            raise IngestError(f"{lost} (origin_lat and origin_lon in the profile's "
-                              "[mission] table)")
-        return [f"{lost}; using the profile's origin, the log's source and chem "
-                "settings are lost"]
-    if damaged and summary is None and not origin_given:
+                "origin/source unknown")
+        return [f"{lost}; the log's source and chem settings are lost"], lost
+    if damaged and summary is None:
         return [f"{path}: the damaged part could have held a {name} metadata record: if "
                 "the log had one, its origin and source are lost and the origin is the "
-                "first fix; give the origin explicitly if you know it"]
-    return []
+                "first fix; give the origin explicitly if you know it"], None
+    return [], None
 
 
 def _lost(expected: int, kept: int, summary: Summary, counts: dict[str, int]) -> str:

@@ -114,7 +114,8 @@ def assemble(datas: list[InputData], profile: Profile, *, origin: Origin | None,
                           "for the default layouts, or give a --profile")
     if "nav" in tables:
         _check_latlon(tables["nav"])
-    frame = _frame(meta, origin, tables.get("nav"), notes)
+    lost = next((d.frame_lost for d in datas if d.frame_lost), None)
+    frame = _frame(meta, origin, tables.get("nav"), notes, lost)
     if "nav" in tables:
         tables["nav"] = _project_nav(tables["nav"], frame)
     notes.extend(_span_warnings(tables))
@@ -196,10 +197,17 @@ def _merge_metadata(datas: list[InputData], profile: Profile, notes: list[str]) 
 
 
 def _frame(meta: dict, origin: Origin | None, nav: pd.DataFrame | None,
-           notes: list[str]) -> LocalFrame | None:
+           notes: list[str], lost: str | None = None) -> LocalFrame | None:
+    """The local frame: the logs' origin, else ``origin``, else the first fix.
+
+    ``lost`` (why an input's own origin is unknown) forbids the first fix.
+    """
     lat, lon = meta.get("origin_lat"), meta.get("origin_lon")
     if (lat is None) != (lon is None):
         raise IngestError("mission metadata gives only one of origin_lat and origin_lon")
+    if lost and lat is None and origin is None:
+        raise IngestError(f"{lost}; give the origin explicitly (the ingest origin, or "
+                          "origin_lat and origin_lon in the profile's [mission] table)")
     try:
         if lat is not None:
             if origin and (origin.lat, origin.lon) != (lat, lon):

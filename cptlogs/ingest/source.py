@@ -50,6 +50,8 @@ class InputData:
     facts for the ingest summary (dropped ensembles, bins used, ...).
     Streams named in ``fallback`` are used only when no other input holds them
     (e.g. the GPS fixes of an ADCP file when a vehicle log has its own nav).
+    ``frame_lost`` says why the input's own origin is unknown although it had one
+    (a damaged metadata record): ingest then needs the origin given explicitly.
     """
 
     provenance: list[Provenance]
@@ -57,6 +59,7 @@ class InputData:
     metadata: dict[str, object] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     fallback: frozenset[str] = frozenset()
+    frame_lost: str | None = None
 
 
 class Reader(Protocol):

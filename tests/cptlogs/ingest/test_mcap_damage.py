@@ -166,6 +166,20 @@ def test_flipped_metadata_opcode_with_the_origin_given(tmp_path):
     assert any("cpt metadata record" in n for n in result.notes)
 
 
+def test_flipped_metadata_opcode_with_the_ingest_origin(tmp_path):
+    log = tmp_path / "duck.mcap"
+    log.write_bytes(DUCK.read_bytes())
+    with open(log, "rb") as f:
+        (index,) = make_reader(f).get_summary().metadata_indexes
+    _flip(log, index.offset, 0x01)
+    out = CliRunner().invoke(cli, ["ingest", str(log), "-o", str(tmp_path / "m"),
+                                   "--origin", "36.0,-75.0"])
+    assert out.exit_code == 0, out.output
+    back = Mission.open(tmp_path / "m")
+    assert (back.meta.origin.lat, back.meta.origin.lon) == (36.0, -75.0)
+    assert back.meta.provenance[0].complete is False
+
+
 def test_log_time_beyond_int64_is_dropped_as_damage(tmp_path):
     from mcap.writer import Writer
 
