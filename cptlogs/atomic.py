@@ -22,6 +22,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from cptlogs.errors import OutputError
+from cptlogs.jsonfile import loads
 from cptlogs.outputs import (
     ANY_FILE,
     MAX_NAME_BYTES,
@@ -197,9 +198,9 @@ def recover(target: Path | str) -> None:
 
 def _resume(target: Path, journal: Path) -> None:
     try:
-        doc = json.loads(journal.read_text(encoding="utf-8"))
+        doc = loads(journal.read_text(encoding="utf-8"))
         pid, new, old = doc["pid"], target.parent / doc["new"], target.parent / doc["old"]
-    except (UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as err:
+    except (ValueError, KeyError, TypeError) as err:
         raise OutputError(f"{journal}, left by an interrupted replace of {target}, cannot be "
                           f"read ({err}): check {target} and its hidden siblings, then "
                           "delete the journal") from err

@@ -29,6 +29,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from cptlogs.errors import OutputError, OutputExistsError
+from cptlogs.jsonfile import loads
 
 GENERATOR = "cptlogs"
 """The stamp's value in every file output (no version: outputs stay byte-identical)."""
@@ -165,8 +166,8 @@ def os_error(target: Path, err: OSError, doing: str = "write") -> OutputError:
 def read_manifest(path: Path) -> set[str] | None:
     """The entries the manifest of directory ``path`` lists, ``None`` without a valid one."""
     try:
-        doc = json.loads((path / MANIFEST).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        doc = loads((path / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
         return None
     if not isinstance(doc, dict) or doc.get("written_by") != GENERATOR:
         return None

@@ -27,6 +27,7 @@ import pandas as pd
 
 from cptlogs.atomic import atomic_file
 from cptlogs.errors import DatasetError
+from cptlogs.jsonfile import loads
 from cptlogs.outputs import GENERATOR, JSON, MARKDOWN, MARKDOWN_STAMP
 
 OUTCOMES = ("valid", "spurious", "overtime")
@@ -202,11 +203,11 @@ def read_json(path: Path | str) -> Table2:
     """The campaign's :class:`Table2` from a file written by :func:`write_json`."""
     path = Path(path)
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
+        doc = loads(path.read_text(encoding="utf-8"))
         return Table2.from_json(doc["campaign"])
     except OSError as err:
         raise DatasetError(f"cannot read the Table II summary {path}: {err.strerror}") from err
-    except (json.JSONDecodeError, KeyError, TypeError) as err:
+    except (ValueError, KeyError, TypeError) as err:
         raise DatasetError(f"{path} is not a Table II summary written by cptlogs: {err}") from err
 
 

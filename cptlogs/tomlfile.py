@@ -16,3 +16,5 @@ def read_toml(path: Path | str, what: str, error: type[CptlogsError]) -> dict[st
         raise error(f"cannot read {what} {path}: {err.strerror}") from err
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
         raise error(f"{what} {path} is not valid TOML: {err}") from err
+    except RecursionError as err:
+        raise error(f"{what} {path} is not valid TOML: nested too deeply") from err

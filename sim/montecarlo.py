@@ -48,6 +48,7 @@ import pyarrow.parquet as pq
 
 from cptlogs.atomic import atomic_file
 from cptlogs.errors import MissingExtraError
+from cptlogs.jsonfile import loads
 from cptlogs.table2 import (
     RUN_COLUMNS,
     VALID_RADIUS_M,
@@ -636,10 +637,10 @@ def _check_seeds(runs: int, seed0: int) -> None:
 def _read_manifest(path: Path) -> tuple[dict[str, Any], str | None]:
     """``path``'s campaign document, or why the directory does not hold a campaign."""
     try:
-        found = json.loads((path / MANIFEST).read_text(encoding="utf-8"))
+        found = loads((path / MANIFEST).read_text(encoding="utf-8"))
     except FileNotFoundError:
         return {}, f"is not empty and holds no Monte Carlo campaign ({MANIFEST})"
-    except (OSError, ValueError, RecursionError) as err:
+    except (OSError, ValueError) as err:
         return {}, f"has an unreadable {MANIFEST} ({err})"
     if not isinstance(found, dict) or found.get("format") != FORMAT:
         return {}, f"has a {MANIFEST} that is not a {FORMAT} campaign"

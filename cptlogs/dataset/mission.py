@@ -17,6 +17,7 @@ from cptlogs.dataset.checks import check_mission
 from cptlogs.dataset.meta import ChemInfo, MissionMeta, Origin, Provenance, Source, StreamInfo
 from cptlogs.dataset.schema import FORMAT, STREAMS, TABLES, arrow_schema, table_file
 from cptlogs.errors import DatasetError
+from cptlogs.jsonfile import loads
 from cptlogs.outputs import DirOutput
 from cptlogs.timefmt import NS_PER_S, series_ns
 
@@ -28,8 +29,8 @@ SHOWN_PROBLEMS = 3
 def _is_mission(path: Path) -> bool:
     """Whether ``path`` holds a ``mission.json`` of this format (its marker as an output)."""
     try:
-        doc = json.loads((path / META_FILE).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+        doc = loads((path / META_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
         return False
     return isinstance(doc, dict) and doc.get("format") == FORMAT
 
@@ -74,11 +75,9 @@ class Mission:
                 f"{path}: not a mission dataset (no {META_FILE}); see docs/dataset.md"
             )
         try:
-            doc = json.loads(meta_path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+            doc = loads(meta_path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as err:
             raise DatasetError(f"{meta_path}: cannot read JSON: {err}") from err
-        except RecursionError as err:
-            raise DatasetError(f"{meta_path}: cannot read JSON: nested too deeply") from err
         try:
             meta = MissionMeta.from_json(doc)
         except DatasetError as err:

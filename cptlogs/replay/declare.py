@@ -22,6 +22,7 @@ from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.errors import ReplayError
 from cptlogs.geo import LocalFrame
+from cptlogs.jsonfile import loads
 from cptlogs.outputs import PARQUET, stamp_parquet
 from cptlogs.replay.lcdp import extract_lcdps
 from cptlogs.replay.siz import SizParams, siz_evaluate
@@ -221,4 +222,7 @@ def read_evaluations(path: Path | str) -> tuple[pd.DataFrame, dict[str, Any]]:
     meta = (table.schema.metadata or {}).get(PARQUET_META_KEY)
     if meta is None:
         raise ReplayError(f"{path}: not a cptlogs declare output (no {PARQUET_META_KEY!r} key)")
-    return table.to_pandas(), json.loads(meta)
+    try:
+        return table.to_pandas(), loads(meta)
+    except ValueError as err:
+        raise ReplayError(f"{path}: the {PARQUET_META_KEY!r} key is not JSON: {err}") from err

@@ -1,0 +1,33 @@
+"""JSON and TOML files nested deeper than the parser's stack are ordinary bad input."""
+
+import pytest
+
+from cptlogs.errors import DatasetError, ProfileError
+from cptlogs.jsonfile import loads
+from cptlogs.table2 import read_json as read_table2
+from cptlogs.tomlfile import read_toml
+
+DEEP = 50_000
+
+
+def test_loads_reads_json():
+    assert loads('{"a": [1, 2.5, null]}') == {"a": [1, 2.5, None]}
+
+
+def test_deep_nesting_is_a_value_error():
+    with pytest.raises(ValueError, match="nested too deeply"):
+        loads("[" * DEEP + "]" * DEEP)
+
+
+def test_a_deep_table2_summary_is_a_dataset_error(tmp_path):
+    path = tmp_path / "summary.json"
+    path.write_text('{"campaign": ' + "[" * DEEP + "]" * DEEP + "}", encoding="utf-8")
+    with pytest.raises(DatasetError, match="nested too deeply"):
+        read_table2(path)
+
+
+def test_a_deep_toml_file_is_the_callers_error(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text("a = " + "[" * DEEP + "]" * DEEP + "\n", encoding="utf-8")
+    with pytest.raises(ProfileError, match=r"p\.toml is not valid TOML: nested too deeply"):
+        read_toml(path, "profile", ProfileError)
