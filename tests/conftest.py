@@ -172,6 +172,12 @@ def rewrite_table_fixture():
     return rewrite_table
 
 
+@pytest.fixture(name="rewrite_meta")
+def rewrite_meta_fixture():
+    """The ``rewrite_meta`` helper."""
+    return rewrite_meta
+
+
 @pytest.fixture(params=sorted(TAMPERINGS))
 def tampered(request, tmp_path) -> tuple[Path, str]:
     """A ``small_mission`` written to tmp_path and tampered: its path and the expected problem."""

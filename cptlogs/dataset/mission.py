@@ -147,7 +147,14 @@ class Mission:
 
     def write_files(self, folder: Path) -> None:
         """Write the tables and ``mission.json`` into the existing directory ``folder``
-        (not atomic: for a producer filling the temporary directory of ``atomic_dir``)."""
+        (not atomic: for a producer filling the temporary directory of ``atomic_dir``).
+
+        A mission that would not validate is a :class:`DatasetError`, nothing written.
+        """
+        problems = check_mission(self)
+        if problems:
+            raise DatasetError(f"mission {self.meta.mission_id!r} would not validate: "
+                               f"{summary_line(problems)}")
         for name in STREAMS:
             table = self.table_or_none(name)
             if table is not None:

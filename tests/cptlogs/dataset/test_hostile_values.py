@@ -29,10 +29,10 @@ def test_open_refuses_with_one_line(tampered):
     assert "\n" not in str(caught.value)
 
 
-def test_open_names_the_dataset_and_points_to_validate(tmp_path, make_mission):
-    bad = make_mission()
-    bad.chem.loc[3, "value"] = np.inf
-    bad.write(tmp_path / "m")
+def test_open_names_the_dataset_and_points_to_validate(tmp_path, make_mission, rewrite_table):
+    make_mission().write(tmp_path / "m")
+    rewrite_table(tmp_path / "m", "chem", lambda d: d.assign(value=d["value"].where(
+        d.index != 3, np.inf)))
     with pytest.raises(DatasetError, match=rf"^{re.escape(str(tmp_path / 'm'))} is not a valid "
                        r"dataset: chem: .* \(run `validate` for the list\)$"):
         Mission.open(tmp_path / "m")
@@ -69,8 +69,7 @@ def test_a_valid_mission_has_no_problem_and_opens(tmp_path, make_mission):
     ({"lat": 95.0, "lon": 1.0}, r"source: lat 95.0 outside \[-90, 90\]"),
     ({"lat": 1.0, "lon": 181.0}, r"source: lon 181.0 outside \[-180, 180\]"),
 ])
-def test_source_ranges(tmp_path, make_mission, change, problem):
-    mission = make_mission()
-    source = mission.meta.source.__class__(**{**vars(mission.meta.source), **change})
-    mission.with_meta(source=source).write(tmp_path / "m")
+def test_source_ranges(tmp_path, make_mission, rewrite_meta, change, problem):
+    make_mission().write(tmp_path / "m")
+    rewrite_meta(tmp_path / "m", lambda doc: doc["source"].update(change))
     assert any(re.search(problem, p) for p in validate(tmp_path / "m"))

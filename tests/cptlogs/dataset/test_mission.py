@@ -13,6 +13,7 @@ from cptlogs import Mission
 from cptlogs.dataset.summary import summarize
 from cptlogs.dataset.validate import validate
 from cptlogs.errors import DatasetError, OutputExistsError
+from cptlogs.timefmt import iso_utc
 
 
 def test_write_open_round_trip(mission, tmp_path):
@@ -116,11 +117,16 @@ def test_not_a_dataset(tmp_path):
         Mission.open(tmp_path)
 
 
-def test_validate_lists_content_problems(mission, tmp_path):
-    bad = mission.with_meta(t0_ns=mission.meta.t0_ns - 1)
-    bad.nav.loc[3, "heading_deg"] = 360.0
-    bad.nav.loc[4, "x_m"] += 1.0  # no longer the projection of its lat/lon
-    bad.write(tmp_path / "m")
+def test_validate_lists_content_problems(mission, tmp_path, rewrite_meta, rewrite_table):
+    mission.write(tmp_path / "m")
+    rewrite_meta(tmp_path / "m", lambda doc: doc.update(t0_utc=iso_utc(mission.meta.t0_ns - 1)))
+
+    def edit(nav: pd.DataFrame) -> pd.DataFrame:
+        nav.loc[3, "heading_deg"] = 360.0
+        nav.loc[4, "x_m"] += 1.0  # no longer the projection of its lat/lon
+        return nav
+
+    rewrite_table(tmp_path / "m", "nav", edit)
     problems = validate(tmp_path / "m")
     assert "t0_utc is not the earliest sample of any stream" in problems
     assert "nav: heading_deg outside [0, 360)" in problems
@@ -150,3 +156,10 @@ def test_written_files_follow_the_umask(mission, tmp_path):
         os.umask(old)
     assert stat.S_IMODE((tmp_path / "m").stat().st_mode) == 0o755
     assert stat.S_IMODE((tmp_path / "m" / "nav.parquet").stat().st_mode) == 0o644
+
+
+def test_a_mission_that_would_not_validate_is_not_written(tmp_path, mission):
+    mission.chem.loc[3, "value"] = float("nan")
+    with pytest.raises(DatasetError, match=r"mission 'm1' would not validate: chem: .*value"):
+        mission.write(tmp_path / "m")
+    assert not (tmp_path / "m").exists()
