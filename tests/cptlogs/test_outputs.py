@@ -2,6 +2,11 @@
 
 import hashlib
 import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
 from pathlib import Path
 
 import pandas as pd
@@ -217,18 +222,29 @@ def test_a_parent_that_cannot_be_created_even_as_root(mission):
         mission.write("/sys/cptlogs-test/m")
 
 
-def test_a_read_only_directory(mission, tmp_path):
-    folder = tmp_path / "ro"
-    folder.mkdir()
-    folder.chmod(0o555)
+NOBODY = 65534
+"""The unprivileged user the read-only test runs as when the suite runs as root (CI does)."""
+LOAD_CLI = "import difflib, os, sys; import cli.ingest; from cli.main import main; sys.argv[0] = 'cptlogs'; "
+DROP_PRIVILEGES = f"os.setgid({NOBODY}); os.setuid({NOBODY}); "
+"""After the imports: the interpreter's own files may be unreadable to that user."""
+DUCK = Path(__file__).resolve().parents[2] / "data_samples" / "duck_mission.mcap"
+
+
+def test_a_read_only_directory():
+    """Root writes anywhere, so as root the command runs as an unprivileged user."""
+    folder = Path(tempfile.mkdtemp(prefix="cptlogs-ro-"))
     try:
-        if os.geteuid() == 0:
-            pytest.skip("root writes into a read-only directory; "
-                        "test_a_parent_that_cannot_be_created_even_as_root covers the path")
-        with pytest.raises(OutputError, match=r"cannot write .*ro/m: Permission denied"):
-            mission.write(folder / "m")
+        folder.chmod(0o555)
+        code = LOAD_CLI + (DROP_PRIVILEGES if os.geteuid() == 0 else "") + "main()"
+        done = subprocess.run([sys.executable, "-c", code, "ingest", str(DUCK), "-o",
+                               str(folder / "m")], capture_output=True, text=True, timeout=300)
+        assert done.returncode == 2, done.stderr
+        assert re.fullmatch(r"cptlogs: error: cannot write .*ro-\w+/m: Permission denied[^\n]*\n",
+                            done.stderr)
+        assert os.listdir(folder) == []
     finally:
         folder.chmod(0o755)
+        shutil.rmtree(folder)
 
 
 def test_check_output_of_a_directory_where_a_file_is_expected(tmp_path):
