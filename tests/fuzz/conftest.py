@@ -4,7 +4,6 @@ import shutil
 from pathlib import Path
 
 import pytest
-
 from fuzzkit import profile, summary
 from fuzzkit.runner import Worker
 

@@ -58,7 +58,7 @@ def _expect(mutation: Mutation, base: Path):
 
 @pytest.mark.parametrize("seed", profile.seeds("mcap"))
 def test_mcap_mutation(seed, worker, baseline, tmp_path):
-    """One mutated copy of the duck mission: a valid dataset keeping the intact chunks, or exit 2."""
+    """One mutated duck mission: a valid dataset keeping the intact chunks, or exit 2."""
     mutation = mutate(_original(), seed)
     path = tmp_path / "duck_mission.mcap"
     path.write_bytes(mutation.apply(_original()))

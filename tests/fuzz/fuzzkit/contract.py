@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from cptlogs.dataset.validate import validate
-
 from fuzzkit import summary
 from fuzzkit.runner import Outcome, Worker
 

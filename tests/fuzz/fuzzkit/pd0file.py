@@ -44,7 +44,7 @@ def _clock_ns(data: bytes, start: int) -> int | None:
 def ensembles(data: bytes) -> list[Ensemble]:
     """Every ensemble of an intact file whose checksum passes, in file order."""
     out, pos = [], data.find(MAGIC)
-    while 0 <= pos and pos + 6 <= len(data):
+    while pos >= 0 and pos + 6 <= len(data):
         (length,) = struct.unpack_from("<H", data, pos + 2)
         end = pos + length + 2
         if length > 6 and end <= len(data):

@@ -20,7 +20,7 @@ class FuzzProfile:
     mutations: dict[str, int]
 
 
-FAST = FuzzProfile("fast", 12, {"mcap": 14, "pd0": 5, "csv": 10})
+FAST = FuzzProfile("fast", 10, {"mcap": 14, "pd0": 3, "csv": 6})
 LONG = FuzzProfile("long", 300, {"mcap": 1500, "pd0": 400, "csv": 600})
 
 

@@ -49,10 +49,9 @@ def _invoke(args: tuple[str, ...], cwd: str) -> Outcome:
             os.close(saved)
         fd2.seek(0)
         raw = fd2.read().decode("utf-8", "replace")
-    error = result.exc_info
     tb = None
-    if error is not None and not isinstance(result.exception, SystemExit):
-        tb = "".join(traceback.format_exception(*error))
+    if result.exception is not None and not isinstance(result.exception, SystemExit):
+        tb = "".join(traceback.format_exception(*result.exc_info))
     return Outcome(args, result.exit_code, result.stdout, result.stderr + raw, tb)
 
 

@@ -1,0 +1,61 @@
+"""Seeded byte mutations of the three real RDI PD0 files against the ingest contract.
+
+Every ensemble whose bytes survive whole (its checksum still passes) and
+that the intact file's ingest kept must still become a flow row; exit 2 is
+accepted only when no such ensemble is left.
+"""
+
+from functools import cache
+from pathlib import Path
+
+import pytest
+from fuzzkit import profile
+from fuzzkit.contract import Case, check
+from fuzzkit.mutate import Mutation, mutate
+from fuzzkit.pd0file import Ensemble, ensembles, intact_kept, kept_clocks
+from fuzzkit.samples import ADCP, PD0_FILES, flow_times
+
+pytest.importorskip("mhkit", reason="PD0 fuzzing needs the adcp extra")
+
+CASES = [(name, seed) for seed in profile.seeds("pd0") for name in PD0_FILES]
+
+
+@cache
+def _original(name: str) -> bytes:
+    return (ADCP / name).read_bytes()
+
+
+@cache
+def _ensembles(name: str) -> tuple[Ensemble, ...]:
+    return tuple(ensembles(_original(name)))
+
+
+def _expected(name: str, mutation: Mutation, base: Path) -> int:
+    found = list(_ensembles(name))
+    return intact_kept(found, kept_clocks(found, flow_times(base)), mutation)
+
+
+@pytest.mark.parametrize(("name", "seed"), CASES)
+def test_pd0_mutation(name, seed, worker, baseline, tmp_path):
+    """One mutated copy of a PD0 file: the intact kept ensembles as flow rows, or exit 2."""
+    mutation = mutate(_original(name), seed)
+    path = tmp_path / name
+    path.write_bytes(mutation.apply(_original(name)))
+    expected = _expected(name, mutation, baseline(ADCP / name))
+
+    def keeps_intact(out: Path) -> None:
+        rows = len(flow_times(out)) if (out / "flow.parquet").exists() else 0
+        assert rows >= expected, f"{rows} flow rows, {expected} intact kept ensembles"
+
+    check(worker, Case(
+        f"pd0-mutation {name}", str(mutation), ["ingest", path, "-o", tmp_path / "out"],
+        tmp_path, output=tmp_path / "out", expect=keeps_intact,
+        must_succeed=f"{expected} intact ensembles give flow" if expected else None))
+
+
+def test_walk_finds_the_documented_ensembles(baseline):
+    """The independent walk agrees with docs/ingest.md: 22, 1721 and 262 complete ensembles."""
+    assert [len(_ensembles(n)) for n in PD0_FILES] == [22, 1721, 262]
+    kept = kept_clocks(list(_ensembles("RDI_withBT.000")),
+                       flow_times(baseline(ADCP / "RDI_withBT.000")))
+    assert len(kept) == 901
