@@ -2,7 +2,9 @@
 
 A command either succeeds (exit 0; an ingest leaves a dataset that
 ``validate`` accepts) or refuses (exit 2, exactly one ``cptlogs: error:``
-line on stderr, the working directory exactly as before).  No other exit
+line on stderr, the working directory exactly as before).  Click's own usage
+error (an option of the wrong type: ``Usage:`` ... ``Error: ...``, exit 2) is
+a refusal too.  No other exit
 code, no traceback, no crash; stderr carries only ``cptlogs:`` lines; and
 nothing outside the output changes: no input byte, no stray temporary or
 backup file beside the output.
@@ -15,7 +17,7 @@ from pathlib import Path
 
 from cptlogs.dataset.validate import validate
 from fuzzkit import summary
-from fuzzkit.runner import Outcome, Worker
+from fuzzkit.runner import TIMEOUT_S, Outcome, Worker
 
 ERROR_PREFIX = "cptlogs: error:"
 LINE_PREFIX = "cptlogs: "
@@ -57,11 +59,11 @@ def snapshot(root: Path, skip: Path | None) -> dict[str, str]:
     return state
 
 
-def check(worker: Worker, case: Case) -> Outcome:
+def check(worker: Worker, case: Case, timeout_s: float = TIMEOUT_S) -> Outcome:
     """Run ``case`` and assert the contract; the failure message names the case."""
     everything = snapshot(case.workdir, None)
     outside = snapshot(case.workdir, case.output)
-    outcome = worker.run(case.args, case.workdir)
+    outcome = worker.run(case.args, case.workdir, timeout_s)
     try:
         _judge(case, outcome, everything, outside)
     except AssertionError as err:
@@ -80,12 +82,20 @@ def _judge(case: Case, outcome: Outcome, everything: dict[str, str],
     assert outcome.exit_code in (0, 2), (
         f"exit {outcome.exit_code}; stderr: {outcome.stderr[-500:]!r}")
     lines = outcome.stderr.splitlines()
+    if outcome.exit_code == 2 and _usage_error(lines):
+        _judge_refusal(case, [f"{ERROR_PREFIX} {lines[-1]}"], everything)
+        return
     stray = [line for line in lines if not line.startswith(LINE_PREFIX)]
     assert not stray, f"stderr lines not from cptlogs: {stray[:3]}"
     if outcome.exit_code == 2:
         _judge_refusal(case, lines, everything)
     else:
         _judge_success(case, lines, outside)
+
+
+def _usage_error(lines: list[str]) -> bool:
+    """Whether stderr is click's usage error: ``Usage:`` first, ``Error:`` last."""
+    return len(lines) >= 2 and lines[0].startswith("Usage: ") and lines[-1].startswith("Error: ")
 
 
 def _judge_refusal(case: Case, lines: list[str], everything: dict[str, str]) -> None:

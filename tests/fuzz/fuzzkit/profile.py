@@ -8,7 +8,7 @@ replaces the mutation seeds of every target, to reproduce a failure.
 import os
 from dataclasses import dataclass
 
-from hypothesis import HealthCheck, settings
+from hypothesis import HealthCheck, Phase, settings
 
 
 @dataclass(frozen=True)
@@ -40,13 +40,15 @@ def seeds(target: str) -> list[int]:
 def register() -> None:
     """Register both hypothesis profiles and load the current one.
 
-    Fast: derandomized (the same examples on every run, as CI needs); long:
-    random.  Neither keeps an example database, nor a deadline (a case is a
+    Fast: derandomized (the same examples on every run, as CI needs) and
+    without shrinking (a failure is reported as generated, quickly); long:
+    random, failures shrunk to a minimal example.  Neither keeps an example database, nor a deadline (a case is a
     whole ingest).
     """
     common = dict(deadline=None, database=None, print_blob=True,
                   suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                          HealthCheck.function_scoped_fixture])
-    settings.register_profile("fast", max_examples=FAST.examples, derandomize=True, **common)
+    settings.register_profile("fast", max_examples=FAST.examples, derandomize=True,
+                              phases=(Phase.explicit, Phase.reuse, Phase.generate), **common)
     settings.register_profile("long", max_examples=LONG.examples, **common)
     settings.load_profile(current().name)
