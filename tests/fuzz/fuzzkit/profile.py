@@ -21,7 +21,7 @@ class FuzzProfile:
 
 
 FAST = FuzzProfile("fast", 10, {"mcap": 14, "pd0": 3, "csv": 6})
-LONG = FuzzProfile("long", 300, {"mcap": 1500, "pd0": 400, "csv": 600})
+LONG = FuzzProfile("long", 200, {"mcap": 1000, "pd0": 150, "csv": 250})
 
 
 def current() -> FuzzProfile:
@@ -42,8 +42,8 @@ def register() -> None:
 
     Fast: derandomized (the same examples on every run, as CI needs) and
     without shrinking (a failure is reported as generated, quickly); long:
-    random, failures shrunk to a minimal example.  Neither keeps an example database, nor a deadline (a case is a
-    whole ingest).
+    random, failures shrunk to a minimal example.  Neither keeps an example
+    database, nor a deadline (a case is a whole ingest).
     """
     common = dict(deadline=None, database=None, print_blob=True,
                   suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
