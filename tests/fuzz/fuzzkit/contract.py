@@ -41,6 +41,7 @@ class Case:
     dataset: bool = True
     must_succeed: str | None = None
     expect: Callable[[Path], None] | None = field(default=None, compare=False)
+    tally: bool = True
 
 
 def snapshot(root: Path, skip: Path | None) -> dict[str, str]:
@@ -67,10 +68,12 @@ def check(worker: Worker, case: Case, timeout_s: float = TIMEOUT_S) -> Outcome:
     try:
         _judge(case, outcome, everything, outside)
     except AssertionError as err:
-        summary.record(case.target, case.label, str(err).splitlines()[0])
+        if case.tally:
+            summary.record(case.target, case.label, str(err).splitlines()[0])
         raise AssertionError(f"[{case.target}] {case.label}\n  cptlogs {' '.join(outcome.args)}"
                              f"\n  {err}") from None
-    summary.record(case.target, case.label, None)
+    if case.tally:
+        summary.record(case.target, case.label, None)
     return outcome
 
 
