@@ -6,7 +6,7 @@ import pytest
 from fuzzkit import strategies
 from fuzzkit.contract import Case, check
 from fuzzkit.small import write_small_mcap
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 
 SIM_TIMEOUT_S = 90.0
 """A 60 s mission takes a few seconds; the first run also compiles the simulator."""
@@ -32,6 +32,8 @@ def test_ingest_options(options, worker, tmp_path_factory):
                        output=work / "out"))
 
 
+@example(options=["--lam", "1e10"])
+@example(options=["--n-m", str(10**30)])
 @given(options=strategies.declare_options())
 def test_declare_options(options, worker, small_dataset, tmp_path_factory):
     """``declare`` on a dataset with generated SIZ_M options, writing its evaluations."""
@@ -53,6 +55,8 @@ def test_sweep_options(options, worker, small_dataset, tmp_path_factory):
 
 
 @settings(max_examples=max(3, settings().max_examples // 3))
+@example(options=["--seed", str(2**70)])
+@example(options=["--t-max", "1e9"])
 @given(options=strategies.sim_options())
 def test_sim_options(options, worker, tmp_path_factory):
     """``sim run`` with a generated seed, time limit, snapshots and origin (short missions)."""

@@ -1,13 +1,13 @@
 """The contract every fuzz case must keep, checked by one function.
 
 A command either succeeds (exit 0; an ingest leaves a dataset that
-``validate`` accepts) or refuses (exit 2, exactly one ``cptlogs: error:``
-line on stderr, the working directory exactly as before).  Click's own usage
-error (an option of the wrong type: ``Usage:`` ... ``Error: ...``, exit 2) is
-a refusal too.  No other exit
-code, no traceback, no crash; stderr carries only ``cptlogs:`` lines; and
-nothing outside the output changes: no input byte, no stray temporary or
-backup file beside the output.
+``validate`` accepts and that keeps the facts of :mod:`fuzzkit.facts`) or
+refuses (exit 2, exactly one ``cptlogs: error:`` line on stderr, the working
+directory exactly as before).  Click's own usage error (an option of the
+wrong type: ``Usage:`` ... ``Error: ...``, exit 2) is a refusal too.  No
+other exit code, no traceback, no crash; stderr carries only ``cptlogs:``
+lines; and nothing outside the output changes: no input byte, no stray
+temporary or backup file beside the output.
 """
 
 import hashlib
@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from cptlogs.dataset.validate import validate
-from fuzzkit import summary
+from fuzzkit import facts, summary
 from fuzzkit.runner import TIMEOUT_S, Outcome, Worker
 
 ERROR_PREFIX = "cptlogs: error:"
@@ -121,6 +121,8 @@ def _judge_success(case: Case, lines: list[str], outside: dict[str, str]) -> Non
     if case.dataset:
         problems = validate(case.output)
         assert not problems, f"ingest wrote a dataset validate rejects: {problems}"
+        wrong = facts.problems(case.output)
+        assert not wrong, f"dataset validates but is implausible: {wrong}"
     if case.expect is not None:
         case.expect(case.output)
 
