@@ -1,13 +1,16 @@
 """Seeded byte mutations of the three real RDI PD0 files against the ingest contract.
 
 Every ensemble whose bytes survive whole (its checksum still passes) and
-that the intact file's ingest kept must still become a flow row; exit 2 is
-accepted only when no such ensemble is left.
+that the intact file's ingest kept must still become a flow row, and every
+flow row must come from an ensemble of the mutated file whose checksum
+passes (damaged ensembles are dropped); exit 2 is accepted only when no
+intact kept ensemble is left.
 """
 
 from functools import cache
 from pathlib import Path
 
+import numpy as np
 import pytest
 from fuzzkit import profile
 from fuzzkit.contract import Case, check
@@ -42,10 +45,14 @@ def test_pd0_mutation(name, seed, worker, baseline, tmp_path):
     path = tmp_path / name
     path.write_bytes(mutation.apply(_original(name)))
     expected = _expected(name, mutation, baseline(ADCP / name))
+    valid = ensembles(path.read_bytes())
 
     def keeps_intact(out: Path) -> None:
-        rows = len(flow_times(out)) if (out / "flow.parquet").exists() else 0
-        assert rows >= expected, f"{rows} flow rows, {expected} intact kept ensembles"
+        times = flow_times(out) if (out / "flow.parquet").exists() else np.array([], np.int64)
+        assert len(times) >= expected, f"{len(times)} flow rows, {expected} intact kept ensembles"
+        sourced = len(kept_clocks(valid, times))
+        assert sourced == len(set(times.tolist())), (
+            f"{len(times) - sourced} flow rows from ensembles that fail their checksum")
 
     check(worker, Case(
         f"pd0-mutation {name}", str(mutation), ["ingest", path, "-o", tmp_path / "out"],

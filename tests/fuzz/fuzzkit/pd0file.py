@@ -27,17 +27,19 @@ class Ensemble:
     clock_ns: int
 
 
-def _clock_ns(data: bytes, start: int) -> int | None:
-    """The variable leader's RTC of the ensemble at ``start`` as ns, or None."""
-    count = data[start + 5]
-    for i in range(count):
-        (offset,) = struct.unpack_from("<H", data, start + 6 + 2 * i)
-        at = start + offset
-        if struct.unpack_from("<H", data, at)[0] == VARIABLE_LEADER:
-            yy, mo, dd, hh, mi, ss, hs = data[at + 4:at + 11]
-            stamp = np.datetime64(f"{2000 + yy if yy < 80 else 1900 + yy:04d}-{mo:02d}-{dd:02d}"
-                                  f"T{hh:02d}:{mi:02d}:{ss:02d}", "ns")
-            return int(stamp.astype(np.int64)) + hs * 10_000_000
+def _clock_ns(ensemble: bytes) -> int | None:
+    """The variable leader's RTC of one ensemble as ns, or None when it has none readable."""
+    try:
+        for i in range(ensemble[5]):
+            (offset,) = struct.unpack_from("<H", ensemble, 6 + 2 * i)
+            if struct.unpack_from("<H", ensemble, offset)[0] == VARIABLE_LEADER:
+                yy, mo, dd, hh, mi, ss, hs = ensemble[offset + 4:offset + 11]
+                year = 2000 + yy if yy < 80 else 1900 + yy
+                stamp = np.datetime64(f"{year:04d}-{mo:02d}-{dd:02d}T{hh:02d}:{mi:02d}:{ss:02d}",
+                                      "ns")
+                return int(stamp.astype(np.int64)) + hs * 10_000_000
+    except (struct.error, ValueError):
+        return None
     return None
 
 
@@ -49,8 +51,9 @@ def ensembles(data: bytes) -> list[Ensemble]:
         end = pos + length + 2
         if length > 6 and end <= len(data):
             (checksum,) = struct.unpack_from("<H", data, pos + length)
-            clock = _clock_ns(data, pos)
-            if sum(data[pos:pos + length]) & 0xFFFF == checksum and clock is not None:
+            passes = sum(data[pos:pos + length]) & 0xFFFF == checksum
+            clock = _clock_ns(data[pos:end]) if passes else None
+            if clock is not None:
                 out.append(Ensemble(pos, end, clock))
                 pos = data.find(MAGIC, end)
                 continue
@@ -65,6 +68,8 @@ def kept_clocks(found: list[Ensemble], flow_times_ns: np.ndarray) -> set[int]:
     correction, else 0): the offset is the most common difference.
     """
     clocks = np.array([e.clock_ns for e in found], dtype=np.int64)
+    if not len(clocks) or not len(flow_times_ns):
+        return set()
     diffs = (flow_times_ns[:, None] - clocks[None, :]).ravel()
     values, counts = np.unique(diffs, return_counts=True)
     offset = values[np.argmax(counts)]
