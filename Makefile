@@ -29,7 +29,7 @@ test: $(STAMP)
 
 # The long fuzz profile: thousands of generated and mutated inputs (docs/reliability.md).
 fuzz: $(STAMP)
-	CPTLOGS_FUZZ=long $(PY) -m pytest tests/fuzz -p no:cacheprovider
+	CPTLOGS_FUZZ=long $(PY) -m pytest tests/fuzz -p no:cacheprovider --tb=line
 
 clean:
 	rm -rf $(VENV) out
