@@ -88,7 +88,7 @@ class Worker:
             if self._conn.poll(timeout_s):
                 return self._conn.recv()
             crash = f"still running after {timeout_s:.0f} s"
-        except EOFError:
+        except (EOFError, ConnectionError):
             crash = None
         self.stop()
         if crash is None:

@@ -58,9 +58,12 @@ def toml_literal(value: object) -> str:
     """``value`` as a TOML literal (inline tables and arrays included)."""
     if isinstance(value, bool):
         return "true" if value else "false"
+    if isinstance(value, float) and math.isnan(value):
+        return "nan"
+    if isinstance(value, float) and math.isinf(value):
+        return "inf" if value > 0 else "-inf"
     if isinstance(value, float):
-        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf") \
-            if math.isinf(value) else repr(value)
+        return repr(value)
     if isinstance(value, int):
         return str(value)
     if isinstance(value, str):
