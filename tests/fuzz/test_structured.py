@@ -44,6 +44,22 @@ ISSUE_METADATA = ({"threshold": "-1"}, {"full_scale": "0"}, {"origin_lat": "1000
                   {"threshold": "nan"}, {"full_scale": "inf", "threshold": "0.2"})
 
 
+WRONG_TYPES = ("[mission]\norigin_lat = true\norigin_lon = -75.0\n",
+               "[mission]\nmission_id = {a = 1}\n", "[chem]\nfull_scale = true\n")
+"""Profiles whose values have the wrong type: only an error is right (issue #14)."""
+
+
+@pytest.mark.parametrize("text", WRONG_TYPES)
+def test_profile_value_of_wrong_type(text, worker, tmp_path):
+    """A boolean or table where a number or text belongs is refused, not converted."""
+    log = write_small_mcap(tmp_path / "log.mcap")
+    (tmp_path / "profile.toml").write_text(text)
+    check(worker, Case("profile wrong types", repr(text),
+                       ["ingest", log, "--profile", tmp_path / "profile.toml",
+                        "-o", tmp_path / "out"], tmp_path, output=tmp_path / "out",
+                       must_refuse="a value has the wrong type"))
+
+
 def _examples(values, name):
     """Decorate a hypothesis test with an explicit example per value of ``values``."""
     def apply(test):

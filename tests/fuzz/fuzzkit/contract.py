@@ -30,7 +30,9 @@ class Case:
     ``output`` is what the command may create or replace (None: nothing);
     ``dataset`` says the output must be a mission dataset; ``must_succeed``
     (a reason, or None) makes exit 2 a failure too, for inputs that still
-    hold intact data; ``expect`` runs further checks on a successful output.
+    hold intact data; ``must_refuse`` (a reason) makes exit 0 a failure, for
+    inputs whose only right answer is an error; ``expect`` runs further
+    checks on a successful output.
     """
 
     target: str
@@ -40,6 +42,7 @@ class Case:
     output: Path | None = None
     dataset: bool = True
     must_succeed: str | None = None
+    must_refuse: str | None = None
     expect: Callable[[Path], None] | None = field(default=None, compare=False)
     tally: bool = True
 
@@ -113,6 +116,7 @@ def _judge_refusal(case: Case, lines: list[str], everything: dict[str, str]) -> 
 def _judge_success(case: Case, lines: list[str], outside: dict[str, str]) -> None:
     errors = [line for line in lines if line.startswith(ERROR_PREFIX)]
     assert not errors, f"exit 0 with an error line: {errors}"
+    assert case.must_refuse is None, f"accepted although {case.must_refuse}"
     changed = _diff(outside, snapshot(case.workdir, case.output))
     assert not changed, f"exit 0 but paths outside the output changed: {changed}"
     if case.output is None:
