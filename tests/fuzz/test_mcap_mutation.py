@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 from fuzzkit import profile
 from fuzzkit.contract import Case, check
-from fuzzkit.mcapfile import McapLayout, layout
+from fuzzkit.mcapfile import OP_CHUNK, OP_METADATA, McapLayout, layout
 from fuzzkit.mutate import Mutation, Piece, mutate
 from fuzzkit.samples import DUCK, stream_times
 
@@ -40,18 +40,21 @@ def _expect(mutation: Mutation, base: Path):
 
     def check_dataset(out: Path) -> None:
         times = stream_times(out)
-        for topic, stream in STREAM_OF_TOPIC.items():
-            missing = (intact.get(topic, set()) & base_times[stream]) - times.get(stream, set())
-            assert not missing, f"{stream}: {len(missing)} messages of intact chunks lost"
         meta = json.loads((out / "mission.json").read_text())
         complete = all(p["complete"] for p in meta["provenance"])
+        problems = [f"{stream}: {len(missing)} messages of intact chunks lost"
+                    for topic, stream in STREAM_OF_TOPIC.items()
+                    if (missing := (intact.get(topic, set()) & base_times[stream])
+                        - times.get(stream, set()))]
         lost = [s for s, t in base_times.items() if len(t & times.get(s, set())) < len(t)]
-        assert not (lost and complete), f"{lost} lost rows but provenance says complete"
+        if lost and complete:
+            problems.append(f"{lost} lost rows but provenance says complete")
         if lay.metadata_intact(mutation):
             changed = [k for k in META_KEYS if meta.get(k) != base_meta.get(k)]
-            assert not changed, f"cpt metadata intact but {changed} differ"
-        elif meta["mission_id"] != base_meta["mission_id"]:
-            assert not complete, "cpt metadata dropped with provenance complete"
+            problems += [f"cpt metadata intact but {changed} differ"] if changed else []
+        elif meta["mission_id"] != base_meta["mission_id"] and complete:
+            problems.append("cpt metadata dropped with provenance complete")
+        assert not problems, "; ".join(problems)
 
     return check_dataset, sum(len(v) for v in intact.values())
 
@@ -68,6 +71,30 @@ def test_mcap_mutation(seed, worker, baseline, tmp_path):
         "mcap-mutation", str(mutation), ["ingest", path, "-o", tmp_path / "out"], tmp_path,
         output=tmp_path / "out", expect=expect,
         must_succeed=f"{intact} messages lie in intact chunks" if usable else None))
+
+
+def _opcode_flip(name: str) -> Mutation:
+    """Bit 7 of the opcode of record ``name``: an unknown opcode, which readers skip."""
+    ops = {"chunk": OP_CHUNK, "metadata": OP_METADATA}
+    kind, _, nth = name.partition(" ")
+    record = [r for r in _layout().records if r.op == ops[kind]][int(nth or 1) - 1]
+    data = _original()
+    return Mutation(-1, f"opcode of {name} at {record.start} ^ 0x80", (
+        Piece(0, record.start), Piece(new=bytes([data[record.start] ^ 0x80])),
+        Piece(record.start + 1, len(data))))
+
+
+@pytest.mark.parametrize("name", ["chunk 1", "chunk 2", "metadata"])
+def test_mcap_opcode_flip(name, worker, baseline, tmp_path):
+    """Issue #14: a flipped chunk or metadata opcode must not drop data silently."""
+    mutation = _opcode_flip(name)
+    path = tmp_path / "duck_mission.mcap"
+    path.write_bytes(mutation.apply(_original()))
+    expect, intact = _expect(mutation, baseline(DUCK))
+    check(worker, Case(
+        "mcap opcode flips", str(mutation), ["ingest", path, "-o", tmp_path / "out"], tmp_path,
+        output=tmp_path / "out", expect=expect,
+        must_succeed=f"{intact} messages lie in intact chunks"))
 
 
 def test_layout_counts_the_statistics_total():
