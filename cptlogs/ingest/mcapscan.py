@@ -12,7 +12,8 @@ goes on from there.  A record whose opcode is damaged but whose body is a chunk
 with a matching CRC is read as that chunk.
 
 :func:`read_summary` reads the summary section (schemas, channels, statistics,
-metadata index) when the footer points to one whose CRC matches.
+metadata index) when the footer's CRC proves it: where the footer points, or
+after the last DataEnd record when damage earlier in the file moved it.
 
 Messages are yielded as plain tuples ``(channel_id, log_time, publish_time,
 data)``; schemas, channels and metadata as ``mcap.records`` objects.
@@ -37,6 +38,8 @@ MAX_SUMMARY_BYTES = 256 * 2**20
 """The largest summary section read, in bytes; a larger one is ignored."""
 SCAN_BLOCK_BYTES = 1 << 20
 """Bytes searched at a time for the next plausible record after damage."""
+SUMMARY_SEARCH_BYTES = 16 * 2**20
+"""How far before the footer a summary moved by damage is looked for, in bytes."""
 
 (HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX, CHUNK_INDEX, ATTACHMENT,
  ATTACHMENT_INDEX, STATISTICS, METADATA, METADATA_INDEX, SUMMARY_OFFSET, DATA_END) = range(1, 16)
@@ -47,6 +50,7 @@ _HEAD = struct.Struct("<BQ")
 _MESSAGE = struct.Struct("<HIQQ")
 _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 _FOOTER_BYTES = 9 + 20
+_DATA_END_HEAD = _HEAD.pack(DATA_END, 4)
 
 MessageTuple = tuple[int, int, int, bytes]
 Record = Schema | Channel | Metadata | MessageTuple
@@ -243,7 +247,12 @@ def chunk_records(data: bytes) -> Iterator[Record]:
 
 
 def read_summary(f: io.BufferedReader, size: int) -> Summary | None:
-    """The summary section, when the footer points to one that parses and whose CRC matches."""
+    """The summary section, when the footer's CRC proves it and it parses.
+
+    The section is where the footer says, or, when damage earlier in the file
+    moved it (a span deleted or repeated), right after the last DataEnd record
+    within :data:`SUMMARY_SEARCH_BYTES` of the footer.
+    """
     footer_at = size - len(MAGIC) - _FOOTER_BYTES
     if footer_at < len(MAGIC):
         return None
@@ -253,11 +262,29 @@ def read_summary(f: io.BufferedReader, size: int) -> Summary | None:
     if tail[-len(MAGIC):] != MAGIC or op != FOOTER or length != 20:
         return None
     start, _, crc = struct.unpack_from("<QQI", tail, 9)
-    if not len(MAGIC) <= start < footer_at or footer_at - start > MAX_SUMMARY_BYTES:
+    for candidate in (start, _after_data_end(f, footer_at)):
+        summary = _summary_at(f, candidate, footer_at, tail[:25], crc)
+        if summary is not None:
+            return summary
+    return None
+
+
+def _after_data_end(f: io.BufferedReader, footer_at: int) -> int:
+    """Where a summary would start after the last DataEnd record before the footer (-1: none)."""
+    low = max(len(MAGIC), footer_at - SUMMARY_SEARCH_BYTES)
+    f.seek(low)
+    at = f.read(footer_at - low).rfind(_DATA_END_HEAD)
+    return -1 if at < 0 else low + at + len(_DATA_END_HEAD) + 4
+
+
+def _summary_at(f: io.BufferedReader, start: int, footer_at: int, footer_head: bytes,
+                crc: int) -> Summary | None:
+    """The summary section ``[start, footer_at)`` if ``crc`` (when set) proves it and it parses."""
+    if not len(MAGIC) <= start <= footer_at or footer_at - start > MAX_SUMMARY_BYTES:
         return None
     f.seek(start)
     section = f.read(footer_at - start)
-    if crc and zlib.crc32(tail[:25], zlib.crc32(section)) != crc:
+    if crc and zlib.crc32(footer_head, zlib.crc32(section)) != crc:
         return None
     try:
         return _summary(section, start)

@@ -84,9 +84,9 @@ def _opcode_flip(name: str) -> Mutation:
         Piece(record.start + 1, len(data))))
 
 
-@pytest.mark.parametrize("name", ["chunk 1", "chunk 2", "metadata"])
+@pytest.mark.parametrize("name", ["chunk 1", "chunk 2"])
 def test_mcap_opcode_flip(name, worker, baseline, tmp_path):
-    """Issue #14: a flipped chunk or metadata opcode must not drop data silently."""
+    """Issue #14: a flipped chunk opcode must not drop data silently."""
     mutation = _opcode_flip(name)
     path = tmp_path / "duck_mission.mcap"
     path.write_bytes(mutation.apply(_original()))
@@ -95,6 +95,28 @@ def test_mcap_opcode_flip(name, worker, baseline, tmp_path):
         "mcap opcode flips", str(mutation), ["ingest", path, "-o", tmp_path / "out"], tmp_path,
         output=tmp_path / "out", expect=expect,
         must_succeed=f"{intact} messages lie in intact chunks"))
+
+
+def test_mcap_metadata_opcode_flip(worker, baseline, tmp_path):
+    """Issue #14: a lost cpt metadata record must not move the frame to the first fix.
+
+    Without an origin the only right answer is a refusal (docs/ingest.md); with
+    the log's own origin given, every intact message is kept.
+    """
+    mutation = _opcode_flip("metadata")
+    path = tmp_path / "duck_mission.mcap"
+    path.write_bytes(mutation.apply(_original()))
+    base = baseline(DUCK)
+    expect, intact = _expect(mutation, base)
+    check(worker, Case(
+        "mcap opcode flips", str(mutation), ["ingest", path, "-o", tmp_path / "out"], tmp_path,
+        output=tmp_path / "out", must_refuse="the origin is lost with the cpt metadata"))
+    origin = json.loads((base / "mission.json").read_text())["origin"]
+    check(worker, Case(
+        "mcap opcode flips", f"{mutation}, origin given",
+        ["ingest", path, "-o", tmp_path / "out", "--origin", f"{origin['lat']},{origin['lon']}"],
+        tmp_path, output=tmp_path / "out", expect=expect,
+        must_succeed=f"{intact} messages lie in intact chunks and the origin is given"))
 
 
 def test_layout_counts_the_statistics_total():

@@ -98,6 +98,22 @@ def test_bit_flip_in_chunk_1_of_the_duck_mission(tmp_path):
     assert any(f"{len(lost)} of 25692 messages lost" in n for n in result.notes)
 
 
+def test_span_deleted_in_chunk_1_finds_the_moved_summary(tmp_path):
+    """Deleting bytes moves the summary away from where the footer says it starts:
+    its CRC still proves it, so chunk 2's messages keep the channels it names."""
+    chunks = _chunks(DUCK)
+    start, length, lost = chunks[0]
+    data = DUCK.read_bytes()
+    cut = start + length // 2
+    log = tmp_path / "duck.mcap"
+    log.write_bytes(data[:cut] + data[cut + 448:])
+    result = ingest([log], tmp_path / "m")
+    (prov,) = Mission.open(tmp_path / "m").meta.provenance
+    assert prov.complete is False
+    assert prov.messages == sum(len(m) for _, _, m in chunks[1:])
+    assert any(f"{len(lost)} of 25692 messages lost" in n for n in result.notes)
+
+
 def test_flipped_chunk_opcode_is_read_as_the_chunk_its_crc_proves(tmp_path, json_mcap):
     log = _log(tmp_path, json_mcap)
     start = _chunks(log)[1][0]
