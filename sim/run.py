@@ -22,6 +22,8 @@ from sim.rng import kernel_state
 
 LCDP_COLUMNS = ("t_last_s", "x_m", "y_m", "t_eval_s", "eval_east_mps", "eval_north_mps",
                 "r_m", "est_x_m", "est_y_m", "declared")
+MAX_SNAPSHOT_ROWS = 10_000_000
+"""Most filament rows in the snapshots of one run (about 32 bytes each, 320 MB at the limit)."""
 MAX_SEED = 2**63 - 1
 """The largest seed: seeds are stored as int64 (the Monte Carlo per-run table, ``mission.json``)."""
 FLOW_COLUMNS = ("t_s", "x_m", "y_m", "east_mps", "north_mps")
@@ -176,7 +178,13 @@ def _snapshot_steps(params: SimParams, every_s: float | None) -> int:
         return 0
     if not (isinstance(every_s, int | float) and math.isfinite(every_s) and every_s > 0):
         raise SimError(f"snapshot interval must be a positive number of seconds, got {every_s!r}")
-    return max(1, round(every_s / params.dt_s))
+    steps = max(1, round(min(every_s, params.spinup_s + params.t_max_s) / params.dt_s))
+    rows = (params.spinup_s + params.t_max_s) / (steps * params.dt_s) * \
+        params.release_rate_hz * params.filament_lifetime_s
+    if rows > MAX_SNAPSHOT_ROWS:
+        raise SimError(f"snapshots every {every_s:g} s would hold about {rows:.3g} filament rows, "
+                       f"more than the limit of {MAX_SNAPSHOT_ROWS}: take them less often")
+    return steps
 
 
 def _snapshots(snap: np.ndarray, dt: float) -> pd.DataFrame:

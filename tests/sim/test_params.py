@@ -14,6 +14,7 @@ from sim.params import (
     load_params,
     params_from_dict,
 )
+from sim.run import run
 
 
 def test_defaults_are_the_papers_section_iii():
@@ -93,6 +94,7 @@ def test_json_of_params_reads_back():
      r"the limit of 2e\+09"),
     ({"mean_u_mps": 0.0, "release_rate_hz": 100.0}, r"about 1.12e\+05 filaments alive "
                                                      r"\(each lives about 1.12e\+03 s\)"),
+    ({"t_max_s": 2.2e-311}, r"t_max_s must be at least 1 s, got 2.2e-311"),
 ])
 def test_runs_that_cannot_fit_are_refused(changes, match):
     with pytest.raises(SimError, match=match):
@@ -117,3 +119,10 @@ def test_params_file_limits_are_errors(tmp_path):
         path.write_text(text)
         with pytest.raises(SimError, match=match):
             load_params(path)
+
+
+def test_snapshots_that_cannot_fit_are_refused():
+    # 1120 s / 0.01 s = 112,000 snapshots x 5 filaments/s x 141.4 s lifetime = 7.9e7 rows
+    with pytest.raises(SimError, match=r"snapshots every 0.01 s would hold about 7.92e\+07 "
+                                       r"filament rows, more than the limit of 10000000"):
+        run(SimParams(), seed=0, snapshot_every_s=0.01)
