@@ -32,7 +32,9 @@ OUTCOMES = ("valid", "spurious", "overtime")
 VALID_RADIUS_M = 10.0
 ERROR_EDGES_M = (2.0, 5.0, VALID_RADIUS_M)  # groups [0, 2], (2, 5], (5, 10] m
 RUN_COLUMNS = ("seed", "outcome", "decl_x_m", "decl_y_m", "error_m", "decl_t_s",
-               "ident_time_s", "total_time_s", "n_hits", "n_lcdps", "returned", "params_hash")
+               "ident_time_s", "total_time_s", "n_hits", "n_lcdps", "returned",
+               "flow_p05_mps", "flow_p95_mps", "max_heading_rate_dps", "n_heading_intervals",
+               "n_heading_over_10_dps", "max_water_speed_mps", "params_hash")
 
 
 def classify(declared: bool, error_m: float, radius_m: float = VALID_RADIUS_M) -> str:

@@ -57,8 +57,8 @@ def to_mission(result: SimResult, mission_id: str | None = None,
     steps = np.arange(n)
     times = to_utc_series(t0_ns + steps * step_ns)
     last = steps == n - 1
-    nav_rows = _every(steps, p.nav_rate_hz, p.dt_s) | result.hits | last
-    flow_rows = _every(steps, p.flow_rate_hz, p.dt_s) | last
+    nav_rows = sample_mask(steps, p.nav_rate_hz, p.dt_s) | result.hits | last
+    flow_rows = sample_mask(steps, p.flow_rate_hz, p.dt_s) | last
     flow_rows[np.rint(result.lcdps["t_eval_s"].to_numpy() / p.dt_s).astype(int)] = True
     changes = np.flatnonzero(np.r_[True, result.mode[1:] != result.mode[:-1]])
     nav = pd.DataFrame({"time": times[nav_rows].to_numpy(), "x_m": result.nav_x_m[nav_rows],
@@ -85,7 +85,8 @@ def to_mission(result: SimResult, mission_id: str | None = None,
     )
 
 
-def _every(steps: np.ndarray, rate_hz: float, dt_s: float) -> np.ndarray:
+def sample_mask(steps: np.ndarray, rate_hz: float, dt_s: float) -> np.ndarray:
+    """Which of the step indices ``steps`` fall on a sample of a ``rate_hz`` stream."""
     every = max(1, round(1.0 / (rate_hz * dt_s)))
     return steps % every == 0
 

@@ -36,6 +36,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, ClassVar, Protocol
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
@@ -43,6 +44,7 @@ import pyarrow.parquet as pq
 
 from cptlogs.atomic import atomic_file
 from cptlogs.errors import MissingExtraError
+from cptlogs.streamstats import GUIDANCE_TURN_RATE_DPS, flow_speed_range, heading_rates
 from cptlogs.table2 import (
     RUN_COLUMNS,
     VALID_RADIUS_M,
@@ -53,7 +55,7 @@ from cptlogs.table2 import (
     write_markdown,
 )
 from sim.errors import SimError
-from sim.mission import to_mission
+from sim.mission import sample_mask, to_mission
 from sim.params import SimParams
 from sim.run import SimResult, run
 
@@ -64,14 +66,18 @@ RUNS_FILE = "runs.parquet"
 SUMMARY_MD = "summary.md"
 SUMMARY_JSON = "summary.json"
 OWNED = (MANIFEST, PARTS, MISSIONS, RUNS_FILE, SUMMARY_MD, SUMMARY_JSON)
-FORMAT = "cptlogs-montecarlo/1"
+FORMAT_NAME = "cptlogs-montecarlo/"
+FORMAT = f"{FORMAT_NAME}2"
 MAX_BATCH = 10
 BATCHES_PER_WORKER = 8
 
 _TYPES = {"seed": pa.int64(), "outcome": pa.string(), "decl_x_m": pa.float64(),
           "decl_y_m": pa.float64(), "error_m": pa.float64(), "decl_t_s": pa.float64(),
           "ident_time_s": pa.float64(), "total_time_s": pa.float64(), "n_hits": pa.int64(),
-          "n_lcdps": pa.int64(), "returned": pa.bool_(), "params_hash": pa.string()}
+          "n_lcdps": pa.int64(), "returned": pa.bool_(), "flow_p05_mps": pa.float64(),
+          "flow_p95_mps": pa.float64(), "max_heading_rate_dps": pa.float64(),
+          "n_heading_intervals": pa.int64(), "n_heading_over_10_dps": pa.int64(),
+          "max_water_speed_mps": pa.float64(), "params_hash": pa.string()}
 RUN_SCHEMA = pa.schema([(name, _TYPES[name]) for name in RUN_COLUMNS])
 
 log = logging.getLogger(__name__)
@@ -88,16 +94,29 @@ def run_record(result: SimResult, phash: str) -> dict[str, Any]:
 
     ``ident_time_s``: declaration time minus the first time the vehicle came within
     10 m of the source, NaN if it did not before declaring (or never declared).
+    The heading rates are those of the nav stream's regular fixes (``nav_rate_hz``),
+    the flow-speed percentiles those of the ADCP samples (``flow_rate_hz``) in the
+    window of the paper's Fig. 5(a) (:mod:`cptlogs.streamstats`).
     """
+    p = result.params
     first_s = result.first_time_within_s(VALID_RADIUS_M)
     ident_s = result.decl_t_s - first_s if first_s <= result.decl_t_s else math.nan
+    steps = np.arange(len(result.t_s))
+    nav = sample_mask(steps, p.nav_rate_hz, p.dt_s)
+    turns = heading_rates(result.t_s[nav], result.heading_deg[nav], GUIDANCE_TURN_RATE_DPS)
+    flow = sample_mask(steps, p.flow_rate_hz, p.dt_s)
+    flow_low, flow_high = flow_speed_range(result.t_s[flow], result.flow_east_mps[flow],
+                                           result.flow_north_mps[flow])
     return {
         "seed": result.seed, "outcome": classify(result.declared, result.error_m),
         "decl_x_m": result.decl_x_m, "decl_y_m": result.decl_y_m, "error_m": result.error_m,
         "decl_t_s": result.decl_t_s, "ident_time_s": ident_s,
         "total_time_s": float(result.t_s[-1]), "n_hits": result.n_hits,
         "n_lcdps": len(result.lcdps), "returned": result.end == "returned",
-        "params_hash": phash,
+        "flow_p05_mps": flow_low, "flow_p95_mps": flow_high,
+        "max_heading_rate_dps": turns.max_dps, "n_heading_intervals": turns.n_intervals,
+        "n_heading_over_10_dps": turns.n_over_limit,
+        "max_water_speed_mps": float(np.max(result.speed_mps)), "params_hash": phash,
     }
 
 
@@ -445,8 +464,11 @@ def _mismatch(path: Path, wanted: dict[str, Any]) -> str | None:
         return f"is not empty and holds no Monte Carlo campaign ({MANIFEST})"
     except (OSError, json.JSONDecodeError) as err:
         return f"has an unreadable {MANIFEST} ({err})"
-    if not isinstance(found, dict) or found.get("format") != FORMAT:
+    if not isinstance(found, dict) or not str(found.get("format")).startswith(FORMAT_NAME):
         return f"has a {MANIFEST} that is not a {FORMAT} campaign"
+    if found["format"] != FORMAT:
+        return (f"holds a campaign of format {found['format']} (this version writes {FORMAT}, "
+                "with other per-run columns)")
     if found.get("params_hash") != wanted["params_hash"] or found.get("params") != \
             wanted["params"]:
         return (f"holds a campaign with other parameters (hash {found.get('params_hash')}, "

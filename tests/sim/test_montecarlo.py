@@ -20,7 +20,7 @@ from cptlogs import Mission
 from cptlogs.errors import MissingExtraError
 from cptlogs.replay.declare import declare
 from cptlogs.replay.siz import SizParams
-from cptlogs.table2 import read_json, summarize, to_markdown
+from cptlogs.table2 import RUN_COLUMNS, read_json, summarize, to_markdown
 from sim.errors import SimError
 from sim.montecarlo import (
     DaskExecutor,
@@ -29,6 +29,7 @@ from sim.montecarlo import (
     open_campaign,
     params_hash,
     run_campaign,
+    run_record,
 )
 from sim.params import SimParams
 from sim.run import run
@@ -176,13 +177,25 @@ def test_directory_errors(tmp_path):
     with pytest.raises(SimError, match=r"unreadable campaign\.json"):
         open_campaign(tmp_path / "other", PARAMS)
     (tmp_path / "other" / "campaign.json").write_text('{"format": "x"}')
-    with pytest.raises(SimError, match="not a cptlogs-montecarlo/1 campaign"):
+    with pytest.raises(SimError, match="not a cptlogs-montecarlo/2 campaign"):
         open_campaign(tmp_path / "other", PARAMS)
     for kwargs, match in (({"runs": 0}, "runs must be an integer >= 1"),
                           ({"seed0": -1}, "seed0 must be an integer >= 0"),
                           ({"runs": 2.5}, "runs must be an integer")):
         with pytest.raises(SimError, match=match):
             open_campaign(tmp_path / "new", PARAMS, **kwargs)
+
+
+def test_a_campaign_of_the_previous_format_is_refused(tmp_path):
+    # format 1 had no flow-speed, heading-rate or water-speed columns in its parts
+    path = tmp_path / "old"
+    open_campaign(path, PARAMS, runs=1)
+    doc = json.loads((path / "campaign.json").read_text())
+    (path / "campaign.json").write_text(json.dumps({**doc, "format": "cptlogs-montecarlo/1"}))
+    with pytest.raises(SimError, match=r"format cptlogs-montecarlo/1 \(this version writes "
+                       r"cptlogs-montecarlo/2.*--force"):
+        open_campaign(path, PARAMS, runs=1)
+    assert open_campaign(path, PARAMS, runs=1, force=True).missing_seeds() == [0]
 
 
 def test_bad_parts_are_reported(tmp_path):
@@ -255,3 +268,23 @@ def test_executor_errors(monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)
     with pytest.raises(MissingExtraError, match=r"pip install 'cptlogs\[dask\]'"):
         next(DaskExecutor().imap_unordered(print, [()]))
+
+
+def test_run_record_measures_the_nav_and_flow_streams():
+    result = run(replace(PARAMS, t_max_s=60.0), 4)
+    row = run_record(result, "h")
+    # 10 Hz nav fixes are every 10th step of 10 ms; 1 Hz ADCP samples every 100th
+    heading, t = result.heading_deg[::10], result.t_s[::10]
+    turn = (np.diff(heading) + 180.0) % 360.0 - 180.0
+    rates = np.abs(turn) / 0.1
+    assert row["n_heading_intervals"] == len(rates) == 600
+    assert row["max_heading_rate_dps"] == pytest.approx(rates.max())
+    assert row["n_heading_over_10_dps"] == int((rates > 10.0 + 1e-6).sum())
+    speed = np.hypot(result.flow_east_mps, result.flow_north_mps)[::100]
+    t = result.t_s[::100]
+    window = speed[(t >= 26.69) & (t <= 234.30)]
+    assert len(window) == 34  # t = 27 .. 60 s
+    assert row["flow_p05_mps"] == pytest.approx(np.percentile(window, 5))
+    assert row["flow_p95_mps"] == pytest.approx(np.percentile(window, 95))
+    assert row["max_water_speed_mps"] == pytest.approx(result.speed_mps.max())
+    assert set(row) == set(RUN_COLUMNS)
