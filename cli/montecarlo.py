@@ -32,11 +32,11 @@ def montecarlo(ctx: click.Context, runs: int, seed0: int, params_file: Path | No
                t_max: float | None, workers: int | None, scheduler: str | None,
                local_dask: bool, keep_missions: bool, observe: bool, output: Path,
                force: bool) -> None:
-    """Simulate RUNS missions into OUTPUT and print Table II beside the paper's.
+    """Simulate RUNS missions into OUTPUT; print Table II and the fidelity table.
 
     Rerunning the same command resumes an interrupted campaign.
     """
-    from cptlogs.table2 import to_markdown
+    from cptlogs.mcsummary import to_markdown
     from sim.montecarlo import DaskExecutor, LocalExecutor, open_campaign
     from sim.params import SimParams, load_params
 
@@ -60,7 +60,7 @@ def montecarlo(ctx: click.Context, runs: int, seed0: int, params_file: Path | No
         click.echo(f"interrupted: {done} of {runs} runs kept in {output}; rerun the same "
                    "command to resume", err=True)
         ctx.exit(130)
-    click.echo(to_markdown(result.summary))
+    click.echo(to_markdown(result.summary, result.fidelity))
     click.echo(f"{runs} runs ({len(result.seeds_simulated)} simulated now) in "
                f"{result.wall_s:.1f} s wall; wrote {output}/runs.parquet, summary.md, "
                "summary.json")

@@ -53,11 +53,12 @@ def heading_rates(t_s: npt.ArrayLike, heading_deg: npt.ArrayLike,
     t = np.asarray(t_s, dtype=float)
     heading = np.asarray(heading_deg, dtype=float)
     if t.shape != heading.shape or t.ndim != 1:
-        raise DatasetError(f"heading series: {t.shape} times for {heading.shape} headings")
+        raise DatasetError(f"heading series: {t.size} times for {heading.size} headings")
     dt = np.diff(t)
     if np.any(~(dt > 0)):
         raise DatasetError("heading series: times must be finite and strictly increasing")
-    turn = np.mod(np.diff(heading) + 180.0, 360.0) - 180.0
+    with np.errstate(invalid="ignore"):
+        turn = np.mod(np.diff(heading) + 180.0, 360.0) - 180.0
     rate = np.abs(turn) / dt
     if np.any(np.isnan(rate)):
         raise DatasetError("heading series: a heading is NaN or infinite")
@@ -75,9 +76,11 @@ def flow_speed_range(t_s: npt.ArrayLike, east_mps: npt.ArrayLike, north_mps: npt
     speed ``hypot(east, north)`` (m/s) over the samples with ``t_s`` in ``window_s``
     (inclusive); NaN, NaN when no finite sample falls in the window."""
     t = np.asarray(t_s, dtype=float)
-    speed = np.hypot(np.asarray(east_mps, dtype=float), np.asarray(north_mps, dtype=float))
-    if t.shape != speed.shape:
-        raise DatasetError(f"flow series: {t.shape} times for {speed.shape} speeds")
+    east, north = np.asarray(east_mps, dtype=float), np.asarray(north_mps, dtype=float)
+    if not t.shape == east.shape == north.shape:
+        raise DatasetError(f"flow series: {t.size} times for {east.size} east and "
+                           f"{north.size} north velocities")
+    speed = np.hypot(east, north)
     inside = speed[(t >= window_s[0]) & (t <= window_s[1]) & np.isfinite(speed)]
     if not len(inside):
         return math.nan, math.nan

@@ -14,18 +14,17 @@ writes; the report figures read the same records.  Definitions (``docs/montecarl
   within ``radius_m`` of the source before declaring.
 
 :data:`PAPER` holds the paper's figures (``../shared/reference/siz-m-paper.txt``).
+The fidelity table beside the paper's sampling error is :mod:`cptlogs.fidelity`; the
+summary files holding both, :mod:`cptlogs.mcsummary`.
 """
 
-import json
 import math
 from dataclasses import asdict, dataclass, fields
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from cptlogs.atomic import atomic_file
 from cptlogs.errors import DatasetError
 
 OUTCOMES = ("valid", "spurious", "overtime")
@@ -126,28 +125,6 @@ def summarize(runs: pd.DataFrame) -> Table2:
     )
 
 
-@dataclass(frozen=True)
-class Check:
-    """One fidelity target of issue 5: ``value`` must lie in ``[low, high]``."""
-
-    name: str
-    value: float
-    low: float
-    high: float
-
-    @property
-    def ok(self) -> bool:
-        """True when the value is known and within the target."""
-        return self.low <= self.value <= self.high
-
-
-def fidelity(table: Table2) -> list[Check]:
-    """Issue 5's targets: success >= 95 %, mean error 2-4 m, mean identification time 60-150 s."""
-    return [Check("success rate", table.success_rate, 0.95, 1.0),
-            Check("mean error, m", table.error_mean_m, 2.0, 4.0),
-            Check("mean identification time, s", table.ident_mean_s, 60.0, 150.0)]
-
-
 def table_rows(table: Table2) -> list[tuple[str, str]]:
     """Table II's columns, in the paper's order, as ``(heading, formatted value)``."""
     t = table
@@ -165,50 +142,11 @@ def table_rows(table: Table2) -> list[tuple[str, str]]:
 
 
 def to_markdown(table: Table2, paper: Table2 = PAPER) -> str:
-    """Table II of ``table`` beside ``paper``'s, then the fidelity targets, as Markdown."""
+    """Table II of ``table`` beside ``paper``'s, as Markdown."""
     lines = ["| Table II | this campaign | paper (SIZ_M, 1000 runs) |", "| --- | --- | --- |"]
     for (name, ours), (_, theirs) in zip(table_rows(table), table_rows(paper), strict=True):
         lines.append(f"| {name} | {ours} | {theirs} |")
-    lines += ["", "| fidelity target | value | target | met |", "| --- | --- | --- | --- |"]
-    for c in fidelity(table):
-        value = _pct(c.value) if c.name == "success rate" else _num(c.value, 2)
-        target = "≥ 95 %" if c.name == "success rate" else f"{c.low:g}-{c.high:g}"
-        lines.append(f"| {c.name} | {value} | {target} | {'yes' if c.ok else 'no'} |")
     return "\n".join(lines) + "\n"
-
-
-def to_json(table: Table2, paper: Table2 = PAPER) -> dict[str, Any]:
-    """``{"campaign": ..., "paper": ..., "fidelity": [...]}``, strict JSON."""
-    return {"campaign": table.to_json(), "paper": paper.to_json(),
-            "fidelity": [{"name": c.name, "value": _json_num(c.value), "low": c.low,
-                          "high": c.high, "ok": c.ok} for c in fidelity(table)]}
-
-
-def write_markdown(table: Table2, path: Path | str, force: bool = False) -> Path:
-    """Write :func:`to_markdown` to ``path`` atomically."""
-    with atomic_file(path, force=force) as tmp:
-        tmp.write_text(to_markdown(table), encoding="utf-8")
-    return Path(path)
-
-
-def write_json(table: Table2, path: Path | str, force: bool = False) -> Path:
-    """Write :func:`to_json` to ``path`` atomically."""
-    with atomic_file(path, force=force) as tmp:
-        tmp.write_text(json.dumps(to_json(table), indent=2, allow_nan=False) + "\n",
-                       encoding="utf-8")
-    return Path(path)
-
-
-def read_json(path: Path | str) -> Table2:
-    """The campaign's :class:`Table2` from a file written by :func:`write_json`."""
-    path = Path(path)
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-        return Table2.from_json(doc["campaign"])
-    except OSError as err:
-        raise DatasetError(f"cannot read the Table II summary {path}: {err.strerror}") from err
-    except (json.JSONDecodeError, KeyError, TypeError) as err:
-        raise DatasetError(f"{path} is not a Table II summary written by cptlogs: {err}") from err
 
 
 def _mean(values: np.ndarray) -> float:

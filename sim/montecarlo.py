@@ -13,7 +13,7 @@ The results directory (``docs/montecarlo.md``)::
     parts/seeds-AAAAAA-BBBBBB.parquet   one batch's per-run records, written as it finishes
     missions/seed-NNNNNN/           mission datasets (keep_missions, or observe)
     runs.parquet                    the per-run table of the requested seeds, by seed
-    summary.md, summary.json        Table II beside the paper's (:mod:`cptlogs.table2`)
+    summary.md, summary.json        Table II and the fidelity table (:mod:`cptlogs.mcsummary`)
 
 Opening an existing directory with the same parameters and mode resumes it: only
 the seeds missing from ``parts/`` are simulated.  Other parameters are an error
@@ -44,18 +44,13 @@ import pyarrow.parquet as pq
 
 from cptlogs.atomic import atomic_file
 from cptlogs.errors import MissingExtraError
+from cptlogs.fidelity import Row, fidelity_table
+from cptlogs.mcsummary import write_json, write_markdown
 from cptlogs.streamstats import GUIDANCE_TURN_RATE_DPS, flow_speed_range, heading_rates
-from cptlogs.table2 import (
-    RUN_COLUMNS,
-    VALID_RADIUS_M,
-    Table2,
-    classify,
-    summarize,
-    write_json,
-    write_markdown,
-)
+from cptlogs.table2 import RUN_COLUMNS, VALID_RADIUS_M, Table2, classify, summarize
 from sim.errors import SimError
 from sim.mission import sample_mask, to_mission
+from sim.observe import observe_run
 from sim.params import SimParams
 from sim.run import SimResult, run
 
@@ -278,11 +273,13 @@ class DaskExecutor:
 @dataclass(frozen=True)
 class CampaignResult:
     """What :meth:`Campaign.run` did: the per-run ``table`` (by seed), its Table II
-    ``summary``, the seeds simulated by this call and its wall time (s)."""
+    ``summary`` and ``fidelity`` rows, the seeds simulated by this call and its wall
+    time (s)."""
 
     campaign: "Campaign"
     table: pd.DataFrame
     summary: Table2
+    fidelity: tuple[Row, ...]
     seeds_simulated: tuple[int, ...]
     wall_s: float
 
@@ -318,7 +315,8 @@ class Campaign:
     def run(self, executor: Executor | None = None,
             progress: Callable[[int], None] | None = None,
             batch_size: int | None = None) -> CampaignResult:
-        """Simulate the missing seeds, then write ``runs.parquet`` and the summaries.
+        """Simulate the missing seeds, then write ``runs.parquet`` and the summaries
+        (the fidelity rows of Fig. 6(a) come from the observe run of the first seed).
 
         ``executor``: default :class:`LocalExecutor` on every core.  ``progress`` is
         called with the number of runs of each batch as its part is written; if it
@@ -333,8 +331,10 @@ class Campaign:
             self._simulate(missing, executor, progress, batch_size)
         table = self.table()
         summary = summarize(table)
-        self._write_outputs(table, summary)
-        return CampaignResult(self, table, summary, tuple(missing), time.perf_counter() - start)
+        rows = fidelity_table(table, observe_run(self.params, self.seeds[0]))
+        self._write_outputs(table, summary, rows)
+        return CampaignResult(self, table, summary, rows, tuple(missing),
+                              time.perf_counter() - start)
 
     def table(self) -> pd.DataFrame:
         """The per-run table of the requested seeds, sorted by seed; raises if any is missing."""
@@ -381,12 +381,13 @@ class Campaign:
                            "rerun with --force to start the campaign again")
         return table
 
-    def _write_outputs(self, table: pd.DataFrame, summary: Table2) -> None:
+    def _write_outputs(self, table: pd.DataFrame, summary: Table2,
+                       rows: tuple[Row, ...]) -> None:
         with atomic_file(self.path / RUNS_FILE, force=True) as tmp:
             pq.write_table(pa.Table.from_pandas(table, schema=RUN_SCHEMA, preserve_index=False),
                            tmp)
-        write_markdown(summary, self.path / SUMMARY_MD, force=True)
-        write_json(summary, self.path / SUMMARY_JSON, force=True)
+        write_markdown(summary, rows, self.path / SUMMARY_MD, force=True)
+        write_json(summary, rows, self.path / SUMMARY_JSON, force=True)
 
 
 def _read_part(path: Path, phash: str) -> pa.Table:

@@ -1,24 +1,12 @@
 """Table II statistics on hand-made per-run tables, and the paper's own figures."""
 
-import json
 import math
 
 import pandas as pd
 import pytest
 
 from cptlogs.errors import DatasetError
-from cptlogs.table2 import (
-    PAPER,
-    Table2,
-    classify,
-    fidelity,
-    read_json,
-    summarize,
-    to_json,
-    to_markdown,
-    write_json,
-    write_markdown,
-)
+from cptlogs.table2 import PAPER, Table2, classify, summarize, to_markdown
 
 NAN = math.nan
 
@@ -71,7 +59,7 @@ def test_summarize_empty_and_no_valid_runs():
     empty = summarize(hand_table().iloc[:0])
     assert empty.n_runs == 0 and math.isnan(empty.success_rate)
     assert "n/a" in to_markdown(empty)
-    assert to_json(empty)["campaign"]["error_mean_m"] is None
+    assert empty.to_json()["error_mean_m"] is None
 
 
 def test_one_valid_run_has_no_std():
@@ -109,48 +97,3 @@ def test_markdown_side_by_side():
     assert "| Error within 2-5 m | 2 of 6 (33.33 %) | 520 of 968 (53.72 %) |" in lines
     assert ("| Mean and STD of identification time | 100.0 s, STD 38.1 s (n = 5) "
             "| 104.0 s, STD 40.6 s |") in lines
-    assert "| success rate | 60.00 % | ≥ 95 % | no |" in lines
-    assert "| mean identification time, s | 100.00 | 60-150 | yes |" in lines
-
-
-def test_fidelity_targets():
-    checks = {c.name: c.ok for c in fidelity(summarize(hand_table()))}
-    assert checks == {"success rate": False, "mean error, m": False,
-                      "mean identification time, s": True}
-    assert all(c.ok for c in fidelity(PAPER))
-    assert not any(c.ok for c in fidelity(summarize(hand_table().iloc[:0])))
-
-
-@pytest.mark.parametrize("rows", [slice(None), slice(0, 0)])
-def test_json_round_trip(tmp_path, rows):
-    table = summarize(hand_table().iloc[rows])
-    path = write_json(table, tmp_path / "summary.json")
-    back = read_json(path)
-    assert back.to_json() == table.to_json()
-    doc = json.loads(path.read_text())
-    assert doc["paper"]["n_valid"] == 968
-    assert doc["campaign"]["success_rate"] == (0.6 if table.n_runs else None)
-
-
-def test_markdown_writer_round_trip_and_no_overwrite(tmp_path):
-    table = summarize(hand_table())
-    path = write_markdown(table, tmp_path / "summary.md")
-    assert path.read_text(encoding="utf-8") == to_markdown(table)
-    with pytest.raises(Exception, match="already exists: pass --force"):
-        write_markdown(table, path)
-    with pytest.raises(Exception, match="already exists: pass --force"):
-        write_json(table, path)
-    write_markdown(summarize(hand_table().iloc[:3]), path, force=True)
-    assert "3 of 3" in path.read_text(encoding="utf-8")
-
-
-def test_read_json_errors(tmp_path):
-    with pytest.raises(DatasetError, match="cannot read the Table II summary"):
-        read_json(tmp_path / "missing.json")
-    bad = tmp_path / "bad.json"
-    bad.write_text("{not json")
-    with pytest.raises(DatasetError, match="is not a Table II summary"):
-        read_json(bad)
-    bad.write_text(json.dumps({"campaign": {"n_runs": 3}}))
-    with pytest.raises(DatasetError, match="lacks the field 'n_valid'"):
-        read_json(bad)

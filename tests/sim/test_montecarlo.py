@@ -18,9 +18,10 @@ import pytest
 
 from cptlogs import Mission
 from cptlogs.errors import MissingExtraError
+from cptlogs.mcsummary import read_fidelity, read_json, to_markdown
 from cptlogs.replay.declare import declare
 from cptlogs.replay.siz import SizParams
-from cptlogs.table2 import RUN_COLUMNS, read_json, summarize, to_markdown
+from cptlogs.table2 import RUN_COLUMNS, summarize
 from sim.errors import SimError
 from sim.montecarlo import (
     DaskExecutor,
@@ -90,7 +91,13 @@ def test_outputs_round_trip(local):
     path = local.campaign.path
     pd.testing.assert_frame_equal(pd.read_parquet(path / "runs.parquet"), local.table)
     assert read_json(path / "summary.json") == summarize(local.table) == local.summary
-    assert (path / "summary.md").read_text(encoding="utf-8") == to_markdown(local.summary)
+    assert (path / "summary.md").read_text(encoding="utf-8") == \
+        to_markdown(local.summary, local.fidelity)
+    assert [r.to_json() for r in read_fidelity(path / "summary.json")] == \
+        [r.to_json() for r in local.fidelity]
+    observe = {r.name: r for r in local.fidelity}["LCDPs of an observe run"]
+    assert observe.value == len(run(PARAMS, 0, observe=True).lcdps)
+    assert "seed 0" in observe.note
     manifest = json.loads((path / "campaign.json").read_text())
     assert manifest["params_hash"] == params_hash(PARAMS)
     assert manifest["params"]["t_max_s"] == 150.0
