@@ -223,7 +223,7 @@ def _sample_rows(name: str, unit: str, digits: int, values: np.ndarray, mean_p: 
             mean_target, note),
         Row(f"STD of {name}", unit, digits, std, std_p, std_interval(std, n, kurt),
             std_interval(std_p, n_p, kurt), std_test(std, n, std_p, n_p, kurt), std_target,
-            f"{note}, kurtosis {kurt:.2f}"),
+            f"{note}, kurtosis {_fmt(kurt, 2)}"),
     ]
 
 
