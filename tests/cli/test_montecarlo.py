@@ -146,3 +146,17 @@ def test_ctrl_c_keeps_finished_runs_and_the_same_command_resumes(tmp_path, param
     whole = run_campaign(tmp_path / "whole", replace(load_params(params_file), t_max_s=100.0),
                          runs=12, executor=LocalExecutor(2))
     pd.testing.assert_frame_equal(pd.read_parquet(out / "runs.parquet"), whole.table)
+
+
+def test_a_results_directory_of_the_previous_format_is_a_one_line_error(tmp_path, params_file):
+    out = tmp_path / "old"
+    out.mkdir()
+    manifest = {"format": "cptlogs-montecarlo/1", "params_hash": "0" * 16, "observe": False,
+                "keep_missions": False, "params": {}}
+    (out / "campaign.json").write_text(json.dumps(manifest))
+    result = invoke("--runs", "1", "--params", str(params_file), "-o", str(out))
+    assert result.exit_code == 2
+    assert "format cptlogs-montecarlo/1 (this version writes cptlogs-montecarlo/2" in \
+        result.output
+    assert "--force" in result.output and "Traceback" not in result.output
+    assert len(result.output.strip().splitlines()) == 1
