@@ -13,7 +13,7 @@ The results directory (``docs/montecarlo.md``)::
     parts/seeds-AAAAAA-BBBBBB.parquet   finished runs' records (with their SHA-256), as they come
     missions/seed-NNNNNN/           mission datasets (keep_missions, or observe)
     runs.parquet                    the per-run table of the requested seeds, by seed
-    summary.md, summary.json        Table II beside the paper's (:mod:`cptlogs.table2`)
+    summary.md, summary.json        Table II and the fidelity table (:mod:`cptlogs.mcsummary`)
 
 Opening an existing directory with the same parameters and mode resumes it: only
 the seeds missing from ``parts/`` are simulated; a part that fails its checksum is
@@ -41,6 +41,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, ClassVar, Protocol
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
@@ -48,18 +49,14 @@ import pyarrow.parquet as pq
 
 from cptlogs.atomic import atomic_file
 from cptlogs.errors import MissingExtraError
+from cptlogs.fidelity import Row, fidelity_table
 from cptlogs.jsonfile import loads
-from cptlogs.table2 import (
-    RUN_COLUMNS,
-    VALID_RADIUS_M,
-    Table2,
-    classify,
-    summarize,
-    write_json,
-    write_markdown,
-)
+from cptlogs.mcsummary import write_json, write_markdown
+from cptlogs.streamstats import GUIDANCE_TURN_RATE_DPS, flow_speed_range, heading_rates
+from cptlogs.table2 import RUN_COLUMNS, VALID_RADIUS_M, Table2, classify, summarize
 from sim.errors import SimError
-from sim.mission import to_mission
+from sim.mission import sample_mask, to_mission
+from sim.observe import observe_run
 from sim.params import SimParams
 from sim.run import MAX_SEED, SimResult, run
 
@@ -70,7 +67,8 @@ RUNS_FILE = "runs.parquet"
 SUMMARY_MD = "summary.md"
 SUMMARY_JSON = "summary.json"
 OWNED = (MANIFEST, PARTS, MISSIONS, RUNS_FILE, SUMMARY_MD, SUMMARY_JSON)
-FORMAT = "cptlogs-montecarlo/1"
+FORMAT_NAME = "cptlogs-montecarlo/"
+FORMAT = f"{FORMAT_NAME}2"
 RUNS_PER_PART = 10
 """Finished runs gathered into one part file (fewer written if the campaign stops)."""
 MAX_ATTEMPTS = 3
@@ -87,7 +85,10 @@ WORKERS_PER_CORE = 4
 _TYPES = {"seed": pa.int64(), "outcome": pa.string(), "decl_x_m": pa.float64(),
           "decl_y_m": pa.float64(), "error_m": pa.float64(), "decl_t_s": pa.float64(),
           "ident_time_s": pa.float64(), "total_time_s": pa.float64(), "n_hits": pa.int64(),
-          "n_lcdps": pa.int64(), "returned": pa.bool_(), "params_hash": pa.string()}
+          "n_lcdps": pa.int64(), "returned": pa.bool_(), "flow_p05_mps": pa.float64(),
+          "flow_p95_mps": pa.float64(), "max_heading_rate_dps": pa.float64(),
+          "n_heading_intervals": pa.int64(), "n_heading_over_10_dps": pa.int64(),
+          "max_water_speed_mps": pa.float64(), "params_hash": pa.string()}
 RUN_SCHEMA = pa.schema([(name, _TYPES[name]) for name in RUN_COLUMNS])
 
 log = logging.getLogger(__name__)
@@ -104,16 +105,29 @@ def run_record(result: SimResult, phash: str) -> dict[str, Any]:
 
     ``ident_time_s``: declaration time minus the first time the vehicle came within
     10 m of the source, NaN if it did not before declaring (or never declared).
+    The heading rates are those of the nav stream's regular fixes (``nav_rate_hz``),
+    the flow-speed percentiles those of the ADCP samples (``flow_rate_hz``) in the
+    window of the paper's Fig. 5(a) (:mod:`cptlogs.streamstats`).
     """
+    p = result.params
     first_s = result.first_time_within_s(VALID_RADIUS_M)
     ident_s = result.decl_t_s - first_s if first_s <= result.decl_t_s else math.nan
+    steps = np.arange(len(result.t_s))
+    nav = sample_mask(steps, p.nav_rate_hz, p.dt_s)
+    turns = heading_rates(result.t_s[nav], result.heading_deg[nav], GUIDANCE_TURN_RATE_DPS)
+    flow = sample_mask(steps, p.flow_rate_hz, p.dt_s)
+    flow_low, flow_high = flow_speed_range(result.t_s[flow], result.flow_east_mps[flow],
+                                           result.flow_north_mps[flow])
     return {
         "seed": result.seed, "outcome": classify(result.declared, result.error_m),
         "decl_x_m": result.decl_x_m, "decl_y_m": result.decl_y_m, "error_m": result.error_m,
         "decl_t_s": result.decl_t_s, "ident_time_s": ident_s,
         "total_time_s": float(result.t_s[-1]), "n_hits": result.n_hits,
         "n_lcdps": len(result.lcdps), "returned": result.end == "returned",
-        "params_hash": phash,
+        "flow_p05_mps": flow_low, "flow_p95_mps": flow_high,
+        "max_heading_rate_dps": turns.max_dps, "n_heading_intervals": turns.n_intervals,
+        "n_heading_over_10_dps": turns.n_over_limit,
+        "max_water_speed_mps": float(np.max(result.speed_mps)), "params_hash": phash,
     }
 
 
@@ -340,11 +354,13 @@ class DaskExecutor:
 @dataclass(frozen=True)
 class CampaignResult:
     """What :meth:`Campaign.run` did: the per-run ``table`` (by seed), its Table II
-    ``summary``, the seeds simulated by this call and its wall time (s)."""
+    ``summary`` and ``fidelity`` rows, the seeds simulated by this call and its wall
+    time (s)."""
 
     campaign: "Campaign"
     table: pd.DataFrame
     summary: Table2
+    fidelity: tuple[Row, ...]
     seeds_simulated: tuple[int, ...]
     wall_s: float
 
@@ -384,7 +400,8 @@ class Campaign:
     def run(self, executor: Executor | None = None,
             progress: Callable[[int], None] | None = None,
             batch_size: int | None = None) -> CampaignResult:
-        """Simulate the missing seeds, then write ``runs.parquet`` and the summaries.
+        """Simulate the missing seeds, then write ``runs.parquet`` and the summaries
+        (the fidelity rows of Fig. 6(a) come from the observe run of the first seed).
 
         ``executor``: default :class:`LocalExecutor` on every core.  Parts that fail
         their checksum are deleted, with a warning, and their runs simulated again.
@@ -407,8 +424,10 @@ class Campaign:
             self._simulate(missing, executor, progress, batch_size or 1)
         table = self.table()
         summary = summarize(table)
-        self._write_outputs(table, summary)
-        return CampaignResult(self, table, summary, tuple(missing), time.perf_counter() - start)
+        rows = fidelity_table(table, observe_run(self.params, self.seeds[0]))
+        self._write_outputs(table, summary, rows)
+        return CampaignResult(self, table, summary, rows, tuple(missing),
+                              time.perf_counter() - start)
 
     def table(self) -> pd.DataFrame:
         """The per-run table of the requested seeds, sorted by seed; raises if any is missing."""
@@ -482,12 +501,13 @@ class Campaign:
                            "rerun with force to start the campaign again")
         return table, damaged
 
-    def _write_outputs(self, table: pd.DataFrame, summary: Table2) -> None:
+    def _write_outputs(self, table: pd.DataFrame, summary: Table2,
+                       rows: tuple[Row, ...]) -> None:
         with atomic_file(self.path / RUNS_FILE, force=True) as tmp:
             pq.write_table(pa.Table.from_pandas(table, schema=RUN_SCHEMA, preserve_index=False),
                            tmp)
-        write_markdown(summary, self.path / SUMMARY_MD, force=True)
-        write_json(summary, self.path / SUMMARY_JSON, force=True)
+        write_markdown(summary, rows, self.path / SUMMARY_MD, force=True)
+        write_json(summary, rows, self.path / SUMMARY_JSON, force=True)
 
 
 class _PartWriter:
@@ -642,12 +662,15 @@ def _read_manifest(path: Path) -> tuple[dict[str, Any], str | None]:
         return {}, f"is not empty and holds no Monte Carlo campaign ({MANIFEST})"
     except (OSError, ValueError) as err:
         return {}, f"has an unreadable {MANIFEST} ({err})"
-    if not isinstance(found, dict) or found.get("format") != FORMAT:
+    if not isinstance(found, dict) or not str(found.get("format")).startswith(FORMAT_NAME):
         return {}, f"has a {MANIFEST} that is not a {FORMAT} campaign"
     return found, None
 
 
 def _mismatch(found: dict[str, Any], wanted: dict[str, Any]) -> str | None:
+    if found["format"] != FORMAT:
+        return (f"holds a campaign of format {found['format']} (this version writes {FORMAT}, "
+                "with other per-run columns)")
     if found.get("params_hash") != wanted["params_hash"] or found.get("params") != \
             wanted["params"]:
         return (f"holds a campaign with other parameters (hash {found.get('params_hash')}, "

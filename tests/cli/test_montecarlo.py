@@ -43,6 +43,11 @@ def test_campaign_prints_table_ii_and_resumes(tmp_path, params_file):
     assert result.exit_code == 0, result.output
     assert "| Success rate |" in result.output
     assert "968 of 1000 (96.80 %)" in result.output
+    # the fidelity table: one line per row, the paper's interval and issue 10's target
+    assert "| fidelity (issue 10) | this campaign | 95 % CI | paper |" in result.output
+    assert "| 96.80 | 95.51-97.80 |" in result.output
+    assert "| LCDPs of an observe run (one 150 s observe run, seed 2) |" in result.output
+    assert "| ≤ 15 |" in result.output
     assert "4 runs (4 simulated now)" in result.output
     table = pd.read_parquet(out / "runs.parquet")
     assert table["seed"].tolist() == [2, 3, 4, 5]
@@ -199,3 +204,17 @@ def test_force_never_deletes_a_directory_that_is_not_a_campaign(tmp_path):
            one_error_line(result)
     assert sorted(p.name for p in out.iterdir()) == ["summary.md", "thesis.tex"]
     assert (out / "summary.md").read_text() == "my summary"
+
+
+def test_a_results_directory_of_the_previous_format_is_a_one_line_error(tmp_path, params_file):
+    out = tmp_path / "old"
+    out.mkdir()
+    manifest = {"format": "cptlogs-montecarlo/1", "params_hash": "0" * 16, "observe": False,
+                "keep_missions": False, "params": {}}
+    (out / "campaign.json").write_text(json.dumps(manifest))
+    result = invoke("--runs", "1", "--params", str(params_file), "-o", str(out))
+    assert result.exit_code == 2
+    assert "format cptlogs-montecarlo/1 (this version writes cptlogs-montecarlo/2" in \
+        result.output
+    assert "rerun with force" in result.output and "Traceback" not in result.output
+    assert len(result.output.strip().splitlines()) == 1

@@ -2,9 +2,8 @@
 
 import pytest
 
-from cptlogs.errors import DatasetError, ProfileError
+from cptlogs.errors import ProfileError
 from cptlogs.jsonfile import loads
-from cptlogs.table2 import read_json as read_table2
 from cptlogs.tomlfile import read_toml
 
 DEEP = 50_000
@@ -17,13 +16,6 @@ def test_loads_reads_json():
 def test_deep_nesting_is_a_value_error():
     with pytest.raises(ValueError, match="nested too deeply"):
         loads("[" * DEEP + "]" * DEEP)
-
-
-def test_a_deep_table2_summary_is_a_dataset_error(tmp_path):
-    path = tmp_path / "summary.json"
-    path.write_text('{"campaign": ' + "[" * DEEP + "]" * DEEP + "}", encoding="utf-8")
-    with pytest.raises(DatasetError, match="nested too deeply"):
-        read_table2(path)
 
 
 def test_a_deep_toml_file_is_the_callers_error(tmp_path):
