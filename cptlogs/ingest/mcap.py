@@ -153,6 +153,18 @@ class _Scan:
         finally:
             if progress is not None:
                 _report(progress, size, done)
+        self._moved_metadata()
+
+    def _moved_metadata(self) -> None:
+        """The ``cpt`` record the summary indexes, when the scan through damage missed it."""
+        if self.cpt_read or self.summary is None:
+            return
+        for offset, length in self.summary.metadata_index.get(METADATA_NAME, ()):
+            record = self.scanner.find_metadata(METADATA_NAME, offset, length)
+            if record is not None:
+                self.metadata.update(record.metadata)
+                self.cpt_read = True
+                return
 
     def _channel(self, channel: Channel) -> None:
         if channel.id in self.topics:  # repeated in the summary section

@@ -54,9 +54,9 @@ def metadata_loss(path: Path, damaged: bool, summary: Summary | None, cpt_read: 
     """
     if cpt_read:
         return [], None
-    offsets = summary.metadata_offsets.get(name) if summary else None
-    if offsets:
-        lost = (f"{path}: the {name} metadata record (byte {offsets[0]}) is damaged: "
+    index = summary.metadata_index.get(name) if summary else None
+    if index:
+        lost = (f"{path}: the {name} metadata record (byte {index[0][0]}) is damaged: "
                 "origin/source unknown")
         return [f"{lost}; the log's source and chem settings are lost"], lost
     if damaged and summary is None:

@@ -40,6 +40,8 @@ SCAN_BLOCK_BYTES = 1 << 20
 """Bytes searched at a time for the next plausible record after damage."""
 SUMMARY_SEARCH_BYTES = 16 * 2**20
 """How far before the footer a summary moved by damage is looked for, in bytes."""
+METADATA_SEARCH_BYTES = 16 * 2**20
+"""How far from its indexed offset a metadata record moved by damage is looked for, in bytes."""
 
 (HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX, CHUNK_INDEX, ATTACHMENT,
  ATTACHMENT_INDEX, STATISTICS, METADATA, METADATA_INDEX, SUMMARY_OFFSET, DATA_END) = range(1, 16)
@@ -77,7 +79,9 @@ class Summary:
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
     statistics: Statistics | None = None
-    metadata_offsets: dict[str, list[int]] = field(default_factory=dict)
+    metadata_index: dict[str, list[tuple[int, int]]] = field(default_factory=dict)
+    """Per metadata name, the ``(offset, length)`` of its records (length with the 9-byte
+    opcode and length prefix)."""
 
 
 class _Cursor:
@@ -183,6 +187,8 @@ _PARSERS = {
     DATA_END: _skip_fields("u32"),
 }
 _OPAQUE = {CHUNK_INDEX, ATTACHMENT, ATTACHMENT_INDEX}
+_INDEXES = {MESSAGE_INDEX, CHUNK_INDEX, ATTACHMENT_INDEX, METADATA_INDEX, SUMMARY_OFFSET}
+"""Records that only index others: nothing checks their bodies, no data is lost with them."""
 """Records skipped by their length without a look inside."""
 
 _ZSTD = zstandard.ZstdDecompressor()
@@ -311,8 +317,8 @@ def _summary(section: bytes, start: int) -> Summary:
         elif op == STATISTICS:
             summary.statistics = _statistics(c)
         elif op == METADATA_INDEX:
-            offset, _, name = c.u64(), c.u64(), c.text()
-            summary.metadata_offsets.setdefault(name, []).append(offset)
+            offset, length, name = c.u64(), c.u64(), c.text()
+            summary.metadata_index.setdefault(name, []).append((offset, length))
         else:
             c.pos = c.end
         c.done()
@@ -337,16 +343,24 @@ class RecordScanner:
         self._known_channels = set(summary.channels) if summary else set()
 
     def records(self) -> Iterator[Record]:
-        """Schemas, channels, metadata and message tuples in file order."""
-        pos = len(MAGIC)
+        """Schemas, channels, metadata and message tuples in file order.
+
+        Damage right after an index record (whose body nothing checks) may be that
+        record's own length, damaged, running into what follows: the search for the
+        next record then starts inside it, so the records it swallowed are found.
+        """
+        pos, index_at = len(MAGIC), None
         while pos < self.end:
             try:
                 op, body, nxt = self._read(pos)
             except Damaged as err:
-                nxt = self._resync(pos + 1)
-                self.damage.append(Damage(pos, nxt, str(err)))
+                start = pos if index_at is None else index_at
+                nxt = self._resync(start + 1)
+                self.damage.append(Damage(start, nxt, str(err)))
                 pos = self.position = nxt
+                index_at = None
                 continue
+            index_at = pos if op in _INDEXES else None
             if op == CHUNK:
                 yield from self._chunk(body, pos, nxt)
             elif op in (DATA_END, FOOTER):
@@ -426,6 +440,25 @@ class RecordScanner:
             return self.cut_short_at_end
         op, length = _HEAD.unpack(head)
         return bool(_KNOWN[op]) or length <= self.end - pos - 9
+
+    def find_metadata(self, name: str, offset: int, length: int) -> Metadata | None:
+        """The metadata record ``name`` that the summary indexes at ``offset`` (``length``
+        bytes), searched within :data:`METADATA_SEARCH_BYTES` of it: damage before it
+        (a span deleted or repeated) moves it, and resynchronising can step over it."""
+        head = _HEAD.pack(METADATA, length - 9) + _U32.pack(len(name.encode())) + name.encode()
+        low = max(len(MAGIC), offset - METADATA_SEARCH_BYTES)
+        self.f.seek(low)
+        window = self.f.read(min(self.end, offset + METADATA_SEARCH_BYTES) - low)
+        at = window.find(head)
+        while at >= 0 and at + length <= len(window):
+            c = _Cursor(window, at + 9, at + length)
+            try:
+                record = _metadata(c)
+                c.done()
+                return record
+            except Damaged:
+                at = window.find(head, at + 1)
+        return None
 
     def _resync(self, start: int) -> int:
         """The position of the next record after ``start`` that reads, else the end."""

@@ -222,13 +222,17 @@ def _layout_notes(found: Pd0Layout) -> list[str]:
 def _decode(path: Path, data: np.ndarray, found: Pd0Layout) -> tuple[Any, Pd0Layout]:
     """DOLfYN's dataset of the intact ensembles, and the layout it was decoded from.
 
-    When DOLfYN fails, a second try leaves out the ensembles that hold a data
-    type no other ensemble holds (errors that cancel in the checksum); they
-    then count as damaged.
+    When DOLfYN fails on a file that is only cut short, it decodes a copy of the
+    intact ensembles instead (it can trip over the cut tail).  When it fails on
+    that, a second try leaves out the ensembles that hold a data type no other
+    ensemble holds (errors that cancel in the checksum); they then count as damaged.
     """
     try:
         return _decode_intact(path, data, found), found
     except IngestError:
+        if not len(found.damaged):
+            with contextlib.suppress(IngestError):
+                return _decode_intact(path, data, found, copy=True), found
         suspect = lone_data_types(data, found)
         if not suspect.any():
             raise
@@ -236,20 +240,22 @@ def _decode(path: Path, data: np.ndarray, found: Pd0Layout) -> tuple[Any, Pd0Lay
     return _decode_intact(path, data, found), found
 
 
-def _decode_intact(path: Path, data: np.ndarray, found: Pd0Layout) -> Any:
-    with _intact_copy(path, data, found) as source:
+def _decode_intact(path: Path, data: np.ndarray, found: Pd0Layout, copy: bool = False) -> Any:
+    with _intact_copy(path, data, found, copy) as source:
         return _load(source, path)
 
 
 @contextlib.contextmanager
-def _intact_copy(path: Path, data: np.ndarray, found: Pd0Layout) -> Iterator[Path]:
-    """``path`` itself when nothing is damaged, else a temporary file of its intact ensembles.
+def _intact_copy(path: Path, data: np.ndarray, found: Pd0Layout, copy: bool = False
+                 ) -> Iterator[Path]:
+    """``path`` itself when nothing is damaged (unless ``copy``), else a temporary file of
+    its intact ensembles.
 
     A file that has bytes after its last intact ensemble gets a 4-byte 0x7F79
     block after it in the copy: DOLfYN decodes an ensemble only when another
     header (or the cut-short ensemble of the original) follows it.
     """
-    if not len(found.damaged):
+    if not len(found.damaged) and not copy:
         yield path
         return
     ends_on_last = found.ensembles[-1, 1] == found.size

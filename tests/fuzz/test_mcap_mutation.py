@@ -61,12 +61,16 @@ def _expect(mutation: Mutation, base: Path):
 
 @pytest.mark.parametrize("seed", profile.seeds("mcap"))
 def test_mcap_mutation(seed, worker, baseline, tmp_path):
-    """One mutated duck mission: a valid dataset keeping the intact chunks, or exit 2."""
+    """One mutated duck mission: a valid dataset keeping the intact chunks, or exit 2.
+
+    Ingest must succeed when the header and the cpt metadata record survived and
+    intact chunks remain; a lost cpt record is refused without an origin (by design).
+    """
     mutation = mutate(_original(), seed)
     path = tmp_path / "duck_mission.mcap"
     path.write_bytes(mutation.apply(_original()))
     expect, intact = _expect(mutation, baseline(DUCK))
-    usable = _layout().header_intact(mutation) and intact
+    usable = _layout().header_intact(mutation) and _layout().metadata_intact(mutation) and intact
     check(worker, Case(
         "mcap-mutation", str(mutation), ["ingest", path, "-o", tmp_path / "out"], tmp_path,
         output=tmp_path / "out", expect=expect,

@@ -3,8 +3,9 @@
 Every ensemble whose bytes survive whole (its checksum still passes) and
 that the intact file's ingest kept must still become a flow row, and every
 flow row must come from an ensemble of the mutated file whose checksum
-passes (damaged ensembles are dropped); exit 2 is accepted only when no
-intact kept ensemble is left.
+passes (damaged ensembles are dropped); exit 2 is accepted only when fewer
+than two intact kept ensembles are left (DOLfYN decodes files of two or more,
+a documented limit: docs/ingest.md).
 """
 
 from functools import cache
@@ -20,6 +21,8 @@ from fuzzkit.samples import ADCP, PD0_FILES, flow_times
 
 pytest.importorskip("mhkit", reason="PD0 fuzzing needs the adcp extra")
 
+MIN_ENSEMBLES = 2
+"""The fewest intact ensembles a PD0 file must keep to be ingested."""
 CASES = [(name, seed) for seed in profile.seeds("pd0") for name in PD0_FILES]
 
 
@@ -57,7 +60,8 @@ def test_pd0_mutation(name, seed, worker, baseline, tmp_path):
     check(worker, Case(
         f"pd0-mutation {name}", str(mutation), ["ingest", path, "-o", tmp_path / "out"],
         tmp_path, output=tmp_path / "out", expect=keeps_intact,
-        must_succeed=f"{expected} intact ensembles give flow" if expected else None))
+        must_succeed=f"{expected} intact ensembles give flow" if expected >= MIN_ENSEMBLES
+        else None))
 
 
 def test_walk_finds_the_documented_ensembles(baseline):

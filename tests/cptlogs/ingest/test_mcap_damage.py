@@ -114,6 +114,25 @@ def test_span_deleted_in_chunk_1_finds_the_moved_summary(tmp_path):
     assert any(f"{len(lost)} of 25692 messages lost" in n for n in result.notes)
 
 
+def test_span_deleted_in_a_message_index_loses_no_message(tmp_path):
+    """Found by the long fuzz profile: a message index cut short still claims its old
+    length and swallows the cpt metadata record and the start of chunk 2 behind it.
+    The search for the next record starts inside the index, so both are found."""
+    with open(DUCK, "rb") as f:
+        summary = make_reader(f).get_summary()
+    (index,) = summary.metadata_indexes
+    first_index = min(summary.chunk_indexes[0].message_index_offsets.values())
+    assert first_index < 400685 < index.offset  # the span lies in chunk 1's message indexes
+    data = DUCK.read_bytes()
+    log = tmp_path / "duck.mcap"
+    log.write_bytes(data[:400685] + data[402203:])
+    ingest([log], tmp_path / "m")
+    back, intact = Mission.open(tmp_path / "m"), ingest([DUCK], None).mission
+    assert back.meta.provenance[0].messages == 25692
+    assert back.meta.origin == intact.meta.origin and back.meta.source == intact.meta.source
+    assert len(back.chem) == len(intact.chem)
+
+
 def test_flipped_chunk_opcode_is_read_as_the_chunk_its_crc_proves(tmp_path, json_mcap):
     log = _log(tmp_path, json_mcap)
     start = _chunks(log)[1][0]

@@ -602,3 +602,16 @@ def test_no_usable_ensemble_is_a_one_line_error(tmp_path, beams, counts):
     assert result.exit_code == 2
     assert result.stderr.startswith("cptlogs: error: ") and result.stderr.count("\n") == 1
     assert not (tmp_path / "m").exists()
+
+
+def test_a_cut_that_trips_dolfyn_keeps_the_intact_ensembles(tmp_path):
+    """Found by the long fuzz profile: DOLfYN fails on this cut tail ("unpack requires a
+    buffer of 2 bytes"); the ensembles before it are decoded from a copy of them alone."""
+    cut = tmp_path / "cut.000"
+    cut.write_bytes(WITH_BT.read_bytes()[:851749])
+    data = Pd0Reader().read(cut, Profile(), None)
+    flow, whole = data.streams["flow"], read(WITH_BT).streams["flow"]
+    assert data.provenance[0].complete is False
+    assert len(flow) >= 640
+    kept = whole[whole["time_ns"] <= flow["time_ns"].max()]
+    pd.testing.assert_frame_equal(flow.reset_index(drop=True), kept.reset_index(drop=True))
