@@ -17,11 +17,12 @@ from cptlogs.dataset.mission import MISSION_OUTPUT
 from cptlogs.errors import OutputError, OutputExistsError
 from cptlogs.export import write_csv, write_mcap
 from cptlogs.ingest import ingest
+from cptlogs.mcsummary import write_json, write_markdown
 from cptlogs.outputs import MANIFEST, PARQUET, check_output
 from cptlogs.replay.sweep import write_sweep
 from cptlogs.report.html import write_report
 from cptlogs.report.output import save_figure
-from cptlogs.table2 import write_json, write_markdown
+from cptlogs.table2 import PAPER
 from tests.conftest import small_mission
 
 
@@ -100,8 +101,8 @@ WRITERS = {
     "html": lambda p, f: write_report(_report_text(), p, force=f),
     "parquet": lambda p, f: write_sweep(pd.DataFrame({"a": [1.0, 2.0]}), p, force=f),
     "mcap": lambda p, f: write_mcap(small_mission(), p, force=f),
-    "md": lambda p, f: write_markdown(_table(), p, force=f),
-    "json": lambda p, f: write_json(_table(), p, force=f),
+    "md": lambda p, f: write_markdown(PAPER, (), p, force=f),
+    "json": lambda p, f: write_json(PAPER, (), p, force=f),
 }
 
 
@@ -110,11 +111,6 @@ def _report_text() -> str:
     from cptlogs.report.html import report_html
     m = small_mission()
     return report_html(m, declare(m), dpi=10)
-
-
-def _table():
-    from cptlogs.table2 import PAPER
-    return PAPER
 
 
 @pytest.mark.parametrize("suffix", sorted(WRITERS))
