@@ -23,8 +23,6 @@ of every mission step is held in memory, about 80 bytes a step (160 MB at the li
 MAX_FILAMENTS = 50_000
 """Most filaments alive at once, estimated as ``release_rate_hz`` x their lifetime
 (:attr:`SimParams.filament_lifetime_s`): each step moves every one of them."""
-MIN_T_MAX_S = 1.0
-"""Shortest mission, s: a mission dataset needs a few samples of every stream."""
 MAX_FILAMENT_STEPS = 2_000_000_000
 """Most filament moves in one run (steps x filaments alive): about a minute of CPU (a move,
 with its share of the concentration sum, took 34 ns on the project's machine)."""
@@ -155,8 +153,9 @@ class SimParams:
         for name in non_negative:
             if getattr(self, name) < 0:
                 raise SimError(f"{name} must be >= 0, got {getattr(self, name)!r}")
-        if self.t_max_s < MIN_T_MAX_S:
-            raise SimError(f"t_max_s must be at least {MIN_T_MAX_S:g} s, got {self.t_max_s!r}")
+        if self.t_max_s < self.dt_s:
+            raise SimError(f"t_max_s must be at least one step dt_s = {self.dt_s:g} s (a "
+                           f"mission needs a sample), got {self.t_max_s!r}")
         if not (self.x_min_m < self.x_max_m and self.y_min_m < self.y_max_m):
             raise SimError("the operating area needs x_min_m < x_max_m and y_min_m < y_max_m")
         for name in ("find_speed_mps", "maintain_speed_mps", "reacquire_speed_mps",

@@ -94,7 +94,8 @@ def test_json_of_params_reads_back():
      r"the limit of 2e\+09"),
     ({"mean_u_mps": 0.0, "release_rate_hz": 100.0}, r"about 1.12e\+05 filaments alive "
                                                      r"\(each lives about 1.12e\+03 s\)"),
-    ({"t_max_s": 2.2e-311}, r"t_max_s must be at least 1 s, got 2.2e-311"),
+    ({"t_max_s": 2.2e-311}, r"t_max_s must be at least one step dt_s = 0.01 s \(a mission "
+                            r"needs a sample\), got 2.2e-311"),
 ])
 def test_runs_that_cannot_fit_are_refused(changes, match):
     with pytest.raises(SimError, match=match):
