@@ -3,12 +3,13 @@
 from pathlib import Path
 
 from cptlogs.errors import IngestError
+from cptlogs.ingest.alog import AlogReader
 from cptlogs.ingest.csv import CsvReader
 from cptlogs.ingest.mcap import McapReader
 from cptlogs.ingest.pd0 import Pd0Reader
 from cptlogs.ingest.source import Reader
 
-READERS: tuple[Reader, ...] = (McapReader(), Pd0Reader(), CsvReader())
+READERS: tuple[Reader, ...] = (McapReader(), Pd0Reader(), CsvReader(), AlogReader())
 HEAD_BYTES = 16
 
 
@@ -27,7 +28,7 @@ def detect(path: Path) -> Reader:
         if reader.sniff(path, head):
             return reader
     for reader in READERS:
-        if path.suffix.lower() in reader.suffixes:
+        if path.name.lower().endswith(reader.suffixes):
             return reader
     names = ", ".join(r.name for r in READERS)
     raise IngestError(f"{path}: format not recognised (known: {names}); "
