@@ -6,6 +6,7 @@ from pathlib import Path
 import click
 
 from cli.montecarlo import montecarlo
+from cptlogs.alogwrite import ALOG_OUTPUT
 from cptlogs.dataset import Origin
 from cptlogs.dataset.mission import MISSION_OUTPUT
 from cptlogs.export import CSV_OUTPUT
@@ -16,7 +17,7 @@ from sim.params import SimParams, load_params
 from sim.run import run
 
 PATH = click.Path(path_type=Path)
-EXPORT_KINDS = {"mcap": MCAP, "csv": CSV_OUTPUT}
+EXPORT_KINDS = {"mcap": MCAP, "csv": CSV_OUTPUT, "alog": ALOG_OUTPUT}
 
 
 @click.group()
@@ -31,8 +32,9 @@ def sim() -> None:
 @click.option("--observe", is_flag=True, help="Keep tracing after a declaration until t-max.")
 @click.option("--snapshots", type=float, metavar="EVERY_S",
               help="Also write filament and flow-grid snapshots every EVERY_S s.")
-@click.option("--export", "exports", type=(click.Choice(["mcap", "csv"]), PATH), multiple=True,
-              metavar="FORMAT PATH", help="Also write the raw logs (mcap or csv); repeatable.")
+@click.option("--export", "exports", type=(click.Choice(list(EXPORT_KINDS)), PATH),
+              multiple=True, metavar="FORMAT PATH",
+              help="Also write the raw logs (mcap, csv or a MOOS alog); repeatable.")
 @click.option("--origin", type=(float, float), metavar="LAT LON",
               help="Geographic origin of the local frame (adds lat/lon), degrees.")
 @click.option("--id", "mission_id", help="Mission id (default: sim-seedN).")

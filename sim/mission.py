@@ -137,10 +137,12 @@ def write_mission(result: SimResult, path: Path | str, force: bool = False,
 
 
 def export_logs(mission: Mission, fmt: str, path: Path | str, force: bool = False) -> Path:
-    """Write ``mission`` as raw logs in the default ingest layout: ``mcap`` or ``csv`` folder."""
+    """Write ``mission`` as raw logs: ``mcap`` or ``csv`` folder in the default ingest layout,
+    or ``alog`` (a MOOS-IvP alog in the ``moos-nav`` profile's variables)."""
+    from cptlogs.alogwrite import write_alog
     from cptlogs.export import write_csv, write_mcap
 
-    writers = {"mcap": write_mcap, "csv": write_csv}
+    writers = {"mcap": write_mcap, "csv": write_csv, "alog": write_alog}
     if fmt not in writers:
         raise SimError(f"export format {fmt!r}: expected one of {sorted(writers)}")
     return writers[fmt](mission, path, force=force)
