@@ -37,9 +37,11 @@ log = logging.getLogger(__name__)
 
 @dataclass
 class Variable:
-    """The lines of one MOOS variable, sorted by time: ns, source, number (NaN if text), text."""
+    """The lines of one MOOS variable, sorted by time: ns, source (an index into ``apps``),
+    number (NaN if text), text (for the text roles)."""
 
     time_ns: np.ndarray
+    apps: np.ndarray
     source: np.ndarray
     number: np.ndarray
     text: np.ndarray | None
@@ -113,9 +115,10 @@ def _variables_found(result: ScanResult, names: list[str], texts: list[str],
     var = np.concatenate([b.var for b in result.blocks])
     seconds = np.concatenate([numbers(b.time) for b in result.blocks])
     time_ns = start_ns + np.round(seconds * 1e9).astype(np.int64)
-    sources = pa.chunked_array([b.source for b in result.blocks]).dictionary_encode()
-    source = np.concatenate([_decoded(c.dictionary)[c.indices.to_numpy(zero_copy_only=False)]
-                             for c in sources.chunks])
+    sources = pa.chunked_array([b.source for b in result.blocks]).combine_chunks()
+    codes = sources.dictionary_encode()
+    apps = _decoded(codes.dictionary)
+    source = codes.indices.to_numpy(zero_copy_only=False)
     values = pa.chunked_array([b.value for b in result.blocks])
     numeric = np.concatenate([b.numeric for b in result.blocks])
     number = np.full(len(var), np.nan)
@@ -128,7 +131,7 @@ def _variables_found(result: ScanResult, names: list[str], texts: list[str],
         text = None
         if names[k] in texts:
             text = _decoded(values.take(pa.array(rows)).combine_chunks())
-        found[names[k]] = Variable(time_ns[rows], source[rows], number[rows], text)
+        found[names[k]] = Variable(time_ns[rows], apps, source[rows], number[rows], text)
     return found
 
 
@@ -179,7 +182,7 @@ def _stream(spec: StreamSpec, found: dict[str, Variable], path: Path, notes: lis
                              for roles in CORE[spec.stream])
         raise IngestError(f"{path}: [{spec.stream}] needs {wanted}; the alog has only "
                           f"{sorted(chosen)} of the variables mapped")
-    times = np.unique(np.concatenate([var.time_ns for var in chosen.values()]))
+    times = _union([var.time_ns for var in chosen.values()])
     columns = {}
     for v, var in chosen.items():
         as_text = var.text is not None and v in {spec.fields.get(r) for r in TEXT_ROLES}
@@ -195,7 +198,8 @@ def _stream(spec: StreamSpec, found: dict[str, Variable], path: Path, notes: lis
 def _one_source(name: str, var: Variable, spec: StreamSpec, path: Path, notes: list[str]
                 ) -> Variable | None:
     """The lines of ``var`` from the profile's ``topic`` app, else from its busiest source."""
-    apps, counts = np.unique(var.source, return_counts=True)
+    counts = np.bincount(var.source, minlength=len(var.apps))
+    apps, counts, codes = var.apps[counts > 0], counts[counts > 0], np.flatnonzero(counts)
     if spec.topic:
         pick = spec.topic
         if pick not in apps:
@@ -205,12 +209,20 @@ def _one_source(name: str, var: Variable, spec: StreamSpec, path: Path, notes: l
     else:
         pick = apps[np.argmax(counts)]
         if len(apps) > 1:
-            shares = ", ".join(f"{a} ({c} lines)" for a, c in zip(apps, counts, strict=True))
+            shares = ", ".join(f"{a} ({c} lines)"
+                               for a, c in sorted(zip(apps, counts, strict=True)))
             notes.append(f"{path}: {name} is published by {shares}: {pick} used; choose with "
                          f"topic = \"APP\" in the profile's [{spec.stream}]")
-    keep = var.source == pick
+    keep = var.source == codes[list(apps).index(pick)]
     text = var.text[keep] if var.text is not None else None
-    return Variable(var.time_ns[keep], var.source[keep], var.number[keep], text)
+    return Variable(var.time_ns[keep], var.apps, var.source[keep], var.number[keep], text)
+
+
+def _union(times: list[np.ndarray]) -> np.ndarray:
+    """The distinct times of sorted arrays (of one cycle's variables, often all the same)."""
+    if all(np.array_equal(t, times[0]) for t in times[1:]) and np.all(np.diff(times[0]) > 0):
+        return times[0]
+    return np.unique(np.concatenate(times))
 
 
 def _as_of(time_ns: np.ndarray, values: np.ndarray, at_ns: np.ndarray) -> np.ndarray:

@@ -121,11 +121,11 @@ def scan(path: Path, names: list[str], progress=None) -> ScanResult:
     carry, consumed = b"", 0
     try:
         for raw_bytes, data in _blocks(path, result):
-            block = carry + data
+            block = carry + data if carry else data
             end = block.rfind(b"\n") + 1
             carry = block[end:]
             if end:
-                _scan_block(block[:end], table, offsets, result)
+                _scan_block(np.frombuffer(block, np.uint8, count=end), table, offsets, result)
             if progress is not None:
                 progress(raw_bytes - consumed)
                 consumed = raw_bytes
@@ -168,9 +168,8 @@ def _gunzip(f, result: ScanResult) -> Iterator[tuple[int, bytes]]:
         result.stream_problem = "the gzip stream ends early (the file is cut short)"
 
 
-def _scan_block(block: bytes, table: np.ndarray, offsets: np.ndarray, result: ScanResult
+def _scan_block(buf: np.ndarray, table: np.ndarray, offsets: np.ndarray, result: ScanResult
                 ) -> None:
-    buf = np.frombuffer(block, dtype=np.uint8)
     out, counts = _kernel(buf, table, offsets)
     var, line, t0, t1, s0, s1, v0, v1, numeric = out
     if counts[1] and result.first_malformed < 0:
