@@ -27,6 +27,8 @@ DEFAULT_PROFILE = "moos-nav"
 """The shipped profile whose mapping applies to the streams a profile does not name."""
 MAX_AGE_NS = 1_000_000_000
 """A variable missing from a cycle takes its last value when at most this old (1 s)."""
+MAX_OFFSET_S = 1e10
+"""A TIME this far from LOGSTART (about 300 years) is malformed (and would overflow ns)."""
 TEXT_ROLES = frozenset({"mode"})
 CORE = {"nav": (("x", "y"), ("lat", "lon")), "flow": (("east", "north"), ("direction", "speed")),
         "chem": (("value",),), "behavior": (("mode",),)}
@@ -114,6 +116,7 @@ def _variables_found(result: ScanResult, names: list[str], texts: list[str],
         return {}
     var = np.concatenate([b.var for b in result.blocks])
     seconds = np.concatenate([numbers(b.time) for b in result.blocks])
+    _drop_wild_times(result, var, seconds)
     time_ns = start_ns + np.round(seconds * 1e9).astype(np.int64)
     sources = pa.chunked_array([b.source for b in result.blocks]).combine_chunks()
     codes = sources.dictionary_encode()
@@ -125,7 +128,7 @@ def _variables_found(result: ScanResult, names: list[str], texts: list[str],
     if numeric.any():
         number[numeric] = numbers(values.filter(pa.array(numeric)).combine_chunks())
     found = {}
-    for k in np.unique(var):
+    for k in np.unique(var[var >= 0]):
         rows = np.flatnonzero(var == k)
         rows = rows[np.argsort(time_ns[rows], kind="stable")]
         text = None
@@ -133,6 +136,20 @@ def _variables_found(result: ScanResult, names: list[str], texts: list[str],
             text = _decoded(values.take(pa.array(rows)).combine_chunks())
         found[names[k]] = Variable(time_ns[rows], apps, source[rows], number[rows], text)
     return found
+
+
+def _drop_wild_times(result: ScanResult, var: np.ndarray, seconds: np.ndarray) -> None:
+    """Count lines whose TIME is :data:`MAX_OFFSET_S` or more from LOGSTART as malformed and
+    take them out (``var`` set to -1): no clock runs centuries from its start."""
+    wild = ~(np.abs(seconds) < MAX_OFFSET_S)
+    if not wild.any():
+        return
+    first = int(np.concatenate([b.line for b in result.blocks])[wild].min())
+    result.first_malformed = first if result.first_malformed < 0 else min(first,
+                                                                          result.first_malformed)
+    result.malformed += int(wild.sum())
+    var[wild] = -1
+    seconds[wild] = 0.0
 
 
 def _decoded(array: pa.Array) -> np.ndarray:

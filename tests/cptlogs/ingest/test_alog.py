@@ -139,10 +139,11 @@ def test_cut_short_gzip_keeps_what_decompresses(tmp_path):
 
 def test_malformed_lines_dropped_and_counted(tmp_path):
     body = nav_lines([0.0]) + "1.0.0  NAV_X  uSimMarine  3\nNAV_X  uSimMarine  3\n" \
-        "1.000  NAV_X\n" + nav_lines([1.0])
+        "1.000  NAV_X\n" + nav_lines([1.0]) + "1e300  NAV_X  uSimMarine  4\n" \
+        "2.000  NAV_Y  uSimMarine  1e400\n"
     result = read(alog(tmp_path, body))
-    assert result.mission.nav["x_m"].tolist() == [0.0, 1.0]
-    assert any("3 malformed line(s) dropped" in n and "first at line 7" in n
+    assert result.mission.nav["x_m"].tolist() == [0.0, 1.0]  # the infinite y row dropped
+    assert any("4 malformed line(s) dropped" in n and "first at line 7" in n
                for n in result.notes)
     assert not result.mission.meta.provenance[0].complete
 
