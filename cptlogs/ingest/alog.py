@@ -260,9 +260,9 @@ def _frame_notes(path: Path, nav_spec: StreamSpec | None, nav: pd.DataFrame | No
     if nav is None or nav_spec is None or "x_m" not in nav:
         return []
     x, y = nav_spec.fields["x"], nav_spec.fields["y"]
-    return [f"{path}: {x}/{y} are taken as metres east/north of the mission origin: an alog "
-            "does not record the MOOS datum (LatOrigin/LongOrigin of the .moos file), so give "
-            "it as the origin to get lat/lon"]
+    return [f"{path}: {x}/{y} are metres east/north of the MOOS datum (LatOrigin/LongOrigin "
+            "of the .moos file), which an alog does not record: the origin given to ingest is "
+            "taken as the datum; without one the mission has local coordinates only"]
 
 
 def _some_variables(path: Path) -> str:

@@ -53,7 +53,7 @@ def test_alog_export_with_origin_round_trips_lat_lon(tmp_path, duck):
     res = CliRunner().invoke(cli, ["ingest", str(duck[1]), "-o", str(tmp_path / "m"),
                                    "--origin", f"{origin.lat},{origin.lon}"])
     assert res.exit_code == 0, res.output
-    assert "an alog does not record the MOOS datum" in res.output
+    assert "which an alog does not record" in res.output
     nav, before = Mission.open(tmp_path / "m").nav, duck[0].nav
     assert nav["x_m"].tolist() == before["x_m"].tolist()
     assert nav["lat"].to_numpy() == pytest.approx(before["lat"].to_numpy(), abs=1e-9)

@@ -50,7 +50,7 @@ def test_rows_per_cycle_times_after_logstart_and_moos_frame(tmp_path):
     assert np.isnan(nav["heading_deg"].tolist()[0])
     assert result.mission.chem["value"].tolist() == [0.25]
     assert result.mission.meta.origin is None
-    assert any("does not record the MOOS datum" in n for n in result.notes)
+    assert any("which an alog does not record" in n for n in result.notes)
     assert any("no CURRENT_E/CURRENT_N in the alog: flow not read" in n for n in result.notes)
 
 
