@@ -83,13 +83,13 @@ class AlogReader:
             raise IngestError(f"{path}: none of the variables {names} is in the alog; map its "
                               f"variables in a profile (it has {_some_variables(path)})")
         nav = streams.get("nav")
-        notes += _frame_notes(path, profile_nav(specs), nav)
+        notes += _frame_notes(path, _nav_spec(specs), nav)
         return InputData(
             provenance=[file_provenance(path, self.name, not damage, result.lines)],
             streams=streams, notes=notes)
 
 
-def profile_nav(specs: list[StreamSpec]) -> StreamSpec | None:
+def _nav_spec(specs: list[StreamSpec]) -> StreamSpec | None:
     """The nav spec among ``specs`` (None when a profile gave nav a CSV file)."""
     return next((s for s in specs if s.stream == "nav"), None)
 

@@ -198,3 +198,15 @@ def test_profile_maps_chem_flow_with_units(tmp_path):
 
 def test_reader_is_listed():
     assert AlogReader().suffixes == (".alog", ".alog.gz")
+
+
+def test_time_from_a_variable_and_publish_time_refused(tmp_path):
+    body = nav_lines([0.0]) + "0.000  GPS_TIME  iGPS  1767225700.5\n" \
+        "0.000  FLUOR_V  iFluor  0.3\n"
+    path = alog(tmp_path, body)
+    profile = parse_profile({"chem": {"value": "FLUOR_V", "time": "GPS_TIME"}}, "p")
+    chem = read(path, profile).mission.chem
+    assert series_ns(chem["time"]).tolist() == [1767225700_500_000_000]
+    profile = parse_profile({"chem": {"value": "FLUOR_V", "time": "publish_time"}}, "p")
+    with pytest.raises(IngestError, match="'publish_time' exists only in MCAP files"):
+        read(path, profile)
