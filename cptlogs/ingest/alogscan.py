@@ -201,33 +201,37 @@ def _is_blank(c: int) -> bool:
 
 
 @numba.njit(cache=True)
-def _is_number(buf: np.ndarray, a: int, b: int) -> bool:
-    """``[+-]? (digits [. digits?] | . digits) ([eE] [+-]? digits)?`` exactly spans a..b."""
-    i = a
-    if i < b and (buf[i] == 43 or buf[i] == 45):
-        i += 1
-    digits = 0
+def _digits(buf: np.ndarray, i: int, b: int) -> int:
+    """The end of the run of ASCII digits starting at ``i`` (before ``b``)."""
     while i < b and 48 <= buf[i] <= 57:
         i += 1
-        digits += 1
-    if i < b and buf[i] == 46:
-        i += 1
-        while i < b and 48 <= buf[i] <= 57:
-            i += 1
-            digits += 1
+    return i
+
+
+@numba.njit(cache=True)
+def _sign(buf: np.ndarray, i: int, b: int) -> int:
+    """``i`` past an optional ``+`` or ``-``."""
+    return i + 1 if i < b and (buf[i] == 43 or buf[i] == 45) else i
+
+
+@numba.njit(cache=True)
+def _is_number(buf: np.ndarray, a: int, b: int) -> bool:
+    """``[+-]? (digits [. digits?] | . digits) ([eE] [+-]? digits)?`` exactly spans a..b."""
+    i = _sign(buf, a, b)
+    j = _digits(buf, i, b)
+    digits = j - i
+    if j < b and buf[j] == 46:
+        k = _digits(buf, j + 1, b)
+        digits += k - j - 1
+        j = k
     if digits == 0:
         return False
-    if i < b and (buf[i] == 101 or buf[i] == 69):
-        i += 1
-        if i < b and (buf[i] == 43 or buf[i] == 45):
-            i += 1
-        exp = 0
-        while i < b and 48 <= buf[i] <= 57:
-            i += 1
-            exp += 1
-        if exp == 0:
+    if j < b and (buf[j] == 101 or buf[j] == 69):
+        i = _sign(buf, j + 1, b)
+        j = _digits(buf, i, b)
+        if j == i:
             return False
-    return i == b
+    return j == b
 
 
 @numba.njit(cache=True)
