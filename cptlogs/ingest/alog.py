@@ -80,8 +80,10 @@ class AlogReader:
             if table is not None:
                 streams[spec.stream] = table
         if not streams:
-            raise IngestError(f"{path}: none of the variables {names} is in the alog; map its "
-                              f"variables in a profile (it has {_some_variables(path)})")
+            apps = sorted({s.topic for s in specs if s.topic})
+            asked = f" as published by {', '.join(apps)}" if apps else ""
+            raise IngestError(f"{path}: none of the variables {names} is in the alog{asked}; "
+                              f"map its variables in a profile (it has {_some_variables(path)})")
         nav = streams.get("nav")
         notes += _frame_notes(path, _nav_spec(specs), nav)
         return InputData(

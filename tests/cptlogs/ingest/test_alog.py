@@ -79,6 +79,10 @@ def test_several_sources_busiest_used_and_topic_chooses(tmp_path):
                in n for n in result.notes)
     profile = parse_profile({"nav": {"topic": "pNav", "x": "NAV_X", "y": "NAV_Y"}}, "p")
     assert read(path, profile).mission.nav["x_m"].tolist() == [50.5]
+    profile = parse_profile({"nav": {"topic": "pFoo", "x": "NAV_X", "y": "NAV_Y"}}, "p")
+    with pytest.raises(IngestError, match=r"is in the alog as published by pFoo; map .* "
+                                          r"\(it has variables \['NAV_X', 'NAV_Y'\]\)"):
+        read(path, profile)
 
 
 def test_values_with_spaces_escapes_and_latin1(tmp_path):
