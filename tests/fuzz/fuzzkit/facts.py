@@ -20,6 +20,8 @@ def problems(dataset: Path) -> list[str]:
     found = []
     for path in sorted(dataset.glob("*.parquet")):
         table = pq.read_table(path)
+        if "time" not in table.schema.names:  # the simulator's snapshots count seconds (t_s)
+            continue
         t = table.column("time").cast("int64").to_numpy()
         if len(t) and (t.min() < EARLIEST_NS or t.max() >= LATEST_NS):
             found.append(f"{path.stem}: times outside 1990-2100")
