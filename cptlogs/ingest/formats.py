@@ -3,12 +3,13 @@
 from pathlib import Path
 
 from cptlogs.errors import IngestError
+from cptlogs.ingest.ad2cp import Ad2cpReader
 from cptlogs.ingest.csv import CsvReader
 from cptlogs.ingest.mcap import McapReader
 from cptlogs.ingest.pd0 import Pd0Reader
 from cptlogs.ingest.source import Reader
 
-READERS: tuple[Reader, ...] = (McapReader(), Pd0Reader(), CsvReader())
+READERS: tuple[Reader, ...] = (McapReader(), Pd0Reader(), Ad2cpReader(), CsvReader())
 HEAD_BYTES = 16
 
 

@@ -8,22 +8,28 @@ the ``bins`` syntax and what was found on real files: ``docs/ingest.md``.
 """
 
 import contextlib
-import io
 import logging
-import re
 import struct
 import tempfile
-import warnings
-from collections import Counter
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from cptlogs.errors import IngestError, MissingExtraError, ProfileError
+from cptlogs.errors import IngestError
+from cptlogs.ingest.adcp import (
+    AdcpFlow,
+    BinSelection,
+    EarthProfile,
+    dolfyn,
+    parse_bins,
+    quiet,
+    round_ms,
+    times_ns,
+    water_flow,
+)
 from cptlogs.ingest.pd0scan import (
     MAX_DATA_TYPES,
     Pd0Layout,
@@ -44,66 +50,8 @@ SENTINEL_MPS = -32.768
 """RDI's bad-velocity value (-32768 mm/s)."""
 MIN_PERCENT_GOOD = 50.0
 """A cell is good when at least this percentage of its pings gave a valid velocity."""
-DEFAULT_CELLS = 3
-"""Without ``bins``: the first this-many good cells of each ensemble are averaged."""
-SPIKE_MPS = 1.5
-"""A cell this far (m/s, horizontal) from the median of its neighbours is a spike.
-
-About five times the single-ping horizontal noise of a 300 kHz ADCP in 1 m cells.
-"""
-SPIKE_WINDOW = 5
-"""Cells in the neighbourhood of the spike test (centred on the cell)."""
 MIN_GPS_SPEED_MPS = 0.5
 """GPS fixes slower than this are not used to compare GPS and bottom-track courses."""
-
-_CELLS = re.compile(r"^\s*(\d+)\s*(?:-\s*(\d+)\s*)?$")
-_METRES = re.compile(r"^\s*(\d+(?:\.\d*)?)\s*m?\s*-\s*(\d+(?:\.\d*)?)\s*m\s*$")
-
-
-@dataclass(frozen=True)
-class BinSelection:
-    """The depth cells to average: 1-based cell numbers or cell-centre distances (m).
-
-    Distances are from the transducer to the cell centre along the instrument
-    axis (DOLfYN's ``range``); both ends are inclusive.
-    """
-
-    text: str
-    first_cell: int | None = None
-    last_cell: int | None = None
-    min_range_m: float | None = None
-    max_range_m: float | None = None
-
-    def mask(self, range_m: np.ndarray) -> np.ndarray:
-        """Which cells (one per entry of ``range_m``) this selection takes."""
-        if self.first_cell is not None and self.last_cell is not None:
-            number = np.arange(1, len(range_m) + 1)
-            return (number >= self.first_cell) & (number <= self.last_cell)
-        return (range_m >= self.min_range_m - 1e-6) & (range_m <= self.max_range_m + 1e-6)
-
-
-def parse_bins(text: str | None) -> BinSelection | None:
-    """Parse ``[flow] bins``: ``"3"``, ``"1-3"`` (cells) or ``"2.0m-4.5m"`` (metres).
-
-    None (no ``bins`` key) means the default, the first good cells.
-    """
-    if text is None:
-        return None
-    cells, metres = _CELLS.match(text), _METRES.match(text)
-    if cells:
-        first = int(cells.group(1))
-        last = int(cells.group(2) or first)
-        if 1 <= first <= last:
-            return BinSelection(text, first_cell=first, last_cell=last)
-    elif metres:
-        low, high = float(metres.group(1)), float(metres.group(2))
-        if low <= high:
-            return BinSelection(text, min_range_m=low, max_range_m=high)
-    raise ProfileError(
-        f"[flow] bins = {text!r}: expected cell numbers from 1 like '1-3' or '4', "
-        "or a range in metres from the transducer like '2.0m-4.5m'"
-    )
-
 
 def good_cells(vel: np.ndarray, percent_good: np.ndarray | None, coord_sys: str) -> np.ndarray:
     """Which (cell, ensemble) velocities are valid, from the data as recorded.
@@ -123,34 +71,6 @@ def good_cells(vel: np.ndarray, percent_good: np.ndarray | None, coord_sys: str)
     else:
         enough = pg[0] + pg[3] >= MIN_PERCENT_GOOD
     return finite & enough
-
-
-def sidelobe_limit_m(dist_bt: np.ndarray, beam_angle_deg: float) -> np.ndarray:
-    """Per ensemble, the distance (m) beyond which bottom side-lobe echoes contaminate cells.
-
-    ``dist_bt`` (beams, ensembles) is the bottom-track range per beam, 0 when
-    not found; an ensemble without any bottom range has no limit (inf).
-    """
-    ranges = np.where(dist_bt > 0, dist_bt, np.nan)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        nearest = np.nanmin(ranges, axis=0)
-    return np.where(np.isfinite(nearest), nearest * np.cos(np.radians(beam_angle_deg)), np.inf)
-
-
-def cells_to_use(good: np.ndarray, selection: np.ndarray | None) -> np.ndarray:
-    """The (cell, ensemble) entries to average: the selected good ones, or the first good ones."""
-    if selection is not None:
-        return good & selection[:, None]
-    return good & (np.cumsum(good, axis=0) <= DEFAULT_CELLS)
-
-
-def average_cells(component: np.ndarray, use: np.ndarray) -> np.ndarray:
-    """Per ensemble, the mean of ``component`` (cells, ensembles) over used cells; NaN if none."""
-    count = use.sum(axis=0)
-    total = np.where(use, component, 0.0).sum(axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
 
 
 class Pd0Reader:
@@ -184,8 +104,8 @@ class Pd0Reader:
         ds = _earth(ds, path)
         notes = _layout_notes(found)
         offset_ns = _gps_clock_offset_ns(ds, notes)
-        flow = _flow(ds, path, spec, selection, offset_ns, notes)
-        streams = {"flow": flow}
+        found_flow = _flow(ds, path, spec, selection, offset_ns, notes)
+        streams = {"flow": found_flow.flow}
         if "latitude_gps" in ds:
             streams["nav"] = _nav(ds, offset_ns, notes)
             _compare_gps_bottom_track(ds, streams["nav"], offset_ns, notes)
@@ -201,6 +121,7 @@ class Pd0Reader:
             streams=streams,
             notes=[f"{path}: {note}" for note in notes],
             fallback=frozenset({"nav"}),
+            flow_profile=found_flow.profile,
         )
 
 
@@ -261,53 +182,13 @@ def _intact_copy(path: Path, data: np.ndarray, found: Pd0Layout) -> Iterator[Pat
 
 def _load(source: Path, path: Path) -> Any:
     """The DOLfYN dataset of ``source`` (``path`` or its intact copy); its output logged."""
+    module = dolfyn("reading RDI PD0 files")
     try:
-        from mhkit import dolfyn
-    except ImportError as err:
-        raise MissingExtraError("mhkit", "adcp", "reading RDI PD0 files") from err
-    try:
-        with _quiet():
-            return dolfyn.read(str(source), userdata=False)
+        with quiet(log):
+            return module.read(str(source), userdata=False)
     except Exception as err:  # the decoder's failure on these bytes is bad input
         raise IngestError(f"{path}: not a readable RDI PD0 file "
                           f"({type(err).__name__}: {err})") from err
-
-
-class _Collect(logging.Handler):
-    """Keeps the log records it is given."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.records: list[logging.LogRecord] = []
-
-    def emit(self, record: logging.LogRecord) -> None:
-        self.records.append(record)
-
-
-@contextlib.contextmanager
-def _quiet() -> Iterator[None]:
-    """Run DOLfYN with its prints, warnings and root-logger lines captured, then log them.
-
-    DOLfYN logs through the root logger (``logging.warning``), which installs a
-    stderr handler on first use when the root has none; during the call the
-    root's handlers are replaced by a collector.  Repeated lines are logged
-    once with their count, through this module's logger.
-    """
-    root = logging.getLogger()
-    collect, saved = _Collect(), root.handlers[:]
-    root.handlers[:] = [collect]
-    try:
-        with (warnings.catch_warnings(record=True) as caught,
-              contextlib.redirect_stdout(io.StringIO())):
-            warnings.simplefilter("always")
-            warnings.simplefilter("ignore", ResourceWarning)
-            yield
-    finally:
-        root.handlers[:] = saved
-        lines = [(record.levelno, record.getMessage().strip()) for record in collect.records]
-        lines += [(logging.WARNING, str(warning.message)) for warning in caught]
-        for (level, message), count in Counter(lines).items():
-            log.log(level, "DOLfYN: %s%s", message, f" ({count} times)" if count > 1 else "")
 
 
 def _earth(ds: Any, path: Path) -> Any:
@@ -316,8 +197,6 @@ def _earth(ds: Any, path: Path) -> Any:
     The quality mask needs the recorded coordinates, so it is stored first as
     ``cpt_good``; bottom-track sentinels become NaN before the rotation mixes them.
     """
-    from mhkit import dolfyn
-
     coord_sys = ds.attrs.get("coord_sys")
     if "vel" not in ds:
         raise IngestError(f"{path}: the file has no water-profile velocities (no 0x0100 data)")
@@ -334,8 +213,8 @@ def _earth(ds: Any, path: Path) -> Any:
             "record in earth coordinates or with the heading sensor on"
         )
     try:
-        with _quiet():
-            return dolfyn.rotate2(ds, "earth", inplace=False)
+        with quiet(log):
+            return dolfyn("rotating ADCP velocities").rotate2(ds, "earth", inplace=False)
     except Exception as err:  # the rotation's failure on this file's attitude data
         raise IngestError(f"{path}: cannot rotate {coord_sys} velocities to earth "
                           f"({type(err).__name__}: {err})") from err
@@ -364,140 +243,27 @@ def _gps_clock_offset_ns(ds: Any, notes: list[str]) -> int:
     if not valid.any():
         notes.append("no GPS fix has both times: ensemble times are the instrument clock")
         return 0
-    offset = int(_round_ms(np.median(diff[valid])))
+    offset = int(round_ms(np.median(diff[valid])))
     notes.append(f"GPS UTC minus ADCP clock: {offset / 1e9:+.2f} s (median of {valid.sum()} "
                  "fixes); ensemble times corrected to UTC")
     return offset
 
 
-def _round_ms(t_ns: Any) -> np.ndarray:
-    """Integer nanoseconds rounded to the millisecond (PD0 clocks count hundredths of a second)."""
-    return (np.asarray(t_ns, dtype="int64") + 500_000) // 1_000_000 * 1_000_000
-
-
-def _times_ns(times: Any) -> np.ndarray:
-    """A DOLfYN time coordinate as int64 ns since the epoch, freed of its float round-off."""
-    return _round_ms(times.values.astype("datetime64[ns]").astype("int64"))
-
-
 def _flow(ds: Any, path: Path, spec: FlowSpec, selection: BinSelection | None,
-          offset_ns: int, notes: list[str]) -> pd.DataFrame:
-    """Per ensemble: earth-frame water velocity over ground from the used cells.
-
-    IngestError when no ensemble is left: a PD0 file is read for its flow.
-    """
-    range_m = ds["range"].values.astype(float)
-    has_bt = "vel_bt" in ds and bool(np.isfinite(ds["vel_bt"].values[:2]).any())
-    vel = ds["vel"].values.astype(float)
-    recorded = ds["cpt_good"].values
-    rotated = recorded & np.isfinite(vel[0]) & np.isfinite(vel[1])
-    good = _screen(ds, vel, rotated, has_bt, notes)
-    chosen = None if selection is None else selection.mask(range_m)
-    if chosen is not None and not chosen.any():
-        raise IngestError(f"{path}: [flow] bins = {selection.text!r} selects no cell; the file "
-                          f"has cells 1-{len(range_m)} at {range_m[0]:.2f}-{range_m[-1]:.2f} m")
-    use = cells_to_use(good, chosen)
-    east, north = average_cells(vel[0], use), average_cells(vel[1], use)
-    notes.append(_bins_note(selection, use, range_m))
-    no_cell = ~use.any(axis=0)
-    drop = no_cell.copy()
-    if _bottom_track_mode(spec.bottom_track, has_bt, path):
-        bt = ds["vel_bt"].values.astype(float)
-        east, north = east - bt[0], north - bt[1]
-        no_bt = ~no_cell & ~(np.isfinite(bt[0]) & np.isfinite(bt[1]))
-        drop |= no_bt
-        notes.append(f"bottom track applied (water = measured - bottom-track velocity); "
-                     f"{int(no_bt.sum())} ensembles without bottom track dropped")
-    else:
-        notes.append("bottom track not applied: velocities are relative to the instrument"
-                     if has_bt else "no bottom track in the file: velocities as measured")
-    notes.append(_no_cell_note(recorded, rotated, use, chosen))
-    keep = ~drop
-    if not keep.any():
-        raise IngestError(f"{path}: no ensemble gives a usable water velocity; {notes[-1]}"
-                          + ("" if no_cell.all() else f"; {notes[-2]}"))
-    return pd.DataFrame({"time_ns": (_times_ns(ds["time"]) + offset_ns)[keep],
-                         "east_mps": east[keep], "north_mps": north[keep]})
-
-
-def _no_cell_note(recorded: np.ndarray, rotated: np.ndarray, use: np.ndarray,
-                  chosen: np.ndarray | None) -> str:
-    """How many ensembles have no cell to average, and at which stage they lost the last one.
-
-    The (cell, ensemble) masks are the cells valid as recorded, those with an
-    earth velocity after the rotation, and those used after the screen.
-    """
-    if chosen is not None:
-        recorded, rotated = recorded & chosen[:, None], rotated & chosen[:, None]
-    had_recorded, had_rotated = recorded.any(axis=0), rotated.any(axis=0)
-    no_cell = ~use.any(axis=0)
-    return (f"{int(no_cell.sum())} of {len(no_cell)} ensembles dropped: no good cell "
-            f"({int((~had_recorded).sum())} with no valid cell as recorded, "
-            f"{int((had_recorded & ~had_rotated).sum())} with no earth velocity after the "
-            f"rotation, {int((had_rotated & no_cell).sum())} with every cell screened out)")
-
-
-def _screen(ds: Any, vel: np.ndarray, rotated: np.ndarray, has_bt: bool,
-            notes: list[str]) -> np.ndarray:
-    """The good (cell, ensemble) entries among ``rotated``: side-lobe limit, spikes.
-
-    ``rotated`` are the cells valid as recorded that have an earth velocity
-    after the rotation (a bad fourth beam in beam coordinates leaves none).
-    """
-    good = rotated
-    lost = int((ds["cpt_good"].values & ~rotated).sum())
-    notes.append(f"{lost} cells valid as recorded but without an earth velocity after the "
-                 "rotation set missing")
-    if has_bt and "dist_bt" in ds:
-        limit = sidelobe_limit_m(ds["dist_bt"].values.astype(float), ds.attrs["beam_angle"])
-        far_edge = ds["range"].values.astype(float) + ds.attrs["cell_size"] / 2.0
-        beyond = good & (far_edge[:, None] > limit[None, :])
-        good = good & ~beyond
-        notes.append(f"{int(beyond.sum())} cells beyond the side-lobe limit "
-                     f"(bottom range x cos {ds.attrs['beam_angle']} deg) set missing")
-    spikes = spike_cells(vel[0], vel[1], good)
-    notes.append(f"{int(spikes.sum())} spike cells (more than {SPIKE_MPS} m/s from the median "
-                 f"of their {SPIKE_WINDOW}-cell neighbourhood) set missing")
-    return good & ~spikes
-
-
-def spike_cells(east: np.ndarray, north: np.ndarray, good: np.ndarray) -> np.ndarray:
-    """Good cells whose horizontal velocity is far from the median of their neighbourhood.
-
-    ``east``, ``north`` and ``good`` have shape (cells, ensembles).  The median
-    runs over the good cells among the ``SPIKE_WINDOW`` centred on each cell
-    (itself included); a cell with fewer than 3 good cells there is not judged.
-    """
-    half = SPIKE_WINDOW // 2
-    pad = ((half, half), (0, 0))
-    cells = good.shape[0]
-    window_e = np.pad(np.where(good, east, np.nan), pad, constant_values=np.nan)
-    window_n = np.pad(np.where(good, north, np.nan), pad, constant_values=np.nan)
-    stack_e = np.stack([window_e[i:i + cells] for i in range(SPIKE_WINDOW)])
-    stack_n = np.stack([window_n[i:i + cells] for i in range(SPIKE_WINDOW)])
-    judged = good & (np.isfinite(stack_e).sum(axis=0) >= 3)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        deviation = np.hypot(east - np.nanmedian(stack_e, axis=0),
-                             north - np.nanmedian(stack_n, axis=0))
-    return judged & (deviation > SPIKE_MPS)
-
-
-def _bins_note(selection: BinSelection | None, use: np.ndarray, range_m: np.ndarray) -> str:
-    used = np.flatnonzero(use.any(axis=1))
-    span = (f"cells {used[0] + 1}-{used[-1] + 1} ({range_m[used[0]]:.2f}-"
-            f"{range_m[used[-1]]:.2f} m)" if len(used) else "no cell")
-    if selection is None:
-        return f"bins: default, the first {DEFAULT_CELLS} good cells of each ensemble; used {span}"
-    return f"bins: {selection.text!r}; used {span}"
-
-
-def _bottom_track_mode(mode: str, has_bt: bool, path: Path) -> bool:
-    """Whether to remove the platform's motion: ``auto`` when present, ``on`` requires it."""
-    if mode == "on" and not has_bt:
-        raise IngestError(f"{path}: [flow] bottom_track = 'on' but the file has no bottom-track "
-                          "velocity; use 'auto' or 'off'")
-    return has_bt and mode != "off"
+          offset_ns: int, notes: list[str]) -> AdcpFlow:
+    """The earth-frame profile of ``ds`` (after :func:`_earth`), averaged by ``water_flow``."""
+    has_bt = "vel_bt" in ds
+    prof = EarthProfile(
+        time_ns=times_ns(ds["time"]) + offset_ns,
+        range_m=ds["range"].values.astype(float),
+        vel=ds["vel"].values[:3].astype(float),
+        recorded=ds["cpt_good"].values,
+        vel_bt=ds["vel_bt"].values[:2].astype(float) if has_bt else None,
+        dist_bt=ds["dist_bt"].values.astype(float) if has_bt and "dist_bt" in ds else None,
+        beam_angle_deg=float(ds.attrs.get("beam_angle", 0.0)),
+        cell_size_m=float(ds.attrs.get("cell_size", 0.0)),
+    )
+    return water_flow(prof, path, spec, selection, notes)
 
 
 def _nav(ds: Any, offset_ns: int, notes: list[str]) -> pd.DataFrame:
@@ -505,9 +271,9 @@ def _nav(ds: Any, offset_ns: int, notes: list[str]) -> pd.DataFrame:
     lat = ds["latitude_gps"].values.astype(float)
     lon = ds["longitude_gps"].values.astype(float)
     if "hdwtime_gps" in ds:
-        time_ns = _times_ns(ds["hdwtime_gps"]) + offset_ns
+        time_ns = times_ns(ds["hdwtime_gps"]) + offset_ns
     else:
-        time_ns = _times_ns(ds["time_gps"])
+        time_ns = times_ns(ds["time_gps"])
     ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90) & (np.abs(lon) <= 360)
     if "fix_gps" in ds:
         ok &= ds["fix_gps"].values > 0
@@ -529,7 +295,7 @@ def _compare_gps_bottom_track(ds: Any, nav: pd.DataFrame, offset_ns: int,
     x = np.radians(nav["lon"].to_numpy()) * 6371008.8 * np.cos(lat0)
     y = np.radians(nav["lat"].to_numpy()) * 6371008.8
     gps_e, gps_n = np.gradient(x, t_s), np.gradient(y, t_s)
-    ens_s = (_times_ns(ds["time"]) + offset_ns
+    ens_s = (times_ns(ds["time"]) + offset_ns
              - nav["time_ns"].iloc[0]) / 1e9
     bt = ds["vel_bt"].values.astype(float)
     ok_bt = np.isfinite(bt[0]) & np.isfinite(bt[1])

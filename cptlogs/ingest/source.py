@@ -50,6 +50,9 @@ class InputData:
     facts for the ingest summary (dropped ensembles, bins used, ...).
     Streams named in ``fallback`` are used only when no other input holds them
     (e.g. the GPS fixes of an ADCP file when a vehicle log has its own nav).
+    ``flow_profile`` (ADCP files) holds every cell of every ensemble: ``time_ns``,
+    ``cell``, ``range_m``, ``east_mps``, ``north_mps``, ``up_mps``, ``good``,
+    ``used`` (the ``flow_profile`` table of ``docs/dataset.md`` before cleaning).
     ``frame_lost`` says why the input's own origin is unknown although it had one
     (a damaged metadata record): ingest then needs the origin given explicitly.
     """
@@ -60,6 +63,7 @@ class InputData:
     notes: list[str] = field(default_factory=list)
     fallback: frozenset[str] = frozenset()
     frame_lost: str | None = None
+    flow_profile: pd.DataFrame | None = None
 
 
 class Reader(Protocol):

@@ -19,15 +19,14 @@ from cptlogs.dataset.validate import validate
 from cptlogs.errors import IngestError, MissingExtraError, ProfileError
 from cptlogs.geo import LocalFrame
 from cptlogs.ingest import ingest
-from cptlogs.ingest.pd0 import (
-    Pd0Reader,
+from cptlogs.ingest.adcp import (
     average_cells,
     cells_to_use,
-    good_cells,
     parse_bins,
     sidelobe_limit_m,
     spike_cells,
 )
+from cptlogs.ingest.pd0 import Pd0Reader, good_cells
 from cptlogs.ingest.profile import FlowSpec, Profile
 from cptlogs.ingest.source import InputData
 

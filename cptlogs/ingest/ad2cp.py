@@ -1,0 +1,228 @@
+"""Nortek AD2CP files (Signature ADCPs, DVL-class instruments): earth-frame water velocity.
+
+The record layout is checked first (``ad2cpscan``: header and data checksums);
+the binary is decoded by MHKiT's DOLfYN (extra ``cptlogs[adcp]``) and rotated
+to earth coordinates with the instrument's own heading, pitch and roll.  The
+averaged profiles feed ``flow`` when the file has them, else the burst
+profiles; bins, screens, averaging and bottom track are shared with the PD0
+reader (``cptlogs.ingest.adcp``).  What real files taught us: ``docs/ingest.md``.
+"""
+
+import contextlib
+import logging
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cptlogs.errors import IngestError
+from cptlogs.ingest.ad2cpscan import FAMILY, Ad2cpLayout, header_ok, read_layout
+from cptlogs.ingest.adcp import EarthProfile, dolfyn, parse_bins, quiet, times_ns, water_flow
+from cptlogs.ingest.profile import Profile
+from cptlogs.ingest.source import InputData, Progress, file_provenance
+
+log = logging.getLogger(__name__)
+
+MIN_CORRELATION_PCT = 50.0
+"""A cell is good when every beam's correlation is at least this (Nortek's usual threshold)."""
+BOTTOM_TRACK_GAP_S = 1.0
+"""A bottom-track sample this far (s) from an ensemble is not used for it."""
+PLANS = (("_avg", "averaged"), ("", "burst"))
+"""DOLfYN's variable suffix of each measurement plan, in the order ``flow`` prefers them."""
+_TEXT = frozenset(range(0x20, 0x7F)) | {0, 9, 10, 13}
+
+
+class Ad2cpReader:
+    """The Nortek AD2CP reader (``format = "ad2cp"``)."""
+
+    name = "ad2cp"
+    description = "Nortek AD2CP (Signature) ADCP file: earth-frame flow, needs cptlogs[adcp]"
+    suffixes = (".ad2cp",)
+
+    def sniff(self, path: Path, head: bytes) -> bool:
+        """AD2CP content: a record header (sync 0xA5, size, ID, family 0x10) with its checksum."""
+        return len(head) > 3 and head[3] == FAMILY and header_ok(head)
+
+    def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
+        data, found = read_layout(path)
+        if not len(found.records):
+            raise IngestError(f"{path}: not a readable Nortek AD2CP file: no record with "
+                              "matching header and data checksums")
+        notes = _layout_notes(data, found)
+        ds = _decode(path, data, found)
+        suffix, plan = _plan(ds, path)
+        notes.append(f"{plan} profiles used for flow ({ds.sizes[_dim('time', suffix)]} "
+                     f"ensembles, {ds.sizes[_dim('range', suffix)]} cells)")
+        ds = _earth(ds, path, suffix, notes)
+        prof = _profile(ds, suffix, notes)
+        found_flow = water_flow(prof, path, profile.flow, parse_bins(profile.flow.bins), notes)
+        if progress is not None:
+            progress(path.stat().st_size)
+        complete = found.cut_at is None and not _damage(data, found)
+        return InputData(
+            provenance=[file_provenance(path, self.name, complete, len(prof.time_ns))],
+            streams={"flow": found_flow.flow},
+            notes=[f"{path}: {note}" for note in notes],
+            flow_profile=found_flow.profile,
+        )
+
+
+def _dim(name: str, suffix: str) -> str:
+    return f"{name}{suffix}"
+
+
+def _is_text(stretch: np.ndarray) -> bool:
+    """Whether a stretch between records is the instrument's command-interface text."""
+    return set(np.unique(stretch).tolist()) <= _TEXT
+
+
+def _damage(data: np.ndarray, found: Ad2cpLayout) -> list[tuple[int, int]]:
+    """The stretches between records that are not text: damaged or foreign bytes."""
+    return [(int(a), int(b)) for a, b in found.damaged if not _is_text(data[a:b])]
+
+
+def _layout_notes(data: np.ndarray, found: Ad2cpLayout) -> list[str]:
+    """What the scan of the records found: text, damage, a cut-short end."""
+    notes = []
+    damage = _damage(data, found)
+    text = len(found.damaged) - len(damage)
+    if text:
+        notes.append(f"{text} stretches of instrument text between records skipped")
+    if damage:
+        shown = ", ".join(f"{a}-{b - 1}" for a, b in damage[:5])
+        notes.append(f"{len(damage)} damaged stretches (checksum or header) dropped, bytes "
+                     f"{shown}{' and more' if len(damage) > 5 else ''}")
+    if found.cut_at is not None:
+        notes.append(f"file ends inside a record at byte {found.cut_at}; the partial record "
+                     "is ignored")
+    return notes
+
+
+def _decode(path: Path, data: np.ndarray, found: Ad2cpLayout) -> Any:
+    """DOLfYN's dataset of the file (of its intact records when something is damaged)."""
+    module = dolfyn("reading Nortek AD2CP files")
+    with _source(path, data, found) as source:
+        try:
+            with quiet(log):
+                return module.read(str(source), userdata=False)
+        except Exception as err:  # the decoder's failure on these bytes is bad input
+            raise IngestError(f"{path}: not a readable Nortek AD2CP file "
+                              f"({type(err).__name__}: {err})") from err
+
+
+@contextlib.contextmanager
+def _source(path: Path, data: np.ndarray, found: Ad2cpLayout) -> Iterator[Path]:
+    """A path to give DOLfYN, in a temporary folder: it writes a ``.index`` beside its input.
+
+    The file itself (a link to it) when nothing is damaged, else a copy of its
+    intact records.  A stale index beside the user's file is never read.
+    """
+    with tempfile.TemporaryDirectory(prefix="cptlogs-ad2cp-") as tmp:
+        copy = Path(tmp) / (path.stem + ".ad2cp")
+        if _damage(data, found):
+            copy.write_bytes(found.intact_bytes(data))
+        else:
+            try:
+                os.symlink(path.resolve(), copy)
+            except OSError:
+                copy.write_bytes(data.tobytes())
+        yield copy
+
+
+def _plan(ds: Any, path: Path) -> tuple[str, str]:
+    """The variable suffix and name of the plan that feeds ``flow`` (averaged before burst)."""
+    for suffix, plan in PLANS:
+        if f"vel{suffix}" in ds:
+            return suffix, plan
+    raise IngestError(f"{path}: the file has no averaged or burst velocity profiles "
+                      "(no 0x15 or 0x16 records)")
+
+
+def _earth(ds: Any, path: Path, suffix: str, notes: list[str]) -> Any:
+    """``ds`` with the plan's velocities in earth coordinates; IngestError without a heading.
+
+    The quality mask needs the recorded coordinates, so it is stored first as
+    ``cpt_good``: finite in every beam and correlation of every beam at least
+    :data:`MIN_CORRELATION_PCT`.
+    """
+    vel = ds[f"vel{suffix}"].values.astype(float)
+    good = np.isfinite(vel).all(axis=0)
+    corr = f"corr{suffix}"
+    if corr in ds:
+        good &= (ds[corr].values >= MIN_CORRELATION_PCT).all(axis=0)
+        notes.append(f"{int((~good).sum())} of {good.size} cells below "
+                     f"{MIN_CORRELATION_PCT:g} % correlation in some beam (or not finite) "
+                     "set missing")
+    else:
+        notes.append("no correlation data: only non-finite velocities are screened out")
+    ds["cpt_good"] = ((_dim("range", suffix), _dim("time", suffix)), good)
+    coord_sys = ds.attrs.get("coord_sys")
+    if coord_sys == "earth":
+        notes.append("velocities recorded in earth coordinates")
+        return ds
+    heading = f"heading{suffix}"
+    if heading not in ds or f"orientmat{suffix}" not in ds \
+            or not np.isfinite(ds[heading].values.astype(float)).any():
+        raise IngestError(
+            f"{path}: velocities are in {coord_sys} coordinates and the file has no heading "
+            "(no orientation data), so they cannot be rotated to east/north; "
+            "record in earth coordinates or with the compass on"
+        )
+    try:
+        with quiet(log):
+            ds = dolfyn("rotating ADCP velocities").rotate2(ds, "earth", inplace=False)
+    except Exception as err:  # the rotation's failure on this file's attitude data
+        raise IngestError(f"{path}: cannot rotate {coord_sys} velocities to earth "
+                          f"({type(err).__name__}: {err})") from err
+    notes.append(f"velocities rotated from {coord_sys} to earth coordinates with the "
+                 "instrument's heading, pitch and roll")
+    return ds
+
+
+def _profile(ds: Any, suffix: str, notes: list[str]) -> EarthProfile:
+    """The plan's earth-frame profile, with bottom track matched to its ensembles."""
+    time_ns = times_ns(ds[_dim("time", suffix)])
+    vel_bt = _bottom_track(ds, time_ns, notes) if "vel_bt" in ds else None
+    dist_bt = None
+    if vel_bt is not None and "dist_bt" in ds:
+        dist_bt = np.stack([_nearest(ds["time_bt"], ds["dist_bt"].values[beam], time_ns)
+                            for beam in range(ds["dist_bt"].shape[0])])
+        dist_bt = np.nan_to_num(dist_bt, nan=0.0)
+    return EarthProfile(
+        time_ns=time_ns,
+        range_m=ds[_dim("range", suffix)].values.astype(float),
+        vel=ds[f"vel{suffix}"].values[:3].astype(float),
+        recorded=ds["cpt_good"].values,
+        vel_bt=vel_bt,
+        dist_bt=dist_bt,
+        beam_angle_deg=float(ds.attrs.get("beam_angle", 0.0)),
+        cell_size_m=float(ds.attrs.get(f"cell_size{suffix}") or 0.0),
+    )
+
+
+def _bottom_track(ds: Any, time_ns: np.ndarray, notes: list[str]) -> np.ndarray:
+    """Bottom-track east/north (2, ensembles): the nearest sample within BOTTOM_TRACK_GAP_S."""
+    bt = ds["vel_bt"].values.astype(float)
+    matched = np.stack([_nearest(ds["time_bt"], bt[i], time_ns) for i in range(2)])
+    notes.append(f"bottom track: {len(ds['time_bt'])} samples, matched to "
+                 f"{int(np.isfinite(matched[0]).sum())} of {len(time_ns)} ensembles")
+    return matched
+
+
+def _nearest(times: Any, values: np.ndarray, time_ns: np.ndarray) -> np.ndarray:
+    """``values`` (at ``times``) at the nearest of ``time_ns`` no further than the gap; else NaN."""
+    return nearest_within(times_ns(times), values, time_ns, int(BOTTOM_TRACK_GAP_S * 1e9))
+
+
+def nearest_within(t_ns: np.ndarray, values: np.ndarray, at_ns: np.ndarray,
+                   gap_ns: int) -> np.ndarray:
+    """At each ``at_ns``, the value at the nearest ``t_ns`` (sorted) within ``gap_ns``; else NaN."""
+    if not len(t_ns):
+        return np.full(len(at_ns), np.nan)
+    right = np.clip(np.searchsorted(t_ns, at_ns), 0, len(t_ns) - 1)
+    left = np.clip(right - 1, 0, None)
+    pick = np.where(np.abs(t_ns[left] - at_ns) <= np.abs(t_ns[right] - at_ns), left, right)
+    return np.where(np.abs(t_ns[pick] - at_ns) <= gap_ns, values[pick].astype(float), np.nan)

@@ -1,0 +1,352 @@
+"""What the ADCP readers (RDI PD0, Nortek AD2CP) share once velocities are in earth coordinates.
+
+The ``[flow] bins`` selection, the quality screens applied after the rotation
+(side-lobe limit, spikes), the per-ensemble average of the chosen cells,
+bottom-track removal, the per-cell profile table (``flow_profile``), the
+capture of DOLfYN's output and its time coordinate.  Each reader turns its
+file into an :class:`EarthProfile` and calls :func:`water_flow`; conventions
+and what was found on real files: ``docs/ingest.md``.
+"""
+
+import contextlib
+import io
+import logging
+import re
+import warnings
+from collections import Counter
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from cptlogs.errors import IngestError, MissingExtraError, ProfileError
+from cptlogs.ingest.profile import FlowSpec
+
+log = logging.getLogger(__name__)
+
+DEFAULT_CELLS = 3
+"""Without ``bins``: the first this-many good cells of each ensemble are averaged."""
+SPIKE_MPS = 1.5
+"""A cell this far (m/s, horizontal) from the median of its neighbours is a spike.
+
+About five times the single-ping horizontal noise of a 300 kHz ADCP in 1 m cells.
+"""
+SPIKE_WINDOW = 5
+"""Cells in the neighbourhood of the spike test (centred on the cell)."""
+
+_CELLS = re.compile(r"^\s*(\d+)\s*(?:-\s*(\d+)\s*)?$")
+_METRES = re.compile(r"^\s*(\d+(?:\.\d*)?)\s*m?\s*-\s*(\d+(?:\.\d*)?)\s*m\s*$")
+
+
+@dataclass(frozen=True)
+class BinSelection:
+    """The depth cells to average: 1-based cell numbers or cell-centre distances (m).
+
+    Distances are from the transducer to the cell centre along the instrument
+    axis (DOLfYN's ``range``); both ends are inclusive.
+    """
+
+    text: str
+    first_cell: int | None = None
+    last_cell: int | None = None
+    min_range_m: float | None = None
+    max_range_m: float | None = None
+
+    def mask(self, range_m: np.ndarray) -> np.ndarray:
+        """Which cells (one per entry of ``range_m``) this selection takes."""
+        if self.first_cell is not None and self.last_cell is not None:
+            number = np.arange(1, len(range_m) + 1)
+            return (number >= self.first_cell) & (number <= self.last_cell)
+        return (range_m >= self.min_range_m - 1e-6) & (range_m <= self.max_range_m + 1e-6)
+
+
+def parse_bins(text: str | None) -> BinSelection | None:
+    """Parse ``[flow] bins``: ``"3"``, ``"1-3"`` (cells) or ``"2.0m-4.5m"`` (metres).
+
+    None (no ``bins`` key) means the default, the first good cells.
+    """
+    if text is None:
+        return None
+    cells, metres = _CELLS.match(text), _METRES.match(text)
+    if cells:
+        first = int(cells.group(1))
+        last = int(cells.group(2) or first)
+        if 1 <= first <= last:
+            return BinSelection(text, first_cell=first, last_cell=last)
+    elif metres:
+        low, high = float(metres.group(1)), float(metres.group(2))
+        if low <= high:
+            return BinSelection(text, min_range_m=low, max_range_m=high)
+    raise ProfileError(
+        f"[flow] bins = {text!r}: expected cell numbers from 1 like '1-3' or '4', "
+        "or a range in metres from the transducer like '2.0m-4.5m'"
+    )
+
+
+@dataclass(frozen=True)
+class EarthProfile:
+    """One ADCP file's water profile in earth coordinates, as plain arrays.
+
+    ``time_ns`` (ensembles,) int64 UTC; ``range_m`` (cells,) cell-centre
+    distance from the transducer (m); ``vel`` (3, cells, ensembles) east,
+    north, up (m/s, NaN where none); ``recorded`` (cells, ensembles) the cells
+    valid as recorded (the reader's own quality test, before the rotation);
+    ``vel_bt`` (2, ensembles) bottom-track east, north (m/s, NaN where none)
+    or None; ``dist_bt`` (beams, ensembles) bottom range per beam (m, 0 where
+    not found) or None; ``beam_angle_deg`` and ``cell_size_m`` for the
+    side-lobe limit.
+    """
+
+    time_ns: np.ndarray
+    range_m: np.ndarray
+    vel: np.ndarray
+    recorded: np.ndarray
+    vel_bt: np.ndarray | None
+    dist_bt: np.ndarray | None
+    beam_angle_deg: float
+    cell_size_m: float
+
+    @property
+    def has_bottom_track(self) -> bool:
+        """Whether any ensemble has a bottom-track velocity."""
+        return self.vel_bt is not None and bool(np.isfinite(self.vel_bt[:2]).any())
+
+
+@dataclass(frozen=True)
+class AdcpFlow:
+    """What :func:`water_flow` gives: the ``flow`` rows and the per-cell profile (raw streams)."""
+
+    flow: pd.DataFrame
+    profile: pd.DataFrame
+
+
+def water_flow(prof: EarthProfile, path: Path, spec: FlowSpec,
+               selection: BinSelection | None, notes: list[str]) -> AdcpFlow:
+    """Per ensemble: earth-frame water velocity over ground from the used cells, and the profile.
+
+    IngestError when no ensemble is left: an ADCP file is read for its flow.
+    """
+    vel, range_m = prof.vel, prof.range_m
+    rotated = prof.recorded & np.isfinite(vel[0]) & np.isfinite(vel[1])
+    good = _screen(prof, rotated, notes)
+    chosen = None if selection is None else selection.mask(range_m)
+    if chosen is not None and not chosen.any():
+        raise IngestError(f"{path}: [flow] bins = {selection.text!r} selects no cell; the file "
+                          f"has cells 1-{len(range_m)} at {range_m[0]:.2f}-{range_m[-1]:.2f} m")
+    use = cells_to_use(good, chosen)
+    over_ground = vel[:3].copy()
+    notes.append(_bins_note(selection, use, range_m))
+    no_cell = ~use.any(axis=0)
+    drop = no_cell.copy()
+    if bottom_track_mode(spec.bottom_track, prof.has_bottom_track, path):
+        bt = prof.vel_bt
+        over_ground[:2] -= bt[:2, None, :]
+        no_bt = ~no_cell & ~(np.isfinite(bt[0]) & np.isfinite(bt[1]))
+        drop |= no_bt
+        notes.append(f"bottom track applied (water = measured - bottom-track velocity); "
+                     f"{int(no_bt.sum())} ensembles without bottom track dropped")
+    else:
+        notes.append("bottom track not applied: velocities are relative to the instrument"
+                     if prof.has_bottom_track else "no bottom track in the file: velocities "
+                     "as measured")
+    notes.append(_no_cell_note(prof.recorded, rotated, use, chosen))
+    keep = ~drop
+    if not keep.any():
+        raise IngestError(f"{path}: no ensemble gives a usable water velocity; {notes[-1]}"
+                          + ("" if no_cell.all() else f"; {notes[-2]}"))
+    east, north = average_cells(over_ground[0], use), average_cells(over_ground[1], use)
+    flow = pd.DataFrame({"time_ns": prof.time_ns[keep], "east_mps": east[keep],
+                         "north_mps": north[keep]})
+    return AdcpFlow(flow, _profile_rows(prof, over_ground, prof.recorded, good, use & keep))
+
+
+def _profile_rows(prof: EarthProfile, vel: np.ndarray, recorded: np.ndarray,
+                  good: np.ndarray, used: np.ndarray) -> pd.DataFrame:
+    """One row per (ensemble, cell), ensemble-major: the raw ``flow_profile`` stream.
+
+    Velocities are null where the cell had no valid value as recorded (or no
+    bottom track when it is applied); ``good`` says it passed every screen,
+    ``used`` that it is in its ensemble's ``flow`` row.
+    """
+    cells, ensembles = len(prof.range_m), len(prof.time_ns)
+    valid = recorded & np.isfinite(vel).all(axis=0)
+
+    def flat(values: np.ndarray) -> np.ndarray:
+        return values.T.reshape(-1)
+
+    return pd.DataFrame({
+        "time_ns": np.repeat(prof.time_ns, cells),
+        "cell": np.tile(np.arange(1, cells + 1, dtype=np.int32), ensembles),
+        "range_m": np.tile(prof.range_m.astype(float), ensembles),
+        "east_mps": flat(np.where(valid, vel[0], np.nan)),
+        "north_mps": flat(np.where(valid, vel[1], np.nan)),
+        "up_mps": flat(np.where(valid, vel[2], np.nan)),
+        "good": flat(good & valid),
+        "used": flat(used),
+    })
+
+
+def _screen(prof: EarthProfile, rotated: np.ndarray, notes: list[str]) -> np.ndarray:
+    """The good (cell, ensemble) entries among ``rotated``: side-lobe limit, spikes.
+
+    ``rotated`` are the cells valid as recorded that have an earth velocity
+    after the rotation (a bad fourth beam in beam coordinates leaves none).
+    """
+    good = rotated
+    lost = int((prof.recorded & ~rotated).sum())
+    notes.append(f"{lost} cells valid as recorded but without an earth velocity after the "
+                 "rotation set missing")
+    if prof.has_bottom_track and prof.dist_bt is not None:
+        limit = sidelobe_limit_m(prof.dist_bt, prof.beam_angle_deg)
+        far_edge = prof.range_m + prof.cell_size_m / 2.0
+        beyond = good & (far_edge[:, None] > limit[None, :])
+        good = good & ~beyond
+        notes.append(f"{int(beyond.sum())} cells beyond the side-lobe limit "
+                     f"(bottom range x cos {prof.beam_angle_deg:g} deg) set missing")
+    spikes = spike_cells(prof.vel[0], prof.vel[1], good)
+    notes.append(f"{int(spikes.sum())} spike cells (more than {SPIKE_MPS} m/s from the median "
+                 f"of their {SPIKE_WINDOW}-cell neighbourhood) set missing")
+    return good & ~spikes
+
+
+def sidelobe_limit_m(dist_bt: np.ndarray, beam_angle_deg: float) -> np.ndarray:
+    """Per ensemble, the distance (m) beyond which bottom side-lobe echoes contaminate cells.
+
+    ``dist_bt`` (beams, ensembles) is the bottom-track range per beam, 0 when
+    not found; an ensemble without any bottom range has no limit (inf).
+    """
+    ranges = np.where(dist_bt > 0, dist_bt, np.nan)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        nearest = np.nanmin(ranges, axis=0)
+    return np.where(np.isfinite(nearest), nearest * np.cos(np.radians(beam_angle_deg)), np.inf)
+
+
+def cells_to_use(good: np.ndarray, selection: np.ndarray | None) -> np.ndarray:
+    """The (cell, ensemble) entries to average: the selected good ones, or the first good ones."""
+    if selection is not None:
+        return good & selection[:, None]
+    return good & (np.cumsum(good, axis=0) <= DEFAULT_CELLS)
+
+
+def average_cells(component: np.ndarray, use: np.ndarray) -> np.ndarray:
+    """Per ensemble, the mean of ``component`` (cells, ensembles) over used cells; NaN if none."""
+    count = use.sum(axis=0)
+    total = np.where(use, component, 0.0).sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+
+def spike_cells(east: np.ndarray, north: np.ndarray, good: np.ndarray) -> np.ndarray:
+    """Good cells whose horizontal velocity is far from the median of their neighbourhood.
+
+    ``east``, ``north`` and ``good`` have shape (cells, ensembles).  The median
+    runs over the good cells among the ``SPIKE_WINDOW`` centred on each cell
+    (itself included); a cell with fewer than 3 good cells there is not judged.
+    """
+    half = SPIKE_WINDOW // 2
+    pad = ((half, half), (0, 0))
+    cells = good.shape[0]
+    window_e = np.pad(np.where(good, east, np.nan), pad, constant_values=np.nan)
+    window_n = np.pad(np.where(good, north, np.nan), pad, constant_values=np.nan)
+    stack_e = np.stack([window_e[i:i + cells] for i in range(SPIKE_WINDOW)])
+    stack_n = np.stack([window_n[i:i + cells] for i in range(SPIKE_WINDOW)])
+    judged = good & (np.isfinite(stack_e).sum(axis=0) >= 3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        deviation = np.hypot(east - np.nanmedian(stack_e, axis=0),
+                             north - np.nanmedian(stack_n, axis=0))
+    return judged & (deviation > SPIKE_MPS)
+
+
+def _no_cell_note(recorded: np.ndarray, rotated: np.ndarray, use: np.ndarray,
+                  chosen: np.ndarray | None) -> str:
+    """How many ensembles have no cell to average, and at which stage they lost the last one.
+
+    The (cell, ensemble) masks are the cells valid as recorded, those with an
+    earth velocity after the rotation, and those used after the screen.
+    """
+    if chosen is not None:
+        recorded, rotated = recorded & chosen[:, None], rotated & chosen[:, None]
+    had_recorded, had_rotated = recorded.any(axis=0), rotated.any(axis=0)
+    no_cell = ~use.any(axis=0)
+    return (f"{int(no_cell.sum())} of {len(no_cell)} ensembles dropped: no good cell "
+            f"({int((~had_recorded).sum())} with no valid cell as recorded, "
+            f"{int((had_recorded & ~had_rotated).sum())} with no earth velocity after the "
+            f"rotation, {int((had_rotated & no_cell).sum())} with every cell screened out)")
+
+
+def _bins_note(selection: BinSelection | None, use: np.ndarray, range_m: np.ndarray) -> str:
+    used = np.flatnonzero(use.any(axis=1))
+    span = (f"cells {used[0] + 1}-{used[-1] + 1} ({range_m[used[0]]:.2f}-"
+            f"{range_m[used[-1]]:.2f} m)" if len(used) else "no cell")
+    if selection is None:
+        return f"bins: default, the first {DEFAULT_CELLS} good cells of each ensemble; used {span}"
+    return f"bins: {selection.text!r}; used {span}"
+
+
+def bottom_track_mode(mode: str, has_bt: bool, path: Path) -> bool:
+    """Whether to remove the platform's motion: ``auto`` when present, ``on`` requires it."""
+    if mode == "on" and not has_bt:
+        raise IngestError(f"{path}: [flow] bottom_track = 'on' but the file has no bottom-track "
+                          "velocity; use 'auto' or 'off'")
+    return has_bt and mode != "off"
+
+
+def dolfyn(purpose: str) -> Any:
+    """MHKiT's ``dolfyn`` module; MissingExtraError naming the ``adcp`` extra without it."""
+    try:
+        from mhkit import dolfyn as module
+    except ImportError as err:
+        raise MissingExtraError("mhkit", "adcp", purpose) from err
+    return module
+
+
+def round_ms(t_ns: Any) -> np.ndarray:
+    """Integer nanoseconds rounded to the millisecond (ADCP clocks count at most 0.1 ms)."""
+    return (np.asarray(t_ns, dtype="int64") + 500_000) // 1_000_000 * 1_000_000
+
+
+def times_ns(times: Any) -> np.ndarray:
+    """A DOLfYN time coordinate as int64 ns since the epoch, freed of its float round-off."""
+    return round_ms(times.values.astype("datetime64[ns]").astype("int64"))
+
+
+class _Collect(logging.Handler):
+    """Keeps the log records it is given."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.records: list[logging.LogRecord] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.records.append(record)
+
+
+@contextlib.contextmanager
+def quiet(logger: logging.Logger) -> Iterator[None]:
+    """Run DOLfYN with its prints, warnings and root-logger lines captured, then log them.
+
+    DOLfYN logs through the root logger (``logging.warning``), which installs a
+    stderr handler on first use when the root has none; during the call the
+    root's handlers are replaced by a collector.  Repeated lines are logged
+    once with their count, through ``logger`` (the reader's).
+    """
+    root = logging.getLogger()
+    collect, saved = _Collect(), root.handlers[:]
+    root.handlers[:] = [collect]
+    try:
+        with (warnings.catch_warnings(record=True) as caught,
+              contextlib.redirect_stdout(io.StringIO())):
+            warnings.simplefilter("always")
+            warnings.simplefilter("ignore", ResourceWarning)
+            yield
+    finally:
+        root.handlers[:] = saved
+        lines = [(record.levelno, record.getMessage().strip()) for record in collect.records]
+        lines += [(logging.WARNING, str(warning.message)) for warning in caught]
+        for (level, message), count in Counter(lines).items():
+            logger.log(level, "DOLfYN: %s%s", message, f" ({count} times)" if count > 1 else "")

@@ -1,0 +1,195 @@
+"""The Nortek AD2CP reader on the four real files of tests/data/adcp (see its README.md).
+
+Expected values come from the files' own record headers, parsed here by hand
+(``records``), from the instrument's transformation matrix in its own
+configuration text, and from DOLfYN's reading of the same bytes.
+"""
+
+import re
+import struct
+import sys
+from datetime import UTC, datetime
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cptlogs.errors import IngestError, MissingExtraError
+from cptlogs.ingest.ad2cp import Ad2cpReader, nearest_within
+from cptlogs.ingest.formats import detect
+from cptlogs.ingest.profile import FlowSpec, Profile
+from cptlogs.ingest.source import InputData
+
+ADCP = Path(__file__).parents[2] / "data" / "adcp"
+ONLINE = ADCP / "Sig1000_online.ad2cp"
+AVERAGED = ADCP / "Sig100_raw_avg.ad2cp"
+WHOLE = ADCP / "Sig500_last_ensemble_is_whole.ad2cp"
+SKIPPED = ADCP / "Sig_SkippedPings01.ad2cp"
+BURST, AVERAGE, STRING = 0x15, 0x16, 0xA0
+
+
+def read(path: Path, bins: str | None = None) -> InputData:
+    return Ad2cpReader().read(path, Profile(flow=FlowSpec(bins=bins)), None)
+
+
+def records(path: Path) -> list[tuple[int, int, bytes]]:
+    """(offset, ID, data) of each record, walking the headers by their sizes, resyncing on 0xA5."""
+    raw, out, pos = path.read_bytes(), [], 0
+    while pos + 10 <= len(raw):
+        sync, size, rid, family = raw[pos:pos + 4]
+        if sync != 0xA5 or size not in (10, 12) or family != 0x10:
+            pos += 1
+            continue
+        length = struct.unpack_from("<H" if size == 10 else "<I", raw, pos + 4)[0]
+        if pos + size + length > len(raw):
+            break
+        out.append((pos, rid, raw[pos + size:pos + size + length]))
+        pos += size + length
+    return out
+
+
+def record_time_ns(data: bytes) -> int:
+    """The time in a burst/average record: year-1900, month from 0, ..., hundreds of us."""
+    year, month, day, hour, minute, second, hus = struct.unpack_from("<6BH", data, 8)
+    t = datetime(1900 + year, month + 1, day, hour, minute, second, tzinfo=UTC)
+    return int(t.timestamp()) * 10**9 + hus * 100_000
+
+
+def burst_times_ns(path: Path, rid: int) -> np.ndarray:
+    return np.array([record_time_ns(d) for _, r, d in records(path) if r == rid])
+
+
+def note(data: InputData, text: str) -> str:
+    found = [n for n in data.notes if text in n]
+    assert found, f"no note with {text!r} in {data.notes}"
+    return found[0]
+
+
+@pytest.mark.parametrize("path", [ONLINE, AVERAGED, WHOLE, SKIPPED], ids=lambda p: p.name)
+def test_detected_by_content_whatever_the_name(path, tmp_path):
+    renamed = tmp_path / "log.bin"
+    renamed.write_bytes(path.read_bytes()[:64])
+    assert detect(renamed).name == "ad2cp"
+
+
+def test_other_files_are_not_claimed(tmp_path):
+    pd0 = ADCP / "RDI_test01.000"
+    head = pd0.read_bytes()[:16]
+    assert not Ad2cpReader().sniff(pd0, head)
+    fake = bytes([0xA5, 10, 0xA0, 0x10]) + bytes(12)  # right bytes, wrong header checksum
+    assert not Ad2cpReader().sniff(tmp_path / "x", fake)
+    assert detect(pd0).name == "pd0"
+
+
+def test_online_file_every_burst_ensemble_and_its_times():
+    data = read(ONLINE)
+    flow = data.streams["flow"]
+    times = burst_times_ns(ONLINE, BURST)
+    assert len(times) == 59 and len(flow) == 59
+    np.testing.assert_array_equal(flow["time_ns"].to_numpy(), (times + 500_000) // 10**6 * 10**6)
+    assert "1 stretches of instrument text between records skipped" in note(data, "text")
+    assert "ends inside a record at byte 102166" in note(data, "ends inside")
+    assert data.provenance[0].complete is False  # the file is a 100 kB cut of a longer one
+    assert np.isfinite(flow[["east_mps", "north_mps"]].to_numpy()).all()
+
+
+def test_skipped_pings_file_keeps_every_burst_ensemble():
+    data = read(SKIPPED)
+    times = burst_times_ns(SKIPPED, BURST)
+    assert len(times) == 100 and len(data.streams["flow"]) == 100
+    assert data.provenance[0].complete is True
+    assert data.provenance[0].messages == 100
+
+
+@pytest.mark.parametrize("path, plan, ensembles", [(AVERAGED, "averaged", 61),
+                                                   (WHOLE, "burst", 150)],
+                         ids=["Sig100_raw_avg", "Sig500"])
+def test_files_without_a_correlated_cell_are_refused(path, plan, ensembles):
+    rid = AVERAGE if plan == "averaged" else BURST
+    assert len(burst_times_ns(path, rid)) == ensembles
+    with pytest.raises(IngestError, match=rf"no ensemble gives a usable water velocity; "
+                                          rf"{ensembles} of {ensembles} ensembles dropped"):
+        read(path)
+
+
+def test_beam_to_earth_rotation_by_hand():
+    """Cell 1 of ensemble 0: the file's own beam-to-instrument matrix, then DOLfYN's orientation."""
+    from mhkit import dolfyn
+
+    text = records(SKIPPED)[0][2].decode("ascii", "replace")
+    line = next(x for x in text.splitlines() if x.startswith("GETXFBURST"))
+    m = {k: float(v) for k, v in re.findall(r"(M\d\d)=([-\d.]+)", line)}
+    beam2inst = np.array([[m[f"M{r}{c}"] for c in range(1, 5)] for r in range(1, 5)])
+    ds = dolfyn.read(str(_copy(SKIPPED)), userdata=False)
+    beam = ds["vel"].values[:, 0, 0].astype(float)
+    inst = beam2inst @ beam
+    orient = ds["orientmat"].values[:, :, 0].astype(float)
+    xyz = np.array([inst[0], inst[1], (inst[2] + inst[3]) / 2])  # Z1, Z2 of the beam pairs
+    earth = orient.T @ xyz
+    assert np.linalg.norm(earth) == pytest.approx(np.linalg.norm(xyz), rel=1e-6)
+    data = read(SKIPPED, bins="1")
+    row = data.streams["flow"].iloc[0]
+    assert (row["east_mps"], row["north_mps"]) == pytest.approx((earth[0], earth[1]), abs=1e-5)
+
+
+def _copy(path: Path) -> Path:
+    import tempfile
+
+    folder = Path(tempfile.mkdtemp(prefix="cptlogs-test-ad2cp-"))
+    (folder / path.name).write_bytes(path.read_bytes())
+    return folder / path.name
+
+
+def test_no_index_file_left_beside_the_input(tmp_path):
+    copy = tmp_path / SKIPPED.name
+    copy.write_bytes(SKIPPED.read_bytes())
+    read(copy)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [SKIPPED.name]
+
+
+def test_truncated_file_keeps_every_complete_record(tmp_path):
+    recs = records(SKIPPED)
+    cut_at = recs[120][0] + 100  # inside the 121st record
+    cut = tmp_path / "cut.ad2cp"
+    cut.write_bytes(SKIPPED.read_bytes()[:cut_at])
+    data = read(cut)
+    assert data.provenance[0].complete is False
+    assert f"ends inside a record at byte {recs[120][0]}" in note(data, "ends inside")
+    bursts_before = sum(1 for _, r, _ in recs[:120] if r == BURST)
+    assert len(data.streams["flow"]) in (bursts_before - 1, bursts_before)
+
+
+def test_bit_flip_drops_the_record_without_a_traceback(tmp_path):
+    recs = records(SKIPPED)
+    offset = recs[51][0] + 200
+    raw = bytearray(SKIPPED.read_bytes())
+    raw[offset] ^= 0x10
+    flipped = tmp_path / "flip.ad2cp"
+    flipped.write_bytes(bytes(raw))
+    data = read(flipped)
+    assert data.provenance[0].complete is False
+    assert f"bytes {recs[51][0]}-" in note(data, "damaged stretches")
+    assert 98 <= len(data.streams["flow"]) <= 100
+
+
+def test_garbage_with_the_suffix_is_refused(tmp_path):
+    junk = tmp_path / "junk.ad2cp"
+    junk.write_bytes(np.random.default_rng(1).integers(0, 256, 5000, dtype=np.uint8).tobytes())
+    assert detect(junk).name == "ad2cp"  # the suffix fallback
+    with pytest.raises(IngestError, match="not a readable Nortek AD2CP file: no record"):
+        read(junk)
+
+
+def test_missing_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "mhkit", None)
+    with pytest.raises(MissingExtraError, match=r"reading Nortek AD2CP files needs the optional "
+                                                r"package 'mhkit'.*pip install 'cptlogs\[adcp\]'"):
+        read(SKIPPED)
+
+
+def test_bottom_track_matched_to_the_nearest_sample_within_the_gap():
+    t = np.array([0, 10, 20]) * 10**8
+    got = nearest_within(t, np.array([1.0, 2.0, 3.0]), np.array([4, 16, 35, -5]) * 10**8,
+                         10**9)
+    np.testing.assert_array_equal(got, [1.0, 3.0, np.nan, 1.0])  # 35 is 1.5 s from 20
+    assert np.isnan(nearest_within(t[:0], t[:0], t, 10**9)).all()
