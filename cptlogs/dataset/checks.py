@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from cptlogs.dataset.meta import StreamInfo
-from cptlogs.dataset.schema import TABLES
+from cptlogs.dataset.schema import PROFILE, columns
 from cptlogs.errors import CptlogsError
 from cptlogs.geo import LocalFrame
 from cptlogs.timefmt import PLAUSIBLE_RANGE, iso_utc, plausible, series_ns
@@ -35,6 +35,8 @@ def check_mission(mission: "Mission") -> list[str]:
             starts.append(start)
     if starts and min(starts) != mission.meta.t0_ns:
         problems.append("t0_utc is not the earliest sample of any stream")
+    if mission.flow_profile is not None:
+        problems += _check_profile(mission.flow_profile)
     frame, found = _frame(mission)
     problems += found
     if mission.nav is not None and len(mission.nav):
@@ -50,25 +52,48 @@ def _check_stream(mission: "Mission", stream: str) -> tuple[list[str], int | Non
     if len(table) == 0:
         return [f"{stream}: the table has 0 rows (a stream that is present has at least one)"], None
     problems = _check_values(stream, table)
+    found, t = _check_times(stream, table)
+    if t is None:
+        return [*problems, *found], None
+    in_order = not np.any(np.diff(t) < 0)
+    if in_order and StreamInfo.of(t) != mission.meta.streams[stream]:
+        found.append(f"{stream}: mission.json streams entry does not match the table")
+    return [*problems, *found], int(t.min())
+
+
+def _check_times(name: str, table: pd.DataFrame) -> tuple[list[str], np.ndarray | None]:
+    """Problems of a table's times (nulls, implausible, out of order) and the times in ns.
+
+    The times are None when they have nulls.
+    """
     times = table["time"]
     if times.isna().any():
-        return [*problems, f"{stream}: time has nulls"], None
+        return [f"{name}: time has nulls"], None
     t = series_ns(times)
     first, last = int(t.min()), int(t.max())
+    problems = []
     if not (plausible(first) and plausible(last)):
-        problems.append(f"{stream}: times {iso_utc(first)} to {iso_utc(last)} are not all "
+        problems.append(f"{name}: times {iso_utc(first)} to {iso_utc(last)} are not all "
                         f"within {PLAUSIBLE_RANGE}")
     if np.any(np.diff(t) < 0):
-        problems.append(f"{stream}: times are not in order")
-    elif StreamInfo.of(t) != mission.meta.streams[stream]:
-        problems.append(f"{stream}: mission.json streams entry does not match the table")
-    return problems, first
+        problems.append(f"{name}: times are not in order")
+    return problems, t
+
+
+def _check_profile(table: pd.DataFrame) -> list[str]:
+    """The optional ADCP profile: rows, values and times as for a stream; cells from 1."""
+    if len(table) == 0:
+        return [f"{PROFILE}: the table has 0 rows (an absent profile has no file)"]
+    problems = _check_values(PROFILE, table) + _check_times(PROFILE, table)[0]
+    if (table["cell"] < 1).any():
+        problems.append(f"{PROFILE}: cell numbers start at 1")
+    return problems
 
 
 def _check_values(stream: str, table: pd.DataFrame) -> list[str]:
     """Required columns complete and finite; optional float columns null or finite."""
     problems = []
-    for spec in TABLES[stream]:
+    for spec in columns(stream):
         if spec.name == "time":
             continue
         column = table[spec.name]

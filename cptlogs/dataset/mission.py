@@ -15,7 +15,7 @@ from cptlogs.angles import flow_direction_speed
 from cptlogs.atomic import atomic_dir, recover
 from cptlogs.dataset.checks import check_mission
 from cptlogs.dataset.meta import ChemInfo, MissionMeta, Origin, Provenance, Source, StreamInfo
-from cptlogs.dataset.schema import FORMAT, STREAMS, TABLES, arrow_schema, table_file
+from cptlogs.dataset.schema import FORMAT, PROFILE, STREAMS, arrow_schema, columns, table_file
 from cptlogs.errors import DatasetError
 from cptlogs.jsonfile import loads
 from cptlogs.outputs import DirOutput
@@ -50,6 +50,7 @@ class Mission:
 
     Tables have exactly the columns of ``docs/dataset.md``, sorted by ``time``
     (``datetime64[ns, UTC]``); nulls read as NaN in float columns.
+    ``flow_profile`` is the optional per-cell ADCP table (``None`` when absent).
     """
 
     meta: MissionMeta
@@ -57,6 +58,7 @@ class Mission:
     flow: pd.DataFrame | None = None
     chem: pd.DataFrame | None = None
     behavior: pd.DataFrame | None = None
+    flow_profile: pd.DataFrame | None = None
     path: Path | None = field(default=None, compare=False)
 
     @classmethod
@@ -86,6 +88,8 @@ class Mission:
         if unknown:
             raise DatasetError(f"{meta_path}: unknown streams {sorted(unknown)}")
         tables = {name: read_table(path, name) for name in meta.streams}
+        if (path / table_file(PROFILE)).is_file():
+            tables[PROFILE] = read_table(path, PROFILE)
         mission = cls(meta=meta, path=path, **tables)
         if check:
             problems = check_mission(mission)
@@ -102,6 +106,7 @@ class Mission:
         flow: pd.DataFrame | None = None,
         chem: pd.DataFrame | None = None,
         behavior: pd.DataFrame | None = None,
+        flow_profile: pd.DataFrame | None = None,
         origin: Origin | None = None,
         chem_info: ChemInfo | None = None,
         source: Source | None = None,
@@ -111,7 +116,7 @@ class Mission:
         """A mission from stream tables; fills absent optional columns and derives the metadata.
 
         Each table needs ``time`` and its required columns (see ``dataset.schema``).
-        ``t0`` is the earliest sample of any stream.
+        ``t0`` is the earliest sample of any stream (``flow_profile`` is not one).
         """
         given = {"nav": nav, "flow": flow, "chem": chem, "behavior": behavior}
         tables = {k: normalise_table(k, v) for k, v in given.items() if v is not None}
@@ -131,7 +136,8 @@ class Mission:
             created_by=f"cptlogs {__version__}",
             attributes=dict(attributes or {}),
         )
-        return cls(meta=meta, **tables)
+        profile = None if flow_profile is None else normalise_table(PROFILE, flow_profile)
+        return cls(meta=meta, flow_profile=profile, **tables)
 
     def with_meta(self, **changes: Any) -> "Mission":
         """A copy whose metadata has the given fields replaced."""
@@ -155,8 +161,8 @@ class Mission:
         if problems:
             raise DatasetError(f"mission {self.meta.mission_id!r} would not validate: "
                                f"{summary_line(problems)}")
-        for name in STREAMS:
-            table = self.table_or_none(name)
+        tables = {name: self.table_or_none(name) for name in STREAMS}
+        for name, table in {**tables, PROFILE: self.flow_profile}.items():
             if table is not None:
                 pq.write_table(to_arrow(name, table), folder / table_file(name),
                                compression="zstd", use_dictionary=["mode"])
@@ -225,7 +231,7 @@ def _interp(t: Any, ts: np.ndarray, *columns: pd.Series) -> tuple[np.ndarray, ..
 
 def normalise_table(stream: str, df: pd.DataFrame) -> pd.DataFrame:
     """``df`` with exactly the stream's columns and types, sorted by time, index reset."""
-    specs = TABLES[stream]
+    specs = columns(stream)
     missing = [c.name for c in specs if not c.nullable and c.name not in df.columns]
     if missing:
         raise DatasetError(f"{stream} table lacks required columns {missing}")
@@ -238,6 +244,8 @@ def normalise_table(stream: str, df: pd.DataFrame) -> pd.DataFrame:
             out["time"] = pd.to_datetime(df["time"], utc=True).dt.as_unit("ns")
         elif spec.type == pa.string():
             out[spec.name] = df[spec.name].astype("str")
+        elif not spec.nullable and not pa.types.is_floating(spec.type):
+            out[spec.name] = df[spec.name].to_numpy().astype(spec.type.to_pandas_dtype())
         else:
             values = df[spec.name] if spec.name in df.columns else np.nan
             out[spec.name] = pd.Series(values, index=df.index, dtype="float64")

@@ -55,12 +55,33 @@ TABLES: dict[str, tuple[ColumnSpec, ...]] = {
 
 STREAMS: tuple[str, ...] = tuple(TABLES)
 
+PROFILE = "flow_profile"
+"""The optional per-cell ADCP table: not a stream (no ``mission.json`` entry, not in t0)."""
+OPTIONAL_TABLES: dict[str, tuple[ColumnSpec, ...]] = {
+    PROFILE: (
+        _time(),
+        ColumnSpec("cell", pa.int32(), False, "1-based depth cell, 1 nearest the transducer"),
+        ColumnSpec("range_m", pa.float64(), False,
+                   "metres from the transducer to the cell centre along the instrument axis"),
+        ColumnSpec("east_mps", pa.float64(), True, "earth-frame water velocity east, m/s"),
+        ColumnSpec("north_mps", pa.float64(), True, "earth-frame water velocity north, m/s"),
+        ColumnSpec("up_mps", pa.float64(), True, "earth-frame water velocity up, m/s"),
+        ColumnSpec("good", pa.bool_(), False, "the cell passed every quality screen"),
+        ColumnSpec("used", pa.bool_(), False, "the cell is in this time's flow row"),
+    ),
+}
+
+
+def columns(table: str) -> tuple[ColumnSpec, ...]:
+    """The columns of a stream's table or of an optional table."""
+    return TABLES[table] if table in TABLES else OPTIONAL_TABLES[table]
+
 
 def arrow_schema(stream: str) -> pa.Schema:
-    """The Arrow schema of one stream's Parquet table."""
-    return pa.schema([pa.field(c.name, c.type, nullable=c.nullable) for c in TABLES[stream]])
+    """The Arrow schema of one stream's (or optional table's) Parquet table."""
+    return pa.schema([pa.field(c.name, c.type, nullable=c.nullable) for c in columns(stream)])
 
 
 def table_file(stream: str) -> str:
-    """The file name of a stream's table inside a mission directory."""
+    """The file name of a stream's (or optional table's) table inside a mission directory."""
     return f"{stream}.parquet"

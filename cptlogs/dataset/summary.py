@@ -27,6 +27,24 @@ class StreamSummary:
 
 
 @dataclass(frozen=True)
+class ProfileSummary:
+    """The optional ADCP profile: times, cells, cell ranges (m) and the share of good cells."""
+
+    times: int
+    cells: int
+    min_range_m: float
+    max_range_m: float
+    good_fraction: float
+    used_fraction: float
+
+    def to_text(self) -> str:
+        """One line: ``profile    261 times x 132 cells, 2.27-133.27 m, 35 % good, 2 % used``."""
+        return (f"{'profile':<10} {self.times} times x {self.cells} cells, "
+                f"{self.min_range_m:.2f}-{self.max_range_m:.2f} m, "
+                f"{100 * self.good_fraction:.0f} % good, {100 * self.used_fraction:.0f} % used")
+
+
+@dataclass(frozen=True)
 class MissionSummary:
     """What ``cptlogs info`` prints."""
 
@@ -44,6 +62,7 @@ class MissionSummary:
     ignored: tuple[str, ...]
     has_origin: bool
     has_source: bool
+    profile: ProfileSummary | None = None
 
     def to_text(self) -> str:
         """A few aligned lines for a terminal."""
@@ -64,6 +83,8 @@ class MissionSummary:
                                  ("current", self.flow_speed_range_mps, "m/s")):
             if rng is not None:
                 lines.append(f"{label:<10} {rng[0]:.2f} .. {rng[1]:.2f} {unit}")
+        if self.profile is not None:
+            lines.append(self.profile.to_text())
         if self.hits is not None:
             lines.append(f"hits       {self.hits} samples > {self.threshold:g} {self.units}")
         lines.append(f"origin     {'yes' if self.has_origin else 'none (local x/y only)'}")
@@ -94,6 +115,18 @@ def summarize(mission: Mission) -> MissionSummary:
         ignored=tuple(sorted({t for p in meta.provenance for t in p.ignored})),
         has_origin=meta.origin is not None,
         has_source=meta.source is not None,
+        profile=_profile(mission),
+    )
+
+
+def _profile(mission: Mission) -> ProfileSummary | None:
+    table = mission.flow_profile
+    if table is None:
+        return None
+    return ProfileSummary(
+        times=int(table["time"].nunique()), cells=int(table["cell"].nunique()),
+        min_range_m=float(table["range_m"].min()), max_range_m=float(table["range_m"].max()),
+        good_fraction=float(table["good"].mean()), used_fraction=float(table["used"].mean()),
     )
 
 

@@ -45,7 +45,7 @@ def clean_stream(stream: str, raw: pd.DataFrame, offset_s: float = 0.0,
         raise IngestError(f"{stream}: none of the {len(raw)} rows read has a finite {wanted}; "
                           f"check the field mapping and the profile's [{stream}] keys")
     df = df[keep].reset_index(drop=True)
-    df["time_ns"] = _shifted(df["time_ns"].to_numpy(), offset_s, stream, time_from)
+    df["time_ns"] = shifted_times(df["time_ns"].to_numpy(), offset_s, stream, time_from)
     nulled = _null_non_finite(df)
     t = df["time_ns"].to_numpy()
     out_of_order = int(np.count_nonzero(np.diff(t) < 0))
@@ -57,7 +57,8 @@ def clean_stream(stream: str, raw: pd.DataFrame, offset_s: float = 0.0,
     return df, report
 
 
-def _shifted(t_ns: np.ndarray, offset_s: float, stream: str, time_from: str) -> np.ndarray:
+def shifted_times(t_ns: np.ndarray, offset_s: float, stream: str,
+                  time_from: str) -> np.ndarray:
     """``t_ns`` plus ``offset_s``, every time checked plausible (exact integer arithmetic)."""
     if not math.isfinite(offset_s):
         raise IngestError(f"{stream}: time_offset_s = {offset_s!r} is not a finite number")

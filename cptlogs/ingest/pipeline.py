@@ -15,9 +15,9 @@ from cptlogs.dataset.mission import MISSION_OUTPUT, Mission, summary_line
 from cptlogs.dataset.summary import SAMPLED
 from cptlogs.errors import CptlogsError, IngestError
 from cptlogs.geo import LocalFrame
-from cptlogs.ingest.clean import CleanReport, clean_stream
+from cptlogs.ingest.clean import CleanReport, clean_stream, shifted_times
 from cptlogs.ingest.formats import detect
-from cptlogs.ingest.profile import MISSION_KEYS, Profile, mission_values
+from cptlogs.ingest.profile import MISSION_KEYS, FlowSpec, Profile, mission_values
 from cptlogs.ingest.source import InputData, Progress
 from cptlogs.outputs import check_output
 from cptlogs.timefmt import NS_PER_S, iso_utc, to_utc_series
@@ -119,9 +119,11 @@ def assemble(datas: list[InputData], profile: Profile, *, origin: Origin | None,
     if "nav" in tables:
         tables["nav"] = _project_nav(tables["nav"], frame)
     notes.extend(_span_warnings(tables))
+    cells = _merged_profile(datas, profile.flow)
     mission = Mission.build(
         mission_id or str(meta.get("mission_id", default_id)),
         **{name: _dataset_table(t) for name, t in tables.items()},
+        flow_profile=None if cells is None else _dataset_table(cells),
         origin=Origin(frame.lat0, frame.lon0) if frame else None,
         chem_info=_chem_info(meta, profile),
         source=_source(meta, frame),
@@ -174,6 +176,21 @@ def _merged_stream(datas: list[InputData], stream: str) -> pd.DataFrame | None:
     own = [d for d in holders if stream not in d.fallback]
     parts = [d.streams.pop(stream) for d in (own or holders)]
     return pd.concat(parts, ignore_index=True) if parts else None
+
+
+def _merged_profile(datas: list[InputData], spec: FlowSpec) -> pd.DataFrame | None:
+    """The ADCP cells of every input that has them, on the flow's clock and north.
+
+    The flow's ``time_offset_s`` and ``declination_deg`` apply, as to ``flow``;
+    rows are sorted by time, then cell.
+    """
+    parts = [d.flow_profile for d in datas if d.flow_profile is not None and len(d.flow_profile)]
+    if not parts:
+        return None
+    raw = _true_north(pd.concat(parts, ignore_index=True), spec.declination_deg)
+    raw["time_ns"] = shifted_times(raw["time_ns"].to_numpy(), spec.time_offset_s,
+                                   "flow_profile", "the ADCP ensembles")
+    return raw.sort_values(["time_ns", "cell"], kind="stable").reset_index(drop=True)
 
 
 def _merge_metadata(datas: list[InputData], profile: Profile, notes: list[str]) -> dict:

@@ -1,0 +1,54 @@
+"""``cptlogs ingest FILE.ad2cp``, then ``validate`` and ``info``, through click's CliRunner."""
+
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from cli.main import cli
+from cptlogs import Mission
+
+ADCP = Path(__file__).parents[1] / "data" / "adcp"
+
+
+@pytest.fixture
+def runner():
+    return CliRunner()
+
+
+def test_ingest_validate_info(runner, tmp_path):
+    out = tmp_path / "m"
+    result = runner.invoke(cli, ["ingest", str(ADCP / "Sig1000_online.ad2cp"), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "flow      59 rows" in result.output
+    assert "1 stretches of instrument text between records skipped" in result.output
+    valid = runner.invoke(cli, ["validate", str(out)])
+    assert valid.exit_code == 0 and "valid cptlogs.mission/1 dataset" in valid.output
+    info = runner.invoke(cli, ["info", str(out)])
+    assert "profile    59 times x 21 cells, 0.60-10.60 m" in info.output
+    mission = Mission.open(out)
+    assert mission.meta.provenance[0].format == "ad2cp"
+    assert mission.meta.provenance[0].complete is False  # cut inside its last record
+
+
+def test_garbage_is_one_line_and_exit_2(runner, tmp_path):
+    junk = tmp_path / "junk.ad2cp"
+    junk.write_bytes(b"\xa5" * 3000)
+    result = runner.invoke(cli, ["ingest", str(junk), "-o", str(tmp_path / "m")])
+    assert result.exit_code == 2
+    assert result.output.strip().count("\n") == 0
+    assert "not a readable Nortek AD2CP file" in result.output
+    assert not (tmp_path / "m").exists()
+
+
+def test_a_file_without_a_usable_cell_is_one_line_and_exit_2(runner, tmp_path):
+    result = runner.invoke(cli, ["ingest", str(ADCP / "Sig500_last_ensemble_is_whole.ad2cp"),
+                                 "-o", str(tmp_path / "m")])
+    assert result.exit_code == 2, result.output
+    assert "no ensemble gives a usable water velocity" in result.output.splitlines()[-1]
+
+
+def test_formats_lists_ad2cp_with_its_extra(runner):
+    result = runner.invoke(cli, ["formats"])
+    line = next(x for x in result.output.splitlines() if x.strip().startswith("ad2cp"))
+    assert "cptlogs[adcp]" in line
