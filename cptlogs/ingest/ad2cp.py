@@ -9,6 +9,7 @@ reader (``cptlogs.ingest.adcp``).  What real files taught us: ``docs/ingest.md``
 """
 
 import contextlib
+import json
 import logging
 import os
 import tempfile
@@ -30,7 +31,11 @@ MIN_CORRELATION_PCT = 50.0
 """A cell is good when every beam's correlation is at least this (Nortek's usual threshold)."""
 BOTTOM_TRACK_GAP_S = 1.0
 """A bottom-track sample this far (s) from an ensemble is not used for it."""
+STRING_ID = 0xA0
+"""The record ID of the instrument's text (its configuration at the start of a file)."""
 PLANS = (("_avg", "averaged"), ("", "burst"))
+RECORD_IDS = {"_avg": 0x16, "": 0x15}
+"""The record ID of each plan's velocity profiles (Nortek's average and burst data records)."""
 """DOLfYN's variable suffix of each measurement plan, in the order ``flow`` prefers them."""
 _TEXT = frozenset(range(0x20, 0x7F)) | {0, 9, 10, 13}
 
@@ -51,12 +56,22 @@ class Ad2cpReader:
         if not len(found.records):
             raise IngestError(f"{path}: not a readable Nortek AD2CP file: no record with "
                               "matching header and data checksums")
+        if found.records[0, 0] != 0 or data[2] != STRING_ID:
+            raise IngestError(f"{path}: the AD2CP file does not start with an intact "
+                              "configuration record (ID 0xA0), which decoding needs")
+        if _count(data, found, STRING_ID) == len(found.records):
+            raise IngestError(f"{path}: the AD2CP file holds no data record, only the "
+                              "instrument's configuration text")
         notes = _layout_notes(data, found)
         ds = _decode(path, data, found)
         suffix, plan = _plan(ds, path)
+        ds = _recorded_ensembles(_earth(ds, path, suffix, notes), suffix, notes)
         notes.append(f"{plan} profiles used for flow ({ds.sizes[_dim('time', suffix)]} "
                      f"ensembles, {ds.sizes[_dim('range', suffix)]} cells)")
-        ds = _earth(ds, path, suffix, notes)
+        notes.append(_screen_note(ds, suffix))
+        decoded, intact = ds.sizes[_dim("time", suffix)], _count(data, found, RECORD_IDS[suffix])
+        if decoded < intact:
+            notes.append(f"DOLfYN decoded {decoded} of the {intact} intact {plan} records")
         prof = _profile(ds, suffix, notes)
         found_flow = water_flow(prof, path, profile.flow, parse_bins(profile.flow.bins), notes)
         if progress is not None:
@@ -72,6 +87,11 @@ class Ad2cpReader:
 
 def _dim(name: str, suffix: str) -> str:
     return f"{name}{suffix}"
+
+
+def _count(data: np.ndarray, found: Ad2cpLayout, record_id: int) -> int:
+    """How many intact records of ``record_id`` the file holds."""
+    return int((data[found.records[:, 0] + 2] == record_id).sum())
 
 
 def _is_text(stretch: np.ndarray) -> bool:
@@ -141,6 +161,34 @@ def _plan(ds: Any, path: Path) -> tuple[str, str]:
                       "(no 0x15 or 0x16 records)")
 
 
+def _recorded_ensembles(ds: Any, suffix: str, notes: list[str]) -> Any:
+    """``ds`` without the ensembles DOLfYN made up for skipped pings.
+
+    DOLfYN gives a ping missing from the sequence of ensemble numbers an
+    interpolated time, a status word of 0 and zero (or NaN) velocities; a
+    record's status word always has bits set, so those are not data.
+    """
+    time = _dim("time", suffix)
+    vel = ds[f"vel{suffix}"].values
+    empty = (np.nan_to_num(vel) == 0).all(axis=(0, 1))
+    status = f"status{suffix}"
+    recorded = ~(empty & (ds[status].values == 0)) if status in ds else ~empty
+    if recorded.all():
+        return ds
+    notes.append(f"{int((~recorded).sum())} ensembles DOLfYN filled in for skipped or "
+                 "damaged pings left out")
+    return ds.isel({time: np.flatnonzero(recorded)})
+
+
+def _screen_note(ds: Any, suffix: str) -> str:
+    """How many cells the recorded-quality screen (``cpt_good``) set missing."""
+    good = ds["cpt_good"].values
+    if f"corr{suffix}" not in ds:
+        return "no correlation data: only non-finite velocities are screened out"
+    return (f"{int((~good).sum())} of {good.size} cells below {MIN_CORRELATION_PCT:g} % "
+            "correlation in some beam (or not finite) set missing")
+
+
 def _earth(ds: Any, path: Path, suffix: str, notes: list[str]) -> Any:
     """``ds`` with the plan's velocities in earth coordinates; IngestError without a heading.
 
@@ -153,19 +201,12 @@ def _earth(ds: Any, path: Path, suffix: str, notes: list[str]) -> Any:
     corr = f"corr{suffix}"
     if corr in ds:
         good &= (ds[corr].values >= MIN_CORRELATION_PCT).all(axis=0)
-        notes.append(f"{int((~good).sum())} of {good.size} cells below "
-                     f"{MIN_CORRELATION_PCT:g} % correlation in some beam (or not finite) "
-                     "set missing")
-    else:
-        notes.append("no correlation data: only non-finite velocities are screened out")
     ds["cpt_good"] = ((_dim("range", suffix), _dim("time", suffix)), good)
     coord_sys = ds.attrs.get("coord_sys")
     if coord_sys == "earth":
         notes.append("velocities recorded in earth coordinates")
         return ds
-    heading = f"heading{suffix}"
-    if heading not in ds or f"orientmat{suffix}" not in ds \
-            or not np.isfinite(ds[heading].values.astype(float)).any():
+    if not _has_heading(ds, suffix):
         raise IngestError(
             f"{path}: velocities are in {coord_sys} coordinates and the file has no heading "
             "(no orientation data), so they cannot be rotated to east/north; "
@@ -180,6 +221,24 @@ def _earth(ds: Any, path: Path, suffix: str, notes: list[str]) -> Any:
     notes.append(f"velocities rotated from {coord_sys} to earth coordinates with the "
                  "instrument's heading, pitch and roll")
     return ds
+
+
+def _has_heading(ds: Any, suffix: str) -> bool:
+    """Whether the plan has a usable orientation: finite headings the records call valid.
+
+    Each record's configuration says whether its compass (heading) value is
+    valid; DOLfYN keeps it as ``burst_config`` (``burst_config_avg``), JSON.
+    """
+    heading = f"heading{suffix}"
+    if heading not in ds or f"orientmat{suffix}" not in ds:
+        return False
+    if not np.isfinite(ds[heading].values.astype(float)).any():
+        return False
+    try:
+        config = json.loads(ds.attrs.get(f"burst_config{suffix}", "{}"))
+    except (TypeError, ValueError):
+        config = {}
+    return bool(config.get("compass_valid", True))
 
 
 def _profile(ds: Any, suffix: str, notes: list[str]) -> EarthProfile:

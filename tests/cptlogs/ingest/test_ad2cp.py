@@ -172,6 +172,34 @@ def test_bit_flip_drops_the_record_without_a_traceback(tmp_path):
     assert 98 <= len(data.streams["flow"]) <= 100
 
 
+def test_damaged_records_leave_no_made_up_ensembles(tmp_path):
+    """DOLfYN fills the pings missing from its ensemble sequence; none of them is kept."""
+    recs = records(SKIPPED)
+    raw = bytearray(SKIPPED.read_bytes())
+    hit = [i for i, (_, rid, _) in enumerate(recs) if rid == BURST][20:26]
+    for i in hit:
+        raw[recs[i][0] + 300] ^= 0x01
+    flipped = tmp_path / "flips.ad2cp"
+    flipped.write_bytes(bytes(raw))
+    data = read(flipped)
+    intact = {(record_time_ns(d) + 500_000) // 10**6 * 10**6
+              for i, (_, rid, d) in enumerate(recs) if rid == BURST and i not in hit}
+    profile_times = set(data.flow_profile["time_ns"].tolist())
+    assert profile_times <= intact
+    assert len(profile_times) >= len(intact) - 1  # DOLfYN may leave out a short last ensemble
+    assert data.provenance[0].messages == len(profile_times)
+    assert "6 damaged stretches" in note(data, "damaged stretches")
+
+
+def test_a_damaged_configuration_record_is_refused(tmp_path):
+    raw = bytearray(SKIPPED.read_bytes())
+    raw[40] ^= 0x01  # inside the text of the first record
+    damaged = tmp_path / "config.ad2cp"
+    damaged.write_bytes(bytes(raw))
+    with pytest.raises(IngestError, match=r"does not start with an intact configuration record"):
+        read(damaged)
+
+
 def test_garbage_with_the_suffix_is_refused(tmp_path):
     junk = tmp_path / "junk.ad2cp"
     junk.write_bytes(np.random.default_rng(1).integers(0, 256, 5000, dtype=np.uint8).tobytes())
@@ -193,3 +221,36 @@ def test_bottom_track_matched_to_the_nearest_sample_within_the_gap():
                          10**9)
     np.testing.assert_array_equal(got, [1.0, 3.0, np.nan, 1.0])  # 35 is 1.5 s from 20
     assert np.isnan(nearest_within(t[:0], t[:0], t, 10**9)).all()
+
+
+def nortek_checksum(data: bytes) -> int:
+    """0xB58C plus the 16-bit little-endian words (an odd last byte as its value x 256)."""
+    words = sum(struct.unpack_from(f"<{len(data) // 2}H", data))
+    odd = data[-1] << 8 if len(data) % 2 else 0
+    return (0xB58C + words + odd) % 65536
+
+
+def test_record_checksums_are_the_nortek_sum():
+    raw = SKIPPED.read_bytes()
+    for offset, _, data in records(SKIPPED)[:5]:
+        assert nortek_checksum(data) == struct.unpack_from("<H", raw, offset + 6)[0]
+        assert nortek_checksum(raw[offset:offset + 8]) == struct.unpack_from("<H", raw,
+                                                                            offset + 8)[0]
+
+
+def test_beam_velocities_without_a_valid_compass_are_refused(tmp_path):
+    """Every burst record's configuration says its heading is not valid (bit 2 cleared)."""
+    raw = bytearray(SKIPPED.read_bytes())
+    for offset, rid, data in records(SKIPPED):
+        if rid != BURST:
+            continue
+        data = bytearray(data)
+        data[2] &= ~0x04
+        raw[offset + 10:offset + 10 + len(data)] = data
+        struct.pack_into("<H", raw, offset + 6, nortek_checksum(bytes(data)))
+        struct.pack_into("<H", raw, offset + 8, nortek_checksum(bytes(raw[offset:offset + 8])))
+    patched = tmp_path / "nocompass.ad2cp"
+    patched.write_bytes(bytes(raw))
+    with pytest.raises(IngestError, match="velocities are in beam coordinates and the file has "
+                                          r"no heading \(no orientation data\)"):
+        read(patched)
