@@ -20,8 +20,8 @@ class FuzzProfile:
     mutations: dict[str, int]
 
 
-FAST = FuzzProfile("fast", 10, {"mcap": 14, "pd0": 3, "csv": 6})
-LONG = FuzzProfile("long", 200, {"mcap": 1000, "pd0": 150, "csv": 250})
+FAST = FuzzProfile("fast", 10, {"mcap": 14, "pd0": 3, "csv": 6, "ad2cp": 2})
+LONG = FuzzProfile("long", 200, {"mcap": 1000, "pd0": 150, "csv": 250, "ad2cp": 150})
 
 
 def current() -> FuzzProfile:
@@ -30,7 +30,7 @@ def current() -> FuzzProfile:
 
 
 def seeds(target: str) -> list[int]:
-    """The mutation seeds of ``target`` (``"mcap"``, ``"pd0"``, ``"csv"``) in this run."""
+    """The mutation seeds of ``target`` (``"mcap"``, ``"pd0"``, ``"csv"``, ``"ad2cp"``)."""
     chosen = os.environ.get("CPTLOGS_FUZZ_SEEDS")
     if chosen:
         return [int(s) for s in chosen.split(",")]

@@ -10,6 +10,8 @@ DUCK = ROOT / "data_samples" / "duck_mission.mcap"
 SCI = ROOT / "data_samples" / "sci_mission"
 ADCP = ROOT / "tests" / "data" / "adcp"
 PD0_FILES = ("RDI_test01.000", "RDI_withBT.000", "winriver01.PD0")
+AD2CP_FILES = ("Sig1000_online.ad2cp", "Sig100_raw_avg.ad2cp",
+               "Sig500_last_ensemble_is_whole.ad2cp", "Sig_SkippedPings01.ad2cp")
 
 
 def stream_times(dataset: Path) -> dict[str, set[int]]:
