@@ -21,7 +21,15 @@ import numpy as np
 
 from cptlogs.errors import IngestError
 from cptlogs.ingest.ad2cpscan import FAMILY, Ad2cpLayout, header_ok, read_layout
-from cptlogs.ingest.adcp import EarthProfile, dolfyn, parse_bins, quiet, times_ns, water_flow
+from cptlogs.ingest.adcp import (
+    EarthProfile,
+    dolfyn,
+    dolfyn_read,
+    parse_bins,
+    quiet,
+    times_ns,
+    water_flow,
+)
 from cptlogs.ingest.profile import Profile
 from cptlogs.ingest.source import InputData, Progress, file_provenance
 
@@ -123,14 +131,8 @@ def _layout_notes(data: np.ndarray, found: Ad2cpLayout) -> list[str]:
 
 def _decode(path: Path, data: np.ndarray, found: Ad2cpLayout) -> Any:
     """DOLfYN's dataset of the file (of its intact records when something is damaged)."""
-    module = dolfyn("reading Nortek AD2CP files")
     with _source(path, data, found) as source:
-        try:
-            with quiet(log):
-                return module.read(str(source), userdata=False)
-        except Exception as err:  # the decoder's failure on these bytes is bad input
-            raise IngestError(f"{path}: not a readable Nortek AD2CP file "
-                              f"({type(err).__name__}: {err})") from err
+        return dolfyn_read(source, path, "Nortek AD2CP", log)
 
 
 @contextlib.contextmanager

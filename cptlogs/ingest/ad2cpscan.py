@@ -17,7 +17,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from cptlogs.errors import IngestError
+from cptlogs.ingest.source import file_bytes
 
 SYNC = 0xA5
 FAMILY = 0x10
@@ -70,10 +70,7 @@ def header_ok(head: bytes) -> bool:
 
 def read_layout(path: Path) -> tuple[np.ndarray, Ad2cpLayout]:
     """The bytes of ``path`` (uint8 array) and their :class:`Ad2cpLayout`."""
-    try:
-        data = np.fromfile(path, dtype=np.uint8)
-    except OSError as err:
-        raise IngestError(f"cannot read {path}: {err.strerror}") from err
+    data = file_bytes(path)
     return data, layout(data)
 
 

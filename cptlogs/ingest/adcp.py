@@ -305,6 +305,22 @@ def dolfyn(purpose: str) -> Any:
     return module
 
 
+def dolfyn_read(source: Path, path: Path, kind: str, logger: logging.Logger) -> Any:
+    """DOLfYN's dataset of ``source`` (``path`` or a stand-in for it), its output logged.
+
+    Any failure of the decoder on these bytes is bad input: an IngestError
+    saying ``path`` is not a readable ``kind`` file.  Lines DOLfYN logs name
+    ``path``, not the stand-in.
+    """
+    module = dolfyn(f"reading {kind} files")
+    try:
+        with quiet(logger, {str(source): str(path)}):
+            return module.read(str(source), userdata=False)
+    except Exception as err:  # the decoder's failure on these bytes is bad input
+        raise IngestError(f"{path}: not a readable {kind} file "
+                          f"({type(err).__name__}: {err})") from err
+
+
 def round_ms(t_ns: Any) -> np.ndarray:
     """Integer nanoseconds rounded to the millisecond (ADCP clocks count at most 0.1 ms)."""
     return (np.asarray(t_ns, dtype="int64") + 500_000) // 1_000_000 * 1_000_000
@@ -327,13 +343,14 @@ class _Collect(logging.Handler):
 
 
 @contextlib.contextmanager
-def quiet(logger: logging.Logger) -> Iterator[None]:
+def quiet(logger: logging.Logger, rename: dict[str, str] | None = None) -> Iterator[None]:
     """Run DOLfYN with its prints, warnings and root-logger lines captured, then log them.
 
     DOLfYN logs through the root logger (``logging.warning``), which installs a
     stderr handler on first use when the root has none; during the call the
     root's handlers are replaced by a collector.  Repeated lines are logged
-    once with their count, through ``logger`` (the reader's).
+    once with their count, through ``logger`` (the reader's); each key of
+    ``rename`` in a line (a temporary path) is replaced by its value.
     """
     root = logging.getLogger()
     collect, saved = _Collect(), root.handlers[:]
@@ -348,5 +365,7 @@ def quiet(logger: logging.Logger) -> Iterator[None]:
         root.handlers[:] = saved
         lines = [(record.levelno, record.getMessage().strip()) for record in collect.records]
         lines += [(logging.WARNING, str(warning.message)) for warning in caught]
+        for old, new in (rename or {}).items():
+            lines = [(level, message.replace(old, new)) for level, message in lines]
         for (level, message), count in Counter(lines).items():
             logger.log(level, "DOLfYN: %s%s", message, f" ({count} times)" if count > 1 else "")

@@ -24,6 +24,7 @@ from cptlogs.ingest.adcp import (
     BinSelection,
     EarthProfile,
     dolfyn,
+    dolfyn_read,
     parse_bins,
     quiet,
     round_ms,
@@ -159,7 +160,7 @@ def _decode(path: Path, data: np.ndarray, found: Pd0Layout) -> tuple[Any, Pd0Lay
 
 def _decode_intact(path: Path, data: np.ndarray, found: Pd0Layout) -> Any:
     with _intact_copy(path, data, found) as source:
-        return _load(source, path)
+        return dolfyn_read(source, path, "RDI PD0", log)
 
 
 @contextlib.contextmanager
@@ -178,17 +179,6 @@ def _intact_copy(path: Path, data: np.ndarray, found: Pd0Layout) -> Iterator[Pat
         copy = Path(tmp) / path.name
         copy.write_bytes(intact_bytes(data, found) + (b"" if ends_on_last else END_BLOCK))
         yield copy
-
-
-def _load(source: Path, path: Path) -> Any:
-    """The DOLfYN dataset of ``source`` (``path`` or its intact copy); its output logged."""
-    module = dolfyn("reading RDI PD0 files")
-    try:
-        with quiet(log):
-            return module.read(str(source), userdata=False)
-    except Exception as err:  # the decoder's failure on these bytes is bad input
-        raise IngestError(f"{path}: not a readable RDI PD0 file "
-                          f"({type(err).__name__}: {err})") from err
 
 
 def _earth(ds: Any, path: Path) -> Any:

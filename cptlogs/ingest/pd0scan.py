@@ -18,7 +18,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from cptlogs.errors import IngestError
+from cptlogs.ingest.source import file_bytes
 
 MAX_DATA_TYPES = 32
 """More data types than this in one header is not a PD0 header."""
@@ -67,10 +67,7 @@ class Pd0Layout:
 
 def read_layout(path: Path) -> tuple[np.ndarray, Pd0Layout]:
     """The bytes of ``path`` (uint8 array) and their :class:`Pd0Layout`."""
-    try:
-        data = np.fromfile(path, dtype=np.uint8)
-    except OSError as err:
-        raise IngestError(f"cannot read {path}: {err.strerror}") from err
+    data = file_bytes(path)
     return data, layout(data)
 
 

@@ -12,9 +12,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
+import numpy as np
 import pandas as pd
 
 from cptlogs.dataset.meta import Provenance
+from cptlogs.errors import IngestError
 from cptlogs.ingest.profile import Profile
 
 
@@ -27,6 +29,14 @@ def file_provenance(path: Path, fmt: str, complete: bool, messages: int,
             digest.update(block)
     return Provenance(file=str(path), sha256=digest.hexdigest(), format=fmt,
                       complete=complete, messages=messages, ignored=ignored)
+
+
+def file_bytes(path: Path) -> np.ndarray:
+    """The bytes of ``path`` as a uint8 array; IngestError when it cannot be read."""
+    try:
+        return np.fromfile(path, dtype=np.uint8)
+    except OSError as err:
+        raise IngestError(f"cannot read {path}: {err.strerror}") from err
 
 
 Progress = Callable[[int], None]
