@@ -160,7 +160,7 @@ def _decode(path: Path, data: np.ndarray, found: Pd0Layout) -> tuple[Any, Pd0Lay
 
 def _decode_intact(path: Path, data: np.ndarray, found: Pd0Layout) -> Any:
     with _intact_copy(path, data, found) as source:
-        return dolfyn_read(source, path, "RDI PD0", log)
+        return _load(source, path)
 
 
 @contextlib.contextmanager
@@ -179,6 +179,11 @@ def _intact_copy(path: Path, data: np.ndarray, found: Pd0Layout) -> Iterator[Pat
         copy = Path(tmp) / path.name
         copy.write_bytes(intact_bytes(data, found) + (b"" if ends_on_last else END_BLOCK))
         yield copy
+
+
+def _load(source: Path, path: Path) -> Any:
+    """The DOLfYN dataset of ``source`` (``path`` or its intact copy); its output logged."""
+    return dolfyn_read(source, path, "RDI PD0", log)
 
 
 def _earth(ds: Any, path: Path) -> Any:
