@@ -6,6 +6,7 @@ from pathlib import Path
 import click
 
 from cptlogs.dataset.meta import Origin
+from cptlogs.dataset.summary import profile_summary
 from cptlogs.errors import IngestError
 from cptlogs.ingest import IngestResult, combine, resolve_profile
 from cptlogs.ingest import ingest as ingest_logs
@@ -89,6 +90,9 @@ def format_result(result: IngestResult) -> str:
                    (r.nulled, "missing optional values")) if n]
         lines.append(f"  {r.stream:<9} {r.rows} rows" + (f" ({', '.join(dropped)})" if dropped
                                                           else ""))
+    profile = profile_summary(result.mission)
+    if profile is not None:
+        lines.append(f"  {'profile':<9} {profile.times} times x {profile.cells} cells")
     lines += _ignored_and_notes(result)
     return "\n".join(lines)
 

@@ -115,11 +115,12 @@ def summarize(mission: Mission) -> MissionSummary:
         ignored=tuple(sorted({t for p in meta.provenance for t in p.ignored})),
         has_origin=meta.origin is not None,
         has_source=meta.source is not None,
-        profile=_profile(mission),
+        profile=profile_summary(mission),
     )
 
 
-def _profile(mission: Mission) -> ProfileSummary | None:
+def profile_summary(mission: Mission) -> ProfileSummary | None:
+    """The summary of the mission's ``flow_profile`` table; None when it has none."""
     table = mission.flow_profile
     if table is None:
         return None

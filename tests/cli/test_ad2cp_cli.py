@@ -21,6 +21,7 @@ def test_ingest_validate_info(runner, tmp_path):
     result = runner.invoke(cli, ["ingest", str(ADCP / "Sig1000_online.ad2cp"), "-o", str(out)])
     assert result.exit_code == 0, result.output
     assert "flow      59 rows" in result.output
+    assert "profile   59 times x 21 cells" in result.output
     assert "1 stretches of instrument text between records skipped" in result.output
     valid = runner.invoke(cli, ["validate", str(out)])
     assert valid.exit_code == 0 and "valid cptlogs.mission/1 dataset" in valid.output
