@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from cptlogs.errors import IngestError
-from cptlogs.ingest.ad2cpscan import FAMILY, Ad2cpLayout, header_ok, read_layout
+from cptlogs.ingest.ad2cpscan import Ad2cpLayout, header_ok, read_layout
 from cptlogs.ingest.adcp import (
     EarthProfile,
     dolfyn,
@@ -45,7 +45,8 @@ PLANS = (("_avg", "averaged"), ("", "burst"))
 RECORD_IDS = {"_avg": 0x16, "": 0x15}
 """The record ID of each plan's velocity profiles (Nortek's average and burst data records)."""
 """DOLfYN's variable suffix of each measurement plan, in the order ``flow`` prefers them."""
-_TEXT = frozenset(range(0x20, 0x7F)) | {0, 9, 10, 13}
+_PRINTABLE = frozenset(range(0x20, 0x7F)) | {9, 10, 13}
+_TEXT = _PRINTABLE | {0}
 
 
 class Ad2cpReader:
@@ -57,7 +58,7 @@ class Ad2cpReader:
 
     def sniff(self, path: Path, head: bytes) -> bool:
         """AD2CP content: a record header (sync 0xA5, size, ID, family 0x10) with its checksum."""
-        return len(head) > 3 and head[3] == FAMILY and header_ok(head)
+        return header_ok(head)
 
     def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
         data, found = read_layout(path)
@@ -103,8 +104,16 @@ def _count(data: np.ndarray, found: Ad2cpLayout, record_id: int) -> int:
 
 
 def _is_text(stretch: np.ndarray) -> bool:
-    """Whether a stretch between records is the instrument's command-interface text."""
-    return set(np.unique(stretch).tolist()) <= _TEXT
+    """Whether a stretch between records is the instrument's command-interface text.
+
+    Printable ASCII and line ends, with NUL bytes allowed but not the majority
+    (a zeroed sector is damage, not text).
+    """
+    values, counts = np.unique(stretch, return_counts=True)
+    if not set(values.tolist()) <= _TEXT:
+        return False
+    printable = counts[np.isin(values, list(_PRINTABLE))].sum()
+    return bool(printable * 2 > len(stretch))
 
 
 def _damage(data: np.ndarray, found: Ad2cpLayout) -> list[tuple[int, int]]:

@@ -254,3 +254,15 @@ def test_beam_velocities_without_a_valid_compass_are_refused(tmp_path):
     with pytest.raises(IngestError, match="velocities are in beam coordinates and the file has "
                                           r"no heading \(no orientation data\)"):
         read(patched)
+
+
+def test_a_zeroed_record_is_damage_not_text(tmp_path):
+    recs = records(SKIPPED)
+    start, end = recs[40][0], recs[41][0]  # exactly one whole record
+    raw = bytearray(SKIPPED.read_bytes())
+    raw[start:end] = bytes(end - start)
+    zeroed = tmp_path / "zeroed.ad2cp"
+    zeroed.write_bytes(bytes(raw))
+    data = read(zeroed)
+    assert data.provenance[0].complete is False
+    assert f"bytes {start}-{end - 1}" in note(data, "damaged stretches")
