@@ -42,9 +42,9 @@ BOTTOM_TRACK_GAP_S = 1.0
 STRING_ID = 0xA0
 """The record ID of the instrument's text (its configuration at the start of a file)."""
 PLANS = (("_avg", "averaged"), ("", "burst"))
+"""DOLfYN's variable suffix of each measurement plan, in the order ``flow`` prefers them."""
 RECORD_IDS = {"_avg": 0x16, "": 0x15}
 """The record ID of each plan's velocity profiles (Nortek's average and burst data records)."""
-"""DOLfYN's variable suffix of each measurement plan, in the order ``flow`` prefers them."""
 _PRINTABLE = frozenset(range(0x20, 0x7F)) | {9, 10, 13}
 _TEXT = _PRINTABLE | {0}
 
