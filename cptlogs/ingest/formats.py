@@ -3,13 +3,14 @@
 from pathlib import Path
 
 from cptlogs.errors import IngestError
+from cptlogs.ingest.ad2cp import Ad2cpReader
 from cptlogs.ingest.alog import AlogReader
 from cptlogs.ingest.csv import CsvReader
 from cptlogs.ingest.mcap import McapReader
 from cptlogs.ingest.pd0 import Pd0Reader
 from cptlogs.ingest.source import Reader
 
-READERS: tuple[Reader, ...] = (McapReader(), Pd0Reader(), CsvReader(), AlogReader())
+READERS: tuple[Reader, ...] = (McapReader(), Pd0Reader(), Ad2cpReader(), CsvReader(), AlogReader())
 HEAD_BYTES = 16
 
 

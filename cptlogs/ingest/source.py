@@ -12,9 +12,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
+import numpy as np
 import pandas as pd
 
 from cptlogs.dataset.meta import Provenance
+from cptlogs.errors import IngestError
 from cptlogs.ingest.profile import Profile
 
 
@@ -27,6 +29,14 @@ def file_provenance(path: Path, fmt: str, complete: bool, messages: int,
             digest.update(block)
     return Provenance(file=str(path), sha256=digest.hexdigest(), format=fmt,
                       complete=complete, messages=messages, ignored=ignored)
+
+
+def file_bytes(path: Path) -> np.ndarray:
+    """The bytes of ``path`` as a uint8 array; IngestError when it cannot be read."""
+    try:
+        return np.fromfile(path, dtype=np.uint8)
+    except OSError as err:
+        raise IngestError(f"cannot read {path}: {err.strerror}") from err
 
 
 Progress = Callable[[int], None]
@@ -50,6 +60,9 @@ class InputData:
     facts for the ingest summary (dropped ensembles, bins used, ...).
     Streams named in ``fallback`` are used only when no other input holds them
     (e.g. the GPS fixes of an ADCP file when a vehicle log has its own nav).
+    ``flow_profile`` (ADCP files) holds every cell of every ensemble: ``time_ns``,
+    ``cell``, ``range_m``, ``east_mps``, ``north_mps``, ``up_mps``, ``good``,
+    ``used`` (the ``flow_profile`` table of ``docs/dataset.md`` before cleaning).
     ``frame_lost`` says why the input's own origin is unknown although it had one
     (a damaged metadata record): ingest then needs the origin given explicitly.
     """
@@ -60,6 +73,7 @@ class InputData:
     notes: list[str] = field(default_factory=list)
     fallback: frozenset[str] = frozenset()
     frame_lost: str | None = None
+    flow_profile: pd.DataFrame | None = None
 
 
 class Reader(Protocol):
