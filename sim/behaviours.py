@@ -173,11 +173,14 @@ def _new_lcdp(c, q, k, fe, fn, lx, ly, lk, le, lf, lr, ld):
 
 @numba.njit(cache=True)
 def control(c, q, k, hit, x, y, fe, fn, psi, lx, ly, lk, le, lf, lr, ld):
-    """One controller step at step ``k``; returns ``(heading_cmd_rad, speed_cmd_mps)``.
+    """One controller step at step ``k``; returns ``(direction_cmd_rad, speed_cmd_mps)``.
 
+    The command is a course and speed over the ground when ``speed_over_ground``, else
+    a heading and speed through the water (:func:`sim.vehicle.guidance` realises it).
     ``hit``: this step's fluorometer sample is above the threshold; ``x``, ``y``:
-    measured position; ``fe``, ``fn``: measured flow; ``psi``: own heading (math
-    rad).  Updates the mode in ``c[C_MODE]`` and sets ``c[C_DONE]`` when the run ends.
+    measured position; ``fe``, ``fn``: measured flow; ``psi``: own body heading (math
+    rad; it lies on the same side of up-flow as the course, see ``docs/simulator.md``).
+    Updates the mode in ``c[C_MODE]`` and sets ``c[C_DONE]`` when the run ends.
     """
     up = math.atan2(-fn, -fe)
     mode = int(c[C_MODE])

@@ -18,8 +18,8 @@ import numpy as np
 from sim.behaviours import C_DONE, C_MODE, C_N_LCDP, P_LAM, control, control_init
 from sim.flowfield import flow_advance, flow_init, velocity_at
 from sim.plume import advect, concentration, release
-from sim.sensors import adcp, fluorometer_v, nav_fix
-from sim.vehicle import HEADING, N_STATE, PSI, WATER_SPEED, X, Y, vehicle_step
+from sim.sensors import adcp, fluorometer_v, nav_fix, response_blend, sensor_response
+from sim.vehicle import HEADING, N_STATE, WATER_SPEED, X, Y, guidance, vehicle_step
 
 # Physical parameters, packed by kernel_params() in this order.
 KERNEL_PARAMS = (
@@ -29,15 +29,15 @@ KERNEL_PARAMS = (
     "r0_sq_m2", "gamma_m2ps", "cutoff_radii", "gain_v_m3", "full_scale_v", "threshold_v",
     "chem_noise_v", "flow_dir_sigma_rad", "pos_sigma_m", "start_x_m", "start_y_m",
     "start_psi_rad", "max_speed_mps", "speed_tau_s", "max_turn_rate_radps", "heading_gain_ps",
-    "speed_over_ground",
+    "speed_over_ground", "sensor_blend",
 )
 (K_DT, K_N, K_MU, K_MV, K_G, K_ZETA, K_OMEGA, K_HALF_K, K_X0, K_X1, K_Y0, K_Y1, K_DX, K_DY,
  K_SX, K_SY, K_RATE, K_Q, K_STEP_SD, K_R0SQ, K_GAMMA, K_CUT, K_GAIN, K_FS, K_THR, K_CHEM_SD,
  K_DIR_SD, K_POS_SD, K_START_X, K_START_Y, K_START_PSI, K_VMAX, K_TAU, K_RATE_MAX,
- K_HGAIN, K_SOG) = range(36)
+ K_HGAIN, K_SOG, K_BLEND) = range(37)
 
 # Columns of the per-step record.
-REC_X, REC_Y, REC_NAV_X, REC_NAV_Y, REC_PSI, REC_SPEED, REC_FE, REC_FN, REC_VOLTS = range(9)
+REC_X, REC_Y, REC_NAV_X, REC_NAV_Y, REC_HEADING, REC_SPEED, REC_FE, REC_FN, REC_VOLTS = range(9)
 N_REC = 9
 
 
@@ -59,8 +59,9 @@ def kernel_params(params) -> np.ndarray:
         "pos_sigma_m": p.pos_sigma_m, "start_x_m": p.start_x_m, "start_y_m": p.start_y_m,
         "start_psi_rad": math.radians(90.0 - p.start_heading_deg),
         "max_speed_mps": p.max_speed_mps, "speed_tau_s": p.speed_tau_s,
-        "max_turn_rate_radps": math.radians(p.max_turn_rate_dps),
+        "max_turn_rate_radps": math.radians(min(p.max_turn_rate_dps, p.hard_turn_rate_dps)),
         "heading_gain_ps": p.heading_gain_ps, "speed_over_ground": float(p.speed_over_ground),
+        "sensor_blend": response_blend(p.sensor_tau_s, p.dt_s),
     }
     return np.array([float(values[name]) for name in KERNEL_PARAMS])
 
@@ -141,7 +142,6 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
     veh = np.zeros(N_STATE)
     veh[X] = kp[K_START_X]
     veh[Y] = kp[K_START_Y]
-    veh[PSI] = kp[K_START_PSI]
     veh[HEADING] = kp[K_START_PSI]
     c = control_init(q, veh[X], veh[Y])
     n_lcdp_max = n_max // max(int(q[P_LAM]), 1) + 2
@@ -159,21 +159,23 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
     grids = np.empty((0, 2, u.shape[0], u.shape[1]))
     n_grids = 0
     n_steps = n_max
+    sensed = 0.0  # the fluorometer's lagged concentration
     for k in range(n_max):
         t = (n_spin + k) * dt
         ce, cn = velocity_at(u, v, veh[X], veh[Y], kp[K_X0], kp[K_Y0], kp[K_DX], kp[K_DY])
         conc = concentration(fx, fy, ft, nf, t, veh[X], veh[Y], kp[K_R0SQ], kp[K_GAMMA],
                              kp[K_Q], kp[K_CUT])
-        volts = fluorometer_v(conc, kp[K_GAIN], kp[K_FS], kp[K_CHEM_SD], s)
+        sensed = sensor_response(sensed, conc, kp[K_BLEND])
+        volts = fluorometer_v(sensed, kp[K_GAIN], kp[K_FS], kp[K_CHEM_SD], s)
         fe, fn = adcp(ce, cn, kp[K_DIR_SD], s)
         mx, my = nav_fix(veh[X], veh[Y], kp[K_POS_SD], s)
-        psi_cmd, v_cmd = control(c, q, k, volts > kp[K_THR], mx, my, fe, fn, veh[PSI],
-                                 lx, ly, lk, le, lf, lr, ld)
+        course, v_cmd = control(c, q, k, volts > kp[K_THR], mx, my, fe, fn, veh[HEADING],
+                                lx, ly, lk, le, lf, lr, ld)
         rec[k, REC_X] = veh[X]
         rec[k, REC_Y] = veh[Y]
         rec[k, REC_NAV_X] = mx
         rec[k, REC_NAV_Y] = my
-        rec[k, REC_PSI] = veh[HEADING]
+        rec[k, REC_HEADING] = veh[HEADING]
         rec[k, REC_SPEED] = veh[WATER_SPEED]
         rec[k, REC_FE] = fe
         rec[k, REC_FN] = fn
@@ -186,8 +188,10 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
         if c[C_DONE] > 0.5:
             n_steps = k + 1
             break
-        vehicle_step(veh, psi_cmd, v_cmd, ce, cn, dt, kp[K_TAU], kp[K_VMAX], kp[K_RATE_MAX],
-                     kp[K_HGAIN], kp[K_SOG] > 0.5)
+        h_cmd, w_cmd = guidance(course, v_cmd, fe, fn, kp[K_VMAX], kp[K_SOG] > 0.5,
+                                veh[HEADING])
+        vehicle_step(veh, h_cmd, w_cmd, ce, cn, dt, kp[K_TAU], kp[K_VMAX], kp[K_RATE_MAX],
+                     kp[K_HGAIN])
         fx, fy, ft, nf, released = _plume_step(kp, fx, fy, ft, nf, u, v, t, released, s)
         work += nf
         u, v, un, vn = _flow_step(kp, u, v, un, vn, noise, s)

@@ -31,15 +31,19 @@ class SimParams:
     ``(source_x_m, source_y_m)`` releasing ``release_rate_hz`` filaments of
     ``filament_q`` (arbitrary amount units), centre-relative dispersion
     ``sigma_mps05``, radius ``r^2 = r0_sq_m2 + gamma_m2ps * age``; the concentration
-    sum skips filaments beyond ``cutoff_radii`` radii.  Fluorometer: volts =
-    ``gain_v_m3`` x concentration + white noise ``chem_noise_v``, clipped to
+    sum skips filaments beyond ``cutoff_radii`` radii.  Fluorometer: a first-order
+    response of time constant ``sensor_tau_s`` (0: instantaneous), then volts =
+    ``gain_v_m3`` x sensed concentration + white noise ``chem_noise_v``, clipped to
     ``[0, full_scale_v]``; a hit is volts > ``threshold_v``.  ADCP: white normal
     noise ``flow_dir_sigma_deg`` on the measured direction; nav: white position noise
     ``pos_sigma_m``.  Vehicle: start ``(start_x_m, start_y_m)`` heading
-    ``start_heading_deg`` (compass), first-order speed with ``speed_tau_s`` up to
-    ``max_speed_mps``, heading rate ``heading_gain_ps`` x error limited to
-    ``max_turn_rate_dps``; ``speed_over_ground`` makes commanded speeds and
-    headings ground-relative (:mod:`sim.vehicle`).  Behaviours: speeds
+    ``start_heading_deg`` (compass); its state is the body heading and the speed
+    through the water: first-order water speed with ``speed_tau_s`` up to
+    ``max_speed_mps``, heading rate ``heading_gain_ps`` x error limited to the
+    guidance's ``max_turn_rate_dps`` and never above the vehicle's
+    ``hard_turn_rate_dps``; ``speed_over_ground`` makes the behaviours' commands
+    courses and speeds over the ground, which the guidance realises by crabbing
+    into the measured current (:mod:`sim.vehicle`).  Behaviours: speeds
     ``find/maintain/reacquire/return_speed_mps``;
     Find-Plume lawn-mower legs between ``find_y_min_m`` and ``find_y_max_m`` stepping
     ``find_step_m`` up-flow; Track-In/Out offsets ``track_in_offset_deg``,
@@ -75,6 +79,7 @@ class SimParams:
     r0_sq_m2: float = 0.001
     gamma_m2ps: float = 0.001
     cutoff_radii: float = 8.0
+    sensor_tau_s: float = 0.0
     gain_v_m3: float = 1.0
     full_scale_v: float = 5.0
     threshold_v: float = 0.2
@@ -87,6 +92,7 @@ class SimParams:
     max_speed_mps: float = 2.6
     speed_tau_s: float = 1.0
     max_turn_rate_dps: float = 10.0
+    hard_turn_rate_dps: float = 15.0
     heading_gain_ps: float = 1.0
     speed_over_ground: bool = True
     find_speed_mps: float = 2.0
@@ -134,9 +140,11 @@ class SimParams:
                     "filament_q", "r0_sq_m2", "gain_v_m3", "full_scale_v", "cutoff_radii",
                     "max_speed_mps", "speed_tau_s", "max_turn_rate_dps", "heading_gain_ps",
                     "find_step_m", "d_leaf_m", "subgoal_radius_m", "reacquire_timeout_s",
-                    "arrive_radius_m", "nav_rate_hz", "flow_rate_hz", "lam_s")
+                    "arrive_radius_m", "nav_rate_hz", "flow_rate_hz", "lam_s",
+                    "hard_turn_rate_dps")
         non_negative = ("spinup_s", "noise_zeta", "noise_g_mps05", "sigma_mps05", "gamma_m2ps",
-                        "threshold_v", "chem_noise_v", "flow_dir_sigma_deg", "pos_sigma_m")
+                        "threshold_v", "chem_noise_v", "flow_dir_sigma_deg", "pos_sigma_m",
+                        "sensor_tau_s")
         for name in positive:
             if getattr(self, name) <= 0:
                 raise SimError(f"{name} must be > 0, got {getattr(self, name)!r}")

@@ -1,7 +1,9 @@
 """The vehicle's sensors: fluorometer (volts), ADCP (flow with direction noise), nav fix.
 
-All three sample at every simulation step.  The fluorometer maps concentration
-linearly to volts, adds white normal noise and clips to ``[0, full_scale]``; the
+All three sample at every simulation step.  The fluorometer responds to the
+concentration through a first-order lag (Farrell et al. 2002, eq. (24):
+``dc/dt = (C - c) / tau``; none when ``tau = 0``), maps it linearly to volts, adds
+white normal noise and clips to ``[0, full_scale]``; the
 ADCP rotates the true local flow by a white normal angle (its speed is exact);
 the nav fix adds white normal noise to each coordinate (none by default).
 """
@@ -11,6 +13,22 @@ import math
 import numba
 
 from sim.rng import normal, normal_pair
+
+
+def response_blend(tau_s: float, dt_s: float) -> float:
+    """The per-step weight of :func:`sensor_response` for time constant ``tau_s`` (s)."""
+    return 1.0 - math.exp(-dt_s / tau_s) if tau_s > 0 else 1.0
+
+
+@numba.njit(cache=True, inline="always")
+def sensor_response(sensed, conc, blend):
+    """The sensed concentration after one step toward ``conc`` (exact first-order lag).
+
+    ``blend``: :func:`response_blend`; 1 means the sensor follows ``conc`` instantly.
+    """
+    if blend >= 1.0:
+        return conc
+    return sensed + (conc - sensed) * blend
 
 
 @numba.njit(cache=True)

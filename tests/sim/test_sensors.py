@@ -1,4 +1,4 @@
-"""Sensors: fluorometer volts and noise floor, ADCP direction noise, nav fix."""
+"""Sensors: fluorometer response, volts and noise floor, ADCP direction noise, nav fix."""
 
 import math
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sim.rng import kernel_state
-from sim.sensors import adcp, fluorometer_v, nav_fix
+from sim.sensors import adcp, fluorometer_v, nav_fix, response_blend, sensor_response
 
 
 @numba.njit
@@ -31,6 +31,17 @@ def test_fluorometer_linear_and_saturating():
     assert fluorometer_v(1.25, 2.0, 5.0, 0.0, s) == 2.5
     assert fluorometer_v(10.0, 2.0, 5.0, 0.0, s) == 5.0
     assert fluorometer_v(0.0, 2.0, 5.0, 0.0, s) == 0.0
+
+
+def test_sensor_response_is_an_exact_first_order_lag():
+    # a unit step in concentration seen through tau = 0.3 s: 1 - exp(-t / tau) after t
+    blend = response_blend(0.3, 0.01)
+    sensed = 0.0
+    for _ in range(30):
+        sensed = sensor_response(sensed, 1.0, blend)
+    assert sensed == pytest.approx(1.0 - math.exp(-1.0), rel=1e-12)
+    assert response_blend(0.0, 0.01) == 1.0
+    assert sensor_response(0.7, 0.3, 1.0) == 0.3  # tau = 0: the concentration itself
 
 
 def test_noise_floor_stays_well_below_the_threshold():

@@ -1,0 +1,49 @@
+"""The REMUS limits measured as a user would: from the nav stream of written missions.
+
+Seeds 7000-7019 (never used for tuning), 250 s each (the paper's Fig. 5(a) window ends
+at 234.3 s), in observe mode so that every run covers Find, Maintain and Reacquire.
+"""
+
+import numpy as np
+import pytest
+
+from cptlogs.dataset import Mission
+from sim.mission import write_mission
+from sim.params import SimParams
+from sim.run import run
+
+SEEDS = range(7000, 7020)
+NAV_STEP_NS = 100_000_000  # the 10 Hz nav rows
+ROUNDING_DPS = 1e-6  # the limiter's floating-point rounding, in deg/s
+
+
+@pytest.fixture(scope="module")
+def navs(tmp_path_factory):
+    out = []
+    for seed in SEEDS:
+        path = tmp_path_factory.mktemp("runs") / f"seed{seed}"
+        write_mission(run(SimParams(t_max_s=250.0), seed, observe=True), path)
+        out.append(Mission.open(path).nav)
+    return out
+
+
+def _ten_hz(nav):
+    t_ns = nav["time"].astype("int64").to_numpy()
+    t_ns = t_ns - t_ns[0]
+    return nav[t_ns % NAV_STEP_NS == 0]
+
+
+def test_heading_rate_is_within_the_remus_limits(navs):
+    for seed, nav in zip(SEEDS, navs, strict=True):
+        rows = _ten_hz(nav)
+        dt_s = np.diff(rows["time"].astype("int64").to_numpy()) / 1e9
+        assert np.allclose(dt_s, 0.1)
+        turn = (np.diff(rows["heading_deg"].to_numpy()) + 180.0) % 360.0 - 180.0
+        rate = np.abs(turn) / dt_s
+        assert np.mean(rate <= 10.0 + ROUNDING_DPS) >= 0.999, seed
+        assert rate.max() <= 15.0, seed
+
+
+def test_speed_through_the_water_never_exceeds_the_maximum(navs):
+    for seed, nav in zip(SEEDS, navs, strict=True):
+        assert nav["speed_mps"].max() <= 2.6 + 1e-12, seed
