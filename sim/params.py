@@ -1,8 +1,9 @@
 """Every constant of the simulator in one frozen dataclass, with TOML loading.
 
 Defaults are the paper's section III values where the paper gives them
-(``../shared/reference/siz-m-paper.txt``), else the issue's or our own choice;
-``docs/simulator.md`` lists the origin of each.  A TOML file holds any subset of
+(``../shared/reference/siz-m-paper.txt``), else the facts files' (Farrell 2002, Li 2006),
+our own choice, or calibrated on training seeds by :mod:`sim.calibrate`; the comment on
+each field and ``docs/simulator.md`` give the origin.  A TOML file holds any subset of
 the fields at top level and the SIZ_M parameters in a ``[siz]`` table; an
 unknown key is a :class:`~sim.errors.SimError`.
 """
@@ -57,63 +58,63 @@ class SimParams:
     see ``docs/simulator.md``); chem at every step.  ``siz``: the SIZ_M parameters.
     """
 
-    dt_s: float = 0.01
-    t_max_s: float = 1000.0
-    spinup_s: float = 120.0
-    x_min_m: float = 0.0
-    x_max_m: float = 100.0
-    y_min_m: float = -50.0
-    y_max_m: float = 50.0
-    grid_n: int = 21
-    mean_u_mps: float = 1.0
-    mean_v_mps: float = 0.0
-    k_m2ps: float = 10.0
-    noise_zeta: float = 0.1
-    noise_omega_radps: float = 0.2
-    noise_g_mps05: float = 0.9
-    source_x_m: float = 20.0
-    source_y_m: float = 0.0
-    release_rate_hz: float = 5.0
-    filament_q: float = 1.0
-    sigma_mps05: float = 0.2
-    r0_sq_m2: float = 0.001
-    gamma_m2ps: float = 0.001
-    cutoff_radii: float = 8.0
-    sensor_tau_s: float = 0.0
-    gain_v_m3: float = 1.0
-    full_scale_v: float = 5.0
-    threshold_v: float = 0.2
-    chem_noise_v: float = 0.02
-    flow_dir_sigma_deg: float = 5.0
-    pos_sigma_m: float = 0.0
-    start_x_m: float = 80.0
-    start_y_m: float = -30.0
-    start_heading_deg: float = 0.0
-    max_speed_mps: float = 2.6
-    speed_tau_s: float = 1.0
-    max_turn_rate_dps: float = 10.0
-    hard_turn_rate_dps: float = 15.0
-    heading_gain_ps: float = 1.0
-    speed_over_ground: bool = True
-    find_speed_mps: float = 2.0
-    maintain_speed_mps: float = 1.0
-    reacquire_speed_mps: float = 1.4
-    return_speed_mps: float = 2.0
-    find_y_min_m: float = -45.0
-    find_y_max_m: float = 45.0
-    find_step_m: float = 10.0
-    track_in_offset_deg: float = 20.0
-    track_out_offset_deg: float = 80.0
-    lam_s: float = 5.0
-    d_leaf_m: float = 15.0
-    leaf_angle_deg: float = 45.0
-    leaves: int = 4
-    subgoal_radius_m: float = 0.5
-    reacquire_timeout_s: float = 120.0
-    arrive_radius_m: float = 3.0
-    nav_rate_hz: float = 10.0
-    flow_rate_hz: float = 1.0
-    siz: SizParams = field(default_factory=SizParams)
+    dt_s: float = 0.01  # paper §III
+    t_max_s: float = 1000.0  # paper §III
+    spinup_s: float = 120.0  # ours
+    x_min_m: float = 0.0  # paper §III (OpArea)
+    x_max_m: float = 100.0  # paper §III
+    y_min_m: float = -50.0  # paper §III
+    y_max_m: float = 50.0  # paper §III
+    grid_n: int = 21  # Farrell 2002 facts (5 m nodes)
+    mean_u_mps: float = 1.0  # paper §III (1 m/s)
+    mean_v_mps: float = 0.0  # Farrell 2002 facts ([1, 0])
+    k_m2ps: float = 10.0  # Farrell 2002 facts (range 1-30; PomPy's 10)
+    noise_zeta: float = 0.1  # Farrell 2002 facts (large meander)
+    noise_omega_radps: float = 0.2  # Farrell 2002 facts (large meander)
+    noise_g_mps05: float = 0.7  # calibrated, sim.calibrate flow stage, seeds 2000-2059
+    source_x_m: float = 20.0  # paper §III
+    source_y_m: float = 0.0  # paper §III
+    release_rate_hz: float = 5.0  # paper §III
+    filament_q: float = 1.0  # ours (arbitrary units)
+    sigma_mps05: float = 0.2  # Farrell 2002 facts (2 per sqrt Hz at 10 ms)
+    r0_sq_m2: float = 0.001  # Farrell 2002 facts
+    gamma_m2ps: float = 0.001  # Farrell 2002 facts; kept by the plume stage, seeds 2400-2407
+    cutoff_radii: float = 8.0  # ours (speed; exact to 1e-14)
+    sensor_tau_s: float = 0.05  # calibrated, approach stage, seeds 2700-2739 (Farrell eq. 24 form)
+    gain_v_m3: float = 0.5  # calibrated, plume stage, seeds 2400-2407
+    full_scale_v: float = 5.0  # paper §II.B (0.2 V = 4 %)
+    threshold_v: float = 0.2  # paper §II.B
+    chem_noise_v: float = 0.02  # ours
+    flow_dir_sigma_deg: float = 5.0  # ours (paper: white normal noise)
+    pos_sigma_m: float = 0.0  # ours (exact nav)
+    start_x_m: float = 80.0  # paper §III
+    start_y_m: float = -30.0  # paper §III
+    start_heading_deg: float = 0.0  # ours
+    max_speed_mps: float = 2.6  # paper §IV
+    speed_tau_s: float = 1.0  # ours
+    max_turn_rate_dps: float = 10.0  # paper §IV (guidance)
+    hard_turn_rate_dps: float = 15.0  # paper §IV (vehicle)
+    heading_gain_ps: float = 1.0  # ours
+    speed_over_ground: bool = True  # ours (docs/simulator.md: why)
+    find_speed_mps: float = 2.0  # paper §III
+    maintain_speed_mps: float = 1.0  # paper §III
+    reacquire_speed_mps: float = 1.4  # paper §III
+    return_speed_mps: float = 2.0  # ours
+    find_y_min_m: float = -45.0  # ours
+    find_y_max_m: float = 45.0  # ours
+    find_step_m: float = 10.0  # ours
+    track_in_offset_deg: float = 40.0  # calibrated, approach stage, seeds 2700-2739
+    track_out_offset_deg: float = 80.0  # calibrated, behaviour stage, seeds 2600-2639
+    lam_s: float = 5.0  # paper §V (5.0-8.5 s)
+    d_leaf_m: float = 12.0  # calibrated, behaviour stage, seeds 2600-2639
+    leaf_angle_deg: float = 45.0  # ours
+    leaves: int = 4  # ours
+    subgoal_radius_m: float = 0.5  # ours
+    reacquire_timeout_s: float = 120.0  # ours
+    arrive_radius_m: float = 3.0  # ours
+    nav_rate_hz: float = 10.0  # ours (logging)
+    flow_rate_hz: float = 1.0  # ours (logging)
+    siz: SizParams = field(default_factory=SizParams)  # paper Table II
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -59,10 +59,12 @@ def test_track_in_then_track_out_offsets():
     ctl = Controller()
     psi, speed = ctl.step(0, True, psi=NORTH)  # crossing to the right of up-flow (north)
     assert ctl.mode == "track_in" and speed == 1.0
-    assert same_angle(psi, UP - math.radians(20.0))  # keep crossing the same way
+    offset_in = math.radians(ctl.params.track_in_offset_deg)
+    assert same_angle(psi, UP - offset_in)  # keep crossing the same way
     psi, _ = ctl.step(1, False, psi=NORTH)
     assert ctl.mode == "track_out"
-    assert same_angle(psi, UP + math.radians(80.0))  # steer back toward the plume
+    offset_out = math.radians(ctl.params.track_out_offset_deg)
+    assert same_angle(psi, UP + offset_out)  # steer back toward the plume
 
 
 def test_lcdp_becomes_known_exactly_lam_after_the_last_hit():
@@ -134,7 +136,8 @@ def test_reacquire_flies_the_first_leaf_up_flow_then_times_out_into_find():
     k = _lcdp_at(ctl, 0, 50.0, 0.0)  # crossing north at the last hit: plume to the south
     tip = (ctl.c[b.C_GX], ctl.c[b.C_GY])
     angle = UP + math.radians(45.0)  # south-west: toward the plume side, 45 deg off up-flow
-    assert tip == pytest.approx((50.0 + 15.0 * math.cos(angle), 15.0 * math.sin(angle)))
+    leaf = ctl.params.d_leaf_m
+    assert tip == pytest.approx((50.0 + leaf * math.cos(angle), leaf * math.sin(angle)))
     _, speed = ctl.step(k, False, x=50.0, y=0.0)
     assert ctl.mode == "reacquire" and speed == 1.4
     ctl.step(k + 100, False, x=45.0, y=0.0)

@@ -1,4 +1,4 @@
-"""The REMUS limits measured as a user would: from the nav stream of written missions.
+"""The REMUS limits and the flow it measures, as a user would: from written missions.
 
 Seeds 7000-7019 (never used for tuning), 250 s each (the paper's Fig. 5(a) window ends
 at 234.3 s), in observe mode so that every run covers Find, Maintain and Reacquire.
@@ -18,13 +18,18 @@ ROUNDING_DPS = 1e-6  # the limiter's floating-point rounding, in deg/s
 
 
 @pytest.fixture(scope="module")
-def navs(tmp_path_factory):
+def missions(tmp_path_factory):
     out = []
     for seed in SEEDS:
         path = tmp_path_factory.mktemp("runs") / f"seed{seed}"
         write_mission(run(SimParams(t_max_s=250.0), seed, observe=True), path)
-        out.append(Mission.open(path).nav)
+        out.append(Mission.open(path))
     return out
+
+
+@pytest.fixture(scope="module")
+def navs(missions):
+    return [m.nav for m in missions]
 
 
 def _ten_hz(nav):
@@ -47,3 +52,15 @@ def test_heading_rate_is_within_the_remus_limits(navs):
 def test_speed_through_the_water_never_exceeds_the_maximum(navs):
     for seed, nav in zip(SEEDS, navs, strict=True):
         assert nav["speed_mps"].max() <= 2.6 + 1e-12, seed
+
+
+def test_flow_speed_range_of_the_median_run_is_the_papers(missions):
+    """Paper Fig. 5(a): [0.86, 1.17] m/s at the vehicle for t in [26.69, 234.30] s."""
+    lows, highs = [], []
+    for m in missions:
+        t_s = (m.flow["time"] - m.flow["time"].iloc[0]).dt.total_seconds().to_numpy()
+        speed = np.hypot(m.flow["east_mps"], m.flow["north_mps"]).to_numpy()
+        low, high = np.percentile(speed[(t_s >= 26.69) & (t_s <= 234.30)], (5, 95))
+        lows.append(low)
+        highs.append(high)
+    assert np.median(lows) >= 0.82 and np.median(highs) <= 1.21

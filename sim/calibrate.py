@@ -1,0 +1,306 @@
+"""Calibration of the simulator to the paper, on training seeds only; rerun it to check.
+
+``python -m sim.calibrate [--stages flow,plume,behaviour] [--workers N] [--runs N]``
+prints, per stage, every candidate with its measurements and objective, then the chosen
+values.  The stages run in order, each starting from the values the previous stages
+chose (and from :class:`~sim.params.SimParams` defaults for the rest):
+
+1. ``flow``: the corner-noise gain ``noise_g_mps05``.  Measured: the flow speed the
+   vehicle's ADCP reads in the paper's Fig. 5(a) window ``t`` in [26.69, 234.30] s; per
+   run its 5th and 95th percentiles; objective ``(median p5 - 0.86)^2 + (median p95 -
+   1.17)^2`` (m/s)^2, the paper's range [0.86, 1.17] m/s.
+2. ``plume``: the intermittency — filament growth ``gamma_m2ps`` and the fluorometer's
+   response time ``sensor_tau_s`` (the release stays 5 filaments/s, paper).  Measured:
+   hits and LCDPs of 1000 s runs in observe mode; objective
+   ``ln(median hits / 4066)^2 + ln(median LCDPs / 38)^2`` (paper Fig. 6(a)).
+3. ``behaviour``: the geometry the paper leaves open — leaf length ``d_leaf_m`` and the
+   Track-Out offset ``track_out_offset_deg``.  Measured: Table II over whole runs;
+   objective: the sum of squared differences from the paper's Table II, each divided by
+   its sampling error for a batch of this size (success rate, mean and STD of the
+   error, the three error groups, mean and STD of the identification time), plus
+   :data:`BEHAVIOUR_WATCH_WEIGHT` times the plume stage's objective on its seeds (the
+   geometry also sets how often the vehicle loses contact, hence the LCDPs).
+4. ``approach``: what sets where the last hits fall near the source — the
+   fluorometer's response time ``sensor_tau_s`` (a lagging sensor misses the thin
+   fresh filaments there) and the Track-In offset ``track_in_offset_deg``; the
+   behaviour stage's objective.
+
+Seeds: :data:`TRAINING_SEEDS` only (2000-2999: flow 2000-, plume 2400-, behaviour
+2600-, approach 2700-).  Never calibrate on the held-out ranges of :data:`HELD_OUT` (documented in
+``docs/simulator.md``).
+"""
+
+import argparse
+import itertools
+import math
+import multiprocessing
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from cptlogs.table2 import PAPER, summarize
+from sim.montecarlo import default_workers, run_record
+from sim.params import SimParams
+from sim.run import run
+
+TRAINING_SEEDS = range(2000, 3000)
+HELD_OUT = (range(500000, 600000), range(90000, 90200), range(1000, 1100), range(7000, 7020))
+FLOW_WINDOW_S = (26.69, 234.30)
+ROUNDING_DPS = 1e-6  # the heading limiter's floating-point rounding (deg/s)
+PAPER_FLOW_MPS = (0.86, 1.17)
+PAPER_HITS, PAPER_LCDPS = 4066, 38
+STAGE_SEED0 = {"flow": 2000, "plume": 2400, "behaviour": 2600, "approach": 2700}
+GRIDS: dict[str, dict[str, Sequence[float]]] = {
+    "flow": {"noise_g_mps05": (0.5, 0.6, 0.7, 0.8, 0.9)},
+    "plume": {"gamma_m2ps": (0.001, 0.003), "sensor_tau_s": (0.0, 0.1),
+              "gain_v_m3": (1.0, 0.5, 0.25)},
+    "behaviour": {"d_leaf_m": (6.0, 9.0, 12.0, 15.0), "track_out_offset_deg": (60.0, 80.0)},
+    "approach": {"sensor_tau_s": (0.0, 0.05, 0.1, 0.3), "track_in_offset_deg": (20.0, 40.0)},
+}
+DEFAULT_RUNS = {"flow": 60, "plume": 8, "behaviour": 40, "approach": 40}
+
+
+def measure(params: SimParams, seed: int, observe: bool,
+            held_out: bool = False) -> dict[str, Any]:
+    """One run: its Table II record, hits, LCDPs, the flow speed in the window and the
+    vehicle's heading rate (from the 10 Hz nav samples) and water speed.
+
+    Calibration (``held_out`` false) accepts training seeds only; the one evaluation
+    (:func:`evaluate_held_out`) held-out seeds only.
+    """
+    is_held_out = any(seed in held for held in HELD_OUT)
+    if held_out != is_held_out or not (held_out or seed in TRAINING_SEEDS):
+        raise ValueError(f"seed {seed} is not a {'held-out' if held_out else 'training'} seed")
+    result = run(params, seed, observe=observe)
+    speed = np.hypot(result.flow_east_mps, result.flow_north_mps)
+    window = (result.t_s >= FLOW_WINDOW_S[0]) & (result.t_s <= FLOW_WINDOW_S[1])
+    record = run_record(result, "")
+    p5, p95 = np.percentile(speed[window], (5, 95)) if window.any() else (math.nan, math.nan)
+    nav = round(1.0 / (params.nav_rate_hz * params.dt_s))
+    turn = np.diff(result.heading_deg[::nav])
+    rate = np.abs((turn + 180.0) % 360.0 - 180.0) * params.nav_rate_hz
+    record.update(flow_p5=p5, flow_p95=p95, flow_mean=float(speed[window].mean()),
+                  max_rate_dps=rate.max(), share_rate_ok=np.mean(rate <= 10.0 + ROUNDING_DPS),
+                  max_water_mps=result.speed_mps.max())
+    return record
+
+
+def _batch(params: SimParams, seeds: Sequence[int], observe: bool,
+           held_out: bool = False) -> list[dict[str, Any]]:
+    return [measure(params, seed, observe, held_out) for seed in seeds]
+
+
+def evaluate(pool: ProcessPoolExecutor, workers: int, params: SimParams,
+             seeds: Sequence[int], observe: bool, held_out: bool = False) -> pd.DataFrame:
+    """:func:`measure` of every seed on ``workers`` processes, as a table sorted by seed."""
+    size = max(1, min(10, math.ceil(len(seeds) / (8 * workers))))
+    chunks = [seeds[i:i + size] for i in range(0, len(seeds), size)]
+    futures = [pool.submit(_batch, params, chunk, observe, held_out) for chunk in chunks]
+    rows = [row for future in futures for row in future.result()]
+    return pd.DataFrame(rows).sort_values("seed", ignore_index=True)
+
+
+def flow_objective(runs: pd.DataFrame) -> tuple[float, dict[str, float]]:
+    """Distance of the median run's 5th-95th percentile from the paper's range."""
+    p5, p95 = runs["flow_p5"].median(), runs["flow_p95"].median()
+    j = (p5 - PAPER_FLOW_MPS[0]) ** 2 + (p95 - PAPER_FLOW_MPS[1]) ** 2
+    return j, {"median p5": p5, "median p95": p95, "mean speed": runs["flow_mean"].mean()}
+
+
+def plume_objective(runs: pd.DataFrame) -> tuple[float, dict[str, float]]:
+    """Log-distance of the median hits and LCDPs of observe runs from Fig. 6(a)'s."""
+    hits, lcdps = runs["n_hits"].median(), runs["n_lcdps"].median()
+    j = math.log(hits / PAPER_HITS) ** 2 + math.log(max(lcdps, 1.0) / PAPER_LCDPS) ** 2
+    return j, {"median hits": hits, "median LCDPs": lcdps}
+
+
+def behaviour_objective(runs: pd.DataFrame) -> tuple[float, dict[str, float]]:
+    """Sum of squared z-scores of Table II against the paper's, for this batch size."""
+    t, p = summarize(runs), PAPER
+    n = t.n_runs
+    nv = max(t.n_valid, 1)
+    share = (t.share(t.n_within_2_m), t.share(t.n_2_5_m), t.share(t.n_5_10_m))
+    paper_share = (p.share(p.n_within_2_m), p.share(p.n_2_5_m), p.share(p.n_5_10_m))
+    z = [(t.success_rate - p.success_rate) / math.sqrt(p.success_rate
+                                                       * (1 - p.success_rate) / n),
+         (t.error_mean_m - p.error_mean_m) / (p.error_std_m / math.sqrt(nv)),
+         (t.error_std_m - p.error_std_m) / (p.error_std_m / math.sqrt(2 * nv)),
+         (t.ident_mean_s - p.ident_mean_s) / (p.ident_std_s / math.sqrt(nv)),
+         (t.ident_std_s - p.ident_std_s) / (p.ident_std_s / math.sqrt(2 * nv))]
+    z += [(a - b) / math.sqrt(b * (1 - b) / nv) for a, b in zip(share, paper_share,
+                                                                 strict=True)]
+    j = float(np.nansum(np.square(z))) if np.isfinite(z).all() else math.inf
+    return j, {"success": t.success_rate, "spurious": t.n_spurious,
+               "error": t.error_mean_m, "error std": t.error_std_m,
+               "<2 m": share[0], "2-5 m": share[1], "5-10 m": share[2],
+               "ident": t.ident_mean_s, "ident std": t.ident_std_s,
+               "run time": runs["total_time_s"].mean()}
+
+
+OBJECTIVES = {"flow": flow_objective, "plume": plume_objective,
+              "behaviour": behaviour_objective, "approach": behaviour_objective}
+RUN_LIMITS_S = {"flow": FLOW_WINDOW_S[1], "plume": 1000.0, "behaviour": None, "approach": None}
+BEHAVIOUR_WATCH_WEIGHT = 10.0
+"""Weight of the plume stage's objective (hits and LCDPs of observe runs) in the behaviour
+stage's: a factor 1.37 off in LCDPs then counts as one standard error of Table II."""
+
+
+def calibrate_stage(pool: ProcessPoolExecutor, workers: int, stage: str, base: SimParams,
+                    runs: int, echo: Any = print) -> dict[str, float]:
+    """Try every candidate of ``GRIDS[stage]`` on ``base``; print them; return the best."""
+    grid = GRIDS[stage]
+    seeds = list(range(STAGE_SEED0[stage], STAGE_SEED0[stage] + runs))
+    watch_seeds = list(range(STAGE_SEED0["plume"], STAGE_SEED0["plume"] + DEFAULT_RUNS["plume"]))
+    echo(f"\n== {stage}: seeds {seeds[0]}-{seeds[-1]}, {len(seeds)} runs per candidate")
+    limit = RUN_LIMITS_S[stage]
+    observe = limit is not None
+    best: tuple[float, dict[str, float]] = (math.inf, {})
+    for values in itertools.product(*grid.values()):
+        chosen = dict(zip(grid, values, strict=True))
+        params = replace(base, **chosen, **({"t_max_s": limit} if observe else {}))
+        start = time.perf_counter()
+        j, shown = OBJECTIVES[stage](evaluate(pool, workers, params, seeds, observe))
+        if OBJECTIVES[stage] is behaviour_objective:  # it also sets how often contact is lost
+            watch = evaluate(pool, workers, replace(params, t_max_s=1000.0), watch_seeds, True)
+            j_watch, shown_watch = plume_objective(watch)
+            j += BEHAVIOUR_WATCH_WEIGHT * j_watch
+            shown.update(shown_watch)
+        text = ", ".join(f"{k} {_fmt(v)}" for k, v in {**chosen, **shown}.items())
+        echo(f"  {text}: objective {j:.4g} ({time.perf_counter() - start:.0f} s)")
+        if j < best[0]:
+            best = (j, chosen)
+    echo(f"  chosen: {best[1]} (objective {best[0]:.4g})")
+    return best[1]
+
+
+def evaluate_held_out(pool: ProcessPoolExecutor, workers: int, params: SimParams,
+                      seed0: int, runs: int, observe_runs: int) -> pd.DataFrame:
+    """Measure ``params`` once on the held-out seeds ``seed0 ..`` and print every target.
+
+    ``runs`` whole runs give Table II, the run time, the heading rate, the water speed
+    and the flow range; the first ``observe_runs`` seeds again in observe mode for
+    1000 s give the hits and LCDPs of Fig. 6(a).  Returns the per-run table.
+    """
+    seeds = list(range(seed0, seed0 + runs))
+    table = evaluate(pool, workers, params, seeds, False, held_out=True)
+    watch = evaluate(pool, workers, replace(params, t_max_s=1000.0),
+                     seeds[:observe_runs], True, held_out=True)
+    for line in target_lines(table, watch):
+        print(line)
+    return table
+
+
+def target_lines(table: pd.DataFrame, watch: pd.DataFrame) -> list[str]:
+    """Issue 10's "done when" targets, each with its measurement and met / missed."""
+    t, p = summarize(table), PAPER
+    n, nv = t.n_runs, max(t.n_valid, 1)
+    shares = [t.share(c) for c in (t.n_within_2_m, t.n_2_5_m, t.n_5_10_m)]
+    paper = [p.share(c) for c in (p.n_within_2_m, p.n_2_5_m, p.n_5_10_m)]
+    counts = np.array([t.n_within_2_m, t.n_2_5_m, t.n_5_10_m], dtype=float)
+    chi2 = float(np.sum((counts - nv * np.array(paper)) ** 2 / (nv * np.array(paper))))
+    low, high = _wilson(t.n_valid, n)
+    ident = table.loc[table["outcome"] == "valid", "ident_time_s"].dropna()
+    error = table.loc[table["outcome"] == "valid", "error_m"]
+    rows = [
+        ("success rate, %", 100 * t.success_rate, 95.5, 98.0,
+         f"95 % CI {100 * low:.1f}-{100 * high:.1f}"),
+        ("spurious per 1000", 1000 * t.n_spurious / n, 18, 45,
+         f"{t.n_spurious} of {n}"),
+        ("over-time per 1000", 1000 * t.n_overtime / n, 0, 5, f"{t.n_overtime} of {n}"),
+        ("error mean, m", t.error_mean_m, 2.6, 3.3, f"± {1.96 * error.sem():.2f}"),
+        ("error STD, m", t.error_std_m, 1.2, 1.9, ""),
+        *[(f"error group {name}, %", 100 * a, 100 * b - 6, 100 * b + 6, f"paper {100 * b:.2f}")
+          for name, a, b in zip(("<= 2 m", "2-5 m", "5-10 m"), shares, paper, strict=True)],
+        ("identification time mean, s", t.ident_mean_s, 90, 120, f"± {1.96 * ident.sem():.1f}"),
+        ("identification time STD, s", t.ident_std_s, 30, 55, ""),
+        ("heading rate <= 10 deg/s, worst run's share", table["share_rate_ok"].min(), 0.999,
+         1.0, ""),
+        ("heading rate max, deg/s", table["max_rate_dps"].max(), 0, 15, ""),
+        ("water speed max, m/s", table["max_water_mps"].max(), 0, 2.6, ""),
+        ("flow p5 of the median run, m/s", table["flow_p5"].median(), 0.82, 1.21,
+         "paper min 0.86"),
+        ("flow p95 of the median run, m/s", table["flow_p95"].median(), 0.82, 1.21,
+         "paper max 1.17"),
+        ("LCDPs of a 1000 s observe run (median)", watch["n_lcdps"].median(), 25, 60,
+         f"{len(watch)} runs, range {watch['n_lcdps'].min()}-{watch['n_lcdps'].max()}"),
+        ("hits of a 1000 s observe run (median)", watch["n_hits"].median(), 2500, 6000,
+         f"range {watch['n_hits'].min()}-{watch['n_hits'].max()}"),
+    ]
+    lines = [f"held-out seeds {int(table['seed'].min())}-{int(table['seed'].max())}, {n} runs",
+             f"{'target':45} {'value':>9} {'range':>13}  met   note"]
+    for name, value, lo, hi, note in rows:
+        met = "yes" if lo <= value <= hi else "NO"
+        lines.append(f"{name:45} {value:9.4g} {f'{lo:g}-{hi:g}':>13}  {met:4}  {note}")
+    # the chi-square survival function with 2 degrees of freedom is exp(-x / 2)
+    lines.append(f"error groups vs paper: chi-square {chi2:.2f}, 2 dof, "
+                 f"p = {math.exp(-chi2 / 2):.3g}")
+    total = table["total_time_s"]
+    lines.append(f"run time {total.mean():.0f} ± {total.std():.0f} s (paper's 130 h / 1000 runs "
+                 "= 468 s; not a target)")
+    return lines
+
+
+def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion ``k / n``."""
+    if n == 0:
+        return math.nan, math.nan
+    phat = k / n
+    centre = (phat + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(phat * (1 - phat) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return centre - half, centre + half
+
+
+def _fmt(value: float) -> str:
+    return f"{value:.3g}" if isinstance(value, float) else str(value)
+
+
+def main(argv: Sequence[str] | None = None) -> dict[str, float]:
+    """The command line: run the stages, print every candidate and the chosen values."""
+    parser = argparse.ArgumentParser(prog="python -m sim.calibrate", description=__doc__
+                                     .split("\n\n")[0])
+    parser.add_argument("--stages", default="flow,plume,behaviour,approach")
+    parser.add_argument("--workers", type=int, default=default_workers())
+    parser.add_argument("--runs", type=int, help="runs per candidate (default per stage)")
+    parser.add_argument("--held-out", type=int, metavar="SEED0",
+                        help="instead of calibrating, evaluate the defaults once on held-out "
+                        "seeds from SEED0 (--runs, default 1000) and print every target")
+    parser.add_argument("--save", help="with --held-out: write the per-run table (CSV) here")
+    args = parser.parse_args(argv)
+    if args.held_out is not None:
+        return _held_out(args)
+    stages = [s for s in args.stages.split(",") if s]
+    unknown = sorted(set(stages) - set(GRIDS))
+    if unknown:
+        parser.error(f"unknown stage(s) {unknown}; stages are {list(GRIDS)}")
+    params, chosen = SimParams(), {}
+    start = time.perf_counter()
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(args.workers, mp_context=context) as pool:
+        for stage in stages:
+            found = calibrate_stage(pool, args.workers, stage, params,
+                                    args.runs or DEFAULT_RUNS[stage])
+            chosen.update(found)
+            params = replace(params, **found)
+    print(f"\nchosen values ({time.perf_counter() - start:.0f} s): {chosen}")
+    return chosen
+
+
+def _held_out(args: argparse.Namespace) -> dict[str, float]:
+    start = time.perf_counter()
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(args.workers, mp_context=context) as pool:
+        table = evaluate_held_out(pool, args.workers, SimParams(), args.held_out,
+                                  args.runs or 1000, 20)
+    if args.save:
+        table.to_csv(args.save, index=False)
+    print(f"wall time {time.perf_counter() - start:.0f} s, {args.workers} workers")
+    return {}
+
+
+if __name__ == "__main__":
+    main()
