@@ -1,0 +1,65 @@
+"""The calibration's objectives and target checks, on hand-made per-run tables."""
+
+import math
+
+import pandas as pd
+import pytest
+
+from sim import calibrate as cal
+from sim.params import SimParams
+
+
+def _runs(errors, idents, outcomes=None, **extra):
+    n = len(errors)
+    frame = pd.DataFrame({"seed": range(2000, 2000 + n),
+                          "outcome": outcomes or ["valid"] * n, "error_m": errors,
+                          "ident_time_s": idents, "total_time_s": [300.0] * n})
+    for name, values in extra.items():
+        frame[name] = values
+    return frame
+
+
+def test_flow_objective_is_zero_on_the_papers_range():
+    runs = _runs([1.0] * 3, [100.0] * 3, flow_p5=[0.80, 0.86, 0.90],
+                 flow_p95=[1.10, 1.17, 1.30], flow_mean=[1.0] * 3)
+    j, shown = cal.flow_objective(runs)
+    assert j == pytest.approx(0.0) and shown["median p95"] == pytest.approx(1.17)
+
+
+def test_plume_objective_is_the_log_distance_from_fig_6a():
+    runs = _runs([1.0] * 2, [100.0] * 2, n_hits=[4066, 4066], n_lcdps=[38 * math.e] * 2)
+    assert cal.plume_objective(runs)[0] == pytest.approx(1.0)
+
+
+def test_behaviour_objective_grows_away_from_table_2():
+    # 20 valid runs: 7 / 11 / 2 in the groups (35 / 55 / 10 %) near the paper's
+    errors = [1.0] * 7 + [3.5] * 11 + [7.0] * 2
+    near, _ = cal.behaviour_objective(_runs(errors, [60.0, 148.0] * 10))
+    far, shown = cal.behaviour_objective(_runs([0.5] * 20, [300.0] * 20))
+    assert far > 10 * near and shown["<2 m"] == 1.0
+
+
+def test_calibration_refuses_held_out_seeds():
+    with pytest.raises(ValueError, match="seed 500000 is not a training seed"):
+        cal.measure(SimParams(), 500000, False)
+    with pytest.raises(ValueError, match="seed 2000 is not a held-out seed"):
+        cal.measure(SimParams(), 2000, False, held_out=True)
+
+
+def test_wilson_interval_by_hand():
+    # 968 of 1000: centre (0.968 + 1.96^2 / 2000) / (1 + 1.96^2 / 1000) = 0.966209,
+    # half-width 1.96 sqrt(0.968 * 0.032 / 1000 + 1.96^2 / 4e6) / 1.0038416 = 0.011034
+    low, high = cal._wilson(968, 1000)
+    assert (low, high) == pytest.approx((0.955175, 0.977243), abs=2e-6)
+
+
+def test_target_lines_say_met_and_missed():
+    n = 10
+    runs = _runs([3.0] * n, [100.0] * n, flow_p5=[0.9] * n, flow_p95=[1.1] * n,
+                 share_rate_ok=[1.0] * n, max_rate_dps=[10.0] * n, max_water_mps=[2.0] * n)
+    watch = pd.DataFrame({"n_lcdps": [30, 40], "n_hits": [3000, 10000]})
+    lines = {line.split("  ")[0]: line for line in cal.target_lines(runs, watch)}
+    assert " NO " in lines["success rate, %"]  # 100 % is above 98 %
+    assert " yes " in lines["error mean, m"]
+    assert " yes " in lines["LCDPs of a 1000 s observe run (median)"]  # 35
+    assert " NO " in lines["hits of a 1000 s observe run (median)"]  # 6500
