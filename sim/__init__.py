@@ -13,4 +13,7 @@ KERNEL_MODULES = ("sim.rng", "sim.noise", "sim.flowfield", "sim.plume", "sim.sen
                   "sim.vehicle", "cptlogs.replay.siz", "sim.behaviours", "sim.kernel")
 """The modules the simulator's compiled kernels are built from."""
 
-_refresh(KERNEL_MODULES)
+KERNELS_STALE = _refresh(KERNEL_MODULES)
+"""True when this process found no up-to-date compiled kernels in numba's cache (a fresh
+install, or a changed source): the first run compiles them (:func:`sim.run.simulate`
+says so through logging)."""

@@ -5,8 +5,10 @@ import json
 import pandas as pd
 from click.testing import CliRunner
 
+import sim
 from cli.main import cli
 from cptlogs.dataset import Mission
+from sim import run as sim_run
 
 FAST = "t_max_s = 20.0\nspinup_s = 10.0\n"
 
@@ -22,11 +24,11 @@ def test_run_writes_a_mission_with_its_parameters(tmp_path):
     res = CliRunner().invoke(cli, ["sim", "run", "--seed", "3", "--params", _params(tmp_path),
                                    "--t-max", "15", "-o", str(out)])
     assert res.exit_code == 0, res.output
-    assert res.output.startswith("seed 3: 15.00 s simulated")
+    assert res.stdout.startswith("seed 3: 15.00 s simulated")
     mission = Mission.open(out)
-    sim = json.loads((out / "mission.json").read_text())["attributes"]["simulator"]
-    assert sim["seed"] == 3 and sim["params"]["t_max_s"] == 15.0
-    assert sim["params"]["spinup_s"] == 10.0
+    simulator = json.loads((out / "mission.json").read_text())["attributes"]["simulator"]
+    assert simulator["seed"] == 3 and simulator["params"]["t_max_s"] == 15.0
+    assert simulator["params"]["spinup_s"] == 10.0
     assert mission.t_s("chem")[-1] == 15.0
 
 
@@ -98,3 +100,13 @@ def test_bad_origin_is_refused_before_simulating(tmp_path):
                                    str(tmp_path / "m"), "--origin", "95", "0"])
     assert res.exit_code == 2 and "origin latitude 95.0 is not in [-90, 90]" in res.output
     assert not (tmp_path / "m").exists()
+
+
+def test_a_first_compilation_is_announced_on_stderr(tmp_path, monkeypatch):
+    monkeypatch.setattr(sim, "KERNELS_STALE", True)
+    sim_run._compiling_notice.cache_clear()
+    res = CliRunner().invoke(cli, ["sim", "run", "--params", _params(tmp_path),
+                                   "-o", str(tmp_path / "m")])
+    assert res.exit_code == 0, res.output
+    assert "compiling simulator kernels, first run only" in res.stderr
+    assert "compiling" not in res.stdout
