@@ -16,15 +16,30 @@ step, ``lf`` measured flow at evaluation, ``lr`` SIZ_M diagonal and estimate x, 
 """
 
 import math
+from enum import IntEnum
 
 import numba
 import numpy as np
 
+from cptlogs.replay.lcdp import contact_lost
 from cptlogs.replay.siz import siz_evaluate
 from sim.vehicle import wrap_pi
 
-FIND, TRACK_IN, TRACK_OUT, REACQUIRE, DECLARE, RETURN = 0, 1, 2, 3, 4, 5
-MODE_NAMES = ("find", "track_in", "track_out", "reacquire", "declare", "return")
+
+class Mode(IntEnum):
+    """The controller's behaviour modes; the lower-case name is the ``behavior`` stream's."""
+
+    FIND = 0
+    TRACK_IN = 1
+    TRACK_OUT = 2
+    REACQUIRE = 3
+    DECLARE = 4
+    RETURN = 5
+
+
+MODE_NAMES = tuple(mode.name.lower() for mode in Mode)
+"""The names of :class:`Mode`, indexed by its value (the ``mode`` of a record)."""
+FIND, TRACK_IN, TRACK_OUT, REACQUIRE, DECLARE, RETURN = (int(mode) for mode in Mode)
 
 # Controller parameters, packed by control_array() in this order.
 CONTROL_PARAMS = (
@@ -187,7 +202,7 @@ def control(c, q, k, hit, x, y, fe, fn, psi, lx, ly, lk, le, lf, lr, ld):
     if mode == DECLARE:
         mode = RETURN
         c[C_MODE] = RETURN
-    if mode in (TRACK_IN, TRACK_OUT) and k - c[C_K_LAST] >= q[P_LAM]:
+    if mode in (TRACK_IN, TRACK_OUT) and contact_lost(k - c[C_K_LAST], q[P_LAM]):
         declared = _new_lcdp(c, q, k, fe, fn, lx, ly, lk, le, lf, lr, ld)
         if declared and q[P_OBSERVE] < 0.5:
             c[C_MODE] = DECLARE

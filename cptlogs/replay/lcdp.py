@@ -8,6 +8,7 @@ mission and attaches position and flow.  ``docs/algorithm.md`` defines both.
 import logging
 import math
 
+import numba
 import numpy as np
 import pandas as pd
 
@@ -35,6 +36,17 @@ def lam_ns(lam_s: float) -> int:
     return round(lam_s * NS_PER_S)
 
 
+@numba.njit(cache=True)
+def contact_lost(gap, lam):
+    """The LCDP rule: a hit followed by ``gap`` without another hit ends the contact
+    (its hit is an LCDP) when ``gap >= lam`` (same units; scalars or arrays).
+
+    The one statement of the rule: :func:`find_lcdps` applies it offline, the simulated
+    vehicle (:mod:`sim.behaviours`) online at every step.
+    """
+    return gap >= lam
+
+
 def find_lcdps(
     t_ns: np.ndarray, value: np.ndarray, threshold: float, lam: int, t_end_ns: int
 ) -> tuple[np.ndarray, int]:
@@ -49,8 +61,8 @@ def find_lcdps(
         return hits, 0
     t_hit = np.asarray(t_ns, dtype=np.int64)[hits]
     following = np.append(t_hit[1:], np.int64(t_end_ns))
-    ends = (following - t_hit) >= lam
-    if t_end_ns - t_hit[-1] < lam:
+    ends = contact_lost(following - t_hit, np.int64(lam))
+    if not contact_lost(np.int64(t_end_ns) - t_hit[-1], np.int64(lam)):
         ends[-1] = False
     return hits[ends], len(hits)
 
