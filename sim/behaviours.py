@@ -10,13 +10,12 @@ then evaluated by the project's one implementation,
 :func:`cptlogs.replay.siz.siz_evaluate`, with the flow measured at that step.
 
 State: a float64 array ``c`` (indices below); LCDPs go into the arrays of
-:class:`Lcdps` (``lx``, ``ly`` positions, ``lk`` hit step, ``le`` evaluation
-step, ``lf`` measured flow at evaluation, ``lr`` SIZ_M diagonal and estimate x, y,
-``ld`` declared).
+:class:`Lcdps`.
 """
 
 import math
 from enum import IntEnum
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -41,18 +40,61 @@ MODE_NAMES = tuple(mode.name.lower() for mode in Mode)
 """The names of :class:`Mode`, indexed by its value (the ``mode`` of a record)."""
 FIND, TRACK_IN, TRACK_OUT, REACQUIRE, DECLARE, RETURN = (int(mode) for mode in Mode)
 
-# Controller parameters, packed by control_array() in this order.
-CONTROL_PARAMS = (
-    "find_speed_mps", "maintain_speed_mps", "reacquire_speed_mps", "return_speed_mps",
-    "track_in_offset_rad", "track_out_offset_rad", "lam_steps", "d_leaf_m", "leaf_angle_rad",
-    "subgoal_radius_m", "reacquire_timeout_steps", "leaves", "arrive_radius_m", "find_y_min_m",
-    "find_y_max_m", "find_step_m", "x_min_m", "x_max_m", "start_x_m", "start_y_m",
-    "eps_m", "n_dec", "n_m", "n_ini", "upflow", "observe", "speed_over_ground",
-)
-(P_V_FIND, P_V_MAINTAIN, P_V_REACQUIRE, P_V_RETURN, P_IN, P_OUT, P_LAM, P_LEAF, P_LEAF_ANGLE,
- P_GOAL_R, P_REACQ_TIMEOUT, P_LEAVES, P_ARRIVE_R, P_FIND_Y0, P_FIND_Y1, P_FIND_STEP, P_X_MIN,
- P_X_MAX, P_START_X, P_START_Y, P_EPS, P_N_DEC, P_N_M, P_N_INI, P_UPFLOW,
- P_OBSERVE, P_SOG) = range(27)
+class Lcdps(NamedTuple):
+    """The LCDPs found so far, row ``i`` for the ``i``-th (:func:`lcdp_arrays`): position
+    ``x``, ``y`` (m, measured), hit step ``k``, evaluation step ``eval_k``, measured
+    ``flow`` (east, north m/s) at the evaluation, ``siz`` (SIZ_M diagonal m, estimate x,
+    y m) and ``declared``."""
+
+    x: np.ndarray
+    y: np.ndarray
+    k: np.ndarray
+    eval_k: np.ndarray
+    flow: np.ndarray
+    siz: np.ndarray
+    declared: np.ndarray
+
+
+@numba.njit(cache=True)
+def lcdp_arrays(n):
+    """Empty :class:`Lcdps` with room for ``n`` LCDPs."""
+    return Lcdps(np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64),
+                 np.zeros(n, dtype=np.int64), np.zeros((n, 2)), np.zeros((n, 3)),
+                 np.zeros(n, dtype=np.bool_))
+
+
+class ControlParams(NamedTuple):
+    """The controller's parameters, as float64 (units in the names; counts and flags as numbers)."""
+
+    find_speed_mps: float
+    maintain_speed_mps: float
+    reacquire_speed_mps: float
+    return_speed_mps: float
+    track_in_offset_rad: float
+    track_out_offset_rad: float
+    lam_steps: float
+    d_leaf_m: float
+    leaf_angle_rad: float
+    subgoal_radius_m: float
+    reacquire_timeout_steps: float
+    leaves: float
+    arrive_radius_m: float
+    find_y_min_m: float
+    find_y_max_m: float
+    find_step_m: float
+    x_min_m: float
+    x_max_m: float
+    start_x_m: float
+    start_y_m: float
+    eps_m: float
+    n_dec: float
+    n_m: float
+    n_ini: float
+    upflow: float
+    observe: float
+    speed_over_ground: float
+
+
 
 # Controller state indices.
 (C_MODE, C_K_LAST, C_HIT_X, C_HIT_Y, C_SIDE_IN, C_SIDE_HIT, C_CX, C_CY, C_UP, C_LEAF, C_GX,
@@ -61,8 +103,8 @@ CONTROL_PARAMS = (
 N_CONTROL_STATE = 21
 
 
-def control_array(params, observe: bool) -> np.ndarray:
-    """The packed controller parameters of ``params`` (:class:`sim.params.SimParams`)."""
+def control_params(params, observe: bool) -> ControlParams:
+    """The controller's parameters from ``params`` (:class:`sim.params.SimParams`)."""
     p = params
     values = {
         "find_speed_mps": p.find_speed_mps, "maintain_speed_mps": p.maintain_speed_mps,
@@ -79,7 +121,7 @@ def control_array(params, observe: bool) -> np.ndarray:
         "upflow": float(p.siz.upflow), "observe": float(observe),
         "speed_over_ground": float(p.speed_over_ground),
     }
-    return np.array([float(values[name]) for name in CONTROL_PARAMS])
+    return ControlParams(**{name: float(values[name]) for name in ControlParams._fields})
 
 
 @numba.njit(cache=True)
@@ -100,18 +142,18 @@ def _start_find(c, q, x, y, k):
     c[C_MODE] = FIND
     c[C_K_MODE] = k
     c[C_FIND_X] = x
-    middle = 0.5 * (q[P_FIND_Y0] + q[P_FIND_Y1])
+    middle = 0.5 * (q.find_y_min_m + q.find_y_max_m)
     c[C_FIND_DIR] = 1.0 if y < middle else -1.0
     c[C_OX] = x
     c[C_OY] = y
     c[C_GX] = x
-    c[C_GY] = q[P_FIND_Y1] if c[C_FIND_DIR] > 0 else q[P_FIND_Y0]
+    c[C_GY] = q.find_y_max_m if c[C_FIND_DIR] > 0 else q.find_y_min_m
 
 
 @numba.njit(cache=True)
 def _next_find_leg(c, q):
-    step = c[C_FIND_STEP_DIR] * q[P_FIND_STEP]
-    if not q[P_X_MIN] <= c[C_FIND_X] + step <= q[P_X_MAX]:
+    step = c[C_FIND_STEP_DIR] * q.find_step_m
+    if not q.x_min_m <= c[C_FIND_X] + step <= q.x_max_m:
         c[C_FIND_STEP_DIR] = -c[C_FIND_STEP_DIR]
         step = -step
     c[C_OX] = c[C_GX]
@@ -119,19 +161,19 @@ def _next_find_leg(c, q):
     c[C_FIND_X] += step
     c[C_FIND_DIR] = -c[C_FIND_DIR]
     c[C_GX] = c[C_FIND_X]
-    c[C_GY] = q[P_FIND_Y1] if c[C_FIND_DIR] > 0 else q[P_FIND_Y0]
+    c[C_GY] = q.find_y_max_m if c[C_FIND_DIR] > 0 else q.find_y_min_m
 
 
 @numba.njit(cache=True)
 def _leaf_goal(c, q):
     """Set the goal of cloverleaf sub-goal ``C_LEAF``: even = a leaf tip, odd = the centre."""
-    leaf = int(c[C_LEAF]) % (2 * int(q[P_LEAVES]))
+    leaf = int(c[C_LEAF]) % (2 * int(q.leaves))
     if leaf % 2 == 1:
         c[C_GX] = c[C_CX]
         c[C_GY] = c[C_CY]
         return
     toward = -c[C_SIDE_HIT]  # the side of the plume when it was lost
-    a = q[P_LEAF_ANGLE]
+    a = q.leaf_angle_rad
     tip = leaf // 2
     if tip == 0:
         angle = c[C_UP] + toward * a
@@ -141,8 +183,8 @@ def _leaf_goal(c, q):
         angle = c[C_UP] + math.pi - toward * a
     else:
         angle = c[C_UP] + math.pi + toward * a
-    c[C_GX] = c[C_CX] + q[P_LEAF] * math.cos(angle)
-    c[C_GY] = c[C_CY] + q[P_LEAF] * math.sin(angle)
+    c[C_GX] = c[C_CX] + q.d_leaf_m * math.cos(angle)
+    c[C_GY] = c[C_CY] + q.d_leaf_m * math.sin(angle)
 
 
 @numba.njit(cache=True)
@@ -164,22 +206,22 @@ def _advance_leaf(c, q):
 
 
 @numba.njit(cache=True)
-def _new_lcdp(c, q, k, fe, fn, lx, ly, lk, le, lf, lr, ld):
+def _new_lcdp(c, q, k, fe, fn, lcdps):
     """Record the LCDP of the last hit, evaluate SIZ_M; returns True on a first declaration."""
     i = int(c[C_N_LCDP])
-    lx[i] = c[C_HIT_X]
-    ly[i] = c[C_HIT_Y]
-    lk[i] = int(c[C_K_LAST])
-    le[i] = k
-    lf[i, 0] = fe
-    lf[i, 1] = fn
+    lcdps.x[i] = c[C_HIT_X]
+    lcdps.y[i] = c[C_HIT_Y]
+    lcdps.k[i] = int(c[C_K_LAST])
+    lcdps.eval_k[i] = k
+    lcdps.flow[i, 0] = fe
+    lcdps.flow[i, 1] = fn
     c[C_N_LCDP] = i + 1
-    out = siz_evaluate(lx, ly, i, fe, fn, q[P_EPS], int(q[P_N_DEC]), int(q[P_N_M]),
-                       int(q[P_N_INI]), q[P_UPFLOW] > 0.5)
-    lr[i, 0] = out[1]
-    lr[i, 1] = out[2]
-    lr[i, 2] = out[3]
-    ld[i] = out[0]
+    out = siz_evaluate(lcdps.x, lcdps.y, i, fe, fn, q.eps_m, int(q.n_dec), int(q.n_m),
+                       int(q.n_ini), q.upflow > 0.5)
+    lcdps.siz[i, 0] = out[1]
+    lcdps.siz[i, 1] = out[2]
+    lcdps.siz[i, 2] = out[3]
+    lcdps.declared[i] = out[0]
     first = out[0] and c[C_DECLARED] == 0.0
     if first:
         c[C_DECLARED] = 1.0
@@ -187,7 +229,7 @@ def _new_lcdp(c, q, k, fe, fn, lx, ly, lk, le, lf, lr, ld):
 
 
 @numba.njit(cache=True)
-def control(c, q, k, hit, x, y, fe, fn, psi, lx, ly, lk, le, lf, lr, ld):
+def control(c, q, k, hit, x, y, fe, fn, psi, lcdps):
     """One controller step at step ``k``; returns ``(direction_cmd_rad, speed_cmd_mps)``.
 
     The command is a course and speed over the ground when ``speed_over_ground``, else
@@ -202,11 +244,11 @@ def control(c, q, k, hit, x, y, fe, fn, psi, lx, ly, lk, le, lf, lr, ld):
     if mode == DECLARE:
         mode = RETURN
         c[C_MODE] = RETURN
-    if mode in (TRACK_IN, TRACK_OUT) and contact_lost(k - c[C_K_LAST], q[P_LAM]):
-        declared = _new_lcdp(c, q, k, fe, fn, lx, ly, lk, le, lf, lr, ld)
-        if declared and q[P_OBSERVE] < 0.5:
+    if mode in (TRACK_IN, TRACK_OUT) and contact_lost(k - c[C_K_LAST], q.lam_steps):
+        declared = _new_lcdp(c, q, k, fe, fn, lcdps)
+        if declared and q.observe < 0.5:
             c[C_MODE] = DECLARE
-            return _track_to(q, x, y, q[P_START_X], q[P_START_Y], q[P_V_RETURN], fe, fn)
+            return _track_to(q, x, y, q.start_x_m, q.start_y_m, q.return_speed_mps, fe, fn)
         mode = REACQUIRE
         c[C_MODE] = REACQUIRE
         c[C_K_MODE] = k
@@ -226,27 +268,27 @@ def control(c, q, k, hit, x, y, fe, fn, psi, lx, ly, lk, le, lf, lr, ld):
         c[C_HIT_X] = x
         c[C_HIT_Y] = y
         c[C_MODE] = TRACK_IN
-        return up + c[C_SIDE_IN] * q[P_IN], q[P_V_MAINTAIN]
+        return up + c[C_SIDE_IN] * q.track_in_offset_rad, q.maintain_speed_mps
     if mode in (TRACK_IN, TRACK_OUT):
         c[C_MODE] = TRACK_OUT
-        return up - c[C_SIDE_HIT] * q[P_OUT], q[P_V_MAINTAIN]
+        return up - c[C_SIDE_HIT] * q.track_out_offset_rad, q.maintain_speed_mps
     if mode == REACQUIRE:
-        if k - c[C_K_MODE] >= q[P_REACQ_TIMEOUT]:
+        if k - c[C_K_MODE] >= q.reacquire_timeout_steps:
             _start_find(c, q, x, y, k)
             c[C_FIND_STEP_DIR] = 1.0  # the source is up-flow of any plume seen: sweep down-flow
-            return _track_to(q, x, y, c[C_GX], c[C_GY], q[P_V_FIND], fe, fn)
+            return _track_to(q, x, y, c[C_GX], c[C_GY], q.find_speed_mps, fe, fn)
         for _ in range(8):
-            if not _goal_reached(c, x, y, q[P_GOAL_R]):
+            if not _goal_reached(c, x, y, q.subgoal_radius_m):
                 break
             _advance_leaf(c, q)
-        return _toward(x, y, c[C_GX], c[C_GY], q[P_V_REACQUIRE])
+        return _toward(x, y, c[C_GX], c[C_GY], q.reacquire_speed_mps)
     if mode == FIND:
-        if _goal_reached(c, x, y, q[P_GOAL_R]):
+        if _goal_reached(c, x, y, q.subgoal_radius_m):
             _next_find_leg(c, q)
-        return _track_to(q, x, y, c[C_GX], c[C_GY], q[P_V_FIND], fe, fn)
-    if math.hypot(x - q[P_START_X], y - q[P_START_Y]) <= q[P_ARRIVE_R]:
+        return _track_to(q, x, y, c[C_GX], c[C_GY], q.find_speed_mps, fe, fn)
+    if math.hypot(x - q.start_x_m, y - q.start_y_m) <= q.arrive_radius_m:
         c[C_DONE] = 1.0
-    return _track_to(q, x, y, q[P_START_X], q[P_START_Y], q[P_V_RETURN], fe, fn)
+    return _track_to(q, x, y, q.start_x_m, q.start_y_m, q.return_speed_mps, fe, fn)
 
 
 @numba.njit(cache=True)
@@ -264,7 +306,7 @@ def _track_to(q, x, y, gx, gy, speed, fe, fn):
     ground anyway, equation (3).
     """
     dist = math.hypot(gx - x, gy - y)
-    if dist == 0.0 or q[P_SOG] > 0.5:
+    if dist == 0.0 or q.speed_over_ground > 0.5:
         return _toward(x, y, gx, gy, speed)
     dx = (gx - x) / dist
     dy = (gy - y) / dist

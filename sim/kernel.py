@@ -11,38 +11,91 @@ Numba caches each function with its own file only; :mod:`cptlogs.jitcache` (run 
 """
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
-from sim.behaviours import C_DONE, C_MODE, C_N_LCDP, P_LAM, control, control_init
+from sim.behaviours import C_DONE, C_MODE, C_N_LCDP, Lcdps, control, control_init, lcdp_arrays
 from sim.flowfield import flow_advance, flow_init, velocity_at
 from sim.plume import advect, concentration, release
 from sim.sensors import adcp, fluorometer_v, nav_fix, response_blend, sensor_response
 from sim.vehicle import HEADING, N_STATE, WATER_SPEED, X, Y, guidance, vehicle_step
 
-# Physical parameters, packed by kernel_params() in this order.
-KERNEL_PARAMS = (
-    "dt_s", "grid_n", "mean_u_mps", "mean_v_mps", "noise_g_mps05", "noise_zeta",
-    "noise_omega_radps", "half_k_m2ps", "x_min_m", "x_max_m", "y_min_m", "y_max_m", "dx_m",
-    "dy_m", "source_x_m", "source_y_m", "release_rate_hz", "filament_q", "step_sd_m",
-    "r0_sq_m2", "gamma_m2ps", "cutoff_radii", "gain_v_m3", "full_scale_v", "threshold_v",
-    "chem_noise_v", "flow_dir_sigma_rad", "pos_sigma_m", "start_x_m", "start_y_m",
-    "start_psi_rad", "max_speed_mps", "speed_tau_s", "max_turn_rate_radps", "heading_gain_ps",
-    "speed_over_ground", "sensor_blend",
-)
-(K_DT, K_N, K_MU, K_MV, K_G, K_ZETA, K_OMEGA, K_HALF_K, K_X0, K_X1, K_Y0, K_Y1, K_DX, K_DY,
- K_SX, K_SY, K_RATE, K_Q, K_STEP_SD, K_R0SQ, K_GAMMA, K_CUT, K_GAIN, K_FS, K_THR, K_CHEM_SD,
- K_DIR_SD, K_POS_SD, K_START_X, K_START_Y, K_START_PSI, K_VMAX, K_TAU, K_RATE_MAX,
- K_HGAIN, K_SOG, K_BLEND) = range(37)
+
+class KernelParams(NamedTuple):
+    """The physical parameters the kernel reads, as float64 (units in the names; flags 0 or 1)."""
+
+    dt_s: float
+    grid_n: float
+    mean_u_mps: float
+    mean_v_mps: float
+    noise_g_mps05: float
+    noise_zeta: float
+    noise_omega_radps: float
+    half_k_m2ps: float
+    x_min_m: float
+    x_max_m: float
+    y_min_m: float
+    y_max_m: float
+    dx_m: float
+    dy_m: float
+    source_x_m: float
+    source_y_m: float
+    release_rate_hz: float
+    filament_q: float
+    step_sd_m: float
+    r0_sq_m2: float
+    gamma_m2ps: float
+    cutoff_radii: float
+    gain_v_m3: float
+    full_scale_v: float
+    threshold_v: float
+    chem_noise_v: float
+    flow_dir_sigma_rad: float
+    pos_sigma_m: float
+    start_x_m: float
+    start_y_m: float
+    start_psi_rad: float
+    max_speed_mps: float
+    speed_tau_s: float
+    max_turn_rate_radps: float
+    heading_gain_ps: float
+    speed_over_ground: float
+    sensor_blend: float
+
+
+class KernelOutput(NamedTuple):
+    """What :func:`run_kernel` returns.
+
+    ``rec`` (:data:`N_REC` columns) and ``mode`` per step, the first ``n_steps`` valid;
+    ``returned``: the run ended back at the start; ``lcdps``
+    (:class:`sim.behaviours.Lcdps`), the first ``n_lcdps`` valid; the
+    filament rows ``(k, x, y, r)`` in ``snapshots[:n_snapshot_rows]`` and the flow grids
+    in ``flow_grids[:n_flow_grids]`` (``[m, 0]`` u, ``[m, 1]`` v, m/s, node ``[i, j]`` as
+    in :mod:`sim.flowfield`); ``filament_steps``: filament advections (for benchmarks).
+    """
+
+    rec: np.ndarray
+    mode: np.ndarray
+    n_steps: int
+    returned: bool
+    lcdps: Lcdps
+    n_lcdps: int
+    snapshots: np.ndarray
+    n_snapshot_rows: int
+    flow_grids: np.ndarray
+    n_flow_grids: int
+    filament_steps: int
+
 
 # Columns of the per-step record.
 REC_X, REC_Y, REC_NAV_X, REC_NAV_Y, REC_HEADING, REC_SPEED, REC_FE, REC_FN, REC_VOLTS = range(9)
 N_REC = 9
 
 
-def kernel_params(params) -> np.ndarray:
-    """The packed physical parameters of ``params`` (:class:`sim.params.SimParams`)."""
+def kernel_params(params) -> KernelParams:
+    """The kernel's physical parameters from ``params`` (:class:`sim.params.SimParams`)."""
     p = params
     values = {
         "dt_s": p.dt_s, "grid_n": p.grid_n, "mean_u_mps": p.mean_u_mps,
@@ -63,25 +116,26 @@ def kernel_params(params) -> np.ndarray:
         "heading_gain_ps": p.heading_gain_ps, "speed_over_ground": float(p.speed_over_ground),
         "sensor_blend": response_blend(p.sensor_tau_s, p.dt_s),
     }
-    return np.array([float(values[name]) for name in KERNEL_PARAMS])
+    return KernelParams(**{name: float(values[name]) for name in KernelParams._fields})
 
 
 @numba.njit(cache=True)
 def _plume_step(kp, fx, fy, ft, nf, u, v, t, released, s):
     """Release due filaments at the source, then advect all; returns the new state."""
-    released += kp[K_RATE] * kp[K_DT]
+    released += kp.release_rate_hz * kp.dt_s
     while released >= 1.0:
-        fx, fy, ft, nf = release(fx, fy, ft, nf, kp[K_SX], kp[K_SY], t)
+        fx, fy, ft, nf = release(fx, fy, ft, nf, kp.source_x_m, kp.source_y_m, t)
         released -= 1.0
-    nf = advect(fx, fy, ft, nf, u, v, kp[K_X0], kp[K_Y0], kp[K_DX], kp[K_DY], kp[K_DT],
-                kp[K_STEP_SD], kp[K_X0], kp[K_X1], kp[K_Y0], kp[K_Y1], s)
+    nf = advect(fx, fy, ft, nf, u, v, kp.x_min_m, kp.y_min_m, kp.dx_m, kp.dy_m, kp.dt_s,
+                kp.step_sd_m, kp.x_min_m, kp.x_max_m, kp.y_min_m, kp.y_max_m, s)
     return fx, fy, ft, nf, released
 
 
 @numba.njit(cache=True)
 def _flow_step(kp, u, v, un, vn, noise, s):
-    return flow_advance(u, v, un, vn, noise, kp[K_MU], kp[K_MV], kp[K_G], kp[K_ZETA],
-                        kp[K_OMEGA], kp[K_HALF_K], kp[K_DX], kp[K_DY], kp[K_DT], s)
+    return flow_advance(u, v, un, vn, noise, kp.mean_u_mps, kp.mean_v_mps, kp.noise_g_mps05,
+                        kp.noise_zeta, kp.noise_omega_radps, kp.half_k_m2ps, kp.dx_m, kp.dy_m,
+                        kp.dt_s, s)
 
 
 @numba.njit(cache=True)
@@ -116,19 +170,15 @@ def _flow_snapshot(flow, n_flow, u, v):
 def run_kernel(kp, q, s, n_spin, n_max, snap_every):
     """Simulate ``n_spin`` spin-up steps and at most ``n_max`` mission steps.
 
-    ``kp``: :func:`kernel_params`; ``q``: :func:`sim.behaviours.control_array`;
+    ``kp``: :func:`kernel_params`; ``q``: :func:`sim.behaviours.control_params`;
     ``s``: rng state; ``snap_every``: steps between snapshots (0 = none).
-    Returns ``(rec, mode, n_steps, returned, lcdp arrays (lx, ly, lk, le, lf, lr, ld),
-    n_lcdps, snapshots, n_snapshot_rows, flow_grids, n_flow_grids, filament_steps)``;
-    ``returned``: the run ended back at the start; a snapshot at step ``k`` appends the live
-    filaments' ``(k, x, y, r)`` rows to ``snapshots`` and the flow grid of that step (the
-    field the sensors sampled, before the advance) to ``flow_grids`` (``[m, 0]`` u, ``[m, 1]``
-    v, m/s, node ``[i, j]`` as in :mod:`sim.flowfield`); ``filament_steps``: the number of
-    filament advections (for benchmarks).
+    Returns a :class:`KernelOutput`; a snapshot at step ``k`` appends the live filaments'
+    ``(k, x, y, r)`` rows and the flow grid of that step (the field the sensors sampled,
+    before the advance).
     """
-    dt = kp[K_DT]
-    u, v, un, vn, noise = flow_init(int(kp[K_N]), kp[K_MU], kp[K_MV], kp[K_G], kp[K_ZETA],
-                                    kp[K_OMEGA], s)
+    dt = kp.dt_s
+    u, v, un, vn, noise = flow_init(int(kp.grid_n), kp.mean_u_mps, kp.mean_v_mps,
+                                    kp.noise_g_mps05, kp.noise_zeta, kp.noise_omega_radps, s)
     fx = np.empty(1024)
     fy = np.empty(1024)
     ft = np.empty(1024)
@@ -140,18 +190,12 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
         work += nf
         u, v, un, vn = _flow_step(kp, u, v, un, vn, noise, s)
     veh = np.zeros(N_STATE)
-    veh[X] = kp[K_START_X]
-    veh[Y] = kp[K_START_Y]
-    veh[HEADING] = kp[K_START_PSI]
+    veh[X] = kp.start_x_m
+    veh[Y] = kp.start_y_m
+    veh[HEADING] = kp.start_psi_rad
     c = control_init(q, veh[X], veh[Y])
-    n_lcdp_max = n_max // max(int(q[P_LAM]), 1) + 2
-    lx = np.zeros(n_lcdp_max)
-    ly = np.zeros(n_lcdp_max)
-    lk = np.zeros(n_lcdp_max, dtype=np.int64)
-    le = np.zeros(n_lcdp_max, dtype=np.int64)
-    lf = np.zeros((n_lcdp_max, 2))
-    lr = np.zeros((n_lcdp_max, 3))
-    ld = np.zeros(n_lcdp_max, dtype=np.bool_)
+    n_lcdp_max = n_max // max(int(q.lam_steps), 1) + 2
+    lcdps = lcdp_arrays(n_lcdp_max)
     rec = np.empty((n_max, N_REC))
     mode = np.empty(n_max, dtype=np.int8)
     snap = np.empty((4096 if snap_every > 0 else 0, 4))
@@ -162,15 +206,15 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
     sensed = 0.0  # the fluorometer's lagged concentration
     for k in range(n_max):
         t = (n_spin + k) * dt
-        ce, cn = velocity_at(u, v, veh[X], veh[Y], kp[K_X0], kp[K_Y0], kp[K_DX], kp[K_DY])
-        conc = concentration(fx, fy, ft, nf, t, veh[X], veh[Y], kp[K_R0SQ], kp[K_GAMMA],
-                             kp[K_Q], kp[K_CUT])
-        sensed = sensor_response(sensed, conc, kp[K_BLEND])
-        volts = fluorometer_v(sensed, kp[K_GAIN], kp[K_FS], kp[K_CHEM_SD], s)
-        fe, fn = adcp(ce, cn, kp[K_DIR_SD], s)
-        mx, my = nav_fix(veh[X], veh[Y], kp[K_POS_SD], s)
-        course, v_cmd = control(c, q, k, volts > kp[K_THR], mx, my, fe, fn, veh[HEADING],
-                                lx, ly, lk, le, lf, lr, ld)
+        ce, cn = velocity_at(u, v, veh[X], veh[Y], kp.x_min_m, kp.y_min_m, kp.dx_m, kp.dy_m)
+        conc = concentration(fx, fy, ft, nf, t, veh[X], veh[Y], kp.r0_sq_m2, kp.gamma_m2ps,
+                             kp.filament_q, kp.cutoff_radii)
+        sensed = sensor_response(sensed, conc, kp.sensor_blend)
+        volts = fluorometer_v(sensed, kp.gain_v_m3, kp.full_scale_v, kp.chem_noise_v, s)
+        fe, fn = adcp(ce, cn, kp.flow_dir_sigma_rad, s)
+        mx, my = nav_fix(veh[X], veh[Y], kp.pos_sigma_m, s)
+        course, v_cmd = control(c, q, k, volts > kp.threshold_v, mx, my, fe, fn, veh[HEADING],
+                                lcdps)
         rec[k, REC_X] = veh[X]
         rec[k, REC_Y] = veh[Y]
         rec[k, REC_NAV_X] = mx
@@ -182,19 +226,19 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
         rec[k, REC_VOLTS] = volts
         mode[k] = int(c[C_MODE])
         if snap_every > 0 and k % snap_every == 0:
-            snap, n_snap = _snapshot(snap, n_snap, k, fx, fy, ft, nf, t, kp[K_R0SQ],
-                                     kp[K_GAMMA])
+            snap, n_snap = _snapshot(snap, n_snap, k, fx, fy, ft, nf, t, kp.r0_sq_m2,
+                                     kp.gamma_m2ps)
             grids, n_grids = _flow_snapshot(grids, n_grids, u, v)
         if c[C_DONE] > 0.5:
             n_steps = k + 1
             break
-        h_cmd, w_cmd = guidance(course, v_cmd, fe, fn, kp[K_VMAX], kp[K_SOG] > 0.5,
+        h_cmd, w_cmd = guidance(course, v_cmd, fe, fn, kp.max_speed_mps, kp.speed_over_ground > 0.5,
                                 veh[HEADING])
-        vehicle_step(veh, h_cmd, w_cmd, ce, cn, dt, kp[K_TAU], kp[K_VMAX], kp[K_RATE_MAX],
-                     kp[K_HGAIN])
+        vehicle_step(veh, h_cmd, w_cmd, ce, cn, dt, kp.speed_tau_s, kp.max_speed_mps,
+                     kp.max_turn_rate_radps, kp.heading_gain_ps)
         fx, fy, ft, nf, released = _plume_step(kp, fx, fy, ft, nf, u, v, t, released, s)
         work += nf
         u, v, un, vn = _flow_step(kp, u, v, un, vn, noise, s)
     n_lcdp = int(c[C_N_LCDP])
-    return (rec, mode, n_steps, c[C_DONE] > 0.5, lx, ly, lk, le, lf, lr, ld, n_lcdp, snap,
-            n_snap, grids, n_grids, work)
+    return KernelOutput(rec, mode, n_steps, c[C_DONE] > 0.5, lcdps,
+                        n_lcdp, snap, n_snap, grids, n_grids, work)

@@ -18,7 +18,7 @@ import pandas as pd
 import sim
 from cptlogs.angles import compass_from_math_deg
 from sim import kernel
-from sim.behaviours import MODE_NAMES, control_array
+from sim.behaviours import MODE_NAMES, control_params
 from sim.errors import SimError
 from sim.params import SimParams
 from sim.rng import kernel_state
@@ -138,19 +138,19 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
         _compiling_notice()
     n_spin = round(params.spinup_s / params.dt_s)
     n_max = round(params.t_max_s / params.dt_s) + 1
-    out = kernel.run_kernel(kernel.kernel_params(params), control_array(params, observe),
+    out = kernel.run_kernel(kernel.kernel_params(params), control_params(params, observe),
                             kernel_state(rng), n_spin, n_max, snap_every)
-    (rec, mode, n_steps, returned, lx, ly, lk, le, lf, lr, ld, n_lcdp, snap, n_snap, grids,
-     n_grids, work) = out
-    rec = rec[:n_steps]
+    n_steps, n, found = out.n_steps, out.n_lcdps, out.lcdps
+    rec = out.rec[:n_steps]
     dt = params.dt_s
     lcdps = pd.DataFrame({
-        "t_last_s": lk[:n_lcdp] * dt, "x_m": lx[:n_lcdp], "y_m": ly[:n_lcdp],
-        "t_eval_s": le[:n_lcdp] * dt, "eval_east_mps": lf[:n_lcdp, 0],
-        "eval_north_mps": lf[:n_lcdp, 1], "r_m": lr[:n_lcdp, 0], "est_x_m": lr[:n_lcdp, 1],
-        "est_y_m": lr[:n_lcdp, 2], "declared": ld[:n_lcdp],
+        "t_last_s": found.k[:n] * dt, "x_m": found.x[:n], "y_m": found.y[:n],
+        "t_eval_s": found.eval_k[:n] * dt, "eval_east_mps": found.flow[:n, 0],
+        "eval_north_mps": found.flow[:n, 1], "r_m": found.siz[:n, 0],
+        "est_x_m": found.siz[:n, 1], "est_y_m": found.siz[:n, 2],
+        "declared": found.declared[:n],
     })
-    first = np.flatnonzero(ld[:n_lcdp])
+    first = np.flatnonzero(found.declared[:n])
     declared = len(first) > 0
     row = lcdps.iloc[first[0]] if declared else None
     return SimResult(
@@ -160,17 +160,17 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
         heading_deg=compass_from_math_deg(np.degrees(rec[:, kernel.REC_HEADING])),
         speed_mps=rec[:, kernel.REC_SPEED].copy(), flow_east_mps=rec[:, kernel.REC_FE].copy(),
         flow_north_mps=rec[:, kernel.REC_FN].copy(), chem_v=rec[:, kernel.REC_VOLTS].copy(),
-        mode=mode[:n_steps].copy(), lcdps=lcdps, declared=declared,
+        mode=out.mode[:n_steps].copy(), lcdps=lcdps, declared=declared,
         decl_t_s=float(row.t_eval_s) if declared else math.nan,
         decl_x_m=float(row.est_x_m) if declared else math.nan,
         decl_y_m=float(row.est_y_m) if declared else math.nan,
         decl_r_m=float(row.r_m) if declared else math.nan,
         decl_n_lcdps=int(first[0]) + 1 if declared else 0,
-        end="returned" if returned else "t_max",
-        snapshots=_snapshots(snap[:n_snap], dt) if snap_every else None,
-        flow_snapshots=_flow_snapshots(params, grids[:n_grids], snap_every) if snap_every
-        else None,
-        filament_steps=int(work),
+        end="returned" if out.returned else "t_max",
+        snapshots=_snapshots(out.snapshots[:out.n_snapshot_rows], dt) if snap_every else None,
+        flow_snapshots=_flow_snapshots(params, out.flow_grids[:out.n_flow_grids], snap_every)
+        if snap_every else None,
+        filament_steps=int(out.filament_steps),
     )
 
 

@@ -2,7 +2,6 @@
 
 import math
 
-import numpy as np
 import pytest
 
 from sim import behaviours as b
@@ -22,15 +21,12 @@ class Controller:
 
     def __init__(self, observe=False, **changes):
         self.params = SimParams(lam_s=0.05, **changes)  # lam = 5 steps
-        self.q = b.control_array(self.params, observe)
+        self.q = b.control_params(self.params, observe)
         self.c = b.control_init(self.q, self.params.start_x_m, self.params.start_y_m)
-        n = 100
-        self.lcdp = (np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64),
-                     np.zeros(n, dtype=np.int64), np.zeros((n, 2)), np.zeros((n, 3)),
-                     np.zeros(n, dtype=np.bool_))
+        self.lcdp = b.lcdp_arrays(100)
 
     def step(self, k, hit, x=50.0, y=0.0, psi=NORTH, fe=1.0, fn=0.0):
-        return b.control(self.c, self.q, k, hit, x, y, fe, fn, psi, *self.lcdp)
+        return b.control(self.c, self.q, k, hit, x, y, fe, fn, psi, self.lcdp)
 
     @property
     def mode(self):
