@@ -22,7 +22,7 @@ def sim_mission(params: SimParams | None = None) -> Mission:
 
 
 def test_one_filament_peaks_at_its_centre_with_the_gaussian_of_its_radius():
-    make = field_maker(sim_mission(SimParams()), (0.0, 10.0, 0.0, 10.0), cells=10)
+    make = field_maker(sim_mission(SimParams(gain_v_m3=1.0)), (0.0, 10.0, 0.0, 10.0), cells=10)
     field = make(pd.DataFrame({"x_m": [4.5], "y_m": [5.5], "r_m": [0.5]}), 100.0)
     assert field.x_m.tolist() == pytest.approx(np.arange(0.5, 10, 1.0).tolist())
     peak = 1.0 / ((2 * math.pi) ** 1.5 * 0.5 ** 3)  # q / ((2 pi)^(3/2) r^3), q = 1
