@@ -9,8 +9,7 @@ known exactly ``lam`` after its hit, whether or not that step is itself a hit
 then evaluated by the project's one implementation,
 :func:`cptlogs.replay.siz.siz_evaluate`, with the flow measured at that step.
 
-State: a float64 array ``c`` (indices below); LCDPs go into the arrays of
-:class:`Lcdps`.
+State: a :data:`CONTROL_STATE` record; LCDPs go into the arrays of :class:`Lcdps`.
 """
 
 import math
@@ -96,11 +95,16 @@ class ControlParams(NamedTuple):
 
 
 
-# Controller state indices.
-(C_MODE, C_K_LAST, C_HIT_X, C_HIT_Y, C_SIDE_IN, C_SIDE_HIT, C_CX, C_CY, C_UP, C_LEAF, C_GX,
- C_GY, C_OX, C_OY, C_K_MODE, C_FIND_DIR, C_FIND_X, C_FIND_STEP_DIR, C_N_LCDP, C_DECLARED,
- C_DONE) = range(21)
-N_CONTROL_STATE = 21
+CONTROL_STATE = np.dtype([(name, np.float64) for name in (
+    "mode", "k_last", "hit_x", "hit_y", "side_in", "side_hit", "cx", "cy", "up", "leaf", "gx",
+    "gy", "ox", "oy", "k_mode", "find_dir", "find_x", "find_step_dir", "n_lcdp", "declared",
+    "done")])
+"""The controller's state, a one-row structured array of float64 (:func:`control_init`):
+the mode; the last hit's step and measured position; the crossing sides at entry and at
+the last hit (+1 left of up-flow, -1 right); the cloverleaf centre, up-flow direction
+(rad) and sub-goal index; the current goal and the origin of its leg; the step the mode
+began; the Find-Plume sweep (direction across, current x, step direction along); the
+number of LCDPs; declared and done flags."""
 
 
 def control_params(params, observe: bool) -> ControlParams:
@@ -127,109 +131,110 @@ def control_params(params, observe: bool) -> ControlParams:
 @numba.njit(cache=True)
 def control_init(q, x, y):
     """The controller state at the start: Find-Plume, first leg toward the farther edge."""
-    c = np.zeros(N_CONTROL_STATE)
-    c[C_MODE] = FIND
-    c[C_K_LAST] = -1.0
-    c[C_SIDE_IN] = 1.0
-    c[C_SIDE_HIT] = 1.0
+    state = np.zeros(1, dtype=CONTROL_STATE)
+    c = state[0]
+    c.mode = FIND
+    c.k_last = -1.0
+    c.side_in = 1.0
+    c.side_hit = 1.0
     _start_find(c, q, x, y, 0)
-    c[C_FIND_STEP_DIR] = -1.0
-    return c
+    c.find_step_dir = -1.0
+    return state
 
 
 @numba.njit(cache=True)
 def _start_find(c, q, x, y, k):
-    c[C_MODE] = FIND
-    c[C_K_MODE] = k
-    c[C_FIND_X] = x
+    c.mode = FIND
+    c.k_mode = k
+    c.find_x = x
     middle = 0.5 * (q.find_y_min_m + q.find_y_max_m)
-    c[C_FIND_DIR] = 1.0 if y < middle else -1.0
-    c[C_OX] = x
-    c[C_OY] = y
-    c[C_GX] = x
-    c[C_GY] = q.find_y_max_m if c[C_FIND_DIR] > 0 else q.find_y_min_m
+    c.find_dir = 1.0 if y < middle else -1.0
+    c.ox = x
+    c.oy = y
+    c.gx = x
+    c.gy = q.find_y_max_m if c.find_dir > 0 else q.find_y_min_m
 
 
 @numba.njit(cache=True)
 def _next_find_leg(c, q):
-    step = c[C_FIND_STEP_DIR] * q.find_step_m
-    if not q.x_min_m <= c[C_FIND_X] + step <= q.x_max_m:
-        c[C_FIND_STEP_DIR] = -c[C_FIND_STEP_DIR]
+    step = c.find_step_dir * q.find_step_m
+    if not q.x_min_m <= c.find_x + step <= q.x_max_m:
+        c.find_step_dir = -c.find_step_dir
         step = -step
-    c[C_OX] = c[C_GX]
-    c[C_OY] = c[C_GY]
-    c[C_FIND_X] += step
-    c[C_FIND_DIR] = -c[C_FIND_DIR]
-    c[C_GX] = c[C_FIND_X]
-    c[C_GY] = q.find_y_max_m if c[C_FIND_DIR] > 0 else q.find_y_min_m
+    c.ox = c.gx
+    c.oy = c.gy
+    c.find_x += step
+    c.find_dir = -c.find_dir
+    c.gx = c.find_x
+    c.gy = q.find_y_max_m if c.find_dir > 0 else q.find_y_min_m
 
 
 @numba.njit(cache=True)
 def _leaf_goal(c, q):
-    """Set the goal of cloverleaf sub-goal ``C_LEAF``: even = a leaf tip, odd = the centre."""
-    leaf = int(c[C_LEAF]) % (2 * int(q.leaves))
+    """Set the goal of cloverleaf sub-goal ``c.leaf``: even = a leaf tip, odd = the centre."""
+    leaf = int(c.leaf) % (2 * int(q.leaves))
     if leaf % 2 == 1:
-        c[C_GX] = c[C_CX]
-        c[C_GY] = c[C_CY]
+        c.gx = c.cx
+        c.gy = c.cy
         return
-    toward = -c[C_SIDE_HIT]  # the side of the plume when it was lost
+    toward = -c.side_hit  # the side of the plume when it was lost
     a = q.leaf_angle_rad
     tip = leaf // 2
     if tip == 0:
-        angle = c[C_UP] + toward * a
+        angle = c.up + toward * a
     elif tip == 1:
-        angle = c[C_UP] - toward * a
+        angle = c.up - toward * a
     elif tip == 2:
-        angle = c[C_UP] + math.pi - toward * a
+        angle = c.up + math.pi - toward * a
     else:
-        angle = c[C_UP] + math.pi + toward * a
-    c[C_GX] = c[C_CX] + q.d_leaf_m * math.cos(angle)
-    c[C_GY] = c[C_CY] + q.d_leaf_m * math.sin(angle)
+        angle = c.up + math.pi + toward * a
+    c.gx = c.cx + q.d_leaf_m * math.cos(angle)
+    c.gy = c.cy + q.d_leaf_m * math.sin(angle)
 
 
 @numba.njit(cache=True)
 def _goal_reached(c, x, y, radius):
     """Within ``radius`` of the goal, or past it along the leg from the origin."""
-    gx = c[C_GX]
-    gy = c[C_GY]
+    gx = c.gx
+    gy = c.gy
     if math.hypot(x - gx, y - gy) <= radius:
         return True
-    return (x - gx) * (gx - c[C_OX]) + (y - gy) * (gy - c[C_OY]) > 0.0
+    return (x - gx) * (gx - c.ox) + (y - gy) * (gy - c.oy) > 0.0
 
 
 @numba.njit(cache=True)
 def _advance_leaf(c, q):
-    c[C_OX] = c[C_GX]
-    c[C_OY] = c[C_GY]
-    c[C_LEAF] += 1.0
+    c.ox = c.gx
+    c.oy = c.gy
+    c.leaf += 1.0
     _leaf_goal(c, q)
 
 
 @numba.njit(cache=True)
 def _new_lcdp(c, q, k, fe, fn, lcdps):
     """Record the LCDP of the last hit, evaluate SIZ_M; returns True on a first declaration."""
-    i = int(c[C_N_LCDP])
-    lcdps.x[i] = c[C_HIT_X]
-    lcdps.y[i] = c[C_HIT_Y]
-    lcdps.k[i] = int(c[C_K_LAST])
+    i = int(c.n_lcdp)
+    lcdps.x[i] = c.hit_x
+    lcdps.y[i] = c.hit_y
+    lcdps.k[i] = int(c.k_last)
     lcdps.eval_k[i] = k
     lcdps.flow[i, 0] = fe
     lcdps.flow[i, 1] = fn
-    c[C_N_LCDP] = i + 1
+    c.n_lcdp = i + 1
     out = siz_evaluate(lcdps.x, lcdps.y, i, fe, fn, q.eps_m, int(q.n_dec), int(q.n_m),
                        int(q.n_ini), q.upflow > 0.5)
     lcdps.siz[i, 0] = out[1]
     lcdps.siz[i, 1] = out[2]
     lcdps.siz[i, 2] = out[3]
     lcdps.declared[i] = out[0]
-    first = out[0] and c[C_DECLARED] == 0.0
+    first = out[0] and c.declared == 0.0
     if first:
-        c[C_DECLARED] = 1.0
+        c.declared = 1.0
     return first
 
 
 @numba.njit(cache=True)
-def control(c, q, k, hit, x, y, fe, fn, psi, lcdps):
+def control(state, q, k, hit, x, y, fe, fn, psi, lcdps):
     """One controller step at step ``k``; returns ``(direction_cmd_rad, speed_cmd_mps)``.
 
     The command is a course and speed over the ground when ``speed_over_ground``, else
@@ -237,57 +242,58 @@ def control(c, q, k, hit, x, y, fe, fn, psi, lcdps):
     ``hit``: this step's fluorometer sample is above the threshold; ``x``, ``y``:
     measured position; ``fe``, ``fn``: measured flow; ``psi``: own body heading (math
     rad; it lies on the same side of up-flow as the course, see ``docs/simulator.md``).
-    Updates the mode in ``c[C_MODE]`` and sets ``c[C_DONE]`` when the run ends.
+    Updates the mode in ``c.mode`` and sets ``c.done`` when the run ends.
     """
+    c = state[0]
     up = math.atan2(-fn, -fe)
-    mode = int(c[C_MODE])
+    mode = int(c.mode)
     if mode == DECLARE:
         mode = RETURN
-        c[C_MODE] = RETURN
-    if mode in (TRACK_IN, TRACK_OUT) and contact_lost(k - c[C_K_LAST], q.lam_steps):
+        c.mode = RETURN
+    if mode in (TRACK_IN, TRACK_OUT) and contact_lost(k - c.k_last, q.lam_steps):
         declared = _new_lcdp(c, q, k, fe, fn, lcdps)
         if declared and q.observe < 0.5:
-            c[C_MODE] = DECLARE
+            c.mode = DECLARE
             return _track_to(q, x, y, q.start_x_m, q.start_y_m, q.return_speed_mps, fe, fn)
         mode = REACQUIRE
-        c[C_MODE] = REACQUIRE
-        c[C_K_MODE] = k
-        c[C_CX] = c[C_HIT_X]
-        c[C_CY] = c[C_HIT_Y]
-        c[C_UP] = up
-        c[C_LEAF] = 0.0
-        c[C_OX] = x
-        c[C_OY] = y
+        c.mode = REACQUIRE
+        c.k_mode = k
+        c.cx = c.hit_x
+        c.cy = c.hit_y
+        c.up = up
+        c.leaf = 0.0
+        c.ox = x
+        c.oy = y
         _leaf_goal(c, q)
     if mode != RETURN and hit:
         cross = 1.0 if math.sin(wrap_pi(psi - up)) >= 0.0 else -1.0
         if mode != TRACK_IN:
-            c[C_SIDE_IN] = cross
-        c[C_SIDE_HIT] = cross
-        c[C_K_LAST] = k
-        c[C_HIT_X] = x
-        c[C_HIT_Y] = y
-        c[C_MODE] = TRACK_IN
-        return up + c[C_SIDE_IN] * q.track_in_offset_rad, q.maintain_speed_mps
+            c.side_in = cross
+        c.side_hit = cross
+        c.k_last = k
+        c.hit_x = x
+        c.hit_y = y
+        c.mode = TRACK_IN
+        return up + c.side_in * q.track_in_offset_rad, q.maintain_speed_mps
     if mode in (TRACK_IN, TRACK_OUT):
-        c[C_MODE] = TRACK_OUT
-        return up - c[C_SIDE_HIT] * q.track_out_offset_rad, q.maintain_speed_mps
+        c.mode = TRACK_OUT
+        return up - c.side_hit * q.track_out_offset_rad, q.maintain_speed_mps
     if mode == REACQUIRE:
-        if k - c[C_K_MODE] >= q.reacquire_timeout_steps:
+        if k - c.k_mode >= q.reacquire_timeout_steps:
             _start_find(c, q, x, y, k)
-            c[C_FIND_STEP_DIR] = 1.0  # the source is up-flow of any plume seen: sweep down-flow
-            return _track_to(q, x, y, c[C_GX], c[C_GY], q.find_speed_mps, fe, fn)
+            c.find_step_dir = 1.0  # the source is up-flow of any plume seen: sweep down-flow
+            return _track_to(q, x, y, c.gx, c.gy, q.find_speed_mps, fe, fn)
         for _ in range(8):
             if not _goal_reached(c, x, y, q.subgoal_radius_m):
                 break
             _advance_leaf(c, q)
-        return _toward(x, y, c[C_GX], c[C_GY], q.reacquire_speed_mps)
+        return _toward(x, y, c.gx, c.gy, q.reacquire_speed_mps)
     if mode == FIND:
         if _goal_reached(c, x, y, q.subgoal_radius_m):
             _next_find_leg(c, q)
-        return _track_to(q, x, y, c[C_GX], c[C_GY], q.find_speed_mps, fe, fn)
+        return _track_to(q, x, y, c.gx, c.gy, q.find_speed_mps, fe, fn)
     if math.hypot(x - q.start_x_m, y - q.start_y_m) <= q.arrive_radius_m:
-        c[C_DONE] = 1.0
+        c.done = 1.0
     return _track_to(q, x, y, q.start_x_m, q.start_y_m, q.return_speed_mps, fe, fn)
 
 

@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from sim.behaviours import C_DONE, C_MODE, C_N_LCDP, Lcdps, control, control_init, lcdp_arrays
+from sim.behaviours import Lcdps, control, control_init, lcdp_arrays
 from sim.flowfield import flow_advance, flow_init, velocity_at
 from sim.plume import advect, concentration, release
 from sim.sensors import adcp, fluorometer_v, nav_fix, response_blend, sensor_response
@@ -193,7 +193,7 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
     veh[X] = kp.start_x_m
     veh[Y] = kp.start_y_m
     veh[HEADING] = kp.start_psi_rad
-    c = control_init(q, veh[X], veh[Y])
+    state = control_init(q, veh[X], veh[Y])
     n_lcdp_max = n_max // max(int(q.lam_steps), 1) + 2
     lcdps = lcdp_arrays(n_lcdp_max)
     rec = np.empty((n_max, N_REC))
@@ -213,8 +213,8 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
         volts = fluorometer_v(sensed, kp.gain_v_m3, kp.full_scale_v, kp.chem_noise_v, s)
         fe, fn = adcp(ce, cn, kp.flow_dir_sigma_rad, s)
         mx, my = nav_fix(veh[X], veh[Y], kp.pos_sigma_m, s)
-        course, v_cmd = control(c, q, k, volts > kp.threshold_v, mx, my, fe, fn, veh[HEADING],
-                                lcdps)
+        course, v_cmd = control(state, q, k, volts > kp.threshold_v, mx, my, fe, fn,
+                                veh[HEADING], lcdps)
         rec[k, REC_X] = veh[X]
         rec[k, REC_Y] = veh[Y]
         rec[k, REC_NAV_X] = mx
@@ -224,12 +224,12 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
         rec[k, REC_FE] = fe
         rec[k, REC_FN] = fn
         rec[k, REC_VOLTS] = volts
-        mode[k] = int(c[C_MODE])
+        mode[k] = int(state[0].mode)
         if snap_every > 0 and k % snap_every == 0:
             snap, n_snap = _snapshot(snap, n_snap, k, fx, fy, ft, nf, t, kp.r0_sq_m2,
                                      kp.gamma_m2ps)
             grids, n_grids = _flow_snapshot(grids, n_grids, u, v)
-        if c[C_DONE] > 0.5:
+        if state[0].done > 0.5:
             n_steps = k + 1
             break
         h_cmd, w_cmd = guidance(course, v_cmd, fe, fn, kp.max_speed_mps, kp.speed_over_ground > 0.5,
@@ -239,6 +239,6 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every):
         fx, fy, ft, nf, released = _plume_step(kp, fx, fy, ft, nf, u, v, t, released, s)
         work += nf
         u, v, un, vn = _flow_step(kp, u, v, un, vn, noise, s)
-    n_lcdp = int(c[C_N_LCDP])
-    return KernelOutput(rec, mode, n_steps, c[C_DONE] > 0.5, lcdps,
+    n_lcdp = int(state[0].n_lcdp)
+    return KernelOutput(rec, mode, n_steps, state[0].done > 0.5, lcdps,
                         n_lcdp, snap, n_snap, grids, n_grids, work)

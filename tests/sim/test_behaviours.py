@@ -22,19 +22,24 @@ class Controller:
     def __init__(self, observe=False, **changes):
         self.params = SimParams(lam_s=0.05, **changes)  # lam = 5 steps
         self.q = b.control_params(self.params, observe)
-        self.c = b.control_init(self.q, self.params.start_x_m, self.params.start_y_m)
+        self.states = b.control_init(self.q, self.params.start_x_m, self.params.start_y_m)
         self.lcdp = b.lcdp_arrays(100)
 
     def step(self, k, hit, x=50.0, y=0.0, psi=NORTH, fe=1.0, fn=0.0):
-        return b.control(self.c, self.q, k, hit, x, y, fe, fn, psi, self.lcdp)
+        return b.control(self.states, self.q, k, hit, x, y, fe, fn, psi, self.lcdp)
+
+    @property
+    def state(self):
+        """The controller's state record (a view: it follows every step)."""
+        return self.states[0]
 
     @property
     def mode(self):
-        return b.MODE_NAMES[int(self.c[b.C_MODE])]
+        return b.MODE_NAMES[int(self.state["mode"])]
 
     @property
     def n_lcdps(self):
-        return int(self.c[b.C_N_LCDP])
+        return int(self.state["n_lcdp"])
 
 
 def test_find_plume_first_leg_goes_north_across_the_flow():
@@ -98,7 +103,7 @@ def test_declaration_calls_siz_m_and_returns_to_the_start():
     ctl = Controller()
     k = _lcdp_at(ctl, 0, 20.0, 0.0)
     k = _lcdp_at(ctl, k, 21.0, 0.6)
-    assert ctl.mode == "reacquire" and ctl.c[b.C_DECLARED] == 0.0  # 2 < n_ini = 3
+    assert ctl.mode == "reacquire" and ctl.state["declared"] == 0.0  # 2 < n_ini = 3
     k = _lcdp_at(ctl, k, 22.0, -0.3)
     lr, ld = ctl.lcdp[5], ctl.lcdp[6]
     assert ctl.mode == "declare" and bool(ld[2])
@@ -108,7 +113,7 @@ def test_declaration_calls_siz_m_and_returns_to_the_start():
     _, speed = ctl.step(k, True, x=22.0, y=0.0)  # hits no longer matter
     assert ctl.mode == "return" and speed == 2.0
     ctl.step(k + 1, False, x=80.5, y=-29.0)
-    assert ctl.c[b.C_DONE] == 1.0
+    assert ctl.state["done"] == 1.0
 
 
 def test_observe_mode_keeps_tracing_after_a_declaration():
@@ -116,7 +121,7 @@ def test_observe_mode_keeps_tracing_after_a_declaration():
     k = 0
     for x, y in ((20.0, 0.0), (21.0, 0.6), (22.0, -0.3)):
         k = _lcdp_at(ctl, k, x, y)
-    assert ctl.c[b.C_DECLARED] == 1.0 and ctl.mode == "reacquire"
+    assert ctl.state["declared"] == 1.0 and ctl.mode == "reacquire"
 
 
 def test_wide_lcdps_do_not_declare():
@@ -130,7 +135,7 @@ def test_wide_lcdps_do_not_declare():
 def test_reacquire_flies_the_first_leaf_up_flow_then_times_out_into_find():
     ctl = Controller(reacquire_timeout_s=1.0)
     k = _lcdp_at(ctl, 0, 50.0, 0.0)  # crossing north at the last hit: plume to the south
-    tip = (ctl.c[b.C_GX], ctl.c[b.C_GY])
+    tip = (ctl.state["gx"], ctl.state["gy"])
     angle = UP + math.radians(45.0)  # south-west: toward the plume side, 45 deg off up-flow
     leaf = ctl.params.d_leaf_m
     assert tip == pytest.approx((50.0 + leaf * math.cos(angle), leaf * math.sin(angle)))
