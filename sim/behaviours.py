@@ -9,45 +9,106 @@ known exactly ``lam`` after its hit, whether or not that step is itself a hit
 then evaluated by the project's one implementation,
 :func:`cptlogs.replay.siz.siz_evaluate`, with the flow measured at that step.
 
-State: a float64 array ``c`` (indices below); LCDPs go into the arrays of
-:class:`Lcdps` (``lx``, ``ly`` positions, ``lk`` hit step, ``le`` evaluation
-step, ``lf`` measured flow at evaluation, ``lr`` SIZ_M diagonal and estimate x, y,
-``ld`` declared).
+State: a :data:`CONTROL_STATE` record; LCDPs go into the arrays of :class:`Lcdps`.
 """
 
 import math
+from enum import IntEnum
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
+from cptlogs.replay.lcdp import contact_lost
 from cptlogs.replay.siz import siz_evaluate
 from sim.vehicle import wrap_pi
 
-FIND, TRACK_IN, TRACK_OUT, REACQUIRE, DECLARE, RETURN = 0, 1, 2, 3, 4, 5
-MODE_NAMES = ("find", "track_in", "track_out", "reacquire", "declare", "return")
 
-# Controller parameters, packed by control_array() in this order.
-CONTROL_PARAMS = (
-    "find_speed_mps", "maintain_speed_mps", "reacquire_speed_mps", "return_speed_mps",
-    "track_in_offset_rad", "track_out_offset_rad", "lam_steps", "d_leaf_m", "leaf_angle_rad",
-    "subgoal_radius_m", "reacquire_timeout_steps", "leaves", "arrive_radius_m", "find_y_min_m",
-    "find_y_max_m", "find_step_m", "x_min_m", "x_max_m", "start_x_m", "start_y_m",
-    "eps_m", "n_dec", "n_m", "n_ini", "upflow", "observe", "speed_over_ground",
-)
-(P_V_FIND, P_V_MAINTAIN, P_V_REACQUIRE, P_V_RETURN, P_IN, P_OUT, P_LAM, P_LEAF, P_LEAF_ANGLE,
- P_GOAL_R, P_REACQ_TIMEOUT, P_LEAVES, P_ARRIVE_R, P_FIND_Y0, P_FIND_Y1, P_FIND_STEP, P_X_MIN,
- P_X_MAX, P_START_X, P_START_Y, P_EPS, P_N_DEC, P_N_M, P_N_INI, P_UPFLOW,
- P_OBSERVE, P_SOG) = range(27)
+class Mode(IntEnum):
+    """The controller's behaviour modes; the lower-case name is the ``behavior`` stream's."""
 
-# Controller state indices.
-(C_MODE, C_K_LAST, C_HIT_X, C_HIT_Y, C_SIDE_IN, C_SIDE_HIT, C_CX, C_CY, C_UP, C_LEAF, C_GX,
- C_GY, C_OX, C_OY, C_K_MODE, C_FIND_DIR, C_FIND_X, C_FIND_STEP_DIR, C_N_LCDP, C_DECLARED,
- C_DONE) = range(21)
-N_CONTROL_STATE = 21
+    FIND = 0
+    TRACK_IN = 1
+    TRACK_OUT = 2
+    REACQUIRE = 3
+    DECLARE = 4
+    RETURN = 5
 
 
-def control_array(params, observe: bool) -> np.ndarray:
-    """The packed controller parameters of ``params`` (:class:`sim.params.SimParams`)."""
+MODE_NAMES = tuple(mode.name.lower() for mode in Mode)
+"""The names of :class:`Mode`, indexed by its value (the ``mode`` of a record)."""
+FIND, TRACK_IN, TRACK_OUT, REACQUIRE, DECLARE, RETURN = (int(mode) for mode in Mode)
+
+class Lcdps(NamedTuple):
+    """The LCDPs found so far, row ``i`` for the ``i``-th (:func:`lcdp_arrays`): position
+    ``x``, ``y`` (m, measured), hit step ``k``, evaluation step ``eval_k``, measured
+    ``flow`` (east, north m/s) at the evaluation, ``siz`` (SIZ_M diagonal m, estimate x,
+    y m) and ``declared``."""
+
+    x: np.ndarray
+    y: np.ndarray
+    k: np.ndarray
+    eval_k: np.ndarray
+    flow: np.ndarray
+    siz: np.ndarray
+    declared: np.ndarray
+
+
+@numba.njit(cache=True)
+def lcdp_arrays(n):
+    """Empty :class:`Lcdps` with room for ``n`` LCDPs."""
+    return Lcdps(np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64),
+                 np.zeros(n, dtype=np.int64), np.zeros((n, 2)), np.zeros((n, 3)),
+                 np.zeros(n, dtype=np.bool_))
+
+
+class ControlParams(NamedTuple):
+    """The controller's parameters, as float64 (units in the names; counts and flags as numbers)."""
+
+    find_speed_mps: float
+    maintain_speed_mps: float
+    reacquire_speed_mps: float
+    return_speed_mps: float
+    track_in_offset_rad: float
+    track_out_offset_rad: float
+    lam_steps: float
+    d_leaf_m: float
+    leaf_angle_rad: float
+    subgoal_radius_m: float
+    reacquire_timeout_steps: float
+    leaves: float
+    arrive_radius_m: float
+    find_y_min_m: float
+    find_y_max_m: float
+    find_step_m: float
+    x_min_m: float
+    x_max_m: float
+    start_x_m: float
+    start_y_m: float
+    eps_m: float
+    n_dec: float
+    n_m: float
+    n_ini: float
+    upflow: float
+    observe: float
+    speed_over_ground: float
+
+
+
+CONTROL_STATE = np.dtype([(name, np.float64) for name in (
+    "mode", "k_last", "hit_x", "hit_y", "side_in", "side_hit", "cx", "cy", "up", "leaf", "gx",
+    "gy", "ox", "oy", "k_mode", "find_dir", "find_x", "find_step_dir", "n_lcdp", "declared",
+    "done")])
+"""The controller's state, a one-row structured array of float64 (:func:`control_init`):
+the mode; the last hit's step and measured position; the crossing sides at entry and at
+the last hit (+1 left of up-flow, -1 right); the cloverleaf centre, up-flow direction
+(rad) and sub-goal index; the current goal and the origin of its leg; the step the mode
+began; the Find-Plume sweep (direction across, current x, step direction along); the
+number of LCDPs; declared and done flags."""
+
+
+def control_params(params, observe: bool) -> ControlParams:
+    """The controller's parameters from ``params`` (:class:`sim.params.SimParams`)."""
     p = params
     values = {
         "find_speed_mps": p.find_speed_mps, "maintain_speed_mps": p.maintain_speed_mps,
@@ -64,171 +125,176 @@ def control_array(params, observe: bool) -> np.ndarray:
         "upflow": float(p.siz.upflow), "observe": float(observe),
         "speed_over_ground": float(p.speed_over_ground),
     }
-    return np.array([float(values[name]) for name in CONTROL_PARAMS])
+    return ControlParams(**{name: float(values[name]) for name in ControlParams._fields})
 
 
 @numba.njit(cache=True)
 def control_init(q, x, y):
     """The controller state at the start: Find-Plume, first leg toward the farther edge."""
-    c = np.zeros(N_CONTROL_STATE)
-    c[C_MODE] = FIND
-    c[C_K_LAST] = -1.0
-    c[C_SIDE_IN] = 1.0
-    c[C_SIDE_HIT] = 1.0
+    state = np.zeros(1, dtype=CONTROL_STATE)
+    c = state[0]
+    c.mode = FIND
+    c.k_last = -1.0
+    c.side_in = 1.0
+    c.side_hit = 1.0
     _start_find(c, q, x, y, 0)
-    c[C_FIND_STEP_DIR] = -1.0
-    return c
+    c.find_step_dir = -1.0
+    return state
 
 
 @numba.njit(cache=True)
 def _start_find(c, q, x, y, k):
-    c[C_MODE] = FIND
-    c[C_K_MODE] = k
-    c[C_FIND_X] = x
-    middle = 0.5 * (q[P_FIND_Y0] + q[P_FIND_Y1])
-    c[C_FIND_DIR] = 1.0 if y < middle else -1.0
-    c[C_OX] = x
-    c[C_OY] = y
-    c[C_GX] = x
-    c[C_GY] = q[P_FIND_Y1] if c[C_FIND_DIR] > 0 else q[P_FIND_Y0]
+    c.mode = FIND
+    c.k_mode = k
+    c.find_x = x
+    middle = 0.5 * (q.find_y_min_m + q.find_y_max_m)
+    c.find_dir = 1.0 if y < middle else -1.0
+    c.ox = x
+    c.oy = y
+    c.gx = x
+    c.gy = q.find_y_max_m if c.find_dir > 0 else q.find_y_min_m
 
 
 @numba.njit(cache=True)
 def _next_find_leg(c, q):
-    step = c[C_FIND_STEP_DIR] * q[P_FIND_STEP]
-    if not q[P_X_MIN] <= c[C_FIND_X] + step <= q[P_X_MAX]:
-        c[C_FIND_STEP_DIR] = -c[C_FIND_STEP_DIR]
+    step = c.find_step_dir * q.find_step_m
+    if not q.x_min_m <= c.find_x + step <= q.x_max_m:
+        c.find_step_dir = -c.find_step_dir
         step = -step
-    c[C_OX] = c[C_GX]
-    c[C_OY] = c[C_GY]
-    c[C_FIND_X] += step
-    c[C_FIND_DIR] = -c[C_FIND_DIR]
-    c[C_GX] = c[C_FIND_X]
-    c[C_GY] = q[P_FIND_Y1] if c[C_FIND_DIR] > 0 else q[P_FIND_Y0]
+    c.ox = c.gx
+    c.oy = c.gy
+    c.find_x += step
+    c.find_dir = -c.find_dir
+    c.gx = c.find_x
+    c.gy = q.find_y_max_m if c.find_dir > 0 else q.find_y_min_m
 
 
 @numba.njit(cache=True)
 def _leaf_goal(c, q):
-    """Set the goal of cloverleaf sub-goal ``C_LEAF``: even = a leaf tip, odd = the centre."""
-    leaf = int(c[C_LEAF]) % (2 * int(q[P_LEAVES]))
+    """Set the goal of cloverleaf sub-goal ``c.leaf``: even = a leaf tip, odd = the centre."""
+    leaf = int(c.leaf) % (2 * int(q.leaves))
     if leaf % 2 == 1:
-        c[C_GX] = c[C_CX]
-        c[C_GY] = c[C_CY]
+        c.gx = c.cx
+        c.gy = c.cy
         return
-    toward = -c[C_SIDE_HIT]  # the side of the plume when it was lost
-    a = q[P_LEAF_ANGLE]
+    toward = -c.side_hit  # the side of the plume when it was lost
+    a = q.leaf_angle_rad
     tip = leaf // 2
     if tip == 0:
-        angle = c[C_UP] + toward * a
+        angle = c.up + toward * a
     elif tip == 1:
-        angle = c[C_UP] - toward * a
+        angle = c.up - toward * a
     elif tip == 2:
-        angle = c[C_UP] + math.pi - toward * a
+        angle = c.up + math.pi - toward * a
     else:
-        angle = c[C_UP] + math.pi + toward * a
-    c[C_GX] = c[C_CX] + q[P_LEAF] * math.cos(angle)
-    c[C_GY] = c[C_CY] + q[P_LEAF] * math.sin(angle)
+        angle = c.up + math.pi + toward * a
+    c.gx = c.cx + q.d_leaf_m * math.cos(angle)
+    c.gy = c.cy + q.d_leaf_m * math.sin(angle)
 
 
 @numba.njit(cache=True)
 def _goal_reached(c, x, y, radius):
     """Within ``radius`` of the goal, or past it along the leg from the origin."""
-    gx = c[C_GX]
-    gy = c[C_GY]
+    gx = c.gx
+    gy = c.gy
     if math.hypot(x - gx, y - gy) <= radius:
         return True
-    return (x - gx) * (gx - c[C_OX]) + (y - gy) * (gy - c[C_OY]) > 0.0
+    return (x - gx) * (gx - c.ox) + (y - gy) * (gy - c.oy) > 0.0
 
 
 @numba.njit(cache=True)
 def _advance_leaf(c, q):
-    c[C_OX] = c[C_GX]
-    c[C_OY] = c[C_GY]
-    c[C_LEAF] += 1.0
+    c.ox = c.gx
+    c.oy = c.gy
+    c.leaf += 1.0
     _leaf_goal(c, q)
 
 
 @numba.njit(cache=True)
-def _new_lcdp(c, q, k, fe, fn, lx, ly, lk, le, lf, lr, ld):
+def _new_lcdp(c, q, k, fe, fn, lcdps):
     """Record the LCDP of the last hit, evaluate SIZ_M; returns True on a first declaration."""
-    i = int(c[C_N_LCDP])
-    lx[i] = c[C_HIT_X]
-    ly[i] = c[C_HIT_Y]
-    lk[i] = int(c[C_K_LAST])
-    le[i] = k
-    lf[i, 0] = fe
-    lf[i, 1] = fn
-    c[C_N_LCDP] = i + 1
-    out = siz_evaluate(lx, ly, i, fe, fn, q[P_EPS], int(q[P_N_DEC]), int(q[P_N_M]),
-                       int(q[P_N_INI]), q[P_UPFLOW] > 0.5)
-    lr[i, 0] = out[1]
-    lr[i, 1] = out[2]
-    lr[i, 2] = out[3]
-    ld[i] = out[0]
-    first = out[0] and c[C_DECLARED] == 0.0
+    i = int(c.n_lcdp)
+    lcdps.x[i] = c.hit_x
+    lcdps.y[i] = c.hit_y
+    lcdps.k[i] = int(c.k_last)
+    lcdps.eval_k[i] = k
+    lcdps.flow[i, 0] = fe
+    lcdps.flow[i, 1] = fn
+    c.n_lcdp = i + 1
+    out = siz_evaluate(lcdps.x, lcdps.y, i, fe, fn, q.eps_m, int(q.n_dec), int(q.n_m),
+                       int(q.n_ini), q.upflow > 0.5)
+    lcdps.siz[i, 0] = out[1]
+    lcdps.siz[i, 1] = out[2]
+    lcdps.siz[i, 2] = out[3]
+    lcdps.declared[i] = out[0]
+    first = out[0] and c.declared == 0.0
     if first:
-        c[C_DECLARED] = 1.0
+        c.declared = 1.0
     return first
 
 
 @numba.njit(cache=True)
-def control(c, q, k, hit, x, y, fe, fn, psi, lx, ly, lk, le, lf, lr, ld):
-    """One controller step at step ``k``; returns ``(heading_cmd_rad, speed_cmd_mps)``.
+def control(state, q, k, hit, x, y, fe, fn, psi, lcdps):
+    """One controller step at step ``k``; returns ``(direction_cmd_rad, speed_cmd_mps)``.
 
+    The command is a course and speed over the ground when ``speed_over_ground``, else
+    a heading and speed through the water (:func:`sim.vehicle.guidance` realises it).
     ``hit``: this step's fluorometer sample is above the threshold; ``x``, ``y``:
-    measured position; ``fe``, ``fn``: measured flow; ``psi``: own heading (math
-    rad).  Updates the mode in ``c[C_MODE]`` and sets ``c[C_DONE]`` when the run ends.
+    measured position; ``fe``, ``fn``: measured flow; ``psi``: own body heading (math
+    rad; it lies on the same side of up-flow as the course, see ``docs/simulator.md``).
+    Updates the mode in ``c.mode`` and sets ``c.done`` when the run ends.
     """
+    c = state[0]
     up = math.atan2(-fn, -fe)
-    mode = int(c[C_MODE])
+    mode = int(c.mode)
     if mode == DECLARE:
         mode = RETURN
-        c[C_MODE] = RETURN
-    if mode in (TRACK_IN, TRACK_OUT) and k - c[C_K_LAST] >= q[P_LAM]:
-        declared = _new_lcdp(c, q, k, fe, fn, lx, ly, lk, le, lf, lr, ld)
-        if declared and q[P_OBSERVE] < 0.5:
-            c[C_MODE] = DECLARE
-            return _track_to(q, x, y, q[P_START_X], q[P_START_Y], q[P_V_RETURN], fe, fn)
+        c.mode = RETURN
+    if mode in (TRACK_IN, TRACK_OUT) and contact_lost(k - c.k_last, q.lam_steps):
+        declared = _new_lcdp(c, q, k, fe, fn, lcdps)
+        if declared and q.observe < 0.5:
+            c.mode = DECLARE
+            return _track_to(q, x, y, q.start_x_m, q.start_y_m, q.return_speed_mps, fe, fn)
         mode = REACQUIRE
-        c[C_MODE] = REACQUIRE
-        c[C_K_MODE] = k
-        c[C_CX] = c[C_HIT_X]
-        c[C_CY] = c[C_HIT_Y]
-        c[C_UP] = up
-        c[C_LEAF] = 0.0
-        c[C_OX] = x
-        c[C_OY] = y
+        c.mode = REACQUIRE
+        c.k_mode = k
+        c.cx = c.hit_x
+        c.cy = c.hit_y
+        c.up = up
+        c.leaf = 0.0
+        c.ox = x
+        c.oy = y
         _leaf_goal(c, q)
     if mode != RETURN and hit:
         cross = 1.0 if math.sin(wrap_pi(psi - up)) >= 0.0 else -1.0
         if mode != TRACK_IN:
-            c[C_SIDE_IN] = cross
-        c[C_SIDE_HIT] = cross
-        c[C_K_LAST] = k
-        c[C_HIT_X] = x
-        c[C_HIT_Y] = y
-        c[C_MODE] = TRACK_IN
-        return up + c[C_SIDE_IN] * q[P_IN], q[P_V_MAINTAIN]
+            c.side_in = cross
+        c.side_hit = cross
+        c.k_last = k
+        c.hit_x = x
+        c.hit_y = y
+        c.mode = TRACK_IN
+        return up + c.side_in * q.track_in_offset_rad, q.maintain_speed_mps
     if mode in (TRACK_IN, TRACK_OUT):
-        c[C_MODE] = TRACK_OUT
-        return up - c[C_SIDE_HIT] * q[P_OUT], q[P_V_MAINTAIN]
+        c.mode = TRACK_OUT
+        return up - c.side_hit * q.track_out_offset_rad, q.maintain_speed_mps
     if mode == REACQUIRE:
-        if k - c[C_K_MODE] >= q[P_REACQ_TIMEOUT]:
+        if k - c.k_mode >= q.reacquire_timeout_steps:
             _start_find(c, q, x, y, k)
-            c[C_FIND_STEP_DIR] = 1.0  # the source is up-flow of any plume seen: sweep down-flow
-            return _track_to(q, x, y, c[C_GX], c[C_GY], q[P_V_FIND], fe, fn)
+            c.find_step_dir = 1.0  # the source is up-flow of any plume seen: sweep down-flow
+            return _track_to(q, x, y, c.gx, c.gy, q.find_speed_mps, fe, fn)
         for _ in range(8):
-            if not _goal_reached(c, x, y, q[P_GOAL_R]):
+            if not _goal_reached(c, x, y, q.subgoal_radius_m):
                 break
             _advance_leaf(c, q)
-        return _toward(x, y, c[C_GX], c[C_GY], q[P_V_REACQUIRE])
+        return _toward(x, y, c.gx, c.gy, q.reacquire_speed_mps)
     if mode == FIND:
-        if _goal_reached(c, x, y, q[P_GOAL_R]):
+        if _goal_reached(c, x, y, q.subgoal_radius_m):
             _next_find_leg(c, q)
-        return _track_to(q, x, y, c[C_GX], c[C_GY], q[P_V_FIND], fe, fn)
-    if math.hypot(x - q[P_START_X], y - q[P_START_Y]) <= q[P_ARRIVE_R]:
-        c[C_DONE] = 1.0
-    return _track_to(q, x, y, q[P_START_X], q[P_START_Y], q[P_V_RETURN], fe, fn)
+        return _track_to(q, x, y, c.gx, c.gy, q.find_speed_mps, fe, fn)
+    if math.hypot(x - q.start_x_m, y - q.start_y_m) <= q.arrive_radius_m:
+        c.done = 1.0
+    return _track_to(q, x, y, q.start_x_m, q.start_y_m, q.return_speed_mps, fe, fn)
 
 
 @numba.njit(cache=True)
@@ -246,7 +312,7 @@ def _track_to(q, x, y, gx, gy, speed, fe, fn):
     ground anyway, equation (3).
     """
     dist = math.hypot(gx - x, gy - y)
-    if dist == 0.0 or q[P_SOG] > 0.5:
+    if dist == 0.0 or q.speed_over_ground > 0.5:
         return _toward(x, y, gx, gy, speed)
     dx = (gx - x) / dist
     dy = (gy - y) / dist
