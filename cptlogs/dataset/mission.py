@@ -143,21 +143,25 @@ class Mission:
         """A copy whose metadata has the given fields replaced."""
         return replace(self, meta=replace(self.meta, **changes))
 
-    def write(self, path: Path | str, force: bool = False) -> Path:
+    def write(self, path: Path | str, force: bool = False, checked: bool = False) -> Path:
         """Write the dataset atomically; an existing ``path`` is replaced only with ``force``,
-        and only if it is a mission dataset cptlogs wrote (:data:`MISSION_OUTPUT`)."""
+        and only if it is a mission dataset cptlogs wrote (:data:`MISSION_OUTPUT`).
+
+        ``checked``: the caller has just found no problem with ``check_mission``.
+        """
         path = Path(path)
         with atomic_dir(path, MISSION_OUTPUT, force=force) as tmp:
-            self.write_files(tmp)
+            self.write_files(tmp, checked)
         return path
 
-    def write_files(self, folder: Path) -> None:
+    def write_files(self, folder: Path, checked: bool = False) -> None:
         """Write the tables and ``mission.json`` into the existing directory ``folder``
         (not atomic: for a producer filling the temporary directory of ``atomic_dir``).
 
-        A mission that would not validate is a :class:`DatasetError`, nothing written.
+        A mission that would not validate is a :class:`DatasetError`, nothing written
+        (the check is skipped when the caller says it has just ``checked``).
         """
-        problems = check_mission(self)
+        problems = [] if checked else check_mission(self)
         if problems:
             raise DatasetError(f"mission {self.meta.mission_id!r} would not validate: "
                                f"{summary_line(problems)}")

@@ -84,7 +84,7 @@ def ingest(
                       default_id=paths[0].stem, strict=strict)
     result.inputs = reports
     if output is not None:
-        result.path = result.mission.write(output, force=force)
+        result.path = result.mission.write(output, force=force, checked=True)  # by assemble
     return result
 
 
