@@ -7,6 +7,7 @@ import click
 
 from cli.montecarlo import montecarlo
 from cptlogs.alogwrite import ALOG_OUTPUT
+from cptlogs.bagwrite import BAG, ROSBAG2
 from cptlogs.dataset import Origin
 from cptlogs.dataset.mission import MISSION_OUTPUT
 from cptlogs.export import CSV_OUTPUT
@@ -17,7 +18,8 @@ from sim.params import SimParams, load_params
 from sim.run import run
 
 PATH = click.Path(path_type=Path)
-EXPORT_KINDS = {"mcap": MCAP, "csv": CSV_OUTPUT, "alog": ALOG_OUTPUT}
+EXPORT_KINDS = {"mcap": MCAP, "csv": CSV_OUTPUT, "alog": ALOG_OUTPUT, "bag": BAG,
+                "rosbag2": ROSBAG2}
 
 
 @click.group()
@@ -34,7 +36,8 @@ def sim() -> None:
               help="Also write filament and flow-grid snapshots every EVERY_S s.")
 @click.option("--export", "exports", type=(click.Choice(list(EXPORT_KINDS)), PATH),
               multiple=True, metavar="FORMAT PATH",
-              help="Also write the raw logs (mcap, csv or a MOOS alog); repeatable.")
+              help="Also write the raw logs (mcap, csv, a MOOS alog, a ROS 1 bag or a ROS 2 "
+                   "bag folder); repeatable.")
 @click.option("--origin", type=(float, float), metavar="LAT LON",
               help="Geographic origin of the local frame (adds lat/lon), degrees.")
 @click.option("--id", "mission_id", help="Mission id (default: sim-seedN).")

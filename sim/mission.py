@@ -139,11 +139,14 @@ def write_mission(result: SimResult, path: Path | str, force: bool = False,
 
 def export_logs(mission: Mission, fmt: str, path: Path | str, force: bool = False) -> Path:
     """Write ``mission`` as raw logs: ``mcap`` or ``csv`` folder in the default ingest layout,
-    or ``alog`` (a MOOS-IvP alog in the ``moos-nav`` profile's variables)."""
+    ``alog`` (a MOOS-IvP alog in the ``moos-nav`` profile's variables), or ``bag`` (ROS 1)
+    or ``rosbag2`` (ROS 2 bag folder) in the topics of the ``ros2-*`` profiles."""
     from cptlogs.alogwrite import write_alog
+    from cptlogs.bagwrite import write_bag, write_rosbag2
     from cptlogs.export import write_csv, write_mcap
 
-    writers = {"mcap": write_mcap, "csv": write_csv, "alog": write_alog}
+    writers = {"mcap": write_mcap, "csv": write_csv, "alog": write_alog, "bag": write_bag,
+               "rosbag2": write_rosbag2}
     if fmt not in writers:
         raise SimError(f"export format {fmt!r}: expected one of {sorted(writers)}")
     return writers[fmt](mission, path, force=force)

@@ -8,9 +8,12 @@ from cptlogs.ingest.alog import AlogReader
 from cptlogs.ingest.csv import CsvReader
 from cptlogs.ingest.mcap import McapReader
 from cptlogs.ingest.pd0 import Pd0Reader
+from cptlogs.ingest.rosbag import RosbagReader
 from cptlogs.ingest.source import Reader
 
-READERS: tuple[Reader, ...] = (McapReader(), Pd0Reader(), Ad2cpReader(), CsvReader(), AlogReader())
+READERS: tuple[Reader, ...] = (McapReader(), Pd0Reader(), Ad2cpReader(), RosbagReader(),
+                               CsvReader(), AlogReader())
+"""In the order their content tests are tried: a ROS 2 bag folder before any folder (CSV)."""
 HEAD_BYTES = 16
 
 

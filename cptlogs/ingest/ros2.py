@@ -109,7 +109,12 @@ def _plan(message: Any) -> tuple[tuple[str, bool, bool], ...]:
 
 def profile_hint(schema: Schema | None) -> str:
     """What to do when a ROS 2 topic does not fit the layout: the shipped profile, if any."""
-    name = schema.name if schema is not None else "an unknown message type"
+    return type_hint(schema.name if schema is not None else None)
+
+
+def type_hint(msgtype: str | None) -> str:
+    """The shipped profile for message type ``msgtype`` (ROS 2 name), or how to write one."""
+    name = msgtype or "an unknown message type"
     if name in SHIPPED_FOR_TYPE:
         return f"the topic carries {name}: try --profile {SHIPPED_FOR_TYPE[name]}"
     return (f"the topic carries {name}, for which cptlogs ships no profile: write one that "
