@@ -238,6 +238,8 @@ def to_record(message: Any) -> dict[str, Any]:
     """A rosbags message (a dataclass) as nested dicts, arrays as lists, recursively."""
     record = {}
     for f in dataclasses.fields(message):
+        if f.name.startswith("__"):  # rosbags' own __msgtype__, not a message field
+            continue
         value = getattr(message, f.name)
         if dataclasses.is_dataclass(value):
             value = to_record(value)

@@ -1,0 +1,123 @@
+"""ROS bags through the CLI: the exporters' round trip to the vehicle's declaration (ROS 1 bag
+and ROS 2 bag folder of the same run), force, damaged and garbage input."""
+
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from cli.main import cli
+from cptlogs import Mission
+from cptlogs.bagwrite import write_bag, write_rosbag2
+from cptlogs.errors import OutputError
+from cptlogs.ingest import ingest
+from sim.mission import export_logs
+
+SAMPLES = Path(__file__).resolve().parents[2] / "data_samples"
+FAST = "t_max_s = 20.0\nspinup_s = 10.0\n"
+PROFILES = ["--profile", "ros2-odometry", "--profile", "ros2-twist",
+            "--profile", "ros2-fluorometer"]
+
+
+@pytest.fixture(scope="module")
+def duck(tmp_path_factory):
+    """The duck sample (simulated seed 7) as a mission."""
+    folder = tmp_path_factory.mktemp("duck")
+    return ingest([SAMPLES / "duck_mission.mcap"], folder / "m").mission
+
+
+@pytest.mark.parametrize("fmt, name", [("bag", "duck.bag"), ("rosbag2", "duck_ros2")])
+def test_bag_export_replays_the_vehicle_declaration(tmp_path, duck, fmt, name):
+    online = json.loads((SAMPLES / "duck_mission.online.json").read_text())
+    path = export_logs(duck, fmt, tmp_path / name)
+    runner = CliRunner()
+    res = runner.invoke(cli, ["ingest", str(path), *PROFILES, "-o", str(tmp_path / "m")])
+    assert res.exit_code == 0, res.output
+    mission = Mission.open(tmp_path / "m")
+    assert mission.meta.provenance[0].format == "rosbag"
+    assert all(p.complete for p in mission.meta.provenance)
+    for stream in ("nav", "flow", "chem"):
+        assert len(mission.table(stream)) == len(duck.table(stream)), stream
+    assert mission.nav["heading_deg"].to_numpy() == pytest.approx(
+        duck.nav["heading_deg"].to_numpy(), abs=1e-9)
+    declared = json.loads(runner.invoke(cli, ["declare", str(tmp_path / "m"), "--json"]).output)
+    assert declared["declared"] is online["declared"] is True
+    assert declared["t_s"] == pytest.approx(online["t_s"], abs=1e-6)
+    assert (declared["x_m"], declared["y_m"]) == pytest.approx((online["x_m"], online["y_m"]),
+                                                               abs=1e-6)
+    assert declared["n_lcdps_seen"] == online["n_lcdps_seen"]
+    assert declared["n_hits"] == online["n_hits"]
+
+
+def test_navsat_of_the_export_gives_the_lat_lon(tmp_path, duck):
+    path = write_rosbag2(duck, tmp_path / "b", storage="mcap")
+    res = CliRunner().invoke(cli, ["ingest", str(path), *PROFILES, "--profile", "ros2-navsat",
+                                   "-o", str(tmp_path / "m")])
+    assert res.exit_code == 0, res.output
+    nav = Mission.open(tmp_path / "m").nav
+    assert nav["lat"].to_numpy() == pytest.approx(duck.nav["lat"].to_numpy(), abs=1e-12)
+
+
+@pytest.mark.parametrize("fmt, name", [("bag", "m.bag"), ("rosbag2", "m_ros2")])
+def test_sim_run_exports_a_bag_and_force_replaces_only_its_own(tmp_path, fmt, name):
+    params = tmp_path / "p.toml"
+    params.write_text(FAST)
+    path = tmp_path / name
+    args = ["sim", "run", "--params", str(params), "-o", str(tmp_path / "m"),
+            "--export", fmt, str(path)]
+    runner = CliRunner()
+    res = runner.invoke(cli, args)
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(cli, ["ingest", str(path), *PROFILES, "-o", str(tmp_path / "back")])
+    assert res.exit_code == 0, res.output
+    assert len(Mission.open(tmp_path / "back").chem) == len(Mission.open(tmp_path / "m").chem)
+    res = runner.invoke(cli, args)
+    assert res.exit_code == 2 and "already exists" in res.output
+    assert runner.invoke(cli, [*args, "--force"]).exit_code == 0
+
+
+def test_force_never_replaces_a_foreign_bag(tmp_path, duck):
+    foreign = tmp_path / "recorded.bag"
+    write_bag(duck, foreign)
+    data = foreign.read_bytes().replace(b"written by cptlogs export", b" " * 25)
+    foreign.write_bytes(data)  # the same bag as a recorder would write it: no stamp
+    with pytest.raises(OutputError, match="is not a ROS 1 bag written by cptlogs"):
+        write_bag(duck, foreign, force=True)
+    assert foreign.read_bytes() == data
+    folder = write_rosbag2(duck, tmp_path / "rec")
+    meta = folder / "metadata.yaml"
+    meta.write_text(meta.read_text().replace("cptlogs.writer", "recorder"))
+    with pytest.raises(OutputError, match="is not a ROS 2 bag folder"):
+        write_rosbag2(duck, folder, force=True)
+    assert "recorder" in meta.read_text()
+
+
+def test_garbage_bag_exits_2_with_one_line(tmp_path):
+    for name, data in (("noise.bag", bytes(range(256)) * 4), ("empty.bag", b"")):
+        path = tmp_path / name
+        path.write_bytes(data)
+        res = CliRunner().invoke(cli, ["ingest", str(path), "-o", str(tmp_path / "m")])
+        assert res.exit_code == 2, (name, res.output)
+        assert "not a ROS 1 bag" in res.output and res.output.count("\n") == 1
+
+
+def test_cut_short_bag_is_incomplete_and_strict_refuses(tmp_path, duck):
+    path = write_bag(duck, tmp_path / "duck.bag")
+    data = path.read_bytes()
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(data[: len(data) // 2])
+    res = CliRunner().invoke(cli, ["ingest", str(cut), *PROFILES, "-o", str(tmp_path / "m")])
+    assert res.exit_code == 0, res.output
+    assert "read record by record" in res.output
+    mission = Mission.open(tmp_path / "m")
+    assert not mission.meta.provenance[0].complete
+    assert 0 < len(mission.chem) < len(duck.chem)
+    res = CliRunner().invoke(cli, ["ingest", str(cut), *PROFILES, "-o", str(tmp_path / "s"),
+                                   "--strict"])
+    assert res.exit_code == 2 and "damaged or cut short" in res.output
+
+
+def test_formats_lists_rosbag():
+    out = CliRunner().invoke(cli, ["formats"]).output
+    assert "  rosbag " in out and "cptlogs[ros]" in out
