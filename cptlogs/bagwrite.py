@@ -74,9 +74,9 @@ def _rosbags() -> Any:
 
 def write_bag(mission: Mission, path: Path | str, force: bool = False) -> Path:
     """Write ``mission`` as a ROS 1 bag at ``path``, atomically."""
+    typesys = _rosbags()
     from rosbags.rosbag1 import Writer
 
-    typesys = _rosbags()
     store = typesys.get_typestore(typesys.Stores.ROS1_NOETIC)
     path = Path(path)
     with atomic_file(path, force=force, kind=BAG) as tmp:
@@ -105,9 +105,9 @@ def _stamp(path: Path) -> None:
 def write_rosbag2(mission: Mission, folder: Path | str, force: bool = False,
                   storage: str = "sqlite3") -> Path:
     """Write ``mission`` as a ROS 2 bag folder (``sqlite3`` or ``mcap`` storage), atomically."""
+    typesys = _rosbags()
     from rosbags.rosbag2 import StoragePlugin, Writer
 
-    typesys = _rosbags()
     store = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE)
     folder = Path(folder)
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3

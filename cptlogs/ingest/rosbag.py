@@ -114,19 +114,20 @@ def _files(path: Path) -> list[Path]:
                                      if p.name.lower().endswith(STORAGE_SUFFIXES))]
 
 
-def _rosbags() -> Any:
+def _any_reader() -> Any:
+    """rosbags' ``AnyReader`` class; MissingExtraError without the extra."""
     try:
-        from rosbags import highlevel
+        from rosbags.highlevel import AnyReader
     except ImportError as err:
         raise MissingExtraError("rosbags", "ros", "reading ROS bags") from err
-    return highlevel
+    return AnyReader
 
 
 def _read_any(path: Path, wanted: set[str]) -> _Bag:
     """Every message on ``wanted`` topics through rosbags' AnyReader (errors pass through)."""
-    highlevel = _rosbags()
+    any_reader = _any_reader()
     bag = _Bag()
-    with highlevel.AnyReader([path]) as reader:
+    with any_reader([path]) as reader:
         for topic, info in reader.topics.items():
             bag.types[topic] = info.msgtype
             bag.counts[topic] = info.msgcount
@@ -163,7 +164,7 @@ def _read_rosbag1(path: Path, wanted: set[str]) -> _Bag:
 
 def _scanned(path: Path, wanted: set[str], why: str) -> _Bag:
     """A ROS 1 bag read by ``bagscan``, its messages decoded with the bag's definitions."""
-    _rosbags()
+    _any_reader()
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
     from rosbags.typesys.msg import normalize_msgtype
 

@@ -2,6 +2,7 @@
 and ROS 2 bag folder of the same run), force, damaged and garbage input."""
 
 import json
+import sys
 from pathlib import Path
 
 import pytest
@@ -10,7 +11,7 @@ from click.testing import CliRunner
 from cli.main import cli
 from cptlogs import Mission
 from cptlogs.bagwrite import write_bag, write_rosbag2
-from cptlogs.errors import OutputError
+from cptlogs.errors import MissingExtraError, OutputError
 from cptlogs.ingest import ingest
 from sim.mission import export_logs
 
@@ -121,3 +122,11 @@ def test_cut_short_bag_is_incomplete_and_strict_refuses(tmp_path, duck):
 def test_formats_lists_rosbag():
     out = CliRunner().invoke(cli, ["formats"]).output
     assert "  rosbag " in out and "cptlogs[ros]" in out
+
+
+def test_export_without_rosbags_names_the_extra(tmp_path, duck, monkeypatch):
+    monkeypatch.setitem(sys.modules, "rosbags.typesys", None)
+    for write in (write_bag, write_rosbag2):
+        with pytest.raises(MissingExtraError, match=r"pip install 'cptlogs\[ros\]'"):
+            write(duck, tmp_path / "out")
+    assert not (tmp_path / "out").exists()

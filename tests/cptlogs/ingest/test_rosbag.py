@@ -2,6 +2,7 @@
 writers), recognition, a cut-short bag, garbage."""
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ from rosbags.rosbag2 import StoragePlugin
 from rosbags.rosbag2 import Writer as Writer2
 from rosbags.typesys import Stores, get_typestore
 
-from cptlogs.errors import IngestError
+from cptlogs.errors import IngestError, MissingExtraError
 from cptlogs.ingest.formats import detect
 from cptlogs.ingest.profile import resolve_profile
 from cptlogs.ingest.rosbag import RosbagReader
@@ -228,4 +229,27 @@ def test_a_profile_that_does_not_fit_names_the_shipped_one(tmp_path):
     _, _, msgtype, make = CASES["vector3"]
     path = write_bag("ros2", tmp_path / "b", "/adcp/twist", msgtype, make)
     with pytest.raises(IngestError, match="try --profile ros2-vector3"):
+        read(path, "ros2-twist")
+
+
+@pytest.mark.parametrize("kind", ["ros1", "ros2"])
+def test_without_rosbags_the_error_names_the_extra(tmp_path, monkeypatch, kind):
+    _, topic, msgtype, make = CASES["twist"]
+    path = write_bag(kind, tmp_path / ("b.bag" if kind == "ros1" else "b"), topic, msgtype, make)
+    monkeypatch.setitem(sys.modules, "rosbags.highlevel", None)
+    with pytest.raises(MissingExtraError, match=r"pip install 'cptlogs\[ros\]'"):
+        read(path, "ros2-twist")
+
+
+def test_a_cut_short_message_in_a_scanned_bag_is_an_error_naming_the_topic(tmp_path):
+    _, topic, msgtype, make = CASES["twist"]
+    path = write_bag("ros1", tmp_path / "b.bag", topic, msgtype, make)
+    data = bytearray(path.read_bytes())
+    at = data.index(b"index_pos=") + len(b"index_pos=")
+    data[at:at + 8] = bytes(8)
+    frame = data.index(b"map")  # the first message's frame_id: its length field precedes it
+    data[frame - 4:frame] = (10**6).to_bytes(4, "little")
+    path.write_bytes(bytes(data))
+    with pytest.raises(IngestError, match="topic /adcp/twist: a message is not a valid "
+                                          "geometry_msgs/msg/TwistStamped"):
         read(path, "ros2-twist")
