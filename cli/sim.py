@@ -36,8 +36,8 @@ def sim() -> None:
               help="Also write filament and flow-grid snapshots every EVERY_S s.")
 @click.option("--export", "exports", type=(click.Choice(list(EXPORT_KINDS)), PATH),
               multiple=True, metavar="FORMAT PATH",
-              help="Also write the raw logs (mcap, csv, a MOOS alog, a ROS 1 bag or a ROS 2 "
-                   "bag folder); repeatable.")
+              help="Also write the raw logs: mcap, csv, alog (MOOS), bag (ROS 1) or rosbag2 "
+                   "(ROS 2 bag folder); repeatable.")
 @click.option("--origin", type=(float, float), metavar="LAT LON",
               help="Geographic origin of the local frame (adds lat/lon), degrees.")
 @click.option("--id", "mission_id", help="Mission id (default: sim-seedN).")

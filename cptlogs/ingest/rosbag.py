@@ -150,7 +150,7 @@ def _read_rosbag2(path: Path, wanted: set[str]) -> _Bag:
 
 def _read_rosbag1(path: Path, wanted: set[str]) -> _Bag:
     """Through the index with AnyReader; when that fails, record by record (incomplete)."""
-    if path.name.lower().endswith(BAG_SUFFIX):
+    if path.suffix == BAG_SUFFIX:  # how AnyReader tells a ROS 1 bag from a ROS 2 folder
         try:
             return _read_any(path, wanted)
         except MissingExtraError:
