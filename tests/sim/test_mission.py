@@ -75,8 +75,8 @@ def test_existing_output_needs_force(tmp_path):
 
 
 def test_unknown_export_format(tmp_path):
-    with pytest.raises(SimError, match="export format 'bag'"):
-        export_logs(to_mission(run(SHORT, 1)), "bag", tmp_path / "x")
+    with pytest.raises(SimError, match="export format 'netcdf'"):
+        export_logs(to_mission(run(SHORT, 1)), "netcdf", tmp_path / "x")
 
 
 def _same_declaration(offline, online):
