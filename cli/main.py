@@ -14,24 +14,25 @@ import click
 from cptlogs import __version__
 from cptlogs.errors import CptlogsError, OutputExistsError
 
-# name -> "module:attribute"; each module is imported only when its command runs.
+# name -> ("module:attribute", the one line ``cptlogs --help`` shows); each module is
+# imported only when its command runs, so listing the commands imports none of them.
 COMMANDS = {
-    "ingest": "cli.ingest:ingest",
-    "validate": "cli.dataset:validate",
-    "info": "cli.dataset:info",
-    "formats": "cli.formats:formats",
-    "declare": "cli.replay:declare",
-    "sweep": "cli.replay:sweep_cmd",
-    "plot": "cli.plot:plot",
-    "report": "cli.report:report",
-    "sim": "cli.sim:sim",
+    "ingest": ("cli.ingest:ingest", "Ingest logs of any supported format into a mission dataset."),
+    "validate": ("cli.dataset:validate", "Check a mission dataset against the format."),
+    "info": ("cli.dataset:info", "Summarise a mission: duration, rates, extents, hits."),
+    "formats": ("cli.formats:formats", "List the input formats and shipped profiles."),
+    "declare": ("cli.replay:declare", "Replay SIZ_M over a mission; report the declaration."),
+    "sweep": ("cli.replay:sweep_cmd", "Replay SIZ_M for many parameter sets on many missions."),
+    "plot": ("cli.plot:plot", "Draw one figure: map, flow, lcdp, sweep, montecarlo, plume."),
+    "report": ("cli.report:report", "Write a one-file HTML report of a mission."),
+    "sim": ("cli.sim:sim", "Simulate missions: one run, or a Monte Carlo campaign."),
 }
 
 
 class LazyGroup(click.Group):
     """A group that imports each command's module only when the command is used."""
 
-    def __init__(self, *args, lazy: dict[str, str] | None = None, **kwargs):
+    def __init__(self, *args, lazy: dict[str, tuple[str, str]] | None = None, **kwargs):
         super().__init__(*args, **kwargs)
         self.lazy = dict(lazy or {})
 
@@ -40,9 +41,15 @@ class LazyGroup(click.Group):
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
         if cmd_name in self.lazy:
-            module, attr = self.lazy[cmd_name].split(":")
+            module, attr = self.lazy[cmd_name][0].split(":")
             return getattr(importlib.import_module(module), attr)
         return super().get_command(ctx, cmd_name)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """The command list from the table's one-liners, importing no command module."""
+        rows = [(name, help_line) for name, (_, help_line) in sorted(self.lazy.items())]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
 
     def invoke(self, ctx: click.Context):
         try:

@@ -2,11 +2,14 @@
 
 The mission dataset (``docs/dataset.md``) is the contract between every part:
 ingest writes it, replay and report read it, the simulator produces it.
+
+:class:`Mission` is imported on first use (``cptlogs.Mission``), so that importing
+the package for its version or its errors does not load pandas and pyarrow (the
+command line's ``--help`` and ``--version`` stay instant).
 """
 
 __version__ = "0.1.0"
 
-from cptlogs.dataset.mission import Mission
 from cptlogs.errors import (
     CptlogsError,
     DatasetError,
@@ -26,3 +29,11 @@ __all__ = [
     "ReplayError",
     "__version__",
 ]
+
+
+def __getattr__(name: str):
+    if name == "Mission":
+        from cptlogs.dataset.mission import Mission
+
+        return Mission
+    raise AttributeError(f"module 'cptlogs' has no attribute {name!r}")

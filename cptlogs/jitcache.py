@@ -7,9 +7,11 @@ when that other file changes (the replay's and the simulator's kernels call
 kernel modules and, when the hash differs from the one stamped next to the
 cache, flushes the cache of every compiled function in those modules, so they are
 recompiled on their next call.  ``cptlogs/replay/__init__.py`` and
-``sim/__init__.py`` call it once per process for their kernels.
+``sim/__init__.py`` call it once per process for their kernels, and
+:func:`announce_compiling` says once per process that a group is being compiled.
 """
 
+import functools
 import hashlib
 import importlib
 import logging
@@ -20,6 +22,11 @@ from numba.core.dispatcher import Dispatcher
 
 log = logging.getLogger(__name__)
 
+
+@functools.cache
+def announce_compiling(group: str, duration: str) -> None:
+    """Log (once per process) that the ``group`` kernels are compiling and how long it takes."""
+    log.info("compiling %s kernels, first run only (%s)", group, duration)
 
 
 def sources_digest(modules: list[ModuleType]) -> str:

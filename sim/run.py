@@ -7,8 +7,6 @@ it (:mod:`sim.rng`) and steps the whole mission in :func:`sim.kernel.run_kernel`
 turns a :class:`SimResult` into a mission dataset.
 """
 
-import functools
-import logging
 import math
 from dataclasses import dataclass
 
@@ -17,13 +15,12 @@ import pandas as pd
 
 import sim
 from cptlogs.angles import compass_from_math_deg
+from cptlogs.jitcache import announce_compiling
 from sim import kernel
 from sim.behaviours import MODE_NAMES, control_params
 from sim.errors import SimError
 from sim.params import SimParams
 from sim.rng import kernel_state
-
-log = logging.getLogger(__name__)
 
 LCDP_COLUMNS = ("t_last_s", "x_m", "y_m", "t_eval_s", "eval_east_mps", "eval_north_mps",
                 "r_m", "est_x_m", "est_y_m", "declared")
@@ -141,7 +138,7 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
     """
     snap_every = _snapshot_steps(params, snapshot_every_s)
     if sim.KERNELS_STALE:
-        _compiling_notice()
+        announce_compiling("simulator", "about 20 s")
     n_spin = round(params.spinup_s / params.dt_s)
     n_max = round(params.t_max_s / params.dt_s) + 1
     out = kernel.run_kernel(kernel.kernel_params(params), control_params(params, observe),
@@ -178,11 +175,6 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
         if snap_every else None,
         filament_steps=int(out.filament_steps),
     )
-
-
-@functools.cache
-def _compiling_notice() -> None:
-    log.info("compiling simulator kernels, first run only (about 20 s)")
 
 
 def _snapshot_steps(params: SimParams, every_s: float | None) -> int:

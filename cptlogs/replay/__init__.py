@@ -1,9 +1,19 @@
 """Offline replay of source declaration: LCDPs (``lcdp``), SIZ_M (``siz``), one mission
 (``declare``) and parameter sweeps (``sweep``); see ``docs/algorithm.md``."""
 
+from cptlogs.jitcache import announce_compiling
 from cptlogs.jitcache import refresh as _refresh
 
 KERNEL_MODULES = ("cptlogs.replay.siz", "cptlogs.replay.declare", "cptlogs.replay.sweep")
 """The modules the replay's compiled kernels are built from."""
 
-_refresh(KERNEL_MODULES)
+
+def announce_if_stale() -> None:
+    """Say once on the log, before the first kernel call, that the kernels are compiling."""
+    if KERNELS_STALE:
+        announce_compiling("replay", "a few seconds")
+
+
+KERNELS_STALE = _refresh(KERNEL_MODULES)
+"""True when this process found no up-to-date compiled replay kernels in numba's cache (a
+fresh install, or a changed source): the first declare or sweep compiles them."""

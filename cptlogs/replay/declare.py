@@ -18,6 +18,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from cptlogs import replay
 from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.errors import ReplayError
@@ -147,6 +148,7 @@ def declare(
     """
     params = params or SizParams()
     threshold = mission.meta.chem.threshold if threshold is None else float(threshold)
+    replay.announce_if_stale()
     lcdps, n_hits = extract_lcdps(mission, lam_s, threshold)
     if n_hits == 0:
         log.warning("mission %r: no chem value above the threshold %g: no LCDP, no declaration",

@@ -19,6 +19,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from cptlogs import replay
 from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.errors import ReplayError
@@ -197,6 +198,7 @@ def sweep(
     raise :class:`ReplayError` before the mission that would exceed them is replayed.
     """
     combos = grid.combinations()
+    replay.announce_if_stale()
     frames = []
     for done, mission in enumerate(missions):
         if (done + 1) * len(combos) > MAX_ROWS:

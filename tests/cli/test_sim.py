@@ -8,7 +8,7 @@ from click.testing import CliRunner
 import sim
 from cli.main import cli
 from cptlogs.dataset import Mission
-from sim import run as sim_run
+from cptlogs.jitcache import announce_compiling
 
 FAST = "t_max_s = 20.0\nspinup_s = 10.0\n"
 
@@ -104,9 +104,21 @@ def test_bad_origin_is_refused_before_simulating(tmp_path):
 
 def test_a_first_compilation_is_announced_on_stderr(tmp_path, monkeypatch):
     monkeypatch.setattr(sim, "KERNELS_STALE", True)
-    sim_run._compiling_notice.cache_clear()
+    announce_compiling.cache_clear()
     res = CliRunner().invoke(cli, ["sim", "run", "--params", _params(tmp_path),
                                    "-o", str(tmp_path / "m")])
     assert res.exit_code == 0, res.output
-    assert "compiling simulator kernels, first run only" in res.stderr
+    assert res.stderr.count("compiling simulator kernels, first run only") == 1
     assert "compiling" not in res.stdout
+    again = CliRunner().invoke(cli, ["sim", "run", "--params", _params(tmp_path),
+                                     "-o", str(tmp_path / "m2")])
+    assert again.exit_code == 0 and "compiling" not in again.stderr  # once per process
+
+
+def test_cached_kernels_are_not_announced(tmp_path, monkeypatch):
+    monkeypatch.setattr(sim, "KERNELS_STALE", False)
+    announce_compiling.cache_clear()
+    res = CliRunner().invoke(cli, ["sim", "run", "--params", _params(tmp_path),
+                                   "-o", str(tmp_path / "m")])
+    assert res.exit_code == 0, res.output
+    assert "compiling" not in res.stderr

@@ -1,0 +1,61 @@
+"""Start-up: ``--help`` and ``--version`` import no heavy library, and compiling the numba
+kernels is announced once on stderr on a cold cache and never when cached."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import small_mission
+
+HEAVY = ("pandas", "pyarrow", "numba", "matplotlib", "scipy", "pyproj")
+
+PROBE = """
+import sys
+from cli.main import main
+sys.argv = ["cptlogs", *sys.argv[1:]]
+try:
+    main()
+except SystemExit:
+    pass
+print("MODULES", " ".join(sorted({m.split(".")[0] for m in sys.modules})))
+"""
+
+
+def _loaded(*args: str) -> set[str]:
+    out = subprocess.run([sys.executable, "-c", PROBE, *args], capture_output=True, text=True,
+                         check=True)
+    line = next(x for x in out.stdout.splitlines() if x.startswith("MODULES "))
+    return set(line.split()[1:])
+
+
+@pytest.mark.parametrize("args", [["--help"], ["--version"], ["-h"]])
+def test_help_and_version_import_no_heavy_library(args):
+    loaded = _loaded(*args)
+    assert "click" in loaded  # the probe did run the command line
+    assert not loaded & set(HEAVY)
+
+
+def test_the_probe_sees_a_command_that_does_import_them():
+    # the same probe on a command that needs pandas sees it (so the test above can fail)
+    assert {"pandas", "numba"} <= _loaded("declare", "no-such-mission")
+
+
+def _declare(mission: str, cache: str) -> subprocess.CompletedProcess:
+    env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+    return subprocess.run([sys.executable, "-c", PROBE, "declare", mission], env=env,
+                          capture_output=True, text=True, check=True)
+
+
+def test_replay_kernels_announce_compiling_once_on_a_cold_cache_only(tmp_path):
+    mission = str(small_mission().write(tmp_path / "m"))
+    cache = str(tmp_path / "numba")
+    cold = _declare(mission, cache)
+    assert cold.stderr.count("compiling replay kernels, first run only") == 1, cold.stderr
+    assert cold.stdout.startswith("mission m1:")
+    assert any(Path(cache).rglob("*.nbi"))  # the kernels did compile into the fresh cache
+    warm = _declare(mission, cache)
+    assert "compiling" not in warm.stderr, warm.stderr
+    assert warm.stdout == cold.stdout
