@@ -10,7 +10,7 @@ from cptlogs.errors import DatasetError
 MISSION = click.Path(file_okay=False, path_type=str)
 
 
-@click.command()
+@click.command(epilog="\b\nExample:\n  cptlogs validate out/duck")
 @click.argument("mission", type=MISSION)
 def validate(mission: str) -> None:
     """Check MISSION against the dataset format; list every problem found."""
@@ -22,7 +22,8 @@ def validate(mission: str) -> None:
     click.echo(f"{mission}: valid cptlogs.mission/1 dataset")
 
 
-@click.command()
+@click.command(epilog="\b\nExamples:\n  cptlogs info out/duck\n"
+                      "  cptlogs info out/duck | grep profile")
 @click.argument("mission", type=MISSION)
 def info(mission: str) -> None:
     """Summarise MISSION: duration, rates, extents, gaps, chemical hits."""

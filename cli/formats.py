@@ -6,7 +6,7 @@ from cptlogs.ingest.formats import READERS
 from cptlogs.ingest.profile import shipped_profiles, shipped_summary
 
 
-@click.command()
+@click.command(epilog="\b\nExample:\n  cptlogs formats")
 def formats() -> None:
     """List the input formats and the profiles shipped with cptlogs."""
     click.echo("formats:")

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import click
 
-from cptlogs.dataset.meta import Origin
+from cli.spelling import SpellingCommand, parse_origin
 from cptlogs.dataset.summary import profile_summary
 from cptlogs.errors import IngestError
 from cptlogs.ingest import IngestResult, combine, resolve_profile
@@ -15,16 +15,10 @@ from cptlogs.timefmt import NS_PER_S, iso_utc
 PROGRESS_BYTES = 4 << 20
 """Inputs larger than this in total get a progress bar."""
 
-
-def parse_origin(text: str | None) -> Origin | None:
-    """``LAT,LON`` in degrees."""
-    if text is None:
-        return None
-    try:
-        lat, lon = (float(v) for v in text.split(","))
-    except ValueError as err:
-        raise IngestError(f"--origin {text!r}: expected LAT,LON in degrees") from err
-    return Origin(lat, lon)
+EXAMPLES = """\b
+Examples:
+  cptlogs ingest data_samples/duck_mission.mcap -o out/duck
+  cptlogs ingest mission.alog --profile moos-nav --origin 36.18,-75.75 -o out/m"""
 
 
 def _size(path: Path) -> int:
@@ -33,15 +27,18 @@ def _size(path: Path) -> int:
     return path.stat().st_size if path.exists() else 0
 
 
-@click.command()
+@click.command(cls=SpellingCommand, epilog=EXAMPLES)
 @click.argument("inputs", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("-o", "--output", type=click.Path(path_type=Path),
-              help="Mission directory to write (not needed with --dry-run).")
+              help="Mission directory to write  [default: none; required unless --dry-run].")
 @click.option("--profile", "profiles", multiple=True, metavar="FILE|NAME",
               help="TOML profile, or a shipped profile's name (`cptlogs formats`); repeatable, "
-                   "later ones win per stream.")
-@click.option("--origin", help="LAT,LON of the local frame when the logs give none.")
-@click.option("--mission-id", help="Mission id (default: the log's, else the first input's name).")
+                   "later ones win per stream  [default: by each input's content].")
+@click.option("--origin", metavar="LAT,LON",
+              help="Origin of the local frame in degrees, e.g. 36.18,-75.75, for logs that give "
+                   "none  [default: the log's].")
+@click.option("--mission-id", metavar="ID",
+              help="Mission id  [default: the log's, else the first input's name].")
 @click.option("--force", is_flag=True, help="Replace a mission directory cptlogs wrote.")
 @click.option("--strict", is_flag=True, help="Fail on a damaged or truncated input.")
 @click.option("--dry-run", is_flag=True, help="Read and report what would be ingested; write "

@@ -29,6 +29,13 @@ COMMANDS = {
 }
 
 
+EXAMPLES = """\b
+Examples:
+  cptlogs ingest data_samples/duck_mission.mcap -o out/duck
+  cptlogs declare out/duck
+Run 'cptlogs COMMAND --help' for a command's options and examples."""
+
+
 class LazyGroup(click.Group):
     """A group that imports each command's module only when the command is used."""
 
@@ -77,7 +84,8 @@ def _setup_logging(verbose: bool) -> None:
         logger.propagate = False
 
 
-@click.group(cls=LazyGroup, lazy=COMMANDS, context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=LazyGroup, lazy=COMMANDS, epilog=EXAMPLES,
+             context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="cptlogs")
 @click.option("-v", "--verbose", is_flag=True, help="Print debug messages.")
 def cli(verbose: bool) -> None:

@@ -8,18 +8,25 @@ import click
 
 PATH = click.Path(path_type=Path)
 
+EXAMPLES = """\b
+Examples:
+  cptlogs sim montecarlo --runs 1000 -o out/mc1000
+  cptlogs sim montecarlo --runs 100 --observe --workers 2 -o out/mc100"""
 
-@click.command("montecarlo")
+
+@click.command("montecarlo", epilog=EXAMPLES,
+               short_help="Run a Monte Carlo campaign; print Table II.")
 @click.option("--runs", default=1000, show_default=True, type=click.IntRange(min=1),
               help="Number of runs (seeds seed0 .. seed0 + runs - 1).")
 @click.option("--seed0", default=0, show_default=True, type=click.IntRange(min=0),
               help="First seed.")
-@click.option("--params", "params_file", type=PATH, help="Simulation parameters (TOML).")
-@click.option("--t-max", type=float, help="Mission time limit, s (default: params, 1000).")
+@click.option("--params", "params_file", type=PATH,
+              help="Simulation parameters (TOML)  [default: docs/simulator.md's].")
+@click.option("--t-max", type=float, help="Mission time limit, s  [default: params', 1000 s].")
 @click.option("--workers", type=click.IntRange(min=1),
-              help="Parallel processes (default: one per core).")
+              help="Parallel processes  [default: one per core].")
 @click.option("--scheduler", metavar="ADDRESS", help="Run on the Dask cluster at ADDRESS "
-              "(tcp://host:8786); needs cptlogs[dask].")
+              "(tcp://host:8786); needs cptlogs[dask]  [default: none, local processes].")
 @click.option("--dask", "local_dask", is_flag=True,
               help="Run on a local Dask cluster of --workers processes.")
 @click.option("--keep-missions", is_flag=True, help="Also write each run's mission dataset.")

@@ -38,6 +38,11 @@ PATH = click.Path(path_type=Path)
 MISSION = click.Path(file_okay=False, path_type=Path)
 
 
+def _examples(*commands: str) -> str:
+    """A help epilog listing ``cptlogs plot COMMAND`` examples (unwrapped)."""
+    return "\b\nExamples:\n" + "\n".join(f"  cptlogs plot {c}" for c in commands)
+
+
 def output_options(default: str, dpi: float | None = DEFAULT_DPI,
                    dpi_help: str = "Resolution of PNG output, dots per inch."):
     """``-o/--output`` (default ``default``), ``--dpi`` and ``--force``."""
@@ -62,13 +67,14 @@ def _save(fig, output: Path, dpi: float, force: bool) -> None:
     click.echo(f"wrote {output}")
 
 
-@click.group()
+@click.group(epilog=_examples("map out/duck -o map.png", "flow out/duck -o flow.svg"))
 def plot() -> None:
     """Figures of a mission, a sweep or a Monte Carlo campaign (PNG, SVG or PDF by -o)."""
 
 
 @siz_options
-@plot.command("map")
+@plot.command("map", short_help="Map: track, hits, LCDPs, SIZ box, sources.",
+              epilog=_examples("map out/duck -o map.png", "map out/duck --eps 3 -o map.pdf"))
 @click.argument("mission", type=MISSION)
 @output_options("map.png")
 def map_cmd(mission: Path, output: Path, dpi: float, force: bool, **siz) -> None:
@@ -78,7 +84,8 @@ def map_cmd(mission: Path, output: Path, dpi: float, force: bool, **siz) -> None
     _save(map_figure(m, replay(m, **siz)), output, dpi, force)
 
 
-@plot.command("flow")
+@plot.command("flow", short_help="Flow speed and direction against time.",
+              epilog=_examples("flow out/duck -o flow.png"))
 @click.argument("mission", type=MISSION)
 @output_options("flow.png")
 def flow_cmd(mission: Path, output: Path, dpi: float, force: bool) -> None:
@@ -88,7 +95,8 @@ def flow_cmd(mission: Path, output: Path, dpi: float, force: bool) -> None:
 
 
 @siz_options
-@plot.command("lcdp")
+@plot.command("lcdp", short_help="Hits, LCDPs and SIZ_M's R against time.",
+              epilog=_examples("lcdp out/duck -o lcdp.png", "lcdp out/duck --lam 8 -o lcdp.svg"))
 @click.argument("mission", type=MISSION)
 @output_options("lcdp.png")
 def lcdp_cmd(mission: Path, output: Path, dpi: float, force: bool, **siz) -> None:
@@ -108,14 +116,16 @@ def _fixed(values: tuple[str, ...]) -> dict[str, str]:
     return fixed
 
 
-@plot.command("sweep")
+@plot.command("sweep", short_help="Heatmap of a sweep metric over two parameters.",
+              epilog=_examples("sweep out/sweep.parquet -o sweep.png",
+                               "sweep out/sweep.parquet --x eps --y lam --fix n-m=6 -o s.png"))
 @click.argument("sweep", type=PATH)
 @click.option("--x", "x", default="eps", show_default=True, help="Parameter across.")
 @click.option("--y", "y", default="n-dec", show_default=True, help="Parameter up.")
 @click.option("--metric", type=click.Choice(tuple(METRICS)), default="success",
               show_default=True, help="success rate, mean error (m) or mean time (s).")
 @click.option("--fix", multiple=True, metavar="NAME=VALUE",
-              help="Keep only this value of another parameter (repeatable).")
+              help="Keep only this value of another parameter (repeatable)  [default: none].")
 @click.option("--agg", type=click.Choice(AGGREGATES), default="mean", show_default=True,
               help="How the combinations left in a cell are combined.")
 @click.option("--radius", default=10.0, show_default=True, help="Success radius, m.")
@@ -128,7 +138,8 @@ def sweep_cmd(sweep: Path, x: str, y: str, metric: str, fix: tuple[str, ...], ag
     _save(fig, output, dpi, force)
 
 
-@plot.command("montecarlo")
+@plot.command("montecarlo", short_help="Monte Carlo errors, times, outcomes.",
+              epilog=_examples("montecarlo out/mc1000 -o montecarlo.png"))
 @click.argument("results", type=click.Path(file_okay=False, path_type=Path))
 @output_options("montecarlo.png")
 def montecarlo_cmd(results: Path, output: Path, dpi: float, force: bool) -> None:
@@ -138,17 +149,24 @@ def montecarlo_cmd(results: Path, output: Path, dpi: float, force: bool) -> None
     _save(montecarlo_figure(section.runs, section.campaign, section.paper), output, dpi, force)
 
 
-@plot.command("plume")
+@plot.command("plume", short_help="Filaments and concentration of a simulated mission.",
+              epilog=_examples("plume out/sim7 --t 60 -o plume.png",
+                               "plume out/sim7 --animate plume.gif --from 0 --to 120"))
 @click.argument("mission", type=MISSION)
-@click.option("--t", "t_s", type=float, help="Time, s since t0 (the nearest snapshot is drawn).")
-@click.option("--animate", type=PATH, help="Write an animated GIF of the snapshots instead.")
-@click.option("--from", "start_s", type=float, help="First time of the animation, s.")
-@click.option("--to", "end_s", type=float, help="Last time of the animation, s.")
-@click.option("--every", "every_s", type=float, help="Seconds between animation frames.")
+@click.option("--t", "t_s", type=float,
+              help="Time, s since t0 (the nearest snapshot is drawn)  [default: none].")
+@click.option("--animate", type=PATH,
+              help="Write an animated GIF of the snapshots instead  [default: none].")
+@click.option("--from", "start_s", type=float,
+              help="First time of the animation, s  [default: the first snapshot].")
+@click.option("--to", "end_s", type=float,
+              help="Last time of the animation, s  [default: the last snapshot].")
+@click.option("--every", "every_s", type=float,
+              help="Seconds between animation frames  [default: every snapshot].")
 @click.option("--fps", default=5.0, show_default=True, help="Animation frames per second.")
 @click.option("--no-field", is_flag=True, help="Filaments only, no concentration field.")
 @output_options("plume.png", dpi=None,
-                dpi_help=f"Dots per inch (default {DEFAULT_DPI:g}, {GIF_DPI} for --animate).")
+                dpi_help=f"Dots per inch  [default: {DEFAULT_DPI:g}, {GIF_DPI} for --animate].")
 def plume_cmd(mission: Path, t_s: float | None, animate: Path | None, start_s: float | None,
               end_s: float | None, every_s: float | None, fps: float, no_field: bool,
               output: Path, dpi: float | None, force: bool) -> None:

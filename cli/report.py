@@ -13,16 +13,22 @@ from sim.report import campaign_section
 
 PATH = click.Path(path_type=Path)
 
+EXAMPLES = """\b
+Examples:
+  cptlogs report out/duck -o out/report.html
+  cptlogs report out/duck --sweep out/sweep.parquet --montecarlo out/mc1000 -o out/all.html"""
+
 
 @siz_options
-@click.command()
+@click.command(epilog=EXAMPLES)
 @click.argument("mission", type=click.Path(file_okay=False, path_type=Path))
 @click.option("-o", "--output", type=PATH, default=Path("report.html"), show_default=True,
               help="The HTML file.")
 @click.option("--sweep", "sweep_file", type=PATH,
-              help="Add a section on this sweep (cptlogs sweep -o).")
+              help="Add a section on this sweep (cptlogs sweep -o)  [default: none].")
 @click.option("--montecarlo", "results", type=click.Path(file_okay=False, path_type=Path),
-              help="Add a section on this Monte Carlo campaign (cptlogs sim montecarlo -o).")
+              help="Add a section on this Monte Carlo campaign (cptlogs sim montecarlo -o)  "
+                   "[default: none].")
 @click.option("--force", is_flag=True, help="Replace an existing output cptlogs wrote.")
 def report(mission: Path, output: Path, sweep_file: Path | None, results: Path | None,
            force: bool, **siz) -> None:

@@ -6,8 +6,8 @@ from pathlib import Path
 import click
 
 from cli.montecarlo import montecarlo
+from cli.spelling import SpellingCommand, parse_origin
 from cptlogs.alogwrite import ALOG_OUTPUT
-from cptlogs.dataset import Origin
 from cptlogs.dataset.mission import MISSION_OUTPUT
 from cptlogs.export import CSV_OUTPUT
 from cptlogs.geo import LocalFrame
@@ -19,30 +19,39 @@ from sim.run import run
 PATH = click.Path(path_type=Path)
 EXPORT_KINDS = {"mcap": MCAP, "csv": CSV_OUTPUT, "alog": ALOG_OUTPUT}
 
+RUN_EXAMPLES = """\b
+Examples:
+  cptlogs sim run --seed 7 -o out/sim7 --export mcap out/sim7.mcap
+  cptlogs sim run --seed 3 --origin 36.18,-75.75 --mission-id duck-sim -o out/sim3"""
 
-@click.group()
+
+@click.group(epilog=RUN_EXAMPLES)
 def sim() -> None:
     """Simulate CPT missions: filament plume, meandering flow, REMUS-like vehicle."""
 
 
-@sim.command("run")
+@sim.command("run", cls=SpellingCommand, epilog=RUN_EXAMPLES,
+             short_help="Simulate one run into a mission dataset.")
 @click.option("--seed", default=0, show_default=True, help="Random seed of the run.")
-@click.option("--params", "params_file", type=PATH, help="Simulation parameters (TOML).")
-@click.option("--t-max", type=float, help="Mission time limit, s (default: params, 1000).")
+@click.option("--params", "params_file", type=PATH,
+              help="Simulation parameters (TOML)  [default: docs/simulator.md's].")
+@click.option("--t-max", type=float, help="Mission time limit, s  [default: params', 1000 s].")
 @click.option("--observe", is_flag=True, help="Keep tracing after a declaration until t-max.")
 @click.option("--snapshots", type=float, metavar="EVERY_S",
-              help="Also write filament and flow-grid snapshots every EVERY_S s.")
+              help="Also write filament and flow-grid snapshots every EVERY_S s  "
+                   "[default: none].")
 @click.option("--export", "exports", type=(click.Choice(list(EXPORT_KINDS)), PATH),
               multiple=True, metavar="FORMAT PATH",
               help="Also write the raw logs (mcap, csv or a MOOS alog); repeatable.")
-@click.option("--origin", type=(float, float), metavar="LAT LON",
-              help="Geographic origin of the local frame (adds lat/lon), degrees.")
-@click.option("--id", "mission_id", help="Mission id (default: sim-seedN).")
+@click.option("--origin", metavar="LAT,LON",
+              help="Origin of the local frame in degrees, e.g. 36.18,-75.75; adds lat/lon  "
+                   "[default: none, local x/y only].")
+@click.option("--mission-id", metavar="ID", help="Mission id  [default: sim-seedN].")
 @click.option("-o", "--output", type=PATH, required=True, help="Mission dataset directory.")
 @click.option("--force", is_flag=True, help="Replace existing outputs cptlogs wrote.")
 def run_cmd(seed: int, params_file: Path | None, t_max: float | None, observe: bool,
             snapshots: float | None, exports: tuple[tuple[str, Path], ...],
-            origin: tuple[float, float] | None, mission_id: str | None, output: Path,
+            origin: str | None, mission_id: str | None, output: Path,
             force: bool) -> None:
     """Simulate one run and write it as the mission dataset OUTPUT."""
     params = load_params(params_file) if params_file else SimParams()
@@ -52,7 +61,7 @@ def run_cmd(seed: int, params_file: Path | None, t_max: float | None, observe: b
     for i, (fmt, path) in enumerate(exports):
         others = [output, *(p for j, (_, p) in enumerate(exports) if j != i)]
         check_output(path, EXPORT_KINDS[fmt], force, inputs=others)
-    anchor = Origin(lat=origin[0], lon=origin[1]) if origin else None
+    anchor = parse_origin(origin)
     if anchor:
         LocalFrame(anchor.lat, anchor.lon)  # validates the origin before simulating
     result = run(params, seed, observe=observe, snapshot_every_s=snapshots)

@@ -26,12 +26,14 @@ from cptlogs.errors import ReplayError
 from cptlogs.outputs import PARQUET, stamp_parquet
 from cptlogs.replay.declare import DEFAULT_LAM_S, lcdp_arrays
 from cptlogs.replay.lcdp import check_streams, extract_lcdps, lam_ns
-from cptlogs.replay.siz import SizParams, check_count, siz_evaluate
+from cptlogs.replay.siz import ESTIMATES, SizParams, check_count, siz_evaluate
 
 PARAM_COLUMNS = ("eps_m", "n_dec", "n_m", "n_ini", "estimate", "lam_s")
 RESULT_COLUMNS = ("declared", "t_s", "x_m", "y_m", "error_m", "n_lcdps_seen", "truth_known")
 OPTION_NAMES = {"eps_m": "eps", "n_dec": "n-dec", "n_m": "n-m", "n_ini": "n-ini",
                 "lam_s": "lam"}
+BOTH_ESTIMATES = "both"
+"""The estimate text that sweeps every estimate (:data:`~cptlogs.replay.siz.ESTIMATES`)."""
 MAX_VALUES = 100_000
 """The most values one swept parameter may take."""
 MAX_COMBINATIONS = 1_000_000
@@ -100,6 +102,12 @@ def _range(text: str, name: str) -> list[Decimal]:
     return [start + i * step for i in range(count)]
 
 
+def _estimates(text: str) -> tuple[str, ...]:
+    """The estimate names of a comma-separated list, or all of them for ``"both"``."""
+    names = ESTIMATES if text.strip() == BOTH_ESTIMATES else text.split(",")
+    return tuple(dict.fromkeys(e.strip() for e in names))
+
+
 def check_grid_size(counts: dict[str, int]) -> None:
     """Raise :class:`ReplayError` if the value ``counts`` (per :data:`PARAM_COLUMNS` name)
     make more than :data:`MAX_COMBINATIONS` combinations."""
@@ -144,15 +152,15 @@ class SweepGrid:
     @classmethod
     def parse(cls, **texts: str) -> "SweepGrid":
         """A grid from option texts keyed by field name (see :func:`parse_values`);
-        ``estimate`` is a comma-separated list of names.  The grid's size is checked
-        (:func:`check_grid_size`) before any value list is built."""
-        check_grid_size({name: len(text.split(",")) if name == "estimate"
+        ``estimate`` is a comma-separated list of names, or ``"both"`` for every estimate.
+        The grid's size is checked (:func:`check_grid_size`) before any value list is built."""
+        check_grid_size({name: len(_estimates(text)) if name == "estimate"
                          else value_count(text, OPTION_NAMES[name])
                          for name, text in texts.items()})
         values = {}
         for name, text in texts.items():
             if name == "estimate":
-                values[name] = tuple(dict.fromkeys(e.strip() for e in text.split(",")))
+                values[name] = _estimates(text)
             else:
                 kind = int if name in ("n_dec", "n_m", "n_ini") else float
                 values[name] = parse_values(text, OPTION_NAMES[name], kind)

@@ -3,6 +3,7 @@
 import json
 
 import pandas as pd
+import pytest
 from click.testing import CliRunner
 
 import sim
@@ -84,11 +85,18 @@ def test_bad_t_max(tmp_path):
     assert res.exit_code == 2 and "t_max_s must be > 0" in res.output
 
 
-def test_origin_and_id(tmp_path):
+@pytest.mark.parametrize("spelling", [
+    ["--origin", "36.1833,-75.75", "--mission-id", "duck-sim"],
+    ["--origin", "36.1833", "-75.75", "--id", "duck-sim"],  # deprecated, still accepted
+])
+def test_origin_and_mission_id(tmp_path, spelling):
     out = tmp_path / "m"
     res = CliRunner().invoke(cli, ["sim", "run", "--params", _params(tmp_path), "-o", str(out),
-                                   "--origin", "36.1833", "-75.75", "--id", "duck-sim"])
+                                   *spelling])
     assert res.exit_code == 0, res.output
+    old = "--id" in spelling
+    assert ("--origin LAT LON is deprecated: use --origin 36.1833,-75.75" in res.stderr) == old
+    assert ("--id is deprecated: use --mission-id" in res.stderr) == old
     mission = Mission.open(out)
     assert mission.meta.mission_id == "duck-sim"
     assert (mission.meta.origin.lat, mission.meta.origin.lon) == (36.1833, -75.75)
@@ -97,7 +105,7 @@ def test_origin_and_id(tmp_path):
 
 def test_bad_origin_is_refused_before_simulating(tmp_path):
     res = CliRunner().invoke(cli, ["sim", "run", "--params", _params(tmp_path), "-o",
-                                   str(tmp_path / "m"), "--origin", "95", "0"])
+                                   str(tmp_path / "m"), "--origin", "95,0"])
     assert res.exit_code == 2 and "origin latitude 95.0 is not in [-90, 90]" in res.output
     assert not (tmp_path / "m").exists()
 

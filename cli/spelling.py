@@ -1,0 +1,70 @@
+"""One spelling per option across the commands, and the old spellings still accepted.
+
+The origin of the local frame is ``--origin LAT,LON`` (one word, degrees) and a mission's
+id ``--mission-id ID`` everywhere.  Commands built with ``cls=SpellingCommand`` also take
+the old ``sim run`` spellings, ``--origin LAT LON`` and ``--id ID``, rewrite them to the
+new ones before parsing and log a deprecation warning.
+"""
+
+import logging
+
+import click
+
+from cptlogs.dataset.meta import Origin
+from cptlogs.errors import CptlogsError
+
+log = logging.getLogger("cptlogs.cli")
+
+RENAMED = {"--id": "--mission-id"}
+"""Old option name -> its one spelling."""
+
+class OriginError(CptlogsError):
+    """``--origin`` is not two numbers LAT,LON."""
+
+
+def parse_origin(text: str | None) -> Origin | None:
+    """``LAT,LON`` in degrees (``None`` stays ``None``)."""
+    if text is None:
+        return None
+    try:
+        lat, lon = (float(v) for v in text.split(","))
+    except ValueError as err:
+        raise OriginError(f"--origin {text!r}: expected LAT,LON in degrees") from err
+    return Origin(lat, lon)
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def respell(args: list[str]) -> list[str]:
+    """``args`` with the old spellings replaced by the new ones, each logged once."""
+    out: list[str] = []
+    i = 0
+    while i < len(args):
+        arg = args[i]
+        name, eq, value = arg.partition("=")
+        if name in RENAMED:
+            log.warning("%s is deprecated: use %s", name, RENAMED[name])
+            arg = RENAMED[name] + eq + value
+        elif (arg == "--origin" and i + 2 < len(args) and "," not in args[i + 1]
+              and _is_number(args[i + 1]) and _is_number(args[i + 2])):
+            log.warning("--origin LAT LON is deprecated: use --origin %s,%s",
+                        args[i + 1], args[i + 2])
+            out += [arg, f"{args[i + 1]},{args[i + 2]}"]
+            i += 3
+            continue
+        out.append(arg)
+        i += 1
+    return out
+
+
+class SpellingCommand(click.Command):
+    """A command that accepts the deprecated spellings of :func:`respell`."""
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        return super().parse_args(ctx, respell(args))
