@@ -2,9 +2,6 @@
 
 import click
 
-from cptlogs.dataset.mission import Mission
-from cptlogs.dataset.summary import summarize
-from cptlogs.dataset.validate import validate as validate_mission
 from cptlogs.errors import DatasetError
 
 MISSION = click.Path(file_okay=False, path_type=str)
@@ -14,6 +11,8 @@ MISSION = click.Path(file_okay=False, path_type=str)
 @click.argument("mission", type=MISSION)
 def validate(mission: str) -> None:
     """Check MISSION against the dataset format; list every problem found."""
+    from cptlogs.dataset.validate import validate as validate_mission
+
     problems = validate_mission(mission)
     for problem in problems:
         click.echo(f"- {problem}")
@@ -27,4 +26,7 @@ def validate(mission: str) -> None:
 @click.argument("mission", type=MISSION)
 def info(mission: str) -> None:
     """Summarise MISSION: duration, rates, extents, gaps, chemical hits."""
+    from cptlogs.dataset.mission import Mission
+    from cptlogs.dataset.summary import summarize
+
     click.echo(summarize(Mission.open(mission)).to_text())

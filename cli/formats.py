@@ -2,13 +2,13 @@
 
 import click
 
-from cptlogs.ingest.formats import READERS
-from cptlogs.ingest.profile import shipped_profiles, shipped_summary
-
 
 @click.command(epilog="\b\nExample:\n  cptlogs formats")
 def formats() -> None:
     """List the input formats and the profiles shipped with cptlogs."""
+    from cptlogs.ingest.formats import READERS
+    from cptlogs.ingest.profile import shipped_profiles, shipped_summary
+
     click.echo("formats:")
     for reader in READERS:
         click.echo(f"  {reader.name:<16} {reader.description}")

@@ -1,16 +1,19 @@
-"""``cptlogs ingest``: mission logs into a mission dataset."""
+"""``cptlogs ingest``: mission logs into a mission dataset.
+
+The library is imported when the command runs, so ``cptlogs ingest --help`` is instant.
+"""
 
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
 from cli.spelling import SpellingCommand, parse_origin
-from cptlogs.dataset.summary import profile_summary
 from cptlogs.errors import IngestError
-from cptlogs.ingest import IngestResult, combine, resolve_profile
-from cptlogs.ingest import ingest as ingest_logs
-from cptlogs.timefmt import NS_PER_S, iso_utc
+
+if TYPE_CHECKING:
+    from cptlogs.ingest import IngestResult
 
 PROGRESS_BYTES = 4 << 20
 """Inputs larger than this in total get a progress bar."""
@@ -47,6 +50,9 @@ def ingest(inputs: tuple[Path, ...], output: Path | None, profiles: tuple[str, .
            origin: str | None, mission_id: str | None, force: bool, strict: bool,
            dry_run: bool) -> None:
     """Ingest INPUTS (MCAP files, CSV folders or files, PD0 files) into a mission dataset."""
+    from cptlogs.ingest import combine, resolve_profile
+    from cptlogs.ingest import ingest as ingest_logs
+
     if output is None and not dry_run:
         raise IngestError("give the mission directory to write with -o/--output")
     profile = combine([resolve_profile(p) for p in profiles]) if profiles else None
@@ -62,8 +68,10 @@ def ingest(inputs: tuple[Path, ...], output: Path | None, profiles: tuple[str, .
     click.echo(format_inputs(result) if dry_run else format_result(result))
 
 
-def format_inputs(result: IngestResult) -> str:
+def format_inputs(result: "IngestResult") -> str:
     """The dry-run report: per input, its format and what each stream would take from it."""
+    from cptlogs.timefmt import NS_PER_S, iso_utc
+
     lines = []
     for report in result.inputs:
         lines.append(f"{report.path} ({report.format})")
@@ -78,8 +86,10 @@ def format_inputs(result: IngestResult) -> str:
     return "\n".join(lines)
 
 
-def format_result(result: IngestResult) -> str:
+def format_result(result: "IngestResult") -> str:
     """The ingest summary: per-stream rows and what cleaning dropped, notes, ignored topics."""
+    from cptlogs.dataset.summary import profile_summary
+
     lines = [f"wrote {result.path} (mission {result.mission.meta.mission_id})"]
     for r in result.streams:
         dropped = [f"{n} {what}" for n, what in ((r.out_of_order, "out of order (sorted)"),
@@ -94,7 +104,7 @@ def format_result(result: IngestResult) -> str:
     return "\n".join(lines)
 
 
-def _ignored_and_notes(result: IngestResult) -> list[str]:
+def _ignored_and_notes(result: "IngestResult") -> list[str]:
     """The summary's closing lines: topics nobody mapped, then the notes."""
     ignored = sorted({t for p in result.mission.meta.provenance for t in p.ignored})
     lines = [f"  ignored: {', '.join(ignored)}"] if ignored else []

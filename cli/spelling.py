@@ -7,11 +7,14 @@ new ones before parsing and log a deprecation warning.
 """
 
 import logging
+from typing import TYPE_CHECKING
 
 import click
 
-from cptlogs.dataset.meta import Origin
 from cptlogs.errors import CptlogsError
+
+if TYPE_CHECKING:
+    from cptlogs.dataset.meta import Origin
 
 log = logging.getLogger("cptlogs.cli")
 
@@ -22,8 +25,10 @@ class OriginError(CptlogsError):
     """``--origin`` is not two numbers LAT,LON."""
 
 
-def parse_origin(text: str | None) -> Origin | None:
+def parse_origin(text: str | None) -> "Origin | None":
     """``LAT,LON`` in degrees (``None`` stays ``None``)."""
+    from cptlogs.dataset.meta import Origin
+
     if text is None:
         return None
     try:

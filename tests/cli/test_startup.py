@@ -1,4 +1,5 @@
-"""Start-up: ``--help`` and ``--version`` import no heavy library, and compiling the numba
+"""Start-up: ``--help``, ``--version`` and the help of the commands that need no option
+from the library import no heavy library, and compiling the numba
 kernels is announced once on stderr on a cold cache and never when cached."""
 
 import os
@@ -31,7 +32,9 @@ def _loaded(*args: str) -> set[str]:
     return set(line.split()[1:])
 
 
-@pytest.mark.parametrize("args", [["--help"], ["--version"], ["-h"]])
+@pytest.mark.parametrize("args", [["--help"], ["--version"], ["-h"], ["ingest", "--help"],
+                                  ["validate", "--help"], ["info", "--help"],
+                                  ["formats", "--help"]])
 def test_help_and_version_import_no_heavy_library(args):
     loaded = _loaded(*args)
     assert "click" in loaded  # the probe did run the command line
