@@ -2,18 +2,17 @@
 
 import click
 
-from cptlogs.dataset.mission import Mission
-from cptlogs.dataset.summary import summarize
-from cptlogs.dataset.validate import validate as validate_mission
 from cptlogs.errors import DatasetError
 
 MISSION = click.Path(file_okay=False, path_type=str)
 
 
-@click.command()
+@click.command(epilog="\b\nExample:\n  cptlogs validate out/duck")
 @click.argument("mission", type=MISSION)
 def validate(mission: str) -> None:
     """Check MISSION against the dataset format; list every problem found."""
+    from cptlogs.dataset.validate import validate as validate_mission
+
     problems = validate_mission(mission)
     for problem in problems:
         click.echo(f"- {problem}")
@@ -22,8 +21,12 @@ def validate(mission: str) -> None:
     click.echo(f"{mission}: valid cptlogs.mission/1 dataset")
 
 
-@click.command()
+@click.command(epilog="\b\nExamples:\n  cptlogs info out/duck\n"
+                      "  cptlogs info out/duck | grep profile")
 @click.argument("mission", type=MISSION)
 def info(mission: str) -> None:
     """Summarise MISSION: duration, rates, extents, gaps, chemical hits."""
+    from cptlogs.dataset.mission import Mission
+    from cptlogs.dataset.summary import summarize
+
     click.echo(summarize(Mission.open(mission)).to_text())

@@ -1,30 +1,27 @@
-"""``cptlogs ingest``: mission logs into a mission dataset."""
+"""``cptlogs ingest``: mission logs into a mission dataset.
+
+The library is imported when the command runs, so ``cptlogs ingest --help`` is instant.
+"""
 
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
-from cptlogs.dataset.meta import Origin
-from cptlogs.dataset.summary import profile_summary
+from cli.spelling import SpellingCommand, parse_origin
 from cptlogs.errors import IngestError
-from cptlogs.ingest import IngestResult, combine, resolve_profile
-from cptlogs.ingest import ingest as ingest_logs
-from cptlogs.timefmt import NS_PER_S, iso_utc
+
+if TYPE_CHECKING:
+    from cptlogs.ingest import IngestResult
 
 PROGRESS_BYTES = 4 << 20
 """Inputs larger than this in total get a progress bar."""
 
-
-def parse_origin(text: str | None) -> Origin | None:
-    """``LAT,LON`` in degrees."""
-    if text is None:
-        return None
-    try:
-        lat, lon = (float(v) for v in text.split(","))
-    except ValueError as err:
-        raise IngestError(f"--origin {text!r}: expected LAT,LON in degrees") from err
-    return Origin(lat, lon)
+EXAMPLES = """\b
+Examples:
+  cptlogs ingest data_samples/duck_mission.mcap -o out/duck
+  cptlogs ingest mission.alog --profile moos-nav --origin 36.18,-75.75 -o out/m"""
 
 
 def _size(path: Path) -> int:
@@ -33,15 +30,18 @@ def _size(path: Path) -> int:
     return path.stat().st_size if path.exists() else 0
 
 
-@click.command()
+@click.command(cls=SpellingCommand, epilog=EXAMPLES)
 @click.argument("inputs", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("-o", "--output", type=click.Path(path_type=Path),
-              help="Mission directory to write (not needed with --dry-run).")
+              help="Mission directory to write  [default: none; required unless --dry-run].")
 @click.option("--profile", "profiles", multiple=True, metavar="FILE|NAME",
               help="TOML profile, or a shipped profile's name (`cptlogs formats`); repeatable, "
-                   "later ones win per stream.")
-@click.option("--origin", help="LAT,LON of the local frame when the logs give none.")
-@click.option("--mission-id", help="Mission id (default: the log's, else the first input's name).")
+                   "later ones win per stream  [default: by each input's content].")
+@click.option("--origin", metavar="LAT,LON",
+              help="Origin of the local frame in degrees, e.g. 36.18,-75.75, for logs that give "
+                   "none  [default: the log's].")
+@click.option("--mission-id", metavar="ID",
+              help="Mission id  [default: the log's, else the first input's name].")
 @click.option("--force", is_flag=True, help="Replace a mission directory cptlogs wrote.")
 @click.option("--strict", is_flag=True, help="Fail on a damaged or truncated input.")
 @click.option("--dry-run", is_flag=True, help="Read and report what would be ingested; write "
@@ -50,6 +50,9 @@ def ingest(inputs: tuple[Path, ...], output: Path | None, profiles: tuple[str, .
            origin: str | None, mission_id: str | None, force: bool, strict: bool,
            dry_run: bool) -> None:
     """Ingest INPUTS (MCAP files, CSV folders or files, PD0 files) into a mission dataset."""
+    from cptlogs.ingest import combine, resolve_profile
+    from cptlogs.ingest import ingest as ingest_logs
+
     if output is None and not dry_run:
         raise IngestError("give the mission directory to write with -o/--output")
     profile = combine([resolve_profile(p) for p in profiles]) if profiles else None
@@ -65,8 +68,10 @@ def ingest(inputs: tuple[Path, ...], output: Path | None, profiles: tuple[str, .
     click.echo(format_inputs(result) if dry_run else format_result(result))
 
 
-def format_inputs(result: IngestResult) -> str:
+def format_inputs(result: "IngestResult") -> str:
     """The dry-run report: per input, its format and what each stream would take from it."""
+    from cptlogs.timefmt import NS_PER_S, iso_utc
+
     lines = []
     for report in result.inputs:
         lines.append(f"{report.path} ({report.format})")
@@ -81,8 +86,10 @@ def format_inputs(result: IngestResult) -> str:
     return "\n".join(lines)
 
 
-def format_result(result: IngestResult) -> str:
+def format_result(result: "IngestResult") -> str:
     """The ingest summary: per-stream rows and what cleaning dropped, notes, ignored topics."""
+    from cptlogs.dataset.summary import profile_summary
+
     lines = [f"wrote {result.path} (mission {result.mission.meta.mission_id})"]
     for r in result.streams:
         dropped = [f"{n} {what}" for n, what in ((r.out_of_order, "out of order (sorted)"),
@@ -97,7 +104,7 @@ def format_result(result: IngestResult) -> str:
     return "\n".join(lines)
 
 
-def _ignored_and_notes(result: IngestResult) -> list[str]:
+def _ignored_and_notes(result: "IngestResult") -> list[str]:
     """The summary's closing lines: topics nobody mapped, then the notes."""
     ignored = sorted({t for p in result.mission.meta.provenance for t in p.ignored})
     lines = [f"  ignored: {', '.join(ignored)}"] if ignored else []
