@@ -23,10 +23,14 @@ from numba.core.dispatcher import Dispatcher
 log = logging.getLogger(__name__)
 
 
+COMPILE_TIMES = {"replay": "a few seconds", "simulator": "about 20 s"}
+"""The kernel groups that announce their first compilation, and how long it takes."""
+
+
 @functools.cache
-def announce_compiling(group: str, duration: str) -> None:
+def announce_compiling(group: str) -> None:
     """Log (once per process) that the ``group`` kernels are compiling and how long it takes."""
-    log.info("compiling %s kernels, first run only (%s)", group, duration)
+    log.info("compiling %s kernels, first run only (%s)", group, COMPILE_TIMES[group])
 
 
 def sources_digest(modules: list[ModuleType]) -> str:

@@ -138,7 +138,7 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
     """
     snap_every = _snapshot_steps(params, snapshot_every_s)
     if sim.KERNELS_STALE:
-        announce_compiling("simulator", "about 20 s")
+        announce_compiling("simulator")
     n_spin = round(params.spinup_s / params.dt_s)
     n_max = round(params.t_max_s / params.dt_s) + 1
     out = kernel.run_kernel(kernel.kernel_params(params), control_params(params, observe),

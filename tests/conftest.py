@@ -1,6 +1,7 @@
 """Shared test helpers: small missions and raw MCAP logs built in memory or tmp_path."""
 
 import json
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -13,8 +14,22 @@ from mcap.writer import Writer
 from cptlogs import Mission
 from cptlogs.dataset import Origin, Source
 from cptlogs.geo import LocalFrame
+from cptlogs.jitcache import COMPILE_TIMES, announce_compiling
 
 T0_NS = 1_700_000_000_000_000_000
+
+
+@pytest.fixture(autouse=True)
+def _compiling_already_said():
+    """The "compiling ... kernels, first run only" lines are said once per process: say
+    them (silently) before each test, so a cold numba cache (a fresh clone) changes no
+    test's output. Tests of the message clear ``announce_compiling``'s cache themselves."""
+    logging.disable(logging.INFO)
+    try:
+        for group in COMPILE_TIMES:
+            announce_compiling(group)
+    finally:
+        logging.disable(logging.NOTSET)
 
 
 def utc(t_ns) -> pd.Series:

@@ -11,7 +11,7 @@ KERNEL_MODULES = ("cptlogs.replay.siz", "cptlogs.replay.declare", "cptlogs.repla
 def announce_if_stale() -> None:
     """Say once on the log, before the first kernel call, that the kernels are compiling."""
     if KERNELS_STALE:
-        announce_compiling("replay", "a few seconds")
+        announce_compiling("replay")
 
 
 KERNELS_STALE = _refresh(KERNEL_MODULES)
