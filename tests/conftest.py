@@ -200,3 +200,19 @@ def tampered(request, tmp_path) -> tuple[Path, str]:
     path = small_mission().write(tmp_path / "m")
     edit(path)
     return path, problem
+
+
+def assert_declares_as_online(runner, mission_dir: Path, online: dict) -> None:
+    """``cptlogs declare`` of ``mission_dir`` gives the vehicle's own online declaration
+    (``online``: a sample's ``*.online.json``): same time, place, LCDPs and hits."""
+    from cli.main import cli
+
+    result = runner.invoke(cli, ["declare", str(mission_dir), "--json"])
+    assert result.exit_code == 0, result.output
+    declared = json.loads(result.stdout)
+    assert declared["declared"] is online["declared"] is True
+    assert declared["t_s"] == pytest.approx(online["t_s"], abs=1e-6)
+    assert (declared["x_m"], declared["y_m"]) == pytest.approx((online["x_m"], online["y_m"]),
+                                                               abs=1e-6)
+    assert declared["n_lcdps_seen"] == online["n_lcdps_seen"]
+    assert declared["n_hits"] == online["n_hits"]

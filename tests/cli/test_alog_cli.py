@@ -13,6 +13,7 @@ from cptlogs import Mission
 from cptlogs.alogwrite import write_alog
 from cptlogs.errors import OutputError
 from cptlogs.ingest import ingest
+from tests.conftest import assert_declares_as_online
 
 SAMPLES = Path(__file__).resolve().parents[2] / "data_samples"
 FAST = "t_max_s = 20.0\nspinup_s = 10.0\n"
@@ -39,13 +40,7 @@ def test_alog_export_replays_the_vehicle_declaration(tmp_path, duck, name):
     assert mission.meta.provenance[0].complete
     for stream in ("nav", "flow", "chem", "behavior"):
         assert len(mission.table(stream)) == len(duck[0].table(stream)), stream
-    declared = json.loads(runner.invoke(cli, ["declare", str(tmp_path / "m"), "--json"]).output)
-    assert declared["declared"] is online["declared"] is True
-    assert declared["t_s"] == pytest.approx(online["t_s"], abs=1e-6)
-    assert (declared["x_m"], declared["y_m"]) == pytest.approx((online["x_m"], online["y_m"]),
-                                                               abs=1e-6)
-    assert declared["n_lcdps_seen"] == online["n_lcdps_seen"]
-    assert declared["n_hits"] == online["n_hits"]
+    assert_declares_as_online(runner, tmp_path / "m", online)
 
 
 def test_alog_export_with_origin_round_trips_lat_lon(tmp_path, duck):

@@ -14,6 +14,7 @@ from cptlogs.bagwrite import write_bag, write_rosbag2
 from cptlogs.errors import MissingExtraError, OutputError
 from cptlogs.ingest import ingest
 from sim.mission import export_logs
+from tests.conftest import assert_declares_as_online
 
 SAMPLES = Path(__file__).resolve().parents[2] / "data_samples"
 FAST = "t_max_s = 20.0\nspinup_s = 10.0\n"
@@ -42,13 +43,7 @@ def test_bag_export_replays_the_vehicle_declaration(tmp_path, duck, fmt, name):
         assert len(mission.table(stream)) == len(duck.table(stream)), stream
     assert mission.nav["heading_deg"].to_numpy() == pytest.approx(
         duck.nav["heading_deg"].to_numpy(), abs=1e-9)
-    declared = json.loads(runner.invoke(cli, ["declare", str(tmp_path / "m"), "--json"]).output)
-    assert declared["declared"] is online["declared"] is True
-    assert declared["t_s"] == pytest.approx(online["t_s"], abs=1e-6)
-    assert (declared["x_m"], declared["y_m"]) == pytest.approx((online["x_m"], online["y_m"]),
-                                                               abs=1e-6)
-    assert declared["n_lcdps_seen"] == online["n_lcdps_seen"]
-    assert declared["n_hits"] == online["n_hits"]
+    assert_declares_as_online(runner, tmp_path / "m", online)
 
 
 def test_navsat_of_the_export_gives_the_lat_lon(tmp_path, duck):

@@ -8,6 +8,7 @@ from click.testing import CliRunner
 
 from cli.main import cli
 from cptlogs import Mission
+from tests.conftest import assert_declares_as_online
 
 SAMPLES = Path(__file__).resolve().parents[2] / "data_samples"
 
@@ -23,10 +24,4 @@ def test_sample_replays_the_online_declaration(tmp_path, sample, layout):
     assert mission.meta.mission_id == online["mission_id"]
     assert mission.meta.provenance[0].format == layout
     assert mission.meta.source.x_m == pytest.approx(20.0, abs=1e-6)  # the paper's source
-    declared = json.loads(runner.invoke(cli, ["declare", str(tmp_path / "m"), "--json"]).output)
-    assert declared["declared"] is online["declared"] is True
-    assert declared["t_s"] == pytest.approx(online["t_s"], abs=1e-6)
-    assert (declared["x_m"], declared["y_m"]) == pytest.approx((online["x_m"], online["y_m"]),
-                                                               abs=1e-6)
-    assert declared["n_lcdps_seen"] == online["n_lcdps_seen"]
-    assert declared["n_hits"] == online["n_hits"]
+    assert_declares_as_online(runner, tmp_path / "m", online)
