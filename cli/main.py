@@ -70,8 +70,12 @@ class LazyGroup(click.Group):
 
 
 class _StderrFormatter(logging.Formatter):
+    """One line per record, ``cptlogs: LEVEL: message`` (a third party's multi-line
+    warning, relayed by a reader, is folded onto its line)."""
+
     def format(self, record: logging.LogRecord) -> str:
-        return f"cptlogs: {record.levelname.lower()}: {record.getMessage()}"
+        message = " ".join(record.getMessage().split())
+        return f"cptlogs: {record.levelname.lower()}: {message}"
 
 
 def _setup_logging(verbose: bool) -> None:
