@@ -29,7 +29,7 @@ import numpy as np
 
 from cptlogs.atomic import atomic_dir, atomic_file
 from cptlogs.dataset.mission import Mission
-from cptlogs.errors import MissingExtraError
+from cptlogs.extras import optional_module
 from cptlogs.ingest.bagscan import MAGIC
 from cptlogs.ingest.rosbag import METADATA
 from cptlogs.outputs import GENERATOR, SCAN_BYTES, DirOutput, FileOutput
@@ -65,11 +65,7 @@ def _text(path: Path) -> str:
 
 
 def _rosbags() -> Any:
-    try:
-        import rosbags.typesys as typesys
-    except ImportError as err:
-        raise MissingExtraError("rosbags", "ros", "writing ROS bags") from err
-    return typesys
+    return optional_module("rosbags.typesys", "rosbags", "ros", "writing ROS bags")
 
 
 def write_bag(mission: Mission, path: Path | str, force: bool = False) -> Path:

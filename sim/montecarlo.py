@@ -48,7 +48,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from cptlogs.atomic import atomic_file
-from cptlogs.errors import MissingExtraError
+from cptlogs.extras import optional_module
 from cptlogs.fidelity import Row, fidelity_table
 from cptlogs.jsonfile import loads
 from cptlogs.mcsummary import write_json, write_markdown
@@ -274,11 +274,7 @@ class LocalExecutor:
 
 
 def _distributed() -> Any:
-    try:
-        import distributed
-    except ImportError as err:
-        raise MissingExtraError("distributed", "dask", "running on a Dask cluster") from err
-    return distributed
+    return optional_module("distributed", "distributed", "dask", "running on a Dask cluster")
 
 
 @dataclass(frozen=True)

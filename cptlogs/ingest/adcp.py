@@ -22,7 +22,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from cptlogs.errors import IngestError, MissingExtraError, ProfileError
+from cptlogs.errors import IngestError, ProfileError
+from cptlogs.extras import optional_module
 from cptlogs.ingest.profile import FlowSpec
 
 log = logging.getLogger(__name__)
@@ -298,11 +299,7 @@ def bottom_track_mode(mode: str, has_bt: bool, path: Path) -> bool:
 
 def dolfyn(purpose: str) -> Any:
     """MHKiT's ``dolfyn`` module; MissingExtraError naming the ``adcp`` extra without it."""
-    try:
-        from mhkit import dolfyn as module
-    except ImportError as err:
-        raise MissingExtraError("mhkit", "adcp", purpose) from err
-    return module
+    return optional_module("mhkit.dolfyn", "mhkit", "adcp", purpose)
 
 
 def dolfyn_read(source: Path, path: Path, kind: str, logger: logging.Logger) -> Any:

@@ -14,7 +14,8 @@ from typing import Any
 import pyarrow as pa
 from mcap.records import Channel, Schema
 
-from cptlogs.errors import IngestError, MissingExtraError
+from cptlogs.errors import IngestError
+from cptlogs.extras import optional_module
 
 ROS2MSG = "ros2msg"
 SHIPPED_FOR_TYPE = {
@@ -68,12 +69,10 @@ def decoder_for(schema: Schema | None, place: str) -> Decoder:
 
 
 def _build_decoder(schema: Schema, place: str) -> Decoder:
+    decoders = optional_module("mcap_ros2.decoder", "mcap-ros2-support", "ros2",
+                               "decoding ROS 2 messages")
     try:
-        from mcap_ros2.decoder import DecoderFactory
-    except ImportError as err:
-        raise MissingExtraError("mcap-ros2-support", "ros2", "decoding ROS 2 messages") from err
-    try:
-        decoder = DecoderFactory().decoder_for("cdr", schema)
+        decoder = decoders.DecoderFactory().decoder_for("cdr", schema)
     except Exception as err:  # a malformed message definition in the file
         raise IngestError(f"{place}: cannot parse the ROS 2 definition of {schema.name!r} "
                           f"({type(err).__name__}: {err})") from err

@@ -26,6 +26,7 @@ import pandas as pd
 import pyarrow as pa
 
 from cptlogs.errors import IngestError, MissingExtraError
+from cptlogs.extras import optional_module
 from cptlogs.ingest import ros2
 from cptlogs.ingest.bagscan import MAGIC, scan_bag
 from cptlogs.ingest.extract import extract_stream
@@ -116,11 +117,7 @@ def _files(path: Path) -> list[Path]:
 
 def _any_reader() -> Any:
     """rosbags' ``AnyReader`` class; MissingExtraError without the extra."""
-    try:
-        from rosbags.highlevel import AnyReader
-    except ImportError as err:
-        raise MissingExtraError("rosbags", "ros", "reading ROS bags") from err
-    return AnyReader
+    return optional_module("rosbags.highlevel", "rosbags", "ros", "reading ROS bags").AnyReader
 
 
 def _read_any(path: Path, wanted: set[str]) -> _Bag:
