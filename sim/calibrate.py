@@ -55,7 +55,7 @@ import multiprocessing
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -73,17 +73,17 @@ FLOW_WINDOW_S = (26.69, 234.30)
 ROUNDING_DPS = 1e-6  # the heading limiter's floating-point rounding (deg/s)
 PAPER_FLOW_MPS = (0.86, 1.17)
 PAPER_HITS, PAPER_LCDPS = 4066, 38
-STAGE_SEED0 = {"flow": 2000, "plume": 2400, "behaviour": 2600, "approach": 2700,
+STAGE_SEED0 = {"flow": 2000, "plume": 2400, "behaviour": 2450, "approach": 2600,
                "intermittency": 2100, "navigation": 2900}
 GRIDS: dict[str, dict[str, Sequence[float]]] = {
     "flow": {"noise_g_mps05": (0.5, 0.6, 0.7, 0.8, 0.9)},
-    "plume": {"gamma_m2ps": (0.001, 0.003), "sensor_tau_s": (0.0, 0.05, 0.1)},
+    "plume": {"gamma_m2ps": (0.001, 0.003)},
     "behaviour": {"d_leaf_m": (6.0, 9.0, 12.0, 15.0), "track_out_offset_deg": (60.0, 80.0)},
     "approach": {"sensor_tau_s": (0.0, 0.05, 0.1, 0.3), "track_in_offset_deg": (20.0, 40.0)},
     "intermittency": {"gain_v_m3": (0.1, 0.04, 0.02)},
     "navigation": {"nav_drift_sigma_m": (0.0, 1.0, 1.5, 1.75, 2.0, 2.5)},
 }
-DEFAULT_RUNS = {"flow": 60, "plume": 8, "behaviour": 40, "approach": 40, "intermittency": 100,
+DEFAULT_RUNS = {"flow": 60, "plume": 24, "behaviour": 120, "approach": 120, "intermittency": 200,
                 "navigation": 100}
 OPTIONAL_STAGES = ("navigation",)
 """Stages a plain rerun skips (``--stages`` names them): the navigation error is off by
@@ -220,34 +220,118 @@ WATCHED_STAGES = ("behaviour", "approach", "intermittency")
 BEHAVIOUR_WATCH_WEIGHT = 10.0
 """Weight of the plume stage's objective (hits and LCDPs of observe runs) in the behaviour
 stage's: a factor 1.37 off in LCDPs then counts as one standard error of Table II."""
+SWITCH_LEVEL = 0.05
+"""One-sided level at which a stage leaves its incumbent for a better candidate."""
+BOOTSTRAP_RESAMPLES = 400
+"""Paired bootstrap resamples behind each switch."""
+CALIBRATION_SEED = 20261223
+"""Seed of the bootstrap's generator (the runs' own seeds are the stages')."""
+
+
+@dataclass(frozen=True)
+class Batch:
+    """One candidate's measurements: its stage's runs (sorted by seed) and, for the
+    :data:`WATCHED_STAGES`, the observe runs on the plume stage's seeds."""
+
+    runs: pd.DataFrame
+    watch: pd.DataFrame | None = None
+
+    def resampled(self, rows: np.ndarray, watch_rows: np.ndarray | None) -> "Batch":
+        """The batch with its runs (and observe runs) taken at these row positions."""
+        watch = None if self.watch is None else self.watch.iloc[watch_rows]
+        return Batch(self.runs.iloc[rows], watch)
+
+
+def stage_objective(stage: str, batch: Batch) -> tuple[float, dict[str, float]]:
+    """The stage's objective of one candidate's batch, and the measurements it prints."""
+    j, shown = OBJECTIVES[stage](batch.runs)
+    if batch.watch is not None:
+        j_watch, shown_watch = plume_objective(batch.watch)
+        j += BEHAVIOUR_WATCH_WEIGHT * j_watch
+        shown = {**shown, **shown_watch}
+    return j, shown
+
+
+def improvement_bound(stage: str, incumbent: Batch, candidate: Batch,
+                      rng: np.random.Generator, level: float,
+                      resamples: int = BOOTSTRAP_RESAMPLES) -> float:
+    """Upper one-sided ``1 - level`` bootstrap bound of the candidate's objective minus
+    the incumbent's.
+
+    Both batches ran on the same seeds, so the seeds are resampled in pairs (one draw
+    of row positions serves both): what is left is the candidates' difference, not
+    the seeds'.  A bound below zero says the candidate is better beyond the sampling
+    noise of this batch size; a resample where neither objective is finite counts as
+    no improvement.
+    """
+    if not incumbent.runs["seed"].reset_index(drop=True).equals(
+            candidate.runs["seed"].reset_index(drop=True)):
+        raise ValueError("the two candidates did not run on the same seeds")
+    n = len(incumbent.runs)
+    n_watch = 0 if incumbent.watch is None else len(incumbent.watch)
+    diffs = np.empty(resamples)
+    for i in range(resamples):
+        rows = rng.integers(0, n, n)
+        watch_rows = rng.integers(0, n_watch, n_watch) if n_watch else None
+        with np.errstate(invalid="ignore"):
+            diffs[i] = (stage_objective(stage, candidate.resampled(rows, watch_rows))[0]
+                        - stage_objective(stage, incumbent.resampled(rows, watch_rows))[0])
+    return float(np.quantile(np.nan_to_num(diffs, nan=math.inf), 1.0 - level))
+
+
+def _measure_candidate(pool: ProcessPoolExecutor, workers: int, stage: str,
+                       params: SimParams, seeds: Sequence[int]) -> Batch:
+    limit = RUN_LIMITS_S[stage]
+    observe = limit is not None
+    runs = evaluate(pool, workers, replace(params, **({"t_max_s": limit} if observe else {})),
+                    seeds, observe)
+    if stage not in WATCHED_STAGES:
+        return Batch(runs)
+    watch_seeds = range(STAGE_SEED0["plume"], STAGE_SEED0["plume"] + DEFAULT_RUNS["plume"])
+    return Batch(runs, evaluate(pool, workers, replace(params, t_max_s=1000.0),
+                                list(watch_seeds), True))
 
 
 def calibrate_stage(pool: ProcessPoolExecutor, workers: int, stage: str, base: SimParams,
-                    runs: int, echo: Any = print) -> dict[str, float]:
-    """Try every candidate of ``GRIDS[stage]`` on ``base``; print them; return the best."""
+                    runs: int, rng: np.random.Generator, echo: Any = print) -> dict[str, float]:
+    """Try every candidate of ``GRIDS[stage]`` on ``base``; print them; return the chosen.
+
+    The incumbent (``base``'s own values, which every grid holds) stays unless the
+    candidate with the smallest objective beats it beyond the sampling noise:
+    :func:`improvement_bound` at :data:`SWITCH_LEVEL`, divided among the other
+    candidates (Bonferroni, since the best of several is compared).  So a rerun from
+    the values a rerun chose keeps them: the calibration has a fixed point.
+    """
     grid = GRIDS[stage]
+    incumbent = {name: getattr(base, name) for name in grid}
+    if any(incumbent[name] not in values for name, values in grid.items()):
+        raise ValueError(f"{stage}: the grid {grid} does not hold the current {incumbent}")
     seeds = list(range(STAGE_SEED0[stage], STAGE_SEED0[stage] + runs))
-    watch_seeds = list(range(STAGE_SEED0["plume"], STAGE_SEED0["plume"] + DEFAULT_RUNS["plume"]))
     echo(f"\n== {stage}: seeds {seeds[0]}-{seeds[-1]}, {len(seeds)} runs per candidate")
-    limit = RUN_LIMITS_S[stage]
-    observe = limit is not None
-    best: tuple[float, dict[str, float]] = (math.inf, {})
+    tried: dict[tuple[float, ...], tuple[float, Batch]] = {}
     for values in itertools.product(*grid.values()):
         chosen = dict(zip(grid, values, strict=True))
-        params = replace(base, **chosen, **({"t_max_s": limit} if observe else {}))
         start = time.perf_counter()
-        j, shown = OBJECTIVES[stage](evaluate(pool, workers, params, seeds, observe))
-        if stage in WATCHED_STAGES:  # these also set how often contact is lost
-            watch = evaluate(pool, workers, replace(params, t_max_s=1000.0), watch_seeds, True)
-            j_watch, shown_watch = plume_objective(watch)
-            j += BEHAVIOUR_WATCH_WEIGHT * j_watch
-            shown.update(shown_watch)
+        batch = _measure_candidate(pool, workers, stage, replace(base, **chosen), seeds)
+        j, shown = stage_objective(stage, batch)
         text = ", ".join(f"{k} {_fmt(v)}" for k, v in {**chosen, **shown}.items())
         echo(f"  {text}: objective {j:.4g} ({time.perf_counter() - start:.0f} s)")
-        if j < best[0]:
-            best = (j, chosen)
-    echo(f"  chosen: {best[1]} (objective {best[0]:.4g})")
-    return best[1]
+        tried[values] = (j, batch)
+    best = min(tried, key=lambda values: tried[values][0])
+    here = tuple(incumbent.values())
+    if best == here:
+        echo(f"  kept: {incumbent} (the smallest objective, {tried[here][0]:.4g})")
+        return incumbent
+    level = SWITCH_LEVEL / (len(tried) - 1)
+    bound = improvement_bound(stage, tried[here][1], tried[best][1], rng, level)
+    found = dict(zip(grid, best, strict=True))
+    change = (f"{found} ({tried[best][0]:.4g}) against {incumbent} ({tried[here][0]:.4g}); "
+              f"bootstrap {100 * (1 - level):.2f} % bound of the difference {bound:+.4g}")
+    if bound < 0.0:
+        echo(f"  chosen: {change}")
+        return found
+    echo(f"  kept: {incumbent}, the best within the sampling noise: {change}")
+    return incumbent
 
 
 def evaluate_held_out(pool: ProcessPoolExecutor, workers: int, params: SimParams,
@@ -350,12 +434,13 @@ def main(argv: Sequence[str] | None = None) -> dict[str, float]:
     if unknown:
         parser.error(f"unknown stage(s) {unknown}; stages are {list(GRIDS)}")
     params, chosen = SimParams(), {}
+    rng = np.random.default_rng(CALIBRATION_SEED)
     start = time.perf_counter()
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(args.workers, mp_context=context) as pool:
         for stage in stages:
             found = calibrate_stage(pool, args.workers, stage, params,
-                                    args.runs or DEFAULT_RUNS[stage])
+                                    args.runs or DEFAULT_RUNS[stage], rng)
             chosen.update(found)
             params = replace(params, **found)
     print(f"\nchosen values ({time.perf_counter() - start:.0f} s): {chosen}")
