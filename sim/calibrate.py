@@ -426,6 +426,10 @@ def main(argv: Sequence[str] | None = None) -> dict[str, float]:
                         help="instead of calibrating, evaluate the defaults once on held-out "
                         "seeds from SEED0 (--runs, default 1000) and print every target")
     parser.add_argument("--save", help="with --held-out: write the per-run table (CSV) here")
+    parser.add_argument("--start", default="", metavar="NAME=VALUE,...",
+                        help="start from these values instead of the defaults (each must be "
+                        "in its stage's grid), e.g. gain_v_m3=0.04: checks that a stage "
+                        "leaves a poor incumbent")
     args = parser.parse_args(argv)
     if args.held_out is not None:
         return _held_out(args)
@@ -433,7 +437,10 @@ def main(argv: Sequence[str] | None = None) -> dict[str, float]:
     unknown = sorted(set(stages) - set(GRIDS))
     if unknown:
         parser.error(f"unknown stage(s) {unknown}; stages are {list(GRIDS)}")
-    params, chosen = SimParams(), {}
+    try:
+        params, chosen = replace(SimParams(), **parse_start(args.start)), {}
+    except (TypeError, ValueError) as err:
+        parser.error(f"--start: {err}")
     rng = np.random.default_rng(CALIBRATION_SEED)
     start = time.perf_counter()
     context = multiprocessing.get_context("spawn")
@@ -445,6 +452,20 @@ def main(argv: Sequence[str] | None = None) -> dict[str, float]:
             params = replace(params, **found)
     print(f"\nchosen values ({time.perf_counter() - start:.0f} s): {chosen}")
     return chosen
+
+
+def parse_start(text: str) -> dict[str, float]:
+    """``"a=1,b=2"`` as ``{"a": 1.0, "b": 2.0}``: values of the stages' grids only."""
+    grids = {name: values for grid in GRIDS.values() for name, values in grid.items()}
+    start = {}
+    for item in filter(None, text.split(",")):
+        name, _, value = item.partition("=")
+        if name not in grids:
+            raise ValueError(f"{name!r} is not set by any stage (they set {sorted(grids)})")
+        if float(value) not in grids[name]:
+            raise ValueError(f"{name}={value} is not in its grid {tuple(grids[name])}")
+        start[name] = float(value)
+    return start
 
 
 def _held_out(args: argparse.Namespace) -> dict[str, float]:

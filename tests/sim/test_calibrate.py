@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -109,3 +110,88 @@ def test_calibration_stages_stay_clear_of_the_held_out_and_reserved_seeds():
         assert not any(s in held for s in seeds for held in cal.HELD_OUT), stage
     assert any(700000 in held and 700999 in held for held in cal.HELD_OUT)
     assert any(710000 in held and 710999 in held for held in cal.HELD_OUT)
+
+
+def _observe_runs(hits, lcdps):
+    return pd.DataFrame({"seed": range(2400, 2400 + len(hits)), "n_hits": hits,
+                         "n_lcdps": lcdps})
+
+
+def test_improvement_bound_of_a_batch_against_itself_is_zero():
+    batch = cal.Batch(_observe_runs([1000, 3000, 5000, 2000], [20, 30, 40, 25]))
+    rng = np.random.default_rng(1)
+    assert cal.improvement_bound("plume", batch, batch, rng, 0.05, resamples=50) == 0.0
+
+
+def test_improvement_bound_finds_a_candidate_that_is_better_on_every_seed():
+    # every seed: the incumbent's hits are a factor e below the paper's, the candidate's
+    # on it, so every paired resample improves the objective by ln(e)^2 = 1
+    rng = np.random.default_rng(2)
+    incumbent = cal.Batch(_observe_runs([4066 / math.e] * 10, [38] * 10))
+    candidate = cal.Batch(_observe_runs([4066] * 10, [38] * 10))
+    bound = cal.improvement_bound("plume", incumbent, candidate, rng, 0.05, resamples=50)
+    assert bound == pytest.approx(-1.0)
+
+
+def test_improvement_bound_refuses_batches_of_different_seeds():
+    one = cal.Batch(_observe_runs([4066] * 3, [38] * 3))
+    other = cal.Batch(one.runs.assign(seed=[2500, 2501, 2502]))
+    with pytest.raises(ValueError, match="did not run on the same seeds"):
+        cal.improvement_bound("plume", one, other, np.random.default_rng(3), 0.05)
+
+
+def _fake_evaluate(hits_of):
+    """An ``evaluate`` whose observe runs draw hits around ``hits_of(gamma)``, seeded by
+    the seed (common random numbers, as the simulator's runs are)."""
+    def evaluate(pool, workers, params, seeds, observe, held_out=False):
+        noise = [np.random.default_rng(seed).lognormal(0.0, 0.5) for seed in seeds]
+        hits = [hits_of(params.gamma_m2ps) * n * np.random.default_rng(
+            [seed, round(1e6 * params.gamma_m2ps)]).lognormal(0.0, 0.3)
+            for seed, n in zip(seeds, noise, strict=True)]
+        return pd.DataFrame({"seed": list(seeds), "n_hits": hits, "n_lcdps": [38] * len(seeds)})
+    return evaluate
+
+
+def test_a_stage_keeps_its_incumbent_when_the_best_is_better_by_noise_alone(monkeypatch):
+    monkeypatch.setattr(cal, "evaluate", _fake_evaluate(lambda gamma: 4066.0))
+    printed = []
+    base = SimParams(gamma_m2ps=0.003)
+    for seed in range(5):  # whichever candidate the noise favours, the incumbent stays
+        chosen = cal.calibrate_stage(None, 1, "plume", base, 12, np.random.default_rng(seed),
+                                     echo=printed.append)
+        assert chosen == {"gamma_m2ps": 0.003}
+    assert any("within the sampling noise" in line for line in printed)
+
+
+def test_a_stage_switches_to_a_candidate_better_beyond_the_noise(monkeypatch):
+    monkeypatch.setattr(cal, "evaluate", _fake_evaluate(
+        lambda gamma: 4066.0 if gamma == 0.001 else 1000.0))
+    printed = []
+    chosen = cal.calibrate_stage(None, 1, "plume", SimParams(gamma_m2ps=0.003), 12,
+                                 np.random.default_rng(0), echo=printed.append)
+    assert chosen == {"gamma_m2ps": 0.001}
+    assert printed[-1].startswith("  chosen: {'gamma_m2ps': 0.001}")
+
+
+def test_a_stage_refuses_an_incumbent_its_grid_does_not_hold():
+    with pytest.raises(ValueError, match="does not hold the current"):
+        cal.calibrate_stage(None, 1, "plume", SimParams(gamma_m2ps=0.002), 12,
+                            np.random.default_rng(0))
+
+
+def test_every_parameter_is_set_by_one_stage():
+    # two stages setting one parameter with different objectives need not converge
+    names = [name for grid in cal.GRIDS.values() for name in grid]
+    assert len(names) == len(set(names))
+
+
+def test_a_start_is_read_from_name_value_pairs_of_the_grids():
+    assert cal.parse_start("gain_v_m3=0.04, d_leaf_m=9".replace(" ", "")) == {
+        "gain_v_m3": 0.04, "d_leaf_m": 9.0}
+    assert cal.parse_start("") == {}
+    with pytest.raises(ValueError, match="'lam_s' is not set by any stage"):
+        cal.parse_start("lam_s=4")
+    with pytest.raises(ValueError, match=r"gain_v_m3=0.05 is not in its grid \(0.1, 0.04, 0.02\)"):
+        cal.parse_start("gain_v_m3=0.05")
+    with pytest.raises(SystemExit):
+        cal.main(["--start", "gain_v_m3=abc"])
