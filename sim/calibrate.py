@@ -9,9 +9,9 @@ chose (and from :class:`~sim.params.SimParams` defaults for the rest):
    vehicle's ADCP reads in the paper's Fig. 5(a) window ``t`` in [26.69, 234.30] s; per
    run its 5th and 95th percentiles; objective ``(median p5 - 0.86)^2 + (median p95 -
    1.17)^2`` (m/s)^2, the paper's range [0.86, 1.17] m/s.
-2. ``plume``: the intermittency — filament growth ``gamma_m2ps`` and the fluorometer's
-   response time ``sensor_tau_s`` (the release stays 5 filaments/s, paper).  Measured:
-   hits and LCDPs of 1000 s runs in observe mode; objective
+2. ``plume``: the intermittency — filament growth ``gamma_m2ps`` (the release stays 5
+   filaments/s, paper).  Measured: hits and LCDPs of 1000 s runs in observe mode;
+   objective
    ``ln(median hits / 4066)^2 + ln(median LCDPs / 38)^2`` (paper Fig. 6(a)).
 3. ``behaviour``: the geometry the paper leaves open — leaf length ``d_leaf_m`` and the
    Track-Out offset ``track_out_offset_deg``.  Measured: Table II over whole runs;
@@ -41,11 +41,17 @@ chose (and from :class:`~sim.params.SimParams` defaults for the rest):
    positions, away from the true source.  Objective: :func:`error_objective`, the
    error rows of Table II and the identification time.
 
-Seeds: :data:`TRAINING_SEEDS` only (2000-2999: flow 2000-, intermittency 2100-,
-plume 2400-, behaviour 2600-, approach 2700-, navigation 2900-).  Never calibrate on the
-held-out ranges of :data:`HELD_OUT` (documented in ``docs/simulator.md``).  Every grid
-holds the default of each parameter it sets, so a rerun from the defaults can confirm
-them (``docs/calibration-run.txt``: the last rerun).
+Each parameter is set by one stage.  Every candidate of a stage runs on the same
+seeds, and the stage keeps its incumbent (the value it started from, which its grid
+holds) unless the candidate with the smallest objective beats it beyond the sampling
+noise (:func:`improvement_bound`, a paired bootstrap over the seeds): a rerun from the
+values a rerun chose keeps them (``docs/calibration-run.txt``: the last rerun).
+``--start NAME=VALUE,...`` starts from other grid values instead of the defaults.
+
+Seeds: :data:`TRAINING_SEEDS` only (2000-2999: flow 2000-2059, intermittency 2100-2299,
+plume 2400-2423, behaviour 2450-2569, approach 2600-2719, navigation 2900-2999).  Never
+calibrate on the held-out ranges of :data:`HELD_OUT` (documented in
+``docs/simulator.md``).
 """
 
 import argparse

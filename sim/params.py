@@ -90,17 +90,17 @@ class SimParams:
     k_m2ps: float = 10.0  # Farrell 2002 facts (range 1-30; PomPy's 10)
     noise_zeta: float = 0.1  # Farrell 2002 facts (large meander)
     noise_omega_radps: float = 0.2  # Farrell 2002 facts (large meander)
-    noise_g_mps05: float = 0.6  # calibrated, sim.calibrate flow stage, seeds 2000-2059
+    noise_g_mps05: float = 0.6  # calibrated, sim.calibrate flow stage; kept on 2000-2059
     source_x_m: float = 20.0  # paper §III
     source_y_m: float = 0.0  # paper §III
     release_rate_hz: float = 5.0  # paper §III
     filament_q: float = 1.0  # ours (arbitrary units)
     sigma_mps05: float = 0.2  # Farrell 2002 facts (2 per sqrt Hz at 10 ms)
     r0_sq_m2: float = 0.001  # Farrell 2002 facts
-    gamma_m2ps: float = 0.003  # calibrated, plume stage, seeds 2400-2407
+    gamma_m2ps: float = 0.003  # calibrated, plume stage; kept on seeds 2400-2423
     cutoff_radii: float = 8.0  # ours (speed; exact to 1e-14)
-    sensor_tau_s: float = 0.05  # calibrated, approach stage, seeds 2700-2739 (Farrell eq. 24 form)
-    gain_v_m3: float = 0.1  # calibrated, intermittency stage, seeds 2100-2199
+    sensor_tau_s: float = 0.05  # calibrated, approach stage; kept on 2600-2719 (Farrell eq. 24)
+    gain_v_m3: float = 0.1  # calibrated, intermittency stage; kept on seeds 2100-2299
     full_scale_v: float = 5.0  # paper §II.B (0.2 V = 4 %)
     threshold_v: float = 0.2  # paper §II.B
     chem_noise_v: float = 0.02  # ours
@@ -124,10 +124,10 @@ class SimParams:
     find_y_min_m: float = -45.0  # ours
     find_y_max_m: float = 45.0  # ours
     find_step_m: float = 10.0  # ours
-    track_in_offset_deg: float = 20.0  # calibrated, approach stage, seeds 2700-2739
-    track_out_offset_deg: float = 80.0  # calibrated, behaviour stage, seeds 2600-2639
+    track_in_offset_deg: float = 20.0  # calibrated, approach stage; kept on seeds 2600-2719
+    track_out_offset_deg: float = 80.0  # calibrated, behaviour stage; kept on seeds 2450-2569
     lam_s: float = SizParams.lam_s  # paper §V (5.0-8.5 s), the replay's default
-    d_leaf_m: float = 12.0  # calibrated, behaviour stage, seeds 2600-2639
+    d_leaf_m: float = 12.0  # calibrated, behaviour stage; kept on seeds 2450-2569
     leaf_angle_deg: float = 45.0  # ours
     leaves: int = 4  # ours
     subgoal_radius_m: float = 0.5  # ours
