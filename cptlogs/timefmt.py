@@ -2,12 +2,16 @@
 and the range of times a mission can plausibly have.
 """
 
+import re
 from decimal import Decimal
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from cptlogs.errors import CptlogsError
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 NS_PER_S = 1_000_000_000
 PLAUSIBLE_START_NS = 631_152_000 * NS_PER_S
@@ -17,6 +21,10 @@ PLAUSIBLE_END_NS = 4_102_444_800 * NS_PER_S
 PLAUSIBLE_RANGE = "1990-2100 UTC"
 """The text naming the plausible range in messages and docs."""
 _SECONDS_PER_YEAR = 365.2425 * 86400
+_WRITTEN = re.compile(r"(\d{4})-\d\d-\d\dT\d\d:\d\d:\d\d(\.\d{1,9})?Z", re.ASCII)
+"""The form :func:`iso_utc` writes (UTC, ``Z``, up to nine decimals)."""
+_WRITTEN_YEARS = range(1678, 2262)
+"""Years whose times in that form numpy reads exactly as int64 ns (it wraps outside)."""
 
 
 def seconds_ns(seconds: float) -> int:
@@ -41,11 +49,18 @@ def parse_iso_ns(text: str, what: str) -> int:
     """Nanoseconds since the epoch of an ISO 8601 time; naive times are taken as UTC.
 
     Words pandas also reads (``now``, ``NaT``) and times beyond the years
-    1677-2262 of int64 nanoseconds are errors.
+    1677-2262 of int64 nanoseconds are errors.  The form :func:`iso_utc` writes (every
+    time of ``mission.json``) is read by numpy, which gives the same nanoseconds; any
+    other form by pandas, imported only then.
     """
+    written = _WRITTEN.fullmatch(text)
     try:
+        if written and int(written[1]) in _WRITTEN_YEARS:
+            return int(np.datetime64(text[:-1], "ns").astype(np.int64))
         if not text[:4].isdigit():
             raise ValueError(text)
+        import pandas as pd
+
         stamp = pd.Timestamp(text)
         if stamp.tzinfo is None:
             stamp = stamp.tz_localize("UTC")
@@ -55,13 +70,17 @@ def parse_iso_ns(text: str, what: str) -> int:
                            "1677 and 2262") from err
 
 
-def to_utc_series(t_ns: np.ndarray) -> pd.Series:
+def to_utc_series(t_ns: np.ndarray) -> "pd.Series":
     """A pandas datetime64[ns, UTC] series of int64 nanosecond times."""
+    import pandas as pd
+
     return pd.Series(pd.to_datetime(np.asarray(t_ns, dtype=np.int64), unit="ns", utc=True))
 
 
-def series_ns(times: pd.Series) -> np.ndarray:
+def series_ns(times: "pd.Series") -> np.ndarray:
     """int64 nanoseconds of a datetime series (any unit; naive taken as UTC)."""
+    import pandas as pd
+
     values = pd.to_datetime(times, utc=True)
     return values.dt.as_unit("ns").astype("int64").to_numpy()
 

@@ -3,19 +3,20 @@
 :func:`check_mission` looks at an opened mission (its tables and ``mission.json``
 records) and returns every problem found, one line each; it never raises on
 what a file may hold. It is cheap (vectorised, one pass per column) because
-``Mission.open`` runs it before any command uses a dataset.
+``Mission.open`` runs it before any command uses a dataset.  It reads each table in
+its Arrow form (:meth:`Mission.arrow`: the form of its file), so it needs no pandas.
 """
 
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+import pyarrow as pa
 
 from cptlogs.dataset.meta import InputStream, StreamInfo
-from cptlogs.dataset.schema import PROFILE, columns
+from cptlogs.dataset.schema import PROFILE, column_array, columns
 from cptlogs.errors import CptlogsError
 from cptlogs.geo import LocalFrame
-from cptlogs.timefmt import PLAUSIBLE_RANGE, iso_utc, parse_iso_ns, plausible, series_ns
+from cptlogs.timefmt import PLAUSIBLE_RANGE, iso_utc, parse_iso_ns, plausible
 
 if TYPE_CHECKING:
     from cptlogs.dataset.mission import Mission
@@ -28,29 +29,32 @@ def check_mission(mission: "Mission") -> list[str]:
     """Content problems of an opened mission: rows, times, values, metadata, consistency."""
     problems: list[str] = []
     starts = []
-    for stream in mission.streams:
-        found, start = _check_stream(mission, stream)
+    tables = {stream: mission.arrow(stream) for stream in mission.streams}
+    for stream, table in tables.items():
+        found, start = _check_stream(mission, stream, table)
         problems += found
         if start is not None:
             starts.append(start)
     if starts and min(starts) != mission.meta.t0_ns:
         problems.append("t0_utc is not the earliest sample of any stream")
-    if mission.flow_profile is not None:
-        problems += _check_profile(mission.flow_profile)
+    profile = mission.arrow(PROFILE)
+    if profile is not None:
+        problems += _check_profile(profile)
     frame, found = _frame(mission)
     problems += found
-    if mission.nav is not None and len(mission.nav):
-        problems += _check_nav(mission.nav, frame)
+    nav = tables.get("nav")
+    if nav is not None and nav.num_rows:
+        problems += _check_nav(nav, frame)
     problems += _check_chem_info(mission)
     problems += _check_source(mission, frame)
-    problems += _check_ingest(mission)
+    problems += _check_ingest(mission, {*tables, *([PROFILE] if profile is not None else [])})
     return problems
 
 
-def _check_stream(mission: "Mission", stream: str) -> tuple[list[str], int | None]:
+def _check_stream(mission: "Mission", stream: str,
+                  table: pa.Table) -> tuple[list[str], int | None]:
     """Problems of one table, and its earliest time when its times are readable."""
-    table = mission.table(stream)
-    if len(table) == 0:
+    if table.num_rows == 0:
         return [f"{stream}: the table has 0 rows (a stream that is present has at least one)"], None
     problems = _check_values(stream, table)
     found, t = _check_times(stream, table)
@@ -62,15 +66,14 @@ def _check_stream(mission: "Mission", stream: str) -> tuple[list[str], int | Non
     return [*problems, *found], int(t.min())
 
 
-def _check_times(name: str, table: pd.DataFrame) -> tuple[list[str], np.ndarray | None]:
+def _check_times(name: str, table: pa.Table) -> tuple[list[str], np.ndarray | None]:
     """Problems of a table's times (nulls, implausible, out of order) and the times in ns.
 
     The times are None when they have nulls.
     """
-    times = table["time"]
-    if times.isna().any():
+    if table.column("time").null_count:
         return [f"{name}: time has nulls"], None
-    t = series_ns(times)
+    t = column_array(table, "time")
     first, last = int(t.min()), int(t.max())
     problems = []
     if not (plausible(first) and plausible(last)):
@@ -81,29 +84,28 @@ def _check_times(name: str, table: pd.DataFrame) -> tuple[list[str], np.ndarray 
     return problems, t
 
 
-def _check_profile(table: pd.DataFrame) -> list[str]:
+def _check_profile(table: pa.Table) -> list[str]:
     """The optional ADCP profile: rows, values and times as for a stream; cells from 1."""
-    if len(table) == 0:
+    if table.num_rows == 0:
         return [f"{PROFILE}: the table has 0 rows (an absent profile has no file)"]
     problems = _check_values(PROFILE, table) + _check_times(PROFILE, table)[0]
-    if (table["cell"] < 1).any():
+    if (column_array(table, "cell") < 1).any():
         problems.append(f"{PROFILE}: cell numbers start at 1")
     return problems
 
 
-def _check_values(stream: str, table: pd.DataFrame) -> list[str]:
+def _check_values(stream: str, table: pa.Table) -> list[str]:
     """Required columns complete and finite; optional float columns null or finite."""
     problems = []
     for spec in columns(stream):
         if spec.name == "time":
             continue
-        column = table[spec.name]
-        if column.dtype.kind != "f":
-            bad = int(column.isna().sum())
+        if not pa.types.is_floating(spec.type):
+            bad = table.column(spec.name).null_count
         elif spec.nullable:
-            bad = int(np.isinf(column.to_numpy()).sum())
+            bad = int(np.isinf(column_array(table, spec.name)).sum())
         else:
-            bad = int((~np.isfinite(column.to_numpy())).sum())
+            bad = int((~np.isfinite(column_array(table, spec.name))).sum())
         if not bad:
             continue
         if spec.nullable:
@@ -125,12 +127,14 @@ def _frame(mission: "Mission") -> tuple[LocalFrame | None, list[str]]:
         return None, [f"origin: {err}"]
 
 
-def _check_nav(nav: pd.DataFrame, frame: LocalFrame | None) -> list[str]:
+def _check_nav(table: pa.Table, frame: LocalFrame | None) -> list[str]:
     problems = []
-    heading = nav["heading_deg"].dropna()
+    nav = {name: column_array(table, name)
+           for name in ("x_m", "y_m", "lat", "lon", "heading_deg")}
+    heading = nav["heading_deg"][~np.isnan(nav["heading_deg"])]
     if ((heading < 0) | (heading >= 360)).any():
         problems.append("nav: heading_deg outside [0, 360)")
-    if (nav["lat"].abs() > 90).any() or (nav["lon"].abs() > 180).any():
+    if (np.abs(nav["lat"]) > 90).any() or (np.abs(nav["lon"]) > 180).any():
         problems.append("nav: lat/lon outside [-90, 90] / [-180, 180]")
         return problems
     both = (np.isfinite(nav["lat"]) & np.isfinite(nav["lon"]) & np.isfinite(nav["x_m"])
@@ -138,8 +142,8 @@ def _check_nav(nav: pd.DataFrame, frame: LocalFrame | None) -> list[str]:
     if both.any() and frame is None:
         problems.append("nav has lat/lon but mission.json has no valid origin")
     elif both.any():
-        x, y = frame.to_xy(nav.loc[both, "lat"], nav.loc[both, "lon"])
-        worst = float(np.max(np.hypot(x - nav.loc[both, "x_m"], y - nav.loc[both, "y_m"])))
+        x, y = frame.to_xy(nav["lat"][both], nav["lon"][both])
+        worst = float(np.max(np.hypot(x - nav["x_m"][both], y - nav["y_m"][both])))
         if not worst <= POSITION_TOLERANCE_M:
             problems.append(f"nav: x_m/y_m differ from the projected lat/lon by up to "
                             f"{worst:.3f} m")
@@ -177,16 +181,15 @@ def _check_source(mission: "Mission", frame: LocalFrame | None) -> list[str]:
     return []
 
 
-def _check_ingest(mission: "Mission") -> list[str]:
+def _check_ingest(mission: "Mission", present: set[str]) -> list[str]:
     """The ingest record: finite offsets and profile numbers, each input's streams present
-    in the mission with rows and a plausible, ordered span."""
+    in the mission (its tables ``present``) with rows and a plausible, ordered span."""
     record = mission.meta.ingest
     if record is None:
         return []
     problems = [f"ingest.profile.{table}.{key}: {value!r} is not finite"
                 for table, values in record.profile.items() for key, value in values.items()
                 if isinstance(value, float) and not np.isfinite(value)]
-    present = set(mission.streams) | ({PROFILE} if mission.flow_profile is not None else set())
     for n, entry in enumerate(record.inputs):
         where = f"ingest.inputs[{n}] ({entry.path})"
         if not np.isfinite(entry.time_offset_s):

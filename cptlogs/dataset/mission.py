@@ -3,10 +3,9 @@
 import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -29,6 +28,7 @@ from cptlogs.dataset.schema import (
     READABLE_FORMATS,
     STREAMS,
     arrow_schema,
+    column_array,
     columns,
     table_file,
 )
@@ -36,6 +36,9 @@ from cptlogs.errors import DatasetError
 from cptlogs.jsonfile import loads
 from cptlogs.outputs import DirOutput
 from cptlogs.timefmt import NS_PER_S, series_ns
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 META_FILE = "mission.json"
 SHOWN_PROBLEMS = 3
@@ -60,6 +63,27 @@ MISSION_OUTPUT = DirOutput("a mission dataset", _is_mission, _legacy_entries)
 """A mission directory as an output: what ``force`` may replace (see ``cptlogs.outputs``)."""
 
 
+class _Table:
+    """A table field of :class:`Mission`: the DataFrame assigned (or ``None``), or the
+    checked Arrow table :meth:`Mission.open` read, turned into a DataFrame (and kept) on
+    first access.  A replay reads columns (:meth:`Mission.column`) and never builds one,
+    so it loads no pandas."""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.slot = f"_{name}"
+
+    def __get__(self, mission: "Mission | None", owner: type | None = None) -> Any:
+        if mission is None:
+            return None  # the field's default
+        table = mission.__dict__[self.slot]
+        if isinstance(table, pa.Table):
+            table = mission.__dict__[self.slot] = table.to_pandas()
+        return table
+
+    def __set__(self, mission: "Mission", table: Any) -> None:
+        mission.__dict__[self.slot] = table
+
+
 @dataclass(repr=False)
 class Mission:
     """A mission: its metadata and one DataFrame per stream (``None`` when absent).
@@ -67,14 +91,16 @@ class Mission:
     Tables have exactly the columns of ``docs/dataset.md``, sorted by ``time``
     (``datetime64[ns, UTC]``); nulls read as NaN in float columns.
     ``flow_profile`` is the optional per-cell ADCP table (``None`` when absent).
+    An opened mission builds each DataFrame when it is first used; :meth:`column` and
+    :meth:`arrow` read a table without building it.
     """
 
     meta: MissionMeta
-    nav: pd.DataFrame | None = None
-    flow: pd.DataFrame | None = None
-    chem: pd.DataFrame | None = None
-    behavior: pd.DataFrame | None = None
-    flow_profile: pd.DataFrame | None = None
+    nav: "pd.DataFrame | None" = _Table()
+    flow: "pd.DataFrame | None" = _Table()
+    chem: "pd.DataFrame | None" = _Table()
+    behavior: "pd.DataFrame | None" = _Table()
+    flow_profile: "pd.DataFrame | None" = _Table()
     path: Path | None = field(default=None, compare=False)
 
     def __repr__(self) -> str:
@@ -128,11 +154,11 @@ class Mission:
         cls,
         mission_id: str,
         *,
-        nav: pd.DataFrame | None = None,
-        flow: pd.DataFrame | None = None,
-        chem: pd.DataFrame | None = None,
-        behavior: pd.DataFrame | None = None,
-        flow_profile: pd.DataFrame | None = None,
+        nav: "pd.DataFrame | None" = None,
+        flow: "pd.DataFrame | None" = None,
+        chem: "pd.DataFrame | None" = None,
+        behavior: "pd.DataFrame | None" = None,
+        flow_profile: "pd.DataFrame | None" = None,
         origin: OriginLike | None = None,
         chem_info: ChemInfo | None = None,
         source: Source | None = None,
@@ -204,46 +230,79 @@ class Mission:
         text = json.dumps(self.meta.to_json(), indent=2, allow_nan=False)
         (folder / META_FILE).write_text(text + "\n", encoding="utf-8")
 
-    def table_or_none(self, stream: str) -> pd.DataFrame | None:
+    def table_or_none(self, stream: str) -> "pd.DataFrame | None":
         """The table of ``stream`` or ``None`` when the mission has none."""
         if stream not in STREAMS:
             raise ValueError(f"unknown stream {stream!r}")
         return getattr(self, stream)
 
-    def table(self, stream: str) -> pd.DataFrame:
+    def table(self, stream: str) -> "pd.DataFrame":
         """The table of ``stream``; raises :class:`DatasetError` when the mission has none."""
         table = self.table_or_none(stream)
         if table is None:
             raise DatasetError(f"mission {self.meta.mission_id!r} has no {stream} stream")
         return table
 
+    def _stored(self, table: str) -> "pa.Table | pd.DataFrame | None":
+        """What the field of ``table`` (a stream or ``flow_profile``) holds, unconverted."""
+        if table not in (*STREAMS, PROFILE):
+            raise ValueError(f"unknown stream {table!r}")
+        return self.__dict__[f"_{table}"]
+
+    def arrow(self, table: str) -> pa.Table | None:
+        """The table of ``table`` (a stream or ``flow_profile``) in the Arrow form of its
+        file (``dataset.schema``): as read, or made of its DataFrame; ``None`` when absent."""
+        stored = self._stored(table)
+        if stored is None or isinstance(stored, pa.Table):
+            return stored
+        return to_arrow(table, stored, self.meta.chem.units)
+
+    def column(self, stream: str, name: str) -> np.ndarray:
+        """One column of the table of ``stream`` as a NumPy array (:class:`DatasetError`
+        when the mission has no such stream): ``time`` as int64 ns since the epoch, float
+        columns as float64 (nulls NaN)."""
+        stored = self._stored(stream)
+        if stored is None:
+            raise DatasetError(f"mission {self.meta.mission_id!r} has no {stream} stream")
+        if isinstance(stored, pa.Table):
+            return column_array(stored, name)
+        return series_ns(stored["time"]) if name == "time" else stored[name].to_numpy()
+
     @property
     def streams(self) -> tuple[str, ...]:
         """Names of the streams present, in the documented order."""
-        return tuple(s for s in STREAMS if self.table_or_none(s) is not None)
+        return tuple(s for s in STREAMS if self._stored(s) is not None)
 
     def t_s(self, stream: str) -> np.ndarray:
         """Sample times of ``stream`` in seconds since the mission's ``t0``."""
-        return (series_ns(self.table(stream)["time"]) - self.meta.t0_ns) / NS_PER_S
+        return (self.column(stream, "time") - self.meta.t0_ns) / NS_PER_S
 
     def position_at(self, t_s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """Vehicle x, y (m) at times ``t_s`` (s since t0), linear in x and y.
 
         Outside the nav span the first or last fix is held.
         """
-        nav = self.table("nav")
-        return _interp(t_s, self.t_s("nav"), nav["x_m"], nav["y_m"])
+        return self._interp(t_s, "nav", "x_m", "y_m")
 
     def flow_at(self, t_s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """Water velocity east, north (m/s) at times ``t_s``, linear in each component.
 
         Outside the flow span the first or last sample is held.
         """
-        flow = self.table("flow")
-        return _interp(t_s, self.t_s("flow"), flow["east_mps"], flow["north_mps"])
+        return self._interp(t_s, "flow", "east_mps", "north_mps")
 
-    def flow_polar(self) -> pd.DataFrame:
+    def _interp(self, t: Any, stream: str, *names: str) -> tuple[np.ndarray, ...]:
+        ts = self.t_s(stream)
+        if len(ts) == 0:
+            raise DatasetError("cannot interpolate an empty stream")
+        t = np.asarray(t, dtype=float)
+        return tuple(np.interp(t, ts, np.asarray(self.column(stream, name), dtype=float))
+                     for name in names)
+
+    def flow_polar(self) -> "pd.DataFrame":
         """The flow as ``time``, ``direction_deg`` (toward, clockwise from north), ``speed_mps``."""
+        import pandas as pd
+
         flow = self.table("flow")
         direction, speed = flow_direction_speed(flow["east_mps"], flow["north_mps"])
         return pd.DataFrame({"time": flow["time"], "direction_deg": direction, "speed_mps": speed})
@@ -257,15 +316,10 @@ def summary_line(problems: list[str]) -> str:
     return f"{shown}{rest} (run `validate` for the list)"
 
 
-def _interp(t: Any, ts: np.ndarray, *columns: pd.Series) -> tuple[np.ndarray, ...]:
-    if len(ts) == 0:
-        raise DatasetError("cannot interpolate an empty stream")
-    t = np.asarray(t, dtype=float)
-    return tuple(np.interp(t, ts, c.to_numpy(dtype=float)) for c in columns)
-
-
-def normalise_table(stream: str, df: pd.DataFrame) -> pd.DataFrame:
+def normalise_table(stream: str, df: "pd.DataFrame") -> "pd.DataFrame":
     """``df`` with exactly the stream's columns and types, sorted by time, index reset."""
+    import pandas as pd
+
     specs = columns(stream)
     missing = [c.name for c in specs if not c.nullable and c.name not in df.columns]
     if missing:
@@ -288,7 +342,7 @@ def normalise_table(stream: str, df: pd.DataFrame) -> pd.DataFrame:
     return table.sort_values("time", kind="stable").reset_index(drop=True)
 
 
-def to_arrow(stream: str, df: pd.DataFrame, chem_units: str | None = None) -> pa.Table:
+def to_arrow(stream: str, df: "pd.DataFrame", chem_units: str | None = None) -> pa.Table:
     """The Arrow table of a normalised stream DataFrame, with the documented schema
     (field metadata: units, CF names; ``chem_units`` is the chem value's unit)."""
     schema = arrow_schema(stream, chem_units)
@@ -296,11 +350,15 @@ def to_arrow(stream: str, df: pd.DataFrame, chem_units: str | None = None) -> pa
     return pa.Table.from_arrays(arrays, schema=schema)
 
 
-def read_table(path: Path, stream: str) -> pd.DataFrame:
-    """Read and check one stream's Parquet table of the mission at ``path``."""
+def read_table(path: Path, stream: str) -> pa.Table:
+    """Read and check one stream's (or ``flow_profile``'s) Parquet table of the mission at
+    ``path``: every page checksum, every text valid UTF-8, the columns and types of the
+    format.  The one reader of a mission's tables (:meth:`Mission.open`); read as one
+    file, not through ``pyarrow.dataset`` (which loads pandas)."""
     file = path / table_file(stream)
     try:  # a damaged file: a failed page checksum, bytes that are not UTF-8 text, ...
-        table = pq.read_table(file, page_checksum_verification=True)
+        with pq.ParquetFile(file, page_checksum_verification=True) as parquet:
+            table = parquet.read()
         table.validate(full=True)
         names = table.schema.names
     except (OSError, pa.ArrowException, UnicodeDecodeError) as err:
@@ -312,4 +370,4 @@ def read_table(path: Path, stream: str) -> pd.DataFrame:
             f"{[str(t) for t in table.schema.types]} do not match the format: "
             f"expected {expected.names} with types {[str(t) for t in expected.types]}"
         )
-    return table.to_pandas()
+    return table

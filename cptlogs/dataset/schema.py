@@ -6,6 +6,7 @@ together, and only with the format version.
 
 from dataclasses import dataclass
 
+import numpy as np
 import pyarrow as pa
 
 from cptlogs.dataset import units
@@ -95,3 +96,10 @@ def arrow_schema(stream: str, chem_units: str | None = None) -> pa.Schema:
 def table_file(stream: str) -> str:
     """The file name of a stream's (or optional table's) table inside a mission directory."""
     return f"{stream}.parquet"
+
+
+def column_array(table: pa.Table, name: str) -> np.ndarray:
+    """Column ``name`` of a table in its Arrow form as a NumPy array: ``time`` as int64 ns
+    since the epoch, float columns as float64 with nulls NaN."""
+    values = table.column(name).to_numpy()
+    return values.astype(np.int64) if name == "time" else values
