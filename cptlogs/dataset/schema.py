@@ -98,8 +98,30 @@ def table_file(stream: str) -> str:
     return f"{stream}.parquet"
 
 
+NUMPY_TYPES = {pa.float64(): np.float64, pa.int32(): np.int32, TIME_TYPE: np.int64}
+"""The NumPy type of each fixed-width column type, read from the Arrow buffers."""
+
+
 def column_array(table: pa.Table, name: str) -> np.ndarray:
-    """Column ``name`` of a table in its Arrow form as a NumPy array: ``time`` as int64 ns
-    since the epoch, float columns as float64 with nulls NaN."""
-    values = table.column(name).to_numpy()
-    return values.astype(np.int64) if name == "time" else values
+    """Column ``name`` of a table in its Arrow form as a (writable) NumPy array: ``time`` as
+    int64 ns since the epoch, float columns as float64; a column with nulls is float64
+    with NaN at them.
+
+    A fixed-width column (:data:`NUMPY_TYPES`) is copied out of its Arrow buffers (data,
+    and the validity bitmap when it has nulls), because pyarrow's own conversion
+    (``to_numpy``) imports pandas; any other column goes through that conversion.
+    """
+    array = table.column(name).combine_chunks()
+    kind = NUMPY_TYPES.get(array.type)
+    if kind is None:
+        return array.to_numpy(zero_copy_only=False)
+    n, offset = len(array), array.offset
+    if n == 0:
+        return np.empty(0, dtype=kind)
+    validity, data = array.buffers()[:2]
+    values = np.frombuffer(data, dtype=kind, count=n, offset=offset * np.dtype(kind).itemsize)
+    if not array.null_count:
+        return values.copy()
+    bits = np.unpackbits(np.frombuffer(validity, dtype=np.uint8), count=offset + n,
+                         bitorder="little")
+    return np.where(bits[offset:].astype(bool), values, np.nan)

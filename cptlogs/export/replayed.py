@@ -62,9 +62,8 @@ def check_replay_of(mission: Mission, declaration: "Declaration") -> None:
                           f"not of {mission_id!r}: replay this mission instead")
     if not has_lcdps(declaration):
         return
-    chem = mission.table_or_none("chem")
-    own = np.empty(0, np.int64) if chem is None else lcdp_times(
-        chem, mission.meta.t0_ns, declaration.threshold, lam_ns(declaration.lam_s))[1]
+    own = np.empty(0, np.int64) if "chem" not in mission.streams else lcdp_times(
+        mission, declaration.threshold, lam_ns(declaration.lam_s))[1]
     given = declaration.lcdps["t_last_ns"].to_numpy(np.int64)
     if not np.array_equal(own, given):
         raise ExportError(

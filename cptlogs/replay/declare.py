@@ -9,13 +9,13 @@ file (one row per evaluation).  ``docs/declarers.md`` has the methods, and
 import json
 import logging
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from numbers import Real
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -28,9 +28,12 @@ from cptlogs.humanfmt import count
 from cptlogs.jsonfile import loads
 from cptlogs.outputs import PARQUET, stamp_parquet
 from cptlogs.replay.lcdp import LCDP_COLUMNS, REQUIRED_STREAMS
-from cptlogs.replay.method import Method, Streams
+from cptlogs.replay.method import Evaluations, Method, Streams
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method, method_of
 from cptlogs.timefmt import NS_PER_S, iso_utc
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 log = logging.getLogger(__name__)
 
@@ -44,19 +47,20 @@ simulated vehicle flew: ``{"method": name, "params": {...}}``."""
 class Declaration:
     """The outcome of replaying one method over one mission.
 
-    ``lcdps`` (also :attr:`evaluations`) has one row per evaluation in time order (for
+    ``replayed`` is what the method's replay returned; :attr:`lcdps` (also
+    :attr:`evaluations`) is its table, one row per evaluation in time order (for
     ``siz_m``, one per LCDP: the columns of ``lcdp.LCDP_COLUMNS``, ``declared`` and
-    ``siz.EVALUATION_COLUMNS``).  ``params`` is the method's parameters with the
-    threshold used filled in.  Times are seconds since the mission's ``t0``; ``t_s`` is
-    the ``t_eval_s`` of the first declaring evaluation.  ``n_lcdps_seen`` counts the
-    evaluations up to it (all of them when none declared).
+    ``siz.EVALUATION_COLUMNS``), built when first used.  ``params`` is the method's
+    parameters with the threshold used filled in.  Times are seconds since the mission's
+    ``t0``; ``t_s`` is the ``t_eval_s`` of the first declaring evaluation.
+    ``n_lcdps_seen`` counts the evaluations up to it (all of them when none declared).
     """
 
     mission_id: str
     method: Method
     params: Any
     n_hits: int
-    lcdps: pd.DataFrame
+    replayed: Evaluations
     declared: bool
     t_s: float | None
     time_utc: str | None
@@ -68,14 +72,19 @@ class Declaration:
     error_m: float | None
 
     @property
-    def evaluations(self) -> pd.DataFrame:
+    def lcdps(self) -> "pd.DataFrame":
+        """Every evaluation as a DataFrame (``replayed.table``)."""
+        return self.replayed.table
+
+    @property
+    def evaluations(self) -> "pd.DataFrame":
         """Every evaluation (the same table as :attr:`lcdps`)."""
         return self.lcdps
 
     @property
     def n_lcdps(self) -> int:
         """Number of evaluations in the whole log (of LCDPs, for an LCDP method)."""
-        return len(self.lcdps)
+        return len(self.replayed)
 
     @property
     def lam_s(self) -> float | None:
@@ -197,22 +206,22 @@ def declare(
     if streams.n_hits == 0:
         log.warning("mission %r: no chem value above the threshold %g: no LCDP, no declaration",
                     mission.meta.mission_id, streams.threshold)
-    evaluations = method.replay(streams, params)
-    return _result(mission, method, params, streams.n_hits, evaluations.table,
-                   evaluations.first)
+    return _result(mission, method, params, streams.n_hits, method.replay(streams, params))
 
 
 def _result(
-    mission: Mission, method: Method, params: Any, n_hits: int, table: pd.DataFrame,
-    first: int | None,
+    mission: Mission, method: Method, params: Any, n_hits: int, replayed: Evaluations,
 ) -> Declaration:
     common = {"mission_id": mission.meta.mission_id, "method": method, "params": params,
-              "n_hits": n_hits, "lcdps": table}
+              "n_hits": n_hits, "replayed": replayed}
+    first = replayed.first
     if first is None:
         return Declaration(**common, declared=False, t_s=None, time_utc=None, x_m=None,
-                           y_m=None, lat=None, lon=None, n_lcdps_seen=len(table), error_m=None)
-    row = table.iloc[first]
-    x, y, t_s = float(row.est_x_m), float(row.est_y_m), float(row.t_eval_s)
+                           y_m=None, lat=None, lon=None, n_lcdps_seen=len(replayed),
+                           error_m=None)
+    columns = replayed.columns
+    x, y = float(columns["est_x_m"][first]), float(columns["est_y_m"][first])
+    t_s = float(columns["t_eval_s"][first])
     lat = lon = None
     if mission.meta.origin is not None:
         origin = mission.meta.origin
@@ -220,19 +229,19 @@ def _result(
         lat, lon = float(lat_a), float(lon_a)
     return Declaration(
         **common, declared=True, t_s=t_s,
-        time_utc=iso_utc(mission.meta.t0_ns + _eval_ns(table, first)),
+        time_utc=iso_utc(mission.meta.t0_ns + _eval_ns(columns, first)),
         x_m=x, y_m=y, lat=lat, lon=lon, n_lcdps_seen=first + 1,
         error_m=source_error_m(mission, x, y),
     )
 
 
-def _eval_ns(table: pd.DataFrame, row: int) -> int:
+def _eval_ns(columns: Mapping[str, Any], row: int) -> int:
     """Row ``row``'s evaluation time, exact int64 ns since ``t0``: the LCDP methods' own
     ``t_eval_ns``; else ``t_eval_s`` rounded to the ns (exact while the time since ``t0``
     is under about 100 days, 2**53 ns, where float64 seconds still resolve a nanosecond)."""
-    if "t_eval_ns" in table:
-        return int(table["t_eval_ns"].iloc[row])
-    return round(float(table["t_eval_s"].iloc[row]) * NS_PER_S)
+    if "t_eval_ns" in columns:
+        return int(columns["t_eval_ns"][row])
+    return round(float(columns["t_eval_s"][row]) * NS_PER_S)
 
 
 def declare_if_possible(mission: Mission, method: Any = DEFAULT_METHOD,
@@ -247,7 +256,7 @@ def declare_if_possible(mission: Mission, method: Any = DEFAULT_METHOD,
     return declare(mission, method, params)
 
 
-def siz_box_corners(row: pd.Series) -> np.ndarray:
+def siz_box_corners(row: "pd.Series") -> np.ndarray:
     """The four corners (4 x 2 array, m east and north) of one evaluation's SIZ box, as
     the evaluation gives them (``box_x0_m .. box_y3_m``, ``cptlogs.replay.siz``)."""
     corners = np.array([[row[f"box_x{i}_m"], row[f"box_y{i}_m"]] for i in range(4)], float)
@@ -333,7 +342,7 @@ def read_summarised(path: Path | str, key: bytes, what: str) -> tuple[pa.Table, 
     return table, meta
 
 
-def read_evaluations(path: Path | str) -> tuple[pd.DataFrame, dict[str, Any]]:
+def read_evaluations(path: Path | str) -> tuple["pd.DataFrame", dict[str, Any]]:
     """Read a file of :func:`write_evaluations`: the LCDP table and the JSON summary."""
     table, meta = read_summarised(path, PARQUET_META_KEY, "a cptlogs declare output")
     try:
@@ -342,7 +351,7 @@ def read_evaluations(path: Path | str) -> tuple[pd.DataFrame, dict[str, Any]]:
         raise ReplayError(f"{path}: the {PARQUET_META_KEY!r} key is not JSON: {err}") from err
 
 
-def _tuples(table: pd.DataFrame) -> pd.DataFrame:
+def _tuples(table: "pd.DataFrame") -> "pd.DataFrame":
     """``table`` with its list columns (Parquet gives arrays) as tuples, as written."""
     for name in table.columns:
         if table[name].dtype == object and len(table) and \

@@ -1,23 +1,27 @@
 """Last chemical detection points (LCDPs): where the vehicle lost the plume for ``lam`` seconds.
 
 :func:`find_lcdps` is the rule on plain arrays (integer nanoseconds, so the
-"gap of exactly lam" edge is exact); :func:`extract_lcdps` applies it to a
-mission and attaches position and flow.  ``docs/algorithm.md`` defines both.
+"gap of exactly lam" edge is exact); :func:`lcdp_columns` applies it to a
+mission and attaches position and flow (:func:`extract_lcdps`: the same as a
+DataFrame).  ``docs/algorithm.md`` defines both.
 """
 
 import logging
 import math
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
-import pandas as pd
 
 from cptlogs.angles import flow_direction_speed
 from cptlogs.dataset import Mission
 from cptlogs.errors import ReplayError
 from cptlogs.geo import LocalFrame
 from cptlogs.replay.paramchecks import check_lam
-from cptlogs.timefmt import NS_PER_S, series_ns
+from cptlogs.timefmt import NS_PER_S
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 log = logging.getLogger(__name__)
 
@@ -66,15 +70,16 @@ def find_lcdps(
     return hits[ends], len(hits)
 
 
-def lcdp_times(chem: pd.DataFrame, t0_ns: int, threshold: float,
+def lcdp_times(mission: Mission, threshold: float,
                lam: int) -> tuple[np.ndarray, np.ndarray, int]:
-    """The LCDPs of a chem table (``time``, ``value``) by :func:`find_lcdps`, the log's end
-    being its last sample: their row indices, their times (int64 ns since ``t0_ns``) and
-    the number of hits.  An empty table has none."""
-    t_ns = series_ns(chem["time"])
+    """The LCDPs of the mission's chem stream by :func:`find_lcdps`, the log's end being
+    its last sample: their row indices, their times (int64 ns since the mission's ``t0``)
+    and the number of hits.  An empty table has none."""
+    t_ns = mission.column("chem", "time")
+    value = np.asarray(mission.column("chem", "value"), dtype=float)
     t_end_ns = int(t_ns[-1]) if len(t_ns) else 0
-    index, n_hits = find_lcdps(t_ns, chem["value"].to_numpy(float), threshold, lam, t_end_ns)
-    return index, t_ns[index] - np.int64(t0_ns), n_hits
+    index, n_hits = find_lcdps(t_ns, value, threshold, lam, t_end_ns)
+    return index, t_ns[index] - np.int64(mission.meta.t0_ns), n_hits
 
 
 def check_streams(mission: Mission) -> None:
@@ -105,8 +110,20 @@ def _latlon(mission: Mission, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray,
 
 def extract_lcdps(
     mission: Mission, lam_s: float, threshold: float | None = None
-) -> tuple[pd.DataFrame, int]:
-    """The LCDPs of ``mission`` as a DataFrame of :data:`LCDP_COLUMNS`, and the number of hits.
+) -> tuple["pd.DataFrame", int]:
+    """The LCDPs of ``mission`` as a DataFrame of :data:`LCDP_COLUMNS` (:func:`lcdp_columns`),
+    and the number of hits."""
+    import pandas as pd
+
+    columns, n_hits = lcdp_columns(mission, lam_s, threshold)
+    return pd.DataFrame(columns), n_hits
+
+
+def lcdp_columns(
+    mission: Mission, lam_s: float, threshold: float | None = None
+) -> tuple[dict[str, np.ndarray], int]:
+    """The LCDPs of ``mission``, each of :data:`LCDP_COLUMNS` an array (one value per LCDP,
+    in time order), and the number of hits.
 
     Times are seconds since the mission's ``t0``; ``t_eval_s = t_last_s + lam_s``;
     ``t_last_ns`` and ``t_eval_ns`` are the same times in exact int64 ns since ``t0``
@@ -121,10 +138,10 @@ def extract_lcdps(
     threshold = mission.meta.chem.threshold if threshold is None else threshold
     if not math.isfinite(threshold):
         raise ReplayError(f"threshold must be a finite number, got {threshold!r}")
-    chem = mission.table("chem")
-    if len(chem) == 0:
+    value = np.asarray(mission.column("chem", "value"), dtype=float)
+    if len(value) == 0:
         raise ReplayError(f"mission {mission.meta.mission_id!r}: the chem stream is empty")
-    index, t_last_ns, n_hits = lcdp_times(chem, mission.meta.t0_ns, threshold, lam)
+    index, t_last_ns, n_hits = lcdp_times(mission, threshold, lam)
     t_last, t_eval = t_last_ns / NS_PER_S, (t_last_ns + lam) / NS_PER_S
     _warn_outside(mission, "nav", t_last, "positions")
     _warn_outside(mission, "flow", np.concatenate([t_last, t_eval]), "flows")
@@ -133,8 +150,8 @@ def extract_lcdps(
     east, north = mission.flow_at(t_last)
     f_dir, f_mag = flow_direction_speed(east, north)
     eval_east, eval_north = mission.flow_at(t_eval)
-    columns = (t_last, x, y, lat, lon, chem["value"].to_numpy(float)[index], f_dir, f_mag,
-               t_eval, eval_east, eval_north)
-    table = pd.DataFrame({name: np.asarray(c, dtype=float)
-                          for name, c in zip(LCDP_COLUMNS[:-2], columns, strict=True)})
-    return table.assign(t_last_ns=t_last_ns, t_eval_ns=t_last_ns + lam), n_hits
+    columns = (t_last, x, y, lat, lon, value[index], f_dir, f_mag, t_eval, eval_east,
+               eval_north)
+    table = {name: np.asarray(c, dtype=float)
+             for name, c in zip(LCDP_COLUMNS[:-2], columns, strict=True)}
+    return table | {"t_last_ns": t_last_ns, "t_eval_ns": t_last_ns + lam}, n_hits

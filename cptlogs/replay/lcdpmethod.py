@@ -2,7 +2,7 @@
 offline and the same LCDP rule online, sample by sample.
 
 Offline an LCDP is evaluated at ``t_eval = t_last + lam`` with the flow interpolated
-there (:func:`cptlogs.replay.lcdp.extract_lcdps`).  Online, :func:`lcdp_step` finds it at
+there (:func:`cptlogs.replay.lcdp.lcdp_columns`).  Online, :func:`lcdp_step` finds it at
 the first sample at least ``lam`` after the hit, and the evaluation uses that sample's
 position and flow; a vehicle sampling chem at every step, with ``lam`` a whole number of
 steps, evaluates at ``t_last + lam`` exactly, as offline.
@@ -10,9 +10,8 @@ steps, evaluates at ``t_last + lam`` exactly, as offline.
 
 import numba
 import numpy as np
-import pandas as pd
 
-from cptlogs.replay.lcdp import contact_lost, extract_lcdps, lam_ns
+from cptlogs.replay.lcdp import contact_lost, lam_ns, lcdp_columns
 from cptlogs.replay.method import COMMON_COLUMNS, OnlineState, Streams, online_state
 
 ONLINE_LCDP_COLUMNS = ("t_last_s", "x_m", "y_m", "eval_east_mps", "eval_north_mps")
@@ -26,9 +25,9 @@ METHOD_BASE = N_COMMON + len(ONLINE_LCDP_COLUMNS)
 """The index of a method's first own column in the online rows."""
 
 
-def lcdp_table(streams: Streams, lam_s: float) -> pd.DataFrame:
-    """The LCDPs of ``streams`` at ``lam_s`` (columns of ``lcdp.LCDP_COLUMNS``)."""
-    table, _ = extract_lcdps(streams.mission, lam_s, streams.threshold)
+def lcdp_table(streams: Streams, lam_s: float) -> dict[str, np.ndarray]:
+    """The LCDPs of ``streams`` at ``lam_s``: the columns of ``lcdp.LCDP_COLUMNS``."""
+    table, _ = lcdp_columns(streams.mission, lam_s, streams.threshold)
     return table
 
 

@@ -224,7 +224,7 @@ def replay_state(streams: Streams, params: LikelihoodParams) -> OnlineState:
 
 def replay(streams: Streams, params: LikelihoodParams) -> Evaluations:
     """The offline replay: one evaluation per observation bin after ``min_hits`` detections."""
-    return Evaluations(METHOD.online_table(replay_state(streams, params)))
+    return METHOD.online_evaluations(replay_state(streams, params))
 
 
 METHOD = Method(

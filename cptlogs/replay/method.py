@@ -13,15 +13,17 @@ import types
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import MISSING, dataclass, fields
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
-import pandas as pd
 
 from cptlogs.dataset import Mission
 from cptlogs.errors import ReplayError
 from cptlogs.replay.lcdp import check_streams
-from cptlogs.timefmt import NS_PER_S, series_ns
+from cptlogs.timefmt import NS_PER_S
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 COMMON_COLUMNS = ("t_eval_s", "declared", "est_x_m", "est_y_m")
 """The columns every evaluation table starts with: evaluation time (s since t0), whether
@@ -54,11 +56,11 @@ class Streams:
         threshold = mission.meta.chem.threshold if threshold is None else float(threshold)
         if not math.isfinite(threshold):
             raise ReplayError(f"threshold must be a finite number, got {threshold!r}")
-        chem = mission.table("chem")
-        t_ns = np.ascontiguousarray(series_ns(chem["time"]) - mission.meta.t0_ns, dtype=np.int64)
+        t_ns = np.ascontiguousarray(mission.column("chem", "time") - mission.meta.t0_ns,
+                                    dtype=np.int64)
         if len(t_ns) == 0:
             raise ReplayError(f"mission {mission.meta.mission_id!r}: the chem stream is empty")
-        value = np.ascontiguousarray(chem["value"].to_numpy(float))
+        value = np.ascontiguousarray(mission.column("chem", "value"), dtype=float)
         return cls(mission, threshold, t_ns, value, value > threshold)
 
     @functools.cached_property
@@ -120,20 +122,34 @@ class Evaluations:
     """What a method's replay returns: one row per evaluation, in time order, with at
     least the :data:`COMMON_COLUMNS` and the method's own :attr:`Method.columns`.
 
-    The first row with ``declared`` True is the declaration.
+    ``columns``: each column's values in row order (a NumPy array, or a list); the
+    first row with ``declared`` True is the declaration.  :attr:`table` is the same as a
+    DataFrame, built on first use (a replay that reports its declaration alone loads no
+    pandas).
     """
 
-    table: pd.DataFrame
+    columns: Mapping[str, Any]
 
     def __post_init__(self) -> None:
-        missing = [c for c in COMMON_COLUMNS if c not in self.table.columns]
+        missing = [c for c in COMMON_COLUMNS if c not in self.columns]
         if missing:
             raise ValueError(f"an evaluation table lacks the columns {missing}")
+
+    def __len__(self) -> int:
+        """The number of evaluations."""
+        return len(self.columns["t_eval_s"])
+
+    @functools.cached_property
+    def table(self) -> "pd.DataFrame":
+        """The evaluations as a DataFrame (columns in the order given)."""
+        import pandas as pd
+
+        return pd.DataFrame(dict(self.columns))
 
     @property
     def first(self) -> int | None:
         """Index of the first declaring evaluation, ``None`` when none declares."""
-        declared = self.table["declared"].to_numpy(bool)
+        declared = np.asarray(self.columns["declared"], dtype=bool)
         return int(np.argmax(declared)) if declared.any() else None
 
 
@@ -189,11 +205,17 @@ class Method:
     every_sample: bool = False
     per_lcdp: bool = False
 
-    def online_table(self, state: OnlineState) -> pd.DataFrame:
+    def online_evaluations(self, state: OnlineState) -> Evaluations:
         """The online evaluations recorded in ``state`` (``declared`` as bool)."""
         rows = state.rows[:int(state.n[0])]
-        table = pd.DataFrame(rows, columns=list(COMMON_COLUMNS + self.online_columns))
-        return table.astype({"declared": bool})
+        names = COMMON_COLUMNS + self.online_columns
+        return Evaluations({name: rows[:, i].astype(bool if name == "declared" else float)
+                            for i, name in enumerate(names)})
+
+    def online_table(self, state: OnlineState) -> "pd.DataFrame":
+        """The online evaluations recorded in ``state`` as a DataFrame (``declared`` as
+        bool)."""
+        return self.online_evaluations(state).table
 
     @property
     def online(self) -> bool:

@@ -11,10 +11,10 @@ command line's help shows their defaults without loading numba).
 """
 
 import math
+from collections.abc import Mapping
 
 import numba
 import numpy as np
-import pandas as pd
 
 from cptlogs.replay.lcdp import LCDP_COLUMNS
 from cptlogs.replay.lcdpmethod import (
@@ -146,23 +146,23 @@ def evaluate_all(x, y, flow_east, flow_north, eps_m, n_dec, n_m, n_ini, upflow):
     return declared, values, members
 
 
-def lcdp_arrays(lcdps: pd.DataFrame) -> tuple[np.ndarray, ...]:
-    """The kernels' inputs: contiguous float64 ``x, y, eval_east, eval_north`` arrays."""
+def lcdp_arrays(lcdps: Mapping[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+    """The kernels' inputs: contiguous float64 ``x, y, eval_east, eval_north`` arrays of
+    the LCDP columns (``lcdp.lcdp_columns``)."""
     cols = ("x_m", "y_m", "eval_east_mps", "eval_north_mps")
-    return tuple(np.ascontiguousarray(lcdps[c].to_numpy(dtype=float)) for c in cols)
+    return tuple(np.ascontiguousarray(lcdps[c], dtype=float) for c in cols)
 
 
 def replay(streams: Streams, params: SizParams) -> Evaluations:
-    """SIZ_M at every LCDP of ``streams`` (``params.lam_s``): the LCDP table with
+    """SIZ_M at every LCDP of ``streams`` (``params.lam_s``): the LCDP columns with
     ``declared``, :data:`EVALUATION_COLUMNS` and ``box_members``."""
     lcdps = lcdp_table(streams, params.lam_s)
     declared, values, members = evaluate_all(*lcdp_arrays(lcdps), params.eps_m, params.n_dec,
                                              params.n_m, params.n_ini, params.upflow)
-    evaluation = pd.DataFrame({"declared": declared,
-                               **dict(zip(EVALUATION_COLUMNS, values.T, strict=True)),
-                               "box_members": [tuple(int(i) for i in row if i >= 0)
-                                               for row in members]}, index=lcdps.index)
-    return Evaluations(pd.concat([lcdps, evaluation], axis=1))
+    return Evaluations({**lcdps, "declared": declared,
+                        **dict(zip(EVALUATION_COLUMNS, values.T, strict=True)),
+                        "box_members": [tuple(int(i) for i in row if i >= 0)
+                                        for row in members]})
 
 
 ONLINE_COLUMNS = (*ONLINE_LCDP_COLUMNS, "r_m", "xf_min_m", "xf_max_m", "yf_min_m", "yf_max_m")

@@ -28,7 +28,7 @@ from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.errors import ReplayError
 from cptlogs.outputs import PARQUET, stamp_parquet
-from cptlogs.replay.lcdp import check_streams, extract_lcdps, lam_ns
+from cptlogs.replay.lcdp import check_streams, lam_ns, lcdp_columns
 from cptlogs.replay.method import Method, Streams, convert_value
 from cptlogs.replay.paramchecks import check_count
 from cptlogs.replay.siz import METHOD as SIZ_M
@@ -337,15 +337,15 @@ def sweep(
 def _sweep_siz(
     mission: Mission, combos: pd.DataFrame, lam_s: float, threshold: float | None
 ) -> pd.DataFrame:
-    lcdps, _ = extract_lcdps(mission, lam_s, threshold)
+    lcdps, _ = lcdp_columns(mission, lam_s, threshold)
     first, est = first_declarations(
         *lcdp_arrays(lcdps), combos["eps_m"].to_numpy(float), combos["n_dec"].to_numpy(np.int64),
         combos["n_m"].to_numpy(np.int64), combos["n_ini"].to_numpy(np.int64),
         (combos["estimate"] == "upflow").to_numpy(bool),
     )
     declared = first >= 0
-    t_eval = np.append(lcdps["t_eval_s"].to_numpy(float), np.nan)  # first == -1 reads NaN
-    n_seen = np.where(declared, first + 1, len(lcdps))
+    t_eval = np.append(lcdps["t_eval_s"], np.nan)  # first == -1 reads NaN
+    n_seen = np.where(declared, first + 1, len(t_eval) - 1)
     return _rows(mission, combos, threshold, declared, t_eval[first], est, n_seen)
 
 
@@ -364,13 +364,12 @@ def _sweep_any(
             params = replace(params, threshold=streams.threshold)
         evaluations = method.replay(streams, params)
         first = evaluations.first
-        table = evaluations.table
-        n_seen[i] = len(table) if first is None else first + 1
+        n_seen[i] = len(evaluations) if first is None else first + 1
         if first is not None:
-            row = table.iloc[first]
+            columns = evaluations.columns
             declared[i] = True
-            t_s[i] = float(row.t_eval_s)
-            est[i] = (float(row.est_x_m), float(row.est_y_m))
+            t_s[i] = float(columns["t_eval_s"][first])
+            est[i] = (float(columns["est_x_m"][first]), float(columns["est_y_m"][first]))
     return _rows(mission, combos, threshold, declared, t_s, est, n_seen)
 
 

@@ -108,10 +108,9 @@ def replay(streams: Streams, params: ClusterParams) -> Evaluations:
     """:func:`cluster_evaluate` at every LCDP of ``streams`` (``params.lam_s``)."""
     lcdps = lcdp_table(streams, params.lam_s)
     declared, values = _evaluate_all(*lcdp_arrays(lcdps), params.k, params.radius_m)
-    table = lcdps.assign(declared=declared, est_x_m=values[:, 0], est_y_m=values[:, 1],
-                         cluster_lcdp=values[:, 2].astype(np.int64),
-                         cluster_size=values[:, 3].astype(np.int64), xf_m=values[:, 4])
-    return Evaluations(table)
+    return Evaluations({**lcdps, "declared": declared, "est_x_m": values[:, 0],
+                        "est_y_m": values[:, 1], "cluster_lcdp": values[:, 2].astype(np.int64),
+                        "cluster_size": values[:, 3].astype(np.int64), "xf_m": values[:, 4]})
 
 
 def online_vector(params: ClusterParams) -> np.ndarray:

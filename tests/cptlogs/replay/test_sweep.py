@@ -146,8 +146,8 @@ def test_lcdps_extracted_once_per_mission_and_lam(monkeypatch, five_lcdps, turni
         calls.append((mission.meta.mission_id, lam_s))
         return extract(mission, lam_s, threshold)
 
-    extract = sweep_module.extract_lcdps
-    monkeypatch.setattr(sweep_module, "extract_lcdps", counting)
+    extract = sweep_module.lcdp_columns
+    monkeypatch.setattr(sweep_module, "lcdp_columns", counting)
     grid = SweepGrid(eps_m=(1.0, 2.0, 3.0), n_dec=(2, 3), lam_s=(5.0, 6.0))
     rows = sweep([five_lcdps, turning], grid)
     assert len(rows) == 2 * 12 and len(calls) == 4
