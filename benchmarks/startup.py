@@ -10,7 +10,7 @@ peak RSS are printed beside ``python -c pass`` measured in the same run, with th
 average before and after.
 ``--breakdown`` then gives where a warm ``declare`` spends its CPU: one fresh process
 importing and running its parts one after the other (CPU seconds each, the median of
-``--repeats`` processes).
+``--repeats`` processes), and the CPU of its other threads.
 Run: ``.venv/bin/python benchmarks/startup.py [--repeats 7] [--breakdown]``.
 """
 
@@ -55,29 +55,34 @@ def median_of(argv: list[str], repeats: int) -> tuple[float, float, float, float
 
 STAGES = """
 import sys, time
-t = [time.process_time()]
+t = [time.thread_time()]
 def mark(what):
-    t.append(time.process_time())
+    t.append(time.thread_time())
     print(f"STAGE {what}={t[-1] - t[-2]:.4f}")
 import click, cli.main; mark("click, cli.main")
 import numpy; mark("numpy")
-import pandas; mark("pandas")
 import pyarrow.parquet; mark("pyarrow.parquet")
 import numba; mark("numba (import)")
-import cptlogs.dataset, cptlogs.replay.declare, cptlogs.replay.siz; mark("cptlogs modules")
+import cptlogs.dataset, cptlogs.replay.declare, cptlogs.replay.siz
+mark("cptlogs modules (and pyproj)")
 from cptlogs.dataset import Mission
-mission = Mission.open(sys.argv[1]); mark("Mission.open (read and check)")
+mission = Mission.open(sys.argv[1]); mark("Mission.open (read and check, Arrow)")
 from cptlogs import replay
 replay.announce_if_stale(); mark("kernel cache check")
 import scipy.linalg.cython_blas; mark("scipy.linalg (numba's BLAS probe)")
 from cptlogs.replay.declare import declare
 result = declare(mission); mark("declare: numba set-up, 2 cached kernels, replay")
 result.summary(); mark("summary")
+if "pandas" in sys.modules:
+    raise SystemExit("declare imported pandas")
+print(f"STAGE other threads (BLAS pools starting)={time.process_time() - time.thread_time():.4f}")
 import gc; gc.freeze()
 """
-"""``declare``'s parts in the order the command meets them (numba's first call on a cached
-kernel sets up its compiler target, which imports scipy.linalg: that import is measured
-on its own just before)."""
+"""``declare``'s parts in the order the command meets them, CPU of the main thread
+(numba's first call on a cached kernel sets up its compiler target, which imports
+scipy.linalg to probe for BLAS: that import is measured on its own just before), then
+the CPU the other threads used meanwhile (the OpenBLAS libraries of numpy and scipy
+each start a thread pool when loaded, whose threads spin a while before they sleep)."""
 
 
 def breakdown(mission: str, repeats: int) -> None:

@@ -251,7 +251,7 @@ def declare_if_possible(mission: Mission, method: Any = DEFAULT_METHOD,
 
     Invalid parameters still raise :class:`~cptlogs.errors.ReplayError`.
     """
-    if any(mission.table_or_none(s) is None for s in REQUIRED_STREAMS):
+    if not set(REQUIRED_STREAMS) <= set(mission.streams):
         return None
     return declare(mission, method, params)
 

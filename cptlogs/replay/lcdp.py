@@ -84,7 +84,7 @@ def lcdp_times(mission: Mission, threshold: float,
 
 def check_streams(mission: Mission) -> None:
     """Raise :class:`ReplayError` naming the missing streams a replay needs."""
-    missing = [s for s in REQUIRED_STREAMS if mission.table_or_none(s) is None]
+    missing = [s for s in REQUIRED_STREAMS if s not in mission.streams]
     if missing:
         raise ReplayError(
             f"mission {mission.meta.mission_id!r} has no {' or '.join(missing)} stream: "

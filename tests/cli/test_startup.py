@@ -1,7 +1,7 @@
 """Start-up: ``--help``, ``--version`` and the help of every command, group and
 sub-command (found by walking the click tree, so a new command is covered) import no
-heavy library, ``declare`` loads only the method it replays, and compiling the numba
-kernels is announced once on stderr on a cold cache and never when cached."""
+heavy library, ``declare`` loads only the method it replays and no pandas, and compiling
+the numba kernels is announced once on stderr on a cold cache and never when cached."""
 
 import os
 import subprocess
@@ -71,9 +71,21 @@ def test_help_and_version_import_no_heavy_library(args):
     assert not loaded & set(HEAVY)
 
 
-def test_the_probe_sees_a_command_that_does_import_them():
+def test_the_probe_sees_a_command_that_does_import_them(tmp_path):
     # the same probe on a command that needs pandas sees it (so the test above can fail)
-    assert {"pandas", "numba"} <= _loaded("declare", "no-such-mission")
+    assert {"pandas", "numba"} <= _loaded("sweep", "no-such-mission", "-o",
+                                          str(tmp_path / "out.parquet"))
+
+
+def test_declare_reads_checks_and_replays_a_mission_without_pandas(tmp_path):
+    # pandas costs 0.4 s: declare reads the tables as Arrow, checks them (check_mission,
+    # as every reading command) and replays on arrays, building no DataFrame
+    mission = str(small_mission().write(tmp_path / "m"))
+    loaded = _modules("declare", mission)
+    assert {"cptlogs.dataset.checks", "cptlogs.replay.siz"} <= loaded  # it did check, replay
+    assert "pandas" not in {m.split(".")[0] for m in loaded}
+    # listing every evaluation prints the table, which is a DataFrame (so this can fail)
+    assert "pandas" in _loaded("declare", mission, "--all")
 
 
 @pytest.mark.parametrize("command", ["declare", "sweep", "compare", "export"])

@@ -177,3 +177,40 @@ def test_a_mission_that_would_not_validate_is_not_written(tmp_path, mission):
     with pytest.raises(DatasetError, match=r"mission 'm1' would not validate: chem: .*value"):
         mission.write(tmp_path / "m")
     assert not (tmp_path / "m").exists()
+
+
+def test_an_opened_mission_builds_its_tables_when_first_used(mission, tmp_path):
+    mission.write(tmp_path / "m")
+    back = Mission.open(tmp_path / "m")
+    assert all(isinstance(back._stored(s), pa.Table) for s in back.streams)  # none built yet
+    assert back.streams == mission.streams
+    np.testing.assert_array_equal(back.column("nav", "x_m"), mission.nav["x_m"].to_numpy())
+    assert isinstance(back._stored("nav"), pa.Table)  # a column builds no DataFrame
+    nav = back.nav
+    assert isinstance(nav, pd.DataFrame) and back.nav is nav  # built once, then kept
+    nav.loc[0, "x_m"] = 123.0  # what is read after that comes from the DataFrame
+    assert back.column("nav", "x_m")[0] == 123.0
+    np.testing.assert_array_equal(back.column("chem", "time"),
+                                  mission.chem["time"].astype("int64").to_numpy())
+
+
+def test_column_arrays_are_those_of_pyarrow_conversion():
+    # chunked, sliced and with nulls: the buffers read as pyarrow's own to_numpy gives them
+    from cptlogs.dataset.schema import TIME_TYPE, column_array
+
+    chunks = [pa.array([1.5, None, 3.0]), pa.array([None, 5.0, 6.0, 7.0, None, 9.0]).slice(1)]
+    table = pa.table({
+        "value": pa.chunked_array(chunks),
+        "cell": pa.chunked_array([pa.array([1, 2, 3, 4], pa.int32()).slice(1),
+                                  pa.array([7, 8, 9, 10, 11], pa.int32())]),
+        "time": pa.chunked_array([pa.array([10**18 + i for i in range(8)], TIME_TYPE)]),
+        "mode": pa.array(["a", None, "b", "c", "d", "e", "f", "g"]),
+    })
+    for part in (table, table.slice(2, 4), table.slice(0, 0)):
+        for name in part.column_names:
+            expected = part.column(name).to_numpy()
+            got = column_array(part, name)
+            if name == "time":
+                expected = expected.astype(np.int64)
+            assert got.dtype == expected.dtype and got.flags.writeable
+            np.testing.assert_array_equal(got, expected)

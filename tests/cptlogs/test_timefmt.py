@@ -1,0 +1,31 @@
+"""Timestamps: ISO 8601 text of int64 ns times read back exactly, as pandas reads it."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cptlogs.errors import CptlogsError
+from cptlogs.timefmt import iso_utc, parse_iso_ns
+
+
+def test_written_times_read_back_as_pandas_reads_them():
+    # the form iso_utc writes is read without pandas: the same ns as pandas.Timestamp
+    rng = np.random.default_rng(15)
+    times = [*rng.integers(-2**63 + 1, 2**63 - 1, 2000), -2**63 + 1, 2**63 - 1, 0]
+    for t_ns in times:
+        text = iso_utc(int(t_ns))
+        assert parse_iso_ns(text, "t") == int(t_ns) == pd.Timestamp(text).value
+
+
+@pytest.mark.parametrize("text", ["2026-01-01T00:00:00Z", "2026-01-01T00:00:00.5Z",
+                                  "2026-01-01 02:00:00+02:00", "2026-01-01T00:00:00",
+                                  "1990-06-30T12:00:00.123456789Z"])
+def test_other_forms_are_read_by_pandas(text):
+    assert parse_iso_ns(text, "t") == pd.Timestamp(text).value  # naive: UTC
+
+
+@pytest.mark.parametrize("text", ["2026-02-30T00:00:00Z", "2026-01-01T00:00:60Z",
+                                  "2300-01-01T00:00:00Z", "now", "NaT"])
+def test_impossible_times_are_errors(text):
+    with pytest.raises(CptlogsError, match="is not an ISO 8601 time"):
+        parse_iso_ns(text, "t")
