@@ -8,6 +8,7 @@ and exit status 2, followed by the flag of the error's ``option`` when it names 
 
 import gc
 import logging
+import os
 import sys
 
 import click
@@ -101,12 +102,21 @@ def cli(verbose: bool) -> None:
     _setup_logging(verbose)
 
 
+BLAS_THREADS = "OPENBLAS_NUM_THREADS"
+"""OpenBLAS's thread-count variable: ``main`` sets it to 1 unless the user has set it."""
+
+
 def main() -> None:
     """Console-script entry point.
 
-    On the way out the loaded objects are frozen (:func:`gc.freeze`): the process ends,
-    and the interpreter's final garbage collections over every object of numba, pandas
-    and pyarrow would otherwise cost about 0.2 s of CPU on every command."""
+    No command does linear algebra, yet numpy and scipy (which numba loads) each bring
+    an OpenBLAS that starts a pool of threads when loaded, and the threads spin about
+    0.05 s of CPU each before they sleep: before anything loads them, OpenBLAS is asked
+    for one thread (:data:`BLAS_THREADS`, unless already set).  On the way out the
+    loaded objects are frozen (:func:`gc.freeze`): the process ends, and the
+    interpreter's final garbage collections over every object of numba, pandas and
+    pyarrow would otherwise cost about 0.2 s of CPU on every command."""
+    os.environ.setdefault(BLAS_THREADS, "1")
     try:
         cli(prog_name="cptlogs")
     finally:

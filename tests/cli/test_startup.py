@@ -133,3 +133,17 @@ def test_replay_kernels_announce_compiling_once_on_a_cold_cache_only(tmp_path):
     printed = [line for line in warm.stdout.splitlines() if not line.startswith("MODULES ")]
     assert printed == [line for line in cold.stdout.splitlines()
                        if not line.startswith("MODULES ")]
+
+
+@pytest.mark.parametrize(("given", "threads"), [(None, 1), ("2", min(2, os.cpu_count()))])
+def test_openblas_gets_one_thread_unless_the_user_chose(given, threads):
+    # the command line asks OpenBLAS for one thread (no command does linear algebra) before
+    # numpy loads it, so numpy starts no BLAS thread; a user's own setting stays (OpenBLAS
+    # starts at most one thread per core)
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    if given is not None:
+        env["OPENBLAS_NUM_THREADS"] = given
+    probe = PROBE + "import os, numpy\nprint('THREADS', len(os.listdir('/proc/self/task')))\n"
+    out = subprocess.run([sys.executable, "-c", probe, "--version"], env=env, text=True,
+                         capture_output=True, check=True).stdout
+    assert f"THREADS {threads}" in out.splitlines()
