@@ -69,7 +69,7 @@ def test_declare_refuses_another_methods_parameters(five_lcdps):
 
 def test_an_evaluation_table_needs_the_common_columns():
     with pytest.raises(ValueError, match="lacks the columns"):
-        Evaluations(pd.DataFrame({"t_eval_s": [1.0]}))
+        Evaluations({"t_eval_s": np.array([1.0])})
 
 
 def per_step_mission(seed: int) -> Mission:
