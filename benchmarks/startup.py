@@ -59,7 +59,8 @@ t = [time.thread_time()]
 def mark(what):
     t.append(time.thread_time())
     print(f"STAGE {what}={t[-1] - t[-2]:.4f}")
-import click, cli.main; mark("click, cli.main")
+import os, click, cli.main; mark("click, cli.main")
+os.environ.setdefault(cli.main.BLAS_THREADS, "1")  # as cli.main.main, before numpy
 import numpy; mark("numpy")
 import pyarrow.parquet; mark("pyarrow.parquet")
 import numba; mark("numba (import)")
@@ -75,14 +76,15 @@ result = declare(mission); mark("declare: numba set-up, 2 cached kernels, replay
 result.summary(); mark("summary")
 if "pandas" in sys.modules:
     raise SystemExit("declare imported pandas")
-print(f"STAGE other threads (BLAS pools starting)={time.process_time() - time.thread_time():.4f}")
+print(f"STAGE other threads={time.process_time() - time.thread_time():.4f}")
 import gc; gc.freeze()
 """
 """``declare``'s parts in the order the command meets them, CPU of the main thread
 (numba's first call on a cached kernel sets up its compiler target, which imports
 scipy.linalg to probe for BLAS: that import is measured on its own just before), then
 the CPU the other threads used meanwhile (the OpenBLAS libraries of numpy and scipy
-each start a thread pool when loaded, whose threads spin a while before they sleep)."""
+each start a thread pool when loaded, whose threads spin a while before they sleep,
+unless asked for one thread as ``cptlogs`` does: :data:`cli.main.BLAS_THREADS`)."""
 
 
 def breakdown(mission: str, repeats: int) -> None:
