@@ -65,6 +65,7 @@ from cptlogs.table2 import PAPER, summarize
 from sim.montecarlo import default_workers, run_record
 from sim.params import SimParams
 from sim.run import run
+from sim.switchrule import BOOTSTRAP_RESAMPLES, incumbent_of, keep_or_switch, paired_bound
 
 TRAINING_SEEDS = range(2000, 3000)
 HELD_OUT = (range(500000, 600300), range(90000, 90200), range(1000, 1100), range(7000, 7020),
@@ -220,10 +221,6 @@ WATCHED_STAGES = ("behaviour", "approach", "intermittency")
 BEHAVIOUR_WATCH_WEIGHT = 10.0
 """Weight of the plume stage's objective (hits and LCDPs of observe runs) in the behaviour
 stage's: a factor 1.37 off in LCDPs then counts as one standard error of Table II."""
-SWITCH_LEVEL = 0.05
-"""One-sided level at which a stage leaves its incumbent for a better candidate."""
-BOOTSTRAP_RESAMPLES = 400
-"""Paired bootstrap resamples behind each switch."""
 CALIBRATION_SEED = 20261223
 """Seed of the bootstrap's generator (the runs' own seeds are the stages')."""
 
@@ -260,23 +257,21 @@ def improvement_bound(stage: str, incumbent: Batch, candidate: Batch,
 
     Both batches ran on the same seeds, so the seeds are resampled in pairs (one draw
     of row positions serves both): what is left is the candidates' difference, not
-    the seeds'.  A bound below zero says the candidate is better beyond the sampling
-    noise of this batch size; a resample where neither objective is finite counts as
-    no improvement.
+    the seeds' (:func:`sim.switchrule.paired_bound`; the observe runs of a watched
+    stage are resampled in pairs too).  A bound below zero says the candidate is better
+    beyond the sampling noise of this batch size; a resample where neither objective is
+    finite counts as no improvement.
     """
     if not incumbent.runs["seed"].reset_index(drop=True).equals(
             candidate.runs["seed"].reset_index(drop=True)):
         raise ValueError("the two candidates did not run on the same seeds")
-    n = len(incumbent.runs)
-    n_watch = 0 if incumbent.watch is None else len(incumbent.watch)
-    diffs = np.empty(resamples)
-    for i in range(resamples):
-        rows = rng.integers(0, n, n)
-        watch_rows = rng.integers(0, n_watch, n_watch) if n_watch else None
-        with np.errstate(invalid="ignore"):
-            diffs[i] = (stage_objective(stage, candidate.resampled(rows, watch_rows))[0]
-                        - stage_objective(stage, incumbent.resampled(rows, watch_rows))[0])
-    return float(np.quantile(np.nan_to_num(diffs, nan=math.inf), 1.0 - level))
+    sizes = [len(incumbent.runs)] + ([] if incumbent.watch is None else [len(incumbent.watch)])
+
+    def difference(rows: np.ndarray, watch_rows: np.ndarray | None = None) -> float:
+        return (stage_objective(stage, candidate.resampled(rows, watch_rows))[0]
+                - stage_objective(stage, incumbent.resampled(rows, watch_rows))[0])
+
+    return paired_bound(sizes, difference, rng, level, resamples)
 
 
 def _measure_candidate(pool: ProcessPoolExecutor, workers: int, stage: str,
@@ -297,15 +292,11 @@ def calibrate_stage(pool: ProcessPoolExecutor, workers: int, stage: str, base: S
     """Try every candidate of ``GRIDS[stage]`` on ``base``; print them; return the chosen.
 
     The incumbent (``base``'s own values, which every grid holds) stays unless the
-    candidate with the smallest objective beats it beyond the sampling noise:
-    :func:`improvement_bound` at :data:`SWITCH_LEVEL`, divided among the other
-    candidates (Bonferroni, since the best of several is compared).  So a rerun from
-    the values a rerun chose keeps them: the calibration has a fixed point.
+    candidate with the smallest objective beats it beyond the sampling noise
+    (:func:`improvement_bound`): the rule of :mod:`sim.switchrule`.
     """
     grid = GRIDS[stage]
-    incumbent = {name: getattr(base, name) for name in grid}
-    if any(incumbent[name] not in values for name, values in grid.items()):
-        raise ValueError(f"{stage}: the grid {grid} does not hold the current {incumbent}")
+    incumbent = incumbent_of(grid, base, stage)
     seeds = list(range(STAGE_SEED0[stage], STAGE_SEED0[stage] + runs))
     echo(f"\n== {stage}: seeds {seeds[0]}-{seeds[-1]}, {len(seeds)} runs per candidate")
     tried: dict[tuple[float, ...], tuple[float, Batch]] = {}
@@ -317,21 +308,12 @@ def calibrate_stage(pool: ProcessPoolExecutor, workers: int, stage: str, base: S
         text = ", ".join(f"{k} {_fmt(v)}" for k, v in {**chosen, **shown}.items())
         echo(f"  {text}: objective {j:.4g} ({time.perf_counter() - start:.0f} s)")
         tried[values] = (j, batch)
-    best = min(tried, key=lambda values: tried[values][0])
     here = tuple(incumbent.values())
-    if best == here:
-        echo(f"  kept: {incumbent} (the smallest objective, {tried[here][0]:.4g})")
-        return incumbent
-    level = SWITCH_LEVEL / (len(tried) - 1)
-    bound = improvement_bound(stage, tried[here][1], tried[best][1], rng, level)
-    found = dict(zip(grid, best, strict=True))
-    change = (f"{found} ({tried[best][0]:.4g}) against {incumbent} ({tried[here][0]:.4g}); "
-              f"bootstrap {100 * (1 - level):.2f} % bound of the difference {bound:+.4g}")
-    if bound < 0.0:
-        echo(f"  chosen: {change}")
-        return found
-    echo(f"  kept: {incumbent}, the best within the sampling noise: {change}")
-    return incumbent
+    chosen, line = keep_or_switch(
+        {values: j for values, (j, _) in tried.items()}, here, list(grid),
+        lambda best, level: improvement_bound(stage, tried[here][1], tried[best][1], rng, level))
+    echo(f"  {line}")
+    return dict(zip(grid, chosen, strict=True))
 
 
 def evaluate_held_out(pool: ProcessPoolExecutor, workers: int, params: SimParams,
