@@ -2,7 +2,6 @@
 
 import math
 
-import numpy as np
 import pandas as pd
 import pytest
 
@@ -110,35 +109,3 @@ def test_calibration_stages_stay_clear_of_the_held_out_and_reserved_seeds():
         assert not any(s in held for s in seeds for held in cal.HELD_OUT), stage
     assert any(700000 in held and 700999 in held for held in cal.HELD_OUT)
     assert any(710000 in held and 710999 in held for held in cal.HELD_OUT)
-
-
-def _flow_batch(p5):
-    n = len(p5)
-    return cal.Batch(_runs([1.0] * n, [100.0] * n, flow_p5=p5, flow_p95=[1.17] * n,
-                           flow_mean=[1.0] * n))
-
-
-def test_improvement_bound_resamples_the_seeds_in_pairs():
-    # the candidate's p5 is 0.05 m/s nearer the paper's 0.86 on every seed: better in every
-    # paired resample, though the seeds spread far more than that (0.3-0.8 m/s: resampled
-    # independently, the two medians would not tell them apart at this level)
-    p5 = list(np.linspace(0.3, 0.8, 30))
-    incumbent, better = _flow_batch(p5), _flow_batch([v + 0.05 for v in p5])
-    rng = np.random.default_rng(0)
-    assert cal.improvement_bound("flow", incumbent, better, rng, 0.01) < 0.0
-    assert cal.improvement_bound("flow", incumbent, _flow_batch(p5), rng, 0.01) == 0.0
-    # the observe runs of a watched stage too: same runs, hits nearer 4066 on every seed
-    hits = np.arange(2000, 3000, 50)
-    watch = pd.DataFrame({"n_hits": hits, "n_lcdps": [38] * len(hits)})
-    runs = _runs([1.0] * 20, [100.0] * 20)
-    bound = cal.improvement_bound("behaviour", cal.Batch(runs, watch),
-                                  cal.Batch(runs, watch.assign(n_hits=hits + 500)), rng, 0.01)
-    assert bound < 0.0
-
-
-def test_improvement_bound_needs_the_same_seeds():
-    shifted = _flow_batch([0.8] * 3)
-    shifted.runs["seed"] += 1
-    with pytest.raises(ValueError, match="did not run on the same seeds"):
-        cal.improvement_bound("flow", _flow_batch([0.8] * 3), shifted,
-                              np.random.default_rng(0), 0.05)

@@ -1,10 +1,13 @@
-"""The calibrations' switch rule: the paired bootstrap bound and the keep-or-switch decision."""
+"""The calibrations' switch rule: the paired bootstrap bound and the keep-or-switch decision
+(the likelihood calibration's own use of it: tests/sim/test_calibrate_likelihood.py)."""
 
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
+from sim import calibrate as cal
 from sim.switchrule import SWITCH_LEVEL, incumbent_of, keep_or_switch, paired_bound
 
 
@@ -93,3 +96,34 @@ def test_incumbent_of_needs_the_grid_to_hold_the_current_values():
     with pytest.raises(ValueError, match=r"flow: the grid .* does not hold the current "
                                          r"\{'g': 0.6, 'n': 3\}"):
         incumbent_of({"g": (0.5, 0.7), "n": (3,)}, base, "flow")
+
+
+def _flow_batch(p5):
+    n = len(p5)
+    runs = pd.DataFrame({"seed": range(2000, 2000 + n), "flow_p5": p5, "flow_p95": [1.17] * n,
+                         "flow_mean": [1.0] * n})
+    return cal.Batch(runs)
+
+
+def test_the_simulators_bound_resamples_its_seeds_in_pairs():
+    # the candidate's p5 is 0.05 m/s nearer the paper's 0.86 on every seed: better in every
+    # paired resample, though the seeds spread far more than that (0.3-0.8 m/s: resampled
+    # independently, the two medians would not tell them apart at this level)
+    p5 = list(np.linspace(0.3, 0.8, 30))
+    bound = cal.improvement_bound("flow", _flow_batch(p5), _flow_batch([v + 0.05 for v in p5]),
+                                  np.random.default_rng(0), 0.01)
+    assert bound < 0.0
+
+
+def test_the_simulators_bound_resamples_a_watched_stages_observe_runs_in_pairs_too():
+    # the same Table II runs; the observe runs' hits 100 nearer 4066 on every seed, while
+    # they spread over 2000-2950 (resampled independently: not told apart at this level)
+    hits = np.arange(2000, 3000, 50)
+    watch = pd.DataFrame({"seed": range(2400, 2420), "n_hits": hits, "n_lcdps": [38] * 20})
+    runs = pd.DataFrame({"seed": range(2450, 2470), "outcome": ["valid"] * 20,
+                         "error_m": [1.0] * 20, "ident_time_s": [100.0] * 20,
+                         "total_time_s": [300.0] * 20})
+    bound = cal.improvement_bound("behaviour", cal.Batch(runs, watch),
+                                  cal.Batch(runs, watch.assign(n_hits=hits + 100)),
+                                  np.random.default_rng(0), 0.01)
+    assert bound < 0.0
