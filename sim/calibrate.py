@@ -315,11 +315,11 @@ def calibrate_stage(pool: ProcessPoolExecutor, workers: int, stage: str, base: S
         echo(f"  {text}: objective {j:.4g} ({time.perf_counter() - start:.0f} s)")
         tried[values] = (j, batch)
     here = tuple(incumbent.values())
-    chosen, line = keep_or_switch(
+    kept, line = keep_or_switch(
         {values: j for values, (j, _) in tried.items()}, here, list(grid),
         lambda best, level: improvement_bound(stage, tried[here][1], tried[best][1], rng, level))
     echo(f"  {line}")
-    return dict(zip(grid, chosen, strict=True))
+    return dict(zip(grid, kept, strict=True))
 
 
 def evaluate_held_out(pool: ProcessPoolExecutor, workers: int, params: SimParams,
