@@ -10,8 +10,11 @@ peak RSS are printed beside ``python -c pass`` measured in the same run, with th
 average before and after.
 ``--breakdown`` then gives where a warm ``declare`` spends its CPU: one fresh process
 importing and running its parts one after the other (CPU seconds each, the median of
-``--repeats`` processes), and the CPU of its other threads.
-Run: ``.venv/bin/python benchmarks/startup.py [--repeats 7] [--breakdown]``.
+``--repeats`` processes), and the CPU of its other threads.  ``--tiers`` gives what the
+short replay's interpreted kernel (``cptlogs.tiered``) saves and costs: the first compiled
+call of SIZ_M's kernel in a fresh process, and its time per LCDP compiled, interpreted and
+as ``cptlogs.replay.siz.interpreted_cost_us`` estimates it.
+Run: ``.venv/bin/python benchmarks/startup.py [--repeats 7] [--breakdown] [--tiers]``.
 """
 
 import argparse
@@ -68,23 +71,22 @@ import cptlogs.dataset, cptlogs.replay.declare, cptlogs.replay.siz
 mark("cptlogs modules (and pyproj)")
 from cptlogs.dataset import Mission
 mission = Mission.open(sys.argv[1]); mark("Mission.open (read and check, Arrow)")
-from cptlogs import replay
-replay.announce_if_stale(); mark("kernel cache check")
-import scipy.linalg.cython_blas; mark("scipy.linalg (numba's BLAS probe)")
 from cptlogs.replay.declare import declare
-result = declare(mission); mark("declare: numba set-up, 2 cached kernels, replay")
+result = declare(mission); mark("declare: LCDPs and SIZ_M, interpreted")
 result.summary(); mark("summary")
 if "pandas" in sys.modules:
     raise SystemExit("declare imported pandas")
+if "scipy.linalg" in sys.modules:
+    raise SystemExit("declare loaded a compiled kernel (numba's target imports scipy.linalg)")
 print(f"STAGE other threads={time.process_time() - time.thread_time():.4f}")
 import gc; gc.freeze()
 """
 """``declare``'s parts in the order the command meets them, CPU of the main thread
-(numba's first call on a cached kernel sets up its compiler target, which imports
-scipy.linalg to probe for BLAS: that import is measured on its own just before), then
-the CPU the other threads used meanwhile (the OpenBLAS libraries of numpy and scipy
-each start a thread pool when loaded, whose threads spin a while before they sleep,
-unless asked for one thread as ``cptlogs`` does: :data:`cli.main.BLAS_THREADS`)."""
+(a replay this short runs its kernels interpreted, ``cptlogs.tiered``: the probe fails if
+a compiled one was loaded), then the CPU the other threads used meanwhile (the OpenBLAS
+libraries of numpy and scipy each start a thread pool when loaded, whose threads spin a
+while before they sleep, unless asked for one thread as ``cptlogs`` does:
+:data:`cli.main.BLAS_THREADS`)."""
 
 
 def breakdown(mission: str, repeats: int) -> None:
@@ -110,6 +112,44 @@ def breakdown(mission: str, repeats: int) -> None:
           f"{statistics.median(totals[1:]):6.3f}")
 
 
+TIERS = """
+import sys, time
+import numpy as np
+from cptlogs.replay.siz import evaluate_all, interpreted_cost_us
+from cptlogs.tiered import interpreted
+n, n_m = 2000, int(sys.argv[1])
+x, y = -np.arange(n, dtype=float), np.zeros(n)  # each LCDP the most up-flow: the worst sort
+east, north = np.ones(n), np.zeros(n)
+args = (x, y, east, north, 4.0, 3, n_m, 3, False)
+t = time.thread_time(); evaluate_all(*args); first = time.thread_time() - t
+t = time.thread_time(); evaluate_all(*args); compiled = time.thread_time() - t
+with np.errstate(all="ignore"):
+    t = time.thread_time(); interpreted(evaluate_all)(*args); slow = time.thread_time() - t
+print(f"TIER {first:.4f} {compiled / n * 1e6:.3f} {slow / n * 1e6:.1f} "
+      f"{interpreted_cost_us(n, n_m) / n:.1f}")
+"""
+"""One fresh process: the first compiled call of ``siz.evaluate_all`` (numba's target
+set-up with the cached kernel, the cost a short replay avoids), then its compiled and
+interpreted time per LCDP, and ``interpreted_cost_us``'s estimate."""
+
+
+def tiers(repeats: int) -> None:
+    """Print the medians of :data:`TIERS` over ``repeats`` processes for several ``n_m``."""
+    print("siz.evaluate_all on 2000 LCDPs, each the most up-flow, median of fresh processes:")
+    print(f"  {'n_m':>4} {'first compiled call':>20} {'compiled':>12} {'interpreted':>12} "
+          f"{'estimate':>10}")
+    for n_m in (1, 6, 20, 50, 100):
+        rows = []
+        for _ in range(repeats):
+            out = subprocess.run([sys.executable, "-c", TIERS, str(n_m)], cwd=ROOT,
+                                 check=True, capture_output=True, text=True).stdout
+            line = next(x for x in out.splitlines() if x.startswith("TIER "))
+            rows.append([float(v) for v in line.split()[1:]])
+        first, compiled, slow, estimate = (statistics.median(c) for c in zip(*rows, strict=True))
+        print(f"  {n_m:>4} {first:>18.3f} s {compiled:>7.3f} us/LCDP {slow:>7.1f} us/LCDP "
+              f"{estimate:>7.1f} us")
+
+
 def load() -> str:
     """The 1, 5 and 15 minute load averages."""
     return " ".join(f"{x:.2f}" for x in os.getloadavg())
@@ -120,6 +160,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--breakdown", action="store_true",
                         help="also where a warm declare spends its CPU")
+    parser.add_argument("--tiers", action="store_true",
+                        help="also SIZ_M's compiled and interpreted cost (cptlogs.tiered)")
     args = parser.parse_args()
     py = sys.executable
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
@@ -149,6 +191,8 @@ def main() -> None:
                   f"{rss:6.1f} MiB")
         if args.breakdown:
             breakdown(mission, args.repeats)
+    if args.tiers:
+        tiers(args.repeats)
     print(f"load afterwards {load()}")
 
 

@@ -19,7 +19,6 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from cptlogs import replay
 from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.errors import ReplayError
@@ -199,7 +198,6 @@ def declare(
     if not isinstance(params, method.params):
         raise ReplayError(f"method {method.name} takes {method.params.__name__} parameters, "
                           f"got {type(params).__name__}")
-    replay.announce_if_stale()
     streams = Streams.of(mission, getattr(params, "threshold", None))
     if hasattr(params, "threshold"):
         params = replace(params, threshold=streams.threshold)

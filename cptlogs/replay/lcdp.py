@@ -66,7 +66,7 @@ def find_lcdps(
         return hits, 0
     t_hit = np.asarray(t_ns, dtype=np.int64)[hits]
     following = np.append(t_hit[1:], np.int64(t_end_ns))  # the last hit's: the log's end
-    ends = contact_lost(following - t_hit, np.int64(lam))
+    ends = contact_lost.py_func(following - t_hit, np.int64(lam))  # numpy does it at once
     return hits[ends], len(hits)
 
 

@@ -18,6 +18,7 @@ import numba
 import numpy as np
 
 from cptlogs.errors import ReplayError
+from cptlogs.replay import announce_if_stale
 from cptlogs.replay import likelihood_kernel as lk
 from cptlogs.replay.method import Evaluations, Method, OnlineState, Streams, online_state
 from cptlogs.replay.paramchecks import check_threshold
@@ -213,6 +214,7 @@ def _replay(s, q, t_ns, hit, x, y, fe, fn):
 def replay_state(streams: Streams, params: LikelihoodParams) -> OnlineState:
     """The map after every sample of ``streams`` (the online step on each, with the
     position and flow there); missing bounds come from the track (:func:`with_track_bounds`)."""
+    announce_if_stale()
     params = with_track_bounds(params, streams.x_m, streams.y_m)
     span_ns = int(streams.t_ns[-1] - streams.t_ns[0])
     state = new_state(params, min(len(streams.t_ns),

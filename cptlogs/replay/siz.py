@@ -2,7 +2,8 @@
 implementation, and the ``siz_m`` method (:data:`METHOD`, ``docs/declarers.md``).
 
 :func:`siz_evaluate` is a numba kernel on plain arrays, called once per new
-LCDP.  The offline replay (:func:`replay`, through ``cptlogs.replay.declare``), the
+LCDP.  The offline replay (:func:`replay`, through ``cptlogs.replay.declare``; a short one
+runs the same kernels interpreted, :data:`EVALUATE_ALL`), the
 parameter sweep (``cptlogs.replay.sweep``) and the simulated vehicle (through
 :func:`online_step`, dispatched by ``cptlogs.replay.online``) all call it;
 ``docs/algorithm.md`` defines the rule and the flow frame.  Its parameters,
@@ -16,6 +17,7 @@ from collections.abc import Mapping
 import numba
 import numpy as np
 
+from cptlogs.replay import announce_if_stale
 from cptlogs.replay.lcdp import LCDP_COLUMNS
 from cptlogs.replay.lcdpmethod import (
     N_COMMON,
@@ -29,6 +31,7 @@ from cptlogs.replay.lcdpmethod import (
 )
 from cptlogs.replay.method import Evaluations, Method, OnlineState, Streams
 from cptlogs.replay.sizparams import SizParams
+from cptlogs.tiered import Tiered
 
 
 @numba.njit(cache=True)
@@ -57,7 +60,7 @@ def siz_evaluate_box(lcdp_x, lcdp_y, k, flow_east, flow_north, eps_m, n_dec, n_m
     nan = np.nan
     start = max(0, k - n_m + 1)
     count = k - start + 1
-    speed = math.hypot(flow_east, flow_north)
+    speed = np.hypot(flow_east, flow_north)
     if count < n_ini or not (speed > 0.0 and math.isfinite(speed)):
         return False, nan, nan, nan, nan, nan, nan, nan
     ux = flow_east / speed
@@ -91,7 +94,7 @@ def siz_evaluate_box(lcdp_x, lcdp_y, k, flow_east, flow_north, eps_m, n_dec, n_m
         sum_x += lcdp_x[start + o]
         sum_y += lcdp_y[start + o]
         members[j] = start + o
-    r_m = math.hypot(xf_max - xf_min, yf_max - yf_min)
+    r_m = np.hypot(xf_max - xf_min, yf_max - yf_min)
     if upflow:
         est_x = lcdp_x[start + order[0]]
         est_y = lcdp_y[start + order[0]]
@@ -107,7 +110,7 @@ def box_corners(xf_min, xf_max, yf_min, yf_max, flow_east, flow_north):
     ``(xf_min, yf_min), (xf_max, yf_min), (xf_max, yf_max), (xf_min, yf_max)`` turned back
     from the frame of the flow ``flow_east``, ``flow_north`` (NaN when none)."""
     out = np.full(8, np.nan)
-    speed = math.hypot(flow_east, flow_north)
+    speed = np.hypot(flow_east, flow_north)
     if not (speed > 0.0 and math.isfinite(speed)) or math.isnan(xf_min):
         return out
     ue = flow_east / speed
@@ -153,11 +156,31 @@ def lcdp_arrays(lcdps: Mapping[str, np.ndarray]) -> tuple[np.ndarray, ...]:
     return tuple(np.ascontiguousarray(lcdps[c], dtype=float) for c in cols)
 
 
+INTERPRETED_BUDGET_US = 250_000.0
+"""How much interpreted :func:`evaluate_all` work (us, as :func:`interpreted_cost_us`
+estimates it) a process does before it loads the compiled kernel: less than the 0.4 s
+that loading costs a fresh process (``cptlogs.tiered``)."""
+
+EVALUATE_ALL = Tiered(evaluate_all, INTERPRETED_BUDGET_US, announce_if_stale)
+"""The offline replay's kernel, interpreted for short replays (``cptlogs.tiered``)."""
+
+
+def interpreted_cost_us(n_lcdps: int, n_m: int) -> float:
+    """An upper estimate of :func:`evaluate_all`'s interpreted time (us) on ``n_lcdps``
+    LCDPs: per LCDP 5 + 4 m + 0.2 m**2 with m = min(n_m, n_lcdps) kept LCDPs (the
+    insertion sort's m**2 at its worst, every new LCDP the most up-flow), measured on the
+    README's machine (``benchmarks/startup.py --tiers``)."""
+    m = min(n_m, n_lcdps)
+    return n_lcdps * (5.0 + 4.0 * m + 0.2 * m * m)
+
+
 def replay(streams: Streams, params: SizParams) -> Evaluations:
     """SIZ_M at every LCDP of ``streams`` (``params.lam_s``): the LCDP columns with
     ``declared``, :data:`EVALUATION_COLUMNS` and ``box_members``."""
     lcdps = lcdp_table(streams, params.lam_s)
-    declared, values, members = evaluate_all(*lcdp_arrays(lcdps), params.eps_m, params.n_dec,
+    x, y, east, north = lcdp_arrays(lcdps)
+    declared, values, members = EVALUATE_ALL(interpreted_cost_us(len(x), params.n_m), x, y,
+                                             east, north, params.eps_m, params.n_dec,
                                              params.n_m, params.n_ini, params.upflow)
     return Evaluations({**lcdps, "declared": declared,
                         **dict(zip(EVALUATION_COLUMNS, values.T, strict=True)),

@@ -16,6 +16,7 @@ import numba
 import numpy as np
 
 from cptlogs.errors import ReplayError
+from cptlogs.replay import announce_if_stale
 from cptlogs.replay.lcdp import LCDP_COLUMNS, lam_ns
 from cptlogs.replay.lcdpmethod import (
     N_COMMON,
@@ -107,6 +108,7 @@ def _evaluate_all(x, y, flow_east, flow_north, n_near, radius_m):
 def replay(streams: Streams, params: ClusterParams) -> Evaluations:
     """:func:`cluster_evaluate` at every LCDP of ``streams`` (``params.lam_s``)."""
     lcdps = lcdp_table(streams, params.lam_s)
+    announce_if_stale()
     declared, values = _evaluate_all(*lcdp_arrays(lcdps), params.k, params.radius_m)
     return Evaluations({**lcdps, "declared": declared, "est_x_m": values[:, 0],
                         "est_y_m": values[:, 1], "cluster_lcdp": values[:, 2].astype(np.int64),

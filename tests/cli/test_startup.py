@@ -1,7 +1,8 @@
 """Start-up: ``--help``, ``--version`` and the help of every command, group and
 sub-command (found by walking the click tree, so a new command is covered) import no
-heavy library, ``declare`` loads only the method it replays and no pandas, and compiling
-the numba kernels is announced once on stderr on a cold cache and never when cached."""
+heavy library, ``declare`` loads only the method it replays and no pandas (and, for a short
+siz_m replay, no compiled kernel), and compiling the numba kernels is announced once on
+stderr on a cold cache and never when cached."""
 
 import os
 import subprocess
@@ -110,29 +111,49 @@ def test_declare_of_a_siz_m_mission_loads_siz_m_alone(tmp_path):
     loaded = _modules("declare", mission)
     assert "cptlogs.replay.siz" in loaded  # it did replay siz_m
     assert not loaded & set(OTHER_METHODS)
-    # a declare of another method loads that one (so the test above can fail)
+    # a declare of another method loads that one (so the test above can fail); its first
+    # run may find the kernels' cache stale, and refreshing it imports every kernel module
+    _modules("declare", mission, "--method", "upflow_cluster")
     other = _modules("declare", mission, "--method", "upflow_cluster")
     assert "cptlogs.replay.upflow_cluster" in other and "cptlogs.replay.likelihood" not in other
 
 
-def _declare(mission: str, cache: str) -> subprocess.CompletedProcess:
+def _declare(mission: str, cache: str, *args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-    return subprocess.run([sys.executable, "-c", PROBE, "declare", mission], env=env,
+    return subprocess.run([sys.executable, "-c", PROBE, "declare", mission, *args], env=env,
                           capture_output=True, text=True, check=True)
 
 
+def _printed(run: subprocess.CompletedProcess) -> list[str]:
+    return [line for line in run.stdout.splitlines() if not line.startswith("MODULES ")]
+
+
 def test_replay_kernels_announce_compiling_once_on_a_cold_cache_only(tmp_path):
+    # upflow_cluster's replay always runs compiled
     mission = str(small_mission().write(tmp_path / "m"))
     cache = str(tmp_path / "numba")
-    cold = _declare(mission, cache)
+    cold = _declare(mission, cache, "--method", "upflow_cluster")
     assert cold.stderr.count("compiling replay kernels, first run only") == 1, cold.stderr
     assert cold.stdout.startswith("mission m1:")
     assert any(Path(cache).rglob("*.nbi"))  # the kernels did compile into the fresh cache
-    warm = _declare(mission, cache)
+    warm = _declare(mission, cache, "--method", "upflow_cluster")
     assert "compiling" not in warm.stderr, warm.stderr
-    printed = [line for line in warm.stdout.splitlines() if not line.startswith("MODULES ")]
-    assert printed == [line for line in cold.stdout.splitlines()
-                       if not line.startswith("MODULES ")]
+    assert _printed(warm) == _printed(cold)
+
+
+def test_a_short_siz_m_declare_loads_no_compiled_kernel_and_says_nothing(tmp_path):
+    # loading the first compiled kernel costs a fresh process 0.4 s (numba's target, which
+    # imports scipy.linalg for its BLAS probe): a short replay runs interpreted
+    # (cptlogs.tiered), so a cold cache stays empty and nothing is announced
+    mission = str(small_mission().write(tmp_path / "m"))
+    cache = tmp_path / "numba"
+    run = _declare(mission, str(cache))
+    assert run.stdout.startswith("mission m1:") and "compiling" not in run.stderr
+    assert not any(cache.rglob("*.nbi"))
+    assert "scipy.linalg" not in run.stdout.split()
+    # the compiled method does load it (so the test can fail)
+    assert "scipy.linalg" in _declare(mission, str(cache), "--method",
+                                      "upflow_cluster").stdout.split()
 
 
 @pytest.mark.parametrize(("given", "threads"), [(None, 1), ("2", min(2, os.cpu_count()))])

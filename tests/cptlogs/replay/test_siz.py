@@ -162,3 +162,74 @@ def test_flow_frame_is_the_transpose_of_eq_4_with_the_from_direction(phi_deg):
 def test_params_accept_numpy_scalars():
     p = SizParams(eps_m=np.float64(2.0), n_dec=np.int64(2), n_m=np.int64(4), n_ini=np.int64(2))
     assert (p.eps_m, p.n_dec) == (2.0, 2)
+
+
+def hostile_lcdps(rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
+    """LCDP positions and flows mixing ordinary values with ties, huge, tiny, zero,
+    NaN and infinite ones."""
+    special = np.array([0.0, -0.0, 1e-310, 1e300, -1e300, np.inf, -np.inf, np.nan, 2.5])
+
+    def column(scale):
+        values = rng.normal(0.0, scale, n)
+        odd = rng.random(n) < 0.05
+        values[odd] = rng.choice(special, odd.sum())
+        ties = rng.random(n) < 0.1
+        values[ties] = np.round(values[ties])
+        return values
+
+    return column(10.0), column(10.0), column(1.0), column(1.0)
+
+
+@pytest.mark.parametrize("upflow", [False, True])
+@pytest.mark.parametrize(("n_dec", "n_m", "n_ini"), [(3, 6, 3), (1, 1, 0), (8, 5, 2),
+                                                     (20, 40, 1)])
+def test_the_interpreted_kernel_gives_the_compiled_numbers_bit_for_bit(n_dec, n_m, n_ini,
+                                                                       upflow):
+    # a short replay runs evaluate_all's own source in the interpreter (cptlogs.tiered):
+    # every output must be the compiled one to the last bit, the sign of zero included (a
+    # NaN's sign and payload carry no meaning: inf - inf gives either)
+    from cptlogs.replay.siz import evaluate_all
+    from cptlogs.tiered import interpreted
+
+    args = (*hostile_lcdps(np.random.default_rng(n_dec * 100 + n_m), 3000), 4.0, n_dec, n_m,
+            n_ini, upflow)
+    compiled = evaluate_all(*args)
+    with np.errstate(all="ignore"):  # numpy's scalars warn where compiled code is silent
+        slow = interpreted(evaluate_all)(*args)
+    assert compiled[0].any() and not compiled[0].all()  # the inputs reach both outcomes
+    for a, b in zip(compiled, slow, strict=True):
+        assert a.dtype == b.dtype and a.shape == b.shape
+        assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f")
+        if a.dtype.kind == "f":
+            numbers = ~np.isnan(a)
+            assert np.array_equal(np.signbit(a[numbers]), np.signbit(b[numbers]))
+
+
+@pytest.mark.parametrize(("lam_s", "n_lcdps"), [(5.0, 7), (0.2, 42)])
+def test_a_declare_is_the_same_interpreted_and_compiled(tmp_path, monkeypatch, lam_s, n_lcdps):
+    # the whole replay of the duck sample (7 LCDPs at lam 5 s, 42 at 0.2 s), its
+    # kernel run by each tier in turn (which tier Tiered picks is tested in test_tiered.py)
+    from pathlib import Path
+
+    from cptlogs.dataset import Mission
+    from cptlogs.ingest.pipeline import ingest
+    from cptlogs.replay import siz
+    from cptlogs.replay.declare import declare
+    from cptlogs.tiered import interpreted
+
+    sample = Path(__file__).resolve().parents[3] / "data_samples" / "duck_mission.mcap"
+    ingest([sample], tmp_path / "duck")
+    mission = Mission.open(tmp_path / "duck")
+    tiers = {"compiled": siz.evaluate_all, "interpreted": interpreted(siz.evaluate_all)}
+    runs = {}
+    for name, kernel in tiers.items():
+        monkeypatch.setattr(siz, "EVALUATE_ALL", lambda work, *args, k=kernel: k(*args))
+        with np.errstate(all="ignore"):
+            runs[name] = declare(mission, params=SizParams(lam_s=lam_s))
+    compiled, slow = runs["compiled"].replayed.columns, runs["interpreted"].replayed.columns
+    assert len(compiled["declared"]) == n_lcdps and compiled.keys() == slow.keys()
+    assert compiled.pop("box_members") == slow.pop("box_members")
+    for name, values in compiled.items():
+        assert np.array_equal(values, slow[name], equal_nan=values.dtype.kind == "f"), name
+    assert (runs["compiled"].x_m, runs["compiled"].t_s) == (runs["interpreted"].x_m,
+                                                            runs["interpreted"].t_s)
