@@ -1,4 +1,4 @@
-"""``--method`` / ``--declarer NAME`` and ``--param NAME=VALUE``: choosing a declaration
+"""``--method NAME`` and ``--param NAME=VALUE``: choosing a declaration
 method and its parameters on the command line (``declare``, ``sweep``, ``sim run``,
 ``sim montecarlo``; ``docs/declarers.md``)."""
 
@@ -7,6 +7,7 @@ from typing import Any
 
 import click
 
+from cli.hints import name_flags
 from cptlogs.errors import CptlogsError
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method, method_names
 
@@ -34,8 +35,14 @@ def parse_params(texts: tuple[str, ...]) -> dict[str, str]:
     return values
 
 
+def param_flags(method: Any, given: dict[str, str]) -> dict[str, str]:
+    """``--param NAME`` as the flag of each parameter of ``method`` (a
+    :class:`~cptlogs.replay.method.Method`) and each name ``given`` by ``--param``."""
+    return {name: f"--param {name}" for name in (*method.field_defaults(), *given)}
+
+
 def method_option(flag: str = "--method", default_text: str | None = None) -> Any:
-    """The ``--method`` (or ``--declarer``) option: a registered method's name."""
+    """The ``--method`` option: a registered method's name."""
     default_text = default_text or f"{DEFAULT_METHOD}, or a simulated mission's own"
     return click.option(flag, "method", metavar="NAME",
                         help=f"Declaration method: {', '.join(method_names())}  "
@@ -50,10 +57,26 @@ def param_option(help_text: str = "A parameter of the method, NAME=VALUE; repeat
 
 
 def sim_declarer_options(command: click.Command) -> click.Command:
-    """``--declarer NAME`` and ``--param NAME=VALUE`` of ``sim run`` and ``sim montecarlo``."""
+    """``--method NAME`` (``--declarer`` before: :mod:`cli.spelling`) and ``--param
+    NAME=VALUE`` of ``sim run`` and ``sim montecarlo``."""
     command = param_option("A parameter of the declarer, NAME=VALUE; repeatable "
                            "(see docs/declarers.md)  [default: the parameters'].")(command)
-    return method_option("--declarer", "the parameters' declarer, siz_m")(command)
+    return method_option("--method", "the parameters' declarer, siz_m")(command)
+
+
+def sim_params(params_file: Any, t_max: float | None, method: str | None,
+               param: tuple[str, ...]) -> Any:
+    """The :class:`sim.params.SimParams` of ``sim run`` and ``sim montecarlo``: those of
+    ``--params`` (default docs/simulator.md's), ``--t-max`` over them, flying the
+    declarer of :func:`with_declarer`.  Errors about a ``siz_m`` parameter (the
+    ``[siz]`` table) hint ``--param NAME``."""
+    from sim.params import SimParams, load_params
+
+    name_flags(param_flags(get_method(DEFAULT_METHOD), {}))
+    params = load_params(params_file) if params_file else SimParams()
+    if t_max is not None:
+        params = replace(params, t_max_s=t_max)
+    return with_declarer(params, method, param)
 
 
 def with_declarer(params: Any, method: str | None, param: tuple[str, ...]) -> Any:
@@ -64,8 +87,10 @@ def with_declarer(params: Any, method: str | None, param: tuple[str, ...]) -> An
         return params
     name = method or params.declarer
     chosen = get_method(name)
+    given = parse_params(param)
+    name_flags(param_flags(chosen, given))
     base = dict(params.declarer_params) if name == params.declarer else {}
-    values = {**base, **parse_params(param)}
+    values = {**base, **given}
     typed = chosen.params_json(chosen.make_params(values))
     return replace(params, declarer=name,
                    declarer_params={k: typed[k] for k in values})

@@ -3,7 +3,7 @@
 Every sub-command is a few lines in its own module calling a library function.
 A :class:`~cptlogs.errors.CptlogsError` becomes a one-line message on stderr
 and exit status 2, followed by the flag of the error's ``option`` when it names one
-(``--force``); anything else is a bug and shows its traceback.
+(``--force``; :mod:`cli.hints`); anything else is a bug and shows its traceback.
 """
 
 import gc
@@ -13,6 +13,7 @@ import sys
 
 import click
 
+from cli.hints import flag_hint
 from cptlogs import __version__
 from cptlogs.errors import CptlogsError
 from cptlogs.lazyimport import attribute
@@ -66,10 +67,7 @@ class LazyGroup(click.Group):
         try:
             return super().invoke(ctx)
         except CptlogsError as err:
-            message = " ".join(str(err).split())
-            flags = (err.option,) if isinstance(err.option, str) else err.option or ()
-            if flags:
-                message += f" ({', or '.join('--' + f.replace('_', '-') for f in flags)})"
+            message = " ".join(str(err).split()) + flag_hint(ctx, err.option)
             click.echo(f"cptlogs: error: {message}", err=True)
             ctx.exit(2)
 

@@ -1,12 +1,12 @@
 """``cptlogs sim montecarlo``: resumable Monte Carlo campaign and its Table II (sim.montecarlo)."""
 
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 import click
 
-from cli.declarer_options import sim_declarer_options, with_declarer
+from cli.declarer_options import sim_declarer_options, sim_params
+from cli.spelling import SpellingCommand
 
 PATH = click.Path(path_type=Path)
 
@@ -14,10 +14,10 @@ EXAMPLES = """\b
 Examples:
   cptlogs sim montecarlo --runs 1000 -o out/mc1000
   cptlogs sim montecarlo --runs 100 --observe --workers 2 -o out/mc100
-  cptlogs sim montecarlo --runs 100 --declarer upflow_cluster -o out/mc100-cluster"""
+  cptlogs sim montecarlo --runs 100 --method upflow_cluster -o out/mc100-cluster"""
 
 
-@click.command("montecarlo", epilog=EXAMPLES,
+@click.command("montecarlo", cls=SpellingCommand, epilog=EXAMPLES,
                short_help="Run a Monte Carlo campaign; print Table II.")
 @click.option("--runs", default=1000, show_default=True, type=click.IntRange(min=1),
               help="Number of runs (seeds seed0 .. seed0 + runs - 1).")
@@ -49,14 +49,10 @@ def montecarlo(ctx: click.Context, runs: int, seed0: int, params_file: Path | No
     """
     from cptlogs.mcsummary import to_markdown
     from sim.montecarlo import DaskExecutor, LocalExecutor, open_campaign
-    from sim.params import SimParams, load_params
 
     if scheduler and local_dask:
         raise click.UsageError("use either --scheduler ADDRESS or --dask, not both")
-    params = load_params(params_file) if params_file else SimParams()
-    if t_max is not None:
-        params = replace(params, t_max_s=t_max)
-    params = with_declarer(params, method, param)
+    params = sim_params(params_file, t_max, method, param)
     if scheduler or local_dask:
         executor = DaskExecutor(scheduler, workers)
     else:

@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 
 from cli.declarer_options import method_option, param_option
-from cli.siz_options import declarer_options, field_of, option_values, resolve
+from cli.siz_options import declarer_options, option_values, resolve
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
 from cptlogs.replay.sizparams import SizParams
 
@@ -95,9 +95,7 @@ def sweep_cmd(missions: tuple[Path, ...], method: str | None, param: tuple[str, 
 
     chosen = get_method(method or DEFAULT_METHOD)
     texts = option_values(chosen, param, **options)
-    labels = {field_of(option): option.replace("_", "-")
-              for option, text in options.items() if text is not None}
-    grid = MethodGrid.parse(chosen, texts, labels)
+    grid = MethodGrid.parse(chosen, texts)
     check_output(output, PARQUET, force, inputs=missions)
     rows = sweep((Mission.open(p) for p in missions), grid, threshold=threshold)
     summary = summarize(rows, radius_m=radius)

@@ -3,12 +3,11 @@
 The simulator (numba) and the writers are imported when a command runs, so the help of
 ``sim`` and its sub-commands loads none of them."""
 
-from dataclasses import replace
 from pathlib import Path
 
 import click
 
-from cli.declarer_options import sim_declarer_options, with_declarer
+from cli.declarer_options import sim_declarer_options, sim_params
 from cli.montecarlo import montecarlo
 from cli.spelling import SpellingCommand, parse_origin
 from cptlogs.lazyimport import attribute
@@ -24,7 +23,7 @@ RUN_EXAMPLES = """\b
 Examples:
   cptlogs sim run --seed 7 -o out/sim7 --export mcap out/sim7.mcap
   cptlogs sim run --seed 3 --origin 36.18,-75.75 --mission-id duck-sim -o out/sim3
-  cptlogs sim run --seed 7 --declarer upflow_cluster --param k=4 -o out/sim7-cluster"""
+  cptlogs sim run --seed 7 --method upflow_cluster --param k=4 -o out/sim7-cluster"""
 
 
 @click.group(epilog=RUN_EXAMPLES)
@@ -59,18 +58,14 @@ def run_cmd(seed: int, params_file: Path | None, t_max: float | None, observe: b
             param: tuple[str, ...], output: Path, force: bool) -> None:
     """Simulate one run and write it as the mission dataset OUTPUT.
 
-    The vehicle declares online with the parameters' declarer (siz_m) unless --declarer
+    The vehicle declares online with the parameters' declarer (siz_m) unless --method
     names another; the mission records it, and cptlogs declare replays it."""
     from cptlogs.dataset.mission import MISSION_OUTPUT
     from cptlogs.outputs import check_output
     from sim.mission import export_logs, write_mission
-    from sim.params import SimParams, load_params
     from sim.run import run
 
-    params = load_params(params_file) if params_file else SimParams()
-    if t_max is not None:
-        params = replace(params, t_max_s=t_max)
-    params = with_declarer(params, method, param)
+    params = sim_params(params_file, t_max, method, param)
     check_output(output, MISSION_OUTPUT, force, inputs=[params_file] if params_file else [])
     for i, (fmt, path) in enumerate(exports):
         others = [output, *(p for j, (_, p) in enumerate(exports) if j != i)]

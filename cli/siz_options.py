@@ -8,7 +8,14 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from cli.declarer_options import DeclarerOptionError, method_option, param_option, parse_params
+from cli.declarer_options import (
+    DeclarerOptionError,
+    method_option,
+    param_flags,
+    param_option,
+    parse_params,
+)
+from cli.hints import name_flags
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
 from cptlogs.replay.sizparams import ESTIMATES, SizParams
 
@@ -72,9 +79,15 @@ def field_of(option: str) -> str:
 def option_values(method: "Method", param: tuple[str, ...], **options: Any) -> dict[str, Any]:
     """The parameter values the options give ``method`` (texts from ``--param``; all
     texts for a sweep), by parameter name; a SIZ_M option for another method, an option
-    ``method`` lacks or one parameter given twice is a :class:`DeclarerOptionError`."""
+    ``method`` lacks or one parameter given twice is a :class:`DeclarerOptionError`.
+    Errors about a parameter then hint at its option (:func:`cli.hints.name_flags`):
+    ``--param NAME`` when given so, else the option of its own the command has."""
     values: dict[str, Any] = dict(parse_params(param))
     fields = method.field_defaults()
+    name_flags({**param_flags(method, values),
+                **{field_of(option): "--" + option.replace("_", "-") for option in options
+                   if (option in SHARED_FIELDS or method.name == DEFAULT_METHOD)
+                   and field_of(option) in fields and field_of(option) not in values}})
     for option, value in options.items():
         if value is None:
             continue

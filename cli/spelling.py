@@ -1,9 +1,10 @@
 """One spelling per option across the commands, and the old spellings still accepted.
 
-The origin of the local frame is ``--origin LAT,LON`` (one word, degrees) and a mission's
-id ``--mission-id ID`` everywhere.  Commands built with ``cls=SpellingCommand`` also take
-the old ``sim run`` spellings, ``--origin LAT LON`` and ``--id ID``, rewrite them to the
-new ones before parsing and log a deprecation warning.
+The origin of the local frame is ``--origin LAT,LON`` (one word, degrees), a mission's
+id ``--mission-id ID`` and a declaration method ``--method NAME`` everywhere.  Commands
+built with ``cls=SpellingCommand`` also take the old ``sim`` spellings, ``--origin LAT
+LON``, ``--id ID`` and ``--declarer NAME``, rewrite them to the new ones before parsing
+and log a deprecation warning.
 """
 
 import logging
@@ -16,7 +17,7 @@ if TYPE_CHECKING:
 
 log = logging.getLogger("cptlogs.cli")
 
-RENAMED = {"--id": "--mission-id"}
+RENAMED = {"--id": "--mission-id", "--declarer": "--method"}
 """Old option name -> its one spelling."""
 
 def parse_origin(text: str | None) -> "Origin | None":

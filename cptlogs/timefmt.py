@@ -45,8 +45,9 @@ def iso_utc(t_ns: int) -> str:
     return str(iso_utc_array(np.array([int(t_ns)]))[0])
 
 
-def parse_iso_ns(text: str, what: str) -> int:
+def parse_iso_ns(text: str, what: str, error: type[CptlogsError] = CptlogsError) -> int:
     """Nanoseconds since the epoch of an ISO 8601 time; naive times are taken as UTC.
+    Anything else raises ``error`` naming ``what``.
 
     Words pandas also reads (``now``, ``NaT``) and times beyond the years
     1677-2262 of int64 nanoseconds are errors.  The form :func:`iso_utc` writes (every
@@ -66,8 +67,8 @@ def parse_iso_ns(text: str, what: str) -> int:
             stamp = stamp.tz_localize("UTC")
         return int(stamp.tz_convert("UTC").as_unit("ns").value)
     except (ValueError, TypeError) as err:
-        raise CptlogsError(f"{what}: {text!r} is not an ISO 8601 time between the years "
-                           "1677 and 2262") from err
+        raise error(f"{what}: {text!r} is not an ISO 8601 time between the years "
+                    "1677 and 2262") from err
 
 
 def to_utc_series(t_ns: np.ndarray) -> "pd.Series":

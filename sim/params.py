@@ -171,7 +171,7 @@ class SimParams:
         try:
             method = get_method(self.declarer)
             if not method.online:
-                raise ReplayError(f"method {method.name} cannot fly online")
+                raise ReplayError(f"method {method.name} cannot fly online", option="method")
             base = self.siz if method.name == DEFAULT_METHOD else method.defaults()
             names = {f.name for f in fields(base)}
             own = {k: v for k, v in (("lam_s", self.lam_s), ("threshold", self.threshold_v),
@@ -183,7 +183,7 @@ class SimParams:
                                   f"{self.declarer_params!r}")
             return method, method.make_params(self.declarer_params, replace(base, **own))
         except ReplayError as err:
-            raise SimError(f"declarer {self.declarer!r}: {err}") from err
+            raise SimError(f"declarer {self.declarer!r}: {err}", option=err.option) from err
 
     def _check_ranges(self) -> None:
         positive = ("dt_s", "t_max_s", "k_m2ps", "noise_omega_radps", "release_rate_hz",
@@ -320,7 +320,7 @@ def _siz_from(doc: Any, where: str) -> SizParams:
     try:
         return SizParams(**doc)
     except ReplayError as err:
-        raise SimError(f"{where} [siz]: {err}") from err
+        raise SimError(f"{where} [siz]: {err}", option=err.option) from err
 
 
 def load_params(path: Path | str) -> SimParams:

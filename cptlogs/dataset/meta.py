@@ -12,7 +12,7 @@ from typing import Any, get_args, get_origin
 import numpy as np
 
 from cptlogs.dataset.schema import FORMAT, PROFILE, READABLE_FORMATS, STREAMS
-from cptlogs.errors import CptlogsError, DatasetError, OriginError
+from cptlogs.errors import DatasetError, OriginError
 from cptlogs.geo import check_degrees
 from cptlogs.timefmt import NS_PER_S, iso_utc, parse_iso_ns
 
@@ -246,10 +246,7 @@ class MissionMeta:
                 f"mission.json: format is {obj.get('format')!r}, expected {FORMAT!r} "
                 f"(or an older {', '.join(map(repr, READABLE_FORMATS[:-1]))})"
             )
-        try:
-            t0_ns = parse_iso_ns(_get(obj, "t0_utc", str), "mission.json t0_utc")
-        except CptlogsError as err:
-            raise DatasetError(str(err)) from err
+        t0_ns = parse_iso_ns(_get(obj, "t0_utc", str), "mission.json t0_utc", DatasetError)
         origin = _optional_object(obj, "origin")
         source = _optional_object(obj, "source")
         return cls(

@@ -135,7 +135,7 @@ class Mission:
         try:
             meta = MissionMeta.from_json(doc)
         except DatasetError as err:
-            raise DatasetError(f"{path}: {err}") from err
+            raise DatasetError(f"{path}: {err}", option=err.option) from err
         unknown = set(meta.streams) - set(STREAMS)
         if unknown:
             raise DatasetError(f"{meta_path}: unknown streams {sorted(unknown)}")

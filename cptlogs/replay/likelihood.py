@@ -38,7 +38,7 @@ def _number(name: str, value: object, low: float, strict: bool) -> None:
           and (value > low if strict else value >= low))
     if not ok:
         bound = "" if low == -math.inf else f" {'>' if strict else '>='} {low:g}"
-        raise ReplayError(f"{name} must be a finite number{bound}, got {value!r}")
+        raise ReplayError(f"{name} must be a finite number{bound}, got {value!r}", option=name)
 
 
 def _probability(name: str, value: object, closed_top: bool) -> None:
@@ -46,7 +46,8 @@ def _probability(name: str, value: object, closed_top: bool) -> None:
           and (value <= 1 if closed_top else value < 1))
     if not ok:
         top = "1]" if closed_top else "1)"
-        raise ReplayError(f"{name} must be a probability in (0, {top}, got {value!r}")
+        raise ReplayError(f"{name} must be a probability in (0, {top}, got {value!r}",
+                          option=name)
 
 
 @dataclass(frozen=True)
@@ -101,24 +102,28 @@ class LikelihoodParams:
         hits = self.min_hits
         if isinstance(hits, bool) or not isinstance(hits, int | np.integer) or not (
                 1 <= hits <= MAX_MIN_HITS):
-            raise ReplayError(f"min_hits must be an integer in 1 .. {MAX_MIN_HITS}, got {hits!r}")
+            raise ReplayError(f"min_hits must be an integer in 1 .. {MAX_MIN_HITS}, got {hits!r}",
+                              option="min_hits")
         for name in ("obs_period_s", "flow_period_s"):
             if round(getattr(self, name) * NS_PER_S) < 1:
                 raise ReplayError(f"{name} = {getattr(self, name)!r} s is shorter than a "
-                                  "nanosecond")
+                                  "nanosecond", option=name)
         if self.window_s < self.release_step_s:
             raise ReplayError(f"window_s ({self.window_s:g} s) must be at least "
-                              f"release_step_s ({self.release_step_s:g} s)")
+                              f"release_step_s ({self.release_step_s:g} s)",
+                              option=("window_s", "release_step_s"))
         if self.n_release > MAX_RELEASES:
             raise ReplayError(f"window_s / release_step_s = {self.n_release} release times is "
-                              f"more than the limit of {MAX_RELEASES}: use a longer release_step_s")
+                              f"more than the limit of {MAX_RELEASES}: use a longer release_step_s",
+                              option="release_step_s")
         for name in BOUNDS:
             if getattr(self, name) is not None:
                 _number(name, getattr(self, name), -math.inf, strict=True)
         for low, high in (("x_min_m", "x_max_m"), ("y_min_m", "y_max_m")):
             a, b = getattr(self, low), getattr(self, high)
             if a is not None and b is not None and not a < b:
-                raise ReplayError(f"{low} ({a:g} m) must be less than {high} ({b:g} m)")
+                raise ReplayError(f"{low} ({a:g} m) must be less than {high} ({b:g} m)",
+                                  option=(low, high))
         check_threshold(self.threshold)
 
     @property

@@ -179,7 +179,7 @@ def online_state(n_ints: int, n_floats: int, n_rows: int, n_columns: int,
 class Method:
     """One source-declaration method.
 
-    ``name``: the ``--method`` / ``--declarer`` name; ``params``: its frozen parameter
+    ``name``: the ``--method`` name; ``params``: its frozen parameter
     dataclass (every field has a default; units in the names; a ``threshold`` field of
     ``None`` means the mission's own); ``summary``: one line for help texts;
     ``replay(streams, params) -> Evaluations``: the offline replay; ``columns``: its
@@ -233,12 +233,13 @@ class Method:
         unknown = sorted(set(values) - set(known))
         if unknown:
             raise ReplayError(f"method {self.name}: unknown parameter(s) {', '.join(unknown)}; "
-                              f"its parameters are {', '.join(known)}")
+                              f"its parameters are {', '.join(known)}", option=tuple(unknown))
         base = self.defaults() if base is None else base
         current = {name: getattr(base, name) for name in known}
         hints = typing.get_type_hints(self.params)
         for name, value in values.items():
-            current[name] = convert_value(f"{self.name} parameter {name}", value, hints[name])
+            current[name] = convert_value(f"{self.name} parameter {name}", value, hints[name],
+                                          option=name)
         try:
             return self.params(**current)
         except (TypeError, ValueError) as err:
@@ -254,18 +255,18 @@ class Method:
                 for f in fields(self.params)}
 
 
-def convert_value(what: str, value: Any, kind: Any) -> Any:
+def convert_value(what: str, value: Any, kind: Any, option: str | None = None) -> Any:
     """``value`` (text from the command line, or a JSON value) as the field type ``kind``
     (``float``, ``int``, ``bool``, ``str`` or one of them ``| None``); :class:`ReplayError`
-    naming ``what`` when it is not one."""
+    naming ``what`` (its ``option``: the parameter ``option``) when it is not one."""
     options = typing.get_args(kind) if isinstance(kind, types.UnionType) else (kind,)
     if value is None or (isinstance(value, str) and value.strip().lower() in ("none", "null")):
         if type(None) in options:
             return None
-        raise ReplayError(f"{what} cannot be none")
+        raise ReplayError(f"{what} cannot be none", option=option)
     kind = next(k for k in options if k is not type(None))
     if isinstance(value, str):
-        return _from_text(what, value.strip(), kind)
+        return _from_text(what, value.strip(), kind, option)
     if kind is float and isinstance(value, int | float) and not isinstance(value, bool):
         return float(value)
     if kind is int and isinstance(value, int) and not isinstance(value, bool):
@@ -274,10 +275,10 @@ def convert_value(what: str, value: Any, kind: Any) -> Any:
         return int(value)
     if isinstance(value, kind) and (kind is bool or not isinstance(value, bool)):
         return value
-    raise ReplayError(f"{what} must be {_kind_name(kind)}, got {value!r}")
+    raise ReplayError(f"{what} must be {_kind_name(kind)}, got {value!r}", option=option)
 
 
-def _from_text(what: str, text: str, kind: type) -> Any:
+def _from_text(what: str, text: str, kind: type, option: str | None) -> Any:
     if kind is str:
         return text
     if kind is bool:
@@ -285,11 +286,12 @@ def _from_text(what: str, text: str, kind: type) -> Any:
             return True
         if text.lower() in ("false", "no", "0"):
             return False
-        raise ReplayError(f"{what} must be true or false, got {text!r}")
+        raise ReplayError(f"{what} must be true or false, got {text!r}", option=option)
     try:
         return kind(text)
     except ValueError as err:
-        raise ReplayError(f"{what} must be {_kind_name(kind)}, got {text!r}") from err
+        raise ReplayError(f"{what} must be {_kind_name(kind)}, got {text!r}",
+                          option=option) from err
 
 
 def _kind_name(kind: type) -> str:

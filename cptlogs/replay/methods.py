@@ -40,7 +40,7 @@ def get_method(name: str) -> "Method":
     listing the known ones otherwise."""
     if name not in METHOD_MODULES:
         raise ReplayError(f"unknown declaration method {name!r}; known methods: "
-                          f"{', '.join(METHOD_MODULES)}")
+                          f"{', '.join(METHOD_MODULES)}", option="method")
     method = importlib.import_module(METHOD_MODULES[name]).METHOD
     if method.name != name:
         raise ValueError(f"{METHOD_MODULES[name]} defines method {method.name!r}, "

@@ -25,18 +25,21 @@ def check_lam(lam_s: object) -> None:
     if isinstance(lam_s, bool) or not isinstance(lam_s, int | float) or not (
         math.isfinite(lam_s) and lam_s >= 0
     ):
-        raise ReplayError(f"lam must be a finite number of seconds >= 0, got {lam_s!r}")
+        raise ReplayError(f"lam must be a finite number of seconds >= 0, got {lam_s!r}",
+                          option="lam_s")
     if lam_s > MAX_LAM_S:
-        raise ReplayError(f"lam = {lam_s:g} s is longer than the limit of {MAX_LAM_S:g} s")
+        raise ReplayError(f"lam = {lam_s:g} s is longer than the limit of {MAX_LAM_S:g} s",
+                          option="lam_s")
 
 
 def check_count(name: str, value: object) -> None:
     """Raise :class:`ReplayError` unless ``value`` is an integer in 1 .. :data:`MAX_COUNT`
     (a count of LCDPs)."""
     if isinstance(value, bool) or not isinstance(value, Integral) or value < 1:
-        raise ReplayError(f"{name} must be a positive integer, got {value!r}")
+        raise ReplayError(f"{name} must be a positive integer, got {value!r}", option=name)
     if value > MAX_COUNT:
-        raise ReplayError(f"{name} = {value} is more than the limit of {MAX_COUNT} LCDPs")
+        raise ReplayError(f"{name} = {value} is more than the limit of {MAX_COUNT} LCDPs",
+                          option=name)
 
 
 def check_threshold(threshold: object) -> None:
@@ -46,4 +49,5 @@ def check_threshold(threshold: object) -> None:
         return
     if isinstance(threshold, bool) or not (isinstance(threshold, Real)
                                            and math.isfinite(threshold)):
-        raise ReplayError(f"threshold must be a finite number, got {threshold!r}")
+        raise ReplayError(f"threshold must be a finite number, got {threshold!r}",
+                          option="threshold")

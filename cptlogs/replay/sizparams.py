@@ -40,17 +40,20 @@ class SizParams:
     def __post_init__(self) -> None:
         eps = self.eps_m
         if isinstance(eps, bool) or not (isinstance(eps, Real) and math.isfinite(eps) and eps > 0):
-            raise ReplayError(f"eps_m must be a positive number of metres, got {self.eps_m!r}")
+            raise ReplayError(f"eps_m must be a positive number of metres, got {self.eps_m!r}",
+                              option="eps_m")
         for name in ("n_dec", "n_m", "n_ini"):
             check_count(name, getattr(self, name))
         if self.n_dec > self.n_m:
-            raise ReplayError(f"n_dec ({self.n_dec}) must not exceed n_m ({self.n_m})")
+            raise ReplayError(f"n_dec ({self.n_dec}) must not exceed n_m ({self.n_m})",
+                              option=("n_dec", "n_m"))
         if self.n_ini > self.n_m:
-            raise ReplayError(f"n_ini ({self.n_ini}) must not exceed n_m ({self.n_m})")
+            raise ReplayError(f"n_ini ({self.n_ini}) must not exceed n_m ({self.n_m})",
+                              option=("n_ini", "n_m"))
         if self.estimate not in ESTIMATES:
             raise ReplayError(
-                f"estimate must be one of {', '.join(ESTIMATES)}, got {self.estimate!r}"
-            )
+                f"estimate must be one of {', '.join(ESTIMATES)}, got {self.estimate!r}",
+                option="estimate")
         check_lam(self.lam_s)
         check_threshold(self.threshold)
 

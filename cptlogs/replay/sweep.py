@@ -40,6 +40,8 @@ PARAM_COLUMNS = ("eps_m", "n_dec", "n_m", "n_ini", "estimate", "lam_s")
 RESULT_COLUMNS = ("declared", "t_s", "x_m", "y_m", "error_m", "n_lcdps_seen", "truth_known")
 OPTION_NAMES = {"eps_m": "eps", "n_dec": "n-dec", "n_m": "n-m", "n_ini": "n-ini",
                 "lam_s": "lam"}
+"""Short names a figure accepts for a ``siz_m`` parameter (``eps`` for ``eps_m``);
+messages name the parameters themselves."""
 BOTH_ESTIMATES = "both"
 """The estimate text that sweeps every estimate (:data:`~cptlogs.replay.sizparams.ESTIMATES`)."""
 MAX_VALUES = 100_000
@@ -52,10 +54,11 @@ MAX_ROWS = 2_000_000
 
 
 def parse_values(text: str, name: str, kind: type = float) -> tuple:
-    """Values of a sweep option: ``a:b:step`` or ``a:b`` (inclusive, step 1) or ``v1,v2,...``.
+    """Values of parameter ``name``: ``a:b:step`` or ``a:b`` (inclusive, step 1) or
+    ``v1,v2,...``.
 
     ``kind`` is ``float`` or ``int``; decimal arithmetic keeps ``0:1:0.1`` exact.
-    Raises :class:`ReplayError` naming the parameter on malformed text.
+    Raises :class:`ReplayError` naming the parameter (its ``option``) on malformed text.
     """
     text = text.strip()
     try:
@@ -116,9 +119,19 @@ def _range(text: str, name: str) -> list[Decimal]:
 
 
 def _estimates(text: str) -> tuple[str, ...]:
-    """The estimate names of a comma-separated list, or all of them for ``"both"``."""
-    names = ESTIMATES if text.strip() == BOTH_ESTIMATES else text.split(",")
-    return tuple(dict.fromkeys(e.strip() for e in names))
+    """The estimate names of a comma-separated list, or all of them for ``"both"`` (alone);
+    :class:`ReplayError` for any other name."""
+    if text.strip() == BOTH_ESTIMATES:
+        return ESTIMATES
+    names = tuple(dict.fromkeys(e.strip() for e in text.split(",")))
+    if BOTH_ESTIMATES in names:
+        raise _bad("estimate", text, f"lists {BOTH_ESTIMATES!r} with others: {BOTH_ESTIMATES!r} "
+                   f"must stand alone (it is every estimate, {','.join(ESTIMATES)})")
+    unknown = [e for e in names if e not in ESTIMATES]
+    if unknown:
+        raise _bad("estimate", text, f"has {unknown[0]!r}: give {', '.join(ESTIMATES)}, a "
+                   f"list of them or {BOTH_ESTIMATES}")
+    return names
 
 
 def check_grid_size(counts: dict[str, int]) -> None:
@@ -126,10 +139,10 @@ def check_grid_size(counts: dict[str, int]) -> None:
     make more than :data:`MAX_COMBINATIONS` combinations."""
     total = math.prod(counts.values())
     if total > MAX_COMBINATIONS:
-        sizes = " x ".join(f"{OPTION_NAMES.get(name, name)} {count}"
-                           for name, count in counts.items() if count > 1)
+        swept = tuple(name for name, count in counts.items() if count > 1)
+        sizes = " x ".join(f"{name} {counts[name]}" for name in swept)
         raise ReplayError(f"sweep: the grid has {total} combinations ({sizes}), more than the "
-                          f"limit of {MAX_COMBINATIONS}: sweep fewer values")
+                          f"limit of {MAX_COMBINATIONS}: sweep fewer values", option=swept)
 
 
 @dataclass(frozen=True)
@@ -150,7 +163,7 @@ class SweepGrid:
     def __post_init__(self) -> None:
         for name in PARAM_COLUMNS:
             if not getattr(self, name):
-                raise ReplayError(f"sweep: no value given for {name}")
+                raise ReplayError(f"sweep: no value given for {name}", option=name)
         check_grid_size({name: len(getattr(self, name)) for name in PARAM_COLUMNS})
         for eps in self.eps_m:
             SizParams(eps_m=eps)
@@ -168,7 +181,7 @@ class SweepGrid:
         ``estimate`` is a comma-separated list of names, or ``"both"`` for every estimate.
         The grid's size is checked (:func:`check_grid_size`) before any value list is built."""
         check_grid_size({name: len(_estimates(text)) if name == "estimate"
-                         else value_count(text, OPTION_NAMES[name])
+                         else value_count(text, name)
                          for name, text in texts.items()})
         values = {}
         for name, text in texts.items():
@@ -176,7 +189,7 @@ class SweepGrid:
                 values[name] = _estimates(text)
             else:
                 kind = int if name in ("n_dec", "n_m", "n_ini") else float
-                values[name] = parse_values(text, OPTION_NAMES[name], kind)
+                values[name] = parse_values(text, name, kind)
         return cls(**values)
 
     def combinations(self) -> pd.DataFrame:
@@ -184,7 +197,8 @@ class SweepGrid:
         rows = [c for c in itertools.product(*(getattr(self, n) for n in PARAM_COLUMNS))
                 if c[1] <= c[2] and c[3] <= c[2]]
         if not rows:
-            raise ReplayError("sweep: no combination has n_dec <= n_m and n_ini <= n_m")
+            raise ReplayError("sweep: no combination has n_dec <= n_m and n_ini <= n_m",
+                              option=("n_dec", "n_ini", "n_m"))
         combos = pd.DataFrame(rows, columns=list(PARAM_COLUMNS))
         return combos.astype({"eps_m": float, "n_dec": np.int64, "n_m": np.int64,
                               "n_ini": np.int64, "lam_s": float})
@@ -214,28 +228,28 @@ class MethodGrid:
         unknown = sorted(set(self.values) - set(names))
         if unknown:
             raise ReplayError(f"sweep: method {self.method.name} has no parameter(s) "
-                              f"{', '.join(unknown)}; it sweeps {', '.join(names)}")
+                              f"{', '.join(unknown)}; it sweeps {', '.join(names)}",
+                              option=tuple(unknown))
         for name, values in self.values.items():
             if not values:
-                raise ReplayError(f"sweep: no value given for {name}")
+                raise ReplayError(f"sweep: no value given for {name}", option=name)
         check_grid_size({name: len(v) for name, v in self.values.items()})
 
     @classmethod
-    def parse(cls, method: Method, texts: dict[str, str],
-              labels: dict[str, str] | None = None) -> "MethodGrid":
+    def parse(cls, method: Method, texts: dict[str, str]) -> "MethodGrid":
         """A grid from texts by parameter name: numbers as :func:`parse_values`
         (``a:b:step``, ``a:b`` or ``v1,v2``), texts and flags as ``v1,v2`` (``estimate``
-        of ``siz_m`` also ``both``).  The size is checked before any list is built.
-        ``labels``: the option name of a parameter in messages (default ``param NAME``)."""
-        labels = {name: (labels or {}).get(name, f"param {name}") for name in texts}
+        of ``siz_m`` also ``both``).  The size is checked before any list is built; errors
+        name the parameter (their ``option``)."""
         names = swept_names(method)
         unknown = sorted(set(texts) - set(names))
         if unknown:
             raise ReplayError(f"sweep: method {method.name} has no parameter(s) "
-                              f"{', '.join(unknown)}; it sweeps {', '.join(names)}")
+                              f"{', '.join(unknown)}; it sweeps {', '.join(names)}",
+                              option=tuple(unknown))
         hints = typing.get_type_hints(method.params)
         kinds = {name: _base_kind(hints[name]) for name in texts}
-        check_grid_size({name: value_count(text, labels[name])
+        check_grid_size({name: value_count(text, name)
                          if kinds[name] in (int, float) else len(text.split(","))
                          for name, text in texts.items()})
         values = {}
@@ -243,10 +257,10 @@ class MethodGrid:
             if method is SIZ_M and name == "estimate":
                 values[name] = _estimates(text)
             elif kinds[name] in (int, float):
-                values[name] = parse_values(text, labels[name], kinds[name])
+                values[name] = parse_values(text, name, kinds[name])
             else:
                 values[name] = tuple(dict.fromkeys(
-                    convert_value(f"{method.name} parameter {name}", v, hints[name])
+                    convert_value(f"{method.name} parameter {name}", v, hints[name], name)
                     for v in text.split(",")))
         return cls(method, values)
 
@@ -269,13 +283,18 @@ class MethodGrid:
                 continue
             rows.append(combo)
             accepted.update(zip(names, combo, strict=True))
-        for item, err in errors.items():
-            if item not in accepted:
-                raise ReplayError(f"sweep: {item[0]} = {item[1]!r} fits no combination: "
-                                  f"{err}") from err
+        unfit = [(item, err) for item, err in errors.items() if item not in accepted]
+        if unfit:  # blame a value of the parameter the error is about, if there is one
+            item, err = next(((i, e) for i, e in unfit if i[0] in _option_names(e)), unfit[0])
+            raise ReplayError(f"sweep: {item[0]} = {item[1]!r} fits no combination: "
+                              f"{err}", option=item[0]) from err
         if not rows:
             raise ReplayError(f"sweep: no combination of the {self.method.name} values is valid")
         return pd.DataFrame(rows, columns=list(names))
+
+
+def _option_names(err: ReplayError) -> tuple[str, ...]:
+    return (err.option,) if isinstance(err.option, str) else err.option or ()
 
 
 def _base_kind(kind: object) -> object:

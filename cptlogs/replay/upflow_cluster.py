@@ -55,7 +55,8 @@ class ClusterParams:
         check_count("k", self.k)
         r = self.radius_m
         if isinstance(r, bool) or not (isinstance(r, Real) and math.isfinite(r) and r > 0):
-            raise ReplayError(f"radius_m must be a positive number of metres, got {r!r}")
+            raise ReplayError(f"radius_m must be a positive number of metres, got {r!r}",
+                              option="radius_m")
         lam_ns(self.lam_s)
         check_threshold(self.threshold)
 

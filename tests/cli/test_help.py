@@ -90,6 +90,19 @@ def test_respell_rewrites_the_old_spellings_only():
     kept = ["--origin", "36,-75", "in.mcap", "--mission-id", "z", "--identity"]
     assert respell(kept) == kept
     assert respell(["--origin", "36", "in.mcap"]) == ["--origin", "36", "in.mcap"]
+    assert respell(["--declarer", "x", "--declarer=y"]) == ["--method", "x", "--method=y"]
+
+
+@pytest.mark.parametrize("spelling", [["--method", "nope"], ["--declarer", "nope"]])
+@pytest.mark.parametrize("command", [["sim", "run"], ["sim", "montecarlo"]])
+def test_sim_takes_method_and_the_old_declarer_with_a_warning(tmp_path, command, spelling):
+    res = CliRunner().invoke(cli, [*command, *spelling, "-o", str(tmp_path / "m")])
+    assert res.exit_code == 2
+    assert res.stderr.endswith("unknown declaration method 'nope'; known methods: siz_m, "
+                               "upflow_cluster, likelihood (--method)\n")
+    old = "--declarer" in spelling
+    assert ("cptlogs: warning: --declarer is deprecated: use --method" in res.stderr) == old
+    assert "--declarer" not in _help(tuple(command)) and "--method NAME" in _help(tuple(command))
 
 
 @pytest.mark.parametrize("spelling", [

@@ -223,7 +223,7 @@ def test_a_results_directory_of_the_previous_format_is_a_one_line_error(tmp_path
 def test_campaign_flies_the_declarer_asked(tmp_path, params_file):
     out = tmp_path / "mc"
     result = invoke("--runs", "1", "--params", str(params_file), "--workers", "1",
-                    "--declarer", "upflow_cluster", "--param", "k=2", "--keep-missions",
+                    "--method", "upflow_cluster", "--param", "k=2", "--keep-missions",
                     "-o", str(out))
     assert result.exit_code == 0, result.output
     params = json.loads((out / "campaign.json").read_text())["params"]
@@ -235,3 +235,4 @@ def test_campaign_flies_the_declarer_asked(tmp_path, params_file):
     assert other.exit_code == 2 and "holds a campaign with other parameters" in other.stderr
     bad = invoke("--runs", "1", "--declarer", "nope", "-o", str(tmp_path / "bad"))
     assert bad.exit_code == 2 and "unknown declaration method 'nope'" in bad.stderr
+    assert "cptlogs: warning: --declarer is deprecated: use --method\n" in bad.stderr

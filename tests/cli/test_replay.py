@@ -166,7 +166,7 @@ def test_sweep_refuses_existing_output_and_bad_ranges(mission, tmp_path):
     assert out.read_bytes() == b"keep"
     bad = run("sweep", mission, "--n-m", "3:1", "-o", tmp_path / "x.parquet")
     assert bad.exit_code == 2
-    assert "n-m values '3:1' is empty: the end is below the start (--n-m)" in bad.stderr
+    assert "n_m values '3:1' is empty: the end is below the start (--n-m)" in bad.stderr
     assert not (tmp_path / "x.parquet").exists()
     assert run("sweep", "-o", tmp_path / "y.parquet").exit_code == 2
 
@@ -229,8 +229,8 @@ def test_sweep_grid_too_large_exits_2_before_building_it(mission, tmp_path, monk
                  "-o", tmp_path / "s.parquet")
     assert result.exit_code == 2
     assert result.stderr.splitlines() == [
-        "cptlogs: error: sweep: the grid has 99001000 combinations (eps 99001 x n-m 1000), "
-        "more than the limit of 1000000: sweep fewer values"]
+        "cptlogs: error: sweep: the grid has 99001000 combinations (eps_m 99001 x n_m 1000), "
+        "more than the limit of 1000000: sweep fewer values (--eps, or --n-m)"]
     assert not (tmp_path / "s.parquet").exists()
 
 

@@ -163,7 +163,7 @@ def test_declare_replays_the_declarer_the_vehicle_flew(tmp_path):
 def test_the_vehicle_flies_another_declarer(tmp_path):
     out = tmp_path / "m"
     res = CliRunner().invoke(cli, ["sim", "run", "--seed", "2", "--t-max", "300",
-                                   "--declarer", "upflow_cluster", "--param", "radius_m=3",
+                                   "--method", "upflow_cluster", "--param", "radius_m=3",
                                    "-o", str(out)])
     assert res.exit_code == 0, res.output
     assert "declared by upflow_cluster" in res.stdout
@@ -178,15 +178,16 @@ def test_the_vehicle_flies_another_declarer(tmp_path):
 
 
 @pytest.mark.parametrize(("args", "message"), [
-    (["--declarer", "nope"], "unknown declaration method 'nope'"),
-    (["--param", "k=3"], r"method siz_m: unknown parameter\(s\) k"),
-    (["--declarer", "upflow_cluster", "--param", "k=0"], "k must be a positive integer"),
+    (["--method", "nope"], r"unknown declaration method 'nope'.* \(--method\)"),
+    (["--param", "k=3"], r"method siz_m: unknown parameter\(s\) k.* \(--param k\)"),
+    (["--method", "upflow_cluster", "--param", "k=0"],
+     r"k must be a positive integer, got 0 \(--param k\)"),
 ])
 def test_bad_declarer_is_one_line(tmp_path, args, message):
     res = CliRunner().invoke(cli, ["sim", "run", "--params", _params(tmp_path), *args,
                                    "-o", str(tmp_path / "m")])
     assert res.exit_code == 2
-    assert re.fullmatch(rf"cptlogs: error: .*{message}.*\n", res.stderr), res.stderr
+    assert re.fullmatch(rf"cptlogs: error: .*{message}\n", res.stderr), res.stderr
     assert not (tmp_path / "m").exists()
 
 

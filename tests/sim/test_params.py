@@ -130,3 +130,12 @@ def test_snapshots_that_cannot_fit_are_refused():
     with pytest.raises(SimError, match=r"snapshots every 0.01 s would hold about 7.92e\+07 "
                                        r"filament rows, more than the limit of 10000000"):
         run(SimParams(), seed=0, snapshot_every_s=0.01)
+
+
+def test_a_parameter_error_keeps_the_parameter_it_is_about():
+    with pytest.raises(SimError, match=r"\[siz\]: eps_m must be a positive") as caught:
+        params_from_dict({"siz": {"eps_m": -1.0}})
+    assert caught.value.option == "eps_m"
+    with pytest.raises(SimError, match="declarer 'upflow_cluster': k must be") as caught:
+        SimParams(declarer="upflow_cluster", declarer_params={"k": 0})
+    assert caught.value.option == "k"

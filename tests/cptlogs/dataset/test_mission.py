@@ -12,7 +12,7 @@ import pytest
 from cptlogs import Mission
 from cptlogs.dataset.summary import summarize
 from cptlogs.dataset.validate import validate
-from cptlogs.errors import DatasetError, OutputExistsError
+from cptlogs.errors import CptlogsError, DatasetError, OutputExistsError
 from cptlogs.timefmt import iso_utc
 
 
@@ -214,3 +214,15 @@ def test_column_arrays_are_those_of_pyarrow_conversion():
                 expected = expected.astype(np.int64)
             assert got.dtype == expected.dtype and got.flags.writeable
             np.testing.assert_array_equal(got, expected)
+
+
+def test_a_bad_t0_is_a_dataset_error_from_where_it_starts(mission, tmp_path):
+    mission.write(tmp_path / "m")
+    path = tmp_path / "m" / "mission.json"
+    path.write_text(json.dumps({**json.loads(path.read_text()), "t0_utc": "noon"}))
+    with pytest.raises(DatasetError, match=r"/m: mission\.json t0_utc: 'noon' is not an ISO "
+                       r"8601 time between the years 1677 and 2262$") as caught:
+        Mission.open(tmp_path / "m")
+    meta_error = caught.value.__cause__  # MissionMeta.from_json's, given the path here
+    assert isinstance(meta_error, DatasetError)
+    assert not isinstance(meta_error.__cause__, CptlogsError)  # raised once, not re-wrapped

@@ -8,12 +8,14 @@ import cptlogs.replay.sweep as sweep_module
 from cptlogs.dataset import Mission, Source
 from cptlogs.errors import CptlogsError, ReplayError
 from cptlogs.replay.declare import declare
+from cptlogs.replay.methods import get_method
 from cptlogs.replay.siz import SizParams
 from cptlogs.replay.sweep import (
     MAX_COMBINATIONS,
     MAX_ROWS,
     PARAM_COLUMNS,
     RESULT_COLUMNS,
+    MethodGrid,
     SweepGrid,
     parse_values,
     summarize,
@@ -77,9 +79,9 @@ def test_parse_values(text, kind, expected):
     ("0:1e9:1", float, "more than 100000"),
 ])
 def test_parse_values_errors(text, kind, match):
-    with pytest.raises(ReplayError, match=f"^n-m values '.*' .*{match}") as caught:
-        parse_values(text, "n-m", kind)
-    assert caught.value.option == "n-m"
+    with pytest.raises(ReplayError, match=f"^n_m values '.*' .*{match}") as caught:
+        parse_values(text, "n_m", kind)
+    assert caught.value.option == "n_m"
 
 
 def test_combinations_skip_n_dec_or_n_ini_above_n_m():
@@ -96,7 +98,7 @@ def test_grid_parse_from_option_texts():
                            estimate="mean, upflow")
     assert grid.eps_m == (1.0, 1.5, 2.0) and grid.lam_s == (5.0, 8.5)
     assert grid.estimate == ("mean", "upflow") and len(grid.combinations()) == 24
-    with pytest.raises(ReplayError, match=r"^eps values 'x' is not a list"):
+    with pytest.raises(ReplayError, match=r"^eps_m values 'x' is not a list"):
         SweepGrid.parse(eps_m="x")
 
 
@@ -221,8 +223,8 @@ def test_grid_size_is_capped_before_values_are_built(texts, total, monkeypatch):
 
 
 def test_grid_size_is_capped_for_grids_built_from_python():
-    with pytest.raises(ReplayError, match=r"the grid has 1001000 combinations \(eps 1001 x "
-                                          r"n-m 1000\)"):
+    with pytest.raises(ReplayError, match=r"the grid has 1001000 combinations \(eps_m 1001 x "
+                                          r"n_m 1000\)"):
         SweepGrid(eps_m=tuple(range(1, 1002)), n_m=tuple(range(3, 1003)))
     assert len(SweepGrid(eps_m=tuple(range(1, 1001)), n_m=tuple(range(6, 1006)))
                .eps_m) == 1000  # exactly the limit is accepted
@@ -259,3 +261,31 @@ def test_lam_is_capped():
     with pytest.raises(ReplayError, match=r"lam = 1e\+10 s is longer than the limit of 1e\+06 s"):
         SweepGrid(lam_s=(5.0, 1e10))
     assert SweepGrid(lam_s=(1e6,)).lam_s == (1e6,)
+
+
+def test_grid_errors_name_the_parameter_not_a_flag():
+    cluster = get_method("upflow_cluster")
+    with pytest.raises(ReplayError, match=r"^radius_m values '1:x' is not a list") as caught:
+        MethodGrid.parse(cluster, {"radius_m": "1:x"})
+    assert caught.value.option == "radius_m"
+    with pytest.raises(ReplayError, match=r"^sweep: radius_m = -1.0 fits no combination: "
+                       "radius_m must be a positive") as caught:
+        MethodGrid.parse(cluster, {"radius_m": "-1"}).combinations()
+    assert caught.value.option == "radius_m"
+    with pytest.raises(ReplayError, match=r"\(eps_m 10001 x n_dec 101\), more than") as caught:
+        SweepGrid.parse(eps_m="0:10000", n_dec="1:101")
+    assert caught.value.option == ("eps_m", "n_dec")
+
+
+@pytest.mark.parametrize(("text", "match"), [
+    ("upflow,both", "^estimate values 'upflow,both' lists 'both' with others: 'both' must "
+                    "stand alone"),
+    ("mean,best", "^estimate values 'mean,best' has 'best': give mean, upflow, a list of them "
+                  "or both"),
+])
+def test_estimate_both_stands_alone(text, match):
+    with pytest.raises(ReplayError, match=match) as caught:
+        SweepGrid.parse(estimate=text)
+    assert caught.value.option == "estimate"
+    with pytest.raises(ReplayError, match=match):
+        MethodGrid.parse(get_method("siz_m"), {"estimate": text})
