@@ -110,7 +110,9 @@ def replay(missions: tuple[Path, ...], specs: list["MethodSpec"], output: Path |
     prepare_methods(specs)
     if output is not None:
         check_output(output, PARQUET, force, inputs=missions)
-    with click.progressbar(paths, label=f"{len(paths)} missions", show_pos=True,
+    from cptlogs.humanfmt import count
+
+    with click.progressbar(paths, label=count(len(paths), "mission"), show_pos=True,
                            file=sys.stderr) as bar:
         frame = run_compare((Mission.open(p) for p in bar), specs)
     if output is not None:

@@ -138,12 +138,13 @@ def table_rows(table: Table2) -> list[tuple[str, str]]:
     return [
         ("Success rate", f"{_of(t.n_valid, t.n_runs)} ({_pct(t.success_rate)})"),
         ("Spurious / over-time", f"{_of(t.n_spurious, t.n_runs)} / {_of(t.n_overtime, t.n_runs)}"),
-        ("Mean and STD of error", f"{_num(t.error_mean_m, 2)} m, STD {_num(t.error_std_m, 2)} m"),
+        ("Mean and STD of error",
+         f"{_num(t.error_mean_m, 2, 'm')}, STD {_num(t.error_std_m, 2, 'm')}"),
         ("Error within 2 m", _group(t, t.n_within_2_m)),
         ("Error within 2-5 m", _group(t, t.n_2_5_m)),
         ("Error within 5-10 m", _group(t, t.n_5_10_m)),
         ("Mean and STD of identification time",
-         f"{_num(t.ident_mean_s, 1)} s, STD {_num(t.ident_std_s, 1)} s{ident_note}"),
+         f"{_num(t.ident_mean_s, 1, 's')}, STD {_num(t.ident_std_s, 1, 's')}{ident_note}"),
     ]
 
 
@@ -175,8 +176,9 @@ def _pct(fraction: float) -> str:
     return "n/a" if math.isnan(fraction) else f"{100.0 * fraction:.2f} %"
 
 
-def _num(value: float, digits: int) -> str:
-    return "n/a" if math.isnan(value) else f"{value:.{digits}f}"
+def _num(value: float, digits: int, unit: str) -> str:
+    """``value`` to ``digits`` decimals with its ``unit``; ``n/a`` alone when NaN."""
+    return "n/a" if math.isnan(value) else f"{value:.{digits}f} {unit}"
 
 
 def _group(table: Table2, count: int) -> str:

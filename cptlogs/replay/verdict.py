@@ -18,6 +18,7 @@ import pandas as pd
 from scipy.stats import fisher_exact
 
 from cptlogs.errors import ReplayError
+from cptlogs.humanfmt import count
 from cptlogs.replay.compare import method_groups
 
 RESAMPLES = 10_000
@@ -73,24 +74,41 @@ class Verdict:
                 for k, v in asdict(self).items()}
 
     def lines(self) -> list[str]:
-        """The verdict in a few lines of text (for the command line)."""
+        """The verdict in a few lines of text (for the command line); an undefined
+        statistic (NaN: no valid declaration, one paired mission) is ``n/a`` or said."""
         c, b, n = self.candidate, self.baseline, self.n_missions
+        low, high = self.ident_ratio_low, self.ident_ratio_high
+        interval = (f"{low:.3f}-{high:.3f}" if math.isfinite(low) and math.isfinite(high)
+                    else "n/a")
         return [
-            f"{c} against {b} on the same {n} missions:",
+            f"{c} against {b} on the same {count(n, 'mission')}:",
             f"  valid {self.candidate_valid} of {n} against {self.baseline_valid} of {n} "
             f"(Fisher exact p = {self.fisher_p:.2g}, two-sided)",
-            f"  mean error of the valid {self.candidate_mean_error_m:.2f} m against "
-            f"{self.baseline_mean_error_m:.2f} m (smaller in {self.candidate_smaller_error} "
-            f"of the {self.both_valid} missions both declared validly)",
-            f"  mean identification time {self.candidate_mean_ident_s:.1f} s against "
-            f"{self.baseline_mean_ident_s:.1f} s: ratio {self.ident_ratio:.3f} "
-            f"(bootstrap {LEVEL:.0%} interval {self.ident_ratio_low:.3f}-"
-            f"{self.ident_ratio_high:.3f}, {self.resamples} resamples of the missions)",
-            f"  paired over {self.paired_n} missions with both times: "
-            f"{self.paired_mean_diff_s:+.1f} s (standard error {self.paired_se_s:.1f} s), "
-            f"median {self.paired_median_diff_s:+.1f} s, {c} later in {self.paired_later} "
-            f"of them",
+            f"  mean error of the valid {_value(self.candidate_mean_error_m, '.2f', ' m')} "
+            f"against {_value(self.baseline_mean_error_m, '.2f', ' m')} (smaller in "
+            f"{self.candidate_smaller_error} of the {count(self.both_valid, 'mission')} "
+            "both declared validly)",
+            f"  mean identification time {_value(self.candidate_mean_ident_s, '.1f', ' s')} "
+            f"against {_value(self.baseline_mean_ident_s, '.1f', ' s')}: ratio "
+            f"{_value(self.ident_ratio, '.3f')} (bootstrap {LEVEL:.0%} interval {interval}, "
+            f"{self.resamples} resamples of the missions)",
+            self._paired_line(),
         ]
+
+    def _paired_line(self) -> str:
+        if self.paired_n == 0:
+            return "  paired: no mission where both have an identification time"
+        se = (f"standard error {self.paired_se_s:.1f} s" if self.paired_n > 1
+              else "its standard error needs 2 missions")
+        return (f"  paired over {count(self.paired_n, 'mission')} with both times: "
+                f"{self.paired_mean_diff_s:+.1f} s ({se}), median "
+                f"{self.paired_median_diff_s:+.1f} s, {self.candidate} later in "
+                f"{self.paired_later} of the {count(self.paired_n, 'mission')}")
+
+
+def _value(value: float, spec: str, unit: str = "") -> str:
+    """``value`` formatted by ``spec`` with its ``unit``; ``n/a`` (no unit) when NaN."""
+    return f"{value:{spec}}{unit}" if math.isfinite(value) else "n/a"
 
 
 def verdict(rows: pd.DataFrame, candidate: str, baseline: str, rng: np.random.Generator,

@@ -24,7 +24,7 @@ from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.dataset.meta import IngestRecord
 from cptlogs.dataset.summary import input_notes, profile_options, summarize
-from cptlogs.humanfmt import offset_s
+from cptlogs.humanfmt import count, offset_s
 from cptlogs.outputs import HTML, HTML_META
 from cptlogs.replay.compare import NONE_NOTE, side_by_side
 from cptlogs.replay.declare import Declaration
@@ -301,7 +301,8 @@ def _montecarlo(section: MonteCarloSection, dpi: float) -> list[str]:
 def _compare(section: CompareSection, dpi: float) -> list[str]:
     labels, rows = side_by_side(section.rows)
     skipped = section.rows.attrs.get("skipped", [])
-    note = [_note(f"{len(skipped)} missions without a known source skipped.")] if skipped else []
+    note = [_note(f"{count(len(skipped), 'mission')} without a known source skipped.")
+            ] if skipped else []
     return [f"<h2>Declarers compared: <code>{_e(section.source)}</code></h2>",
             _img(compare_figure(section.rows, section.size_in),
                  "declarers: error CDF, identification times, outcomes", dpi),

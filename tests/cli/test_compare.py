@@ -76,6 +76,7 @@ def test_table_output_and_parquet(two, tmp_path):
     assert f"<h2>Declarers compared: <code>{out}</code></h2>" in text
     assert '<img alt="declarers: error CDF, identification times, outcomes"' in text
     assert "<tr><th>Table II</th><th>siz_m</th></tr><tr><td>Success rate</td><td>1 of 2" in text
+    assert "STD n/a</td>" in text and "n/a m" not in text and "n/a s" not in text
 
 
 def test_a_mission_without_source_is_skipped_and_said(two, tmp_path):
@@ -87,6 +88,10 @@ def test_a_mission_without_source_is_skipped_and_said(two, tmp_path):
     assert "cptlogs: warning: mission 'u'" in res.stderr and "no known source" in res.stderr
     doc = json.loads(run("compare", *two, unknown, "--json").stdout)
     assert doc["skipped"] == ["u"]
+    rows, html = tmp_path / "c.parquet", tmp_path / "r.html"
+    assert run("compare", *two, unknown, "--method", "siz_m", "-o", rows).exit_code == 0
+    assert run("report", two[0], "--compare", rows, "-o", html).exit_code == 0
+    assert "1 mission without a known source skipped." in html.read_text()
 
 
 def test_an_observe_campaign_folder_gives_the_online_declarations(tmp_path):

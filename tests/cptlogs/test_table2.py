@@ -12,6 +12,7 @@ from cptlogs.table2 import (
     classify,
     identification_time_s,
     summarize,
+    table_rows,
     to_markdown,
 )
 
@@ -72,6 +73,9 @@ def test_summarize_empty_and_no_valid_runs():
 def test_one_valid_run_has_no_std():
     t = summarize(hand_table().iloc[[0, 6]])
     assert t.error_mean_m == 0.5 and math.isnan(t.error_std_m)
+    rows = dict(table_rows(t))
+    assert rows["Mean and STD of error"] == "0.50 m, STD n/a"  # no unit after n/a
+    assert rows["Mean and STD of identification time"].endswith(", STD n/a")
 
 
 @pytest.mark.parametrize("change, match", [

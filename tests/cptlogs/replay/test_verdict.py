@@ -135,3 +135,24 @@ def test_against_first_on_a_written_comparison(tmp_path):
 def test_errors(table, names, resamples, message):
     with pytest.raises(ReplayError, match=message):
         verdict(table, *names, np.random.default_rng(0), resamples)
+
+
+def test_lines_say_what_one_mission_cannot_give():
+    one = verdict(rows(cand=[("m1", "valid", 1.0, 10.0), ("m2", "valid", 2.0, NAN)],
+                       base=[("m1", "valid", 0.5, 40.0), ("m2", "spurious", 50.0, 1.0)]),
+                  "cand", "base", np.random.default_rng(1), resamples=100)
+    text = "\n".join(one.lines())
+    assert "nan" not in text.lower()
+    assert text.startswith("cand against base on the same 2 missions:\n")
+    assert "(smaller in 0 of the 1 mission both declared validly)" in text
+    assert text.endswith("  paired over 1 mission with both times: -30.0 s (its standard "
+                         "error needs 2 missions), median -30.0 s, cand later in 0 of the "
+                         "1 mission")
+    none = verdict(rows(cand=[("m1", "none", NAN, NAN)], base=[("m1", "valid", 0.5, 40.0)]),
+                   "cand", "base", np.random.default_rng(1), resamples=100)
+    text = "\n".join(none.lines())
+    assert "nan" not in text.lower()
+    assert "on the same 1 mission:" in text and "mean error of the valid n/a against 0.50 m" in text
+    assert "mean identification time n/a against 40.0 s: ratio n/a (bootstrap 95% interval " \
+           "n/a, 100 resamples" in text
+    assert text.endswith("  paired: no mission where both have an identification time")
