@@ -92,6 +92,7 @@ def sweep_cmd(missions: tuple[Path, ...], method: str | None, param: tuple[str, 
     from cptlogs.humanfmt import count
     from cptlogs.outputs import PARQUET, check_output
     from cptlogs.replay.sweep import MethodGrid, summarize, sweep, write_sweep
+    from cptlogs.report.quantities import text_table
 
     chosen = get_method(method or DEFAULT_METHOD)
     texts = option_values(chosen, param, **options)
@@ -102,4 +103,5 @@ def sweep_cmd(missions: tuple[Path, ...], method: str | None, param: tuple[str, 
     write_sweep(rows, output, force=force)
     click.echo(f"{count(len(summary), 'combination')} x {count(len(missions), 'mission')}: "
                f"{count(len(rows), 'row')} written to {output}")
-    click.echo(summary.head(top).to_string(index=False))
+    best = summary.head(top)
+    click.echo(text_table(list(best.columns), best.itertuples(index=False)))

@@ -9,13 +9,10 @@ network access and can be mailed as is.  All text from the mission is escaped.
 import base64
 import html
 import json
-import math
-import numbers
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
@@ -37,6 +34,7 @@ from cptlogs.report.lcdpplot import lcdp_figure
 from cptlogs.report.mapplot import map_figure
 from cptlogs.report.montecarlo import montecarlo_figure
 from cptlogs.report.output import figure_bytes
+from cptlogs.report.quantities import cell_text, is_number, quantity_format
 from cptlogs.report.sweepplot import sweep_figure
 from cptlogs.table2 import Table2
 
@@ -64,11 +62,6 @@ th {{ background: #eee; }} td.num {{ text-align: right; font-variant-numeric: ta
   overflow-wrap: normal; white-space: nowrap; }}
 img {{ max-width: 100%; height: auto; }} .note {{ color: #666; font-style: italic; }}
 """
-QUANTITY_FORMATS = (("lat", ".7f"), ("lon", ".7f"), ("_mps", ".3f"), ("_deg", ".1f"),
-                    ("_m", ".2f"), ("_s", ".2f"), ("threshold", ".3f"), ("_rate", ".3f"))
-"""The one precision of each quantity in the report's tables, by field name (exact or
-suffix): degrees of latitude/longitude to 1 cm, m/s to mm/s, directions to 0.1 deg,
-metres to cm, seconds to 10 ms, the threshold and rates to three decimals."""
 
 
 @dataclass(frozen=True)
@@ -167,7 +160,9 @@ def table_html(headers: Sequence[str], rows: Iterable[Sequence[object]],
                formats: Sequence[str | None] | None = None) -> str:
     """An HTML table (in a ``div.table`` that scrolls rather than leave the column);
     numbers are right-aligned, floats in their column's format spec (``formats``, else
-    :func:`quantity_format` of the header), booleans ``yes``/``no``, every cell escaped."""
+    :func:`~cptlogs.report.quantities.quantity_format` of the header), booleans
+    ``yes``/``no``, NaN ``n/a`` (:func:`~cptlogs.report.quantities.cell_text`), every
+    cell escaped."""
     specs = list(formats) if formats is not None else [quantity_format(h) for h in headers]
     head = "".join(f"<th>{_e(h)}</th>" for h in headers)
     body = ["<tr>" + "".join(_cell(v, spec) for v, spec in zip(row, specs, strict=True))
@@ -183,24 +178,9 @@ def field_table(headers: Sequence[str], fields: Iterable[tuple[str, object]]) ->
     return f"<div class=\"table\"><table><tr>{head}</tr>{''.join(body)}</table></div>"
 
 
-def quantity_format(name: str) -> str | None:
-    """The format spec of the field ``name`` (:data:`QUANTITY_FORMATS`), ``None`` if none."""
-    for key, spec in QUANTITY_FORMATS:
-        if name == key or (key.startswith("_") and name.endswith(key)):
-            return spec
-    return None
-
-
 def _cell(value: object, spec: str | None) -> str:
-    if isinstance(value, bool | np.bool_):
-        return f"<td>{'yes' if value else 'no'}</td>"
-    if isinstance(value, numbers.Integral):
-        return f'<td class="num">{int(value)}</td>'
-    if isinstance(value, numbers.Real):
-        number = float(value)
-        text = "" if math.isnan(number) else format(number, spec or ".6g")
-        return f'<td class="num">{_e(text)}</td>'
-    return f"<td>{_e('' if value is None else value)}</td>"
+    kind = ' class="num"' if is_number(value) else ""
+    return f"<td{kind}>{_e(cell_text(value, spec))}</td>"
 
 
 def _declaration(mission: Mission, result: Declaration | None) -> list[str]:

@@ -279,3 +279,32 @@ def test_sweep_another_method(mission, tmp_path):
               "--force")
     assert bad.exit_code == 2 and "--n-dec is not an option of method upflow_cluster" in \
         bad.stderr
+
+
+def test_sweep_summary_prints_each_quantity_in_the_reports_precision(tmp_path):
+    known, unknown = (write_mission(tmp_path / n, source=s) for n, s in (("k", True),
+                                                                         ("u", False)))
+    out = tmp_path / "s.parquet"
+    result = run("sweep", known, "--eps", "0.01,2.5", "--estimate", "both", "-o", out)
+    assert result.exit_code == 0, result.output
+    header, *lines = result.stdout.splitlines()[1:]
+    assert header.split() == ["method", "eps_m", "n_dec", "n_m", "n_ini", "estimate", "lam_s",
+                              "missions", "declarations", "success_rate", "mean_error_m",
+                              "mean_t_s"]
+    rows = pd.read_parquet(out)
+    table = [line.split() for line in lines]
+    assert len(table) == 4 and "NaN" not in result.stdout and "nan" not in result.stdout
+    for cells in table:
+        eps, estimate = float(cells[1]), cells[5]
+        mine = rows[(rows.eps_m == eps) & (rows.estimate == estimate)]
+        assert cells[1] in ("0.01", "2.50") and cells[6] == "5.00"  # metres, seconds: 2 dp
+        assert cells[9] == f"{mine.error_m.le(10).mean():.3f}"  # a rate: 3 decimals
+        if mine.declared.any():
+            assert cells[10] == f"{mine.error_m.mean():.2f}"
+            assert cells[11] == f"{mine.t_s.mean():.2f}"
+        else:
+            assert cells[10:] == ["n/a", "n/a"]
+    assert {c[10] for c in table} & {"n/a"}  # eps 0.01 m declares nothing
+    result = run("sweep", unknown, "--eps", "2.5", "-o", tmp_path / "u.parquet")
+    assert result.exit_code == 0, result.output
+    assert result.stdout.splitlines()[-1].split()[9] == "n/a"  # no truth: no success rate

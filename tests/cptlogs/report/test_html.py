@@ -197,7 +197,7 @@ def test_tables_give_each_quantity_one_precision_and_yes_or_no(fig_mission):
     lcdps = re.findall(r'<tr><td class="num">(\d)</td>((?:<td[^>]*>[^<]*</td>){8})</tr>', text)
     assert len(lcdps) == 5
     first = re.findall(r"<td[^>]*>([^<]*)</td>", lcdps[0][1])
-    assert first == ["4.00", "30.00", "0.00", "90.0", "1.000", "9.00", "", "no"]  # R: none
+    assert first == ["4.00", "30.00", "0.00", "90.0", "1.000", "9.00", "n/a", "no"]  # R: none
     assert [re.findall(r"<td[^>]*>([^<]*)</td>", row)[-1] for _, row in lcdps] == \
         ["no", "no", "no", "yes", "yes"]
     assert "True" not in text and "False" not in text
