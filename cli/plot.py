@@ -116,15 +116,17 @@ def _fixed(values: tuple[str, ...]) -> dict[str, str]:
               epilog=_examples("sweep out/sweep.parquet -o sweep.png",
                                "sweep out/sweep.parquet --x eps --y lam --fix n-m=6 -o s.png"))
 @click.argument("sweep", type=PATH)
-@click.option("--x", "x", default="eps", show_default=True, help="Parameter across.")
-@click.option("--y", "y", default="n-dec", show_default=True, help="Parameter up.")
+@click.option("--x", "x", default="eps", show_default=True, metavar="NAME",
+              help="Parameter across.")
+@click.option("--y", "y", default="n-dec", show_default=True, metavar="NAME",
+              help="Parameter up.")
 @click.option("--metric", type=click.Choice(tuple(METRICS)), default="success",
               show_default=True, help="success rate, mean error (m) or mean time (s).")
 @click.option("--fix", multiple=True, metavar="NAME=VALUE",
               help="Keep only this value of another parameter (repeatable)  [default: none].")
 @click.option("--agg", type=click.Choice(AGGREGATES), default="mean", show_default=True,
               help="How the combinations left in a cell are combined.")
-@click.option("--radius", default=10.0, show_default=True, help="Success radius, m.")
+@click.option("--radius", default=10, type=float, show_default=True, help="Success radius, m.")
 @output_options("sweep.png")
 def sweep_cmd(sweep: Path, x: str, y: str, metric: str, fix: tuple[str, ...], agg: str,
               radius: float, output: Path, dpi: float, force: bool) -> None:
@@ -178,7 +180,8 @@ def compare_cmd(comparison: Path, output: Path, dpi: float, force: bool) -> None
               help="Last time of the animation, s  [default: the last snapshot].")
 @click.option("--every", "every_s", type=float,
               help="Seconds between animation frames  [default: every snapshot].")
-@click.option("--fps", default=5.0, show_default=True, help="Animation frames per second.")
+@click.option("--fps", default=5, type=float, show_default=True,
+              help="Animation frames per second.")
 @click.option("--no-field", is_flag=True, help="Filaments only, no concentration field.")
 @output_options("plume.png", dpi=None,
                 dpi_help=f"Dots per inch  [default: {DEFAULT_DPI:g}, {GIF_DPI} for --animate].")

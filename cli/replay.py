@@ -65,6 +65,8 @@ def declare(mission: Path, all_: bool, as_json: bool, output: Path | None, force
 
 SWEEP_DEFAULTS = SizParams()
 """The sweep options' defaults (one value each): the paper's."""
+VALUES = "START:STOP[:STEP]|V1,V2"
+"""The metavar of a swept option: an inclusive range or a list of values."""
 
 
 @click.command("sweep", epilog=SWEEP_EXAMPLES)
@@ -72,15 +74,21 @@ SWEEP_DEFAULTS = SizParams()
 @method_option()
 @param_option("Values of a parameter of the method, NAME=a:b:step or NAME=v1,v2; "
               "repeatable  [default: the method's defaults].")
-@click.option("--eps", help=f"Values, m: a:b:step or v1,v2  [default: {SWEEP_DEFAULTS.eps_m:g}].")
-@click.option("--n-dec", help=f"Values: a:b[:step] or v1,v2  [default: {SWEEP_DEFAULTS.n_dec}].")
-@click.option("--n-m", help=f"Values: a:b[:step] or v1,v2  [default: {SWEEP_DEFAULTS.n_m}].")
-@click.option("--n-ini", help=f"Values: a:b[:step] or v1,v2  [default: {SWEEP_DEFAULTS.n_ini}].")
-@click.option("--lam", help=f"Values, s: a:b:step or v1,v2  [default: {SWEEP_DEFAULTS.lam_s:g}].")
-@click.option("--estimate", help="Estimates: mean, upflow, mean,upflow or both  "
+@click.option("--eps", metavar=VALUES, help="SIZ box diagonals, m: a range (inclusive) or a "
+              f"list  [default: {SWEEP_DEFAULTS.eps_m:g}].")
+@click.option("--n-dec", metavar=VALUES, help="Most up-flow LCDPs in the box: a range (step "
+              f"1 unless given) or a list  [default: {SWEEP_DEFAULTS.n_dec}].")
+@click.option("--n-m", metavar=VALUES, help="Most recent LCDPs kept: a range or a list  "
+              f"[default: {SWEEP_DEFAULTS.n_m}].")
+@click.option("--n-ini", metavar=VALUES, help="LCDPs needed before evaluating: a range or a "
+              f"list  [default: {SWEEP_DEFAULTS.n_ini}].")
+@click.option("--lam", metavar=VALUES, help="Plume-loss waits lambda, s: a range or a list  "
+              f"[default: {SWEEP_DEFAULTS.lam_s:g}].")
+@click.option("--estimate", metavar="NAME[,NAME]|both",
+              help="Estimates: mean, upflow, mean,upflow or both  "
               f"[default: {SWEEP_DEFAULTS.estimate}].")
 @click.option("--threshold", type=float, help="Hit threshold, V  [default: each mission's].")
-@click.option("--radius", default=10.0, show_default=True, help="Success radius, m.")
+@click.option("--radius", default=10, type=float, show_default=True, help="Success radius, m.")
 @click.option("--top", default=10, show_default=True, help="Summary rows printed.")
 @click.option("-o", "--output", type=PATH, required=True, help="Sweep rows (Parquet).")
 @click.option("--force", is_flag=True, help="Replace an existing output cptlogs wrote.")

@@ -61,6 +61,22 @@ def test_help_ends_with_examples_and_shows_every_default(path, cmd):
         assert opt.show_default or "[default:" in (opt.help or ""), (path, opt.opts)
 
 
+@pytest.mark.parametrize(("path", "cmd"), ALL, ids=[" ".join(p) or "cptlogs" for p, _ in ALL])
+def test_defaults_print_as_a_person_writes_them_and_metavars_say_the_form(path, cmd):
+    text = _help(path)
+    defaults = re.findall(r"\[default: ([^\]]*)\]", " ".join(text.split()))
+    assert not [d for d in defaults if re.search(r"\d\.0\b|\d\.\d*0\b", d)], defaults
+    assert not re.search(r"^\s+-[-\w, ]+ TEXT\b", text, re.MULTILINE), text
+
+
+def test_sweep_ranges_say_their_form():
+    text = _help(("sweep",))
+    for flag in ("--eps", "--n-dec", "--n-m", "--n-ini", "--lam"):
+        assert f"{flag} START:STOP[:STEP]|V1,V2" in text
+    assert "--estimate NAME[,NAME]|both" in text and "[default: 10]" in text
+    assert "[default: 5]" in _help(("plot", "plume"))
+
+
 def test_units_and_the_estimate_are_described():
     text = " ".join(_help(("declare",)).split())
     assert "Hit threshold, V" in text
