@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 import click
 
+from cli.hints import name_flags
 from cptlogs.replay.methods import method_names
 
 if TYPE_CHECKING:
@@ -107,6 +108,7 @@ def replay(missions: tuple[Path, ...], specs: list["MethodSpec"], output: Path |
     from cptlogs.replay.compare import find_missions, prepare_methods, write_compare
 
     paths = find_missions(missions)
+    name_flags({key: "--method" for spec in specs for key in spec.params})
     prepare_methods(specs)
     if output is not None:
         check_output(output, PARQUET, force, inputs=missions)

@@ -13,7 +13,7 @@ import sys
 
 import click
 
-from cli.hints import flag_hint
+from cli.hints import HintGroup, flag_hint
 from cptlogs import __version__
 from cptlogs.errors import CptlogsError
 from cptlogs.lazyimport import attribute
@@ -42,7 +42,7 @@ Examples:
 Run 'cptlogs COMMAND --help' for a command's options and examples."""
 
 
-class LazyGroup(click.Group):
+class LazyGroup(HintGroup):
     """A group that imports each command's module only when the command is used."""
 
     def __init__(self, *args, lazy: dict[str, tuple[str, str]] | None = None, **kwargs):

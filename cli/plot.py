@@ -9,6 +9,7 @@ from pathlib import Path
 
 import click
 
+from cli.hints import HintGroup
 from cli.siz_options import replay, siz_options
 from cptlogs.report.choices import AGGREGATES, DEFAULT_DPI, METRICS, TIME_AXES
 from cptlogs.report.errors import ReportError
@@ -52,7 +53,8 @@ def _save(fig, output: Path, dpi: float, force: bool) -> None:
     click.echo(f"wrote {output}")
 
 
-@click.group(epilog=_examples("map out/duck -o map.png", "flow out/duck -o flow.svg"))
+@click.group(cls=HintGroup,
+             epilog=_examples("map out/duck -o map.png", "flow out/duck -o flow.svg"))
 def plot() -> None:
     """Figures of a mission, a sweep or a Monte Carlo campaign (PNG, SVG or PDF by -o)."""
 

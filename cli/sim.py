@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from cli.declarer_options import sim_declarer_options, sim_params
+from cli.hints import HintGroup
 from cli.montecarlo import montecarlo
 from cli.spelling import SpellingCommand, parse_origin
 from cptlogs.lazyimport import attribute
@@ -26,7 +27,7 @@ Examples:
   cptlogs sim run --seed 7 --method upflow_cluster --param k=4 -o out/sim7-cluster"""
 
 
-@click.group(epilog=RUN_EXAMPLES)
+@click.group(cls=HintGroup, epilog=RUN_EXAMPLES)
 def sim() -> None:
     """Simulate CPT missions: filament plume, meandering flow, REMUS-like vehicle."""
 

@@ -198,3 +198,10 @@ def test_rows_errors(two, tmp_path, monkeypatch, args, message):
     res = run("compare", *args)
     assert res.exit_code == 2, res.output
     assert message in res.stderr
+
+
+def test_a_bad_method_parameter_hints_method_not_a_flag_that_does_not_exist(two):
+    res = run("compare", *two, "--method", "siz_m:eps_m=-1")
+    assert res.exit_code == 2
+    assert res.stderr == ("cptlogs: error: eps_m must be a positive number of metres, got -1.0 "
+                          "(--method)\n")

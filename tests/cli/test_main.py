@@ -15,7 +15,10 @@ def _group_raising(error: Exception) -> click.Group:
         """A group with one failing command."""
 
     @group.command()
-    def fail() -> None:
+    @click.option("--profile")
+    @click.option("--allow-disjoint", is_flag=True)
+    @click.option("--force", is_flag=True)
+    def fail(**_: object) -> None:
         raise error
 
     return group
@@ -27,6 +30,8 @@ def _group_raising(error: Exception) -> click.Group:
      "cptlogs: error: give a profile (--profile)\n"),
     (CptlogsError("x", option="allow_disjoint"), "cptlogs: error: x (--allow-disjoint)\n"),
     (OutputExistsError("out exists"), "cptlogs: error: out exists (--force)\n"),
+    (CptlogsError("x", option=("force", "eps_m")), "cptlogs: error: x (--force)\n"),
+    (CptlogsError("x", option="eps_m"), "cptlogs: error: x\n"),  # no --eps-m: no hint
 ])
 def test_the_cli_adds_the_flag_of_the_option(error, line):
     result = CliRunner().invoke(_group_raising(error), ["fail"])
