@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 
 from cli.declarer_options import method_option, param_option
-from cli.siz_options import declarer_options, field_of, option_values, resolve
+from cli.siz_options import declarer_options, option_values, resolve
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
 from cptlogs.replay.sizparams import SizParams
 
@@ -65,6 +65,8 @@ def declare(mission: Path, all_: bool, as_json: bool, output: Path | None, force
 
 SWEEP_DEFAULTS = SizParams()
 """The sweep options' defaults (one value each): the paper's."""
+VALUES = "START:STOP[:STEP]|V1,V2"
+"""The metavar of a swept option: an inclusive range or a list of values."""
 
 
 @click.command("sweep", epilog=SWEEP_EXAMPLES)
@@ -72,15 +74,21 @@ SWEEP_DEFAULTS = SizParams()
 @method_option()
 @param_option("Values of a parameter of the method, NAME=a:b:step or NAME=v1,v2; "
               "repeatable  [default: the method's defaults].")
-@click.option("--eps", help=f"Values, m: a:b:step or v1,v2  [default: {SWEEP_DEFAULTS.eps_m:g}].")
-@click.option("--n-dec", help=f"Values: a:b[:step] or v1,v2  [default: {SWEEP_DEFAULTS.n_dec}].")
-@click.option("--n-m", help=f"Values: a:b[:step] or v1,v2  [default: {SWEEP_DEFAULTS.n_m}].")
-@click.option("--n-ini", help=f"Values: a:b[:step] or v1,v2  [default: {SWEEP_DEFAULTS.n_ini}].")
-@click.option("--lam", help=f"Values, s: a:b:step or v1,v2  [default: {SWEEP_DEFAULTS.lam_s:g}].")
-@click.option("--estimate", help="Estimates: mean, upflow, mean,upflow or both  "
+@click.option("--eps", metavar=VALUES, help="SIZ box diagonals, m: a range (inclusive) or a "
+              f"list  [default: {SWEEP_DEFAULTS.eps_m:g}].")
+@click.option("--n-dec", metavar=VALUES, help="Most up-flow LCDPs in the box: a range (step "
+              f"1 unless given) or a list  [default: {SWEEP_DEFAULTS.n_dec}].")
+@click.option("--n-m", metavar=VALUES, help="Most recent LCDPs kept: a range or a list  "
+              f"[default: {SWEEP_DEFAULTS.n_m}].")
+@click.option("--n-ini", metavar=VALUES, help="LCDPs needed before evaluating: a range or a "
+              f"list  [default: {SWEEP_DEFAULTS.n_ini}].")
+@click.option("--lam", metavar=VALUES, help="Plume-loss waits lambda, s: a range or a list  "
+              f"[default: {SWEEP_DEFAULTS.lam_s:g}].")
+@click.option("--estimate", metavar="NAME[,NAME]|both",
+              help="Estimates: mean, upflow, mean,upflow or both  "
               f"[default: {SWEEP_DEFAULTS.estimate}].")
 @click.option("--threshold", type=float, help="Hit threshold, V  [default: each mission's].")
-@click.option("--radius", default=10.0, show_default=True, help="Success radius, m.")
+@click.option("--radius", default=10, type=float, show_default=True, help="Success radius, m.")
 @click.option("--top", default=10, show_default=True, help="Summary rows printed.")
 @click.option("-o", "--output", type=PATH, required=True, help="Sweep rows (Parquet).")
 @click.option("--force", is_flag=True, help="Replace an existing output cptlogs wrote.")
@@ -92,16 +100,16 @@ def sweep_cmd(missions: tuple[Path, ...], method: str | None, param: tuple[str, 
     from cptlogs.humanfmt import count
     from cptlogs.outputs import PARQUET, check_output
     from cptlogs.replay.sweep import MethodGrid, summarize, sweep, write_sweep
+    from cptlogs.report.quantities import text_table
 
     chosen = get_method(method or DEFAULT_METHOD)
     texts = option_values(chosen, param, **options)
-    labels = {field_of(option): option.replace("_", "-")
-              for option, text in options.items() if text is not None}
-    grid = MethodGrid.parse(chosen, texts, labels)
+    grid = MethodGrid.parse(chosen, texts)
     check_output(output, PARQUET, force, inputs=missions)
     rows = sweep((Mission.open(p) for p in missions), grid, threshold=threshold)
     summary = summarize(rows, radius_m=radius)
     write_sweep(rows, output, force=force)
     click.echo(f"{count(len(summary), 'combination')} x {count(len(missions), 'mission')}: "
                f"{count(len(rows), 'row')} written to {output}")
-    click.echo(summary.head(top).to_string(index=False))
+    best = summary.head(top)
+    click.echo(text_table(list(best.columns), best.itertuples(index=False)))

@@ -61,6 +61,22 @@ def test_help_ends_with_examples_and_shows_every_default(path, cmd):
         assert opt.show_default or "[default:" in (opt.help or ""), (path, opt.opts)
 
 
+@pytest.mark.parametrize(("path", "cmd"), ALL, ids=[" ".join(p) or "cptlogs" for p, _ in ALL])
+def test_defaults_print_as_a_person_writes_them_and_metavars_say_the_form(path, cmd):
+    text = _help(path)
+    defaults = re.findall(r"\[default: ([^\]]*)\]", " ".join(text.split()))
+    assert not [d for d in defaults if re.search(r"\d\.0\b|\d\.\d*0\b", d)], defaults
+    assert not re.search(r"^\s+-[-\w, ]+ TEXT\b", text, re.MULTILINE), text
+
+
+def test_sweep_ranges_say_their_form():
+    text = _help(("sweep",))
+    for flag in ("--eps", "--n-dec", "--n-m", "--n-ini", "--lam"):
+        assert f"{flag} START:STOP[:STEP]|V1,V2" in text
+    assert "--estimate NAME[,NAME]|both" in text and "[default: 10]" in text
+    assert "[default: 5]" in _help(("plot", "plume"))
+
+
 def test_units_and_the_estimate_are_described():
     text = " ".join(_help(("declare",)).split())
     assert "Hit threshold, V" in text
@@ -90,6 +106,19 @@ def test_respell_rewrites_the_old_spellings_only():
     kept = ["--origin", "36,-75", "in.mcap", "--mission-id", "z", "--identity"]
     assert respell(kept) == kept
     assert respell(["--origin", "36", "in.mcap"]) == ["--origin", "36", "in.mcap"]
+    assert respell(["--declarer", "x", "--declarer=y"]) == ["--method", "x", "--method=y"]
+
+
+@pytest.mark.parametrize("spelling", [["--method", "nope"], ["--declarer", "nope"]])
+@pytest.mark.parametrize("command", [["sim", "run"], ["sim", "montecarlo"]])
+def test_sim_takes_method_and_the_old_declarer_with_a_warning(tmp_path, command, spelling):
+    res = CliRunner().invoke(cli, [*command, *spelling, "-o", str(tmp_path / "m")])
+    assert res.exit_code == 2
+    assert res.stderr.endswith("unknown declaration method 'nope'; known methods: siz_m, "
+                               "upflow_cluster, likelihood (--method)\n")
+    old = "--declarer" in spelling
+    assert ("cptlogs: warning: --declarer is deprecated: use --method" in res.stderr) == old
+    assert "--declarer" not in _help(tuple(command)) and "--method NAME" in _help(tuple(command))
 
 
 @pytest.mark.parametrize("spelling", [
