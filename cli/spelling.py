@@ -24,7 +24,7 @@ def parse_origin(text: str | None) -> "Origin | None":
     """``--origin LAT,LON`` in degrees as a checked origin (``None`` stays ``None``)."""
     from cptlogs.dataset.meta import as_origin
 
-    return as_origin(text, "--origin")
+    return as_origin(text)
 
 
 def _is_number(text: str) -> bool:
@@ -35,14 +35,16 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def respell(args: list[str]) -> list[str]:
-    """``args`` with the old spellings replaced by the new ones, each logged once."""
+def respell(args: list[str], options: set[str]) -> list[str]:
+    """``args`` with the old spellings of the command's ``options`` replaced by the new
+    ones, each logged once (an old name whose new one the command lacks is left for
+    click to reject)."""
     out: list[str] = []
     i = 0
     while i < len(args):
         arg = args[i]
         name, eq, value = arg.partition("=")
-        if name in RENAMED:
+        if name in RENAMED and RENAMED[name] in options:
             log.warning("%s is deprecated: use %s", name, RENAMED[name])
             arg = RENAMED[name] + eq + value
         elif (arg == "--origin" and i + 2 < len(args) and "," not in args[i + 1]
@@ -61,4 +63,5 @@ class SpellingCommand(click.Command):
     """A command that accepts the deprecated spellings of :func:`respell`."""
 
     def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
-        return super().parse_args(ctx, respell(args))
+        options = {o for p in self.params for o in getattr(p, "opts", ())}
+        return super().parse_args(ctx, respell(args, options))

@@ -41,6 +41,8 @@ class OriginError(CptlogsError):
     """An origin of the local frame is not two finite degrees: latitude in [-90, 90],
     longitude in [-180, 360]."""
 
+    option = "origin"
+
 
 class IngestError(CptlogsError):
     """An input log cannot be read or mapped onto the mission dataset."""

@@ -100,13 +100,28 @@ def test_sweep_estimate_both_through_the_cli(tmp_path):
     assert "mean, upflow, mean,upflow or both" in _help(("sweep",))
 
 
+OPTIONS = {"--origin", "--mission-id", "--method", "-o"}
+
+
 def test_respell_rewrites_the_old_spellings_only():
-    assert respell(["--origin", "36", "-75", "-o", "m"]) == ["--origin", "36,-75", "-o", "m"]
-    assert respell(["--id=x", "--id", "y"]) == ["--mission-id=x", "--mission-id", "y"]
+    assert respell(["--origin", "36", "-75", "-o", "m"], OPTIONS) == ["--origin", "36,-75",
+                                                                      "-o", "m"]
+    assert respell(["--id=x", "--id", "y"], OPTIONS) == ["--mission-id=x", "--mission-id", "y"]
     kept = ["--origin", "36,-75", "in.mcap", "--mission-id", "z", "--identity"]
-    assert respell(kept) == kept
-    assert respell(["--origin", "36", "in.mcap"]) == ["--origin", "36", "in.mcap"]
-    assert respell(["--declarer", "x", "--declarer=y"]) == ["--method", "x", "--method=y"]
+    assert respell(kept, OPTIONS) == kept
+    assert respell(["--origin", "36", "in.mcap"], OPTIONS) == ["--origin", "36", "in.mcap"]
+    assert respell(["--declarer", "x", "--declarer=y"], OPTIONS) == ["--method", "x",
+                                                                     "--method=y"]
+
+
+def test_an_old_name_for_an_option_the_command_lacks_is_left_for_click(tmp_path):
+    # ingest has no --method: --declarer is not turned into it (no deprecation note
+    # pointing at an option that does not exist), click rejects it as it is
+    assert respell(["--declarer", "x"], {"--mission-id"}) == ["--declarer", "x"]
+    res = CliRunner().invoke(cli, ["ingest", "x.mcap", "-o", str(tmp_path / "m"),
+                                   "--declarer", "siz_m"])
+    assert res.exit_code == 2 and "No such option '--declarer'" in res.output
+    assert "deprecated" not in res.output
 
 
 @pytest.mark.parametrize("spelling", [["--method", "nope"], ["--declarer", "nope"]])
@@ -140,4 +155,4 @@ def test_ingest_takes_one_spelling_and_the_old_with_a_warning(tmp_path, spelling
 def test_a_bad_origin_is_one_line_naming_the_form(tmp_path):
     res = CliRunner().invoke(cli, ["sim", "run", "-o", str(tmp_path / "m"), "--origin", "north"])
     assert res.exit_code == 2
-    assert "cptlogs: error: --origin 'north': expected LAT,LON in degrees" in res.stderr
+    assert "cptlogs: error: origin 'north': expected LAT,LON in degrees (--origin)" in res.stderr

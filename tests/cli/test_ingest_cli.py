@@ -41,7 +41,8 @@ def test_mixed_inputs_merge_streams(runner, mission, tmp_path):
 
 @pytest.mark.parametrize(("args", "message"), [
     (["ingest", "{tmp}/absent.mcap", "-o", "{tmp}/m"], "absent.mcap does not exist"),
-    (["ingest", "{log}", "-o", "{tmp}/m", "--origin", "north"], "--origin 'north': expected"),
+    (["ingest", "{log}", "-o", "{tmp}/m", "--origin", "north"],
+     "origin 'north': expected LAT,LON in degrees (--origin)"),
     (["ingest", "{log}", "-o", "{tmp}/m", "--profile", "{tmp}/none.toml"], "no shipped profile"),
     (["ingest", "{log}", "-o", "{tmp}"], "holds or lies inside"),
     (["info", "{tmp}"], "not a mission dataset"),
