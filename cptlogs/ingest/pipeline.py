@@ -3,6 +3,7 @@
 import logging
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from os import PathLike
 from pathlib import Path
 
 import numpy as np
@@ -74,7 +75,7 @@ class IngestResult:
 
 
 def ingest(
-    inputs: Sequence[Path | str],
+    inputs: Path | str | Sequence[Path | str],
     output: Path | str | None,
     *,
     profile: ProfileLike | Sequence[ProfileLike] | None = None,
@@ -89,6 +90,8 @@ def ingest(
 ) -> IngestResult:
     """Ingest ``inputs`` (MCAP files, CSV folders or files, ...) into a mission dataset.
 
+    ``inputs`` is one path (``str`` or :class:`~pathlib.Path`) or a sequence of them.
+
     The mission is written atomically to ``output`` (never over an existing one
     unless ``force``); with ``output=None`` nothing is written.  ``profile`` is a
     :class:`Profile`, a TOML file's path, a shipped profile's name or a list of those
@@ -101,10 +104,8 @@ def ingest(
     unless ``allow_disjoint`` (``cptlogs.ingest.clock``).  ``mission.json`` keeps
     what was done (``cptlogs.ingest.provenance``).
     """
-    if not inputs:
-        raise IngestError("no input given")
+    paths = as_input_paths(inputs)
     profile, origin = as_profile(profile), as_origin(origin)
-    paths = [Path(p) for p in inputs]
     check_distinct(paths)
     if output is not None:
         check_output(output, MISSION_OUTPUT, force, inputs=paths)
@@ -126,6 +127,20 @@ def ingest(
     if output is not None:
         result.path = result.mission.write(output, force=force, checked=True)  # by assemble
     return result
+
+
+def as_input_paths(inputs: object) -> list[Path]:
+    """``inputs`` as a list of paths: one ``str``/``Path``, or a non-empty sequence of them.
+
+    Raises :class:`IngestError` naming the argument for anything else.
+    """
+    if isinstance(inputs, str | PathLike):
+        return [Path(inputs)]
+    if not isinstance(inputs, Sequence) or not all(isinstance(p, str | PathLike) for p in inputs):
+        raise IngestError(f"inputs {inputs!r}: expected a path (str or Path) or a list of paths")
+    if not inputs:
+        raise IngestError("no input given")
+    return [Path(p) for p in inputs]
 
 
 def _read(reader: Reader, path: Path, profile: Profile, progress: Progress | None,

@@ -222,6 +222,11 @@ CHOICES = {
 }
 
 
+DEFAULT_NAME = "default"
+"""The name of the default layouts (no profile): what ``cptlogs info`` prints, and a name
+:func:`resolve_profile` takes."""
+
+
 @dataclass(frozen=True)
 class Profile:
     """A complete mapping: one spec per stream and the ``[mission]`` values.
@@ -234,7 +239,7 @@ class Profile:
     chem: ChemSpec = field(default_factory=ChemSpec.default)
     behavior: BehaviorSpec = field(default_factory=BehaviorSpec.default)
     mission: dict[str, Any] = field(default_factory=dict)
-    name: str = "default"
+    name: str = DEFAULT_NAME
 
     def specs(self) -> tuple[StreamSpec, ...]:
         """The stream specs in the documented order."""
@@ -258,14 +263,18 @@ def shipped_summary(path: Path) -> str:
 
 
 def resolve_profile(name_or_path: str | Path) -> Profile:
-    """A profile file, or the shipped profile of that name (``ros2-navsat``)."""
+    """A profile file, the shipped profile of that name (``ros2-navsat``), or ``default``
+    (the default layouts, the name ``cptlogs info`` prints for a mission ingested without one).
+    """
     path = Path(name_or_path)
     shipped = shipped_profiles()
+    if not path.exists() and str(name_or_path) == DEFAULT_NAME:
+        return Profile()
     if not path.exists() and str(name_or_path) in shipped:
         return load_profile(shipped[str(name_or_path)])
     if not path.exists():
         raise ProfileError(f"no profile file {path} and no shipped profile of that name "
-                           f"(shipped: {', '.join(shipped)})")
+                           f"(shipped: {', '.join([DEFAULT_NAME, *shipped])})")
     return load_profile(path)
 
 

@@ -75,10 +75,19 @@ def test_profile_option(runner, tmp_path, json_mcap):
     assert Mission.open(tmp_path / "m").chem["value"].tolist() == [1.0, 1.0, 1.0]
 
 
+def test_profile_default_is_the_name_info_prints(runner, mission, tmp_path):
+    log = write_mcap(mission, tmp_path / "log.mcap")
+    result = runner.invoke(cli, ["ingest", str(log), "-o", str(tmp_path / "m"),
+                                 "--profile", "default"])
+    assert result.exit_code == 0, result.output
+    info = runner.invoke(cli, ["info", str(tmp_path / "m")])
+    assert "ingest     profile default\n" in info.output
+
+
 def test_formats_lists_readers_and_shipped_profiles(runner):
     result = runner.invoke(cli, ["formats"])
     assert result.exit_code == 0
-    for name in ("mcap", "csv", "pd0", "ros2-navsat", "ros2-odometry"):
+    for name in ("mcap", "csv", "pd0", "default", "ros2-navsat", "ros2-odometry"):
         assert f"  {name} " in result.output
 
 

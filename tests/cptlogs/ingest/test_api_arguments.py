@@ -1,10 +1,13 @@
 """The Python API takes what the command line takes: profile paths and names, (lat, lon)."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from cptlogs.dataset import Origin, as_origin
-from cptlogs.errors import OriginError, ProfileError
+from cptlogs.dataset import Mission, Origin, as_origin
+from cptlogs.dataset.summary import ingest_lines
+from cptlogs.errors import IngestError, OriginError, ProfileError
 from cptlogs.export import write_csv
 from cptlogs.ingest import Profile, as_profile, ingest
 from cptlogs.ingest.profile import resolve_profile
@@ -64,3 +67,30 @@ def test_ingest_takes_a_profile_path_and_an_origin_tuple(tmp_path):
     with pytest.raises(OriginError, match="origin"):
         ingest([logs], None, origin=(36.0,))
 
+
+
+def test_ingest_takes_one_str_or_path_as_its_only_input(tmp_path):
+    logs = write_csv(small_mission(), tmp_path / "csv")
+    listed = ingest([logs], None).mission
+    for one in (logs, str(logs)):
+        mission = ingest(one, None).mission
+        assert mission.meta.mission_id == listed.meta.mission_id
+        assert mission.nav.equals(listed.nav)
+
+
+@pytest.mark.parametrize("value", [3, b"/tmp/x", [Path("a"), 4], {"a": 1}, None])
+def test_bad_inputs_name_the_argument(value):
+    with pytest.raises(IngestError, match=r"^inputs .*: expected a path \(str or Path\)"):
+        ingest(value, None)
+
+
+def test_the_profile_name_info_prints_is_accepted(tmp_path):
+    logs = write_csv(small_mission(), tmp_path / "csv")
+    result = ingest(logs, tmp_path / "m")
+    record = Mission.open(tmp_path / "m").meta.ingest
+    printed = [line for line in ingest_lines(record) if line.startswith("ingest ")]
+    assert printed == ["ingest     profile default"]
+    assert as_profile("default") == Profile()
+    again = ingest(logs, None, profile="default")
+    assert again.mission.nav.equals(result.mission.nav)
+    assert again.mission.meta.ingest.profile_name == "default"
