@@ -13,6 +13,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.markers import MarkerStyle
 
 from cptlogs.report import style
 from cptlogs.report.errors import ReportError
@@ -26,11 +28,22 @@ BAND_COLORS = (style.OKABE_ITO["bluish green"], style.OKABE_ITO["sky blue"],
 MAX_ERROR_SHOWN_M = 30.0
 """Errors beyond this are counted in the last bin of the error histogram."""
 MIN_ERROR_SHOWN_M = 2 * VALID_RADIUS_M
-"""The error axis reaches at least this far, so the legend fits right of the 10 m line."""
+"""The error axis reaches at least this far: room right of the 10 m line for the legend
+(:func:`cptlogs.report.style.legend_right_of` widens it further when that is too little)."""
 RUN_COLUMNS = ("outcome", "error_m", "ident_time_s")
 """The per-run columns the figures read."""
 PAPER_MARKER_PT = 6.0
 """The paper's outcome markers (points); the counts are written above them."""
+COUNT_GAP_PT = 2.0
+"""Space between an outcome count and the bar or marker below it (points)."""
+
+
+def marker_half_height_pt(line: Line2D) -> float:
+    """How far (points) the markers of ``line`` reach above their centre: the marker's own
+    shape (a diamond reaches 0.71 of its size) plus half its edge."""
+    marker = MarkerStyle(line.get_marker())
+    shape = marker.get_path().transformed(marker.get_transform()).get_extents()
+    return shape.y1 * line.get_markersize() + line.get_markeredgewidth() / 2
 
 
 def read_runs(path: Path | str) -> pd.DataFrame:
@@ -51,8 +64,8 @@ def montecarlo_figure(runs: pd.DataFrame, campaign: Table2, paper: Table2 | None
     require_columns(runs, RUN_COLUMNS, "a Monte Carlo per-run table", "montecarlo_figure")
     fig = style.new_figure(*size_in)
     ax_error, ax_time, ax_outcome = fig.subplots(1, 3, width_ratios=(1.6, 1.1, 0.7))
-    draw_errors(ax_error, runs, campaign, paper)
-    draw_times(ax_time, runs, campaign, paper)
+    error_line = draw_errors(ax_error, runs, campaign, paper)
+    time_line = draw_times(ax_time, runs, campaign, paper)
     draw_outcomes(ax_outcome, runs, paper)
     rate = campaign.n_valid / campaign.n_runs if campaign.n_runs else math.nan
     title = f"Monte Carlo campaign: {campaign.n_runs} runs, success rate {100 * rate:.1f} %"
@@ -60,6 +73,9 @@ def montecarlo_figure(runs: pd.DataFrame, campaign: Table2, paper: Table2 | None
         title += (f" (paper: {paper.n_runs} runs, {100 * paper.n_valid / paper.n_runs:.1f} %;"
                   " paper's figures in black)")
     fig.suptitle(title, fontsize=10, x=0.01, ha="left")
+    for ax, line in ((ax_error, error_line), (ax_time, time_line)):
+        style.legend_right_of(ax, line, fontsize=8, frameon=False, handlelength=1.2,
+                              handletextpad=0.5)
     return fig
 
 
@@ -67,10 +83,11 @@ def _share(table: Table2, count: int) -> str:
     return f"{100 * count / table.n_valid:.1f} %" if table.n_valid else "n/a"
 
 
-def draw_errors(ax: Axes, runs: pd.DataFrame, campaign: Table2, paper: Table2 | None) -> None:
+def draw_errors(ax: Axes, runs: pd.DataFrame, campaign: Table2, paper: Table2 | None) -> float:
     """Histogram (gid ``error-hist``) of the declared runs' errors, 0.5 m bins, the bands
-    (gids ``band-0-2``...) with their shares in the legend, which sits right of the 10 m
-    line (the axis reaches :data:`MIN_ERROR_SHOWN_M` at least)."""
+    (gids ``band-0-2``...) with their shares as legend labels; returns the x (m) of the
+    rightmost vertical line, the 10 m line (the axis reaches :data:`MIN_ERROR_SHOWN_M` at
+    least), right of which :func:`montecarlo_figure` puts the legend."""
     declared = runs["outcome"].isin(("valid", "spurious")).to_numpy()
     error = runs["error_m"].to_numpy(float)[declared]
     upper = min(MAX_ERROR_SHOWN_M,
@@ -96,13 +113,12 @@ def draw_errors(ax: Axes, runs: pd.DataFrame, campaign: Table2, paper: Table2 | 
     if paper is not None:
         title += f"\npaper: {paper.error_mean_m:.2f} m, STD {paper.error_std_m:.2f} m"
     ax.set_title(title, fontsize=9, loc="left")
-    ax.legend(loc="upper left", bbox_to_anchor=(VALID_RADIUS_M / upper + 0.01, 1.0),
-              fontsize=8, frameon=False, borderaxespad=0.3, handlelength=1.2,
-              handletextpad=0.5)
+    return VALID_RADIUS_M
 
 
-def draw_times(ax: Axes, runs: pd.DataFrame, campaign: Table2, paper: Table2 | None) -> None:
-    """Histogram (gid ``time-hist``) of the valid runs' identification times, the means."""
+def draw_times(ax: Axes, runs: pd.DataFrame, campaign: Table2, paper: Table2 | None) -> float:
+    """Histogram (gid ``time-hist``) of the valid runs' identification times, the means;
+    returns the x (s) of the rightmost mean line, right of which the legend goes."""
     valid = (runs["outcome"] == "valid").to_numpy()
     t = runs["ident_time_s"].to_numpy(float)[valid]
     t = t[np.isfinite(t)]
@@ -121,7 +137,8 @@ def draw_times(ax: Axes, runs: pd.DataFrame, campaign: Table2, paper: Table2 | N
     ax.set_title("identification time: declaration - first within 10 m", fontsize=9,
                  loc="left")
     ax.set_ylim(0, ax.get_ylim()[1] * 1.35)  # room for the legend above the bars
-    ax.legend(loc="upper right", fontsize=8, frameon=False)
+    means = [campaign.ident_mean_s, *([] if paper is None else [paper.ident_mean_s])]
+    return max((m for m in means if math.isfinite(m)), default=ax.get_xlim()[0])
 
 
 def draw_outcomes(ax: Axes, runs: pd.DataFrame, paper: Table2 | None) -> None:
@@ -135,13 +152,16 @@ def draw_outcomes(ax: Axes, runs: pd.DataFrame, paper: Table2 | None) -> None:
     if paper is not None:
         scaled = np.array([paper.n_valid, paper.n_spurious, paper.n_overtime]) \
             * len(runs) / paper.n_runs
-        ax.plot(OUTCOMES, scaled, ls="none", marker="D", ms=PAPER_MARKER_PT, color="black",
-                gid="paper-outcomes", label=f"paper, scaled to {len(runs)} runs")
+        (line,) = ax.plot(OUTCOMES, scaled, ls="none", marker="D", ms=PAPER_MARKER_PT,
+                          color="black", gid="paper-outcomes", clip_on=False,
+                          label=f"paper, scaled to {len(runs)} runs")
         ax.legend(loc="upper right", fontsize=8, frameon=False)
+    # above the higher of bar and marker by the marker's half height: clear of both
+    # whichever is higher, even when the two differ by less than the marker
+    above = COUNT_GAP_PT + (marker_half_height_pt(line) if paper is not None else 0.0)
     for bar, count, outcome, marker in zip(bars, counts, OUTCOMES, scaled, strict=True):
-        above_marker = PAPER_MARKER_PT / 2 + 2 if paper is not None and marker >= count else 2
         ax.annotate(str(count), (bar.get_x() + bar.get_width() / 2, max(count, marker)),
-                    ha="center", va="bottom", fontsize=8, xytext=(0, above_marker),
+                    ha="center", va="bottom", fontsize=8, xytext=(0, above),
                     textcoords="offset points", gid=f"count-{outcome}")
     ax.set_ylim(0, max(*counts, *scaled, 1) * 1.25)
     ax.tick_params(axis="x", labelsize=8)

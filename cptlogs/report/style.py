@@ -11,8 +11,10 @@ grey-scale printing.
 import math
 from collections.abc import Iterable
 
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.legend import Legend
 
 from cptlogs.dataset import Mission
 from cptlogs.timefmt import iso_utc
@@ -74,3 +76,34 @@ def nice_length(span: float) -> float:
     target = span / 5
     power = 10.0 ** math.floor(math.log10(target))
     return max(m * power for m in (1, 2, 5) if m * power <= target * (1 + 1e-9))
+
+
+LEGEND_GAP = 0.01
+"""Space between a vertical line and a legend placed right of it, and between the legend
+and the axes' right edge (fractions of the axes' width)."""
+LEGEND_FITS = 4
+"""Widenings of the axis :func:`legend_right_of` tries before it leaves the legend as is."""
+
+
+def legend_right_of(ax: Axes, x: float, **kwargs) -> Legend:
+    """A legend at the top of ``ax`` starting just right of the data position ``x`` (the
+    rightmost vertical line), so no such line crosses it; the x axis is widened to the right
+    when the legend would not fit.  Call it once the figure is complete: the legend's width
+    is measured against the axes as laid out (again after each widening, which moves the
+    layout)."""
+    legend = ax.legend(loc="upper left", borderaxespad=0.3, **kwargs)
+    legend.set_bbox_to_anchor((_fraction(ax, x) + LEGEND_GAP, 1.0), ax.transAxes)
+    for _ in range(LEGEND_FITS):
+        ax.get_figure().draw_without_rendering()
+        room = 1.0 - 2 * LEGEND_GAP - legend.get_window_extent().width / ax.bbox.width
+        if _fraction(ax, x) <= room or room <= 0:
+            break
+        low = ax.get_xlim()[0]
+        ax.set_xlim(low, low + (x - low) / room)
+        legend.set_bbox_to_anchor((_fraction(ax, x) + LEGEND_GAP, 1.0), ax.transAxes)
+    return legend
+
+
+def _fraction(ax: Axes, x: float) -> float:
+    low, high = ax.get_xlim()
+    return (x - low) / (high - low)

@@ -5,6 +5,7 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 import pytest
+from matplotlib.markers import MarkerStyle
 
 from cptlogs.report.errors import ReportError
 from cptlogs.report.html import MONTECARLO_SIZE_IN
@@ -111,17 +112,61 @@ def test_the_papers_std_band_is_in_the_legend():
     assert "paper mean ± STD (63.4-144.6 s)" in legend
 
 
-def test_every_bar_has_its_count_clear_of_the_papers_marker():
-    runs = RUNS[RUNS["outcome"] != "overtime"]  # no over-time run: a bar of height 0
+def drawn_marker_half_height_px(fig, line):
+    """How far the drawn markers reach above their centres: the marker's path, scaled by its
+    size, plus half its edge (matplotlib draws markers so), independent of the figure code."""
+    shape = MarkerStyle(line.get_marker())
+    top = shape.get_path().transformed(shape.get_transform()).get_extents().y1
+    return (top * line.get_markersize() + line.get_markeredgewidth() / 2) * fig.dpi / 72
+
+
+def outcome_runs(valid, spurious, overtime):
+    return pd.DataFrame({"outcome": ["valid"] * valid + ["spurious"] * spurious
+                         + ["overtime"] * overtime,
+                         "error_m": 1.0, "ident_time_s": 60.0})
+
+
+# no over-time run (a bar of height 0); the 973-of-1000 campaign beside the paper's 968 (the
+# count a little above the marker, docs/img/montecarlo.png)
+@pytest.mark.parametrize("runs", [RUNS[RUNS["outcome"] != "overtime"],
+                                  outcome_runs(973, 26, 1)])
+def test_every_bar_has_its_count_clear_of_the_papers_marker(runs):
     fig = montecarlo_figure(runs, CAMPAIGN, PAPER)
     ax = fig.axes[2]
     counts = [gid(ax, f"count-{o}")[0] for o in ("valid", "spurious", "overtime")]
-    assert [c.get_text() for c in counts] == ["6", "2", "0"]
+    assert [c.get_text() for c in counts] == [
+        str((runs["outcome"] == o).sum()) for o in ("valid", "spurious", "overtime")]
     marker = gid(ax, "paper-outcomes")[0]
     fig.canvas.draw()
-    half = marker.get_markersize() / 2 * fig.dpi / 72
+    half = drawn_marker_half_height_px(fig, marker)
     for text, (mx, my), bar in zip(extents(fig, counts), ax.transData.transform(
             marker.get_xydata()), ax.containers[0].patches, strict=True):
         assert text.y0 >= my + half  # above the paper's marker
         assert text.y0 >= ax.transData.transform((0, bar.get_height()))[1]  # and the bar
         assert text.x0 < mx < text.x1
+
+
+def test_the_papers_markers_are_drawn_whole():
+    fig = montecarlo_figure(RUNS, CAMPAIGN, PAPER)  # the paper's over-time marker at ~0 runs
+    ax = fig.axes[2]
+    marker = gid(ax, "paper-outcomes")[0]
+    fig.canvas.draw()
+    half = drawn_marker_half_height_px(fig, marker)
+    for _, my in ax.transData.transform(marker.get_xydata()):
+        clipped = marker.get_clip_on() and not ax.bbox.y0 <= my - half <= my + half <= ax.bbox.y1
+        assert not clipped, (my, half, ax.bbox)
+
+
+@pytest.mark.parametrize("size_in", [(13.0, 4.6), MONTECARLO_SIZE_IN])
+@pytest.mark.parametrize("campaign", [CAMPAIGN, SimpleNamespace(**{**vars(CAMPAIGN),
+                                                                    "ident_mean_s": 180.0})])
+def test_no_mean_line_crosses_the_time_legend(campaign, size_in):
+    fig = montecarlo_figure(RUNS, campaign, PAPER, size_in=size_in)
+    ax = fig.axes[1]
+    fig.canvas.draw()
+    legend = ax.get_legend().get_window_extent()
+    lines = [ax.transData.transform((line.get_xdata()[0], 0))[0] for line in ax.get_lines()]
+    assert len(lines) == 2
+    for x in lines:
+        assert not legend.x0 <= x <= legend.x1, (x, legend)
+    assert ax.bbox.x0 - 1 <= legend.x0 and legend.x1 <= ax.bbox.x1 + 1
