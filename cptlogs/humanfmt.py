@@ -1,8 +1,9 @@
 """Numbers, counts and durations as a person writes them, for every text cptlogs prints.
 
 ``number(0.666667)`` is ``0.67``, ``number(10.0)`` is ``10``; ``count(1, "gap")`` is
-``1 gap``; ``duration(11520)`` is ``3 h 12 min`` and ``duration(275831630.7)`` is
-``8.7 years``, never a bare count of seconds.  ``docs/ingest.md`` lists the rules.
+``1 gap``, ``count(2736, "row")`` ``2,736 rows``; ``duration(11520)`` is ``3 h 12 min``
+and ``duration(275831630.7)`` is ``8.7 years``, never a bare count of seconds.
+``docs/ingest.md`` lists the rules.
 """
 
 import math
@@ -37,9 +38,14 @@ def noun(n: int, word: str, plural: str | None = None) -> str:
     return word if n == 1 else plural or word + "s"
 
 
+def whole(n: int) -> str:
+    """A whole number with thousands separators: ``7``, ``2,736``, ``-1,000,000``."""
+    return f"{int(n):,}"
+
+
 def count(n: int, word: str, plural: str | None = None) -> str:
-    """``n`` and ``word`` in the number it needs: ``1 gap``, ``0 gaps``, ``2 gaps``."""
-    return f"{n} {noun(n, word, plural)}"
+    """``n`` and ``word`` in the number it needs: ``1 gap``, ``0 gaps``, ``2,736 rows``."""
+    return f"{whole(n)} {noun(n, word, plural)}"
 
 
 def duration(seconds: float) -> str:

@@ -18,7 +18,7 @@ from matplotlib.transforms import Bbox, IdentityTransform
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
 from cptlogs.dataset import Mission
-from cptlogs.humanfmt import count
+from cptlogs.humanfmt import count, whole
 from cptlogs.replay.declare import Declaration
 from cptlogs.report import style
 from cptlogs.table2 import VALID_RADIUS_M
@@ -44,8 +44,8 @@ def thinning_step(n: int, max_points: int) -> int:
 def draw_hits(ax: Axes, x: np.ndarray, y: np.ndarray, max_points: int = MAX_HITS) -> None:
     """The odor-hit points as small grey dots (gid ``hits``), thinned beyond ``max_points``."""
     step = thinning_step(len(x), max_points)
-    label = f"odor hits ({len(x):,})" if step == 1 else \
-        f"odor hits ({len(x):,}; 1 in {step} drawn)"
+    label = f"odor hits ({whole(len(x))})" if step == 1 else \
+        f"odor hits ({whole(len(x))}; 1 in {step} drawn)"
     ax.scatter(x[::step], y[::step], s=7, c=style.HIT_COLOR, marker="o", linewidths=0,
                alpha=0.7, label=label, gid="hits", zorder=Z_HITS, rasterized=len(x) > 2000)
 

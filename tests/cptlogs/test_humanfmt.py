@@ -21,7 +21,8 @@ def test_number_with_more_digits():
     assert number(12.34, significant=3) == "12.3"
 
 
-@pytest.mark.parametrize(("n", "text"), [(0, "0 gaps"), (1, "1 gap"), (2, "2 gaps")])
+@pytest.mark.parametrize(("n", "text"), [(0, "0 gaps"), (1, "1 gap"), (2, "2 gaps"),
+                                         (2736, "2,736 gaps"), (1000000, "1,000,000 gaps")])
 def test_count_is_singular_only_for_one(n, text):
     assert count(n, "gap") == text
 

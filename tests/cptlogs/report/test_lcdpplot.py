@@ -1,11 +1,16 @@
 """Hits and LCDPs with their counts, and R of each evaluation against time."""
 
+from pathlib import Path
+
 import pytest
 
+from cptlogs.ingest import ingest
 from cptlogs.replay.declare import declare
 from cptlogs.replay.siz import SizParams
 from cptlogs.report.layers import outcome_text
 from cptlogs.report.lcdpplot import lcdp_figure
+
+SCI = Path(__file__).resolve().parents[3] / "data_samples" / "sci_mission"
 
 
 def gid(ax, name):
@@ -58,3 +63,12 @@ def test_counts_of_one_are_singular(fig_mission):
     assert "R <= eps (1 evaluation)" in labels
     assert outcome_text(result) == "declared (40.0, 0.0) m at t 7.0 s after 1 LCDP, error 20.0 m"
     assert outcome_text(declare(mission)) == "no declaration (1 LCDP, 1 hit)"
+
+
+def test_title_and_legend_print_the_hit_count_alike():
+    mission = ingest(SCI, None).mission
+    result = declare(mission)
+    assert result.n_hits == 1931  # up to the declaration; four digits, so one separator
+    top, _ = lcdp_figure(mission, result).axes
+    assert "1,931 odor-hit points and " in top.get_title(loc="left")
+    assert "odor hits (1,931)" in [t.get_text() for t in top.get_legend().get_texts()]
