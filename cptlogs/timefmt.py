@@ -45,6 +45,23 @@ def iso_utc(t_ns: int) -> str:
     return str(iso_utc_array(np.array([int(t_ns)]))[0])
 
 
+def iso_utc_short(t_ns: int) -> str:
+    """:func:`iso_utc` without the trailing zeros of its seconds' fraction, so it keeps
+    every digit that matters: ``2026-01-01T12:02:53.9Z``, ``2026-01-01T00:00:00Z``."""
+    text = iso_utc(t_ns)[:-1]
+    if "." in text:
+        text = text.rstrip("0").rstrip(".")
+    return text + "Z"
+
+
+def utc_span(start_ns: int, end_ns: int) -> str:
+    """Two UTC times as ``START .. END`` (:func:`iso_utc_short`), the end's date left out
+    when it is the start's: ``2026-01-01T12:02:53.9Z .. 12:33:13.4Z``."""
+    start, end = iso_utc_short(start_ns), iso_utc_short(end_ns)
+    date = start[:start.index("T") + 1]
+    return f"{start} .. {end[len(date):] if end.startswith(date) else end}"
+
+
 def parse_iso_ns(text: str, what: str) -> int:
     """Nanoseconds since the epoch of an ISO 8601 time; naive times are taken as UTC.
 

@@ -6,9 +6,11 @@ from matplotlib.dates import AutoDateLocator, ConciseDateFormatter
 from matplotlib.figure import Figure
 
 from cptlogs.dataset import Mission
+from cptlogs.humanfmt import count
 from cptlogs.report import style
 from cptlogs.report.choices import TIME_AXES
 from cptlogs.report.errors import ReportError
+from cptlogs.timefmt import series_ns, utc_span
 
 GAP_INTERVALS = 5.0
 """The speed line breaks where samples are more than this many median sample intervals
@@ -40,11 +42,13 @@ def flow_figure(mission: Mission, size_in: tuple[float, float] = (9.0, 5.5),
     for value in (lo, hi):
         ax_speed.axhline(value, color="0.5", lw=0.7, ls="--")
     ax_speed.set_ylabel("speed (m/s)")
-    gaps = f", {len(breaks)} {'gap' if len(breaks) == 1 else 'gaps'} not joined" \
-        if len(breaks) else ""
+    gaps = f", {count(len(breaks), 'gap')} not joined" if len(breaks) else ""
+    times_ns = series_ns(mission.flow["time"])
+    span = f"t in [{t[0]:.2f}, {t[-1]:.2f}] s" if time == "s" else \
+        utc_span(times_ns[0], times_ns[-1])
     ax_speed.set_title(f"mission {mission.meta.mission_id}: flow speed in "
-                       f"[{lo:.2f}, {hi:.2f}] m/s for t in [{t[0]:.2f}, {t[-1]:.2f}] s "
-                       f"({len(t)} samples{gaps})", fontsize=9, loc="left")
+                       f"[{lo:.2f}, {hi:.2f}] m/s for {span} "
+                       f"({count(len(t), 'sample')}{gaps})", fontsize=9, loc="left")
     ax_dir.scatter(x, direction, s=4, color=style.OKABE_ITO["vermillion"], linewidths=0,
                    gid="direction")
     ax_dir.set_ylim(0, 360)

@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 from matplotlib.legend import Legend
 
 from cptlogs.dataset import Mission
-from cptlogs.timefmt import iso_utc
+from cptlogs.timefmt import iso_utc_short
 
 OKABE_ITO = {
     "blue": "#0072B2", "vermillion": "#D55E00", "bluish green": "#009E73",
@@ -65,8 +65,7 @@ def mode_styles(modes: Iterable[str]) -> dict[str, tuple[str, object]]:
 
 def time_label(mission: Mission) -> str:
     """The x-axis label of a time axis in seconds since the mission's t0."""
-    t0 = iso_utc(mission.meta.t0_ns)[:19] + "Z"
-    return f"time since t0 = {t0} (s)"
+    return f"time since t0 = {iso_utc_short(mission.meta.t0_ns)} (s)"
 
 
 def nice_length(span: float) -> float:

@@ -77,6 +77,22 @@ def test_a_utc_time_axis_draws_the_clock_times():
         flow_figure(mission, time="hours")
 
 
+def test_the_title_and_t0_speak_the_axis_terms_to_the_digit():
+    t0 = pd.Timestamp("2026-01-01T12:02:53.9Z")
+    t = np.array([0.0, 1.5, 1819.5])
+    flow = pd.DataFrame({"time": pd.Series(t0 + pd.to_timedelta(t, unit="s")),
+                         "east_mps": 0.5, "north_mps": 0.0})
+    mission = Mission.build("clock", flow=flow)
+    speed_ax, dir_ax = flow_figure(mission).axes
+    assert "for t in [0.00, 1819.50] s (3 samples" in speed_ax.get_title(loc="left")
+    assert dir_ax.get_xlabel() == "time since t0 = 2026-01-01T12:02:53.9Z (s)"
+    speed_ax, dir_ax = flow_figure(mission, time="utc").axes
+    title = speed_ax.get_title(loc="left")
+    assert "for 2026-01-01T12:02:53.9Z .. 12:33:13.4Z (3 samples" in title  # 53.9 + 1819.5 s
+    assert " s (" not in title and "t in" not in title
+    assert dir_ax.get_xlabel() == "time (UTC)"
+
+
 def test_gaps_are_counted_in_positive_sample_intervals():
     assert gap_breaks(np.array([0.0, 0.0, 1.0, 1.0, 2.0, 9.0, 10.0])).tolist() == [5]
     assert gap_breaks(np.array([0.0, 0.0, 0.0])).tolist() == []
