@@ -1,6 +1,6 @@
 """Drawing pieces shared by the map and the LCDP figure: hits, numbered LCDPs (numbers
-placed so they overlap neither each other nor the markers and arrows), the true source
-with its validity circle, the scale bar, and the title lines of a declaration."""
+placed so they overlap neither each other nor the markers, arrows, track and SIZ box),
+the true source with its validity circle, the scale bar, and the title lines of a declaration."""
 
 import math
 from collections.abc import Sequence
@@ -9,9 +9,9 @@ import numpy as np
 import pandas as pd
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
-from matplotlib.collections import PathCollection
+from matplotlib.collections import LineCollection, PathCollection
 from matplotlib.lines import Line2D
-from matplotlib.patches import Circle
+from matplotlib.patches import Circle, Polygon
 from matplotlib.quiver import Quiver
 from matplotlib.text import Text
 from matplotlib.transforms import Bbox, IdentityTransform
@@ -54,11 +54,13 @@ class LcdpLabels(Artist):
     """The LCDP numbers (1 = first), placed when the figure is drawn, in display space:
     each takes the first of sixteen spots around its dot (eight close, then eight further
     out) whose box stays inside the axes and overlaps no number already placed, no marker
-    (the LCDP dots, the sources, start and end: :func:`marker_boxes`) and no flow arrow
-    (:func:`arrow_points`); with no such spot it is left out, so numbers never hide or are
-    hidden.  ``first`` (e.g. the SIZ box's LCDPs) are placed before the others, which go
-    in order.  After a draw, ``placed`` lists the indices drawn (gids ``lcdp-1``...) and
-    ``extents`` their boxes in display pixels (one ``x0, y0, x1, y1`` row each).
+    (the LCDP dots, the sources, start and end: :func:`marker_boxes`) and no stroke: flow
+    arrow, track or SIZ box outline (:func:`stroke_boxes`).  A number with no such spot
+    takes the first that only the track crosses (a number on the line beats no number);
+    with none either it is left out, so numbers never hide or are hidden.  ``first``
+    (e.g. the SIZ box's LCDPs) are placed before the others, which go in order.  After a
+    draw, ``placed`` lists the indices drawn (gids ``lcdp-1``...) and ``extents`` their
+    boxes in display pixels (one ``x0, y0, x1, y1`` row each).
     """
 
     OFFSETS_PT = tuple((k * dx, k * dy, ha, va) for k in (1, 2.6) for dx, dy, ha, va in (
@@ -83,8 +85,10 @@ class LcdpLabels(Artist):
         box = self.axes.bbox
         points = self.axes.transData.transform(self.xy)
         scale = renderer.points_to_pixels(1.0)
-        blocked = np.vstack([marker_boxes(self.axes, renderer), _point_boxes(
-            arrow_points(self.axes), scale)])
+        firm = np.vstack([marker_boxes(self.axes, renderer),
+                          stroke_boxes(self.axes, renderer, tracks=False)])
+        tiers = (np.vstack([firm, stroke_boxes(self.axes, renderer, arrows=False,
+                                               outlines=False)]), firm)
         taken = np.empty((0, 4))
         self.placed = []
         for i in self.order:
@@ -93,20 +97,33 @@ class LcdpLabels(Artist):
                 continue
             text = self._text(i)
             size = text.get_window_extent(renderer)  # the same at every spot
-            for dx, dy, ha, va in self.OFFSETS_PT:
-                x0 = px + dx * scale - size.width * _SHARE[ha]
-                y0 = py + dy * scale - size.height * _SHARE[va]
-                e = Bbox.from_bounds(x0, y0, size.width, size.height)
-                inside = box.x0 <= e.x0 and e.x1 <= box.x1 and box.y0 <= e.y0 and e.y1 <= box.y1
-                if inside and not _overlaps(taken, e) and not _overlaps(blocked, e):
-                    text.set_position((px + dx * scale, py + dy * scale))
-                    text.set_horizontalalignment(ha)
-                    text.set_verticalalignment(va)
-                    text.draw(renderer)
-                    taken = np.vstack([taken, (e.x0, e.y0, e.x1, e.y1)])
-                    self.placed.append(i)
-                    break
+            spot = next((s for blocked in tiers if (s := self._spot(
+                px, py, size, scale, np.vstack([taken, blocked]))) is not None), None)
+            if spot is None:
+                continue
+            (dx, dy, ha, va), e = spot
+            text.set_position((px + dx * scale, py + dy * scale))
+            text.set_horizontalalignment(ha)
+            text.set_verticalalignment(va)
+            text.draw(renderer)
+            taken = np.vstack([taken, (e.x0, e.y0, e.x1, e.y1)])
+            self.placed.append(i)
         self.extents = taken
+
+    def _spot(self, px: float, py: float, size: Bbox, scale: float, blocked: np.ndarray
+              ) -> tuple[tuple, Bbox] | None:
+        """The first of :attr:`OFFSETS_PT` around ``(px, py)`` where a box of ``size`` stays
+        inside the axes and overlaps none of ``blocked``, with that box; ``None`` if none."""
+        box = self.axes.bbox
+        for offset in self.OFFSETS_PT:
+            dx, dy, ha, va = offset
+            x0 = px + dx * scale - size.width * _SHARE[ha]
+            y0 = py + dy * scale - size.height * _SHARE[va]
+            e = Bbox.from_bounds(x0, y0, size.width, size.height)
+            inside = box.x0 <= e.x0 and e.x1 <= box.x1 and box.y0 <= e.y0 and e.y1 <= box.y1
+            if inside and not _overlaps(blocked, e):
+                return offset, e
+        return None
 
     def _text(self, i: int) -> Text:
         """LCDP ``i``'s number in display pixels, not yet placed."""
@@ -144,16 +161,51 @@ def marker_boxes(ax: Axes, renderer) -> np.ndarray:
     return np.vstack(boxes) if boxes else np.empty((0, 4))
 
 
-def arrow_points(ax: Axes, per_arrow: int = 12) -> np.ndarray:
-    """Display points (pixels) along every flow arrow (a :class:`Quiver` drawn with
-    ``angles="xy"``, ``scale_units="xy"``) of ``ax``, tail to tip."""
-    points = []
-    for quiver in ax.findobj(Quiver):
-        tail = np.column_stack([quiver.X, quiver.Y])
-        tip = tail + np.column_stack([quiver.U, quiver.V]) / quiver.scale
-        share = np.linspace(0, 1, per_arrow)[:, None, None]
-        points.append(ax.transData.transform((tail + share * (tip - tail)).reshape(-1, 2)))
-    return np.vstack(points) if points else np.empty((0, 2))
+STROKE_STEP_PX = 1.0
+"""Spacing of the points :func:`stroke_boxes` puts along a stroke (display pixels)."""
+
+
+def stroke_boxes(ax: Axes, renderer, *, arrows: bool = True, tracks: bool = True,
+                 outlines: bool = True) -> np.ndarray:
+    """Display boxes (``x0, y0, x1, y1`` rows, pixels) covering the strokes drawn on ``ax``:
+    the flow ``arrows`` (a :class:`Quiver` drawn with ``angles="xy"``, ``scale_units="xy"``,
+    tail to tip, as wide as its head), the ``tracks`` (line collections) and the polygon
+    ``outlines`` (the SIZ box), as wide as their lines; one box per :data:`STROKE_STEP_PX`."""
+    boxes = []
+    for artist in ax.get_children():
+        if not artist.get_visible():
+            continue
+        if isinstance(artist, Quiver) and arrows:
+            tail = np.column_stack([artist.X, artist.Y])
+            tip = tail + np.column_stack([artist.U, artist.V]) / artist.scale
+            lines = list(np.stack([tail, tip], axis=1))
+            half = artist.width * ax.bbox.width * artist.headwidth / 2
+        elif isinstance(artist, LineCollection) and tracks:
+            lines = artist.get_segments()
+            half = renderer.points_to_pixels(max(artist.get_linewidths(), default=0) / 2)
+        elif isinstance(artist, Polygon) and outlines and artist.get_edgecolor()[3] > 0:
+            xy = artist.get_xy()
+            lines = [np.vstack([xy, xy[:1]])]
+            half = renderer.points_to_pixels(artist.get_linewidth() / 2)
+        else:
+            continue
+        for line in lines:
+            points = _along(ax.transData.transform(np.asarray(line, float)), STROKE_STEP_PX)
+            boxes.append(_point_boxes(points, half))
+    return np.vstack(boxes) if boxes else np.empty((0, 4))
+
+
+def _along(points: np.ndarray, step: float) -> np.ndarray:
+    """Points no more than ``step`` apart along the polyline ``points`` (non-finite
+    vertices dropped), its vertices included."""
+    points = points[np.isfinite(points).all(axis=1)]
+    if len(points) < 2:
+        return points
+    d = np.diff(points, axis=0)
+    n = np.maximum(1, np.ceil(np.hypot(d[:, 0], d[:, 1]) / step).astype(int))
+    segment = np.repeat(np.arange(len(n)), n)
+    share = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / n[segment]
+    return np.vstack([points[segment] + share[:, None] * d[segment], points[-1:]])
 
 
 def _point_boxes(points: np.ndarray, half: float) -> np.ndarray:

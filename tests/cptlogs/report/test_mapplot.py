@@ -1,7 +1,9 @@
 """The map: every layer matches the mission and the declaration it was drawn from."""
 
+import itertools
 import math
 import warnings
+from pathlib import Path
 
 import matplotlib.path as mpath
 import numpy as np
@@ -12,6 +14,7 @@ from matplotlib.colors import to_rgba
 
 from cptlogs.dataset import Mission
 from cptlogs.geo import LocalFrame
+from cptlogs.ingest import ingest
 from cptlogs.replay.declare import declare, declare_if_possible, siz_box_corners
 from cptlogs.replay.siz import SizParams
 from cptlogs.report import layers, style
@@ -426,3 +429,74 @@ def test_a_short_first_run_joins_the_run_after_it():
     keys = np.array(["a"] * 3 + ["b"] * 20 + ["c"] * 5 + ["b"] * 12, dtype=object)
     runs, merged = drawn_runs(keys, t)
     assert runs == [(0, 39, "b")] and merged == 2  # a (0.3 s) and c (0.5 s) drawn as b
+
+
+def stroke_pixels(ax, prefix=""):
+    """Display points every half pixel along the track's polylines and the SIZ box outline
+    (closed), from their data vertices."""
+    lines = [*one(ax, prefix + "track").get_segments()]
+    lines += [np.vstack([p.get_xy(), p.get_xy()[:1]]) for p in gid(ax, prefix + "siz-box")]
+    out = []
+    for vertices in lines:
+        px = ax.transData.transform(np.asarray(vertices, float))
+        for a, b in itertools.pairwise(px):
+            n = max(2, int(np.hypot(*(b - a)) * 2) + 1)
+            out.append(a + np.linspace(0, 1, n)[:, None] * (b - a))
+    return np.vstack(out) if out else np.empty((0, 2))
+
+
+# LCDPs beside a track that turns between them and a box whose corners lie next to them
+# (as the loops of a real mission put them), on the plain map and on the cluster's map
+@pytest.mark.parametrize("prefix", ["", "zoom-"])
+def test_no_lcdp_number_is_crossed_by_the_track_or_the_box(cluster, prefix):
+    fig = cluster[2]
+    ax = fig.axes[2] if prefix else fig.axes[0]
+    labels = one(ax, f"{prefix}lcdp-labels")
+    strokes = stroke_pixels(ax, prefix)
+    assert len(labels.extents)
+    for extent in labels.extents:
+        assert not covers_point(extent, strokes), extent
+
+
+def test_no_lcdp_number_of_the_plain_map_is_crossed_by_the_track_or_the_box(drawn):
+    ax = drawn[2]
+    labels = lcdp_labels(ax)
+    strokes = stroke_pixels(ax)
+    for extent in labels.extents:
+        assert not covers_point(extent, strokes), extent
+
+
+SCI = Path(__file__).resolve().parents[3] / "data_samples" / "sci_mission"
+
+
+def test_the_numbers_of_the_sci_sample_are_clear_of_the_arrows_heads_track_and_box():
+    mission = ingest(SCI, None).mission
+    ax = map_figure(mission, declare(mission)).axes[0]
+    labels = lcdp_labels(ax)
+    assert len(labels.placed) == 8
+    strokes = stroke_pixels(ax)
+    for extent in labels.extents:
+        assert not covers_point(extent, strokes), extent  # numbers 5, 7 and 8 were
+    q = one(ax, "flow-arrows")
+    half = q.width * ax.bbox.width * q.headwidth / 2  # the head's half width, pixels
+    tails, tips = np.column_stack([q.X, q.Y]), np.column_stack([q.X, q.Y]) + np.column_stack(
+        [q.U, q.V]) / q.scale
+    for extent in labels.extents:
+        x0, y0, x1, y1 = extent
+        for tail, tip in zip(tails, tips, strict=True):
+            a, b = ax.transData.transform([tail, tip])
+            points = a + np.linspace(0, 1, 200)[:, None] * (b - a)
+            near = (x0 - half < points[:, 0]) & (points[:, 0] < x1 + half) & \
+                (y0 - half < points[:, 1]) & (points[:, 1] < y1 + half)
+            assert not near.any(), (extent, tail)
+
+
+def test_a_number_with_no_free_spot_may_lie_on_the_track_rather_than_be_left_out():
+    mission = ingest(SCI.parent / "duck_mission.mcap", None).mission
+    ax = map_figure(mission, declare(mission)).axes[0]
+    labels = lcdp_labels(ax)
+    assert sorted(labels.placed) == list(range(7))  # 6 crosses the track, no marker or arrow
+    markers = marker_extents(ax)
+    for extent in labels.extents:
+        assert not hits_box(extent, markers)
+        assert not covers_point(extent, arrow_pixels(ax))
