@@ -43,9 +43,8 @@ def flow_figure(mission: Mission, size_in: tuple[float, float] = (9.0, 5.5),
         ax_speed.axhline(value, color="0.5", lw=0.7, ls="--")
     ax_speed.set_ylabel("speed (m/s)")
     gaps = f", {count(len(breaks), 'gap')} not joined" if len(breaks) else ""
-    times_ns = series_ns(mission.flow["time"])
     span = f"t in [{t[0]:.2f}, {t[-1]:.2f}] s" if time == "s" else \
-        utc_span(times_ns[0], times_ns[-1])
+        utc_span(*series_ns(mission.flow["time"].iloc[[0, -1]]))
     ax_speed.set_title(f"mission {mission.meta.mission_id}: flow speed in "
                        f"[{lo:.2f}, {hi:.2f}] m/s for {span} "
                        f"({count(len(t), 'sample')}{gaps})", fontsize=9, loc="left")
