@@ -11,11 +11,13 @@ grey-scale printing.
 import math
 from collections.abc import Iterable
 
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.legend import Legend
 
 from cptlogs.dataset import Mission
-from cptlogs.timefmt import iso_utc
+from cptlogs.timefmt import iso_utc_short
 
 OKABE_ITO = {
     "blue": "#0072B2", "vermillion": "#D55E00", "bluish green": "#009E73",
@@ -63,8 +65,7 @@ def mode_styles(modes: Iterable[str]) -> dict[str, tuple[str, object]]:
 
 def time_label(mission: Mission) -> str:
     """The x-axis label of a time axis in seconds since the mission's t0."""
-    t0 = iso_utc(mission.meta.t0_ns)[:19] + "Z"
-    return f"time since t0 = {t0} (s)"
+    return f"time since t0 = {iso_utc_short(mission.meta.t0_ns)} (s)"
 
 
 def nice_length(span: float) -> float:
@@ -74,3 +75,34 @@ def nice_length(span: float) -> float:
     target = span / 5
     power = 10.0 ** math.floor(math.log10(target))
     return max(m * power for m in (1, 2, 5) if m * power <= target * (1 + 1e-9))
+
+
+LEGEND_GAP = 0.01
+"""Space between a vertical line and a legend placed right of it, and between the legend
+and the axes' right edge (fractions of the axes' width)."""
+LEGEND_FITS = 4
+"""Widenings of the axis :func:`legend_right_of` tries before it leaves the legend as is."""
+
+
+def legend_right_of(ax: Axes, x: float, **kwargs) -> Legend:
+    """A legend at the top of ``ax`` starting just right of the data position ``x`` (the
+    rightmost vertical line), so no such line crosses it; the x axis is widened to the right
+    when the legend would not fit.  Call it once the figure is complete: the legend's width
+    is measured against the axes as laid out (again after each widening, which moves the
+    layout)."""
+    legend = ax.legend(loc="upper left", borderaxespad=0.3, **kwargs)
+    legend.set_bbox_to_anchor((_fraction(ax, x) + LEGEND_GAP, 1.0), ax.transAxes)
+    for _ in range(LEGEND_FITS):
+        ax.get_figure().draw_without_rendering()
+        room = 1.0 - 2 * LEGEND_GAP - legend.get_window_extent().width / ax.bbox.width
+        if _fraction(ax, x) <= room or room <= 0:
+            break
+        low = ax.get_xlim()[0]
+        ax.set_xlim(low, low + (x - low) / room)
+        legend.set_bbox_to_anchor((_fraction(ax, x) + LEGEND_GAP, 1.0), ax.transAxes)
+    return legend
+
+
+def _fraction(ax: Axes, x: float) -> float:
+    low, high = ax.get_xlim()
+    return (x - low) / (high - low)
