@@ -51,6 +51,11 @@ def flag_hint(ctx: click.Context, option: str | tuple[str, ...] | None) -> str:
     return f" ({', or '.join(shown)})" if shown else ""
 
 
+def option_flag(name: str) -> str:
+    """The flag of a click option's Python name: ``n_dec`` is ``--n-dec``."""
+    return "--" + name.replace("_", "-")
+
+
 def _own_flag(name: str, has: set[str]) -> str | None:
-    flag = "--" + name.replace("_", "-")
+    flag = option_flag(name)
     return flag if flag in has else None

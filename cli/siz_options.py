@@ -15,7 +15,7 @@ from cli.declarer_options import (
     param_option,
     parse_params,
 )
-from cli.hints import name_flags
+from cli.hints import name_flags, option_flag
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
 from cptlogs.replay.sizparams import ESTIMATES, SizParams
 
@@ -85,14 +85,14 @@ def option_values(method: "Method", param: tuple[str, ...], **options: Any) -> d
     values: dict[str, Any] = dict(parse_params(param))
     fields = method.field_defaults()
     name_flags({**param_flags(method, values),
-                **{field_of(option): "--" + option.replace("_", "-") for option in options
+                **{field_of(option): option_flag(option) for option in options
                    if (option in SHARED_FIELDS or method.name == DEFAULT_METHOD)
                    and field_of(option) in fields and field_of(option) not in values}})
     for option, value in options.items():
         if value is None:
             continue
         name = field_of(option)
-        flag = "--" + option.replace("_", "-")
+        flag = option_flag(option)
         if (option in SIZ_FIELDS and method.name != DEFAULT_METHOD) or name not in fields:
             raise DeclarerOptionError(f"{flag} is not an option of method {method.name}; "
                                       f"its parameters ({', '.join(fields)}) go in --param")
