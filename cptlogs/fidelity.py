@@ -27,6 +27,7 @@ import pandas as pd
 from scipy import stats
 
 from cptlogs.errors import DatasetError
+from cptlogs.humanfmt import measured
 from cptlogs.streamstats import GUIDANCE_TURN_RATE_DPS, MAX_TURN_RATE_DPS
 from cptlogs.table2 import PAPER, RUN_COLUMNS, Table2, summarize
 
@@ -407,7 +408,7 @@ def _min(values: np.ndarray) -> float:
 
 
 def _fmt(value: float, digits: int) -> str:
-    return "n/a" if math.isnan(value) else f"{value:.{digits}f}"
+    return measured(value, f".{digits}f")
 
 
 def _interval(interval: Interval | None, digits: int) -> str:
@@ -427,7 +428,7 @@ def _band(band: Band | None, digits: int) -> str:
 
 
 def _p(p: float) -> str:
-    return "n/a" if math.isnan(p) else f"{p:.2g}"
+    return measured(p, ".2g")
 
 
 def _yes(flag: bool | None) -> str:

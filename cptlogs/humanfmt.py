@@ -33,6 +33,18 @@ def number(value: float, significant: int = 2) -> str:
     return "0" if text == "-0" else text
 
 
+MISSING = "n/a"
+"""A statistic that is not there (NaN: no valid run, too few for a spread...)."""
+
+
+def measured(value: float, spec: str, unit: str = "") -> str:
+    """A statistic in the format ``spec``, then its ``unit`` (after a space) if any:
+    ``measured(1.234, ".2f", "m")`` is ``1.23 m``; NaN is :data:`MISSING`, without the unit."""
+    if math.isnan(value):
+        return MISSING
+    return f"{value:{spec}} {unit}" if unit else f"{value:{spec}}"
+
+
 def noun(n: int, word: str, plural: str | None = None) -> str:
     """``word`` as ``n`` of it needs: itself for 1, else ``plural`` (default ``word + "s"``)."""
     return word if n == 1 else plural or word + "s"

@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from cptlogs.errors import DatasetError
+from cptlogs.humanfmt import measured
 
 OUTCOMES = ("valid", "spurious", "overtime")
 VALID_RADIUS_M = 10.0
@@ -173,12 +174,11 @@ def _of(count: int, total: int) -> str:
 
 
 def _pct(fraction: float) -> str:
-    return "n/a" if math.isnan(fraction) else f"{100.0 * fraction:.2f} %"
+    return measured(100.0 * fraction, ".2f", "%")
 
 
 def _num(value: float, digits: int, unit: str) -> str:
-    """``value`` to ``digits`` decimals with its ``unit``; ``n/a`` alone when NaN."""
-    return "n/a" if math.isnan(value) else f"{value:.{digits}f} {unit}"
+    return measured(value, f".{digits}f", unit)
 
 
 def _group(table: Table2, count: int) -> str:

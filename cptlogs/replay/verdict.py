@@ -18,7 +18,7 @@ import pandas as pd
 from scipy.stats import fisher_exact
 
 from cptlogs.errors import ReplayError
-from cptlogs.humanfmt import count
+from cptlogs.humanfmt import count, measured
 from cptlogs.replay.compare import method_groups
 
 RESAMPLES = 10_000
@@ -84,13 +84,13 @@ class Verdict:
             f"{c} against {b} on the same {count(n, 'mission')}:",
             f"  valid {self.candidate_valid} of {n} against {self.baseline_valid} of {n} "
             f"(Fisher exact p = {self.fisher_p:.2g}, two-sided)",
-            f"  mean error of the valid {_value(self.candidate_mean_error_m, '.2f', ' m')} "
-            f"against {_value(self.baseline_mean_error_m, '.2f', ' m')} (smaller in "
+            f"  mean error of the valid {measured(self.candidate_mean_error_m, '.2f', 'm')} "
+            f"against {measured(self.baseline_mean_error_m, '.2f', 'm')} (smaller in "
             f"{self.candidate_smaller_error} of the {count(self.both_valid, 'mission')} "
             "both declared validly)",
-            f"  mean identification time {_value(self.candidate_mean_ident_s, '.1f', ' s')} "
-            f"against {_value(self.baseline_mean_ident_s, '.1f', ' s')}: ratio "
-            f"{_value(self.ident_ratio, '.3f')} (bootstrap {LEVEL:.0%} interval {interval}, "
+            f"  mean identification time {measured(self.candidate_mean_ident_s, '.1f', 's')} "
+            f"against {measured(self.baseline_mean_ident_s, '.1f', 's')}: ratio "
+            f"{measured(self.ident_ratio, '.3f')} (bootstrap {LEVEL:.0%} interval {interval}, "
             f"{self.resamples} resamples of the missions)",
             self._paired_line(),
         ]
@@ -104,11 +104,6 @@ class Verdict:
                 f"{self.paired_mean_diff_s:+.1f} s ({se}), median "
                 f"{self.paired_median_diff_s:+.1f} s, {self.candidate} later in "
                 f"{self.paired_later} of the {count(self.paired_n, 'mission')}")
-
-
-def _value(value: float, spec: str, unit: str = "") -> str:
-    """``value`` formatted by ``spec`` with its ``unit``; ``n/a`` (no unit) when NaN."""
-    return f"{value:{spec}}{unit}" if math.isfinite(value) else "n/a"
 
 
 def verdict(rows: pd.DataFrame, candidate: str, baseline: str, rng: np.random.Generator,

@@ -5,17 +5,16 @@ cells here, so the same number reads the same in both.
 Light (no numpy, pandas or matplotlib), for the command line.
 """
 
-import math
 import numbers
 from collections.abc import Iterable, Sequence
+
+from cptlogs.humanfmt import measured
 
 QUANTITY_FORMATS = (("lat", ".7f"), ("lon", ".7f"), ("_mps", ".3f"), ("_deg", ".1f"),
                     ("_m", ".2f"), ("_s", ".2f"), ("threshold", ".3f"), ("_rate", ".3f"))
 """The one precision of each quantity, by field name (exact or suffix): degrees of
 latitude/longitude to 1 cm, m/s to mm/s, directions to 0.1 deg, metres to cm, seconds
 to 10 ms, the threshold and rates to three decimals."""
-MISSING = "n/a"
-"""A number that is not there (NaN): no declaration, no known truth..."""
 
 
 def quantity_format(name: str) -> str | None:
@@ -33,14 +32,13 @@ def is_number(value: object) -> bool:
 
 def cell_text(value: object, spec: str | None = None) -> str:
     """``value`` as its table cell: booleans ``yes``/``no``, integers whole, other numbers
-    in ``spec`` (``.6g`` without one), NaN :data:`MISSING`, ``None`` empty."""
+    in ``spec`` (``.6g`` without one), NaN ``n/a`` (``humanfmt.MISSING``), ``None`` empty."""
     if _is_bool(value):
         return "yes" if value else "no"
     if isinstance(value, numbers.Integral):
         return str(int(value))
     if isinstance(value, numbers.Real):
-        number = float(value)
-        return MISSING if math.isnan(number) else format(number, spec or ".6g")
+        return measured(float(value), spec or ".6g")
     return "" if value is None else str(value)
 
 

@@ -55,3 +55,12 @@ def test_duration_in_the_two_largest_units(seconds, text):
                                           (None, "-"), (0.0, "-")])
 def test_rate(hz, text):
     assert rate_hz(hz) == text
+
+
+def test_measured_gives_the_unit_after_a_space_and_n_a_alone_for_nan():
+    from cptlogs.humanfmt import measured
+
+    assert measured(1.234, ".2f", "m") == "1.23 m"
+    assert measured(0.5, ".3f") == "0.500"
+    assert measured(12.3456, ".2f", "%") == "12.35 %"
+    assert measured(float("nan"), ".2f", "m") == "n/a"
