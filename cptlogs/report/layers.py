@@ -87,8 +87,8 @@ class LcdpLabels(Artist):
         scale = renderer.points_to_pixels(1.0)
         firm = np.vstack([marker_boxes(self.axes, renderer),
                           stroke_boxes(self.axes, renderer, tracks=False)])
-        tiers = (np.vstack([firm, stroke_boxes(self.axes, renderer, arrows=False,
-                                               outlines=False)]), firm)
+        track = stroke_boxes(self.axes, renderer, arrows=False, outlines=False)
+        furthest = max(max(abs(dx), abs(dy)) for dx, dy, _, _ in self.OFFSETS_PT) * scale
         taken = np.empty((0, 4))
         self.placed = []
         for i in self.order:
@@ -97,8 +97,11 @@ class LcdpLabels(Artist):
                 continue
             text = self._text(i)
             size = text.get_window_extent(renderer)  # the same at every spot
+            reach = furthest + max(size.width, size.height)  # no spot's box goes further
+            near = [_near(b, px, py, reach) for b in (taken, firm, track)]
+            tiers = (np.vstack(near), np.vstack(near[:2]))
             spot = next((s for blocked in tiers if (s := self._spot(
-                px, py, size, scale, np.vstack([taken, blocked]))) is not None), None)
+                px, py, size, scale, blocked)) is not None), None)
             if spot is None:
                 continue
             (dx, dy, ha, va), e = spot
@@ -135,6 +138,13 @@ class LcdpLabels(Artist):
 
 _SHARE = {"left": 0.0, "bottom": 0.0, "center": 0.5, "right": 1.0, "top": 1.0}
 """Where a text's anchor sits along its box, by alignment."""
+
+
+def _near(boxes: np.ndarray, px: float, py: float, reach: float) -> np.ndarray:
+    """The ``boxes`` that reach within ``reach`` pixels (in x and in y) of ``(px, py)``:
+    the only ones a label box around that point can overlap."""
+    return boxes[(boxes[:, 0] <= px + reach) & (px - reach <= boxes[:, 2]) &
+                 (boxes[:, 1] <= py + reach) & (py - reach <= boxes[:, 3])]
 
 
 def _overlaps(taken: np.ndarray, e) -> bool:
