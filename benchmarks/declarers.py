@@ -4,7 +4,7 @@ The mission: a simulated 1000 s observe run (seed 7; the vehicle never stops, so
 method sees all of it) with chemistry at 100 Hz.  Each method replays it with its
 defaults through ``cptlogs.replay.declare.declare`` (what ``cptlogs declare`` and
 ``cptlogs compare`` call); ``likelihood`` also on the simulator's OpArea, a 200 x 200
-grid of 0.5 m cells (the issue's target: under 2 s on one core).  Prints the first
+grid of 0.5 m cells (target: under 2 s on one core).  Prints the first
 (compiling or cache-loading) call, the best of three warm calls, missions per minute
 (wall clock; CPU seconds of the warm call beside it) and the machine's load.
 Run: ``.venv/bin/python benchmarks/declarers.py``.

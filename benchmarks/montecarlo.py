@@ -6,7 +6,7 @@ second (mission time, and with the spin-up each run also simulates) and the
 projected 1000-run time ``fixed + 10 x (100-run wall - fixed)``; then the same from CPU
 time (this process and its worker processes, user + system), which a shared machine's
 load does not inflate: ``(fixed CPU + 10 x (100-run CPU - fixed CPU)) / workers``, the
-wall time on idle cores.  Target (issue 10): 1000 runs in at most 8 minutes on the
+wall time on idle cores.  Target: 1000 runs in at most 8 minutes on the
 2-core machine, CPU-time based.
 
     .venv/bin/python benchmarks/montecarlo.py [--runs 100] [--workers N] [--dask]

@@ -1,4 +1,4 @@
-"""Report speed: rendering the map of a 2-hour mission (issue 6: under 3 s).
+"""Report speed: rendering the map of a 2-hour mission (target: under 3 s).
 
 The mission is synthetic and seeded: nav at 10 Hz (72,000 fixes, a wandering survey
 track), flow at 1 Hz, chem at 100 Hz as the simulator logs it (720,000 samples) with

@@ -1,6 +1,6 @@
 """Simulator speed: compile time, filament-steps per second, wall time of a 500 s run.
 
-Prints figures for the README (issue 4 targets: >= 20 M filament-steps/s per core,
+Prints figures for docs/results.md (targets: >= 20 M filament-steps/s per core,
 one 500 s simulated run in < 1.5 s).  The cold compile is measured in a child
 process with an empty numba cache directory; the rest in this process after a
 warm-up.  Usage: ``.venv/bin/python benchmarks/sim.py [--runs 5]``.

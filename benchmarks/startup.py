@@ -1,6 +1,6 @@
 """Command-line start-up: wall time and peak RSS of fresh ``cptlogs`` processes.
 
-Targets (issue 15): ``cptlogs --help`` and ``--version`` (and every command's help)
+Targets: ``cptlogs --help`` and ``--version`` (and every command's help)
 under 0.3 s and 60 MB,
 ``cptlogs declare`` of a short mission (the 215 s duck sample) under 0.8 s warm.
 Each command runs in a new process several times (after one warm-up run that fills

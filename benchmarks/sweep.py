@@ -1,6 +1,6 @@
 """Sweep speed: SIZ_M parameter combinations per second on a one-hour mission with ~40 LCDPs.
 
-Target (issue 3): 10,000 combinations in under 5 s, single process.  Prints the
+Target: 10,000 combinations in under 5 s, single process.  Prints the
 mission, the grid, the first (compiling or cache-loading) call, the best of
 three warm runs and, as a baseline, ``declare()`` called once per combination.
 Run: ``.venv/bin/python benchmarks/sweep.py``.

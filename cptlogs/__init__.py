@@ -8,7 +8,7 @@ the package for its version or its errors does not load pandas and pyarrow (the
 command line's ``--help`` and ``--version`` stay instant).
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 from cptlogs.errors import (
     CptlogsError,

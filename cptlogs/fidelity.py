@@ -9,7 +9,9 @@ its 130 hours imply, each with
   ``n`` (1000 runs, 968 valid): whether the campaign's value lies inside it;
 - a two-sample test of "the campaign and the paper sample the same population"
   (its p-value), which counts both sampling errors;
-- the target band of issue 10 ("Done when") and whether the value meets it.
+- the target band a reproduction is held to (the paper's figure widened by about its
+  sampling error; ``docs/montecarlo.md`` gives each band's reason) and whether the value
+  meets it.
 
 :func:`fidelity_table` computes the rows from a per-run table
 (:data:`cptlogs.table2.RUN_COLUMNS`) and, for the Fig. 6(a) rows, one observe run
@@ -45,7 +47,8 @@ PAPER_MAX_SPEED_MPS = 2.6
 PAPER_RUN_TIME_S = 130 * 3600 / 1000
 """The 130 hours the paper's 1000 runs took, per run (468 s); not a target."""
 GROUP_TOLERANCE_PCT = 6.0
-"""Issue 10's target for each error group: within this many percentage points."""
+"""The target for each error group: the paper's share within this many percentage points
+(about twice the binomial sampling error of a 35-54 % share over the paper's 968 valid runs)."""
 FLOAT_TOLERANCE = 1e-9
 """Target bounds are inclusive to this relative rounding (a speed limited to 2.6 m/s may
 be logged as 2.6000000000000005)."""
@@ -103,7 +106,7 @@ class ObserveRun:
 class Row:
     """One row of the fidelity table; ``value`` and ``paper`` in ``unit``, shown with
     ``digits`` decimals.  ``ci``: the campaign's confidence interval; ``paper_ci``: the
-    interval the paper's sampling error implies; ``target``: issue 10's band (``None``:
+    interval the paper's sampling error implies; ``target``: the row's band (``None``:
     not a target).  ``note``: what the value is taken over, when not obvious."""
 
     name: str
@@ -359,7 +362,7 @@ def groups_test(counts: Sequence[int], shares: Sequence[float]) -> Test | None:
 
 def to_markdown(rows: Sequence[Row]) -> str:
     """The rows as a Markdown table."""
-    lines = ["| fidelity (issue 10) | this campaign | 95 % CI | paper | paper's 95 % interval "
+    lines = ["| fidelity | this campaign | 95 % CI | paper | paper's 95 % interval "
              "| in it | test: p | target | met |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:

@@ -340,7 +340,7 @@ def evaluate_held_out(pool: ProcessPoolExecutor, workers: int, params: SimParams
 
 
 def target_lines(table: pd.DataFrame, watch: pd.DataFrame) -> list[str]:
-    """Issue 10's "done when" targets, each with its measurement and met / missed."""
+    """The fidelity targets (``docs/montecarlo.md``), each with its measurement and met / missed."""
     t, p = summarize(table), PAPER
     n, nv = t.n_runs, max(t.n_valid, 1)
     shares = [t.share(c) for c in (t.n_within_2_m, t.n_2_5_m, t.n_5_10_m)]

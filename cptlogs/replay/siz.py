@@ -169,7 +169,7 @@ def interpreted_cost_us(n_lcdps: int, n_m: int) -> float:
     """An upper estimate of :func:`evaluate_all`'s interpreted time (us) on ``n_lcdps``
     LCDPs: per LCDP 5 + 4 m + 0.2 m**2 with m = min(n_m, n_lcdps) kept LCDPs (the
     insertion sort's m**2 at its worst, every new LCDP the most up-flow), measured on the
-    README's machine (``benchmarks/startup.py --tiers``)."""
+    development machine of docs/results.md (``benchmarks/startup.py --tiers``)."""
     m = min(n_m, n_lcdps)
     return n_lcdps * (5.0 + 4.0 * m + 0.2 * m * m)
 

@@ -1,4 +1,4 @@
-"""``-o`` and ``--force`` through click's CliRunner: every data-loss case of issue #14 exits 2
+"""``-o`` and ``--force`` through click's CliRunner: every data-loss case exits 2
 with one line and leaves every byte of the user's files as it was."""
 
 import hashlib

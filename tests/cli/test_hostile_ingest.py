@@ -1,9 +1,9 @@
-"""``cptlogs ingest`` with hostile values: exit 2 and one line, nothing written (issue #14).
+"""``cptlogs ingest`` with hostile values: exit 2 and one line, nothing written.
 
-Before, a profile ``scale = nan`` or ``declination_deg = nan`` or a fluorometer
-of only inf ended in an IndexError traceback, a clock offset of inf or 1e30 in
-an OverflowError, 8e9 s wrapped int64 silently, and threshold -1 or
-``origin_lat = true`` were written into a dataset.
+Without these checks, a profile ``scale = nan`` or ``declination_deg = nan`` or a fluorometer
+of only inf would end in an IndexError traceback, a clock offset of inf or 1e30 in
+an OverflowError, 8e9 s would wrap int64 silently, and threshold -1 or
+``origin_lat = true`` would be written into a dataset.
 """
 
 import shutil

@@ -43,8 +43,8 @@ def test_campaign_prints_table_ii_and_resumes(tmp_path, params_file):
     assert result.exit_code == 0, result.output
     assert "| Success rate |" in result.output
     assert "968 of 1000 (96.80 %)" in result.output
-    # the fidelity table: one line per row, the paper's interval and issue 10's target
-    assert "| fidelity (issue 10) | this campaign | 95 % CI | paper |" in result.output
+    # the fidelity table: one line per row, the paper's interval and the row's target
+    assert "| fidelity | this campaign | 95 % CI | paper |" in result.output
     assert "| 96.80 | 95.51-97.80 |" in result.output
     assert "| LCDPs of an observe run (one 150 s observe run, seed 2) |" in result.output
     assert "| ≤ 15 |" in result.output

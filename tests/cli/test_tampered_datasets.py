@@ -1,8 +1,8 @@
 """Every command that reads a dataset refuses a tampered one: exit 2, one line, no traceback.
 
-Issue #14: ``info``, ``declare``, ``plot`` and ``report`` checked structure only
-and exited 0 with changed answers; ``validate`` missed inf and crashed on a
-0-row table, on numbers stored as text and on deeply nested JSON.
+A check of structure only would let ``info``, ``declare``, ``plot`` and ``report`` exit 0
+with changed answers; these cases also cover inf, a 0-row table, numbers stored as text
+and deeply nested JSON.
 """
 
 import re

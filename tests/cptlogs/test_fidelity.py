@@ -211,7 +211,7 @@ def test_rows_round_trip_through_json():
 def test_markdown_rows():
     text = to_markdown(fidelity_table(good_table(), ObserveRun(7, 1000.0, 4000, 30)))
     lines = text.splitlines()
-    assert lines[0].startswith("| fidelity (issue 10) | this campaign | 95 % CI | paper |")
+    assert lines[0].startswith("| fidelity | this campaign | 95 % CI | paper |")
     assert len(lines) == 2 + len(TARGETS) + len(NOT_TARGETS)
     assert any(line.startswith("| success rate, % (970 of 1000) | 97.00 | ") and
                "| 96.80 | 95.51-97.80 | yes | Fisher exact: " in line and

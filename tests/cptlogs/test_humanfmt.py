@@ -43,7 +43,8 @@ def test_offset_keeps_the_sign_and_every_digit_given(seconds, text):
     (212.3, "3 min 32 s"), (180.0, "3 min"),
     (3 * 3600 + 12 * 60 + 10, "3 h 12 min"), (3599.7, "1 h"),
     (2 * 86400 + 5 * 3600 + 100, "2 d 5 h"),
-    # the 8.7 years: 275831630.7 s / (365.2425 * 86400 s) = 8.7405...
+    # the 8.7 years between duck_mission.mcap and winriver01.PD0:
+    # 275831630.7 s / (365.2425 * 86400 s) = 8.7405...
     (275831630.7, "8.7 years"), (365.2425 * 86400, "1 year"),
     (-90.0, "-1 min 30 s"), (math.nan, "unknown"),
 ])

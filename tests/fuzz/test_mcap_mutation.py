@@ -92,7 +92,7 @@ def _opcode_flip(name: str) -> Mutation:
 
 @pytest.mark.parametrize("name", ["chunk 1", "chunk 2"])
 def test_mcap_opcode_flip(name, worker, baseline, tmp_path):
-    """Issue #14: a flipped chunk opcode must not drop data silently."""
+    """A flipped chunk opcode must not drop data silently."""
     mutation = _opcode_flip(name)
     path = tmp_path / "duck_mission.mcap"
     path.write_bytes(mutation.apply(_original()))
@@ -104,7 +104,7 @@ def test_mcap_opcode_flip(name, worker, baseline, tmp_path):
 
 
 def test_mcap_metadata_opcode_flip(worker, baseline, tmp_path):
-    """Issue #14: a lost cpt metadata record must not move the frame to the first fix.
+    """A lost cpt metadata record must not move the frame to the first fix.
 
     Without an origin the only right answer is a refusal (docs/ingest.md); with
     the log's own origin given, every intact message is kept.

@@ -1,4 +1,4 @@
-"""Hostile ``-o`` targets from issue #14: nothing but cptlogs' own output may change.
+"""Hostile ``-o`` targets: nothing but cptlogs' own output may change.
 
 Cases whose right answer is a refusal pass ``output=None``: then any change
 in the working directory fails the case, whatever the exit code.

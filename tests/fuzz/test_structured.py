@@ -31,7 +31,7 @@ def test_csv_folder(data, worker, tmp_path_factory):
                        ["ingest", folder, "-o", work / "out"], work, output=work / "out"))
 
 
-ISSUE_PROFILES = (
+HOSTILE_PROFILES = (
     "[chem]\nscale = nan\n", "[chem]\noffset = inf\n", "[nav]\ndeclination_deg = nan\n",
     "[chem]\ntime_offset_s = inf\n", "[chem]\ntime_offset_s = 1e30\n",
     "[nav]\ntime_offset_s = 8e9\n", "[mission]\nthreshold = -1\n",
@@ -39,14 +39,14 @@ ISSUE_PROFILES = (
     "[mission]\norigin_lat = true\n", "[mission]\norigin_lat = 1000\n",
     "[mission]\nmission_id = {a = 1}\n",
 )
-"""Profiles issue #14 names: no usable rows, overflowing offsets, invalid metadata."""
-ISSUE_METADATA = ({"threshold": "-1"}, {"full_scale": "0"}, {"origin_lat": "1000"},
+"""Hostile profiles: no usable rows, overflowing offsets, invalid metadata."""
+HOSTILE_METADATA = ({"threshold": "-1"}, {"full_scale": "0"}, {"origin_lat": "1000"},
                   {"threshold": "nan"}, {"full_scale": "inf", "threshold": "0.2"})
 
 
 WRONG_TYPES = ("[mission]\norigin_lat = true\norigin_lon = -75.0\n",
                "[mission]\nmission_id = {a = 1}\n", "[chem]\nfull_scale = true\n")
-"""Profiles whose values have the wrong type: only an error is right (issue #14)."""
+"""Profiles whose values have the wrong type: only an error is right."""
 
 
 @pytest.mark.parametrize("text", WRONG_TYPES)
@@ -69,24 +69,24 @@ def _examples(values, name):
     return apply
 
 
-ISSUE_CSV = {
+HOSTILE_CSV = {
     "unix ms read as s": {"fluorometer.csv": b"time,value\n1700000000000,0.5\n1700000000100,0.6\n"},
     "chem only nan/inf": {"fluorometer.csv": b"time,value\n1700000000,nan\n1700000001,inf\n"},
     "non-utf8 text": {"behavior.csv": b"time,mode\n1700000000,find\xff\n"},
     "non-utf8 header": {"adcp.csv": b"time,ea\xffst,north\n1700000000,1.0,0.0\n"},
     "year 1853": {"adcp.csv": b"time,east,north\n-3654000000,1.0,0.0\n"},
 }
-"""CSV folders issue #14 names; every time meant is within a day of Unix 1.7e9 s."""
+"""Hostile CSV folders; every time meant is within a day of Unix 1.7e9 s."""
 MEANT_S = 1_700_000_000
 
 
-@pytest.mark.parametrize("name", sorted(ISSUE_CSV))
-def test_csv_issue_case(name, worker, tmp_path):
-    """A CSV folder from issue #14 next to an intact nav.csv."""
+@pytest.mark.parametrize("name", sorted(HOSTILE_CSV))
+def test_hostile_csv_folder(name, worker, tmp_path):
+    """A hostile CSV folder next to an intact nav.csv."""
     folder = tmp_path / "logs"
     folder.mkdir()
     (folder / "nav.csv").write_bytes(b"time,x,y\n1700000000,0.0,0.0\n1700000001,1.0,1.0\n")
-    for file, content in ISSUE_CSV[name].items():
+    for file, content in HOSTILE_CSV[name].items():
         (folder / file).write_bytes(content)
 
     def times_as_meant(out):
@@ -94,11 +94,11 @@ def test_csv_issue_case(name, worker, tmp_path):
                  if any(abs(v / 1e9 - MEANT_S) > 86_400 for v in t)}
         assert not wrong, f"times read wrongly (ns): {wrong}"
 
-    check(worker, Case("csv issue cases", name, ["ingest", folder, "-o", tmp_path / "out"],
+    check(worker, Case("hostile csv folders", name, ["ingest", folder, "-o", tmp_path / "out"],
                        tmp_path, output=tmp_path / "out", expect=times_as_meant))
 
 
-@_examples(ISSUE_PROFILES, "text")
+@_examples(HOSTILE_PROFILES, "text")
 @given(text=strategies.profiles())
 def test_profile(text, worker, tmp_path_factory):
     """A generated profile applied to the small MCAP log."""
@@ -110,7 +110,7 @@ def test_profile(text, worker, tmp_path_factory):
                        work, output=work / "out"))
 
 
-@_examples(ISSUE_METADATA, "meta")
+@_examples(HOSTILE_METADATA, "meta")
 @given(meta=strategies.metadata())
 def test_metadata(meta, worker, tmp_path_factory):
     """The small MCAP log with generated ``cpt`` metadata."""

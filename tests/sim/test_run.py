@@ -1,4 +1,4 @@
-"""Whole runs: determinism, records, snapshots, and the fidelity checks of issue 4."""
+"""Whole runs: determinism, records, snapshots, and the fidelity checks of the simulator."""
 
 import math
 

@@ -57,7 +57,7 @@ def test_speed_through_the_water_never_exceeds_the_maximum(navs):
 def test_flow_speed_range_of_the_median_run_is_the_papers(missions):
     """Paper Fig. 5(a): [0.86, 1.17] m/s at the vehicle for t in [26.69, 234.30] s.
 
-    Issue 10's target is [0.82, 1.21] m/s for the median run of a campaign (met by the
+    The fidelity target is [0.82, 1.21] m/s for the median run of a campaign (met by the
     1000 held-out runs: 0.911-1.174, docs/montecarlo.md); the median of these 20 runs
     may miss it by up to two of its standard errors (1.253 STD / sqrt(20): 0.03 m/s
     for the 95th percentiles here, whose median is 1.214 m/s).

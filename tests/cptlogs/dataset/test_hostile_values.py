@@ -1,6 +1,6 @@
 """Tampered datasets: ``validate`` lists the problem, ``Mission.open`` refuses on one line.
 
-The tamperings (``TAMPERINGS`` in tests/conftest.py) are those of issue #14:
+The tamperings (``TAMPERINGS`` in tests/conftest.py) are these:
 times reversed or shuffled, NaN/inf in required columns, a flow of NaN, a
 negative threshold, numbers stored as text, 50,000 nesting levels, a 0-row table.
 """

@@ -1,5 +1,5 @@
 """Clock alignment of the inputs: per-input time offsets, the declination override and
-the refusal of inputs whose spans do not overlap (issue 13's 8.7-year merge)."""
+the refusal of inputs whose spans do not overlap (an 8.7-year merge of two real files)."""
 
 import re
 from pathlib import Path
@@ -52,7 +52,7 @@ def utc(ns: int) -> str:
     return f"{np.datetime64(ns, 'ns')}Z"
 
 
-def test_the_issue_case_is_refused_naming_both_spans():
+def test_two_inputs_8_7_years_apart_are_refused_naming_both_spans():
     """duck_mission.mcap (2026-01-01) and winriver01.PD0 (2017-04-05): 8.7 years apart."""
     with pytest.raises(DisjointInputsError) as caught:
         ingest([DUCK, PD0], None)
@@ -68,7 +68,7 @@ def test_the_issue_case_is_refused_naming_both_spans():
 
 @pytest.fixture(scope="module")
 def disjoint(tmp_path_factory) -> tuple[IngestResult, Path]:
-    """The issue's two inputs merged although disjoint, written (read once per module)."""
+    """The two inputs 8.7 years apart merged although disjoint, written (read once per module)."""
     out = tmp_path_factory.mktemp("disjoint") / "m"
     return ingest([DUCK, PD0], out, allow_disjoint=True), out
 

@@ -1,9 +1,9 @@
-"""Hostile values at ingest (issue #14): each is an error naming the key or column and value.
+"""Hostile values at ingest: each is an error naming the key or column and value.
 
-Before, these wrote a dataset that ``validate`` rejects (threshold -1, full
+Unchecked, these would write a dataset that ``validate`` rejects (threshold -1, full
 scale 0, latitude 1000, ``origin_lat = true`` read as 1.0, a TOML table as
 mission id, an 8e9 s clock offset wrapping int64, Unix milliseconds read as
-seconds), or stopped with a traceback (a stream with no usable row, a clock
+seconds), or stop with a traceback (a stream with no usable row, a clock
 offset of inf/nan/1e30/1e10, non-UTF-8 CSV bytes).
 """
 

@@ -1,4 +1,4 @@
-"""Damaged MCAP files: every intact chunk is kept and what was lost is said (issue #14).
+"""Damaged MCAP files: every intact chunk is kept and what was lost is said.
 
 What each chunk holds is found with the ``mcap`` library on the intact file
 (its summary's chunk index and its own chunk decoder), or from how the test

@@ -1,4 +1,4 @@
-"""Profiles: every key of the issue's contract, checked on hand-computed values."""
+"""Profiles: every key of docs/ingest.md's profile reference, checked on hand-computed values."""
 
 import math
 

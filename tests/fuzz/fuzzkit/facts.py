@@ -1,6 +1,6 @@
 """Facts any ingested dataset must satisfy, read with pyarrow, independent of ``validate``.
 
-Times lie in the plausible range of issue #14 (1990-2100); the required
+Times lie in the plausible range that ingest accepts (1990-2100); the required
 numeric columns are finite; the chem threshold lies in (0, full_scale].
 """
 
