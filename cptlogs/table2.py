@@ -13,7 +13,7 @@ writes; the report figures read the same records.  Definitions (``docs/montecarl
 - identification time mean and STD are over the valid runs whose vehicle came
   within ``radius_m`` of the source before declaring.
 
-:data:`PAPER` holds the paper's figures (``../shared/reference/siz-m-paper.txt``).
+:data:`PAPER` holds the SIZ_M paper's figures (its Table II).
 The fidelity table beside the paper's sampling error is :mod:`cptlogs.fidelity`; the
 summary files holding both, :mod:`cptlogs.mcsummary`.
 """

@@ -45,7 +45,7 @@ Each parameter is set by one stage.  Every candidate of a stage runs on the same
 seeds, and the stage keeps its incumbent (the value it started from, which its grid
 holds) unless the candidate with the smallest objective beats it beyond the sampling
 noise (:func:`improvement_bound`, a paired bootstrap over the seeds): a rerun from the
-values a rerun chose keeps them (``docs/calibration-run.txt``: the last rerun).
+values a rerun chose keeps them (``docs/notes/2026-12-23-calibration-run.txt``: the last rerun).
 ``--start NAME=VALUE,...`` starts from other grid values instead of the defaults.
 
 Seeds: :data:`TRAINING_SEEDS` only (2000-2999: flow 2000-2059, intermittency 2100-2299,

@@ -1,7 +1,7 @@
 """Every constant of the simulator in one frozen dataclass, with TOML loading.
 
 Defaults are the paper's section III values where the paper gives them
-(``../shared/reference/siz-m-paper.txt``), else the facts files' (Farrell 2002, Li 2006),
+(the SIZ_M paper, ``docs/simulator.md``), else Farrell 2002's and Li 2006's as summarised,
 our own choice, or calibrated on training seeds by :mod:`sim.calibrate`; the comment on
 each field and ``docs/simulator.md`` give the origin.  A TOML file holds any subset of
 the fields at top level, the SIZ_M parameters in a ``[siz]`` table and the
