@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from resultrow import print_row
 
 from cptlogs.ingest.alog import AlogReader
 from cptlogs.ingest.profile import Profile
@@ -73,13 +74,20 @@ def main() -> None:
         reader.read(plain, profile, None)  # compile (or load) the kernels
         size_mb = plain.stat().st_size / 1e6
         print(f"{n:,} lines, {size_mb:.0f} MB ({packed.stat().st_size / 1e6:.0f} MB gzip)")
+        rates = {}
         for label, path in (("plain", plain), ("gzip", packed)):
             seconds = best_of(3, lambda p=path: reader.read(p, profile, None))
-            print(f"  read {label:<5} {seconds:.2f} s: {n / seconds / 1e6:.2f} M lines/s")
+            rates[label] = n / seconds / 1e6
+            print(f"  read {label:<5} {seconds:.2f} s: {rates[label]:.2f} M lines/s")
         data = plain.read_bytes()
         seconds = best_of(3, lambda: [line.split(None, 3) for line in data.split(b"\n")])
+        split = n / seconds / 1e6
         print(f"  baseline: Python bytes.split(None, 3) of every line {seconds:.2f} s: "
-              f"{n / seconds / 1e6:.2f} M lines/s")
+              f"{split:.2f} M lines/s")
+    print_row(f"`alog.py`: MOOS-IvP alog, {n:,} lines ({size_mb:.0f} MB)",
+              f"read into rows **{rates['plain']:.1f} M lines/s** plain, "
+              f"{rates['gzip']:.1f} M lines/s gzip; **{rates['plain'] / split:.1f}x** "
+              "Python's `bytes.split(None, 3)` of every line", ">= 1 M lines/s")
 
 
 if __name__ == "__main__":

@@ -16,6 +16,8 @@ import sys
 import time
 from pathlib import Path
 
+from resultrow import print_row
+
 from cptlogs.replay.declare import declare
 from cptlogs.replay.likelihood import LikelihoodParams
 from cptlogs.replay.methods import get_method, method_names
@@ -49,6 +51,7 @@ def main() -> None:
     cases = [(name, get_method(name).defaults()) for name in method_names()]
     oparea = LikelihoodParams(x_min_m=0.0, x_max_m=100.0, y_min_m=-50.0, y_max_m=50.0)
     cases.append(("likelihood (200 x 200 grid)", oparea))
+    figures = []
     print(f"{'method':30s} {'first s':>8s} {'warm s':>8s} {'CPU s':>8s} {'missions/min':>13s}"
           "  declared")
     for label, params in cases:
@@ -60,7 +63,12 @@ def main() -> None:
         where = (f"t {result.t_s:.1f} s, error {result.error_m:.2f} m" if result.declared
                  else "no")
         print(f"{label:30s} {first:8.3f} {warm:8.3f} {cpu:8.3f} {60.0 / warm:13.1f}  {where}")
+        figures.append(f"`{label}` {warm:.3f} s (CPU {cpu:.3f} s, {60.0 / warm:,.0f} per minute)")
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    print_row(f"`declarers.py`: each method's `declare` (defaults) on a simulated "
+              f"{mission.t_s('chem')[-1]:.0f} s mission with 100 Hz chemistry "
+              f"({len(chem):,} samples, seed {SEED})", "; ".join(figures),
+              "`likelihood` < 2 s on one core")
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from mcap.reader import make_reader
+from resultrow import print_row
 
 from cptlogs import Mission
 from cptlogs.dataset import Origin
@@ -108,10 +109,18 @@ def main() -> None:
         csv_s = min(timed_ingest(csv, tmp / "m_csv") for _ in range(3))
         print(f"CSV 2 h: {rows} rows in {csv_s:.2f} s = {rows / csv_s / 1e6:.2f} M rows/s "
               "(target >= 1.0)")
+        peaks = []
         for hours in (1.0, 4.0):
             log = write_mcap(synthetic_mission(hours=hours, seed=1), tmp / f"{hours:g}h.mcap")
-            print(f"peak RSS ingesting a {hours:g} h MCAP log: "
-                  f"{peak_rss_mib(log, tmp / f'm_{hours:g}h'):.0f} MiB")
+            peaks.append(peak_rss_mib(log, tmp / f"m_{hours:g}h"))
+            print(f"peak RSS ingesting a {hours:g} h MCAP log: {peaks[-1]:.0f} MiB")
+    print_row(f"`ingest.py`: 2-hour MCAP log, {messages:,} JSON messages",
+              f"ingest **{ours:.2f} s**; the mcap library and `json.loads` alone "
+              f"{base:.2f} s: speed ratio **{base / ours:.1f}**", ">= 0.7")
+    print_row("the same log as a CSV folder", f"{rows:,} rows in {csv_s:.2f} s: "
+              f"**{rows / csv_s / 1e6:.2f} M rows/s**", "1 M rows/s")
+    print_row("peak RSS of a fresh process ingesting a 1 h / 4 h MCAP log",
+              f"**{peaks[0]:.0f} / {peaks[1]:.0f} MiB**", "flat")
 
 
 if __name__ == "__main__":

@@ -22,6 +22,8 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from resultrow import print_row
+
 SEED0 = 500_000  # away from the seeds of the reported campaign (0-999)
 HERE = Path(__file__).resolve().parent
 
@@ -76,6 +78,10 @@ def main() -> None:
           f"1000-run campaign on {args.workers} idle cores: {cpu_s:.0f} s = "
           f"{cpu_s / 60:.1f} min (target <= 8 min); load average "
           f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}")
+    print_row(f"`montecarlo.py --workers {args.workers}`: {args.runs} runs with the paper's "
+              "parameters", f"{args.runs} runs {wall_s:.1f} s wall, {runs_cpu:.1f} s CPU: "
+              f"**projected 1000 runs {cpu_s / 60:.1f} min CPU-time based** "
+              f"({projected_s / 60:.1f} min wall)", f"≤ 8 min on {args.workers} cores")
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from resultrow import print_row
 
 from cptlogs.dataset import Mission, Source
 from cptlogs.replay.declare import declare
@@ -89,6 +90,10 @@ def main() -> None:
         print(f"figure + SVG: {svg:.2f} s, {(out / 'map.svg').stat().st_size / 1e6:.1f} MB")
     html = best_of(1, lambda: report_html(mission, result))
     print(f"HTML report (map, flow and LCDP figures, tables): {html:.2f} s")
+    print_row(f"`report.py`: map of a 2-hour mission ({len(mission.nav):,} nav fixes, "
+              f"{len(mission.chem):,} chem samples, {hits:,} hits, {result.n_lcdps} LCDPs)",
+              f"figure + PNG at 150 dpi **{total:.2f} s** (SVG {svg:.2f} s; whole HTML "
+              f"report {html:.2f} s)", "< 3 s")
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from resultrow import print_row
 
 WARM = ("from sim.params import SimParams; from sim.run import run; "
         "run(SimParams(t_max_s=1.0, spinup_s=1.0), 0)")
@@ -65,8 +66,9 @@ def main() -> None:
     SimParams, run = _sim()
     print(f"machine: {_cpu()}, {os.cpu_count()} cores, python {platform.python_version()}, "
           f"load average {os.getloadavg()[0]:.1f} (other work slows the wall times)")
-    print(f"compile, cold cache (child process, first call): {cold_compile_s():.1f} s")
-    print(f"start-up with cached kernels (child process, first call): {cached_start_s():.1f} s")
+    cold, cached = cold_compile_s(), cached_start_s()
+    print(f"compile, cold cache (child process, first call): {cold:.1f} s")
+    print(f"start-up with cached kernels (child process, first call): {cached:.1f} s")
     run(SimParams(t_max_s=1.0, spinup_s=1.0), 0)
     params = SimParams(t_max_s=500.0)
     walls, cpus, rates = [], [], []
@@ -83,6 +85,11 @@ def main() -> None:
     print(f"filament-steps per CPU second (whole kernel: flow, plume, sensors, vehicle, "
           f"controller): median {np.median(rates) / 1e6:.1f} M/s (target >= 20 M/s per core)")
     print(f"simulated seconds per wall second: {params.t_max_s / np.median(walls):.0f}")
+    print_row(f"`sim.py`: one simulated run of {params.t_max_s:g} s (+{params.spinup_s:g} s "
+              f"spin-up, {steps:,} steps of {params.dt_s * 1000:g} ms)",
+              f"**{np.median(walls):.2f} s** wall, {np.median(cpus):.2f} s CPU; "
+              f"**{np.median(rates) / 1e6:.1f} M filament-steps per CPU s**; first compile "
+              f"{cold:.0f} s, then cached ({cached:.1f} s start-up)", "< 1.5 s; >= 20 M/s")
 
 
 if __name__ == "__main__":

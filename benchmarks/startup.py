@@ -28,6 +28,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from resultrow import print_row
+
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "data_samples" / "duck_mission.mcap"
 CLI = ("-c", "from cli.main import main; main()")
@@ -185,8 +187,10 @@ def main() -> None:
                                                  str(Path(tmp) / "map.png"), "--force"],
         }
         print(f"{'':<34} {'wall (range)':>22}  {'CPU':>8}  {'peak RSS':>10}")
+        measured = {}
         for name, argv in cases.items():
             wall, low, high, cpu, rss = median_of(argv, args.repeats)
+            measured[name] = (wall, cpu, rss)
             print(f"{name:<34} {wall:6.3f} s ({low:.3f}-{high:.3f})  {cpu:6.3f} s  "
                   f"{rss:6.1f} MiB")
         if args.breakdown:
@@ -194,6 +198,17 @@ def main() -> None:
     if args.tiers:
         tiers(args.repeats)
     print(f"load afterwards {load()}")
+    print_row(f"`startup.py`: fresh processes, median of {args.repeats}, beside `python -c "
+              f"pass` ({_figure(measured['python -c pass'])})", "; ".join(
+                  f"`{name}` {_figure(measured[name])}" for name in measured
+                  if name.startswith("cptlogs")),
+              "`--help`, `--version` < 0.3 s and 60 MB; `declare` < 0.8 s")
+
+
+def _figure(wall_cpu_rss: tuple[float, float, float]) -> str:
+    """One case's figures as the results table gives them."""
+    wall, cpu, rss = wall_cpu_rss
+    return f"{wall:.2f} s wall, {cpu:.2f} s CPU, {rss:.0f} MiB"
 
 
 if __name__ == "__main__":

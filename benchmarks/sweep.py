@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 import pandas as pd
+from resultrow import print_row
 
 from cptlogs.dataset import Mission, Source
 from cptlogs.replay.declare import declare
@@ -84,6 +85,11 @@ def main() -> None:
     base_rate = BASELINE_COMBINATIONS / base
     print(f"baseline, declare() once per combination: {base_rate:,.0f} combinations/s; "
           f"the sweep is {n / warm / base_rate:,.0f} x faster")
+    print_row(f"`sweep.py`: {n:,} SIZ_M parameter combinations over a one-hour mission with "
+              f"{max(lcdps.values())} LCDPs, single process",
+              f"**{warm:.2f} s** warm ({n / warm:,.0f} combinations/s), "
+              f"{n / warm / base_rate:,.0f}x faster than one `declare()` per combination; "
+              f"first call with numba cache load {first:.1f} s", "< 5 s")
 
 
 if __name__ == "__main__":
