@@ -9,12 +9,13 @@ its 130 hours imply, each with
   ``n`` (1000 runs, 968 valid): whether the campaign's value lies inside it;
 - a two-sample test of "the campaign and the paper sample the same population"
   (its p-value), which counts both sampling errors;
-- the target band of issue 10 ("Done when") and whether the value meets it.
+- the target band (:data:`cptlogs.paper.TARGETS`, each with its reason) and whether the
+  value meets it.
 
 :func:`fidelity_table` computes the rows from a per-run table
-(:data:`cptlogs.table2.RUN_COLUMNS`) and, for the Fig. 6(a) rows, one observe run
-(:class:`ObserveRun`, made by the simulator).  ``docs/montecarlo.md`` defines every
-row, interval and test.
+(:data:`cptlogs.table2.RUN_COLUMNS`) and, for the Fig. 6(a) rows, observe runs
+(:class:`ObserveRun`, made by the simulator; the median of several).
+``docs/montecarlo.md`` defines every row, interval and test.
 """
 
 import math
@@ -28,29 +29,24 @@ from scipy import stats
 
 from cptlogs.errors import DatasetError
 from cptlogs.humanfmt import measured
-from cptlogs.streamstats import GUIDANCE_TURN_RATE_DPS, MAX_TURN_RATE_DPS
+from cptlogs.paper import (
+    GUIDANCE_TURN_RATE_DPS,
+    MAX_TURN_RATE_DPS,
+    PAPER_FLOW_MPS,
+    PAPER_MAX_SPEED_MPS,
+    PAPER_OBSERVE_HITS,
+    PAPER_OBSERVE_LCDPS,
+    PAPER_RUN_TIME_S,
+    TARGETS,
+    Band,
+    group_band,
+)
 from cptlogs.table2 import PAPER, RUN_COLUMNS, Table2, summarize
 
 CONFIDENCE = 0.95
 """The level of every interval; tests are two-sided."""
 PER_RUNS = 1000
 """Spurious and over-time counts are given per this many runs (the paper's campaign)."""
-PAPER_FLOW_MPS = (0.86, 1.17)
-"""Fig. 5(a): the flow speed the vehicle measured in t in [26.69, 234.30] s (m/s)."""
-PAPER_OBSERVE_HITS = 4066
-PAPER_OBSERVE_LCDPS = 38
-"""Fig. 6(a): odor-hit points and LCDPs of one simulated run."""
-PAPER_MAX_SPEED_MPS = 2.6
-"""The REMUS's maximum speed (m/s)."""
-PAPER_RUN_TIME_S = 130 * 3600 / 1000
-"""The 130 hours the paper's 1000 runs took, per run (468 s); not a target."""
-GROUP_TOLERANCE_PCT = 6.0
-"""Issue 10's target for each error group: within this many percentage points."""
-FLOAT_TOLERANCE = 1e-9
-"""Target bounds are inclusive to this relative rounding (a speed limited to 2.6 m/s may
-be logged as 2.6000000000000005)."""
-
-
 @dataclass(frozen=True)
 class Interval:
     """A closed interval ``[low, high]``."""
@@ -61,23 +57,6 @@ class Interval:
     def contains(self, value: float) -> bool:
         """True when ``value`` lies in the interval."""
         return bool(self.low <= value <= self.high)
-
-
-@dataclass(frozen=True)
-class Band:
-    """A target: ``low <= value <= high`` (``None``: no bound), within :data:`FLOAT_TOLERANCE`."""
-
-    low: float | None = None
-    high: float | None = None
-
-    def contains(self, value: float) -> bool:
-        """True when ``value`` is known and meets the target."""
-        if math.isnan(value):
-            return False
-        low_ok = self.low is None or value >= self.low - FLOAT_TOLERANCE * max(1, abs(self.low))
-        high_ok = self.high is None or \
-            value <= self.high + FLOAT_TOLERANCE * max(1, abs(self.high))
-        return bool(low_ok and high_ok)
 
 
 @dataclass(frozen=True)
@@ -149,10 +128,11 @@ class Row:
                 from err
 
 
-def fidelity_table(runs: pd.DataFrame, observe: ObserveRun | None = None,
+def fidelity_table(runs: pd.DataFrame, observe: Sequence[ObserveRun] = (),
                    paper: Table2 = PAPER) -> tuple[Row, ...]:
     """The fidelity rows of the per-run table ``runs`` (every :data:`RUN_COLUMNS` but the
-    seed and hash), and of ``observe`` for Fig. 6(a) (its rows are left out without it)."""
+    seed and hash), and of the observe runs ``observe`` for Fig. 6(a) (their median; the
+    rows are left out without one)."""
     missing = sorted(set(RUN_COLUMNS) - {"seed", "params_hash"} - set(runs.columns))
     if missing:
         raise DatasetError(f"per-run table lacks the column(s) {missing}: it was written by "
@@ -164,10 +144,9 @@ def fidelity_table(runs: pd.DataFrame, observe: ObserveRun | None = None,
     ident = ident[np.isfinite(ident)]
     rows = [*_outcome_rows(table, paper), *_error_rows(table, paper, error),
             *_sample_rows("identification time", "s", 1, ident, paper.ident_mean_s,
-                          paper.ident_std_s, paper.n_ident or paper.n_valid,
-                          Band(90.0, 120.0), Band(30.0, 55.0)),
+                          paper.ident_std_s, paper.n_ident or paper.n_valid),
             *_vehicle_rows(runs)]
-    if observe is not None:
+    if observe:
         rows += _observe_rows(observe)
     return tuple(rows)
 
@@ -177,11 +156,11 @@ def _outcome_rows(table: Table2, paper: Table2) -> list[Row]:
     rows = [Row("success rate", "%", 2, _pct(table.n_valid, n), _pct(paper.n_valid, n_p),
                 _scaled(binomial_interval(table.n_valid, n), 100.0),
                 _scaled(binomial_interval(paper.n_valid, n_p), 100.0),
-                _fisher(table.n_valid, n, paper.n_valid, n_p), Band(95.5, 98.0),
+                _fisher(table.n_valid, n, paper.n_valid, n_p), TARGETS["success rate"],
                 f"{table.n_valid} of {n}")]
     for name, count, count_p, target in (
-            ("spurious", table.n_spurious, paper.n_spurious, Band(18.0, 45.0)),
-            ("over-time", table.n_overtime, paper.n_overtime, Band(None, 5.0))):
+            ("spurious", table.n_spurious, paper.n_spurious, TARGETS["spurious"]),
+            ("over-time", table.n_overtime, paper.n_overtime, TARGETS["over-time"])):
         per = PER_RUNS / n if n else math.nan
         rows.append(Row(name, f"per {PER_RUNS} runs", 1, count * per,
                         count_p * PER_RUNS / n_p, _scaled(poisson_interval(count), per),
@@ -193,7 +172,7 @@ def _outcome_rows(table: Table2, paper: Table2) -> list[Row]:
 
 def _error_rows(table: Table2, paper: Table2, error: np.ndarray) -> list[Row]:
     rows = _sample_rows("error", "m", 2, error, paper.error_mean_m, paper.error_std_m,
-                        paper.n_valid, Band(2.6, 3.3), Band(1.2, 1.9))
+                        paper.n_valid)
     counts = np.array([table.n_within_2_m, table.n_2_5_m, table.n_5_10_m])
     counts_p = np.array([paper.n_within_2_m, paper.n_2_5_m, paper.n_5_10_m])
     n, n_p = table.n_valid, paper.n_valid
@@ -204,7 +183,7 @@ def _error_rows(table: Table2, paper: Table2, error: np.ndarray) -> list[Row]:
                         _scaled(binomial_interval(count, n), 100.0),
                         _scaled(binomial_interval(count_p, n_p), 100.0),
                         _fisher(count, n, count_p, n_p),
-                        Band(share_p - GROUP_TOLERANCE_PCT, share_p + GROUP_TOLERANCE_PCT),
+                        group_band(share_p),
                         f"{count} of {n}"))
     gof = groups_test(counts, counts_p / n_p)
     rows.append(Row("error groups vs the paper's shares, chi-square", "", 2,
@@ -213,7 +192,7 @@ def _error_rows(table: Table2, paper: Table2, error: np.ndarray) -> list[Row]:
 
 
 def _sample_rows(name: str, unit: str, digits: int, values: np.ndarray, mean_p: float,
-                 std_p: float, n_p: int, mean_target: Band, std_target: Band) -> list[Row]:
+                 std_p: float, n_p: int) -> list[Row]:
     n = len(values)
     mean, std = _mean(values), _std(values)
     kurt = kurtosis(values)
@@ -221,9 +200,10 @@ def _sample_rows(name: str, unit: str, digits: int, values: np.ndarray, mean_p: 
     return [
         Row(f"mean {name}", unit, digits, mean, mean_p, mean_interval(mean, std, n),
             mean_interval(mean_p, std_p, n_p), welch_test(mean, std, n, mean_p, std_p, n_p),
-            mean_target, note),
+            TARGETS[f"mean {name}"], note),
         Row(f"STD of {name}", unit, digits, std, std_p, std_interval(std, n, kurt),
-            std_interval(std_p, n_p, kurt), std_test(std, n, std_p, n_p, kurt), std_target,
+            std_interval(std_p, n_p, kurt), std_test(std, n, std_p, n_p, kurt),
+            TARGETS[f"STD of {name}"],
             f"{note}, kurtosis {_fmt(kurt, 2)}"),
     ]
 
@@ -236,7 +216,7 @@ def _vehicle_rows(runs: pd.DataFrame) -> list[Row]:
     with np.errstate(invalid="ignore", divide="ignore"):
         share = 100.0 * (1.0 - over / intervals)
     pooled = 100.0 * (1.0 - over.sum() / intervals.sum()) if intervals.sum() else math.nan
-    band = Band(0.82, 1.21)
+    band = TARGETS["flow speed"]
     flow_note = f"median over {np.isfinite(low).sum()} runs"
     total = runs["total_time_s"].to_numpy(float)
     return [
@@ -245,24 +225,41 @@ def _vehicle_rows(runs: pd.DataFrame) -> list[Row]:
         Row("flow speed at the vehicle, 95th percentile", "m/s", 3, _median(high),
             PAPER_FLOW_MPS[1], target=band, note=flow_note),
         Row("largest heading rate", "deg/s", 1, _max(runs["max_heading_rate_dps"]),
-            MAX_TURN_RATE_DPS, target=Band(None, MAX_TURN_RATE_DPS), note="of all runs"),
+            MAX_TURN_RATE_DPS, target=TARGETS["largest heading rate"], note="of all runs"),
         Row(f"10 Hz intervals with heading rate ≤ {GUIDANCE_TURN_RATE_DPS:g} deg/s", "%", 2,
-            _min(share), target=Band(99.9, None),
+            _min(share), target=TARGETS["heading rate within guidance"],
             note=f"least run; all runs pooled {_fmt(pooled, 2)} %"),
         Row("largest speed through the water", "m/s", 3, _max(runs["max_water_speed_mps"]),
-            PAPER_MAX_SPEED_MPS, target=Band(None, PAPER_MAX_SPEED_MPS), note="of all runs"),
+            PAPER_MAX_SPEED_MPS, target=TARGETS["largest speed"], note="of all runs"),
         Row("mean run time", "s", 1, _mean(total), PAPER_RUN_TIME_S,
             mean_interval(_mean(total), _std(total), len(total)),
             note="not a target: the paper's 130 h / 1000 runs"),
     ]
 
 
-def _observe_rows(observe: ObserveRun) -> list[Row]:
-    note = f"one {observe.duration_s:g} s observe run, seed {observe.seed}"
-    return [Row("odor-hit samples of an observe run", "", 0, float(observe.n_hits),
-                float(PAPER_OBSERVE_HITS), target=Band(2500.0, 6000.0), note=note),
-            Row("LCDPs of an observe run", "", 0, float(observe.n_lcdps),
-                float(PAPER_OBSERVE_LCDPS), target=Band(25.0, 60.0), note=note)]
+def _observe_rows(observe: Sequence[ObserveRun]) -> list[Row]:
+    hits = np.array([run.n_hits for run in observe], dtype=float)
+    lcdps = np.array([run.n_lcdps for run in observe], dtype=float)
+    durations = sorted({f"{run.duration_s:g}" for run in observe})
+    seeds = [run.seed for run in observe]
+    if len(observe) == 1:
+        note = f"one {durations[0]} s observe run, seed {seeds[0]}"
+    else:
+        note = (f"median of {len(observe)} observe runs of {'/'.join(durations)} s, seeds "
+                f"{min(seeds)}-{max(seeds)}")
+    return [Row("odor-hit samples of an observe run", "", 0, float(np.median(hits)),
+                float(PAPER_OBSERVE_HITS), target=TARGETS["observe hits"],
+                note=_range_note(note, hits)),
+            Row("LCDPs of an observe run", "", 0, float(np.median(lcdps)),
+                float(PAPER_OBSERVE_LCDPS), target=TARGETS["observe LCDPs"],
+                note=_range_note(note, lcdps))]
+
+
+def _range_note(note: str, values: np.ndarray) -> str:
+    """``note``, and the range of ``values`` when there are several."""
+    if len(values) < 2:
+        return note
+    return f"{note}, range {values.min():.0f}-{values.max():.0f}"
 
 
 def binomial_interval(k: int, n: int, confidence: float = CONFIDENCE) -> Interval | None:

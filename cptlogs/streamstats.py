@@ -4,10 +4,10 @@ Pure functions on arrays (a mission's ``nav`` and ``flow`` columns, or a simulat
 run's samples at the same rates); ``docs/montecarlo.md`` defines each:
 
 - :func:`heading_rates`: the turn rate between consecutive nav fixes (the paper's
-  REMUS: guidance limit :data:`GUIDANCE_TURN_RATE_DPS`, hard maximum
-  :data:`MAX_TURN_RATE_DPS`);
+  REMUS: guidance limit :data:`cptlogs.paper.GUIDANCE_TURN_RATE_DPS`, hard maximum
+  :data:`cptlogs.paper.MAX_TURN_RATE_DPS`);
 - :func:`flow_speed_range`: the 5th and 95th percentiles of the measured flow speed
-  in the window of the paper's Fig. 5(a), :data:`PAPER_FLOW_WINDOW_S`.
+  in the window of the paper's Fig. 5(a), :data:`cptlogs.paper.PAPER_FLOW_WINDOW_S`.
 """
 
 import math
@@ -17,16 +17,11 @@ import numpy as np
 import numpy.typing as npt
 
 from cptlogs.errors import DatasetError
+from cptlogs.paper import GUIDANCE_TURN_RATE_DPS, PAPER_FLOW_WINDOW_S
 
-GUIDANCE_TURN_RATE_DPS = 10.0
-"""The paper's guidance limit on the REMUS turn rate (deg/s)."""
-MAX_TURN_RATE_DPS = 15.0
-"""The paper's hard maximum REMUS turn rate (deg/s)."""
 TURN_RATE_TOLERANCE_DPS = 1e-6
 """A rate counts as above a limit only when it exceeds it by more than this (deg/s), so
 that a vehicle turning exactly at its limit is not counted through float rounding."""
-PAPER_FLOW_WINDOW_S = (26.69, 234.30)
-"""The time window (s since the vehicle started) of the paper's Fig. 5(a)."""
 FLOW_PERCENTILES = (5.0, 95.0)
 """The flow-speed percentiles that stand for Fig. 5(a)'s range 0.86-1.17 m/s."""
 

@@ -67,6 +67,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from cptlogs.fidelity import ObserveRun, fidelity_table, to_markdown
+from cptlogs.paper import (
+    PAPER_FLOW_MPS,
+    PAPER_FLOW_WINDOW_S,
+    PAPER_OBSERVE_HITS,
+    PAPER_OBSERVE_LCDPS,
+)
 from cptlogs.table2 import PAPER, summarize
 from sim.montecarlo import default_workers, run_record
 from sim.params import SimParams
@@ -76,10 +83,6 @@ from sim.switchrule import BOOTSTRAP_RESAMPLES, incumbent_of, keep_or_switch, pa
 TRAINING_SEEDS = range(2000, 3000)
 HELD_OUT = (range(500000, 600300), range(90000, 90200), range(1000, 1100), range(7000, 7020),
             range(700000, 701000), range(710000, 711000))
-FLOW_WINDOW_S = (26.69, 234.30)
-ROUNDING_DPS = 1e-6  # the heading limiter's floating-point rounding (deg/s)
-PAPER_FLOW_MPS = (0.86, 1.17)
-PAPER_HITS, PAPER_LCDPS = 4066, 38
 STAGE_SEED0 = {"flow": 2000, "plume": 2400, "behaviour": 2450, "approach": 2600,
                "intermittency": 2100, "navigation": 2900}
 GRIDS: dict[str, dict[str, Sequence[float]]] = {
@@ -101,8 +104,9 @@ DEFAULT_STAGES = tuple(stage for stage in GRIDS if stage not in OPTIONAL_STAGES)
 
 def measure(params: SimParams, seed: int, observe: bool,
             held_out: bool = False) -> dict[str, Any]:
-    """One run: its Table II record, hits, LCDPs, the flow speed in the window and the
-    vehicle's heading rate (from the 10 Hz nav samples) and water speed.
+    """One run's row of the per-run table (:func:`sim.montecarlo.run_record`: Table II,
+    hits, LCDPs, the flow-speed percentiles in Fig. 5(a)'s window, heading rates and
+    water speed, measured as a campaign measures them).
 
     Calibration (``held_out`` false) accepts training seeds only; the one evaluation
     (:func:`evaluate_held_out`) held-out seeds only.
@@ -110,18 +114,7 @@ def measure(params: SimParams, seed: int, observe: bool,
     is_held_out = any(seed in held for held in HELD_OUT)
     if held_out != is_held_out or not (held_out or seed in TRAINING_SEEDS):
         raise ValueError(f"seed {seed} is not a {'held-out' if held_out else 'training'} seed")
-    result = run(params, seed, observe=observe)
-    speed = np.hypot(result.flow_east_mps, result.flow_north_mps)
-    window = (result.t_s >= FLOW_WINDOW_S[0]) & (result.t_s <= FLOW_WINDOW_S[1])
-    record = run_record(result, "")
-    p5, p95 = np.percentile(speed[window], (5, 95)) if window.any() else (math.nan, math.nan)
-    nav = round(1.0 / (params.nav_rate_hz * params.dt_s))
-    turn = np.diff(result.heading_deg[::nav])
-    rate = np.abs((turn + 180.0) % 360.0 - 180.0) * params.nav_rate_hz
-    record.update(flow_p5=p5, flow_p95=p95, flow_mean=float(speed[window].mean()),
-                  max_rate_dps=rate.max(), share_rate_ok=np.mean(rate <= 10.0 + ROUNDING_DPS),
-                  max_water_mps=result.speed_mps.max())
-    return record
+    return run_record(run(params, seed, observe=observe), "")
 
 
 def _batch(params: SimParams, seeds: Sequence[int], observe: bool,
@@ -141,15 +134,16 @@ def evaluate(pool: ProcessPoolExecutor, workers: int, params: SimParams,
 
 def flow_objective(runs: pd.DataFrame) -> tuple[float, dict[str, float]]:
     """Distance of the median run's 5th-95th percentile from the paper's range."""
-    p5, p95 = runs["flow_p5"].median(), runs["flow_p95"].median()
+    p5, p95 = runs["flow_p05_mps"].median(), runs["flow_p95_mps"].median()
     j = (p5 - PAPER_FLOW_MPS[0]) ** 2 + (p95 - PAPER_FLOW_MPS[1]) ** 2
-    return j, {"median p5": p5, "median p95": p95, "mean speed": runs["flow_mean"].mean()}
+    return j, {"median p5": p5, "median p95": p95}
 
 
 def plume_objective(runs: pd.DataFrame) -> tuple[float, dict[str, float]]:
     """Log-distance of the median hits and LCDPs of observe runs from Fig. 6(a)'s."""
     hits, lcdps = runs["n_hits"].median(), runs["n_lcdps"].median()
-    j = math.log(hits / PAPER_HITS) ** 2 + math.log(max(lcdps, 1.0) / PAPER_LCDPS) ** 2
+    j = (math.log(hits / PAPER_OBSERVE_HITS) ** 2
+         + math.log(max(lcdps, 1.0) / PAPER_OBSERVE_LCDPS) ** 2)
     return j, {"median hits": hits, "median LCDPs": lcdps}
 
 
@@ -220,8 +214,8 @@ def error_objective(runs: pd.DataFrame) -> tuple[float, dict[str, float]]:
 OBJECTIVES = {"flow": flow_objective, "plume": plume_objective,
               "behaviour": behaviour_objective, "approach": behaviour_objective,
               "intermittency": contact_objective, "navigation": error_objective}
-RUN_LIMITS_S = {"flow": FLOW_WINDOW_S[1], "plume": 1000.0, "behaviour": None, "approach": None,
-                "intermittency": None, "navigation": None}
+RUN_LIMITS_S = {"flow": PAPER_FLOW_WINDOW_S[1], "plume": 1000.0, "behaviour": None,
+                "approach": None, "intermittency": None, "navigation": None}
 WATCHED_STAGES = ("behaviour", "approach", "intermittency")
 """Stages whose objective adds the plume stage's on its seeds (hits and LCDPs)."""
 BEHAVIOUR_WATCH_WEIGHT = 10.0
@@ -334,69 +328,15 @@ def evaluate_held_out(pool: ProcessPoolExecutor, workers: int, params: SimParams
     table = evaluate(pool, workers, params, seeds, False, held_out=True)
     watch = evaluate(pool, workers, replace(params, t_max_s=1000.0),
                      seeds[:observe_runs], True, held_out=True)
-    for line in target_lines(table, watch):
-        print(line)
+    print(f"held-out seeds {seeds[0]}-{seeds[-1]}, {len(seeds)} runs")
+    print(to_markdown(fidelity_table(table, observe_runs_of(watch))), end="")
     return table
 
 
-def target_lines(table: pd.DataFrame, watch: pd.DataFrame) -> list[str]:
-    """Issue 10's "done when" targets, each with its measurement and met / missed."""
-    t, p = summarize(table), PAPER
-    n, nv = t.n_runs, max(t.n_valid, 1)
-    shares = [t.share(c) for c in (t.n_within_2_m, t.n_2_5_m, t.n_5_10_m)]
-    paper = [p.share(c) for c in (p.n_within_2_m, p.n_2_5_m, p.n_5_10_m)]
-    counts = np.array([t.n_within_2_m, t.n_2_5_m, t.n_5_10_m], dtype=float)
-    chi2 = float(np.sum((counts - nv * np.array(paper)) ** 2 / (nv * np.array(paper))))
-    low, high = _wilson(t.n_valid, n)
-    ident = table.loc[table["outcome"] == "valid", "ident_time_s"].dropna()
-    error = table.loc[table["outcome"] == "valid", "error_m"]
-    rows = [
-        ("success rate, %", 100 * t.success_rate, 95.5, 98.0,
-         f"95 % CI {100 * low:.1f}-{100 * high:.1f}"),
-        ("spurious per 1000", 1000 * t.n_spurious / n, 18, 45,
-         f"{t.n_spurious} of {n}"),
-        ("over-time per 1000", 1000 * t.n_overtime / n, 0, 5, f"{t.n_overtime} of {n}"),
-        ("error mean, m", t.error_mean_m, 2.6, 3.3, f"± {1.96 * error.sem():.2f}"),
-        ("error STD, m", t.error_std_m, 1.2, 1.9, ""),
-        *[(f"error group {name}, %", 100 * a, 100 * b - 6, 100 * b + 6, f"paper {100 * b:.2f}")
-          for name, a, b in zip(("<= 2 m", "2-5 m", "5-10 m"), shares, paper, strict=True)],
-        ("identification time mean, s", t.ident_mean_s, 90, 120, f"± {1.96 * ident.sem():.1f}"),
-        ("identification time STD, s", t.ident_std_s, 30, 55, ""),
-        ("heading rate <= 10 deg/s, worst run's share", table["share_rate_ok"].min(), 0.999,
-         1.0, ""),
-        ("heading rate max, deg/s", table["max_rate_dps"].max(), 0, 15, ""),
-        ("water speed max, m/s", table["max_water_mps"].max(), 0, 2.6, ""),
-        ("flow p5 of the median run, m/s", table["flow_p5"].median(), 0.82, 1.21,
-         "paper min 0.86"),
-        ("flow p95 of the median run, m/s", table["flow_p95"].median(), 0.82, 1.21,
-         "paper max 1.17"),
-        ("LCDPs of a 1000 s observe run (median)", watch["n_lcdps"].median(), 25, 60,
-         f"{len(watch)} runs, range {watch['n_lcdps'].min()}-{watch['n_lcdps'].max()}"),
-        ("hits of a 1000 s observe run (median)", watch["n_hits"].median(), 2500, 6000,
-         f"range {watch['n_hits'].min()}-{watch['n_hits'].max()}"),
-    ]
-    lines = [f"held-out seeds {int(table['seed'].min())}-{int(table['seed'].max())}, {n} runs",
-             f"{'target':45} {'value':>9} {'range':>13}  met   note"]
-    for name, value, lo, hi, note in rows:
-        met = "yes" if lo <= value <= hi else "NO"
-        lines.append(f"{name:45} {value:9.4g} {f'{lo:g}-{hi:g}':>13}  {met:4}  {note}")
-    # the chi-square survival function with 2 degrees of freedom is exp(-x / 2)
-    lines.append(f"error groups vs paper: chi-square {chi2:.2f}, 2 dof, "
-                 f"p = {math.exp(-chi2 / 2):.3g}")
-    total = table["total_time_s"]
-    lines.append(f"run time {total.mean():.0f} ± {total.std():.0f} s (paper's 130 h / 1000 runs "
-                 "= 468 s; not a target)")
-    return lines
-
-
-def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion ``k / n``."""
-    if n == 0:
-        return math.nan, math.nan
-    phat = k / n
-    centre = (phat + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(phat * (1 - phat) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return centre - half, centre + half
+def observe_runs_of(watch: pd.DataFrame) -> list[ObserveRun]:
+    """The observe runs of a table of :func:`measure` rows, for the fidelity table."""
+    return [ObserveRun(int(r.seed), float(r.total_time_s), int(r.n_hits), int(r.n_lcdps))
+            for r in watch.itertuples()]
 
 
 def _fmt(value: float) -> str:

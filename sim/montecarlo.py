@@ -51,7 +51,8 @@ from cptlogs.extras import optional_module
 from cptlogs.fidelity import Row, fidelity_table
 from cptlogs.jsonfile import loads
 from cptlogs.mcsummary import write_json, write_markdown
-from cptlogs.streamstats import GUIDANCE_TURN_RATE_DPS, flow_speed_range, heading_rates
+from cptlogs.paper import GUIDANCE_TURN_RATE_DPS
+from cptlogs.streamstats import flow_speed_range, heading_rates
 from cptlogs.table2 import (
     RUN_COLUMNS,
     VALID_RADIUS_M,
@@ -426,7 +427,7 @@ class Campaign:
             self._simulate(missing, executor, progress, batch_size or 1)
         table = self.table()
         summary = summarize(table)
-        rows = fidelity_table(table, observe_run(self.params, self.seeds[0]))
+        rows = fidelity_table(table, [observe_run(self.params, self.seeds[0])])
         self._write_outputs(table, summary, rows)
         return CampaignResult(self, table, summary, rows, tuple(missing),
                               time.perf_counter() - start)

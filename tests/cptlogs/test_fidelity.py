@@ -10,7 +10,6 @@ from scipy import stats
 
 from cptlogs.errors import DatasetError
 from cptlogs.fidelity import (
-    Band,
     ObserveRun,
     Row,
     binomial_interval,
@@ -24,6 +23,7 @@ from cptlogs.fidelity import (
     to_markdown,
     welch_test,
 )
+from cptlogs.paper import Band
 
 
 def test_binomial_interval_closed_forms():
@@ -158,7 +158,8 @@ NOT_TARGETS = ["error groups vs the paper's shares, chi-square", "mean run time"
 
 
 def test_every_row_of_a_good_table_meets_its_target():
-    rows = {r.name: r for r in fidelity_table(good_table(), ObserveRun(7, 1000.0, 4000, 30))}
+    rows = {r.name: r
+            for r in fidelity_table(good_table(), [ObserveRun(7, 1000.0, 4000, 30)])}
     assert sorted(rows) == sorted(TARGETS + NOT_TARGETS)
     assert {name: rows[name].met for name in TARGETS} == dict.fromkeys(TARGETS, True)
     assert all(rows[name].met is None for name in NOT_TARGETS)
@@ -173,7 +174,8 @@ def test_every_row_of_a_good_table_meets_its_target():
 
 
 def test_every_target_row_of_a_bad_table_misses():
-    rows = {r.name: r for r in fidelity_table(bad_table(), ObserveRun(7, 1000.0, 1000, 5))}
+    rows = {r.name: r
+            for r in fidelity_table(bad_table(), [ObserveRun(7, 1000.0, 1000, 5)])}
     assert {name: rows[name].met for name in TARGETS} == dict.fromkeys(TARGETS, False)
     assert not rows["success rate"].inside_paper_ci
     assert rows["success rate"].test.p_value < 1e-6
@@ -200,7 +202,7 @@ def test_without_an_observe_run_and_for_an_empty_table():
 
 
 def test_rows_round_trip_through_json():
-    rows = fidelity_table(good_table(), ObserveRun(7, 1000.0, 4000, 30))
+    rows = fidelity_table(good_table(), [ObserveRun(7, 1000.0, 4000, 30)])
     back = [Row.from_json(r.to_json()) for r in rows]
     assert [r.to_json() for r in back] == [r.to_json() for r in rows]
     assert back[0] == rows[0]
@@ -209,7 +211,7 @@ def test_rows_round_trip_through_json():
 
 
 def test_markdown_rows():
-    text = to_markdown(fidelity_table(good_table(), ObserveRun(7, 1000.0, 4000, 30)))
+    text = to_markdown(fidelity_table(good_table(), [ObserveRun(7, 1000.0, 4000, 30)]))
     lines = text.splitlines()
     assert lines[0].startswith("| fidelity (issue 10) | this campaign | 95 % CI | paper |")
     assert len(lines) == 2 + len(TARGETS) + len(NOT_TARGETS)
@@ -222,3 +224,21 @@ def test_markdown_rows():
 def test_a_table_without_the_new_columns_is_refused():
     with pytest.raises(DatasetError, match=r"lacks the column\(s\) \['flow_p05_mps'\].*older"):
         fidelity_table(good_table().drop(columns="flow_p05_mps"))
+
+
+def test_observe_rows_are_the_median_of_several_observe_runs():
+    """Two observe runs: LCDPs 30 and 40 give the median 35 (in 25-60), hits 3000 and
+    10,000 the median 6500 (above 6000); the note names the runs and the range."""
+    runs = [ObserveRun(700000, 1000.0, 3000, 30), ObserveRun(700001, 1000.0, 10000, 40)]
+    rows = {r.name: r for r in fidelity_table(good_table(), runs)}
+    lcdps, hits = rows["LCDPs of an observe run"], rows["odor-hit samples of an observe run"]
+    assert (lcdps.value, lcdps.met) == (35.0, True)
+    assert (hits.value, hits.met) == (6500.0, False)
+    assert hits.note == ("median of 2 observe runs of 1000 s, seeds 700000-700001, "
+                         "range 3000-10000")
+
+
+def test_every_target_band_states_its_reason():
+    """Each target a row carries comes from cptlogs.paper with a reason for its width."""
+    for row in fidelity_table(good_table(), [ObserveRun(7, 1000.0, 4000, 30)]):
+        assert row.target is None or row.target.reason, row.name

@@ -35,7 +35,7 @@ def runs_table() -> pd.DataFrame:
 @pytest.mark.parametrize("rows", [slice(None), slice(0, 0)])
 def test_json_round_trip(tmp_path, rows):
     runs = runs_table().iloc[rows]
-    table, fidelity = summarize(runs), fidelity_table(runs, ObserveRun(0, 150.0, 900, 6))
+    table, fidelity = summarize(runs), fidelity_table(runs, [ObserveRun(0, 150.0, 900, 6)])
     path = write_json(table, fidelity, tmp_path / "summary.json")
     assert read_json(path).to_json() == table.to_json()
     assert [r.to_json() for r in read_fidelity(path)] == [r.to_json() for r in fidelity]

@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from cptlogs.fidelity import ObserveRun
 from sim import calibrate as cal
 from sim.params import SimParams
 
@@ -21,8 +22,8 @@ def _runs(errors, idents, outcomes=None, **extra):
 
 
 def test_flow_objective_is_zero_on_the_papers_range():
-    runs = _runs([1.0] * 3, [100.0] * 3, flow_p5=[0.80, 0.86, 0.90],
-                 flow_p95=[1.10, 1.17, 1.30], flow_mean=[1.0] * 3)
+    runs = _runs([1.0] * 3, [100.0] * 3, flow_p05_mps=[0.80, 0.86, 0.90],
+                 flow_p95_mps=[1.10, 1.17, 1.30])
     j, shown = cal.flow_objective(runs)
     assert j == pytest.approx(0.0) and shown["median p95"] == pytest.approx(1.17)
 
@@ -47,23 +48,12 @@ def test_calibration_refuses_held_out_seeds():
         cal.measure(SimParams(), 2000, False, held_out=True)
 
 
-def test_wilson_interval_by_hand():
-    # 968 of 1000: centre (0.968 + 1.96^2 / 2000) / (1 + 1.96^2 / 1000) = 0.966209,
-    # half-width 1.96 sqrt(0.968 * 0.032 / 1000 + 1.96^2 / 4e6) / 1.0038416 = 0.011034
-    low, high = cal._wilson(968, 1000)
-    assert (low, high) == pytest.approx((0.955175, 0.977243), abs=2e-6)
-
-
-def test_target_lines_say_met_and_missed():
-    n = 10
-    runs = _runs([3.0] * n, [100.0] * n, flow_p5=[0.9] * n, flow_p95=[1.1] * n,
-                 share_rate_ok=[1.0] * n, max_rate_dps=[10.0] * n, max_water_mps=[2.0] * n)
-    watch = pd.DataFrame({"n_lcdps": [30, 40], "n_hits": [3000, 10000]})
-    lines = {line.split("  ")[0]: line for line in cal.target_lines(runs, watch)}
-    assert " NO " in lines["success rate, %"]  # 100 % is above 98 %
-    assert " yes " in lines["error mean, m"]
-    assert " yes " in lines["LCDPs of a 1000 s observe run (median)"]  # 35
-    assert " NO " in lines["hits of a 1000 s observe run (median)"]  # 6500
+def test_observe_runs_of_a_watch_table():
+    """The calibration's observe runs reach the fidelity table as one ObserveRun each."""
+    watch = pd.DataFrame({"seed": [700000, 700001], "total_time_s": [1000.0, 999.5],
+                          "n_lcdps": [30, 40], "n_hits": [3000, 10000]})
+    assert cal.observe_runs_of(watch) == [ObserveRun(700000, 1000.0, 3000, 30),
+                                          ObserveRun(700001, 999.5, 10000, 40)]
 
 
 def test_behaviour_objective_counts_spurious_declarations_against_the_papers_rate():

@@ -100,8 +100,8 @@ def test_incumbent_of_needs_the_grid_to_hold_the_current_values():
 
 def _flow_batch(p5):
     n = len(p5)
-    runs = pd.DataFrame({"seed": range(2000, 2000 + n), "flow_p5": p5, "flow_p95": [1.17] * n,
-                         "flow_mean": [1.0] * n})
+    runs = pd.DataFrame({"seed": range(2000, 2000 + n), "flow_p05_mps": p5,
+                         "flow_p95_mps": [1.17] * n})
     return cal.Batch(runs)
 
 
