@@ -9,6 +9,11 @@ cache, flushes the cache of every compiled function in those modules, so they ar
 recompiled on their next call.  ``cptlogs.replay.announce_if_stale`` (before a
 replay's first kernel) and ``sim/__init__.py`` call it once per process for their kernels, and
 :func:`announce_compiling` says once per process that a group is being compiled.
+
+The groups are the ``KERNEL_MODULES`` of ``cptlogs.replay`` and ``sim``; a test walks every
+module and fails when a cached kernel that imports another file's kernels is in no group
+holding both.  Flushing reads numba's ``Dispatcher._cache``, which numba does not
+document: ``pyproject.toml`` pins numba to the minor version the tests run on.
 """
 
 import functools

@@ -1,12 +1,24 @@
 """Numba cache refresh: a cached caller is recompiled when a callee in another file changes."""
 
+import importlib
 import os
+import pkgutil
+import re
 import subprocess
 import sys
+from pathlib import Path
+from types import ModuleType
 
+import numba
+from numba.core.dispatcher import Dispatcher
+from packaging.version import Version
+
+import cptlogs
 import sim
 from cptlogs import replay
 from cptlogs.jitcache import refresh
+
+ROOT = Path(__file__).resolve().parents[2]
 
 SCRIPT = """
 import sys
@@ -50,3 +62,52 @@ def test_the_replay_and_simulator_kernels_are_stamped():
     replay.kernels_stale()
     assert refresh(replay.KERNEL_MODULES) is False
     assert refresh(sim.KERNEL_MODULES) is False
+
+
+def _kernel_modules() -> dict[str, ModuleType]:
+    """Every module of cptlogs and sim that defines a cached compiled function."""
+    found = {}
+    for package in (cptlogs, sim):
+        for info in pkgutil.walk_packages(package.__path__, f"{package.__name__}."):
+            module = importlib.import_module(info.name)
+            if any(isinstance(obj, Dispatcher) and obj.__module__ == info.name
+                   and type(obj._cache).__name__ != "NullCache"
+                   for obj in vars(module).values()):
+                found[info.name] = module
+    return found
+
+
+def _kernel_imports(module: ModuleType, kernels: dict[str, ModuleType]) -> set[str]:
+    """The other kernel modules whose compiled functions ``module``'s kernels can call:
+    those it imports as modules or whose dispatchers it imports by name."""
+    names = set()
+    for obj in vars(module).values():
+        if isinstance(obj, ModuleType) and obj.__name__ in kernels:
+            names.add(obj.__name__)
+        elif isinstance(obj, Dispatcher) and obj.__module__ in kernels:
+            names.add(obj.__module__)
+    return names - {module.__name__}
+
+
+def test_every_kernel_that_calls_another_file_is_in_a_refreshed_group():
+    """A cached kernel calling a kernel of another file goes stale when that file changes
+    unless both are in one group that jitcache.refresh hashes: the groups are complete."""
+    kernels = _kernel_modules()
+    groups = [set(replay.KERNEL_MODULES), set(sim.KERNEL_MODULES)]
+    assert {"cptlogs.replay.siz", "sim.kernel"} <= set(kernels)  # the walk finds kernels
+    for name, module in kernels.items():
+        callees = _kernel_imports(module, kernels)
+        if callees:
+            assert any({name, *callees} <= group for group in groups), (name, callees)
+    for group in groups:
+        assert group <= set(kernels) | {"sim.rng"}, group - set(kernels)
+
+
+def test_numba_is_pinned_to_the_tested_minor_version():
+    """jitcache reads numba's Dispatcher._cache, which is not public: pyproject.toml pins
+    numba to the minor version the tests run on."""
+    pinned = re.search(r'"numba>=([\d.]+),<([\d.]+)"',
+                       (ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    assert pinned, "numba is not pinned in pyproject.toml"
+    installed = Version(numba.__version__)
+    assert Version(pinned[1]) <= installed < Version(pinned[2])
