@@ -10,10 +10,12 @@ recompiled on their next call.  ``cptlogs.replay.announce_if_stale`` (before a
 replay's first kernel) and ``sim/__init__.py`` call it once per process for their kernels, and
 :func:`announce_compiling` says once per process that a group is being compiled.
 
-The groups are the ``KERNEL_MODULES`` of ``cptlogs.replay`` and ``sim``; a test walks every
-module and fails when a cached kernel that imports another file's kernels is in no group
-holding both.  Flushing reads numba's ``Dispatcher._cache``, which numba does not
-document: ``pyproject.toml`` pins numba to the minor version the tests run on.
+A group is every kernel module of a package (:func:`kernel_modules`: ``cptlogs.replay``'s
+for the replay, with ``sim``'s for the simulator), so a new kernel file needs no list; a
+test walks every module and fails when a cached kernel that imports another file's
+kernels is in no group holding both.  Flushing reads numba's ``Dispatcher._cache``, which
+numba does not document: ``pyproject.toml`` pins numba to the minor version the tests run
+on.
 """
 
 import functools
@@ -21,10 +23,9 @@ import hashlib
 import importlib
 import importlib.util
 import logging
+import re
 from pathlib import Path
 from types import ModuleType
-
-from numba.core.dispatcher import Dispatcher
 
 log = logging.getLogger(__name__)
 
@@ -48,8 +49,22 @@ def sources_digest(names: tuple[str, ...]) -> str:
     return digest.hexdigest()
 
 
+KERNEL_MARK = re.compile(r"^@numba\.njit\(", re.MULTILINE)
+"""What marks a kernel module's source: a line decorating a function that numba compiles
+(the project's one spelling of it)."""
+
+
+def kernel_modules(package: str, directory: Path) -> tuple[str, ...]:
+    """The modules of ``package`` (its ``directory``) whose source compiles a function,
+    sorted by name; found by reading the files, importing none."""
+    return tuple(sorted(f"{package}.{path.stem}" for path in directory.glob("*.py")
+                        if KERNEL_MARK.search(path.read_text(encoding="utf-8"))))
+
+
 def _caches(module: ModuleType) -> list:
     """The numba caches of the compiled functions ``module`` defines."""
+    from numba.core.dispatcher import Dispatcher
+
     return [obj._cache for obj in vars(module).values()
             if isinstance(obj, Dispatcher) and obj.__module__ == module.__name__
             and obj._cache.cache_path]

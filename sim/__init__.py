@@ -7,12 +7,15 @@ and the moth-inspired plume-tracing behaviours, writing synthetic mission datase
 makes sure no compiled kernel is stale (:mod:`cptlogs.jitcache`).
 """
 
-from cptlogs.jitcache import refresh as _refresh
-from cptlogs.replay.methods import ONLINE_MODULES
+from pathlib import Path
 
-KERNEL_MODULES = ("sim.rng", "sim.noise", "sim.flowfield", "sim.plume", "sim.sensors",
-                  "sim.vehicle", *ONLINE_MODULES, "sim.behaviours", "sim.kernel")
-"""The modules the simulator's compiled kernels are built from."""
+from cptlogs import replay
+from cptlogs.jitcache import kernel_modules
+from cptlogs.jitcache import refresh as _refresh
+
+KERNEL_MODULES = (*replay.kernel_modules(), *kernel_modules(__name__, Path(__file__).parent))
+"""The modules the simulator's compiled kernels are built from: the replay's (the online
+declarers) and every kernel module of this package."""
 
 KERNELS_STALE = _refresh(KERNEL_MODULES)
 """True when this process found no up-to-date compiled kernels in numba's cache (a fresh

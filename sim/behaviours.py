@@ -7,7 +7,7 @@ command, following the paper's section II.A and the protocol of section III;
 known exactly ``lam`` after its hit, whether or not that step is itself a hit
 (the offline rule of ``cptlogs.replay.lcdp``: a gap of ``lam`` or more).  The
 declarer is not here: the kernel runs it on every sample
-(:func:`cptlogs.replay.online.online_step`, the method's one implementation) and tells
+(:func:`cptlogs.replay.dispatch.online_step`, the method's one implementation) and tells
 :func:`control` when it first declares.
 
 State: a :data:`CONTROL_STATE` record.

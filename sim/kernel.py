@@ -2,7 +2,7 @@
 
 :func:`run_kernel` steps the flow field and plume through the spin-up, then, per
 step ``k`` (time ``k dt`` since the vehicle started): samples the sensors at the
-vehicle, runs the declarer on the sample (:func:`cptlogs.replay.online.online_step`),
+vehicle, runs the declarer on the sample (:func:`cptlogs.replay.dispatch.online_step`),
 runs the controller, records the step, and advances vehicle, plume and flow by
 ``dt``.  Every random draw comes from the xoshiro256++ state ``s``
 (:mod:`sim.rng`), in a fixed order, so the output is a function of the inputs.
@@ -17,8 +17,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from cptlogs.replay.dispatch import online_step
 from cptlogs.replay.method import OnlineState
-from cptlogs.replay.online import online_step
 from sim.behaviours import control, control_init
 from sim.flowfield import FlowParams, flow_advance, flow_init, flow_params, velocity_at
 from sim.plume import AdvectParams, advect, advect_params, concentration, release

@@ -9,11 +9,16 @@ stale (:mod:`cptlogs.jitcache`) and says so when they compile.
 """
 
 import functools
+from pathlib import Path
 
-from cptlogs.replay.methods import ONLINE_MODULES
 
-KERNEL_MODULES = (*ONLINE_MODULES, "cptlogs.replay.sweep")
-"""The modules the replay's compiled kernels are built from."""
+@functools.cache
+def kernel_modules() -> tuple[str, ...]:
+    """The modules the replay's compiled kernels are built from (every module of this
+    package that compiles a function: :func:`cptlogs.jitcache.kernel_modules`)."""
+    from cptlogs.jitcache import kernel_modules as find
+
+    return find(__name__, Path(__file__).parent)
 
 
 @functools.cache
@@ -23,7 +28,7 @@ def kernels_stale() -> bool:
     sweep compiles them.  Checked once per process, on first call."""
     from cptlogs.jitcache import refresh
 
-    return refresh(KERNEL_MODULES)
+    return refresh(kernel_modules())
 
 
 def announce_if_stale() -> None:

@@ -238,6 +238,7 @@ METHOD = Method(
     name="likelihood", params=LikelihoodParams,
     summary="Bayesian source-likelihood map: declares when the posterior mass within "
             "radius_m of its mode reaches p_declare",
-    replay=replay, columns=lk.ONLINE_COLUMNS, online_columns=lk.ONLINE_COLUMNS, online_id=2,
-    online_init=online_init, online_vector=online_vector, every_sample=True,
+    replay=replay, columns=lk.ONLINE_COLUMNS, online_columns=lk.ONLINE_COLUMNS,
+    online_kernel=lk.__name__, online_init=online_init, online_vector=online_vector,
+    every_sample=True,
 )

@@ -4,7 +4,7 @@ A method is one module under ``cptlogs/replay/`` holding a :class:`Method`: its 
 frozen parameter dataclass (defaults and units; ``lam_s`` and ``threshold`` among its
 fields when it uses them), an offline ``replay`` from :class:`Streams` to
 :class:`Evaluations`, and, to fly on the simulated vehicle, a numba ``step`` over an
-:class:`OnlineState` dispatched by :data:`Method.online_id` in ``cptlogs.replay.online``.
+:class:`OnlineState` dispatched by :attr:`Method.online_id` in ``cptlogs.replay.dispatch``.
 """
 
 import functools
@@ -184,8 +184,9 @@ class Method:
     ``None`` means the mission's own); ``summary``: one line for help texts;
     ``replay(streams, params) -> Evaluations``: the offline replay; ``columns``: its
     table's columns besides :data:`COMMON_COLUMNS`.  Online: ``online_columns``, the
-    columns of :attr:`OnlineState.rows` after :data:`COMMON_COLUMNS`; ``online_id`` (the branch
-    of ``cptlogs.replay.online.online_step``, -1 for an offline-only method),
+    columns of :attr:`OnlineState.rows` after :data:`COMMON_COLUMNS`; ``online_kernel``: the
+    module whose ``online_step`` is the method's compiled step (empty for an offline-only
+    method; its branch in ``cptlogs.replay.dispatch`` is generated from the registry),
     ``online_init(params, n_samples, dt_ns) -> OnlineState`` and ``online_vector(params)
     -> float64 array`` (the ``q`` of the step); ``every_sample``: the online step reads
     position and flow at every sample (a simulator logs nav and flow at every step so
@@ -199,7 +200,7 @@ class Method:
     replay: Callable[[Streams, Any], Evaluations]
     columns: tuple[str, ...]
     online_columns: tuple[str, ...] = ()
-    online_id: int = -1
+    online_kernel: str = ""
     online_init: Callable[[Any, int, int], OnlineState] | None = None
     online_vector: Callable[[Any], np.ndarray] | None = None
     every_sample: bool = False
@@ -220,7 +221,15 @@ class Method:
     @property
     def online(self) -> bool:
         """Whether the method can fly on the simulated vehicle."""
-        return self.online_id >= 0
+        return bool(self.online_kernel)
+
+    @property
+    def online_id(self) -> int:
+        """The method's branch in ``cptlogs.replay.dispatch.online_step`` (-1: none), from
+        the registry (:func:`cptlogs.replay.methods.online_ids`)."""
+        from cptlogs.replay.methods import online_ids
+
+        return online_ids().get(self.name, -1)
 
     def defaults(self) -> Any:
         """The default parameters."""

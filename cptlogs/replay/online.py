@@ -1,14 +1,14 @@
-"""The online hook: one compiled entry point that runs any method's step on one sample.
+"""Online replay: a mission's samples fed one by one through a method's online step.
 
-A vehicle kernel (``sim.kernel``) calls :func:`online_step` at every chem sample with
-the method's integer id (:attr:`Method.online_id`), its state record
-(:class:`~cptlogs.replay.method.OnlineState`, from :attr:`Method.online_init`) and its
-parameter vector (:attr:`Method.online_vector`).  Numba cannot cache kernels that take a
-function as argument, so the methods are branches here, each calling its module's one
-``online_step``.  :func:`replay_online` feeds a mission's samples through the same step:
-what a vehicle that sampled exactly those streams would have declared online.  This
-module imports every online method: the simulator needs it, an offline replay does not
-(``methods.ONLINE_MODULES`` lists the modules it is compiled from).
+A vehicle kernel (``sim.kernel``) calls :func:`cptlogs.replay.dispatch.online_step` at
+every chem sample with the method's integer id (:attr:`Method.online_id`), its state
+record (:class:`~cptlogs.replay.method.OnlineState`, from :attr:`Method.online_init`) and
+its parameter vector (:attr:`Method.online_vector`).  Numba cannot cache kernels that take
+a function as argument, so the dispatch has one branch per online method, generated from
+the registry (:func:`cptlogs.replay.methods.dispatch_source`).  :func:`replay_online`
+feeds a mission's samples through the same step: what a vehicle that sampled exactly
+those streams would have declared online.  The dispatch imports every online method: the
+simulator needs it, an offline replay does not.
 """
 
 import numba
@@ -16,22 +16,8 @@ import numpy as np
 import pandas as pd
 
 from cptlogs import replay
-from cptlogs.replay import likelihood_kernel, siz, upflow_cluster
+from cptlogs.replay.dispatch import online_step
 from cptlogs.replay.method import Method, Streams
-
-
-@numba.njit(cache=True)
-def online_step(method_id, s, q, t_ns, hit, value, x, y, fe, fn):
-    """Method ``method_id``'s step on one sample: time ``t_ns`` (int64 ns since t0),
-    ``hit`` (value above the threshold), chem ``value``, measured position ``x``, ``y``
-    (m) and flow ``fe``, ``fn`` (m/s).  Returns True on the method's first declaration."""
-    if method_id == 0:
-        return siz.online_step(s, q, t_ns, hit, value, x, y, fe, fn)
-    if method_id == 1:
-        return upflow_cluster.online_step(s, q, t_ns, hit, value, x, y, fe, fn)
-    if method_id == 2:
-        return likelihood_kernel.online_step(s, q, t_ns, hit, value, x, y, fe, fn)
-    return False
 
 
 @numba.njit(cache=True)

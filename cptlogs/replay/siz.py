@@ -225,6 +225,6 @@ METHOD = Method(
     summary="SIZ_M (the paper's rule): declare when the n_dec most up-flow of the last n_m "
             "LCDPs fit in a box of diagonal eps_m in the flow frame",
     replay=replay, columns=LCDP_COLUMNS + EVALUATION_COLUMNS + ("box_members",),
-    online_columns=ONLINE_COLUMNS, online_id=0, online_init=online_init,
+    online_columns=ONLINE_COLUMNS, online_kernel=__name__, online_init=online_init,
     online_vector=online_vector, per_lcdp=True,
 )

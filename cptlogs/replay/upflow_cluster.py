@@ -145,6 +145,6 @@ METHOD = Method(
     name="upflow_cluster", params=ClusterParams,
     summary="the most up-flow LCDP once k LCDPs lie within radius_m of it",
     replay=replay, columns=LCDP_COLUMNS + CLUSTER_COLUMNS,
-    online_columns=ONLINE_LCDP_COLUMNS + CLUSTER_COLUMNS, online_id=1,
+    online_columns=ONLINE_LCDP_COLUMNS + CLUSTER_COLUMNS, online_kernel=__name__,
     online_init=online_init, online_vector=online_vector, per_lcdp=True,
 )

@@ -60,7 +60,7 @@ def test_the_replay_and_simulator_kernels_are_stamped():
     # importing sim has refreshed (and stamped) its kernels, a replay's first check the
     # replay's
     replay.kernels_stale()
-    assert refresh(replay.KERNEL_MODULES) is False
+    assert refresh(replay.kernel_modules()) is False
     assert refresh(sim.KERNEL_MODULES) is False
 
 
@@ -93,7 +93,7 @@ def test_every_kernel_that_calls_another_file_is_in_a_refreshed_group():
     """A cached kernel calling a kernel of another file goes stale when that file changes
     unless both are in one group that jitcache.refresh hashes: the groups are complete."""
     kernels = _kernel_modules()
-    groups = [set(replay.KERNEL_MODULES), set(sim.KERNEL_MODULES)]
+    groups = [set(replay.kernel_modules()), set(sim.KERNEL_MODULES)]
     assert {"cptlogs.replay.siz", "sim.kernel"} <= set(kernels)  # the walk finds kernels
     for name, module in kernels.items():
         callees = _kernel_imports(module, kernels)
@@ -101,6 +101,8 @@ def test_every_kernel_that_calls_another_file_is_in_a_refreshed_group():
             assert any({name, *callees} <= group for group in groups), (name, callees)
     for group in groups:
         assert group <= set(kernels) | {"sim.rng"}, group - set(kernels)
+    assert set(kernels) - groups[1] <= {m for m in kernels if not _kernel_imports(
+        kernels[m], kernels)}  # a kernel outside every group calls no other file's
 
 
 def test_numba_is_pinned_to_the_tested_minor_version():

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from cptlogs.replay.online import online_step
+from cptlogs.replay.dispatch import online_step
 from sim import behaviours as b
 from sim.kernel import step_ns
 from sim.params import SimParams
