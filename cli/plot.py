@@ -9,7 +9,8 @@ from pathlib import Path
 
 import click
 
-from cli.hints import HintGroup
+from cli.hints import HintGroup, name_flags
+from cli.sim import SNAPSHOTS_FLAG
 from cli.siz_options import replay, siz_options
 from cptlogs.report.choices import AGGREGATES, DEFAULT_DPI, METRICS, TIME_AXES
 from cptlogs.report.errors import ReportError
@@ -154,6 +155,14 @@ def montecarlo_cmd(results: Path, output: Path, dpi: float, force: bool) -> None
     _save(montecarlo_figure(section.runs, section.campaign, section.paper), output, dpi, force)
 
 
+PLUME_EXAMPLES = f"""\b
+Examples (the mission simulated with snapshots first):
+  cptlogs sim run --seed 7 {SNAPSHOTS_FLAG} 1 -o out/sim7-plume
+  cptlogs plot plume out/sim7-plume --t 60 -o plume.png
+  cptlogs plot plume out/sim7-plume --animate plume.gif --from 0 --to 120 --every 10"""
+"""The plume examples: a sequence that runs as written."""
+
+
 @plot.command("compare", short_help="Declarers compared: error CDF, times, outcomes.",
               epilog=_examples("compare out/compare.parquet -o compare.png"))
 @click.argument("comparison", type=PATH)
@@ -169,8 +178,7 @@ def compare_cmd(comparison: Path, output: Path, dpi: float, force: bool) -> None
 
 
 @plot.command("plume", short_help="Filaments and concentration of a simulated mission.",
-              epilog=_examples("plume out/sim7 --t 60 -o plume.png",
-                               "plume out/sim7 --animate plume.gif --from 0 --to 120"))
+              epilog=PLUME_EXAMPLES)
 @click.argument("mission", type=MISSION)
 @click.option("--t", "t_s", type=float,
               help="Time, s since t0 (the nearest snapshot is drawn)  [default: none].")
@@ -195,6 +203,7 @@ def plume_cmd(mission: Path, t_s: float | None, animate: Path | None, start_s: f
     from cptlogs.dataset import Mission
     from cptlogs.report.output import STILL_FORMATS, check_dpi, check_figure_output
     from cptlogs.report.plume import (
+        SNAPSHOT_OPTION,
         animate_plume,
         frame_times,
         plume_extent,
@@ -205,6 +214,7 @@ def plume_cmd(mission: Path, t_s: float | None, animate: Path | None, start_s: f
     from sim.mission import FLOWFIELD_FILE, SNAPSHOT_FILE
     from sim.report import ANIMATION_CELLS, FIELD_CELLS, field_maker
 
+    name_flags({SNAPSHOT_OPTION: f"cptlogs sim run {SNAPSHOTS_FLAG} EVERY_S"})
     if (t_s is None) == (animate is None):
         raise ReportError("give --t SECONDS for one figure or --animate OUT.gif for a GIF")
     check_figure_output(animate or output, force, inputs=(mission,),

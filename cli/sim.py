@@ -20,6 +20,9 @@ EXPORT_KINDS = {"mcap": "cptlogs.outputs:MCAP", "csv": "cptlogs.export.rawlog:CS
 """Each ``--export`` format and its output kind (``"module:attribute"``, imported when
 the command runs)."""
 
+SNAPSHOTS_FLAG = "--snapshots"
+"""The flag that writes filament and flow-grid snapshots (what ``plot plume`` draws)."""
+
 RUN_EXAMPLES = """\b
 Examples:
   cptlogs sim run --seed 7 -o out/sim7 --export mcap out/sim7.mcap
@@ -39,7 +42,7 @@ def sim() -> None:
               help="Simulation parameters (TOML)  [default: docs/simulator.md's].")
 @click.option("--t-max", type=float, help="Mission time limit, s  [default: params', 1000 s].")
 @click.option("--observe", is_flag=True, help="Keep tracing after a declaration until t-max.")
-@click.option("--snapshots", type=float, metavar="EVERY_S",
+@click.option(SNAPSHOTS_FLAG, "snapshots", type=float, metavar="EVERY_S",
               help="Also write filament and flow-grid snapshots every EVERY_S s  "
                    "[default: none].")
 @click.option("--export", "exports", type=(click.Choice(list(EXPORT_KINDS)), PATH),

@@ -34,6 +34,9 @@ from cptlogs.report.tables import read_table
 
 SNAPSHOT_COLUMNS = ("t_s", "x_m", "y_m", "r_m")
 FLOW_COLUMNS = ("t_s", "x_m", "y_m", "east_mps", "north_mps")
+SNAPSHOT_OPTION = "snapshot_every_s"
+"""The parameter of a simulated run that writes the snapshots (``sim.run.run``'s): the
+``option`` of the error for a mission without them."""
 MAX_FRAMES = 600
 MAX_ARROWS_ACROSS = 12
 """Flow-field arrows along the frame's longer side at most: every k-th grid node is drawn."""
@@ -66,8 +69,9 @@ def read_snapshots(path: Path | str) -> pd.DataFrame:
     """The filament snapshots of a simulated mission (``MISSION/filaments.parquet``)."""
     path = Path(path)
     if not path.is_file():
-        raise ReportError(f"{path.parent} has no filament snapshots ({path.name}): simulate "
-                          "it again with snapshots (see docs/simulator.md)")
+        raise ReportError(f"{path.parent} has no filament snapshots ({path.name}): plume "
+                          "figures need a mission simulated with snapshots",
+                          option=SNAPSHOT_OPTION)
     return read_table(path, SNAPSHOT_COLUMNS, "filament snapshots", min_rows=1)
 
 

@@ -292,5 +292,24 @@ def test_plot_plume_without_a_flowfield_file_draws_no_field_arrows(tmp_path):
 def test_plot_plume_of_a_field_mission_says_how_to_get_snapshots(mission, tmp_path):
     result = run("plot", "plume", mission, "--t", 1, "-o", tmp_path / "p.png")
     assert result.exit_code == 2
-    assert "has no filament snapshots (filaments.parquet): simulate it again with snapshots " \
-        "(see docs/simulator.md)" in result.stderr
+    assert result.stderr == f"cptlogs: error: {mission} has no filament snapshots " \
+        "(filaments.parquet): plume figures need a mission simulated with snapshots " \
+        "(cptlogs sim run --snapshots EVERY_S)\n"
+    # the hint is a real option of sim run
+    assert "--snapshots EVERY_S" in run("sim", "run", "--help").stdout
+
+
+def test_plot_plume_help_examples_run_as_written(tmp_path, monkeypatch):
+    """The examples of ``plot plume --help`` are a sequence a user can follow: each runs
+    in a fresh directory, in order, and the plume commands draw the simulated mission."""
+    help_text = run("plot", "plume", "--help").stdout
+    examples = [line.split()[1:] for line in help_text.splitlines()
+                if line.strip().startswith("cptlogs ")]
+    assert [e[:2] for e in examples] == [["sim", "run"], ["plot", "plume"], ["plot", "plume"]]
+    monkeypatch.chdir(tmp_path)
+    for args in examples:
+        result = CliRunner().invoke(cli, args)
+        assert result.exit_code == 0, (args, result.output)
+    assert png_size(tmp_path / "plume.png")[0] > 0
+    with Image.open(tmp_path / "plume.gif") as image:
+        assert image.n_frames == 13  # 0, 10, ..., 120 s

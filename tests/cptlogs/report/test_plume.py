@@ -105,8 +105,10 @@ def test_animation_is_a_gif_with_one_frame_per_time(fig_mission, tmp_path):
 def test_read_snapshots_errors(tmp_path):
     SNAPS.to_parquet(tmp_path / "filaments.parquet")
     pd.testing.assert_frame_equal(read_snapshots(tmp_path / "filaments.parquet"), SNAPS)
-    with pytest.raises(ReportError, match=r"has no filament snapshots .* again with snapshots"):
+    with pytest.raises(ReportError, match=r"has no filament snapshots .* simulated with "
+                       r"snapshots$") as err:
         read_snapshots(tmp_path / "m" / "filaments.parquet")
+    assert err.value.option == "snapshot_every_s"  # sim.run.run's parameter
     SNAPS.drop(columns=["r_m"]).to_parquet(tmp_path / "bad.parquet")
     with pytest.raises(ReportError, match="not filament snapshots"):
         read_snapshots(tmp_path / "bad.parquet")
