@@ -99,7 +99,7 @@ def sweep_cmd(missions: tuple[Path, ...], method: str | None, param: tuple[str, 
     from cptlogs.dataset import Mission
     from cptlogs.humanfmt import count
     from cptlogs.outputs import PARQUET, check_output
-    from cptlogs.replay.sweep import MethodGrid, summarize, sweep, write_sweep
+    from cptlogs.replay.sweep import MethodGrid, combination_count, summarize, sweep, write_sweep
     from cptlogs.report.quantities import text_table
 
     chosen = get_method(method or DEFAULT_METHOD)
@@ -109,7 +109,7 @@ def sweep_cmd(missions: tuple[Path, ...], method: str | None, param: tuple[str, 
     rows = sweep((Mission.open(p) for p in missions), grid, threshold=threshold)
     summary = summarize(rows, radius_m=radius)
     write_sweep(rows, output, force=force)
-    click.echo(f"{count(len(summary), 'combination')} x {count(len(missions), 'mission')}: "
+    click.echo(f"{combination_count(grid, len(summary))} x {count(len(missions), 'mission')}: "
                f"{count(len(rows), 'row')} written to {output}")
     best = summary.head(top)
     click.echo(text_table(list(best.columns), best.itertuples(index=False)))

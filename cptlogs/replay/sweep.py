@@ -27,6 +27,7 @@ from cptlogs import replay
 from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.errors import ReplayError
+from cptlogs.humanfmt import count, whole
 from cptlogs.outputs import PARQUET, stamp_parquet
 from cptlogs.replay.lcdp import check_streams, lam_ns, lcdp_columns
 from cptlogs.replay.method import Method, Streams, convert_value
@@ -264,6 +265,23 @@ class MethodGrid:
                     for v in text.split(",")))
         return cls(method, values)
 
+    @property
+    def size(self) -> int:
+        """The combinations asked: the product of the value counts (a parameter left out
+        counts once), before any is skipped."""
+        return math.prod(len(v) for v in self.values.values())
+
+    def skipped_reason(self) -> str:
+        """What the combinations the grid asks for but never replays have: for ``siz_m``
+        ``with n_dec > n_m`` (or ``n_ini``, or both, whichever of them exceeds an ``n_m``
+        value), for another method ``that METHOD refuses``."""
+        if self.method is not SIZ_M:
+            return f"that {self.method.name} refuses"
+        defaults = self.method.defaults()
+        value = {n: self.values.get(n, (getattr(defaults, n),)) for n in ("n_dec", "n_ini", "n_m")}
+        above = [n for n in ("n_dec", "n_ini") if max(value[n]) > min(value["n_m"])]
+        return f"with {' or '.join(above)} > n_m"
+
     def combinations(self) -> pd.DataFrame:
         """One row per accepted combination; columns :func:`swept_names` (for ``siz_m``
         those of :meth:`SweepGrid.combinations`, which checks each value once rather
@@ -291,6 +309,15 @@ class MethodGrid:
         if not rows:
             raise ReplayError(f"sweep: no combination of the {self.method.name} values is valid")
         return pd.DataFrame(rows, columns=list(names))
+
+
+def combination_count(grid: MethodGrid, replayed: int) -> str:
+    """``1,653 combinations (57 with n_dec > n_m skipped)``: the ``replayed`` combinations
+    of ``grid`` and, when fewer than it asks for (:attr:`MethodGrid.size`), how many were
+    skipped and why (:meth:`MethodGrid.skipped_reason`)."""
+    skipped = grid.size - replayed
+    note = f" ({whole(skipped)} {grid.skipped_reason()} skipped)" if skipped else ""
+    return count(replayed, "combination") + note
 
 
 def _option_names(err: ReplayError) -> tuple[str, ...]:

@@ -158,6 +158,16 @@ def test_sweep_writes_rows_equal_to_declare(mission, tmp_path):
     assert "success_rate" in result.stdout
 
 
+def test_sweep_says_how_many_combinations_it_skipped(mission, tmp_path):
+    # 3 n_dec x 3 n_m = 9 asked; n_ini 3 (the default) > n_m 2 skips all three of n_m 2,
+    # n_m 3 keeps n_dec 2, 3 and n_m 4 all three: 5 replayed, 4 skipped
+    result = run("sweep", mission, "--n-dec", "2,3,4", "--n-m", "2:4", "-o",
+                 tmp_path / "s.parquet")
+    assert result.exit_code == 0, result.output
+    assert result.stdout.startswith("5 combinations (4 with n_dec or n_ini > n_m skipped) x "
+                                    "1 mission: 5 rows written")
+
+
 def test_sweep_refuses_existing_output_and_bad_ranges(mission, tmp_path):
     out = tmp_path / "sweep.parquet"
     out.write_bytes(b"keep")

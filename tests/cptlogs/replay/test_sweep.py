@@ -17,6 +17,7 @@ from cptlogs.replay.sweep import (
     RESULT_COLUMNS,
     MethodGrid,
     SweepGrid,
+    combination_count,
     parse_values,
     summarize,
     sweep,
@@ -91,6 +92,32 @@ def test_combinations_skip_n_dec_or_n_ini_above_n_m():
     assert pairs == {(2, 3, 3), (3, 3, 3), (2, 4, 3), (3, 4, 3), (4, 4, 3), (2, 4, 4),
                      (3, 4, 4), (4, 4, 4)}
     assert len(combos) == 16
+
+
+@pytest.mark.parametrize(("texts", "asked", "text"), [
+    # the README's grid: eps 1..10 by 0.5 is 19 values, x 3 n_dec x 10 n_m x 3 lam = 1,710;
+    # only n_dec 4 with n_m 3 is skipped, 19 x 3 = 57 of them: 1,653 replayed
+    ({"eps_m": "1:10:0.5", "n_dec": "2,3,4", "n_m": "3:12", "lam_s": "3,5,8.5"}, 1710,
+     "1,653 combinations (57 with n_dec > n_m skipped)"),
+    # 3 x 2 x 3 = 18; n_m 3 keeps n_dec 2, 3 with n_ini 3 (2), n_m 4 keeps 3 x 2 (6)
+    ({"n_dec": "2,3,4", "n_m": "3,4", "n_ini": "3,4,5"}, 18,
+     "8 combinations (10 with n_dec or n_ini > n_m skipped)"),
+    # n_dec 3 (the default) never exceeds n_m 3..5; n_ini 4 does with n_m 3: 1 of 3 x 2
+    ({"n_m": "3:5", "n_ini": "3,4"}, 6, "5 combinations (1 with n_ini > n_m skipped)"),
+    ({"eps_m": "1,2"}, 2, "2 combinations"),
+])
+def test_combination_count_says_what_was_skipped(texts, asked, text):
+    grid = MethodGrid.parse(get_method("siz_m"), texts)
+    assert grid.size == asked
+    assert combination_count(grid, len(grid.combinations())) == text
+
+
+def test_combination_count_of_another_method():
+    # likelihood refuses window_s 1 s with release_step_s 2 s: 1 of the 2 x 2
+    grid = MethodGrid.parse(get_method("likelihood"),
+                            {"window_s": "1,60", "release_step_s": "0.5,2"})
+    assert grid.size == 4 and len(grid.combinations()) == 3
+    assert combination_count(grid, 3) == "3 combinations (1 that likelihood refuses skipped)"
 
 
 def test_grid_parse_from_option_texts():
