@@ -25,6 +25,14 @@ RESAMPLES = 10_000
 """Bootstrap resamples of the missions, by default."""
 LEVEL = 0.95
 """The bootstrap interval's coverage (its bounds are the 2.5 and 97.5 percentiles)."""
+MIN_TIMED_MISSIONS = 5
+"""The fewest missions with an identification time, for each method, that the bootstrap
+interval needs.  A resample of ``n`` missions, ``k`` of them with a time of a method,
+holds the time of one given mission alone (every other draw a mission without a time)
+with probability ``((n-k+1)/n)**n - ((n-k)/n)**n``; above the interval's 2.5 % tail, the
+bound is that one mission's time, not a spread.  With ``k = 5`` it is at most 1.2 %
+whatever ``n`` (its limit, ``exp(-4) * (1 - exp(-1))``); with 4 it reaches 3.1 %
+(``n = 300``), with 2 missions of 2 it is 25 %."""
 CHUNK_DRAWS = 1_000_000
 """At most this many mission indices are drawn at once (bounds the bootstrap's memory)."""
 
@@ -38,7 +46,9 @@ class Verdict:
     declarations (NaN for none); ``*_mean_ident_s``: mean identification time of the valid
     missions with one; ``ident_ratio``: candidate's mean over baseline's, with
     ``ident_ratio_low`` .. ``ident_ratio_high`` its bootstrap 95 % interval over
-    ``resamples`` resamples of the missions (those where a mean is undefined left out);
+    ``resamples`` resamples of the missions (those where a mean is undefined left out;
+    NaN when ``candidate_timed`` or ``baseline_timed``, the valid missions with an
+    identification time, is under :data:`MIN_TIMED_MISSIONS`);
     ``both_valid``: missions both declared valid, ``candidate_smaller_error`` those of them
     where the candidate's error is the smaller; ``paired_*``: candidate minus baseline
     identification time over the ``paired_n`` missions where both have one, its mean, the
@@ -58,6 +68,8 @@ class Verdict:
     candidate_smaller_error: int
     candidate_mean_ident_s: float
     baseline_mean_ident_s: float
+    candidate_timed: int
+    baseline_timed: int
     ident_ratio: float
     ident_ratio_low: float
     ident_ratio_high: float
@@ -77,9 +89,6 @@ class Verdict:
         """The verdict in a few lines of text (for the command line); an undefined
         statistic (NaN: no valid declaration, one paired mission) is ``n/a`` or said."""
         c, b, n = self.candidate, self.baseline, self.n_missions
-        low, high = self.ident_ratio_low, self.ident_ratio_high
-        interval = (f"{low:.3f}-{high:.3f}" if math.isfinite(low) and math.isfinite(high)
-                    else "n/a")
         return [
             f"{c} against {b} on the same {count(n, 'mission')}:",
             f"  valid {self.candidate_valid} of {n} against {self.baseline_valid} of {n} "
@@ -90,10 +99,20 @@ class Verdict:
             "both declared validly)",
             f"  mean identification time {measured(self.candidate_mean_ident_s, '.1f', 's')} "
             f"against {measured(self.baseline_mean_ident_s, '.1f', 's')}: ratio "
-            f"{measured(self.ident_ratio, '.3f')} (bootstrap {LEVEL:.0%} interval {interval}, "
-            f"{self.resamples} resamples of the missions)",
+            f"{measured(self.ident_ratio, '.3f')} ({self._interval_text()})",
             self._paired_line(),
         ]
+
+    def _interval_text(self) -> str:
+        low, high = self.ident_ratio_low, self.ident_ratio_high
+        if min(self.candidate_timed, self.baseline_timed) < MIN_TIMED_MISSIONS:
+            return (f"no bootstrap {LEVEL:.0%} interval: {self.candidate_timed} against "
+                    f"{self.baseline_timed} missions with an identification time, it needs "
+                    f"{MIN_TIMED_MISSIONS} each")
+        interval = (f"{low:.3f}-{high:.3f}" if math.isfinite(low) and math.isfinite(high)
+                    else "n/a")
+        return (f"bootstrap {LEVEL:.0%} interval {interval}, {self.resamples} resamples of "
+                "the missions")
 
     def _paired_line(self) -> str:
         if self.paired_n == 0:
@@ -140,6 +159,7 @@ def verdict(rows: pd.DataFrame, candidate: str, baseline: str, rng: np.random.Ge
         baseline_mean_error_m=_mean(e_b[base_valid]), both_valid=int(both_valid.sum()),
         candidate_smaller_error=int((e_c[both_valid] < e_b[both_valid]).sum()),
         candidate_mean_ident_s=_mean(t_c), baseline_mean_ident_s=_mean(t_b),
+        candidate_timed=int(np.isfinite(t_c).sum()), baseline_timed=int(np.isfinite(t_b).sum()),
         ident_ratio=_ratio(t_c, t_b), ident_ratio_low=low, ident_ratio_high=high,
         resamples=resamples, paired_n=int(both.sum()), paired_mean_diff_s=_mean(diff),
         paired_se_s=float(diff.std(ddof=1) / math.sqrt(len(diff))) if len(diff) > 1
@@ -163,9 +183,10 @@ def bootstrap_ratio(t_c: np.ndarray, t_b: np.ndarray, rng: np.random.Generator,
                     resamples: int) -> tuple[float, float]:
     """The bootstrap 95 % interval of ``mean(t_c) / mean(t_b)`` (NaN ignored in each mean),
     resampling the missions (the pairs ``t_c[i], t_b[i]``) with replacement; resamples
-    where a mean is undefined are left out; NaN when every one is."""
+    where a mean is undefined are left out; NaN when every one is, or when ``t_c`` or
+    ``t_b`` has fewer than :data:`MIN_TIMED_MISSIONS` times (nothing is drawn)."""
     n = len(t_c)
-    if n == 0:
+    if min(np.isfinite(t_c).sum(), np.isfinite(t_b).sum()) < MIN_TIMED_MISSIONS:
         return math.nan, math.nan
     per_chunk = max(1, CHUNK_DRAWS // n)
     ratios = []

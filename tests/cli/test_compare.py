@@ -164,6 +164,20 @@ def test_the_verdict_of_each_method_against_the_first(two, tmp_path):
     assert default["seed"] == 0
 
 
+def test_two_missions_are_too_few_for_a_bootstrap_interval(two):
+    res = run("compare", *two, "--method", "siz_m", "--method", "siz_m:eps_m=3,n_dec=2")
+    assert res.exit_code == 0, res.output
+    # eps 3 m, n_dec 2 is valid with a time on both missions, the defaults on one
+    assert "ratio 0.618 (no bootstrap 95% interval: 2 against 1 missions with an " \
+        "identification time, it needs 5 each)\n" in res.stdout
+    assert "resamples" not in res.stdout
+    doc = json.loads(run("compare", *two, "--method", "siz_m", "--method",
+                         "siz_m:eps_m=3,n_dec=2", "--json").stdout)
+    (v,) = doc["verdicts"]
+    assert (v["candidate_timed"], v["baseline_timed"]) == (2, 1)
+    assert v["ident_ratio_low"] is None and v["ident_ratio_high"] is None
+
+
 def test_one_method_has_no_verdict_and_a_negative_seed_is_refused(two):
     res = run("compare", *two, "--method", "siz_m")
     assert res.exit_code == 0 and "Verdict" not in res.stdout

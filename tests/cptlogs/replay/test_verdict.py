@@ -10,7 +10,7 @@ import pytest
 
 from cptlogs.errors import ReplayError
 from cptlogs.replay.compare import COLUMNS, read_compare, write_compare
-from cptlogs.replay.verdict import against_first, verdict
+from cptlogs.replay.verdict import MIN_TIMED_MISSIONS, against_first, bootstrap_ratio, verdict
 
 NAN = math.nan
 # (mission, outcome, error_m, ident_time_s) per method.  "cand" is valid on all 5 missions,
@@ -63,7 +63,9 @@ def test_statistics_by_hand():
     assert (v.paired_median_diff_s, v.paired_later) == (-35.0, 0)
     # both valid on m1, m2, where the candidate's errors (1, 2 m) are the larger
     assert (v.both_valid, v.candidate_smaller_error) == (2, 0)
-    assert v.ident_ratio_low <= v.ident_ratio <= v.ident_ratio_high
+    # times on m1, m2, m3, m5 and on m1, m2 only: too few for a bootstrap interval
+    assert (v.candidate_timed, v.baseline_timed) == (4, 2)
+    assert math.isnan(v.ident_ratio_low) and math.isnan(v.ident_ratio_high)
     assert v.resamples == 2000
 
 
@@ -153,6 +155,48 @@ def test_lines_say_what_one_mission_cannot_give():
     text = "\n".join(none.lines())
     assert "nan" not in text.lower()
     assert "on the same 1 mission:" in text and "mean error of the valid n/a against 0.50 m" in text
-    assert "mean identification time n/a against 40.0 s: ratio n/a (bootstrap 95% interval " \
-           "n/a, 100 resamples" in text
+    assert "mean identification time n/a against 40.0 s: ratio n/a (no bootstrap 95% " \
+           "interval: 0 against 1 missions with an identification time, it needs 5 each)" in text
     assert text.endswith("  paired: no mission where both have an identification time")
+
+
+def one_mission_alone(n: int, k: int) -> float:
+    """The chance that a resample of ``n`` missions, ``k`` with a time, holds the time of
+    one given mission alone: none of the other ``k - 1`` drawn, less none of the ``k``."""
+    return ((n - k + 1) / n) ** n - ((n - k) / n) ** n
+
+
+def test_the_fewest_timed_missions_keep_one_mission_out_of_the_tail():
+    tail = 0.025
+    # 2 missions of 2: each alone in 1 resample of 4; 3 of 3: 1 in 27 (3.7 %)
+    assert one_mission_alone(2, 2) == pytest.approx(1 / 4)
+    assert one_mission_alone(3, 3) == pytest.approx(1 / 27)
+    assert one_mission_alone(3, 3) > tail
+    # 4 among many is above the tail (3.1 % at 300), 5 is below it whatever n
+    assert one_mission_alone(300, 4) == pytest.approx(0.0312, abs=1e-4)
+    assert one_mission_alone(300, 4) > tail
+    worst = max(one_mission_alone(n, 5) for n in range(5, 20_000))
+    assert worst < math.exp(-4) * (1 - math.exp(-1)) < tail
+    assert MIN_TIMED_MISSIONS == 5
+
+
+def test_the_interval_needs_five_timed_missions_per_method():
+    rng = np.random.default_rng(0)
+    times = rng.uniform(50, 150, (2, 6))
+    for k in (MIN_TIMED_MISSIONS - 1, MIN_TIMED_MISSIONS):
+        base = [(f"m{i}", "valid", 1.0, times[0, i]) for i in range(6)]
+        cand = [(f"m{i}", "valid" if i < k else "spurious", 1.0, times[1, i]) for i in range(6)]
+        v = verdict(rows(cand=cand, base=base), "cand", "base", np.random.default_rng(1), 500)
+        text = "\n".join(v.lines())
+        assert (v.candidate_timed, v.baseline_timed) == (k, 6)
+        if k < MIN_TIMED_MISSIONS:
+            assert math.isnan(v.ident_ratio_low) and math.isnan(v.ident_ratio_high)
+            assert f"ratio {v.ident_ratio:.3f} (no bootstrap 95% interval: 4 against 6 " \
+                   "missions with an identification time, it needs 5 each)" in text
+        else:
+            assert v.ident_ratio_low < v.ident_ratio < v.ident_ratio_high
+            assert "(bootstrap 95% interval " in text and "no bootstrap" not in text
+    # too few draws nothing from the generator
+    gen = np.random.default_rng(2)
+    assert all(map(math.isnan, bootstrap_ratio(times[0, :4], times[1, :4], gen, 100)))
+    assert gen.integers(0, 1 << 30) == np.random.default_rng(2).integers(0, 1 << 30)
