@@ -107,7 +107,9 @@ class SimResult:
                 f"{len(self.lcdps)} {self.unit}")
         if not self.declared:
             return f"{head}\nno declaration by t_max ({self.params.t_max_s:g} s): over-time"
-        r = "" if math.isnan(self.decl_r_m) else f", R {self.decl_r_m:.2f} m"
+        r = "" if math.isnan(self.decl_r_m) else (
+            f", SIZ box diagonal R {self.decl_r_m:.2f} m <= eps_m "
+            f"{self.params.declarer_spec()[1].eps_m:g} m")
         return (f"{head}\ndeclared by {self.params.declarer} at t {self.decl_t_s:.2f} s after "
                 f"{self.decl_n_lcdps} {self.unit}: x {self.decl_x_m:.2f} m, "
                 f"y {self.decl_y_m:.2f} m (error {self.error_m:.2f} m{r})\nend: {self.end}")

@@ -160,6 +160,20 @@ def test_declare_replays_the_declarer_the_vehicle_flew(tmp_path):
     assert other["params"]["lam_s"] == 5.0 and other["n_lcdps"] == 8
 
 
+def test_the_summary_says_what_r_is(tmp_path):
+    """R of the declaration is named as the SIZ box diagonal beside the eps_m it is below,
+    and is the R of the declaring evaluation that the offline replay gives."""
+    out = tmp_path / "m"
+    params = _params(tmp_path, "t_max_s = 400.0\n[siz]\neps_m = 5.0\n")
+    res = CliRunner().invoke(cli, ["sim", "run", "--seed", "1", "--params", params, "-o",
+                                   str(out)])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(CliRunner().invoke(cli, ["declare", str(out), "--json", "--all"]).stdout)
+    declaring = next(e for e in doc["evaluations"] if e["declared"])
+    assert f"SIZ box diagonal R {declaring['r_m']:.2f} m <= eps_m 5 m)" in res.stdout
+    assert declaring["r_m"] <= 5.0 and ", R " not in res.stdout
+
+
 def test_the_vehicle_flies_another_declarer(tmp_path):
     out = tmp_path / "m"
     res = CliRunner().invoke(cli, ["sim", "run", "--seed", "2", "--t-max", "300",
