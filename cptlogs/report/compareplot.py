@@ -119,6 +119,6 @@ def draw_outcomes(ax: Axes, groups: list[tuple[str, pd.DataFrame]]) -> None:
         ax.bar_label(bars, fontsize=7, padding=1)
     ax.set_xticks(x, ["valid", "spurious", "no declaration"])
     ax.set_ylim(0, top * 1.2)
-    ax.set_ylabel("missions")
+    style.count_axis(ax, "missions")
     ax.set_title("outcomes", fontsize=9, loc="left")
     ax.legend(loc="upper right", fontsize=7, frameon=False)

@@ -107,7 +107,7 @@ def draw_errors(ax: Axes, runs: pd.DataFrame, campaign: Table2, paper: Table2 | 
     ax.set_ylim(0, ax.get_ylim()[1] * 1.1)
     ax.set_xlabel(f"distance from the true source (m; > {upper:g} m in the last bin)"
                   if upper >= MAX_ERROR_SHOWN_M else "distance from the true source (m)")
-    ax.set_ylabel("runs")
+    style.count_axis(ax, "runs")
     title = f"error of valid runs: mean {campaign.error_mean_m:.2f} m, " \
         f"STD {campaign.error_std_m:.2f} m; bands: share of valid runs"
     if paper is not None:
@@ -133,7 +133,7 @@ def draw_times(ax: Axes, runs: pd.DataFrame, campaign: Table2, paper: Table2 | N
         ax.axvspan(low, high, color="black", alpha=0.07, lw=0, zorder=0, gid="paper-std",
                    label=f"paper mean ± STD ({low:.1f}-{high:.1f} s)")
     ax.set_xlabel("identification time (s)")
-    ax.set_ylabel("runs")
+    style.count_axis(ax, "runs")
     ax.set_title("identification time: declaration - first within 10 m", fontsize=9,
                  loc="left")
     ax.set_ylim(0, ax.get_ylim()[1] * 1.35)  # room for the legend above the bars
@@ -165,5 +165,5 @@ def draw_outcomes(ax: Axes, runs: pd.DataFrame, paper: Table2 | None) -> None:
                     textcoords="offset points", gid=f"count-{outcome}")
     ax.set_ylim(0, max(*counts, *scaled, 1) * 1.25)
     ax.tick_params(axis="x", labelsize=8)
-    ax.set_ylabel("runs")
+    style.count_axis(ax, "runs")
     ax.set_title("outcomes", fontsize=9, loc="left")

@@ -15,6 +15,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.legend import Legend
+from matplotlib.ticker import MaxNLocator
 
 from cptlogs.dataset import Mission
 from cptlogs.timefmt import iso_utc_short
@@ -61,6 +62,13 @@ def mode_styles(modes: Iterable[str]) -> dict[str, tuple[str, object]]:
         name = KNOWN_MODES.get(mode) or next(spare)
         styles[mode] = (OKABE_ITO[name], LINE_STYLES[i % len(LINE_STYLES)])
     return styles
+
+
+def count_axis(ax: Axes, label: str) -> None:
+    """Label the y axis of counts (``runs``, ``missions``) and tick it at whole numbers
+    only (a count has no 0.5)."""
+    ax.set_ylabel(label)
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
 
 
 def time_label(mission: Mission) -> str:

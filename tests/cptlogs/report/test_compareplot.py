@@ -89,3 +89,14 @@ def test_the_figure_saves_from_a_written_comparison(tmp_path):
     write_compare(ROWS, tmp_path / "c.parquet")
     save_figure(compare_figure(read_compare(tmp_path / "c.parquet")), tmp_path / "c.png")
     assert (tmp_path / "c.png").stat().st_size > 10_000
+
+
+def test_mission_counts_are_ticked_at_whole_numbers():
+    # four missions a method: bars of 1 to 3 missions, which an unconstrained axis ticks
+    # at 0.5
+    ax = compare_figure(ROWS).axes[-1]
+    ax.figure.canvas.draw()
+    low, high = ax.get_ylim()
+    ticks = [t for t in ax.get_yticks() if low <= t <= high]
+    assert ax.get_ylabel() == "missions" and len(ticks) >= 2
+    assert all(t == int(t) for t in ticks), ticks

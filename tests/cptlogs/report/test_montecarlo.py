@@ -170,3 +170,20 @@ def test_no_mean_line_crosses_the_time_legend(campaign, size_in):
     for x in lines:
         assert not legend.x0 <= x <= legend.x1, (x, legend)
     assert ax.bbox.x0 - 1 <= legend.x0 and legend.x1 <= ax.bbox.x1 + 1
+
+
+def visible_ticks(ax) -> list[float]:
+    """The y ticks of the drawn axes inside its limits."""
+    ax.figure.canvas.draw()
+    low, high = ax.get_ylim()
+    return [t for t in ax.get_yticks() if low <= t <= high]
+
+
+def test_run_counts_are_ticked_at_whole_numbers():
+    # nine runs: the error histogram reaches 1 run a bin and the time histogram 2, which
+    # an unconstrained axis ticks at 0.2, 0.4, ... and 0.5, 1.5, ...; the bars reach 6
+    fig = montecarlo_figure(RUNS, CAMPAIGN, PAPER)
+    for ax in fig.axes:
+        ticks = visible_ticks(ax)
+        assert ax.get_ylabel() == "runs" and len(ticks) >= 2
+        assert all(t == int(t) for t in ticks), (ax.get_title(loc="left"), ticks)
