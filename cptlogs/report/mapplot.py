@@ -19,6 +19,7 @@ from matplotlib.ticker import ScalarFormatter
 
 from cptlogs.dataset import Mission
 from cptlogs.geo import LocalFrame
+from cptlogs.humanfmt import count
 from cptlogs.replay.declare import Declaration, shown_box, siz_box_corners
 from cptlogs.replay.lcdp import REQUIRED_STREAMS
 from cptlogs.report import layers, style
@@ -186,8 +187,8 @@ def draw_track(ax: Axes, mission: Mission) -> list[str]:
             zorder=layers.Z_MARKERS)
     if modes is None:
         return ["no behaviour log"]
-    runs_text = "1 mode run" if merged == 1 else f"{merged} mode runs"
-    return [f"{runs_text} < {MIN_RUN_S:g} s drawn in the mode before"] if merged else []
+    return [f"{count(merged, 'behaviour')} that lasted under {MIN_RUN_S:g} s drawn as the "
+            "behaviour before"] if merged else []
 
 
 def modes_at_nav(mission: Mission) -> np.ndarray | None:

@@ -398,7 +398,13 @@ def test_mode_runs_under_a_second_are_drawn_in_the_mode_before(fig_mission):
     drawn = [by_colour[c] for c in colours]
     assert drawn == ["find", "track_in", "track_out", "reacquire", "return"]
     assert starts == [0.0, 6.0, 8.0, 12.0, 40.0]
-    assert "5 mode runs < 1 s drawn in the mode before" in ax.get_title(loc="left")  # 4-6, 30 s
+    # by hand: track_in/out at 4, 4.5, 5 and 5.5 s (0.5 s each) and track_out at 30 s
+    # (0.4 s) lasted under 1 s
+    notes = ax.get_title(loc="left").splitlines()[-1].split("; ")
+    assert "5 behaviours that lasted under 1 s drawn as the behaviour before" in notes
+    one_short = fig_mission(modes=[(0, "find"), (4, "track_in"), (4.5, "track_out")])
+    assert "1 behaviour that lasted under 1 s drawn as the behaviour before" in \
+        map_figure(one_short).axes[0].get_title(loc="left")
 
 
 def test_lat_lon_tick_labels_when_the_mission_has_an_origin(drawn, fig_mission):
