@@ -23,8 +23,17 @@ def validate(mission: str) -> None:
     click.echo(f"{mission}: valid {FORMAT} dataset")
 
 
-@click.command(epilog="\b\nExamples:\n  cptlogs info out/duck\n"
-                      "  cptlogs info out/duck | grep profile")
+INFO_EXAMPLES = """\b
+Examples:
+  cptlogs info out/duck
+  cptlogs ingest tests/data/adcp/Sig_SkippedPings01.ad2cp -o out/sig500
+  cptlogs info out/sig500 | grep '^profile'"""
+"""The examples of ``info --help``: the last two show the ADCP profile's line (the only
+line that starts with ``profile``; others name the ``flow_profile`` table or the ingest
+profile)."""
+
+
+@click.command(epilog=INFO_EXAMPLES)
 @click.argument("mission", type=MISSION)
 def info(mission: str) -> None:
     """Summarise MISSION: duration, rates, extents, gaps, chemical hits."""

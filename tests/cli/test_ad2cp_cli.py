@@ -1,5 +1,6 @@
 """``cptlogs ingest FILE.ad2cp``, then ``validate`` and ``info``, through click's CliRunner."""
 
+import re
 from pathlib import Path
 
 import pytest
@@ -53,3 +54,23 @@ def test_formats_lists_ad2cp_with_its_extra(runner):
     result = runner.invoke(cli, ["formats"])
     line = next(x for x in result.output.splitlines() if x.strip().startswith("ad2cp"))
     assert "cptlogs[adcp]" in line
+
+
+def test_the_info_help_example_shows_the_profile_line_alone(runner, tmp_path, monkeypatch):
+    """``info --help``'s ingest then ``info | grep`` example, run from the repository root
+    as a clone's user would (the output in tmp_path): the pattern keeps one line, the
+    profile summary of the file's 100 ensembles of 70 cells."""
+    examples = [line.strip() for line in runner.invoke(cli, ["info", "--help"]).output
+                .splitlines() if line.strip().startswith("cptlogs ")]
+    ingest, info = examples[-2:]
+    out = tmp_path / "sig500"
+    monkeypatch.chdir(Path(__file__).parents[2])
+    args = ingest.split()[1:]
+    assert args[-2:] == ["-o", "out/sig500"]
+    assert runner.invoke(cli, [*args[:-1], str(out)]).exit_code == 0
+    command, pattern = info.split(" | grep ")
+    assert command == "cptlogs info out/sig500" and pattern == "'^profile'"
+    text = runner.invoke(cli, ["info", str(out)]).stdout
+    kept = [line for line in text.splitlines() if re.search(pattern.strip("'"), line)]
+    assert len(kept) == 1 and kept[0].startswith("profile    100 times x 70 cells, ")
+    assert sum("profile" in line for line in text.splitlines()) > 1  # a plain grep's lines
