@@ -156,11 +156,12 @@ def montecarlo_cmd(results: Path, output: Path, dpi: float, force: bool) -> None
 
 
 PLUME_EXAMPLES = f"""\b
-Examples (the mission simulated with snapshots first):
+Examples:
   cptlogs sim run --seed 7 {SNAPSHOTS_FLAG} 1 -o out/sim7-plume
   cptlogs plot plume out/sim7-plume --t 60 -o plume.png
   cptlogs plot plume out/sim7-plume --animate plume.gif --from 0 --to 120 --every 10"""
-"""The plume examples: a sequence that runs as written."""
+"""The plume examples: a sequence that runs as written (the mission simulated with
+snapshots first)."""
 
 
 @plot.command("compare", short_help="Declarers compared: error CDF, times, outcomes.",
