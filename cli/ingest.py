@@ -11,6 +11,7 @@ import click
 
 from cli.spelling import SpellingCommand, parse_origin
 from cptlogs.errors import IngestError
+from cptlogs.rosdistro import DEFAULT_ROS2_DISTRO, ROS2_DISTROS
 
 if TYPE_CHECKING:
     from cptlogs.ingest import IngestResult
@@ -48,6 +49,10 @@ def _size(path: Path) -> int:
 @click.option("--declination", type=float, metavar="DEG",
               help="Magnetic declination, degrees east positive, added to compass headings and "
                    "flow directions  [default: the profile's, else 0].")
+@click.option("--ros-distro", type=click.Choice(ROS2_DISTROS), metavar="NAME",
+              help="ROS 2 distribution whose standard message types decode a ROS 2 bag that "
+                   f"stores none ({', '.join(ROS2_DISTROS)})  [default: "
+                   f"{DEFAULT_ROS2_DISTRO}, the current LTS].")
 @click.option("--allow-disjoint", is_flag=True,
               help="Merge inputs whose time spans do not overlap (more than 5 min apart).")
 @click.option("--force", is_flag=True, help="Replace a mission directory cptlogs wrote.")
@@ -56,8 +61,8 @@ def _size(path: Path) -> int:
                                               "nothing.")
 def ingest(inputs: tuple[Path, ...], output: Path | None, profiles: tuple[str, ...],
            origin: str | None, mission_id: str | None, time_offsets: tuple[str, ...],
-           declination: float | None, allow_disjoint: bool, force: bool, strict: bool,
-           dry_run: bool) -> None:
+           declination: float | None, ros_distro: str | None, allow_disjoint: bool,
+           force: bool, strict: bool, dry_run: bool) -> None:
     """Ingest INPUTS (MCAP files, CSV folders or files, PD0 files) into a mission dataset."""
     from cptlogs.ingest import ingest as ingest_logs
 
@@ -65,7 +70,7 @@ def ingest(inputs: tuple[Path, ...], output: Path | None, profiles: tuple[str, .
         raise IngestError("give the mission directory to write with -o/--output")
     kwargs = dict(profile=profiles, origin=parse_origin(origin), mission_id=mission_id,
                   time_offsets=parse_time_offsets(time_offsets), declination_deg=declination,
-                  allow_disjoint=allow_disjoint, force=force, strict=strict)
+                  ros_distro=ros_distro, allow_disjoint=allow_disjoint, force=force, strict=strict)
     target = None if dry_run else output
     total = sum(_size(p) for p in inputs)
     if total > PROGRESS_BYTES:

@@ -2,7 +2,7 @@
 
 import logging
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from os import PathLike
 from pathlib import Path
 
@@ -41,6 +41,7 @@ from cptlogs.ingest.profile import (
 from cptlogs.ingest.provenance import captured_warnings, input_record, new_notes, used_inputs
 from cptlogs.ingest.source import InputData, Progress, Reader
 from cptlogs.outputs import check_output
+from cptlogs.rosdistro import check_ros_distro
 from cptlogs.timefmt import NS_PER_S, iso_utc, to_utc_series
 
 log = logging.getLogger(__name__)
@@ -83,6 +84,7 @@ def ingest(
     mission_id: str | None = None,
     time_offsets: Mapping[str | Path, float] | None = None,
     declination_deg: float | None = None,
+    ros_distro: str | None = None,
     allow_disjoint: bool = False,
     force: bool = False,
     strict: bool = False,
@@ -100,7 +102,9 @@ def ingest(
     carry none; ``strict`` turns a damaged input into an error.
     ``time_offsets`` maps inputs (path or file name) to seconds added to all their
     times; ``declination_deg`` (east positive) replaces the profile's for nav and
-    flow.  Inputs whose spans do not overlap are a :class:`DisjointInputsError`
+    flow.  ``ros_distro`` names the ROS 2 distribution whose standard message types
+    decode a bag that stores no definitions (``cptlogs.rosdistro``; default: the
+    current LTS).  Inputs whose spans do not overlap are a :class:`DisjointInputsError`
     unless ``allow_disjoint`` (``cptlogs.ingest.clock``).  ``mission.json`` keeps
     what was done (``cptlogs.ingest.provenance``).
     """
@@ -110,6 +114,8 @@ def ingest(
     if output is not None:
         check_output(output, MISSION_OUTPUT, force, inputs=paths)
     profile = with_declination(profile, declination_deg)
+    if ros_distro is not None:
+        profile = replace(profile, ros_distro=check_ros_distro(ros_distro))
     offsets = input_offsets(paths, time_offsets or {})
     readers = [detect(p) for p in paths]
     read = [_read(r, p, profile, progress, off)

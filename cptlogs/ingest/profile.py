@@ -232,6 +232,9 @@ class Profile:
     """A complete mapping: one spec per stream and the ``[mission]`` values.
 
     A ``file`` read from a profile file is already resolved against its folder.
+    ``ros_distro`` is not a key of the file: the ROS 2 distribution whose standard
+    message types decode a bag that stores no definitions (``None``: the default of
+    :mod:`cptlogs.rosdistro`), set by the ingest for the run.
     """
 
     nav: NavSpec = field(default_factory=NavSpec.default)
@@ -240,6 +243,7 @@ class Profile:
     behavior: BehaviorSpec = field(default_factory=BehaviorSpec.default)
     mission: dict[str, Any] = field(default_factory=dict)
     name: str = DEFAULT_NAME
+    ros_distro: str | None = None
 
     def specs(self) -> tuple[StreamSpec, ...]:
         """The stream specs in the documented order."""

@@ -214,7 +214,7 @@ def test_garbage_and_broken_bags_are_ingest_errors(tmp_path):
     folder = tmp_path / "bad"
     folder.mkdir()
     (folder / "metadata.yaml").write_text("rosbag2_bagfile_information: 3\n")
-    with pytest.raises(IngestError, match="cannot read this ROS 2 bag"):
+    with pytest.raises(IngestError, match="not a valid rosbag2 metadata file"):
         read(folder, "ros2-twist")
 
 
@@ -236,7 +236,7 @@ def test_a_profile_that_does_not_fit_names_the_shipped_one(tmp_path):
 def test_without_rosbags_the_error_names_the_extra(tmp_path, monkeypatch, kind):
     _, topic, msgtype, make = CASES["twist"]
     path = write_bag(kind, tmp_path / ("b.bag" if kind == "ros1" else "b"), topic, msgtype, make)
-    monkeypatch.setitem(sys.modules, "rosbags.highlevel", None)
+    monkeypatch.setitem(sys.modules, "rosbags", None)
     with pytest.raises(MissingExtraError, match=r"pip install 'cptlogs\[ros\]'"):
         read(path, "ros2-twist")
 
