@@ -55,7 +55,7 @@ def scan_bag(path: Path) -> BagScan:
         try:
             pos = _record(data, pos, result, inside_chunk=False)
         except _Damage as err:
-            result.damage = f"damaged or cut short at byte {pos} ({err})"
+            result.damage = f"damaged or cut short in the record at byte {pos} ({err})"
             break
     return result
 
@@ -90,7 +90,10 @@ def _chunk(fields: dict[str, bytes], body: bytes, result: BagScan) -> None:
         raise _Damage(f"chunk does not decompress: {err}") from err
     pos = 0
     while pos < len(body):
-        pos = _record(body, pos, result, inside_chunk=True)
+        try:
+            pos = _record(body, pos, result, inside_chunk=True)
+        except _Damage as err:
+            raise _Damage(f"its chunk data, at byte {pos}: {err}") from err
 
 
 def _connection(fields: dict[str, bytes], body: bytes, result: BagScan) -> None:

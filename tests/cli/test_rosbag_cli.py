@@ -2,9 +2,12 @@
 and ROS 2 bag folder of the same run), force, damaged and garbage input."""
 
 import json
+import shutil
+import sqlite3
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -125,3 +128,76 @@ def test_export_without_rosbags_names_the_extra(tmp_path, duck, monkeypatch):
         with pytest.raises(MissingExtraError, match=r"pip install 'cptlogs\[ros\]'"):
             write(duck, tmp_path / "out")
     assert not (tmp_path / "out").exists()
+
+
+REAL = Path(__file__).resolve().parents[1] / "data" / "rosbags"
+
+
+def assert_one_error_line(res, *words):
+    """Exit 2 with the error as the last line, said once, and no traceback."""
+    lines = res.output.strip().splitlines()
+    assert res.exit_code == 2 and isinstance(res.exception, SystemExit), res.output
+    assert lines[-1].startswith("cptlogs: error: ") and res.output.count("error:") == 1
+    assert all(w in lines[-1] for w in words), lines[-1]
+
+
+def test_ros_distro_chooses_the_standard_types_and_an_unknown_one_is_refused(tmp_path):
+    from tests.cptlogs.ingest.test_rosbag2dir import float64_bag, without_definitions
+
+    bag = without_definitions(float64_bag(tmp_path))
+    res = CliRunner().invoke(cli, ["ingest", str(bag), "--profile", "ros2-fluorometer",
+                                   "--ros-distro", "humble", "--dry-run"])
+    assert res.exit_code == 0, res.output
+    assert "standard std_msgs/msg/Float64 of ROS 2 humble" in res.output
+    res = CliRunner().invoke(cli, ["ingest", str(bag), "--profile", "ros2-fluorometer",
+                                   "--ros-distro", "rolling", "--dry-run"])
+    assert res.exit_code == 2 and "'rolling' is not one of" in res.output
+
+
+def test_a_type_no_distribution_has_names_the_flag(tmp_path):
+    from tests.cptlogs.ingest.test_rosbag2dir import float64_bag, without_definitions
+
+    bag = without_definitions(float64_bag(tmp_path))
+    db = next(bag.glob("*.db3"))
+    con = sqlite3.connect(db)
+    con.execute("UPDATE topics SET type = 'my_msgs/msg/Fluor'")
+    con.commit()
+    con.close()
+    res = CliRunner().invoke(cli, ["ingest", str(bag), "--profile", "ros2-fluorometer",
+                                   "--dry-run"])
+    assert_one_error_line(res, "ROS 2 lyrical has no standard type my_msgs/msg/Fluor",
+                          "(--ros-distro)")
+
+
+def test_the_real_bag_without_messages_is_one_line(tmp_path):
+    path = shutil.copy(REAL / "ros1" / "no-messages.bag", tmp_path)
+    res = CliRunner().invoke(cli, ["ingest", str(path), "-o", str(tmp_path / "m")])
+    assert_one_error_line(res, "holds no message")
+
+
+def test_a_truncated_db3_is_one_line_and_nothing_written(tmp_path):
+    bag = shutil.copytree(REAL / "ros2" / "sqlite3-wbag", tmp_path / "wbag")
+    db = bag / "wbag_2.db3"
+    db.write_bytes(db.read_bytes()[:40_000])
+    res = CliRunner().invoke(cli, ["ingest", str(bag), "--profile",
+                                   str(REAL / "wbag-strings.toml"), "-o", str(tmp_path / "m")])
+    assert_one_error_line(res, "cannot read this ROS 2 bag", "malformed")
+    assert not (tmp_path / "m").exists()
+
+
+def test_bit_flipped_turtlesim_bags_exit_0_or_one_line(tmp_path):
+    data = (REAL / "ros1" / "example.bag").read_bytes()
+    rng = np.random.default_rng(20261224)
+    profile = str(REAL / "turtlesim.toml")
+    outcomes = []
+    for n, at in enumerate(rng.integers(0, len(data), 16)):
+        flipped = bytearray(data)
+        flipped[at] ^= 1 << int(rng.integers(8))
+        path = tmp_path / f"flip{n}.bag"
+        path.write_bytes(bytes(flipped))
+        res = CliRunner().invoke(cli, ["ingest", str(path), "--profile", profile,
+                                       "-o", str(tmp_path / f"m{n}")])
+        if res.exit_code != 0:
+            assert_one_error_line(res)
+        outcomes.append(res.exit_code)
+    assert set(outcomes) <= {0, 2}

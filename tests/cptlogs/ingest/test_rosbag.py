@@ -253,3 +253,33 @@ def test_a_cut_short_message_in_a_scanned_bag_is_an_error_naming_the_topic(tmp_p
     with pytest.raises(IngestError, match="topic /adcp/twist: a message is not a valid "
                                           "geometry_msgs/msg/TwistStamped"):
         read(path, "ros2-twist")
+
+
+REAL_ROS1 = Path(__file__).resolve().parents[2] / "data" / "rosbags" / "ros1"
+TURTLESIM = REAL_ROS1.parent / "turtlesim.toml"
+
+
+@pytest.fixture(scope="module")
+def turtle_poses():
+    """The nav of the plain turtlesim bag, as the reader gives it."""
+    return RosbagReader().read(REAL_ROS1 / "example.bag", resolve_profile(TURTLESIM),
+                               None).streams["nav"]
+
+
+@pytest.mark.parametrize("name", ["example.bag", "example-lz4.bag", "example-bz2.bag"])
+def test_the_turtlesim_bags_give_1344_poses_at_their_record_times(name, turtle_poses):
+    nav = RosbagReader().read(REAL_ROS1 / name, resolve_profile(TURTLESIM), None).streams["nav"]
+    assert len(nav) == 1344
+    assert nav.equals(turtle_poses)  # LZ4 and BZ2 chunks hold the same poses
+    # the first pose record: time 1396293888.056045055 s in its record header, no header
+    # in turtlesim/Pose, so the record time is the time; payload 176cb140 176cb140 00000000
+    assert nav["time_ns"].iloc[0] == 1_396_293_888_056_045_055
+    x = float(np.frombuffer(bytes.fromhex("176cb140"), "<f4")[0])
+    assert nav["x_m"].iloc[0] == nav["y_m"].iloc[0] == x
+    assert nav["heading_deg"].iloc[0] == 90.0  # theta 0 rad (east, counter-clockwise)
+
+
+def test_a_bag_with_no_message_is_one_error():
+    with pytest.raises(IngestError, match=r"no-messages\.bag: the bag holds no message, on no "
+                                          r"topic$"):
+        RosbagReader().read(REAL_ROS1 / "no-messages.bag", resolve_profile(TURTLESIM), None)
