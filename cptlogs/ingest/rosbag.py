@@ -45,7 +45,7 @@ from cptlogs.ingest.rosdecode import (
 from cptlogs.ingest.source import InputData, Progress, file_provenance
 from cptlogs.rosdistro import check_ros_distro
 
-STORAGE_SUFFIXES = (".db3", ".mcap")
+STORAGE_SUFFIXES = (".db3", ".mcap", ".db3.zstd", ".mcap.zstd")
 BAG_SUFFIX = ".bag"
 log = logging.getLogger(__name__)
 

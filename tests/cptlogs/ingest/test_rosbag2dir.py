@@ -9,7 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from rosbags.rosbag2 import Writer
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from ruamel.yaml import YAML
 
@@ -204,3 +204,21 @@ def test_a_split_bag_of_the_real_wbag_reads_every_file(tmp_path):
     data = read(bag, profile)
     assert len(data.streams["behavior"]) == 804  # metadata.yaml's count of AAA
     assert data.streams["behavior"]["mode"].iloc[0].startswith("Hello, world!")
+
+
+@pytest.mark.parametrize("plugin", [StoragePlugin.SQLITE3, StoragePlugin.MCAP])
+@pytest.mark.parametrize("mode", [CompressionMode.FILE, CompressionMode.MESSAGE])
+def test_zstd_compressed_bags_are_read_through_rosbags_folder_reader(tmp_path, plugin, mode):
+    _, topic, msgtype, make = CASES["float64"]
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    writer = Writer(tmp_path / "b", version=9, storage_plugin=plugin)
+    writer.set_compression(mode, CompressionFormat.ZSTD)
+    with writer:
+        conn = writer.add_connection(topic, msgtype, typestore=store)
+        for i in range(N):
+            writer.write(conn, stamp_ns(i), store.serialize_cdr(make(store, i), msgtype))
+    data = read(tmp_path / "b")
+    assert data.streams["chem"]["value"].tolist() == [0.1 * i for i in range(N)]
+    names = [Path(p.file).name for p in data.provenance]
+    assert names[0] == "metadata.yaml" and len(names) == 2  # and the compressed storage
+    assert data.provenance[0].messages == N
