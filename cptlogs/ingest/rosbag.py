@@ -115,9 +115,6 @@ def _files(path: Path) -> list[Path]:
 def _read_rosbag1(path: Path, wanted: set[str], decoders: Decoders) -> BagContent:
     """Through the index; when rosbags cannot, record by record (incomplete)."""
     rosbag1 = optional_module("rosbags.rosbag1", "rosbags", "ros", "reading ROS bags")
-    if path.suffix != BAG_SUFFIX:  # rosbags tells a ROS 1 bag from a ROS 2 one by suffix
-        return _scanned(path, wanted, decoders, f"its name does not end in {BAG_SUFFIX}, "
-                                                 "which rosbags needs")
     bag = BagContent()
     try:
         with rosbag1.Reader(path) as reader:

@@ -167,6 +167,7 @@ def test_a_ros1_bag_without_the_bag_suffix_is_read_by_content(tmp_path):
     assert detect(renamed).name == "rosbag"
     data = read(renamed, "ros2-twist")
     assert data.streams["flow"]["east_mps"].tolist() == [0.5, 1.5, 2.5, 3.5]
+    assert data.provenance[0].complete and not data.notes  # through its index, whole
 
 
 def test_a_cut_short_ros1_bag_keeps_its_whole_messages_and_is_incomplete(tmp_path):
