@@ -78,7 +78,8 @@ class RosbagReader:
         if not folder and not _head(path).startswith(MAGIC):
             raise IngestError(f"{path}: not a ROS 1 bag (no '#ROSBAG V2.0' magic at its start) "
                               "and not a ROS 2 bag folder")
-        decoders = Decoders(str(path), ros2=folder, distro=check_ros_distro(profile.ros_distro))
+        decoders = Decoders(str(path), ros2=folder, distro=check_ros_distro(profile.ros_distro),
+                            given=profile.ros_distro is not None)
         bag = (read_rosbag2(path, wanted, decoders) if folder
                else _read_rosbag1(path, wanted, decoders))
         bag.notes.extend(decoders.notes)

@@ -84,13 +84,15 @@ class Decoders:
 
     ``where`` (the bag's path) prefixes errors and notes; ``ros2`` says the payloads
     are CDR (else ROS 1 serialisation); ``distro`` is the ROS 2 distribution whose
-    standard types stand in for missing or unusable definitions.
+    standard types stand in for missing or unusable definitions, ``given`` whether the
+    user chose it (else it is the default, assumed).
     """
 
-    def __init__(self, where: str, ros2: bool, distro: str) -> None:
+    def __init__(self, where: str, ros2: bool, distro: str, given: bool = False) -> None:
         self.where, self.ros2 = where, ros2
         self.store_name = f"ros2_{distro}" if ros2 else "ros1_noetic"
         self.label = f"ROS 2 {distro}" if ros2 else "ROS 1 noetic"
+        self.chosen = "given" if given and ros2 else "assumed"
         self.notes: list[str] = []
         self._chosen: dict[ConnectionType, Decode] = {}
         self._standard: Any = None
@@ -130,7 +132,7 @@ class Decoders:
         else:
             self.notes.append(f"{self.where}: topic {conn.topic}: {problems[0]}; decoded with "
                               f"the standard {conn.msgtype} of {self.label}, the distribution "
-                              "assumed")
+                              f"{self.chosen}")
             return message
         if misfit is not None:
             raise IngestError(f"{self.where}: topic {conn.topic}: a message is not a valid "

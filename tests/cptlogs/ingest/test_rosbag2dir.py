@@ -143,7 +143,7 @@ def test_a_bag_storing_no_definitions_is_decoded_with_the_distribution_named(tmp
     (note,) = data.notes
     assert "stores no definition of std_msgs/msg/Float64" in note
     assert "ROS 2 lyrical, the distribution assumed" in note
-    assert "ROS 2 humble" in read(bag, distro="humble").notes[0]
+    assert "ROS 2 humble, the distribution given" in read(bag, distro="humble").notes[0]
     result = ingest([bag], None, profile=FLUOR, ros_distro="jazzy")
     assert any("ROS 2 jazzy" in n for n in result.notes)
     assert len(result.mission.chem) == N
