@@ -92,14 +92,14 @@ class Decoders:
         self.where, self.ros2 = where, ros2
         self.store_name = f"ros2_{distro}" if ros2 else "ros1_noetic"
         self.label = f"ROS 2 {distro}" if ros2 else "ROS 1 noetic"
-        self.chosen = "given" if given and ros2 else "assumed"
+        self.distro_was = "given" if given and ros2 else "assumed"
         self.notes: list[str] = []
-        self._chosen: dict[ConnectionType, Decode] = {}
+        self._decoders: dict[ConnectionType, Decode] = {}
         self._standard: Any = None
 
     def decode(self, conn: ConnectionType, raw: bytes) -> Any:
         """The message of ``raw`` on ``conn``; IngestError when it is not a valid one."""
-        decode = self._chosen.get(conn)
+        decode = self._decoders.get(conn)
         if decode is None:
             return self._first(conn, raw)
         try:
@@ -132,7 +132,7 @@ class Decoders:
         else:
             self.notes.append(f"{self.where}: topic {conn.topic}: {problems[0]}; decoded with "
                               f"the standard {conn.msgtype} of {self.label}, the distribution "
-                              f"{self.chosen}")
+                              f"{self.distro_was}")
             return message
         if misfit is not None:
             raise IngestError(f"{self.where}: topic {conn.topic}: a message is not a valid "
@@ -144,7 +144,7 @@ class Decoders:
     def _keep(self, conn: ConnectionType, decode: Decode, raw: bytes) -> Any:
         """``raw`` decoded, and ``decode`` kept for the rest of ``conn``'s messages."""
         message = decode(raw)
-        self._chosen[conn] = decode
+        self._decoders[conn] = decode
         return message
 
     def _stored(self, conn: ConnectionType) -> Decode:
