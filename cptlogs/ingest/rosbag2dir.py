@@ -129,9 +129,9 @@ def _with_wal_applied(storage: Path, stack: ExitStack, notes: list[str]) -> Path
     except sqlite3.Error as err:
         raise IngestError(f"{storage}: its write-ahead log {wal.name} cannot be applied "
                           f"({shown(err)})") from err
-    notes.append(f"{storage}: its write-ahead log {wal.name} held {size} bytes not yet in the "
-                 "database (a recorder stopped before it checkpointed): read from a copy with "
-                 "the log applied, the input unchanged")
+    notes.append(f"{storage}: its write-ahead log {wal.name} holds {size} bytes, which a "
+                 "read-only reader skips (a recorder stopped before it checkpointed): read "
+                 "from a copy with the log applied, the input unchanged")
     return copy
 
 
