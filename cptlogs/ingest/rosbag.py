@@ -33,7 +33,7 @@ from cptlogs.ingest import ros2
 from cptlogs.ingest.bagscan import MAGIC, scan_bag
 from cptlogs.ingest.extract import extract_stream
 from cptlogs.ingest.profile import Profile, StreamSpec
-from cptlogs.ingest.rosbag2dir import METADATA, ROSBAG2_KEY, read_rosbag2
+from cptlogs.ingest.rosbag2dir import METADATA, ROSBAG2_KEY, WAL_SUFFIX, read_rosbag2
 from cptlogs.ingest.rosdecode import (
     BagContent,
     ConnectionType,
@@ -106,11 +106,18 @@ def _head(path: Path) -> bytes:
 
 
 def _files(path: Path) -> list[Path]:
-    """The files of the input: the bag, or a folder's metadata.yaml and storage files."""
+    """The files of the input: the bag, or a folder's metadata.yaml and storage files
+    (with a write-ahead log that holds frames)."""
     if not path.is_dir():
         return [path]
-    return [path / METADATA, *sorted(p for p in path.iterdir()
-                                     if p.name.lower().endswith(STORAGE_SUFFIXES))]
+    return [path / METADATA, *sorted(p for p in path.iterdir() if _storage(p))]
+
+
+def _storage(path: Path) -> bool:
+    name = path.name.lower()
+    if not name.endswith(WAL_SUFFIX):
+        return name.endswith(STORAGE_SUFFIXES)
+    return name.removesuffix(WAL_SUFFIX).endswith(STORAGE_SUFFIXES) and path.stat().st_size > 0
 
 
 def _read_rosbag1(path: Path, wanted: set[str], decoders: Decoders) -> BagContent:

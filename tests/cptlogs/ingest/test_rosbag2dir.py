@@ -76,6 +76,8 @@ def test_messages_only_in_the_wal_are_read_and_no_byte_of_the_input_changes(tmp_
     assert data.streams["chem"]["value"].tolist() == [0.1 * i for i in range(N)]
     assert any("write-ahead log" in n and "input unchanged" in n for n in data.notes)
     assert data.provenance[0].complete
+    assert [Path(p.file).name for p in data.provenance] == ["metadata.yaml", db.name,
+                                                            f"{db.name}-wal"]
     assert hashes(bag) == before  # same files, same bytes: no checkpoint, no new -shm
 
 
