@@ -167,6 +167,7 @@ def test_a_ros1_bag_without_the_bag_suffix_is_read_by_content(tmp_path):
     assert detect(renamed).name == "rosbag"
     data = read(renamed, "ros2-twist")
     assert data.streams["flow"]["east_mps"].tolist() == [0.5, 1.5, 2.5, 3.5]
+    assert data.provenance[0].complete and not data.notes  # through its index, whole
 
 
 def test_a_cut_short_ros1_bag_keeps_its_whole_messages_and_is_incomplete(tmp_path):
@@ -214,7 +215,7 @@ def test_garbage_and_broken_bags_are_ingest_errors(tmp_path):
     folder = tmp_path / "bad"
     folder.mkdir()
     (folder / "metadata.yaml").write_text("rosbag2_bagfile_information: 3\n")
-    with pytest.raises(IngestError, match="cannot read this ROS 2 bag"):
+    with pytest.raises(IngestError, match="not a valid rosbag2 metadata file"):
         read(folder, "ros2-twist")
 
 
@@ -236,7 +237,7 @@ def test_a_profile_that_does_not_fit_names_the_shipped_one(tmp_path):
 def test_without_rosbags_the_error_names_the_extra(tmp_path, monkeypatch, kind):
     _, topic, msgtype, make = CASES["twist"]
     path = write_bag(kind, tmp_path / ("b.bag" if kind == "ros1" else "b"), topic, msgtype, make)
-    monkeypatch.setitem(sys.modules, "rosbags.highlevel", None)
+    monkeypatch.setitem(sys.modules, "rosbags", None)
     with pytest.raises(MissingExtraError, match=r"pip install 'cptlogs\[ros\]'"):
         read(path, "ros2-twist")
 
@@ -253,3 +254,33 @@ def test_a_cut_short_message_in_a_scanned_bag_is_an_error_naming_the_topic(tmp_p
     with pytest.raises(IngestError, match="topic /adcp/twist: a message is not a valid "
                                           "geometry_msgs/msg/TwistStamped"):
         read(path, "ros2-twist")
+
+
+REAL_ROS1 = Path(__file__).resolve().parents[2] / "data" / "rosbags" / "ros1"
+TURTLESIM = REAL_ROS1.parent / "turtlesim.toml"
+
+
+@pytest.fixture(scope="module")
+def turtle_poses():
+    """The nav of the plain turtlesim bag, as the reader gives it."""
+    return RosbagReader().read(REAL_ROS1 / "example.bag", resolve_profile(TURTLESIM),
+                               None).streams["nav"]
+
+
+@pytest.mark.parametrize("name", ["example.bag", "example-lz4.bag", "example-bz2.bag"])
+def test_the_turtlesim_bags_give_1344_poses_at_their_record_times(name, turtle_poses):
+    nav = RosbagReader().read(REAL_ROS1 / name, resolve_profile(TURTLESIM), None).streams["nav"]
+    assert len(nav) == 1344
+    assert nav.equals(turtle_poses)  # LZ4 and BZ2 chunks hold the same poses
+    # the first pose record: time 1396293888.056045055 s in its record header, no header
+    # in turtlesim/Pose, so the record time is the time; payload 176cb140 176cb140 00000000
+    assert nav["time_ns"].iloc[0] == 1_396_293_888_056_045_055
+    x = float(np.frombuffer(bytes.fromhex("176cb140"), "<f4")[0])
+    assert nav["x_m"].iloc[0] == nav["y_m"].iloc[0] == x
+    assert nav["heading_deg"].iloc[0] == 90.0  # theta 0 rad (east, counter-clockwise)
+
+
+def test_a_bag_with_no_message_is_one_error():
+    with pytest.raises(IngestError, match=r"no-messages\.bag: the bag holds no message, on no "
+                                          r"topic$"):
+        RosbagReader().read(REAL_ROS1 / "no-messages.bag", resolve_profile(TURTLESIM), None)
