@@ -11,7 +11,7 @@ average before and after.
 ``--breakdown`` then gives where a warm ``declare`` spends its CPU: one fresh process
 importing and running its parts one after the other (CPU seconds each, the median of
 ``--repeats`` processes), and the CPU of its other threads.  ``--tiers`` gives what the
-short replay's interpreted kernel (``cptlogs.tiered``) saves and costs: the first compiled
+short replay's interpreted kernel (``cptlogs.jit.tiered``) saves and costs: the first compiled
 call of SIZ_M's kernel in a fresh process, and its time per LCDP compiled, interpreted and
 as ``cptlogs.replay.siz.interpreted_cost_us`` estimates it.
 Run: ``.venv/bin/python benchmarks/startup.py [--repeats 7] [--breakdown] [--tiers]``.
@@ -84,7 +84,7 @@ print(f"STAGE other threads={time.process_time() - time.thread_time():.4f}")
 import gc; gc.freeze()
 """
 """``declare``'s parts in the order the command meets them, CPU of the main thread
-(a replay this short runs its kernels interpreted, ``cptlogs.tiered``: the probe fails if
+(a replay this short runs its kernels interpreted, ``cptlogs.jit.tiered``: the probe fails if
 a compiled one was loaded), then the CPU the other threads used meanwhile (the OpenBLAS
 libraries of numpy and scipy each start a thread pool when loaded, whose threads spin a
 while before they sleep, unless asked for one thread as ``cptlogs`` does:
@@ -118,7 +118,7 @@ TIERS = """
 import sys, time
 import numpy as np
 from cptlogs.replay.siz import evaluate_all, interpreted_cost_us
-from cptlogs.tiered import interpreted
+from cptlogs.jit.tiered import interpreted
 n, n_m = 2000, int(sys.argv[1])
 x, y = -np.arange(n, dtype=float), np.zeros(n)  # each LCDP the most up-flow: the worst sort
 east, north = np.ones(n), np.zeros(n)
@@ -163,7 +163,7 @@ def main() -> None:
     parser.add_argument("--breakdown", action="store_true",
                         help="also where a warm declare spends its CPU")
     parser.add_argument("--tiers", action="store_true",
-                        help="also SIZ_M's compiled and interpreted cost (cptlogs.tiered)")
+                        help="also SIZ_M's compiled and interpreted cost (cptlogs.jit.tiered)")
     args = parser.parse_args()
     py = sys.executable
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "

@@ -103,7 +103,7 @@ def replay(missions: tuple[Path, ...], specs: list["MethodSpec"], output: Path |
     """The rows of ``specs`` on ``missions`` (a progress bar on stderr), written to
     ``output`` if given; a bad method or output fails before any mission is read."""
     from cptlogs.dataset import Mission
-    from cptlogs.outputs import PARQUET, check_output
+    from cptlogs.files.outputs import PARQUET, check_output
     from cptlogs.replay.compare import compare as run_compare
     from cptlogs.replay.compare import find_missions, prepare_methods, write_compare
 

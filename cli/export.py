@@ -35,7 +35,7 @@ def export_cmd(mission: Path, to: str, output: Path, force: bool, **siz) -> None
     """Export MISSION as NetCDF-CF, GeoJSON, KML, CSV or Foxglove MCAP (docs/export.md)."""
     from cptlogs.dataset import Mission
     from cptlogs.export import export
-    from cptlogs.outputs import check_output
+    from cptlogs.files.outputs import check_output
 
     check_output(output, export_format(to).output_kind(), force, inputs=(mission,))
     m = Mission.open(mission)

@@ -16,7 +16,7 @@ import click
 from cli.hints import HintGroup, flag_hint
 from cptlogs import __version__
 from cptlogs.errors import CptlogsError
-from cptlogs.lazyimport import attribute
+from cptlogs.imports import attribute
 
 # name -> ("module:attribute", the one line ``cptlogs --help`` shows); each module is
 # imported only when its command runs, so listing the commands imports none of them.

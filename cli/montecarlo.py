@@ -47,7 +47,7 @@ def montecarlo(ctx: click.Context, runs: int, seed0: int, params_file: Path | No
 
     Rerunning the same command resumes an interrupted campaign.
     """
-    from cptlogs.mcsummary import to_markdown
+    from cptlogs.evaluation.summary import to_markdown
     from sim.montecarlo import DaskExecutor, LocalExecutor, open_campaign
 
     if scheduler and local_dask:

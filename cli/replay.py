@@ -46,7 +46,7 @@ def declare(mission: Path, all_: bool, as_json: bool, output: Path | None, force
     simulated mission is replayed with the declarer and parameters its vehicle flew
     unless options change them."""
     from cptlogs.dataset import Mission
-    from cptlogs.outputs import PARQUET, check_output
+    from cptlogs.files.outputs import PARQUET, check_output
     from cptlogs.replay.declare import declare as run_declare
     from cptlogs.replay.declare import write_evaluations
 
@@ -97,8 +97,8 @@ def sweep_cmd(missions: tuple[Path, ...], method: str | None, param: tuple[str, 
               **options: str | None) -> None:
     """Replay a declaration method for every parameter combination on every MISSION."""
     from cptlogs.dataset import Mission
+    from cptlogs.files.outputs import PARQUET, check_output
     from cptlogs.humanfmt import count
-    from cptlogs.outputs import PARQUET, check_output
     from cptlogs.replay.sweep import MethodGrid, combination_count, summarize, sweep, write_sweep
     from cptlogs.report.quantities import text_table
 

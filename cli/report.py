@@ -35,7 +35,7 @@ def report(mission: Path, output: Path, sweep_file: Path | None, results: Path |
            comparison: Path | None, force: bool, **siz) -> None:
     """Write one self-contained HTML report of MISSION (figures embedded, no network)."""
     from cptlogs.dataset import Mission
-    from cptlogs.outputs import HTML, check_output
+    from cptlogs.files.outputs import HTML, check_output
     from cptlogs.replay.compare import read_compare
     from cptlogs.report.html import CompareSection, SweepSection, report_html, write_report
     from cptlogs.report.sweepplot import read_sweep

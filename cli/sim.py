@@ -11,12 +11,14 @@ from cli.declarer_options import sim_declarer_options, sim_params
 from cli.hints import HintGroup
 from cli.montecarlo import montecarlo
 from cli.spelling import SpellingCommand, parse_origin
-from cptlogs.lazyimport import attribute
+from cptlogs.imports import attribute
 
 PATH = click.Path(path_type=Path)
-EXPORT_KINDS = {"mcap": "cptlogs.outputs:MCAP", "csv": "cptlogs.export.rawlog:CSV_OUTPUT",
-                "alog": "cptlogs.alogwrite:ALOG_OUTPUT", "bag": "cptlogs.bagwrite:BAG",
-                "rosbag2": "cptlogs.bagwrite:ROSBAG2"}
+EXPORT_KINDS = {"mcap": "cptlogs.files.outputs:MCAP",
+                "csv": "cptlogs.export.rawlog:CSV_OUTPUT",
+                "alog": "cptlogs.export.alogwrite:ALOG_OUTPUT",
+                "bag": "cptlogs.export.bagwrite:BAG",
+                "rosbag2": "cptlogs.export.bagwrite:ROSBAG2"}
 """Each ``--export`` format and its output kind (``"module:attribute"``, imported when
 the command runs)."""
 
@@ -65,7 +67,7 @@ def run_cmd(seed: int, params_file: Path | None, t_max: float | None, observe: b
     The vehicle declares online with the parameters' declarer (siz_m) unless --method
     names another; the mission records it, and cptlogs declare replays it."""
     from cptlogs.dataset.mission import MISSION_OUTPUT
-    from cptlogs.outputs import check_output
+    from cptlogs.files.outputs import check_output
     from sim.mission import export_logs, write_mission
     from sim.run import run
 

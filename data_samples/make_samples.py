@@ -16,8 +16,8 @@ function of its parameters and seed).
 import json
 from pathlib import Path
 
-from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Origin
+from cptlogs.files.atomic import atomic_file
 from sim.mission import export_logs, to_mission
 from sim.params import SimParams
 from sim.run import run

@@ -4,14 +4,14 @@ and the moth-inspired plume-tracing behaviours, writing synthetic mission datase
 ``docs/simulator.md`` documents every equation and constant.  Entry points:
 :func:`sim.run.run` (one run, a pure function of parameters and seed) and
 :func:`sim.mission.to_mission` (a run as a mission dataset).  Importing the package
-makes sure no compiled kernel is stale (:mod:`cptlogs.jitcache`).
+makes sure no compiled kernel is stale (:mod:`cptlogs.jit.cache`).
 """
 
 from pathlib import Path
 
 from cptlogs import replay
-from cptlogs.jitcache import kernel_modules
-from cptlogs.jitcache import refresh as _refresh
+from cptlogs.jit.cache import kernel_modules
+from cptlogs.jit.cache import refresh as _refresh
 
 KERNEL_MODULES = (*replay.kernel_modules(), *kernel_modules(__name__, Path(__file__).parent))
 """The modules the simulator's compiled kernels are built from: the replay's (the online

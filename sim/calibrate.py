@@ -67,14 +67,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from cptlogs.fidelity import ObserveRun, fidelity_table, to_markdown
-from cptlogs.paper import (
+from cptlogs.evaluation.fidelity import ObserveRun, fidelity_table, to_markdown
+from cptlogs.evaluation.paper import (
     PAPER_FLOW_MPS,
     PAPER_FLOW_WINDOW_S,
     PAPER_OBSERVE_HITS,
     PAPER_OBSERVE_LCDPS,
 )
-from cptlogs.table2 import PAPER, summarize
+from cptlogs.evaluation.table2 import PAPER, summarize
 from sim.montecarlo import default_workers, run_record
 from sim.params import SimParams
 from sim.run import run

@@ -31,9 +31,9 @@ import numpy as np
 import pandas as pd
 
 from cptlogs.dataset import Mission
+from cptlogs.evaluation.table2 import VALID_RADIUS_M
 from cptlogs.replay.likelihood import METHOD, LikelihoodParams
 from cptlogs.replay.method import Streams
-from cptlogs.table2 import VALID_RADIUS_M
 from sim.calibrate import HELD_OUT, TRAINING_SEEDS
 from sim.mission import write_mission
 from sim.params import SimParams

@@ -7,7 +7,7 @@ runs the controller, records the step, and advances vehicle, plume and flow by
 ``dt``.  Every random draw comes from the xoshiro256++ state ``s``
 (:mod:`sim.rng`), in a fixed order, so the output is a function of the inputs.
 
-Numba caches each function with its own file only; :mod:`cptlogs.jitcache` (run on
+Numba caches each function with its own file only; :mod:`cptlogs.jit.cache` (run on
 ``import sim``) flushes the caches when any source of this kernel changes.
 """
 

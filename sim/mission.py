@@ -34,9 +34,9 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from cptlogs.atomic import atomic_dir
 from cptlogs.dataset import ChemInfo, Mission, OriginLike, Source, as_origin
 from cptlogs.dataset.mission import MISSION_OUTPUT
+from cptlogs.files.atomic import atomic_dir
 from cptlogs.geo import LocalFrame
 from cptlogs.replay.declare import RECORDED_KEY
 from cptlogs.timefmt import NS_PER_S, parse_iso_ns, to_utc_series
@@ -153,9 +153,9 @@ def export_logs(mission: Mission, fmt: str, path: Path | str, force: bool = Fals
     """Write ``mission`` as raw logs: ``mcap`` or ``csv`` folder in the default ingest layout,
     ``alog`` (a MOOS-IvP alog in the ``moos-nav`` profile's variables), or ``bag`` (ROS 1)
     or ``rosbag2`` (ROS 2 bag folder) in the topics of the ``ros2-*`` profiles."""
-    from cptlogs.alogwrite import write_alog
-    from cptlogs.bagwrite import write_bag, write_rosbag2
     from cptlogs.export import write_csv, write_mcap
+    from cptlogs.export.alogwrite import write_alog
+    from cptlogs.export.bagwrite import write_bag, write_rosbag2
 
     writers = {"mcap": write_mcap, "csv": write_csv, "alog": write_alog, "bag": write_bag,
                "rosbag2": write_rosbag2}

@@ -13,7 +13,8 @@ The results directory (``docs/montecarlo.md``)::
     parts/seeds-AAAAAA-BBBBBB.parquet   finished runs' records (with their SHA-256), as they come
     missions/seed-NNNNNN/           mission datasets (keep_missions, or observe)
     runs.parquet                    the per-run table of the requested seeds, by seed
-    summary.md, summary.json        Table II and the fidelity table (:mod:`cptlogs.mcsummary`)
+    summary.md, summary.json        Table II and the fidelity table
+                                    (:mod:`cptlogs.evaluation.summary`)
 
 Opening an existing directory with the same parameters and mode resumes it: only
 the seeds missing from ``parts/`` are simulated; a part that fails its checksum is
@@ -46,14 +47,11 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from cptlogs.atomic import atomic_file
-from cptlogs.extras import optional_module
-from cptlogs.fidelity import Row, fidelity_table
-from cptlogs.jsonfile import loads
-from cptlogs.mcsummary import write_json, write_markdown
-from cptlogs.paper import GUIDANCE_TURN_RATE_DPS
-from cptlogs.streamstats import flow_speed_range, heading_rates
-from cptlogs.table2 import (
+from cptlogs.evaluation.fidelity import Row, fidelity_table
+from cptlogs.evaluation.paper import GUIDANCE_TURN_RATE_DPS
+from cptlogs.evaluation.streamstats import flow_speed_range, heading_rates
+from cptlogs.evaluation.summary import write_json, write_markdown
+from cptlogs.evaluation.table2 import (
     RUN_COLUMNS,
     VALID_RADIUS_M,
     Table2,
@@ -61,6 +59,9 @@ from cptlogs.table2 import (
     identification_time_s,
     summarize,
 )
+from cptlogs.files.atomic import atomic_file
+from cptlogs.files.textfiles import loads
+from cptlogs.imports import optional_module
 from sim.errors import SimError
 from sim.mission import sample_mask, to_mission
 from sim.observe import observe_run
@@ -108,13 +109,14 @@ def params_hash(params: SimParams) -> str:
 
 
 def run_record(result: SimResult, phash: str) -> dict[str, Any]:
-    """One run's row of the per-run table (:data:`cptlogs.table2.RUN_COLUMNS`); NaN where none.
+    """One run's row of the per-run table (:data:`cptlogs.evaluation.table2.RUN_COLUMNS`);
+    NaN where none.
 
     ``ident_time_s``: declaration time minus the first time the vehicle came within
     10 m of the source, NaN if it did not before declaring (or never declared).
     The heading rates are those of the nav stream's regular fixes (``nav_rate_hz``),
     the flow-speed percentiles those of the ADCP samples (``flow_rate_hz``) in the
-    window of the paper's Fig. 5(a) (:mod:`cptlogs.streamstats`).
+    window of the paper's Fig. 5(a) (:mod:`cptlogs.evaluation.streamstats`).
     """
     p = result.params
     first_s = result.first_time_within_s(VALID_RADIUS_M)

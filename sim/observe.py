@@ -5,7 +5,7 @@ it traces for the whole ``t_max_s`` (the paper's 1000 s), as the run of Fig. 6(a
 (4066 odor-hit points, 38 LCDPs) evidently did.
 """
 
-from cptlogs.fidelity import ObserveRun
+from cptlogs.evaluation.fidelity import ObserveRun
 from sim.params import SimParams
 from sim.run import run
 

@@ -15,10 +15,10 @@ from pathlib import Path
 from typing import Any
 
 from cptlogs.errors import ReplayError
+from cptlogs.files.textfiles import read_toml
 from cptlogs.replay.method import Method
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
 from cptlogs.replay.siz import SizParams
-from cptlogs.tomlfile import read_toml
 from sim.errors import SimError
 
 MAX_STEPS = 2_000_000

@@ -9,11 +9,11 @@ import numpy as np
 import pandas as pd
 
 from cptlogs.dataset import Mission
+from cptlogs.evaluation.table2 import PAPER, summarize, table_rows
 from cptlogs.report.errors import ReportError
 from cptlogs.report.html import MonteCarloSection
 from cptlogs.report.montecarlo import read_runs
 from cptlogs.report.plume import ConcentrationField, FieldMaker
-from cptlogs.table2 import PAPER, summarize, table_rows
 from sim.montecarlo import RUNS_FILE
 from sim.params import SimParams, params_from_dict
 from sim.plume import concentration_grid

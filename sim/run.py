@@ -15,7 +15,7 @@ import pandas as pd
 
 import sim
 from cptlogs.angles import compass_from_math_deg
-from cptlogs.jitcache import announce_compiling
+from cptlogs.jit.cache import announce_compiling
 from sim import kernel
 from sim.behaviours import MODE_NAMES, control_params
 from sim.errors import SimError

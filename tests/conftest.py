@@ -14,7 +14,7 @@ from mcap.writer import Writer
 from cptlogs import Mission
 from cptlogs.dataset import Origin, Source
 from cptlogs.geo import LocalFrame
-from cptlogs.jitcache import COMPILE_TIMES, announce_compiling
+from cptlogs.jit.cache import COMPILE_TIMES, announce_compiling
 
 T0_NS = 1_700_000_000_000_000_000
 

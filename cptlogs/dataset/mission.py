@@ -11,7 +11,6 @@ import pyarrow.parquet as pq
 
 from cptlogs import __version__
 from cptlogs.angles import flow_direction_speed
-from cptlogs.atomic import atomic_dir, recover
 from cptlogs.dataset.checks import check_mission
 from cptlogs.dataset.meta import (
     ChemInfo,
@@ -33,8 +32,9 @@ from cptlogs.dataset.schema import (
     table_file,
 )
 from cptlogs.errors import DatasetError
-from cptlogs.jsonfile import loads
-from cptlogs.outputs import DirOutput
+from cptlogs.files.atomic import atomic_dir, recover
+from cptlogs.files.outputs import DirOutput
+from cptlogs.files.textfiles import loads
 from cptlogs.timefmt import NS_PER_S, series_ns
 
 if TYPE_CHECKING:
@@ -60,7 +60,7 @@ def _legacy_entries(path: Path) -> set[str]:
 
 
 MISSION_OUTPUT = DirOutput("a mission dataset", _is_mission, _legacy_entries)
-"""A mission directory as an output: what ``force`` may replace (see ``cptlogs.outputs``)."""
+"""A mission directory as an output: what ``force`` may replace (see ``cptlogs.files.outputs``)."""
 
 
 class _Table:

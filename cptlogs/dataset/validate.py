@@ -2,11 +2,11 @@
 
 from pathlib import Path
 
-from cptlogs.atomic import leftovers
 from cptlogs.dataset.checks import check_mission
 from cptlogs.dataset.mission import Mission
 from cptlogs.dataset.schema import STREAMS, table_file
 from cptlogs.errors import DatasetError
+from cptlogs.files.atomic import leftovers
 
 
 def validate(path: Path | str) -> list[str]:

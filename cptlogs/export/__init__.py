@@ -7,7 +7,7 @@ function (``docs/export.md``):
 - ``geojson`` (:mod:`cptlogs.export.geojson`) and ``kml`` (:mod:`cptlogs.export.kml`):
   the track, LCDPs, SIZ box and sources on a map (:mod:`cptlogs.export.features`);
 - ``csv`` (:mod:`cptlogs.export.tables`): one file per stream, the dataset's columns;
-- ``mcap`` (:mod:`cptlogs.foxglove`): Foxglove's LocationFix and GeoJSON map layers and
+- ``mcap`` (:mod:`cptlogs.export.foxglove`): Foxglove's LocationFix and GeoJSON map layers and
   plot topics in the default ingest layout, so ``cptlogs ingest`` reads it back.
 
 :data:`FORMATS` is the one table of them: a format is one entry, its writer and its
@@ -22,11 +22,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from cptlogs.errors import ExportError
-from cptlogs.lazyimport import attribute
+from cptlogs.imports import attribute
 
 if TYPE_CHECKING:
     from cptlogs.dataset.mission import Mission
-    from cptlogs.outputs import DirOutput, FileOutput
+    from cptlogs.files.outputs import DirOutput, FileOutput
     from cptlogs.replay.declare import Declaration
 
 RAWLOG_NAMES = ("CSV_OUTPUT", "FIELDS", "layout_metadata", "write_csv", "write_mcap")
@@ -45,26 +45,26 @@ def __getattr__(name: str) -> Any:
 @dataclass(frozen=True)
 class ExportFormat:
     """One export format: its writer (``"module:function"``), its output kind
-    (``"module:attribute"``, a :class:`~cptlogs.outputs.FileOutput` or
-    :class:`~cptlogs.outputs.DirOutput`) and one line describing it."""
+    (``"module:attribute"``, a :class:`~cptlogs.files.outputs.FileOutput` or
+    :class:`~cptlogs.files.outputs.DirOutput`) and one line describing it."""
 
     writer: str
     output: str
     summary: str
 
     def output_kind(self) -> "FileOutput | DirOutput":
-        """What the output is (for :func:`cptlogs.outputs.check_output`), imported."""
+        """What the output is (for :func:`cptlogs.files.outputs.check_output`), imported."""
         return attribute(self.output)
 
 
 FORMATS: dict[str, ExportFormat] = {
     "csv": ExportFormat("cptlogs.export.tables:write_tables", "cptlogs.export.rawlog:CSV_OUTPUT",
                         "a folder of one CSV file per stream, the dataset's columns"),
-    "geojson": ExportFormat("cptlogs.export.geojson:write_geojson", "cptlogs.outputs:JSON",
+    "geojson": ExportFormat("cptlogs.export.geojson:write_geojson", "cptlogs.files.outputs:JSON",
                             "RFC 7946 GeoJSON: track, LCDPs, SIZ box, sources"),
-    "kml": ExportFormat("cptlogs.export.kml:write_kml", "cptlogs.outputs:KML",
+    "kml": ExportFormat("cptlogs.export.kml:write_kml", "cptlogs.files.outputs:KML",
                         "KML 2.2: track, LCDPs, SIZ box, sources"),
-    "mcap": ExportFormat("cptlogs.foxglove:write_foxglove", "cptlogs.outputs:MCAP",
+    "mcap": ExportFormat("cptlogs.export.foxglove:write_foxglove", "cptlogs.files.outputs:MCAP",
                          "Foxglove MCAP: map layers and plot topics, ingestible again"),
     "netcdf": ExportFormat("cptlogs.export.netcdf:write_netcdf", "cptlogs.export.netcdf:NETCDF",
                            "NetCDF-4, CF-1.10 trajectory"),
@@ -88,11 +88,11 @@ def export(mission: "Mission", to: str, path: Path | str, declaration: "Declarat
     the LCDPs, the SIZ box and the declared source; ``None``: the mission's default SIZ_M
     replay (none when it lacks chem, nav or flow).  The output is written
     atomically; an existing ``path`` is replaced only with ``force``, only when
-    cptlogs wrote it (``cptlogs.outputs``), and never when it holds a log the mission
+    cptlogs wrote it (``cptlogs.files.outputs``), and never when it holds a log the mission
     was ingested from (``cptlogs.export.sources``).  Returns ``path``.
     """
     from cptlogs.export.sources import check_not_source
-    from cptlogs.outputs import check_output
+    from cptlogs.files.outputs import check_output
 
     kind = export_format(to)
     if force:  # a path cptlogs may replace: not if it is a log the mission came from

@@ -10,10 +10,10 @@ import json
 from pathlib import Path
 from typing import Any
 
-from cptlogs.atomic import atomic_file
 from cptlogs.dataset.mission import Mission
 from cptlogs.export.features import Feature, map_features
-from cptlogs.outputs import GENERATOR, JSON
+from cptlogs.files.atomic import atomic_file
+from cptlogs.files.outputs import GENERATOR, JSON
 from cptlogs.replay.declare import Declaration
 
 

@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from cptlogs.atomic import atomic_file
 from cptlogs.dataset.mission import Mission
 from cptlogs.export.features import Feature, map_features
-from cptlogs.outputs import KML, MARKDOWN_STAMP
+from cptlogs.files.atomic import atomic_file
+from cptlogs.files.outputs import KML, MARKDOWN_STAMP
 from cptlogs.replay.declare import Declaration
 
 NAMESPACE = "http://www.opengis.net/kml/2.2"

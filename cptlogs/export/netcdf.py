@@ -20,11 +20,11 @@ import pandas as pd
 
 from cptlogs import __version__
 from cptlogs.angles import flow_direction_speed
-from cptlogs.atomic import atomic_file
 from cptlogs.dataset.mission import Mission
 from cptlogs.export.replayed import declaration_for, has_lcdps
-from cptlogs.extras import optional_module
-from cptlogs.outputs import GENERATOR, FileOutput
+from cptlogs.files.atomic import atomic_file
+from cptlogs.files.outputs import GENERATOR, FileOutput
+from cptlogs.imports import optional_module
 from cptlogs.timefmt import series_ns
 
 if TYPE_CHECKING:
@@ -32,7 +32,7 @@ if TYPE_CHECKING:
 
 CONVENTIONS = "CF-1.10"
 STAMP_ATTR = "cptlogs_writer"
-"""The global attribute holding :data:`~cptlogs.outputs.GENERATOR`."""
+"""The global attribute holding :data:`~cptlogs.files.outputs.GENERATOR`."""
 TIME_UNITS = "nanoseconds since 1970-01-01"
 """CF time units (UTC, the CF default; xarray writes the reference time in this short form)."""
 EXTRA = "export"

@@ -13,16 +13,16 @@ import numpy as np
 import pandas as pd
 from mcap.writer import Writer
 
-from cptlogs.atomic import atomic_dir, atomic_file
 from cptlogs.dataset.mission import Mission
+from cptlogs.files.atomic import atomic_dir, atomic_file
+from cptlogs.files.outputs import MCAP, MCAP_LIBRARY, DirOutput, read_manifest
 from cptlogs.ingest.csv import MISSION_FILE
 from cptlogs.ingest.profile import SPECS
-from cptlogs.outputs import MCAP, MCAP_LIBRARY, DirOutput, read_manifest
 from cptlogs.timefmt import iso_utc_array, series_ns
 
 TEXT_KEYS = ("mission_id", "units")
 CSV_OUTPUT = DirOutput("a CSV export folder", lambda path: read_manifest(path) is not None)
-"""A CSV folder as an output: ours when it has cptlogs' manifest (see ``cptlogs.outputs``)."""
+"""A CSV folder as an output: ours when it has cptlogs' manifest (see ``cptlogs.files.outputs``)."""
 # dataset column -> default-layout field, per stream
 FIELDS = {
     "nav": {"lat": "lat", "lon": "lon", "x_m": "x", "y_m": "y", "depth_m": "depth",

@@ -15,11 +15,11 @@ from typing import TYPE_CHECKING
 
 import pandas as pd
 
-from cptlogs.atomic import atomic_dir
 from cptlogs.dataset.mission import Mission
 from cptlogs.dataset.schema import PROFILE
 from cptlogs.export.rawlog import CSV_OUTPUT
 from cptlogs.export.replayed import declaration_for
+from cptlogs.files.atomic import atomic_dir
 from cptlogs.timefmt import iso_utc_array, series_ns
 
 if TYPE_CHECKING:

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from cptlogs.errors import IngestError, ProfileError
-from cptlogs.extras import optional_module
+from cptlogs.imports import optional_module
 from cptlogs.ingest.profile import FlowSpec
 
 log = logging.getLogger(__name__)

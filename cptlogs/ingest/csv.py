@@ -12,10 +12,10 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 
 from cptlogs.errors import IngestError
+from cptlogs.files.textfiles import read_toml
 from cptlogs.ingest.extract import extract_stream
 from cptlogs.ingest.profile import Profile, StreamSpec, mission_values
 from cptlogs.ingest.source import InputData, Progress, file_provenance
-from cptlogs.tomlfile import read_toml
 
 MISSION_FILE = "mission.toml"
 

@@ -23,6 +23,7 @@ from cptlogs.dataset.meta import (
 from cptlogs.dataset.mission import MISSION_OUTPUT, Mission, summary_line
 from cptlogs.dataset.summary import SAMPLED
 from cptlogs.errors import IngestError
+from cptlogs.files.outputs import check_output
 from cptlogs.geo import LocalFrame
 from cptlogs.humanfmt import duration
 from cptlogs.ingest.clean import CleanReport, clean_stream, shifted_times
@@ -40,7 +41,6 @@ from cptlogs.ingest.profile import (
 )
 from cptlogs.ingest.provenance import captured_warnings, input_record, new_notes, used_inputs
 from cptlogs.ingest.source import InputData, Progress, Reader
-from cptlogs.outputs import check_output
 from cptlogs.rosdistro import check_ros_distro
 from cptlogs.timefmt import NS_PER_S, iso_utc, to_utc_series
 

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from cptlogs.errors import IngestError, ProfileError
-from cptlogs.tomlfile import read_toml
+from cptlogs.files.textfiles import read_toml
 
 MISSION_KEYS = (
     "mission_id", "origin_lat", "origin_lon", "full_scale", "threshold", "units",

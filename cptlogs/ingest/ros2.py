@@ -15,7 +15,7 @@ import pyarrow as pa
 from mcap.records import Channel, Schema
 
 from cptlogs.errors import IngestError
-from cptlogs.extras import optional_module
+from cptlogs.imports import optional_module
 
 ROS2MSG = "ros2msg"
 SHIPPED_FOR_TYPE = {

@@ -28,7 +28,7 @@ import pandas as pd
 import pyarrow as pa
 
 from cptlogs.errors import CptlogsError, IngestError
-from cptlogs.extras import optional_module
+from cptlogs.imports import optional_module
 from cptlogs.ingest import ros2
 from cptlogs.ingest.bagscan import MAGIC, scan_bag
 from cptlogs.ingest.extract import extract_stream

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path, PurePath
 
 from cptlogs.errors import CptlogsError, IngestError
-from cptlogs.extras import optional_module
+from cptlogs.imports import optional_module
 from cptlogs.ingest.rosdecode import BagContent, Decoders, check_read, read_topics, shown
 
 METADATA = "metadata.yaml"

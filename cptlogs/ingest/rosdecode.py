@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from cptlogs.errors import IngestError
-from cptlogs.extras import optional_module
+from cptlogs.imports import optional_module
 
 IDL_SEPARATOR = "=" * 80 + "\n"
 """Between the IDL files of one ROS 2 definition (as rosbag2 writes ``ros2idl``)."""

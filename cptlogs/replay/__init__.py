@@ -5,7 +5,7 @@ one mission (``declare``) and parameter sweeps (``sweep``); see ``docs/algorithm
 
 Importing the package loads no method and no numba: a replay calls
 :func:`announce_if_stale` before its first kernel, which makes sure no compiled kernel is
-stale (:mod:`cptlogs.jitcache`) and says so when they compile.
+stale (:mod:`cptlogs.jit.cache`) and says so when they compile.
 """
 
 import functools
@@ -15,8 +15,8 @@ from pathlib import Path
 @functools.cache
 def kernel_modules() -> tuple[str, ...]:
     """The modules the replay's compiled kernels are built from (every module of this
-    package that compiles a function: :func:`cptlogs.jitcache.kernel_modules`)."""
-    from cptlogs.jitcache import kernel_modules as find
+    package that compiles a function: :func:`cptlogs.jit.cache.kernel_modules`)."""
+    from cptlogs.jit.cache import kernel_modules as find
 
     return find(__name__, Path(__file__).parent)
 
@@ -26,7 +26,7 @@ def kernels_stale() -> bool:
     """True when this process found no up-to-date compiled replay kernels in numba's cache
     (a fresh install, or a changed source; they are then flushed): the first declare or
     sweep compiles them.  Checked once per process, on first call."""
-    from cptlogs.jitcache import refresh
+    from cptlogs.jit.cache import refresh
 
     return refresh(kernel_modules())
 
@@ -35,6 +35,6 @@ def announce_if_stale() -> None:
     """Refresh the kernels' cache if stale (:func:`kernels_stale`) and then say once on the
     log, before the first kernel call, that the kernels are compiling."""
     if kernels_stale():
-        from cptlogs.jitcache import announce_compiling
+        from cptlogs.jit.cache import announce_compiling
 
         announce_compiling("replay")

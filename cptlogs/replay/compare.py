@@ -3,7 +3,7 @@
 :func:`compare` replays every method (a :class:`MethodSpec`: a declarer's name and its
 parameters) over every mission whose true source is known and returns one row per
 mission and method (:data:`COLUMNS`).  The outcome and the identification time follow
-:mod:`cptlogs.table2` (valid within 10 m; identification time from the first nav fix
+:mod:`cptlogs.evaluation.table2` (valid within 10 m; identification time from the first nav fix
 within 10 m of the source), with ``none`` for no declaration (Table II's over-time).
 :func:`tables` and :func:`to_markdown` give one Table II per method, side by side;
 :func:`write_compare` and :func:`read_compare` the Parquet file.  ``docs/declarers.md``
@@ -23,15 +23,10 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.dataset.mission import META_FILE
 from cptlogs.errors import ReplayError
-from cptlogs.jsonfile import loads
-from cptlogs.outputs import PARQUET, stamp_parquet
-from cptlogs.replay.declare import Declaration, declare, read_summarised
-from cptlogs.replay.methods import get_method
-from cptlogs.table2 import (
+from cptlogs.evaluation.table2 import (
     VALID_RADIUS_M,
     Table2,
     classify,
@@ -39,6 +34,11 @@ from cptlogs.table2 import (
     summarize,
     table_rows,
 )
+from cptlogs.files.atomic import atomic_file
+from cptlogs.files.outputs import PARQUET, stamp_parquet
+from cptlogs.files.textfiles import loads
+from cptlogs.replay.declare import Declaration, declare, read_summarised
+from cptlogs.replay.methods import get_method
 
 log = logging.getLogger(__name__)
 
@@ -48,7 +48,8 @@ COLUMNS = ("mission", "method", "params", "declared", "t_s", "x_m", "y_m", "lat"
 OUTCOMES = ("valid", "spurious", "none")
 """A row's outcome: declared within 10 m, declared farther away, no declaration."""
 NONE_IS = "overtime"
-"""The Table II outcome (:data:`cptlogs.table2.OUTCOMES`) of a row without declaration."""
+"""The Table II outcome (:data:`cptlogs.evaluation.table2.OUTCOMES`) of a row without
+declaration."""
 NONE_NOTE = "Over-time: no declaration by the end of the mission."
 PARQUET_META_KEY = b"cptlogs.compare"
 """The Parquet key-value entry holding the comparison's skipped missions."""
@@ -200,15 +201,15 @@ def _label(name: str, params: str, variants: list[str]) -> str:
 
 
 def tables(frame: pd.DataFrame) -> list[tuple[str, Table2]]:
-    """Table II (:func:`cptlogs.table2.summarize`) of each method, labelled as in
+    """Table II (:func:`cptlogs.evaluation.table2.summarize`) of each method, labelled as in
     :func:`method_groups`; a row without declaration counts as over-time."""
     return [(label, summarize(rows.assign(outcome=rows["outcome"].replace("none", NONE_IS))))
             for label, rows in method_groups(frame)]
 
 
 def side_by_side(frame: pd.DataFrame) -> tuple[list[str], list[tuple[str, ...]]]:
-    """The methods' labels and Table II's rows (:func:`cptlogs.table2.table_rows`), each row
-    its heading then one formatted value per method."""
+    """The methods' labels and Table II's rows (:func:`cptlogs.evaluation.table2.table_rows`),
+    each row its heading then one formatted value per method."""
     named = tables(frame)
     columns = [table_rows(table) for _, table in named]
     rows = [(heading, *(col[i][1] for col in columns))

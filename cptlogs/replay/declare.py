@@ -19,13 +19,13 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.errors import ReplayError
+from cptlogs.files.atomic import atomic_file
+from cptlogs.files.outputs import PARQUET, stamp_parquet
+from cptlogs.files.textfiles import loads
 from cptlogs.geo import LocalFrame
 from cptlogs.humanfmt import count
-from cptlogs.jsonfile import loads
-from cptlogs.outputs import PARQUET, stamp_parquet
 from cptlogs.replay.lcdp import LCDP_COLUMNS, REQUIRED_STREAMS
 from cptlogs.replay.method import Evaluations, Method, Streams
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method, method_of

@@ -6,7 +6,7 @@ of the method asked for.  Each module defines ``METHOD``; a new method is its mo
 its line here.  The online dispatch, ``cptlogs/replay/dispatch.py``, is generated from
 this registry (``python -m cptlogs.replay.methods``; a test fails while it is out of
 date), and the compiled kernels' cache groups find every kernel module by themselves
-(:func:`cptlogs.jitcache.kernel_modules`); ``docs/declarers.md``.
+(:func:`cptlogs.jit.cache.kernel_modules`); ``docs/declarers.md``.
 """
 
 import functools

@@ -17,6 +17,7 @@ from collections.abc import Mapping
 import numba
 import numpy as np
 
+from cptlogs.jit.tiered import Tiered
 from cptlogs.replay import announce_if_stale
 from cptlogs.replay.lcdp import LCDP_COLUMNS
 from cptlogs.replay.lcdpmethod import (
@@ -31,7 +32,6 @@ from cptlogs.replay.lcdpmethod import (
 )
 from cptlogs.replay.method import Evaluations, Method, OnlineState, Streams
 from cptlogs.replay.sizparams import SizParams
-from cptlogs.tiered import Tiered
 
 
 @numba.njit(cache=True)
@@ -159,10 +159,10 @@ def lcdp_arrays(lcdps: Mapping[str, np.ndarray]) -> tuple[np.ndarray, ...]:
 INTERPRETED_BUDGET_US = 250_000.0
 """How much interpreted :func:`evaluate_all` work (us, as :func:`interpreted_cost_us`
 estimates it) a process does before it loads the compiled kernel: less than the 0.4 s
-that loading costs a fresh process (``cptlogs.tiered``)."""
+that loading costs a fresh process (``cptlogs.jit.tiered``)."""
 
 EVALUATE_ALL = Tiered(evaluate_all, INTERPRETED_BUDGET_US, announce_if_stale)
-"""The offline replay's kernel, interpreted for short replays (``cptlogs.tiered``)."""
+"""The offline replay's kernel, interpreted for short replays (``cptlogs.jit.tiered``)."""
 
 
 def interpreted_cost_us(n_lcdps: int, n_m: int) -> float:

@@ -24,11 +24,11 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from cptlogs import replay
-from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.errors import ReplayError
+from cptlogs.files.atomic import atomic_file
+from cptlogs.files.outputs import PARQUET, stamp_parquet
 from cptlogs.humanfmt import count, whole
-from cptlogs.outputs import PARQUET, stamp_parquet
 from cptlogs.replay.lcdp import check_streams, lam_ns, lcdp_columns
 from cptlogs.replay.method import Method, Streams, convert_value
 from cptlogs.replay.paramchecks import check_count

@@ -6,7 +6,7 @@
 their 2 x 2 table, the mean errors of the valid declarations, the ratio of the mean
 identification times (candidate over baseline) with a bootstrap 95 % interval over
 missions, and the paired difference of the identification times over the missions where
-both have one.  Definitions are Table II's (:mod:`cptlogs.table2`, via the rows'
+both have one.  Definitions are Table II's (:mod:`cptlogs.evaluation.table2`, via the rows'
 ``outcome``); ``docs/declarers.md`` ("Comparing declarers") documents them.
 """
 

@@ -13,11 +13,11 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from cptlogs.evaluation.table2 import VALID_RADIUS_M
 from cptlogs.replay.compare import COLUMNS, OUTCOMES, method_groups
 from cptlogs.report import style
 from cptlogs.report.montecarlo import BAND_COLORS, ERROR_BANDS_M
 from cptlogs.report.tables import require_columns
-from cptlogs.table2 import VALID_RADIUS_M
 
 METHOD_COLORS = tuple(style.OKABE_ITO[c] for c in ("blue", "vermillion", "bluish green",
                                                    "reddish purple", "orange", "sky blue"))

@@ -17,12 +17,13 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from cptlogs import __version__
-from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.dataset.meta import IngestRecord
 from cptlogs.dataset.summary import input_notes, profile_options, summarize
+from cptlogs.evaluation.table2 import Table2
+from cptlogs.files.atomic import atomic_file
+from cptlogs.files.outputs import HTML, HTML_META
 from cptlogs.humanfmt import count, offset_s
-from cptlogs.outputs import HTML, HTML_META
 from cptlogs.replay.compare import NONE_NOTE, side_by_side
 from cptlogs.replay.declare import Declaration
 from cptlogs.replay.lcdp import REQUIRED_STREAMS
@@ -36,7 +37,6 @@ from cptlogs.report.montecarlo import montecarlo_figure
 from cptlogs.report.output import figure_bytes
 from cptlogs.report.quantities import cell_text, is_number, quantity_format
 from cptlogs.report.sweepplot import sweep_figure
-from cptlogs.table2 import Table2
 
 FIGURE_PX_PER_IN = 100
 """CSS pixels per figure inch: an 8 pt legend is 11 px, a 9 pt title 12.5 px, and the

@@ -18,10 +18,10 @@ from matplotlib.transforms import Bbox, IdentityTransform
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
 from cptlogs.dataset import Mission
+from cptlogs.evaluation.table2 import VALID_RADIUS_M
 from cptlogs.humanfmt import count, whole
 from cptlogs.replay.declare import Declaration
 from cptlogs.report import style
-from cptlogs.table2 import VALID_RADIUS_M
 
 MAX_HITS = 20_000
 """Odor-hit points drawn at most; more are thinned to every k-th (the count stays exact)."""

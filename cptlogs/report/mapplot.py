@@ -18,13 +18,13 @@ from matplotlib.patches import Polygon, Rectangle
 from matplotlib.ticker import ScalarFormatter
 
 from cptlogs.dataset import Mission
+from cptlogs.evaluation.table2 import VALID_RADIUS_M
 from cptlogs.geo import LocalFrame
 from cptlogs.humanfmt import count
 from cptlogs.replay.declare import Declaration, shown_box, siz_box_corners
 from cptlogs.replay.lcdp import REQUIRED_STREAMS
 from cptlogs.report import layers, style
 from cptlogs.report.errors import ReportError
-from cptlogs.table2 import VALID_RADIUS_M
 
 N_ARROWS = 30
 """Flow arrows drawn along the track, evenly spaced in time."""

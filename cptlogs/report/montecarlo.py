@@ -2,8 +2,8 @@
 
 :func:`montecarlo_figure` takes the per-run table of a campaign (columns ``outcome``
 ``valid|spurious|overtime``, ``error_m``, ``ident_time_s``: ``docs/montecarlo.md``)
-and two Table II summaries (:class:`cptlogs.table2.Table2`), the campaign's and the
-paper's (``cptlogs.table2.PAPER``).
+and two Table II summaries (:class:`cptlogs.evaluation.table2.Table2`), the campaign's and the
+paper's (``cptlogs.evaluation.table2.PAPER``).
 """
 
 import math
@@ -16,10 +16,10 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.markers import MarkerStyle
 
+from cptlogs.evaluation.table2 import OUTCOMES, VALID_RADIUS_M, Table2
 from cptlogs.report import style
 from cptlogs.report.errors import ReportError
 from cptlogs.report.tables import read_table, require_columns
-from cptlogs.table2 import OUTCOMES, VALID_RADIUS_M, Table2
 
 ERROR_BANDS_M = ((0.0, 2.0, "n_within_2_m"), (2.0, 5.0, "n_2_5_m"), (5.0, 10.0, "n_5_10_m"))
 """The paper's error groups [0, 2], (2, 5], (5, 10] m and the Table II field counting each."""

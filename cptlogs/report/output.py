@@ -8,15 +8,15 @@ from pathlib import Path
 from matplotlib import rc_context
 from matplotlib.figure import Figure
 
-from cptlogs.atomic import atomic_file
-from cptlogs.outputs import GENERATOR, GIF, PDF, PNG, SVG, check_output
+from cptlogs.files.atomic import atomic_file
+from cptlogs.files.outputs import GENERATOR, GIF, PDF, PNG, SVG, check_output
 from cptlogs.report.choices import DEFAULT_DPI
 from cptlogs.report.errors import ReportError
 
 FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf", ".gif": "gif"}
 STILL_FORMATS = (".png", ".svg", ".pdf")
 # No time stamp or software version in the files: the same figure gives the same bytes;
-# cptlogs' stamp (see cptlogs.outputs) marks a file as one force may replace.
+# cptlogs' stamp (see cptlogs.files.outputs) marks a file as one force may replace.
 METADATA = {"png": {"Software": GENERATOR}, "svg": {"Date": None, "Creator": GENERATOR},
             "pdf": {"CreationDate": None, "Producer": None, "Creator": GENERATOR}}
 KINDS = {"png": PNG, "svg": SVG, "pdf": PDF, "gif": GIF}
@@ -33,7 +33,7 @@ def figure_format(path: Path | str, allowed: tuple[str, ...] = STILL_FORMATS) ->
 
 def check_figure_output(path: Path | str, force: bool = False, inputs: Iterable[Path | str] = (),
                         allowed: tuple[str, ...] = STILL_FORMATS) -> str:
-    """The format of figure file ``path`` after :func:`cptlogs.outputs.check_output` allowed
+    """The format of figure file ``path`` after :func:`cptlogs.files.outputs.check_output` allowed
     writing it (``inputs``: what the command reads); raises :class:`ReportError` for a format
     not in ``allowed``."""
     fmt = figure_format(path, allowed)

@@ -24,9 +24,9 @@ from matplotlib.collections import EllipseCollection
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
-from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
-from cptlogs.outputs import GENERATOR, GIF
+from cptlogs.files.atomic import atomic_file
+from cptlogs.files.outputs import GENERATOR, GIF
 from cptlogs.report import layers, style
 from cptlogs.report.errors import ReportError
 from cptlogs.report.mapplot import modes_at_nav

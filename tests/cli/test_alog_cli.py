@@ -10,8 +10,8 @@ from click.testing import CliRunner
 
 from cli.main import cli
 from cptlogs import Mission
-from cptlogs.alogwrite import write_alog
 from cptlogs.errors import OutputError
+from cptlogs.export.alogwrite import write_alog
 from cptlogs.ingest import ingest
 from tests.conftest import assert_declares_as_online
 

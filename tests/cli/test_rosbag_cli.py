@@ -13,8 +13,8 @@ from click.testing import CliRunner
 
 from cli.main import cli
 from cptlogs import Mission
-from cptlogs.bagwrite import write_bag, write_rosbag2
 from cptlogs.errors import MissingExtraError, OutputError
+from cptlogs.export.bagwrite import write_bag, write_rosbag2
 from cptlogs.ingest import ingest
 from sim.mission import export_logs
 from tests.conftest import assert_declares_as_online

@@ -11,9 +11,9 @@ import sim
 from cli.main import cli
 from cli.sim import EXPORT_KINDS
 from cptlogs.dataset import Mission
-from cptlogs.jitcache import announce_compiling
-from cptlogs.lazyimport import attribute
-from cptlogs.outputs import DirOutput, FileOutput
+from cptlogs.files.outputs import DirOutput, FileOutput
+from cptlogs.imports import attribute
+from cptlogs.jit.cache import announce_compiling
 from tests.conftest import assert_declares_as_online
 
 FAST = "t_max_s = 20.0\nspinup_s = 10.0\n"

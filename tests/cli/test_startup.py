@@ -144,7 +144,7 @@ def test_replay_kernels_announce_compiling_once_on_a_cold_cache_only(tmp_path):
 def test_a_short_siz_m_declare_loads_no_compiled_kernel_and_says_nothing(tmp_path):
     # loading the first compiled kernel costs a fresh process 0.4 s (numba's target, which
     # imports scipy.linalg for its BLAS probe): a short replay runs interpreted
-    # (cptlogs.tiered), so a cold cache stays empty and nothing is announced
+    # (cptlogs.jit.tiered), so a cold cache stays empty and nothing is announced
     mission = str(small_mission().write(tmp_path / "m"))
     cache = tmp_path / "numba"
     run = _declare(mission, str(cache))

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cptlogs.fidelity import ObserveRun
+from cptlogs.evaluation.fidelity import ObserveRun
 from sim import calibrate as cal
 from sim.params import SimParams
 

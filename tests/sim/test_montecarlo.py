@@ -18,11 +18,11 @@ import pytest
 
 from cptlogs import Mission
 from cptlogs.errors import MissingExtraError
-from cptlogs.mcsummary import read_fidelity, read_json, to_markdown
-from cptlogs.outputs import MARKDOWN_STAMP
+from cptlogs.evaluation.summary import read_fidelity, read_json, to_markdown
+from cptlogs.evaluation.table2 import RUN_COLUMNS, summarize
+from cptlogs.files.outputs import MARKDOWN_STAMP
 from cptlogs.replay.declare import declare
 from cptlogs.replay.siz import SizParams
-from cptlogs.table2 import RUN_COLUMNS, summarize
 from sim.errors import SimError
 from sim.montecarlo import (
     DaskExecutor,

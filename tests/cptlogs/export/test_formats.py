@@ -5,8 +5,8 @@ import pytest
 
 import cptlogs.export
 from cptlogs.export import FORMATS, export_format
-from cptlogs.lazyimport import attribute
-from cptlogs.outputs import DirOutput, FileOutput
+from cptlogs.files.outputs import DirOutput, FileOutput
+from cptlogs.imports import attribute
 
 
 @pytest.mark.parametrize("to", sorted(FORMATS))

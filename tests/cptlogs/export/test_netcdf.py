@@ -178,16 +178,16 @@ def test_force_replaces_only_a_netcdf_cptlogs_wrote(tmp_path):
 
 
 def test_a_missing_extra_names_it(tmp_path, monkeypatch):
-    import cptlogs.extras
+    import cptlogs.imports
 
-    real = cptlogs.extras.importlib.import_module
+    real = cptlogs.imports.importlib.import_module
 
     def no_xarray(name, *args):
         if name.startswith("xarray"):
             raise ImportError(name)
         return real(name, *args)
 
-    monkeypatch.setattr(cptlogs.extras.importlib, "import_module", no_xarray)
+    monkeypatch.setattr(cptlogs.imports.importlib, "import_module", no_xarray)
     with pytest.raises(MissingExtraError, match=r"the NetCDF export needs the optional package "
                                                 r"'xarray'.*cptlogs\[export\]"):
         write_netcdf(small_mission(), tmp_path / "m.nc")

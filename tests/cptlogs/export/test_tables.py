@@ -11,7 +11,7 @@ import pytest
 from cptlogs.errors import OutputError
 from cptlogs.export import export
 from cptlogs.export.tables import META_FILE, write_tables
-from cptlogs.outputs import MANIFEST, read_manifest
+from cptlogs.files.outputs import MANIFEST, read_manifest
 from tests.conftest import small_mission
 from tests.cptlogs.export.kit import ALL
 

@@ -9,8 +9,8 @@ import pytest
 from cptlogs import Mission
 from cptlogs.errors import OutputExistsError
 from cptlogs.export import write_csv, write_mcap
+from cptlogs.files.outputs import MANIFEST
 from cptlogs.ingest import ingest
-from cptlogs.outputs import MANIFEST
 
 WRITERS = {"mcap": lambda m, p: write_mcap(m, p / "log.mcap"),
            "csv": lambda m, p: write_csv(m, p / "logcsv")}

@@ -185,11 +185,11 @@ def hostile_lcdps(rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
                                                      (20, 40, 1)])
 def test_the_interpreted_kernel_gives_the_compiled_numbers_bit_for_bit(n_dec, n_m, n_ini,
                                                                        upflow):
-    # a short replay runs evaluate_all's own source in the interpreter (cptlogs.tiered):
+    # a short replay runs evaluate_all's own source in the interpreter (cptlogs.jit.tiered):
     # every output must be the compiled one to the last bit, the sign of zero included (a
     # NaN's sign and payload carry no meaning: inf - inf gives either)
+    from cptlogs.jit.tiered import interpreted
     from cptlogs.replay.siz import evaluate_all
-    from cptlogs.tiered import interpreted
 
     args = (*hostile_lcdps(np.random.default_rng(n_dec * 100 + n_m), 3000), 4.0, n_dec, n_m,
             n_ini, upflow)
@@ -213,9 +213,9 @@ def test_a_declare_is_the_same_interpreted_and_compiled(tmp_path, monkeypatch, l
 
     from cptlogs.dataset import Mission
     from cptlogs.ingest.pipeline import ingest
+    from cptlogs.jit.tiered import interpreted
     from cptlogs.replay import siz
     from cptlogs.replay.declare import declare
-    from cptlogs.tiered import interpreted
 
     sample = Path(__file__).resolve().parents[3] / "data_samples" / "duck_mission.mcap"
     ingest([sample], tmp_path / "duck")

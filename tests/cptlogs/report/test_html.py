@@ -8,9 +8,9 @@ from html.parser import HTMLParser
 import pandas as pd
 import pytest
 
-from cptlogs import table2
 from cptlogs.errors import CptlogsError
-from cptlogs.outputs import HTML_META
+from cptlogs.evaluation import table2
+from cptlogs.files.outputs import HTML_META
 from cptlogs.replay.declare import declare, declare_if_possible
 from cptlogs.replay.sweep import SweepGrid, sweep
 from cptlogs.report.html import (

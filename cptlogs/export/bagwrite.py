@@ -27,12 +27,12 @@ from typing import Any
 
 import numpy as np
 
-from cptlogs.atomic import atomic_dir, atomic_file
 from cptlogs.dataset.mission import Mission
-from cptlogs.extras import optional_module
+from cptlogs.files.atomic import atomic_dir, atomic_file
+from cptlogs.files.outputs import GENERATOR, SCAN_BYTES, DirOutput, FileOutput
+from cptlogs.imports import optional_module
 from cptlogs.ingest.bagscan import MAGIC
 from cptlogs.ingest.rosbag import METADATA
-from cptlogs.outputs import GENERATOR, SCAN_BYTES, DirOutput, FileOutput
 from cptlogs.timefmt import NS_PER_S, series_ns
 
 BAG_STAMP = f"written by {GENERATOR} export".encode()

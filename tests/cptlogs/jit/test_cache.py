@@ -16,13 +16,13 @@ from packaging.version import Version
 import cptlogs
 import sim
 from cptlogs import replay
-from cptlogs.jitcache import refresh
+from cptlogs.jit.cache import refresh
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 SCRIPT = """
 import sys
-from cptlogs.jitcache import refresh
+from cptlogs.jit.cache import refresh
 if sys.argv[1] == "refresh":
     refresh(("jitpkg.callee", "jitpkg.caller"))
 from jitpkg.caller import f

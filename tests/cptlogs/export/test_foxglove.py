@@ -17,14 +17,14 @@ from cptlogs import Mission
 from cptlogs.dataset import Origin
 from cptlogs.errors import CptlogsError, ExportError, OutputError, OutputExistsError
 from cptlogs.export import write_csv, write_mcap
-from cptlogs.foxglove import write_foxglove
+from cptlogs.export.foxglove import write_foxglove
 from cptlogs.ingest import ingest
 from cptlogs.replay.declare import declare
 from cptlogs.replay.siz import SizParams
 from cptlogs.timefmt import NS_PER_S, iso_utc, series_ns
 from tests.conftest import small_mission
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 SAMPLES = ROOT / "data_samples"
 WINRIVER = ROOT / "tests" / "data" / "adcp" / "winriver01.PD0"  # see its README.md
 WINRIVER_START_NS = 1_491_394_184_640_000_000  # its first ensemble, UTC
@@ -34,7 +34,7 @@ MAP_TOPICS = {"/map/track": "foxglove.LocationFix", "/map/lcdps": "foxglove.GeoJ
 PLOT_TOPICS = {"/nav": "cptlogs.Nav", "/adcp": "cptlogs.Flow", "/fluorometer": "cptlogs.Chem",
                "/behavior": "cptlogs.Behavior", "/siz": "cptlogs.SizEvaluation"}
 # foxglove.LocationFix as Foxglove's "Message schemas" reference defines it (transcribed
-# by hand for the test, independent of cptlogs.foxschema): the required fields and types.
+# by hand for the test, independent of cptlogs.export.foxschema): the required fields and types.
 PUBLISHED_LOCATION_FIX = {
     "type": "object",
     "required": ["timestamp", "frame_id", "latitude", "longitude", "altitude",

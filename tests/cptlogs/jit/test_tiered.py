@@ -7,7 +7,7 @@ import numba
 import numpy as np
 import pytest
 
-from cptlogs.tiered import Tiered, interpreted
+from cptlogs.jit.tiered import Tiered, interpreted
 
 
 def kernels():

@@ -18,13 +18,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from cptlogs.atomic import atomic_file
 from cptlogs.dataset.mission import Mission
 from cptlogs.export import FIELDS
+from cptlogs.files.atomic import atomic_file
+from cptlogs.files.outputs import GENERATOR, FileOutput
 from cptlogs.ingest.alog import DEFAULT_PROFILE
 from cptlogs.ingest.alogscan import head_text
 from cptlogs.ingest.profile import load_profile, shipped_profiles
-from cptlogs.outputs import GENERATOR, FileOutput
 from cptlogs.timefmt import NS_PER_S, series_ns
 
 STAMP = f"%% WRITER:        {GENERATOR} export"

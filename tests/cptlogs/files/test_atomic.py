@@ -1,4 +1,4 @@
-"""Recoverable replace (cptlogs.atomic): a writer killed between the renames, recovery,
+"""Recoverable replace (cptlogs.files.atomic): a writer killed between the renames, recovery,
 stray temporaries and what ``validate`` reports."""
 
 import json
@@ -13,13 +13,13 @@ from pathlib import Path
 
 import pytest
 
-from cptlogs.atomic import journal_path, leftovers, recover
 from cptlogs.dataset import Mission
 from cptlogs.dataset.validate import validate
 from cptlogs.errors import OutputError
+from cptlogs.files.atomic import journal_path, leftovers, recover
 from tests.conftest import small_mission
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 # The child replaces the mission at argv[1] by one with id "new", stopping (and writing
 # the marker argv[2]) right after rename number argv[3]: 1 = target moved to .old,
 # 2 = the new one moved into place, 0 = before the first rename (journal written).

@@ -14,8 +14,8 @@ writes; the report figures read the same records.  Definitions (``docs/montecarl
   within ``radius_m`` of the source before declaring.
 
 :data:`PAPER` holds the SIZ_M paper's figures (its Table II).
-The fidelity table beside the paper's sampling error is :mod:`cptlogs.fidelity`; the
-summary files holding both, :mod:`cptlogs.mcsummary`.
+The fidelity table beside the paper's sampling error is :mod:`cptlogs.evaluation.fidelity`; the
+summary files holding both, :mod:`cptlogs.evaluation.summary`.
 """
 
 import math

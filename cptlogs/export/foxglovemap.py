@@ -6,7 +6,7 @@ messages (RFC 7946: ``[lon, lat]``), one feature each, at the time the
 vehicle knew it.  Foxglove's Map panel draws every GeoJSON message of a topic
 whatever the playback time and highlights those of the current time; a click
 on a shape seeks to it.  Every function needs the mission's local frame: a
-mission without an origin has no map layers (``cptlogs.foxglove``).
+mission without an origin has no map layers (``cptlogs.export.foxglove``).
 """
 
 import json

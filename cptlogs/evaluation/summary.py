@@ -1,7 +1,7 @@
 """A Monte Carlo campaign's summary files: Table II beside the paper's, and the fidelity table.
 
-``summary.md`` is :func:`cptlogs.table2.to_markdown` followed by
-:func:`cptlogs.fidelity.to_markdown`; ``summary.json`` is ``{"campaign": ...,
+``summary.md`` is :func:`cptlogs.evaluation.table2.to_markdown` followed by
+:func:`cptlogs.evaluation.fidelity.to_markdown`; ``summary.json`` is ``{"campaign": ...,
 "paper": ..., "fidelity": [...]}`` (:meth:`Table2.to_json`, :meth:`Row.to_json`),
 read back by :func:`read_json` and :func:`read_fidelity`.
 """
@@ -11,13 +11,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from cptlogs import fidelity, table2
-from cptlogs.atomic import atomic_file
 from cptlogs.errors import DatasetError
-from cptlogs.fidelity import Row
-from cptlogs.jsonfile import loads
-from cptlogs.outputs import GENERATOR, JSON, MARKDOWN, MARKDOWN_STAMP
-from cptlogs.table2 import PAPER, Table2
+from cptlogs.evaluation import fidelity, table2
+from cptlogs.evaluation.fidelity import Row
+from cptlogs.evaluation.table2 import PAPER, Table2
+from cptlogs.files.atomic import atomic_file
+from cptlogs.files.outputs import GENERATOR, JSON, MARKDOWN, MARKDOWN_STAMP
+from cptlogs.files.textfiles import loads
 
 
 def to_markdown(table: Table2, rows: Sequence[Row], paper: Table2 = PAPER) -> str:

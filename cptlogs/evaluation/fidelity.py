@@ -9,11 +9,11 @@ its 130 hours imply, each with
   ``n`` (1000 runs, 968 valid): whether the campaign's value lies inside it;
 - a two-sample test of "the campaign and the paper sample the same population"
   (its p-value), which counts both sampling errors;
-- the target band (:data:`cptlogs.paper.TARGETS`, each with its reason) and whether the
+- the target band (:data:`cptlogs.evaluation.paper.TARGETS`, each with its reason) and whether the
   value meets it.
 
 :func:`fidelity_table` computes the rows from a per-run table
-(:data:`cptlogs.table2.RUN_COLUMNS`) and, for the Fig. 6(a) rows, observe runs
+(:data:`cptlogs.evaluation.table2.RUN_COLUMNS`) and, for the Fig. 6(a) rows, observe runs
 (:class:`ObserveRun`, made by the simulator; the median of several).
 ``docs/montecarlo.md`` defines every row, interval and test.
 """
@@ -28,8 +28,7 @@ import pandas as pd
 from scipy import stats
 
 from cptlogs.errors import DatasetError
-from cptlogs.humanfmt import measured
-from cptlogs.paper import (
+from cptlogs.evaluation.paper import (
     GUIDANCE_TURN_RATE_DPS,
     MAX_TURN_RATE_DPS,
     PAPER_FLOW_MPS,
@@ -41,7 +40,8 @@ from cptlogs.paper import (
     Band,
     group_band,
 )
-from cptlogs.table2 import PAPER, RUN_COLUMNS, Table2, summarize
+from cptlogs.evaluation.table2 import PAPER, RUN_COLUMNS, Table2, summarize
+from cptlogs.humanfmt import measured
 
 CONFIDENCE = 0.95
 """The level of every interval; tests are two-sided."""

@@ -6,18 +6,18 @@ import pandas as pd
 import pytest
 
 from cptlogs.errors import DatasetError
-from cptlogs.fidelity import ObserveRun, fidelity_table
-from cptlogs.fidelity import to_markdown as fidelity_markdown
-from cptlogs.mcsummary import (
+from cptlogs.evaluation.fidelity import ObserveRun, fidelity_table
+from cptlogs.evaluation.fidelity import to_markdown as fidelity_markdown
+from cptlogs.evaluation.summary import (
     read_fidelity,
     read_json,
     to_markdown,
     write_json,
     write_markdown,
 )
-from cptlogs.outputs import MARKDOWN_STAMP
-from cptlogs.table2 import summarize
-from cptlogs.table2 import to_markdown as table2_markdown
+from cptlogs.evaluation.table2 import summarize
+from cptlogs.evaluation.table2 import to_markdown as table2_markdown
+from cptlogs.files.outputs import MARKDOWN_STAMP
 
 
 def runs_table() -> pd.DataFrame:

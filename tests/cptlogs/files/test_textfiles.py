@@ -3,8 +3,7 @@
 import pytest
 
 from cptlogs.errors import ProfileError
-from cptlogs.jsonfile import loads
-from cptlogs.tomlfile import read_toml
+from cptlogs.files.textfiles import loads, read_toml
 
 DEEP = 50_000
 

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from cptlogs.errors import DatasetError
-from cptlogs.streamstats import flow_speed_range, heading_rates
+from cptlogs.evaluation.streamstats import flow_speed_range, heading_rates
 
 
 def test_heading_rates_of_a_hand_made_nav_table():

@@ -7,7 +7,7 @@
   layout (every known column, x/y and lat/lon alike) plus derived ones for
   plotting (flow ``speed`` and ``direction``, the chem ``threshold``), and
   ``/siz``, one message per SIZ_M evaluation;
-- the Map panel's layers (``cptlogs.foxglovemap``): ``/map/track``
+- the Map panel's layers (``cptlogs.export.foxglovemap``): ``/map/track``
   (``foxglove.LocationFix``), ``/map/lcdps``, ``/map/siz_box``,
   ``/map/declared_source``, ``/map/true_source`` (``foxglove.GeoJSON``);
 - the ``cpt`` metadata record of the default layout.
@@ -31,16 +31,16 @@ from typing import Any
 import numpy as np
 from mcap.writer import Writer
 
-from cptlogs import foxglovemap as fmap
 from cptlogs.angles import flow_direction_speed
-from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.export import FIELDS, layout_metadata
+from cptlogs.export import foxglovemap as fmap
+from cptlogs.export.foxschema import ENCODING, GEOJSON, LOCATION_FIX, PLOT_SCHEMAS, schema_bytes
 from cptlogs.export.replayed import declaration_for, has_lcdps, has_siz_boxes
-from cptlogs.foxschema import ENCODING, GEOJSON, LOCATION_FIX, PLOT_SCHEMAS, schema_bytes
+from cptlogs.files.atomic import atomic_file
+from cptlogs.files.outputs import MCAP, MCAP_LIBRARY, check_output
 from cptlogs.geo import LocalFrame
 from cptlogs.ingest.profile import SPECS
-from cptlogs.outputs import MCAP, MCAP_LIBRARY, check_output
 from cptlogs.replay.declare import Declaration
 from cptlogs.replay.lcdp import lam_ns
 from cptlogs.timefmt import series_ns

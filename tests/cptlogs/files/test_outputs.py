@@ -1,4 +1,5 @@
-"""What ``force`` may replace (cptlogs.outputs): stamps, manifests, inputs, path edge cases."""
+"""What ``force`` may replace (cptlogs.files.outputs): stamps, manifests, inputs, path edge
+cases."""
 
 import hashlib
 import os
@@ -15,14 +16,14 @@ from matplotlib.figure import Figure
 
 from cptlogs.dataset.mission import MISSION_OUTPUT
 from cptlogs.errors import OutputError, OutputExistsError
+from cptlogs.evaluation.summary import write_json, write_markdown
+from cptlogs.evaluation.table2 import PAPER
 from cptlogs.export import write_csv, write_mcap
+from cptlogs.files.outputs import MANIFEST, PARQUET, check_output
 from cptlogs.ingest import ingest
-from cptlogs.mcsummary import write_json, write_markdown
-from cptlogs.outputs import MANIFEST, PARQUET, check_output
 from cptlogs.replay.sweep import write_sweep
 from cptlogs.report.html import write_report
 from cptlogs.report.output import save_figure
-from cptlogs.table2 import PAPER
 from tests.conftest import small_mission
 
 
@@ -130,7 +131,7 @@ def test_stamp_round_trip_ours_is_replaced_a_foreign_file_is_not(suffix, tmp_pat
 def test_gif_stamp_round_trip(tmp_path):
     from PIL import Image
 
-    from cptlogs.outputs import GIF
+    from cptlogs.files.outputs import GIF
     from cptlogs.report.plume import GENERATOR
     frame = Image.new("RGB", (4, 4)).quantize(colors=4)
     path = tmp_path / "a.gif"
@@ -224,7 +225,7 @@ LOAD_CLI = ("import difflib, os, sys; import cli.ingest, cptlogs.ingest; "
             "from cli.main import main; sys.argv[0] = 'cptlogs'; ")
 DROP_PRIVILEGES = f"os.setgid({NOBODY}); os.setuid({NOBODY}); "
 """After the imports: the interpreter's own files may be unreadable to that user."""
-DUCK = Path(__file__).resolve().parents[2] / "data_samples" / "duck_mission.mcap"
+DUCK = Path(__file__).resolve().parents[3] / "data_samples" / "duck_mission.mcap"
 
 
 def test_a_read_only_directory():

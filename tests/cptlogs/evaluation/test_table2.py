@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from cptlogs.errors import DatasetError
-from cptlogs.table2 import (
+from cptlogs.evaluation.table2 import (
     PAPER,
     Table2,
     classify,

@@ -1,10 +1,10 @@
 """The paper's figures that a campaign is compared with, and the target band of each.
 
-Table II itself is :data:`cptlogs.table2.PAPER`; this module holds the paper's other
+Table II itself is :data:`cptlogs.evaluation.table2.PAPER`; this module holds the paper's other
 figures (its Fig. 5(a) flow range and window, the hits and LCDPs of its Fig. 6(a), the
 REMUS's turn-rate and speed limits, the run time its 130 hours imply) and
 :data:`TARGETS`, the band a simulated campaign must fall in for each row of the fidelity
-table (:mod:`cptlogs.fidelity`), with the reason for its width.  The simulator's
+table (:mod:`cptlogs.evaluation.fidelity`), with the reason for its width.  The simulator's
 calibration (``sim.calibrate``) aims at the same figures and reports the same rows.
 """
 

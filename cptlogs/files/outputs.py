@@ -10,7 +10,7 @@ existing one is replaced only with ``force``, and only when cptlogs wrote it:
   knows where to look;
 - a directory must carry its kind's marker (a mission's ``mission.json``) and
   hold nothing but the entries listed in its manifest (:data:`MANIFEST`, written
-  by :func:`cptlogs.atomic.atomic_dir`); an empty directory holds nothing to lose.
+  by :func:`cptlogs.files.atomic.atomic_dir`); an empty directory holds nothing to lose.
 
 Whatever ``force`` says, an output is refused when it is, holds or lies inside
 an input of the command, when it is a symbolic link, when it is the current
@@ -30,7 +30,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from cptlogs.errors import OutputError, OutputExistsError
-from cptlogs.jsonfile import loads
+from cptlogs.files.textfiles import loads
 
 GENERATOR = "cptlogs"
 """The stamp's value in every file output (no version: outputs stay byte-identical)."""

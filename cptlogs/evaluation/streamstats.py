@@ -4,10 +4,10 @@ Pure functions on arrays (a mission's ``nav`` and ``flow`` columns, or a simulat
 run's samples at the same rates); ``docs/montecarlo.md`` defines each:
 
 - :func:`heading_rates`: the turn rate between consecutive nav fixes (the paper's
-  REMUS: guidance limit :data:`cptlogs.paper.GUIDANCE_TURN_RATE_DPS`, hard maximum
-  :data:`cptlogs.paper.MAX_TURN_RATE_DPS`);
+  REMUS: guidance limit :data:`cptlogs.evaluation.paper.GUIDANCE_TURN_RATE_DPS`, hard maximum
+  :data:`cptlogs.evaluation.paper.MAX_TURN_RATE_DPS`);
 - :func:`flow_speed_range`: the 5th and 95th percentiles of the measured flow speed
-  in the window of the paper's Fig. 5(a), :data:`cptlogs.paper.PAPER_FLOW_WINDOW_S`.
+  in the window of the paper's Fig. 5(a), :data:`cptlogs.evaluation.paper.PAPER_FLOW_WINDOW_S`.
 """
 
 import math
@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from cptlogs.errors import DatasetError
-from cptlogs.paper import GUIDANCE_TURN_RATE_DPS, PAPER_FLOW_WINDOW_S
+from cptlogs.evaluation.paper import GUIDANCE_TURN_RATE_DPS, PAPER_FLOW_WINDOW_S
 
 TURN_RATE_TOLERANCE_DPS = 1e-6
 """A rate counts as above a limit only when it exceeds it by more than this (deg/s), so

@@ -9,7 +9,7 @@ import pytest
 from scipy import stats
 
 from cptlogs.errors import DatasetError
-from cptlogs.fidelity import (
+from cptlogs.evaluation.fidelity import (
     ObserveRun,
     Row,
     binomial_interval,
@@ -23,7 +23,7 @@ from cptlogs.fidelity import (
     to_markdown,
     welch_test,
 )
-from cptlogs.paper import Band
+from cptlogs.evaluation.paper import Band
 
 
 def test_binomial_interval_closed_forms():
@@ -239,6 +239,6 @@ def test_observe_rows_are_the_median_of_several_observe_runs():
 
 
 def test_every_target_band_states_its_reason():
-    """Each target a row carries comes from cptlogs.paper with a reason for its width."""
+    """Each target a row carries comes from cptlogs.evaluation.paper with a reason for its width."""
     for row in fidelity_table(good_table(), [ObserveRun(7, 1000.0, 4000, 30)]):
         assert row.target is None or row.target.reason, row.name

@@ -1,7 +1,7 @@
 """Atomic outputs: write into a temporary sibling, rename into place when complete.
 
 An interrupted writer leaves no half-written result.  Whether an existing
-target may be replaced is :func:`cptlogs.outputs.check_output`'s decision.  A
+target may be replaced is :func:`cptlogs.files.outputs.check_output`'s decision.  A
 file replaces its target in one rename; a directory needs two (target to
 ``.NAME.PID.XXXXXXXX.old``, then the new one into place), so a journal
 ``.NAME.cptlogs-replace.json`` is written beside the target first and
@@ -22,8 +22,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from cptlogs.errors import OutputError
-from cptlogs.jsonfile import loads
-from cptlogs.outputs import (
+from cptlogs.files.outputs import (
     ANY_FILE,
     MAX_NAME_BYTES,
     DirOutput,
@@ -32,6 +31,7 @@ from cptlogs.outputs import (
     os_error,
     write_manifest,
 )
+from cptlogs.files.textfiles import loads
 
 log = logging.getLogger(__name__)
 TMP = ".tmp"
@@ -49,7 +49,7 @@ def _umask() -> int:
 def atomic_dir(target: Path | str, kind: DirOutput, force: bool = False) -> Iterator[Path]:
     """Yield an empty temporary directory that replaces ``target`` when the block succeeds.
 
-    The directory's manifest lists what the block wrote; see :mod:`cptlogs.outputs`.
+    The directory's manifest lists what the block wrote; see :mod:`cptlogs.files.outputs`.
     """
     target = Path(target)
     with _os_errors(target):

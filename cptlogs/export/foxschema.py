@@ -1,4 +1,4 @@
-"""The JSON schemas of the Foxglove MCAP export's channels (``cptlogs.foxglove``).
+"""The JSON schemas of the Foxglove MCAP export's channels (``cptlogs.export.foxglove``).
 
 Foxglove recognises a channel by its schema *name* with schema encoding
 ``jsonschema`` and message encoding ``json``: ``foxglove.LocationFix`` for the
