@@ -3,16 +3,15 @@
 An interrupted writer leaves no half-written result.  Whether an existing
 target may be replaced is :func:`cptlogs.outputs.check_output`'s decision.  A
 file replaces its target in one rename; a directory needs two (target to
-``.NAME.PID.XXXXXXXX.old``, then the new one into place), so a journal
-``.NAME.cptlogs-replace.json`` is written beside the target first and
-:func:`recover` — run by every writer and by ``Mission.open`` — finishes or
-rolls back a replace a killed process left, and removes the temporary siblings
-(``.NAME.PID.XXXXXXXX.tmp``) of processes that are gone.  Every such action is
-logged as a warning.
+``.NAME.PID.XXXXXXXX.old``, then the new one into place), so it is journaled
+(:mod:`cptlogs.journal`: a journal beside the target, locked while its writer
+lives).  :func:`recover` — run by every writer and by ``Mission.open`` —
+finishes or rolls back a replace whose writer is gone, refuses while one is in
+progress, and removes the temporary siblings (``.NAME.PID.XXXXXXXX.tmp``) of
+processes that are gone.  Every such action is logged as a warning.
 """
 
 import contextlib
-import json
 import logging
 import os
 import re
@@ -22,6 +21,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from cptlogs.errors import OutputError
+from cptlogs.journal import claim, hold, journal_path
 from cptlogs.jsonfile import loads
 from cptlogs.outputs import (
     ANY_FILE,
@@ -36,7 +36,6 @@ from cptlogs.outputs import (
 log = logging.getLogger(__name__)
 TMP = ".tmp"
 OLD = ".old"
-JOURNAL = ".cptlogs-replace.json"
 
 
 def _umask() -> int:
@@ -62,6 +61,7 @@ def atomic_dir(target: Path | str, kind: DirOutput, force: bool = False) -> Iter
         with _os_errors(target):
             yield tmp
             write_manifest(tmp)
+            recover(target)
             check_output(target, kind, force)
             _replace(tmp, target)
     except BaseException:
@@ -109,30 +109,14 @@ def _prefix(target: Path) -> str:
 
 
 def _replace(tmp: Path, target: Path) -> None:
-    if not os.path.lexists(target):
-        os.rename(tmp, target)
-        return
+    """Move ``tmp`` into place at ``target``, journaled even when there is no target yet:
+    the journal also keeps a second writer from renaming into a replace in progress."""
     old = tmp.with_name(tmp.name.removesuffix(TMP) + OLD)
-    journal = journal_path(target)
-    _write_journal(journal, tmp, old)
-    os.rename(target, old)
-    os.rename(tmp, target)
-    _remove(old)
-    journal.unlink()
-
-
-def journal_path(target: Path) -> Path:
-    """The journal of a replace of ``target`` in progress."""
-    return target.with_name(f".{target.name}{JOURNAL}")
-
-
-def _write_journal(journal: Path, new: Path, old: Path) -> None:
-    text = json.dumps({"pid": os.getpid(), "new": new.name, "old": old.name})
-    fd = os.open(journal, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
-    with os.fdopen(fd, "w", encoding="utf-8") as f:
-        f.write(text + "\n")
-        f.flush()
-        os.fsync(f.fileno())
+    with hold(target, tmp, old):
+        if os.path.lexists(target):
+            os.rename(target, old)
+        os.rename(tmp, target)
+        _remove(old)
 
 
 def _remove(path: Path) -> None:
@@ -176,40 +160,38 @@ def _alive(pid: int | None) -> bool:
 
 
 def recover(target: Path | str) -> None:
-    """Finish or roll back an interrupted replace of ``target`` and remove the temporary
-    siblings dead writers left (a warning for each); the siblings of a live writer stay."""
+    """Finish or roll back a replace of ``target`` whose writer is gone and remove the
+    temporary siblings dead writers left (a warning for each); the siblings of a live
+    writer stay.  Raises :class:`~cptlogs.errors.ReplaceInProgressError` while another
+    process is replacing ``target``."""
     target = Path(os.path.abspath(target))
     if not target.name or len(os.fsencode(target.name)) > MAX_NAME_BYTES:
         return  # no output of that name, so nothing to recover
     with _os_errors(target, "check for an interrupted write of"):
-        journal = journal_path(target)
-        if journal.is_file():
-            _resume(target, journal)
+        with claim(target) as text:
+            if text is not None:
+                _resume(target, text)
         for tmp, pid in _siblings(target, TMP):
             if not _alive(pid):
                 _remove(tmp)
                 log.warning("removed %s, left by an interrupted write of %s", tmp, target)
         olds = _siblings(target, OLD)
-        if not os.path.lexists(target) and len(olds) == 1 and not journal.exists():
+        if (not os.path.lexists(target) and len(olds) == 1
+                and not os.path.lexists(journal_path(target))):
             os.rename(olds[0][0], target)
             log.warning("restored %s from %s, left by an interrupted replace", target,
                         olds[0][0])
 
 
-def _resume(target: Path, journal: Path) -> None:
-    try:
-        doc = loads(journal.read_text(encoding="utf-8"))
-        pid, new, old = doc["pid"], target.parent / doc["new"], target.parent / doc["old"]
-    except (ValueError, KeyError, TypeError) as err:
-        raise OutputError(f"{journal}, left by an interrupted replace of {target}, cannot be "
-                          f"read ({err}): check {target} and its hidden siblings, then "
-                          "delete the journal") from err
-    if _alive(pid):
+def _resume(target: Path, text: str) -> None:
+    """Finish or roll back the replace the journal ``text`` describes (its lock held)."""
+    journal = journal_path(target)
+    if not text:
+        journal.unlink()  # its writer was gone before it wrote it: nothing was moved
+        log.warning("removed the empty %s, left by a write of %s killed before it "
+                    "replaced anything", journal, target)
         return
-    if not (_sibling_name(target, TMP).fullmatch(new.name)
-            and _sibling_name(target, OLD).fullmatch(old.name)):
-        raise OutputError(f"{journal} names files that are not {target}'s temporary siblings: "
-                          "check them, then delete the journal")
+    new, old = _journal_names(target, journal, text)
     if os.path.lexists(target):
         if old.exists():
             _remove(old)
@@ -225,6 +207,23 @@ def _resume(target: Path, journal: Path) -> None:
         os.rename(old, target)
         log.warning("rolled back the interrupted replace of %s: kept the old one", target)
     journal.unlink()
+
+
+def _journal_names(target: Path, journal: Path, text: str) -> tuple[Path, Path]:
+    """The new and the old copy the journal ``text`` names, checked to be ``target``'s
+    temporary siblings."""
+    try:
+        doc = loads(text)
+        new, old = target.parent / doc["new"], target.parent / doc["old"]
+    except (ValueError, KeyError, TypeError) as err:
+        raise OutputError(f"{journal}, left by an interrupted replace of {target}, cannot be "
+                          f"read ({err}): check {target} and its hidden siblings, then "
+                          "delete the journal") from err
+    if not (_sibling_name(target, TMP).fullmatch(new.name)
+            and _sibling_name(target, OLD).fullmatch(old.name)):
+        raise OutputError(f"{journal} names files that are not {target}'s temporary siblings: "
+                          "check them, then delete the journal")
+    return new, old
 
 
 def leftovers(target: Path | str) -> list[str]:

@@ -37,6 +37,11 @@ class OutputExistsError(OutputError):
     option = "force"
 
 
+class ReplaceInProgressError(OutputError):
+    """Another process is replacing the directory right now (it holds the replace's
+    journal locked); the command may be run again when that replace ends."""
+
+
 class OriginError(CptlogsError):
     """An origin of the local frame is not two finite degrees: latitude in [-90, 90],
     longitude in [-180, 360]."""

@@ -15,7 +15,8 @@ existing one is replaced only with ``force``, and only when cptlogs wrote it:
 Whatever ``force`` says, an output is refused when it is, holds or lies inside
 an input of the command, when it is a symbolic link, when it is the current
 directory or one of its parents, and when its name is too long for the
-temporary sibling it is written into first.  Every problem raises
+temporary sibling it is written into first, and while another process is
+replacing it (:mod:`cptlogs.journal`).  Every problem raises
 :class:`~cptlogs.errors.OutputError` naming the path.
 """
 
@@ -30,6 +31,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from cptlogs.errors import OutputError, OutputExistsError
+from cptlogs.journal import refuse_if_replacing
 from cptlogs.jsonfile import loads
 
 GENERATOR = "cptlogs"
@@ -107,14 +109,16 @@ def check_output(target: Path | str, kind: FileOutput | DirOutput, force: bool =
     """``target`` as a Path if writing it is allowed; raises :class:`OutputError` otherwise.
 
     ``inputs`` are the paths the command reads: the output may not be, hold or
-    lie inside any of them.  An existing ``target`` raises :class:`OutputExistsError`
-    without ``force``, and :class:`OutputError` when it is not an output of
-    ``kind`` that cptlogs wrote.
+    lie inside any of them.  A replace of ``target`` in progress raises
+    :class:`~cptlogs.errors.ReplaceInProgressError`.  An existing ``target`` raises
+    :class:`OutputExistsError` without ``force``, and :class:`OutputError` when it is
+    not an output of ``kind`` that cptlogs wrote.
     """
     target = Path(target)
     try:
         _check_name(target)
         check_not_input(target, inputs)
+        refuse_if_replacing(target)
         try:
             mode = os.lstat(target).st_mode
         except FileNotFoundError:

@@ -1,68 +1,27 @@
 """Recoverable replace (cptlogs.atomic): a writer killed between the renames, recovery,
 stray temporaries and what ``validate`` reports."""
 
+import contextlib
 import json
 import logging
 import os
-import signal
 import subprocess
 import sys
-import textwrap
-import time
 from pathlib import Path
 
 import pytest
 
-from cptlogs.atomic import journal_path, leftovers, recover
+from cptlogs.atomic import atomic_dir, leftovers, recover
 from cptlogs.dataset import Mission
+from cptlogs.dataset.mission import MISSION_OUTPUT
 from cptlogs.dataset.validate import validate
-from cptlogs.errors import OutputError
+from cptlogs.errors import OutputError, ReplaceInProgressError
+from cptlogs.journal import hold, journal_path
 from tests.conftest import small_mission
+from tests.midreplace import kill_mid_replace, replacing
 
-ROOT = Path(__file__).resolve().parents[2]
-# The child replaces the mission at argv[1] by one with id "new", stopping (and writing
-# the marker argv[2]) right after rename number argv[3]: 1 = target moved to .old,
-# 2 = the new one moved into place, 0 = before the first rename (journal written).
-CHILD = textwrap.dedent("""
-    import os, sys, time
-    target, marker, stop = sys.argv[1], sys.argv[2], int(sys.argv[3])
-    from cptlogs.dataset import Mission
-    real, calls = os.rename, []
-
-    def rename(src, dst):
-        if stop == 0:
-            open(marker, "w").close()
-            time.sleep(600)
-        real(src, dst)
-        calls.append(dst)
-        if len(calls) == stop:
-            open(marker, "w").close()
-            time.sleep(600)
-
-    mission = Mission.open(target).with_meta(mission_id="new")
-    os.rename = rename
-    mission.write(target, force=True)
-""")
-
-
-def kill_mid_replace(target: Path, stop: int) -> None:
-    """Run the child until it reaches ``stop``, then SIGKILL it."""
-    marker = target.parent / "reached"
-    child = subprocess.Popen([sys.executable, "-c", CHILD, str(target), str(marker), str(stop)],
-                             cwd=ROOT, stderr=subprocess.PIPE)
-    give_up = time.monotonic() + 120  # a hung child fails the test instead of hanging it
-    try:
-        while not marker.exists():
-            if child.poll() is not None:
-                raise AssertionError(f"child ended early: {child.stderr.read().decode()}")
-            if time.monotonic() > give_up:
-                raise AssertionError("child never reached the replace")
-            time.sleep(0.02)
-    finally:
-        child.send_signal(signal.SIGKILL)
-        child.wait()
-        child.stderr.close()
-    marker.unlink()
+IN_PROGRESS = (r"m: another cptlogs process is replacing it \(pid \d+, started 20\d\d-.*\); "
+               "try again when it ends")
 
 
 def hidden(folder: Path) -> list[str]:
@@ -96,6 +55,110 @@ def test_the_next_write_recovers_too(tmp_path, caplog):
         small_mission().with_meta(mission_id="third").write(target, force=True)
     assert "finished the interrupted replace" in caplog.text
     assert Mission.open(target).meta.mission_id == "third" and hidden(tmp_path) == []
+
+
+def state(pid: int) -> str:
+    """The process state letter of ``pid`` (``Z``: a zombie, exited but not reaped)."""
+    return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+
+
+@pytest.mark.parametrize("reaped", [False, True])
+def test_a_killed_writer_is_gone_while_a_zombie_and_after(tmp_path, caplog, reaped):
+    target = tmp_path / "m"
+    small_mission().write(target)
+    with replacing(target, 1) as child:
+        child.kill()
+        os.waitid(os.P_PID, child.pid, os.WEXITED | os.WNOWAIT)  # it has exited, unreaped
+        if reaped:
+            child.wait()
+        else:
+            assert state(child.pid) == "Z"
+            os.kill(child.pid, 0)  # its PID is still taken: a PID check thinks it alive
+        with caplog.at_level(logging.WARNING, logger="cptlogs"):
+            mission = Mission.open(target)
+        assert mission.meta.mission_id == "new"
+        assert "finished the interrupted replace" in caplog.text
+        assert hidden(tmp_path) == [] and validate(target) == []
+
+
+def listing(folder: Path) -> list[str]:
+    return sorted(str(p) for p in folder.rglob("*"))
+
+
+@pytest.mark.parametrize(("stop", "kept"), [(0, "m1"), (1, "new"), (2, "new")])
+def test_a_replace_in_progress_is_refused_and_left_alone(tmp_path, stop, kept):
+    target = tmp_path / "m"
+    small_mission().write(target)
+    with replacing(target, stop):
+        before = listing(tmp_path)
+        with pytest.raises(ReplaceInProgressError, match=IN_PROGRESS):
+            Mission.open(target)
+        with pytest.raises(ReplaceInProgressError, match=IN_PROGRESS):
+            validate(target)
+        with pytest.raises(ReplaceInProgressError, match=IN_PROGRESS):
+            small_mission().with_meta(mission_id="second").write(target, force=True)
+        assert listing(tmp_path) == before
+    assert Mission.open(target).meta.mission_id == kept and hidden(tmp_path) == []
+
+
+def test_a_replace_begun_during_a_write_makes_that_write_leave_nothing(tmp_path):
+    target = tmp_path / "m"
+    small_mission().write(target)
+    with contextlib.ExitStack() as child:
+        with (pytest.raises(ReplaceInProgressError, match=IN_PROGRESS),
+              atomic_dir(target, MISSION_OUTPUT, force=True) as tmp):
+            small_mission().with_meta(mission_id="second").write_files(tmp)
+            child.enter_context(replacing(target, 1))
+            theirs = [name for name in hidden(tmp_path) if name != tmp.name]
+        assert hidden(tmp_path) == theirs and len(theirs) == 3  # its .old, .tmp and journal
+    assert Mission.open(target).meta.mission_id == "new"
+
+
+def test_a_second_journal_is_refused_and_the_first_kept(tmp_path):
+    target = tmp_path / "m"
+    small_mission().write(target)
+    with replacing(target, 0):
+        text = journal_path(target).read_text()
+        with (pytest.raises(ReplaceInProgressError, match=IN_PROGRESS),
+              hold(target, tmp_path / ".m.1.abcd1234.tmp", tmp_path / ".m.1.abcd1234.old")):
+            pass
+        assert journal_path(target).read_text() == text
+
+
+def test_the_lock_holds_against_the_writers_own_process(tmp_path):
+    target = tmp_path / "m"
+    small_mission().write(target)
+    with hold(target, tmp_path / ".m.1.abcd1234.tmp", tmp_path / ".m.1.abcd1234.old"):
+        with pytest.raises(ReplaceInProgressError, match=IN_PROGRESS):
+            recover(target)  # as another thread would: a lockf lock would not stop it
+        assert journal_path(target).exists()
+    assert not journal_path(target).exists()
+
+
+@pytest.mark.parametrize("pid", [os.getpid(), os.getppid()], ids=["own", "parent"])
+@pytest.mark.parametrize("started", [{}, {"started": "2026-01-01T00:00:00+00:00"}],
+                         ids=["older-version", "lock-free"])
+def test_a_journal_whose_pid_is_taken_by_a_live_process_is_resumed(tmp_path, caplog, pid,
+                                                                     started):
+    target = tmp_path / "m"
+    small_mission().write(target)
+    new, old = tmp_path / f".m.{pid}.abcd1234.tmp", tmp_path / f".m.{pid}.abcd1234.old"
+    small_mission().with_meta(mission_id="new").write(new)
+    os.rename(target, old)  # what a writer killed between the renames left, lock released
+    journal_path(target).write_text(json.dumps({"pid": pid, "new": new.name,
+                                                "old": old.name, **started}))
+    with caplog.at_level(logging.WARNING, logger="cptlogs"):
+        assert Mission.open(target).meta.mission_id == "new"
+    assert "finished the interrupted replace" in caplog.text and hidden(tmp_path) == []
+
+
+def test_an_empty_journal_is_removed_and_nothing_moved(tmp_path, caplog):
+    target = tmp_path / "m"
+    small_mission().write(target)
+    journal_path(target).write_text("")  # its writer was killed before it wrote a byte
+    with caplog.at_level(logging.WARNING, logger="cptlogs"):
+        assert Mission.open(target).meta.mission_id == "m1"
+    assert "removed the empty" in caplog.text and hidden(tmp_path) == []
 
 
 def test_stray_temporaries_of_dead_writers_are_removed_and_others_kept(tmp_path, caplog):
