@@ -1,5 +1,6 @@
 """``-o`` and ``--force`` through click's CliRunner: every data-loss case of issue #14 exits 2
-with one line and leaves every byte of the user's files as it was."""
+with one line and leaves every byte of the user's files as it was; so does every command
+on a dataset another process is replacing."""
 
 import hashlib
 from pathlib import Path
@@ -10,6 +11,7 @@ from click.testing import CliRunner
 from cli.main import cli
 from cptlogs.export import write_csv, write_mcap
 from tests.conftest import small_mission
+from tests.midreplace import replacing
 
 
 def run(*args):
@@ -147,3 +149,27 @@ def test_path_edge_cases_are_one_line(tmp_path, log, mission):
     (tmp_path / "link").symlink_to(mission)
     refused(run("ingest", log, "-o", tmp_path / "link", "--force"), "symbolic link")
     assert (tmp_path / "link").is_symlink()
+
+
+def reading_commands(mission: Path, log: Path, out: Path) -> list[list]:
+    """Every command that opens the mission dataset at ``mission``, and ingest onto it."""
+    return [["info", mission], ["validate", mission], ["declare", mission],
+            ["sweep", mission, "--eps", "3:5:1", "-o", out / "s.parquet"],
+            ["plot", "flow", mission, "-o", out / "f.png"],
+            ["report", mission, "-o", out / "r.html"],
+            ["export", mission, "--to", "geojson", "-o", out / "m.geojson"],
+            ["ingest", log, "-o", mission, "--force"]]
+
+
+@pytest.mark.parametrize("stop", [0, 1, 2])
+def test_a_dataset_being_replaced_is_refused_by_every_command(tmp_path, log, mission, stop):
+    out = tmp_path / "out"
+    out.mkdir()
+    with replacing(mission, stop):
+        before = snapshot(tmp_path)
+        for args in reading_commands(mission, log, out):
+            refused(run(*args), f"{mission}: another cptlogs process is replacing it (pid ",
+                    "try again when it ends")
+        assert snapshot(tmp_path) == before
+    assert run("info", mission).exit_code == 0
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
