@@ -164,11 +164,11 @@ def recover(target: Path | str) -> None:
     temporary siblings dead writers left (a warning for each); the siblings of a live
     writer stay.  Raises :class:`~cptlogs.errors.ReplaceInProgressError` while another
     process is replacing ``target``."""
-    target = Path(os.path.abspath(target))
+    shown, target = Path(target), Path(os.path.abspath(target))
     if not target.name or len(os.fsencode(target.name)) > MAX_NAME_BYTES:
         return  # no output of that name, so nothing to recover
     with _os_errors(target, "check for an interrupted write of"):
-        with claim(target) as text:
+        with claim(target, shown) as text:
             if text is not None:
                 _resume(target, text)
         for tmp, pid in _siblings(target, TMP):

@@ -79,11 +79,12 @@ def _create_locked(target: Path, journal: Path) -> int:
 
 
 @contextlib.contextmanager
-def claim(target: Path) -> Iterator[str | None]:
+def claim(target: Path, shown: Path | None = None) -> Iterator[str | None]:
     """The text of the journal a replace of ``target`` left, with its lock held while the
-    block runs (``None``: no journal).  Raises :class:`ReplaceInProgressError` when its
-    writer still holds it: the replace is in progress.  An empty text is a journal whose
-    writer was gone before it wrote it, so before its first rename."""
+    block runs (``None``: no journal).  Raises :class:`ReplaceInProgressError` (naming
+    ``shown``, by default ``target``) when its writer still holds it: the replace is in
+    progress.  An empty text is a journal whose writer was gone before it wrote it, so
+    before its first rename."""
     journal = journal_path(target)
     try:
         fd = os.open(journal, os.O_RDONLY | os.O_NONBLOCK)
@@ -91,18 +92,18 @@ def claim(target: Path) -> Iterator[str | None]:
         yield None
         return
     try:
-        yield _locked_text(target, journal, fd)
+        yield _locked_text(shown or target, journal, fd)
     finally:
         os.close(fd)
 
 
-def _locked_text(target: Path, journal: Path, fd: int) -> str | None:
+def _locked_text(shown: Path, journal: Path, fd: int) -> str | None:
     if not stat.S_ISREG(os.fstat(fd).st_mode):
         return None  # not a journal cptlogs writes; validate lists it
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
-        raise _in_progress(target, journal) from None
+        raise _in_progress(shown, journal) from None
     if not _same_file(fd, journal):
         return None  # its replace ended between the open and the lock
     return os.pread(fd, MAX_BYTES, 0).decode("utf-8", errors="replace")
