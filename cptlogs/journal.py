@@ -10,10 +10,10 @@ process does before it becomes a zombie, so "the lock can be taken" means
 ``flock`` rather than a POSIX ``lockf``/``fcntl`` record lock: a record lock
 belongs to the process, so a second open in the writer's own process (another
 thread) would take it too, and closing any descriptor of the journal would drop
-it.  An open-file-description lock (``F_OFD_SETLK``) would avoid both but is
-Linux-only, and its exclusive form needs the journal opened for writing, which
-a user who may only read the dataset cannot do; ``flock`` works on a read-only
-descriptor on Linux, macOS and the BSDs.
+it.  An open-file-description lock (``F_OFD_SETLK``) avoids both but is
+Linux-specific, and its exclusive form needs the journal open for writing; an
+exclusive ``flock`` works on a descriptor opened to read, on Linux, macOS and
+the BSDs.
 
 A journal of an older cptlogs holds no lock; it counts as left by a writer
 that is gone, whatever its PID.
