@@ -4,11 +4,12 @@ An interrupted writer leaves no half-written result.  Whether an existing
 target may be replaced is :func:`cptlogs.outputs.check_output`'s decision.  A
 file replaces its target in one rename; a directory needs two (target to
 ``.NAME.PID.XXXXXXXX.old``, then the new one into place), so it is journaled
-(:mod:`cptlogs.journal`: a journal beside the target, locked while its writer
-lives).  :func:`recover` — run by every writer and by ``Mission.open`` —
-finishes or rolls back a replace whose writer is gone, refuses while one is in
-progress, and removes the temporary siblings (``.NAME.PID.XXXXXXXX.tmp``) of
-processes that are gone.  Every such action is logged as a warning.
+(:mod:`cptlogs.journal`).  A writer holds a lock on its journal and on its
+temporary sibling (``.NAME.PID.XXXXXXXX.tmp``) while it works on them
+(:mod:`cptlogs.writerlock`).  :func:`recover` — run by every writer and by
+``Mission.open`` — finishes or rolls back a replace whose writer is gone,
+refuses while one is in progress, and removes the temporary siblings of writers
+that are gone.  Every such action is logged as a warning.
 """
 
 import contextlib
@@ -32,6 +33,7 @@ from cptlogs.outputs import (
     os_error,
     write_manifest,
 )
+from cptlogs.writerlock import lock_new, taken, writer_lives
 
 log = logging.getLogger(__name__)
 TMP = ".tmp"
@@ -55,8 +57,7 @@ def atomic_dir(target: Path | str, kind: DirOutput, force: bool = False) -> Iter
         recover(target)
         check_output(target, kind, force)
         target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=_prefix(target), suffix=TMP, dir=target.parent))
-        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; results are not
+        tmp, lock = _new_temporary(target, directory=True)
     try:
         with _os_errors(target):
             yield tmp
@@ -67,6 +68,8 @@ def atomic_dir(target: Path | str, kind: DirOutput, force: bool = False) -> Iter
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    finally:
+        os.close(lock)
 
 
 @contextlib.contextmanager
@@ -82,10 +85,7 @@ def atomic_file(target: Path | str, force: bool = False,
         recover(target)
         check_output(target, kind, force)
         target.parent.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(prefix=_prefix(target), suffix=TMP, dir=target.parent)
-        os.close(fd)
-        tmp = Path(name)
-        os.chmod(tmp, 0o666 & ~_umask())
+        tmp, lock = _new_temporary(target, directory=False)
     try:
         with _os_errors(target):
             yield tmp
@@ -94,6 +94,8 @@ def atomic_file(target: Path | str, force: bool = False,
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+    finally:
+        os.close(lock)
 
 
 @contextlib.contextmanager
@@ -104,8 +106,25 @@ def _os_errors(target: Path, doing: str = "write") -> Iterator[None]:
         raise os_error(target, err, doing) from err
 
 
-def _prefix(target: Path) -> str:
-    return f".{target.name}.{os.getpid()}."
+def _new_temporary(target: Path, directory: bool) -> tuple[Path, int]:
+    """A new temporary sibling of ``target`` (an empty directory or file) and the descriptor
+    holding its lock (:mod:`cptlogs.writerlock`) while this process writes it."""
+    prefix = f".{target.name}.{os.getpid()}."
+    while True:
+        if directory:
+            tmp = Path(tempfile.mkdtemp(prefix=prefix, suffix=TMP, dir=target.parent))
+            try:
+                fd = os.open(tmp, os.O_RDONLY)
+            except FileNotFoundError:
+                continue  # a recover took it for a dead writer's
+        else:
+            fd, name = tempfile.mkstemp(prefix=prefix, suffix=TMP, dir=target.parent)
+            tmp = Path(name)
+        if lock_new(fd, tmp):
+            break
+        os.close(fd)
+    os.chmod(tmp, (0o777 if directory else 0o666) & ~_umask())  # mkdtemp's are private
+    return tmp, fd
 
 
 def _replace(tmp: Path, target: Path) -> None:
@@ -126,37 +145,20 @@ def _remove(path: Path) -> None:
         path.unlink(missing_ok=True)
 
 
-def _siblings(target: Path, suffix: str) -> list[tuple[Path, int | None]]:
-    """Our temporary siblings of ``target`` ending in ``suffix``, with the writer's pid
-    (``None`` for names of cptlogs versions that put none in)."""
+def _siblings(target: Path, suffix: str) -> list[Path]:
+    """Our temporary siblings of ``target`` ending in ``suffix``."""
     pattern = _sibling_name(target, suffix)
     try:
         names = os.listdir(target.parent)
     except (FileNotFoundError, NotADirectoryError):
         return []
-    found = [(name, pattern.fullmatch(name)) for name in sorted(names)]
-    return [(target.parent / name, int(m[1]) if m[1] else None) for name, m in found if m]
+    return [target.parent / name for name in sorted(names) if pattern.fullmatch(name)]
 
 
 def _sibling_name(target: Path, suffix: str) -> re.Pattern[str]:
     """The names of ``target``'s temporary siblings ending in ``suffix``."""
     return re.compile(rf"\.{re.escape(target.name)}\.(?:(\d+)\.)?[a-z0-9_]{{8}}"
                       rf"{re.escape(suffix)}")
-
-
-def _alive(pid: int | None) -> bool:
-    """Whether writer ``pid`` may still be running (this process counts: another thread)."""
-    if pid is None:
-        return False
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def recover(target: Path | str) -> None:
@@ -171,16 +173,26 @@ def recover(target: Path | str) -> None:
         with claim(target, shown) as text:
             if text is not None:
                 _resume(target, text)
-        for tmp, pid in _siblings(target, TMP):
-            if not _alive(pid):
-                _remove(tmp)
+        for tmp in _siblings(target, TMP):
+            if _remove_abandoned(tmp):
                 log.warning("removed %s, left by an interrupted write of %s", tmp, target)
         olds = _siblings(target, OLD)
         if (not os.path.lexists(target) and len(olds) == 1
                 and not os.path.lexists(journal_path(target))):
-            os.rename(olds[0][0], target)
-            log.warning("restored %s from %s, left by an interrupted replace", target,
-                        olds[0][0])
+            os.rename(olds[0], target)
+            log.warning("restored %s from %s, left by an interrupted replace", target, olds[0])
+
+
+def _remove_abandoned(tmp: Path) -> bool:
+    """Remove the temporary ``tmp`` if its writer is gone (its lock can be taken); whether
+    it did.  One that cannot be opened, or removed, stays, and validate lists it."""
+    try:
+        with taken(tmp) as fd:
+            if fd is not None:
+                _remove(tmp)
+            return fd is not None
+    except (BlockingIOError, PermissionError):
+        return False
 
 
 def _resume(target: Path, text: str) -> None:
@@ -235,10 +247,10 @@ def leftovers(target: Path | str) -> list[str]:
     if journal_path(target).exists():
         found.append(f"{journal_path(target)}: a replace of {target} is in progress or was "
                      "interrupted")
-    for path, pid in _siblings(target, TMP):
+    for path in _siblings(target, TMP):
         found.append(f"{path}: the temporary output of a write of {target} "
-                     + ("still running" if _alive(pid) else "that was interrupted"))
-    for path, _ in _siblings(target, OLD):
+                     + ("still running" if writer_lives(path) else "that was interrupted"))
+    for path in _siblings(target, OLD):
         found.append(f"{path}: a previous {target} kept by an interrupted replace; delete it "
                      "if the current one is right")
     return found

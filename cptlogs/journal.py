@@ -1,26 +1,15 @@
-"""The journal of a directory replace, and the lock that says whether its writer lives.
+"""The journal of a directory replace, locked while its writer lives.
 
-A directory replace (:func:`cptlogs.atomic.atomic_dir`) writes the journal
-``.NAME.cptlogs-replace.json`` beside the target before its first rename and
-holds an exclusive ``flock`` on it until the replace is done.  The kernel
-releases the lock when the writer's last descriptor closes, which a killed
-process does before it becomes a zombie, so "the lock can be taken" means
-"the writer is gone", whatever process holds its PID later.
-
-``flock`` rather than a POSIX ``lockf``/``fcntl`` record lock: a record lock
-belongs to the process, so a second open in the writer's own process (another
-thread) would take it too, and closing any descriptor of the journal would drop
-it.  An open-file-description lock (``F_OFD_SETLK``) avoids both but is
-Linux-specific, and its exclusive form needs the journal open for writing; an
-exclusive ``flock`` works on a descriptor opened to read, on Linux, macOS and
-the BSDs.
-
-A journal of an older cptlogs holds no lock; it counts as left by a writer
-that is gone, whatever its PID.
+A directory replace (:func:`cptlogs.atomic.atomic_dir`) creates the journal
+``.NAME.cptlogs-replace.json`` beside the target before its first rename, locks
+it before writing a byte (:mod:`cptlogs.writerlock`) and holds the lock until
+the replace is done.  A reader that takes the lock knows the writer is gone
+and may finish or roll back the replace; one that cannot take it knows the
+replace is in progress.  A journal of an older cptlogs holds no lock; it counts
+as left by a writer that is gone, whatever its PID.
 """
 
 import contextlib
-import fcntl
 import json
 import os
 import stat
@@ -30,6 +19,7 @@ from pathlib import Path
 
 from cptlogs.errors import ReplaceInProgressError
 from cptlogs.jsonfile import loads
+from cptlogs.writerlock import lock_new, taken
 
 SUFFIX = ".cptlogs-replace.json"
 MAX_BYTES = 1 << 16
@@ -70,10 +60,7 @@ def _create_locked(target: Path, journal: Path) -> int:
             fd = os.open(journal, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
         except FileExistsError:
             raise _in_progress(target, journal) from None
-        # A reader may hold the lock for an instant in between: it finds the journal
-        # empty and removes it, and this one is made again.
-        fcntl.flock(fd, fcntl.LOCK_EX)
-        if _same_file(fd, journal):
+        if lock_new(fd, journal):
             return fd
         os.close(fd)
 
@@ -86,26 +73,17 @@ def claim(target: Path, shown: Path | None = None) -> Iterator[str | None]:
     progress.  An empty text is a journal whose writer was gone before it wrote it, so
     before its first rename."""
     journal = journal_path(target)
-    try:
-        fd = os.open(journal, os.O_RDONLY | os.O_NONBLOCK)
-    except (FileNotFoundError, NotADirectoryError):
-        yield None
-        return
-    try:
-        yield _locked_text(shown or target, journal, fd)
-    finally:
-        os.close(fd)
+    with contextlib.ExitStack() as stack:
+        try:
+            fd = stack.enter_context(taken(journal))
+        except BlockingIOError:
+            raise _in_progress(shown or target, journal) from None
+        yield None if fd is None else _text(fd)
 
 
-def _locked_text(shown: Path, journal: Path, fd: int) -> str | None:
+def _text(fd: int) -> str | None:
     if not stat.S_ISREG(os.fstat(fd).st_mode):
         return None  # not a journal cptlogs writes; validate lists it
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        raise _in_progress(shown, journal) from None
-    if not _same_file(fd, journal):
-        return None  # its replace ended between the open and the lock
     return os.pread(fd, MAX_BYTES, 0).decode("utf-8", errors="replace")
 
 
@@ -113,16 +91,6 @@ def refuse_if_replacing(target: Path) -> None:
     """Raise :class:`ReplaceInProgressError` if a replace of ``target`` is in progress."""
     with claim(target):
         pass
-
-
-def _same_file(fd: int, path: Path) -> bool:
-    """Whether ``path`` still names the file open as ``fd``."""
-    try:
-        there = os.stat(path)
-    except FileNotFoundError:
-        return False
-    here = os.fstat(fd)
-    return (here.st_dev, here.st_ino) == (there.st_dev, there.st_ino)
 
 
 def _in_progress(target: Path, journal: Path) -> ReplaceInProgressError:

@@ -3,8 +3,10 @@
 The child replaces the mission at ``target`` by one with id "new" through
 ``Mission.write(force=True)`` and stops, sleeping, right after rename number
 ``stop`` of the replace: 1 = the target moved to ``.old``, 2 = the new one moved
-into place, 0 = before the first rename (journal written and locked).  The hook is
-its own ``os.rename``, so the stop is exact and no test waits on a timer.
+into place, 0 = before the first rename (journal written and locked), or
+:data:`WRITING` = while it writes its temporary copy, before any journal.  The
+hooks are its own ``os.rename`` and ``write_manifest``, so the stop is exact and
+no test waits on a timer.
 """
 
 import contextlib
@@ -33,10 +35,18 @@ CHILD = textwrap.dedent("""
             open(marker, "w").close()
             time.sleep(600)
 
+    def manifest(path):
+        open(marker, "w").close()
+        time.sleep(600)
+
     mission = Mission.open(target).with_meta(mission_id="new")
     os.rename = rename
+    if stop < 0:
+        import cptlogs.atomic
+        cptlogs.atomic.write_manifest = manifest
     mission.write(target, force=True)
 """)
+WRITING = -1
 
 
 @contextlib.contextmanager

@@ -2,6 +2,7 @@
 stray temporaries and what ``validate`` reports."""
 
 import contextlib
+import fcntl
 import json
 import logging
 import os
@@ -18,7 +19,7 @@ from cptlogs.dataset.validate import validate
 from cptlogs.errors import OutputError, ReplaceInProgressError
 from cptlogs.journal import hold, journal_path
 from tests.conftest import small_mission
-from tests.midreplace import kill_mid_replace, replacing
+from tests.midreplace import WRITING, kill_mid_replace, replacing
 
 IN_PROGRESS = (r"m: another cptlogs process is replacing it \(pid \d+, started 20\d\d-.*\); "
                "try again when it ends")
@@ -161,23 +162,50 @@ def test_an_empty_journal_is_removed_and_nothing_moved(tmp_path, caplog):
     assert "removed the empty" in caplog.text and hidden(tmp_path) == []
 
 
-def test_stray_temporaries_of_dead_writers_are_removed_and_others_kept(tmp_path, caplog):
+def test_stray_temporaries_are_removed_unless_their_writer_holds_them(tmp_path, caplog):
     target = tmp_path / "m"
     small_mission().write(target)
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
                           capture_output=True, text=True, check=True).stdout.strip()
     (tmp_path / f".m.{dead}.abcd1234.tmp").mkdir()
     (tmp_path / ".m.abcd1234.tmp").write_text("x")          # an older cptlogs' name
-    (tmp_path / f".m.{os.getppid()}.abcd1234.tmp").mkdir()  # a live writer's
+    (tmp_path / f".m.{os.getppid()}.abcd1234.tmp").mkdir()  # a PID alive, but no lock
+    held = tmp_path / f".m.{dead}.held1234.tmp"              # a writer's lock, whatever PID
+    held.mkdir()
     (tmp_path / ".m.user-notes.tmp").write_text("keep")    # not our naming
     (tmp_path / f".mm.{dead}.abcd1234.tmp").mkdir()          # another target's
-    with caplog.at_level(logging.WARNING, logger="cptlogs"):
-        recover(target)
-    assert caplog.text.count("left by an interrupted write of") == 2
-    assert hidden(tmp_path) == [f".m.{os.getppid()}.abcd1234.tmp", ".m.user-notes.tmp",
-                                f".mm.{dead}.abcd1234.tmp"]
-    assert leftovers(target) == [f"{tmp_path}/.m.{os.getppid()}.abcd1234.tmp: the temporary "
-                                 f"output of a write of {target} still running"]
+    lock = os.open(held, os.O_RDONLY)
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # as a writer's other thread: another open
+        with caplog.at_level(logging.WARNING, logger="cptlogs"):
+            recover(target)
+        assert leftovers(target) == [f"{held}: the temporary output of a write of {target} "
+                                     "still running"]
+    finally:
+        os.close(lock)
+    assert caplog.text.count("left by an interrupted write of") == 3
+    assert hidden(tmp_path) == [held.name, ".m.user-notes.tmp", f".mm.{dead}.abcd1234.tmp"]
+    assert leftovers(target) == [f"{held}: the temporary output of a write of {target} "
+                                 "that was interrupted"]
+
+
+@pytest.mark.parametrize("reaped", [False, True])
+def test_a_writer_killed_while_writing_leaves_a_temporary_the_next_command_removes(
+        tmp_path, caplog, reaped):
+    target = tmp_path / "m"
+    small_mission().write(target)
+    with replacing(target, WRITING) as child:
+        tmp, = hidden(tmp_path)
+        assert Mission.open(target).meta.mission_id == "m1"  # no replace yet: readable
+        assert hidden(tmp_path) == [tmp]                      # and its temporary kept
+        child.kill()
+        os.waitid(os.P_PID, child.pid, os.WEXITED | os.WNOWAIT)
+        if reaped:
+            child.wait()
+        with caplog.at_level(logging.WARNING, logger="cptlogs"):
+            assert Mission.open(target).meta.mission_id == "m1"
+        assert f"removed {tmp_path / tmp}, left by an interrupted write" in caplog.text
+        assert hidden(tmp_path) == []
 
 
 def test_validate_reports_what_an_interrupted_write_left(tmp_path):
