@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from cptlogs.atomic import atomic_dir, leftovers, recover
+from cptlogs import atomic, journal, writerlock
+from cptlogs.atomic import atomic_dir, atomic_file, leftovers, recover
 from cptlogs.dataset import Mission
 from cptlogs.dataset.mission import MISSION_OUTPUT
 from cptlogs.dataset.validate import validate
@@ -206,6 +207,48 @@ def test_a_writer_killed_while_writing_leaves_a_temporary_the_next_command_remov
             assert Mission.open(target).meta.mission_id == "m1"
         assert f"removed {tmp_path / tmp}, left by an interrupted write" in caplog.text
         assert hidden(tmp_path) == []
+
+
+def recover_first(monkeypatch, module, target: Path) -> list[Path]:
+    """Make a recover of ``target`` run in the instant between the creation of the first of
+    ``module``'s new locked files and its lock; the path it ran for."""
+    raced = []
+
+    def racing(fd, path):
+        if not raced:
+            raced.append(path)
+            recover(target)
+        return writerlock.lock_new(fd, path)
+    monkeypatch.setattr(module, "lock_new", racing)
+    return raced
+
+
+def test_a_journal_a_reader_removed_before_its_lock_is_made_again(tmp_path, caplog,
+                                                                  monkeypatch):
+    target = tmp_path / "m"
+    small_mission().write(target)
+    raced = recover_first(monkeypatch, journal, target)
+    new, old = tmp_path / ".m.1.abcd1234.tmp", tmp_path / ".m.1.abcd1234.old"
+    with caplog.at_level(logging.WARNING, logger="cptlogs"), hold(target, new, old):
+        assert json.loads(journal_path(target).read_text())["new"] == new.name
+        with pytest.raises(ReplaceInProgressError, match=IN_PROGRESS):
+            recover(target)
+    assert raced == [journal_path(target)] and "removed the empty" in caplog.text
+    assert hidden(tmp_path) == []
+
+
+@pytest.mark.parametrize("name", ["m", "m.txt"], ids=["directory", "file"])
+def test_a_temporary_a_reader_removed_before_its_lock_is_made_again(tmp_path, caplog,
+                                                                    monkeypatch, name):
+    target = tmp_path / name
+    raced = recover_first(monkeypatch, atomic, target)
+    write = atomic_dir(target, MISSION_OUTPUT) if name == "m" else atomic_file(target)
+    with caplog.at_level(logging.WARNING, logger="cptlogs"), write as tmp:
+        assert raced[0] != tmp and not raced[0].exists()
+        assert leftovers(target) == [f"{tmp}: the temporary output of a write of {target} "
+                                     "still running"]
+    assert f"removed {raced[0]}" in caplog.text
+    assert target.exists() and hidden(tmp_path) == []
 
 
 def test_validate_reports_what_an_interrupted_write_left(tmp_path):
