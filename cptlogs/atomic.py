@@ -5,7 +5,7 @@ target may be replaced is :func:`cptlogs.outputs.check_output`'s decision.  A
 file replaces its target in one rename; a directory needs two (target to
 ``.NAME.PID.XXXXXXXX.old``, then the new one into place), so it is journaled
 (:mod:`cptlogs.journal`).  A writer holds a lock on its journal and on its
-temporary sibling (``.NAME.PID.XXXXXXXX.tmp``) while it works on them
+temporary directory (``.NAME.PID.XXXXXXXX.tmp``) while it works on them
 (:mod:`cptlogs.writerlock`).  :func:`recover` — run by every writer and by
 ``Mission.open`` — finishes or rolls back a replace whose writer is gone,
 refuses while one is in progress, and removes the temporary siblings of writers
@@ -33,7 +33,7 @@ from cptlogs.outputs import (
     os_error,
     write_manifest,
 )
-from cptlogs.writerlock import lock_new, taken, writer_lives
+from cptlogs.writerlock import lock_new, writer_lives
 
 log = logging.getLogger(__name__)
 TMP = ".tmp"
@@ -57,7 +57,7 @@ def atomic_dir(target: Path | str, kind: DirOutput, force: bool = False) -> Iter
         recover(target)
         check_output(target, kind, force)
         target.parent.mkdir(parents=True, exist_ok=True)
-        tmp, lock = _new_temporary(target, directory=True)
+        tmp, lock = _new_temporary_dir(target)
     try:
         with _os_errors(target):
             yield tmp
@@ -85,7 +85,10 @@ def atomic_file(target: Path | str, force: bool = False,
         recover(target)
         check_output(target, kind, force)
         target.parent.mkdir(parents=True, exist_ok=True)
-        tmp, lock = _new_temporary(target, directory=False)
+        fd, name = tempfile.mkstemp(prefix=_prefix(target), suffix=TMP, dir=target.parent)
+        os.close(fd)
+        tmp = Path(name)
+        os.chmod(tmp, 0o666 & ~_umask())
     try:
         with _os_errors(target):
             yield tmp
@@ -94,8 +97,6 @@ def atomic_file(target: Path | str, force: bool = False,
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    finally:
-        os.close(lock)
 
 
 @contextlib.contextmanager
@@ -106,24 +107,23 @@ def _os_errors(target: Path, doing: str = "write") -> Iterator[None]:
         raise os_error(target, err, doing) from err
 
 
-def _new_temporary(target: Path, directory: bool) -> tuple[Path, int]:
-    """A new temporary sibling of ``target`` (an empty directory or file) and the descriptor
-    holding its lock (:mod:`cptlogs.writerlock`) while this process writes it."""
-    prefix = f".{target.name}.{os.getpid()}."
+def _prefix(target: Path) -> str:
+    return f".{target.name}.{os.getpid()}."
+
+
+def _new_temporary_dir(target: Path) -> tuple[Path, int]:
+    """A new empty temporary directory beside ``target`` and the descriptor holding its
+    lock (:mod:`cptlogs.writerlock`) while this process writes it."""
     while True:
-        if directory:
-            tmp = Path(tempfile.mkdtemp(prefix=prefix, suffix=TMP, dir=target.parent))
-            try:
-                fd = os.open(tmp, os.O_RDONLY)
-            except FileNotFoundError:
-                continue  # a recover took it for a dead writer's
-        else:
-            fd, name = tempfile.mkstemp(prefix=prefix, suffix=TMP, dir=target.parent)
-            tmp = Path(name)
+        tmp = Path(tempfile.mkdtemp(prefix=_prefix(target), suffix=TMP, dir=target.parent))
+        try:
+            fd = os.open(tmp, os.O_RDONLY)
+        except FileNotFoundError:
+            continue  # a recover took it for a dead writer's
         if lock_new(fd, tmp):
             break
         os.close(fd)
-    os.chmod(tmp, (0o777 if directory else 0o666) & ~_umask())  # mkdtemp's are private
+    os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; results are not
     return tmp, fd
 
 
@@ -145,14 +145,16 @@ def _remove(path: Path) -> None:
         path.unlink(missing_ok=True)
 
 
-def _siblings(target: Path, suffix: str) -> list[Path]:
-    """Our temporary siblings of ``target`` ending in ``suffix``."""
+def _siblings(target: Path, suffix: str) -> list[tuple[Path, int | None]]:
+    """Our temporary siblings of ``target`` ending in ``suffix``, with the writer's pid
+    (``None`` for names of cptlogs versions that put none in)."""
     pattern = _sibling_name(target, suffix)
     try:
         names = os.listdir(target.parent)
     except (FileNotFoundError, NotADirectoryError):
         return []
-    return [target.parent / name for name in sorted(names) if pattern.fullmatch(name)]
+    found = [(name, pattern.fullmatch(name)) for name in sorted(names)]
+    return [(target.parent / name, int(m[1]) if m[1] else None) for name, m in found if m]
 
 
 def _sibling_name(target: Path, suffix: str) -> re.Pattern[str]:
@@ -173,26 +175,42 @@ def recover(target: Path | str) -> None:
         with claim(target, shown) as text:
             if text is not None:
                 _resume(target, text)
-        for tmp in _siblings(target, TMP):
-            if _remove_abandoned(tmp):
+        for tmp, pid in _siblings(target, TMP):
+            if not _writer_lives(tmp, pid):
+                _remove(tmp)
                 log.warning("removed %s, left by an interrupted write of %s", tmp, target)
-        olds = _siblings(target, OLD)
+        olds = [path for path, _ in _siblings(target, OLD)]
         if (not os.path.lexists(target) and len(olds) == 1
                 and not os.path.lexists(journal_path(target))):
             os.rename(olds[0], target)
             log.warning("restored %s from %s, left by an interrupted replace", target, olds[0])
 
 
-def _remove_abandoned(tmp: Path) -> bool:
-    """Remove the temporary ``tmp`` if its writer is gone (its lock can be taken); whether
-    it did.  One that cannot be opened, or removed, stays, and validate lists it."""
-    try:
-        with taken(tmp) as fd:
-            if fd is not None:
-                _remove(tmp)
-            return fd is not None
-    except (BlockingIOError, PermissionError):
+def _writer_lives(tmp: Path, pid: int | None) -> bool:
+    """Whether the writer of the temporary ``tmp`` may still be running.
+
+    A directory's writer holds its lock.  A file's is known by its PID alone: the
+    library writing a file may lock it itself (HDF5 takes an exclusive ``flock`` on
+    the NetCDF-4 file it writes), so cptlogs does not.
+    """
+    if tmp.is_dir() and not tmp.is_symlink():
+        return writer_lives(tmp)
+    return _alive(pid)
+
+
+def _alive(pid: int | None) -> bool:
+    """Whether process ``pid`` may still be running (this one counts: another thread)."""
+    if pid is None:
         return False
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def _resume(target: Path, text: str) -> None:
@@ -247,10 +265,10 @@ def leftovers(target: Path | str) -> list[str]:
     if journal_path(target).exists():
         found.append(f"{journal_path(target)}: a replace of {target} is in progress or was "
                      "interrupted")
-    for path in _siblings(target, TMP):
+    for path, pid in _siblings(target, TMP):
         found.append(f"{path}: the temporary output of a write of {target} "
-                     + ("still running" if writer_lives(path) else "that was interrupted"))
-    for path in _siblings(target, OLD):
+                     + ("still running" if _writer_lives(path, pid) else "that was interrupted"))
+    for path, _ in _siblings(target, OLD):
         found.append(f"{path}: a previous {target} kept by an interrupted replace; delete it "
                      "if the current one is right")
     return found

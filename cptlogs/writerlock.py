@@ -1,8 +1,8 @@
 """The lock by which a writer's files say that it lives.
 
-A writer holds an exclusive ``flock`` on every file it is still working on: the
+A writer holds an exclusive ``flock`` on what it is still working on: the
 journal of a directory replace (:mod:`cptlogs.journal`) and the temporary
-sibling it writes into (:mod:`cptlogs.atomic`).  The kernel releases the lock
+directory it writes a directory output into (:mod:`cptlogs.atomic`).  The kernel releases the lock
 when the writer's last descriptor closes, which a killed process does before it
 becomes a zombie, so "the lock can be taken" means "the writer is gone",
 whatever process holds its PID later (a zombie keeps it; after a reboot or in a

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from cptlogs import atomic, journal, writerlock
-from cptlogs.atomic import atomic_dir, atomic_file, leftovers, recover
+from cptlogs.atomic import atomic_dir, leftovers, recover
 from cptlogs.dataset import Mission
 from cptlogs.dataset.mission import MISSION_OUTPUT
 from cptlogs.dataset.validate import validate
@@ -237,13 +237,12 @@ def test_a_journal_a_reader_removed_before_its_lock_is_made_again(tmp_path, capl
     assert hidden(tmp_path) == []
 
 
-@pytest.mark.parametrize("name", ["m", "m.txt"], ids=["directory", "file"])
 def test_a_temporary_a_reader_removed_before_its_lock_is_made_again(tmp_path, caplog,
-                                                                    monkeypatch, name):
-    target = tmp_path / name
+                                                                    monkeypatch):
+    target = tmp_path / "m"
     raced = recover_first(monkeypatch, atomic, target)
-    write = atomic_dir(target, MISSION_OUTPUT) if name == "m" else atomic_file(target)
-    with caplog.at_level(logging.WARNING, logger="cptlogs"), write as tmp:
+    with (caplog.at_level(logging.WARNING, logger="cptlogs"),
+          atomic_dir(target, MISSION_OUTPUT) as tmp):
         assert raced[0] != tmp and not raced[0].exists()
         assert leftovers(target) == [f"{tmp}: the temporary output of a write of {target} "
                                      "still running"]
