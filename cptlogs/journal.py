@@ -99,14 +99,16 @@ def _in_progress(target: Path, journal: Path) -> ReplaceInProgressError:
 
 
 def _started(journal: Path) -> str:
-    """`` (pid N, started TIME)`` as far as ``journal`` says it."""
+    """`` (pid N, started TIME)`` from ``journal``; empty if it does not say both."""
     try:
-        doc = loads(journal.read_bytes()[:MAX_BYTES])
-    except (OSError, ValueError):
+        fd = os.open(journal, os.O_RDONLY | os.O_NONBLOCK)
+        try:
+            doc = loads(os.read(fd, MAX_BYTES))
+        finally:
+            os.close(fd)
+        pid, started = doc["pid"], datetime.fromisoformat(doc["started"])
+    except (OSError, ValueError, KeyError, TypeError):
         return ""
-    if not isinstance(doc, dict):
+    if not isinstance(pid, int) or isinstance(pid, bool):
         return ""
-    said = [f"pid {doc['pid']}" if isinstance(doc.get("pid"), int) else "",
-            f"started {doc['started']}" if isinstance(doc.get("started"), str) else ""]
-    said = [s for s in said if s]
-    return f" ({', '.join(said)})" if said else ""
+    return f" (pid {pid}, started {started.isoformat(timespec='seconds')})"

@@ -209,6 +209,28 @@ def test_a_writer_killed_while_writing_leaves_a_temporary_the_next_command_remov
         assert hidden(tmp_path) == []
 
 
+@pytest.mark.parametrize(("doc", "said"), [
+    ({"pid": 7, "started": "2026-12-24T16:57:56+00:00"},
+     " (pid 7, started 2026-12-24T16:57:56+00:00)"),
+    ({"pid": 7, "started": "2026\nrm -rf"}, ""),
+    ({"pid": True, "started": "2026-12-24T16:57:56+00:00"}, ""),
+    ([7], ""),
+])
+def test_a_held_journal_is_described_only_by_what_reads(tmp_path, doc, said):
+    target = tmp_path / "m"
+    small_mission().write(target)
+    journal_path(target).write_text(json.dumps(doc))
+    lock = os.open(journal_path(target), os.O_RDONLY)
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        with pytest.raises(ReplaceInProgressError) as err:
+            recover(target)
+    finally:
+        os.close(lock)
+    assert str(err.value) == (f"{target}: another cptlogs process is replacing it{said}; "
+                              "try again when it ends")
+
+
 def recover_first(monkeypatch, module, target: Path) -> list[Path]:
     """Make a recover of ``target`` run in the instant between the creation of the first of
     ``module``'s new locked files and its lock; the path it ran for."""
