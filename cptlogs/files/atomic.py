@@ -3,16 +3,16 @@
 An interrupted writer leaves no half-written result.  Whether an existing
 target may be replaced is :func:`cptlogs.files.outputs.check_output`'s decision.  A
 file replaces its target in one rename; a directory needs two (target to
-``.NAME.PID.XXXXXXXX.old``, then the new one into place), so a journal
-``.NAME.cptlogs-replace.json`` is written beside the target first and
-:func:`recover` — run by every writer and by ``Mission.open`` — finishes or
-rolls back a replace a killed process left, and removes the temporary siblings
-(``.NAME.PID.XXXXXXXX.tmp``) of processes that are gone.  Every such action is
-logged as a warning.
+``.NAME.PID.XXXXXXXX.old``, then the new one into place), so it is journaled
+(:mod:`cptlogs.files.journal`).  A writer holds a lock on its journal and on its
+temporary directory (``.NAME.PID.XXXXXXXX.tmp``) while it works on them
+(:mod:`cptlogs.files.writerlock`).  :func:`recover` — run by every writer and by
+``Mission.open`` — finishes or rolls back a replace whose writer is gone,
+refuses while one is in progress, and removes the temporary siblings of writers
+that are gone.  Every such action is logged as a warning.
 """
 
 import contextlib
-import json
 import logging
 import os
 import re
@@ -22,6 +22,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from cptlogs.errors import OutputError
+from cptlogs.files.journal import claim, hold, journal_path
 from cptlogs.files.outputs import (
     ANY_FILE,
     MAX_NAME_BYTES,
@@ -32,11 +33,11 @@ from cptlogs.files.outputs import (
     write_manifest,
 )
 from cptlogs.files.textfiles import loads
+from cptlogs.files.writerlock import lock_new, writer_lives
 
 log = logging.getLogger(__name__)
 TMP = ".tmp"
 OLD = ".old"
-JOURNAL = ".cptlogs-replace.json"
 
 
 def _umask() -> int:
@@ -56,17 +57,19 @@ def atomic_dir(target: Path | str, kind: DirOutput, force: bool = False) -> Iter
         recover(target)
         check_output(target, kind, force)
         target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=_prefix(target), suffix=TMP, dir=target.parent))
-        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; results are not
+        tmp, lock = _new_temporary_dir(target)
     try:
         with _os_errors(target):
             yield tmp
             write_manifest(tmp)
+            recover(target)
             check_output(target, kind, force)
             _replace(tmp, target)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    finally:
+        os.close(lock)
 
 
 @contextlib.contextmanager
@@ -108,31 +111,31 @@ def _prefix(target: Path) -> str:
     return f".{target.name}.{os.getpid()}."
 
 
+def _new_temporary_dir(target: Path) -> tuple[Path, int]:
+    """A new empty temporary directory beside ``target`` and the descriptor holding its
+    lock (:mod:`cptlogs.files.writerlock`) while this process writes it."""
+    while True:
+        tmp = Path(tempfile.mkdtemp(prefix=_prefix(target), suffix=TMP, dir=target.parent))
+        try:
+            fd = os.open(tmp, os.O_RDONLY)
+        except FileNotFoundError:
+            continue  # a recover took it for a dead writer's
+        if lock_new(fd, tmp):
+            break
+        os.close(fd)
+    os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; results are not
+    return tmp, fd
+
+
 def _replace(tmp: Path, target: Path) -> None:
-    if not os.path.lexists(target):
-        os.rename(tmp, target)
-        return
+    """Move ``tmp`` into place at ``target``, journaled even when there is no target yet:
+    the journal also keeps a second writer from renaming into a replace in progress."""
     old = tmp.with_name(tmp.name.removesuffix(TMP) + OLD)
-    journal = journal_path(target)
-    _write_journal(journal, tmp, old)
-    os.rename(target, old)
-    os.rename(tmp, target)
-    _remove(old)
-    journal.unlink()
-
-
-def journal_path(target: Path) -> Path:
-    """The journal of a replace of ``target`` in progress."""
-    return target.with_name(f".{target.name}{JOURNAL}")
-
-
-def _write_journal(journal: Path, new: Path, old: Path) -> None:
-    text = json.dumps({"pid": os.getpid(), "new": new.name, "old": old.name})
-    fd = os.open(journal, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
-    with os.fdopen(fd, "w", encoding="utf-8") as f:
-        f.write(text + "\n")
-        f.flush()
-        os.fsync(f.fileno())
+    with hold(target, tmp, old):
+        if os.path.lexists(target):
+            os.rename(target, old)
+        os.rename(tmp, target)
+        _remove(old)
 
 
 def _remove(path: Path) -> None:
@@ -160,8 +163,43 @@ def _sibling_name(target: Path, suffix: str) -> re.Pattern[str]:
                       rf"{re.escape(suffix)}")
 
 
+def recover(target: Path | str) -> None:
+    """Finish or roll back a replace of ``target`` whose writer is gone and remove the
+    temporary siblings dead writers left (a warning for each); the siblings of a live
+    writer stay.  Raises :class:`~cptlogs.errors.ReplaceInProgressError` while another
+    process is replacing ``target``."""
+    shown, target = Path(target), Path(os.path.abspath(target))
+    if not target.name or len(os.fsencode(target.name)) > MAX_NAME_BYTES:
+        return  # no output of that name, so nothing to recover
+    with _os_errors(target, "check for an interrupted write of"):
+        with claim(target, shown) as text:
+            if text is not None:
+                _resume(target, text)
+        for tmp, pid in _siblings(target, TMP):
+            if not _writer_lives(tmp, pid):
+                _remove(tmp)
+                log.warning("removed %s, left by an interrupted write of %s", tmp, target)
+        olds = [path for path, _ in _siblings(target, OLD)]
+        if (not os.path.lexists(target) and len(olds) == 1
+                and not os.path.lexists(journal_path(target))):
+            os.rename(olds[0], target)
+            log.warning("restored %s from %s, left by an interrupted replace", target, olds[0])
+
+
+def _writer_lives(tmp: Path, pid: int | None) -> bool:
+    """Whether the writer of the temporary ``tmp`` may still be running.
+
+    A directory's writer holds its lock.  A file's is known by its PID alone: the
+    library writing a file may lock it itself (HDF5 takes an exclusive ``flock`` on
+    the NetCDF-4 file it writes), so cptlogs does not.
+    """
+    if tmp.is_dir() and not tmp.is_symlink():
+        return writer_lives(tmp)
+    return _alive(pid)
+
+
 def _alive(pid: int | None) -> bool:
-    """Whether writer ``pid`` may still be running (this process counts: another thread)."""
+    """Whether process ``pid`` may still be running (this one counts: another thread)."""
     if pid is None:
         return False
     if pid == os.getpid():
@@ -175,41 +213,15 @@ def _alive(pid: int | None) -> bool:
     return True
 
 
-def recover(target: Path | str) -> None:
-    """Finish or roll back an interrupted replace of ``target`` and remove the temporary
-    siblings dead writers left (a warning for each); the siblings of a live writer stay."""
-    target = Path(os.path.abspath(target))
-    if not target.name or len(os.fsencode(target.name)) > MAX_NAME_BYTES:
-        return  # no output of that name, so nothing to recover
-    with _os_errors(target, "check for an interrupted write of"):
-        journal = journal_path(target)
-        if journal.is_file():
-            _resume(target, journal)
-        for tmp, pid in _siblings(target, TMP):
-            if not _alive(pid):
-                _remove(tmp)
-                log.warning("removed %s, left by an interrupted write of %s", tmp, target)
-        olds = _siblings(target, OLD)
-        if not os.path.lexists(target) and len(olds) == 1 and not journal.exists():
-            os.rename(olds[0][0], target)
-            log.warning("restored %s from %s, left by an interrupted replace", target,
-                        olds[0][0])
-
-
-def _resume(target: Path, journal: Path) -> None:
-    try:
-        doc = loads(journal.read_text(encoding="utf-8"))
-        pid, new, old = doc["pid"], target.parent / doc["new"], target.parent / doc["old"]
-    except (ValueError, KeyError, TypeError) as err:
-        raise OutputError(f"{journal}, left by an interrupted replace of {target}, cannot be "
-                          f"read ({err}): check {target} and its hidden siblings, then "
-                          "delete the journal") from err
-    if _alive(pid):
+def _resume(target: Path, text: str) -> None:
+    """Finish or roll back the replace the journal ``text`` describes (its lock held)."""
+    journal = journal_path(target)
+    if not text:
+        journal.unlink()  # its writer was gone before it wrote it: nothing was moved
+        log.warning("removed the empty %s, left by a write of %s killed before it "
+                    "replaced anything", journal, target)
         return
-    if not (_sibling_name(target, TMP).fullmatch(new.name)
-            and _sibling_name(target, OLD).fullmatch(old.name)):
-        raise OutputError(f"{journal} names files that are not {target}'s temporary siblings: "
-                          "check them, then delete the journal")
+    new, old = _journal_names(target, journal, text)
     if os.path.lexists(target):
         if old.exists():
             _remove(old)
@@ -227,6 +239,23 @@ def _resume(target: Path, journal: Path) -> None:
     journal.unlink()
 
 
+def _journal_names(target: Path, journal: Path, text: str) -> tuple[Path, Path]:
+    """The new and the old copy the journal ``text`` names, checked to be ``target``'s
+    temporary siblings."""
+    try:
+        doc = loads(text)
+        new, old = target.parent / doc["new"], target.parent / doc["old"]
+    except (ValueError, KeyError, TypeError) as err:
+        raise OutputError(f"{journal}, left by an interrupted replace of {target}, cannot be "
+                          f"read ({err}): check {target} and its hidden siblings, then "
+                          "delete the journal") from err
+    if not (_sibling_name(target, TMP).fullmatch(new.name)
+            and _sibling_name(target, OLD).fullmatch(old.name)):
+        raise OutputError(f"{journal} names files that are not {target}'s temporary siblings: "
+                          "check them, then delete the journal")
+    return new, old
+
+
 def leftovers(target: Path | str) -> list[str]:
     """What interrupted writes left beside ``target`` that :func:`recover` did not resolve."""
     target = Path(os.path.abspath(target))
@@ -238,7 +267,7 @@ def leftovers(target: Path | str) -> list[str]:
                      "interrupted")
     for path, pid in _siblings(target, TMP):
         found.append(f"{path}: the temporary output of a write of {target} "
-                     + ("still running" if _alive(pid) else "that was interrupted"))
+                     + ("still running" if _writer_lives(path, pid) else "that was interrupted"))
     for path, _ in _siblings(target, OLD):
         found.append(f"{path}: a previous {target} kept by an interrupted replace; delete it "
                      "if the current one is right")
