@@ -28,7 +28,7 @@ from cptlogs.ingest import ros2
 from cptlogs.ingest.extract import extract_stream
 from cptlogs.ingest.jsondepth import MAX_JSON_DEPTH, first_too_deep
 from cptlogs.ingest.mcaploss import losses, metadata_loss
-from cptlogs.ingest.mcapscan import MAGIC, RecordScanner, Summary, read_summary
+from cptlogs.ingest.mcapscan import MAGIC, RawMessage, RecordScanner, Summary, read_summary
 from cptlogs.ingest.profile import Profile, StreamSpec
 from cptlogs.ingest.source import InputData, Progress, file_provenance
 
@@ -61,13 +61,9 @@ class McapReader:
 
     def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
         specs = [s for s in profile.specs() if not (s.from_profile and s.file and not s.topic)]
-        scan = _Scan(path, specs)
+        scan = McapScan(path, specs)
         scan.run(progress)
-        notes = losses(scan.path, scan.scanner, scan.summary, scan.counts, scan.bad_times,
-                       scan.orphans)
-        lost_notes, frame_lost = metadata_loss(path, bool(scan.scanner.damage), scan.summary,
-                                               scan.cpt_read, METADATA_NAME)
-        notes.extend(lost_notes)
+        notes, frame_lost = scan.notes()
         for note in notes:
             log.warning("%s", note)
         _check_topics(path, specs, scan, notes)
@@ -82,12 +78,12 @@ class McapReader:
         )
 
 
-def _check_topics(path: Path, specs: list[StreamSpec], scan: "_Scan", notes: list[str]
+def _check_topics(path: Path, specs: list[StreamSpec], scan: "McapScan", notes: list[str]
                   ) -> None:
     """Raise when a topic the profile names, or every topic of the layout, is absent."""
     found = {s.stream for route in scan.routes.values() for s in route.specs}
     missing = [s for s in specs if s.from_profile and s.topic and s.stream not in found]
-    if (missing or not scan.routes) and scan.scanner.damage:
+    if (missing or not scan.routes) and scan.incomplete:
         raise IngestError(f"{notes[0]}; no message of the topics asked for could be read")
     if missing:
         raise IngestError(f"{path}: no topic {missing[0].topic!r} for [{missing[0].stream}]; "
@@ -98,8 +94,12 @@ def _check_topics(path: Path, specs: list[StreamSpec], scan: "_Scan", notes: lis
                           option="profile")
 
 
-class _Scan:
-    """One pass over the records of a file."""
+class McapScan:
+    """One pass over the records of a file: the mapped streams, and what was lost.
+
+    ``McapScan(path, []).run(None)`` reads a file without decoding anything;
+    :meth:`notes` is then empty exactly when the reader marks the file complete.
+    """
 
     def __init__(self, path: Path, specs: list[StreamSpec]) -> None:
         self.path = path
@@ -116,7 +116,19 @@ class _Scan:
         self.summary: Summary | None = None
         self.scanner: RecordScanner | None = None
         self.bad_times: dict[str, int] = {}
-        self.orphans = 0
+
+    def notes(self) -> tuple[list[str], str | None]:
+        """The notes on what was damaged, cut off or dropped (none: the file is complete),
+        and why the log's origin is surely lost, if it is (see ``mcaploss``)."""
+        notes = losses(self.path, self.scanner, self.summary, self.counts, self.bad_times)
+        lost_notes, frame_lost = metadata_loss(self.path, self.incomplete, self.summary,
+                                               self.cpt_read, METADATA_NAME)
+        return notes + lost_notes, frame_lost
+
+    @property
+    def incomplete(self) -> bool:
+        """Whether part of the file could not be read: damaged, or cut short."""
+        return bool(self.scanner.damage) or not self.scanner.ends_with_footer
 
     def run(self, progress: Progress | None) -> None:
         """Read every record that can be read; what could not is in ``self.scanner.damage``."""
@@ -139,9 +151,9 @@ class _Scan:
         self.scanner = RecordScanner(f, size, self.summary)
         done = 0
         try:
-            for i, record in enumerate(self.scanner.records()):
-                if type(record) is tuple:
-                    self._message(*record)
+            for i, record in enumerate(self.scanner.messages()):
+                if type(record) is RawMessage:
+                    self._message(record)
                 elif type(record) is Channel:
                     self._channel(record)
                 elif type(record) is Schema:
@@ -154,6 +166,9 @@ class _Scan:
         finally:
             if progress is not None:
                 _report(progress, size, done)
+        if self.scanner.orphans and not self.scanner.damage:
+            raise IngestError(f"{self.path}: {self.scanner.orphans} messages on channels that "
+                              "no channel record declares; the file is malformed")
         self._moved_metadata()
 
     def _moved_metadata(self) -> None:
@@ -168,7 +183,7 @@ class _Scan:
                 return
 
     def _channel(self, channel: Channel) -> None:
-        if channel.id in self.topics:  # repeated in the summary section
+        if channel.id in self.topics:  # repeated in the data section
             return
         self.topics[channel.id] = channel.topic
         self.counts.setdefault(channel.topic, 0)
@@ -176,38 +191,20 @@ class _Scan:
         if specs:
             self.routes[channel.id] = _Route(channel, self.schemas.get(channel.schema_id), specs)
 
-    def _message(self, channel_id: int, _sequence: int, log_time: int, publish_time: int,
-                 data: bytes) -> None:
-        topic = self.topics.get(channel_id)
-        if topic is None:
-            topic = self._lost_channel(channel_id)
-            if topic is None:
-                return
-        if (log_time | publish_time) >> 63:
+    def _message(self, message: RawMessage) -> None:
+        topic = message.channel.topic
+        if (message.log_time | message.publish_time) >> 63:
             self.bad_times[topic] = self.bad_times.get(topic, 0) + 1
             return
         self.counts[topic] += 1
-        route = self.routes.get(channel_id)
+        route = self.routes.get(message.channel.id)
         if route is None:
             return
-        route.payloads.append(data)
-        route.log_time.append(log_time)
-        route.publish_time.append(publish_time)
+        route.payloads.append(message.data)
+        route.log_time.append(message.log_time)
+        route.publish_time.append(message.publish_time)
         if len(route.payloads) >= BATCH_MESSAGES:
             self._flush(route)
-
-    def _lost_channel(self, channel_id: int) -> str | None:
-        """The topic of a channel whose record was not read: from the summary, else None."""
-        channel = self.summary.channels.get(channel_id) if self.summary else None
-        if channel is not None:
-            if channel.schema_id not in self.schemas and channel.schema_id in self.summary.schemas:
-                self.schemas[channel.schema_id] = self.summary.schemas[channel.schema_id]
-            self._channel(channel)
-            return channel.topic
-        if not self.scanner.damage:
-            raise IngestError(f"{self.path}: message on unknown channel {channel_id}")
-        self.orphans += 1
-        return None
 
     def _flush(self, route: _Route) -> None:
         if not route.payloads:

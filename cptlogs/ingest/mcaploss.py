@@ -1,10 +1,13 @@
 """What a damaged MCAP file lost: the notes that mark its provenance incomplete.
 
-The damage the record scanner found, the messages the summary's Statistics
-record counts but the scan did not read (per topic when it counts per channel),
-messages dropped for times not representable as int64 nanoseconds or for a
-channel record that was lost, and a ``cpt`` metadata record the summary indexes
-but the scan could not read.  Any note at all means ``complete: false``.
+The damage the record scanner found, a file that ends without its footer
+record and closing magic (cut short, or still being written, even on a record
+boundary), the messages the summary's Statistics record counts but the scan did
+not read (per topic when it counts per channel), messages dropped for times not
+representable as int64 nanoseconds or for a channel record that was lost, and a
+``cpt`` metadata record the summary indexes but the scan could not read, or that
+the damaged or missing part of a file without summary could have held.  Any
+note at all means ``complete: false``.
 """
 
 from pathlib import Path
@@ -16,7 +19,7 @@ SHOWN_RANGES = 4
 
 
 def losses(path: Path, scanner: RecordScanner, summary: Summary | None,
-           counts: dict[str, int], bad_times: dict[str, int], orphans: int) -> list[str]:
+           counts: dict[str, int], bad_times: dict[str, int]) -> list[str]:
     """One-line notes on everything of ``path`` that was damaged or dropped (empty: none)."""
     kept = sum(counts.values())
     notes = []
@@ -34,16 +37,20 @@ def losses(path: Path, scanner: RecordScanner, summary: Summary | None,
     elif stats is not None and stats.message_count != kept + sum(bad_times.values()):
         notes.append(f"{path}: the summary's statistics disagree with the records read: "
                      f"{_lost(stats.message_count, kept, summary, counts)}")
+    if not scanner.ends_with_footer:
+        notes.append(f"{path}: ends at byte {scanner.size} without the footer record and "
+                     "closing magic of a finished MCAP file: cut short, or still being "
+                     f"written; {kept} messages read, whatever followed is missing")
     notes.extend(f"{path}: {n} messages on {topic} have a time at or after 2**63 ns "
                  "(not representable as int64 nanoseconds; damaged) and were dropped"
                  for topic, n in sorted(bad_times.items()))
-    if orphans:
-        notes.append(f"{path}: {orphans} messages on channels whose channel record was "
+    if scanner.orphans:
+        notes.append(f"{path}: {scanner.orphans} messages on channels whose channel record was "
                      "damaged were dropped")
     return notes
 
 
-def metadata_loss(path: Path, damaged: bool, summary: Summary | None, cpt_read: bool,
+def metadata_loss(path: Path, incomplete: bool, summary: Summary | None, cpt_read: bool,
                   name: str) -> tuple[list[str], str | None]:
     """Notes when the ``name`` metadata record may be lost, and why the origin surely is.
 
@@ -59,8 +66,8 @@ def metadata_loss(path: Path, damaged: bool, summary: Summary | None, cpt_read: 
         lost = (f"{path}: the {name} metadata record (byte {index[0][0]}) is damaged: "
                 "origin/source unknown")
         return [f"{lost}; the log's source and chem settings are lost"], lost
-    if damaged and summary is None:
-        return [f"{path}: the damaged part could have held a {name} metadata record: if "
+    if incomplete and summary is None:
+        return [f"{path}: the damaged or missing part could have held a {name} metadata record: if "
                 "the log had one, its origin and source are lost and the origin is the "
                 "first fix; give the origin explicitly if you know it"], None
     return [], None

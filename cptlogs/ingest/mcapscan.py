@@ -15,8 +15,15 @@ with a matching CRC is read as that chunk.
 metadata index) when the footer's CRC proves it: where the footer points, or
 after the last DataEnd record when damage earlier in the file moved it.
 
-Messages are yielded as plain tuples ``(channel_id, log_time, publish_time,
-data)``; schemas, channels and metadata as ``mcap.records`` objects.
+:meth:`RecordScanner.records` yields messages as plain tuples ``(channel_id,
+sequence, log_time, publish_time, data)``; schemas, channels and metadata as
+``mcap.records`` objects.  :meth:`RecordScanner.messages` is the same stream with
+each message as a :class:`RawMessage` naming its channel's topic: the records the
+MCAP reader ingests.
+
+A file is read *complete* only when it ends with its footer record and closing
+magic (:attr:`RecordScanner.ends_with_footer`): a file without them is cut
+short, or still being written, even when it ends on a record boundary.
 """
 
 import io
@@ -24,6 +31,7 @@ import struct
 import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import lz4.frame
 import numpy as np
@@ -54,8 +62,23 @@ _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 _FOOTER_BYTES = 9 + 20
 _DATA_END_HEAD = _HEAD.pack(DATA_END, 4)
 
-MessageTuple = tuple[int, int, int, bytes]
+MessageTuple = tuple[int, int, int, int, bytes]
+"""``(channel_id, sequence, log_time, publish_time, data)`` of a message record."""
 Record = Schema | Channel | Metadata | MessageTuple
+
+
+class RawMessage(NamedTuple):
+    """A message record as the file stores it, with its channel (times in ns since the epoch)."""
+
+    channel: Channel
+    sequence: int
+    log_time: int
+    publish_time: int
+    data: bytes
+
+    @property
+    def topic(self) -> str:
+        return self.channel.topic
 
 
 class Damaged(Exception):
@@ -259,6 +282,20 @@ def read_summary(f: io.BufferedReader, size: int) -> Summary | None:
     moved it (a span deleted or repeated), right after the last DataEnd record
     within :data:`SUMMARY_SEARCH_BYTES` of the footer.
     """
+    tail = _footer(f, size)
+    if tail is None:
+        return None
+    footer_at = size - len(tail)
+    start, _, crc = struct.unpack_from("<QQI", tail, 9)
+    for candidate in (start, _after_data_end(f, footer_at)):
+        summary = _summary_at(f, candidate, footer_at, tail[:25], crc)
+        if summary is not None:
+            return summary
+    return None
+
+
+def _footer(f: io.BufferedReader, size: int) -> bytes | None:
+    """The footer record and closing magic that end the file, else None (cut short)."""
     footer_at = size - len(MAGIC) - _FOOTER_BYTES
     if footer_at < len(MAGIC):
         return None
@@ -267,12 +304,7 @@ def read_summary(f: io.BufferedReader, size: int) -> Summary | None:
     op, length = _HEAD.unpack_from(tail)
     if tail[-len(MAGIC):] != MAGIC or op != FOOTER or length != 20:
         return None
-    start, _, crc = struct.unpack_from("<QQI", tail, 9)
-    for candidate in (start, _after_data_end(f, footer_at)):
-        summary = _summary_at(f, candidate, footer_at, tail[:25], crc)
-        if summary is not None:
-            return summary
-    return None
+    return tail
 
 
 def _after_data_end(f: io.BufferedReader, footer_at: int) -> int:
@@ -330,17 +362,64 @@ class RecordScanner:
     """The records of a file's data section, read through damage (see the module docstring).
 
     ``damage`` lists what could not be read; ``recovered`` the records read
-    despite a damaged opcode.  ``position`` is the byte offset reached.
+    despite a damaged opcode; ``orphans`` the messages :meth:`messages` dropped
+    for want of a channel record.  ``position`` is the byte offset reached.
+    ``ends_with_footer`` says whether the file ends with its footer record and
+    closing magic; a file without them is cut short, or still being written.
     """
 
     def __init__(self, f: io.BufferedReader, size: int, summary: Summary | None) -> None:
         self.f = f
+        self.size = size
+        self.summary = summary
         self.end = summary.start if summary else size
+        self.ends_with_footer = summary is not None or _footer(f, size) is not None
         self.cut_short_at_end = summary is None  # the last record may be cut off
         self.damage: list[Damage] = []
         self.recovered: set[int] = set()
+        self.orphans = 0
         self.position = 0
         self._known_channels = set(summary.channels) if summary else set()
+
+    def messages(self) -> Iterator[Schema | Channel | Metadata | RawMessage]:
+        """:meth:`records` with each message as a :class:`RawMessage`, in file order.
+
+        A channel is the first record of its id.  A message whose channel record
+        was lost to damage takes the summary's copy, yielded (with its schema, when
+        that was lost too) just before the message, as if read there; a message of
+        a channel declared nowhere is counted in ``orphans`` and dropped.
+        """
+        channels: dict[int, Channel] = {}
+        schemas: set[int] = set()
+        for record in self.records():
+            if type(record) is tuple:
+                channel = channels.get(record[0])
+                if channel is None:
+                    yield from self._summary_channel(record[0], channels, schemas)
+                    channel = channels.get(record[0])
+                    if channel is None:
+                        self.orphans += 1
+                        continue
+                yield RawMessage(channel, *record[1:])
+                continue
+            if type(record) is Channel:
+                channels.setdefault(record.id, record)
+            elif type(record) is Schema:
+                schemas.add(record.id)
+            yield record
+
+    def _summary_channel(self, channel_id: int, channels: dict[int, Channel], schemas: set[int]
+                         ) -> Iterator[Schema | Channel]:
+        """The summary's channel ``channel_id`` (after its schema, if not read), if it has one."""
+        channel = self.summary.channels.get(channel_id) if self.summary else None
+        if channel is None:
+            return
+        schema = self.summary.schemas.get(channel.schema_id)
+        if channel.schema_id not in schemas and schema is not None:
+            schemas.add(schema.id)
+            yield schema
+        channels[channel_id] = channel
+        yield channel
 
     def records(self) -> Iterator[Record]:
         """Schemas, channels, metadata and message tuples in file order.

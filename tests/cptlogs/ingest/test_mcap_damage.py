@@ -5,7 +5,9 @@ What each chunk holds is found with the ``mcap`` library on the intact file
 wrote the file, never from cptlogs' reader.
 """
 
+import io
 import json
+import re
 import struct
 import subprocess
 import sys
@@ -16,9 +18,10 @@ import pytest
 import zstandard
 from click.testing import CliRunner
 from mcap.data_stream import ReadDataStream
+from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
-from mcap.records import Chunk, Message
-from mcap.stream_reader import breakup_chunk
+from mcap.records import Channel, Chunk, Message
+from mcap.stream_reader import StreamReader, breakup_chunk
 
 from cli.main import cli
 from cptlogs import Mission
@@ -355,3 +358,81 @@ def test_damaged_record_length_in_an_unchunked_file_costs_that_message(tmp_path,
     assert back.chem["value"].tolist() == [float(i) for i in range(N) if i != 1500]
     assert back.meta.provenance[0].complete is False
     assert any(f"1 of {N + 30} messages lost" in n for n in result.notes)
+
+
+STREAM_OF_TOPIC = {"/nav": "nav", "/adcp": "flow", "/fluorometer": "chem", "/behavior": "behavior"}
+
+
+def _boundaries(data: bytes) -> list[int]:
+    """Every offset where a top-level record ends, walked by opcode and length: from the
+    end of the opening magic to the end of the footer record (before the closing magic)."""
+    pos, out = 8, [8]
+    while pos < len(data) - 8:
+        op, length = struct.unpack_from("<BQ", data, pos)
+        pos += 9 + length
+        out.append(pos)
+        if op == 0x02:
+            break
+    return out
+
+
+def _library_topics(data: bytes) -> dict[str, int]:
+    """Messages per topic in the whole records of ``data``, by the mcap library's stream
+    reader (which raises where a file cut short ends)."""
+    topics, counts = {}, {}
+    try:
+        for record in StreamReader(io.BytesIO(data), skip_magic=False).records:
+            if isinstance(record, Channel):
+                topics.setdefault(record.id, record.topic)
+            elif isinstance(record, Message):
+                counts[topics[record.channel_id]] = counts.get(topics[record.channel_id], 0) + 1
+    except EndOfFile:
+        pass
+    return counts
+
+
+def test_every_cut_at_a_record_boundary_reads_as_cut_short(tmp_path):
+    """A copy of the duck mission ends at each boundary of its top-level records in turn
+    (the last one keeps the footer but not the closing magic): each keeps every message
+    of the records before the cut and says the file is cut short, complete: false."""
+    data = DUCK.read_bytes()
+    cuts = _boundaries(data)
+    assert cuts[-1] == len(data) - 8 and len(cuts) >= 20
+    log = tmp_path / "duck.mcap"
+    for cut in cuts:
+        log.write_bytes(data[:cut])
+        counts = _library_topics(data[:cut])
+        note = (f"{log}: ends at byte {cut} without the footer record and closing magic of a "
+                f"finished MCAP file: cut short, or still being written")
+        if not counts:
+            with pytest.raises(IngestError, match=re.escape(note)):
+                ingest([log], None)
+            continue
+        result = ingest([log], None)
+        (prov,) = result.mission.meta.provenance
+        assert prov.complete is False, cut
+        assert prov.messages == sum(counts.values()), cut
+        assert any(n.startswith(note) for n in result.notes), cut
+        for topic, stream in STREAM_OF_TOPIC.items():
+            assert len(getattr(result.mission, stream)) == counts.get(topic, 0), (cut, topic)
+    assert sum(_library_topics(data).values()) == _total(DUCK)
+
+
+def test_file_without_summary_but_with_its_footer_is_complete(tmp_path):
+    """A finished file need not have a summary: the footer and closing magic say it is."""
+    from mcap.writer import Writer
+
+    with open(tmp_path / "a.mcap", "wb") as f:
+        w = Writer(f, use_summary_offsets=False, use_statistics=False, use_chunking=False,
+                   repeat_channels=False, repeat_schemas=False)
+        w.start()
+        ch = w.register_channel("/fluorometer", "json", 0)
+        for i in range(5):
+            w.add_message(ch, log_time=T + i, publish_time=T + i, data=b'{"value": %d}' % i)
+        w.finish()
+    data = (tmp_path / "a.mcap").read_bytes()
+    assert struct.unpack_from("<Q", data, len(data) - 8 - 20)[0] == 0  # no summary
+    result = ingest([tmp_path / "a.mcap"], None)
+    assert result.mission.chem["value"].tolist() == [0, 1, 2, 3, 4]
+    assert result.mission.meta.provenance[0].complete is True
+    assert not result.notes
