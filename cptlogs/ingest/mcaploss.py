@@ -1,6 +1,7 @@
 """What a damaged MCAP file lost: the notes that mark its provenance incomplete.
 
-The damage the record scanner found, a file that ends without its footer
+The damage the record scanner found, a data section whose CRC does not match
+although every record read, a file that ends without its footer
 record and closing magic (cut short, or still being written, even on a record
 boundary), the messages the summary's Statistics record counts but the scan did
 not read (per topic when it counts per channel), messages dropped for times not
@@ -37,6 +38,10 @@ def losses(path: Path, scanner: RecordScanner, summary: Summary | None,
     elif stats is not None and stats.message_count != kept + sum(bad_times.values()):
         notes.append(f"{path}: the summary's statistics disagree with the records read: "
                      f"{_lost(stats.message_count, kept, summary, counts)}")
+    if scanner.data_crc_mismatch:
+        notes.append(f"{path}: the data section's CRC (in its DataEnd record) does not match "
+                     "its bytes: a record that no other check covers is damaged, so messages "
+                     f"may be altered or lost; {kept} messages read")
     if not scanner.ends_with_footer:
         notes.append(f"{path}: ends at byte {scanner.size} without the footer record and "
                      "closing magic of a finished MCAP file: cut short, or still being "

@@ -207,7 +207,7 @@ _PARSERS = {
     METADATA: _metadata,
     METADATA_INDEX: _skip_fields("u64", "u64", "text"),
     SUMMARY_OFFSET: _skip_fields("u16", "u64", "u64"),
-    DATA_END: _skip_fields("u32"),
+    DATA_END: _Cursor.u32,
 }
 _OPAQUE = {CHUNK_INDEX, ATTACHMENT, ATTACHMENT_INDEX}
 _INDEXES = {MESSAGE_INDEX, CHUNK_INDEX, ATTACHMENT_INDEX, METADATA_INDEX, SUMMARY_OFFSET}
@@ -366,6 +366,10 @@ class RecordScanner:
     for want of a channel record.  ``position`` is the byte offset reached.
     ``ends_with_footer`` says whether the file ends with its footer record and
     closing magic; a file without them is cut short, or still being written.
+    ``data_crc_mismatch`` says that a scan which found no damage reached a DataEnd
+    record whose data section CRC does not match the bytes before it: a record that
+    no other check covers (a message of an unchunked file, metadata, an index, a
+    length that lands on a record boundary) is damaged.
     """
 
     def __init__(self, f: io.BufferedReader, size: int, summary: Summary | None) -> None:
@@ -378,7 +382,10 @@ class RecordScanner:
         self.damage: list[Damage] = []
         self.recovered: set[int] = set()
         self.orphans = 0
+        self.data_crc_mismatch = False
         self.position = 0
+        self._crc, self._crc_at = zlib.crc32(MAGIC), len(MAGIC)
+        """The CRC of the bytes ``[0, _crc_at)``, read in order without damage."""
         self._known_channels = set(summary.channels) if summary else set()
 
     def messages(self) -> Iterator[Schema | Channel | Metadata | RawMessage]:
@@ -442,11 +449,20 @@ class RecordScanner:
             index_at = pos if op in _INDEXES else None
             if op == CHUNK:
                 yield from self._chunk(body, pos, nxt)
-            elif op in (DATA_END, FOOTER):
+            elif op == DATA_END:
+                self._check_data_crc(pos, body)
+                break
+            elif op == FOOTER:
                 break
             elif body is not None:
                 yield body
             pos = self.position = nxt
+
+    def _check_data_crc(self, pos: int, crc: int) -> None:
+        """Compare the DataEnd record's CRC (0: none) with the bytes read before ``pos``."""
+        if (crc and self._crc_at == pos and not self.damage and not self.recovered
+                and crc != self._crc):
+            self.data_crc_mismatch = True
 
     def _chunk(self, data: bytes, pos: int, nxt: int) -> Iterator[Record]:
         try:
@@ -470,6 +486,8 @@ class RecordScanner:
                           "(file cut short or length damaged)")
         body = self.f.read(length)
         nxt = pos + 9 + length
+        if pos == self._crc_at and op != DATA_END:
+            self._crc, self._crc_at = zlib.crc32(body, zlib.crc32(head, self._crc)), nxt
         if not _KNOWN[op]:
             return self._as_chunk(pos, body, nxt, Damaged(f"unknown opcode 0x{op:02x}"))
         if op == MESSAGE:

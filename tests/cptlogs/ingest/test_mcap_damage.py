@@ -28,6 +28,7 @@ from cptlogs import Mission
 from cptlogs.errors import IngestError
 from cptlogs.ingest import ingest
 from cptlogs.ingest.jsondepth import MAX_JSON_DEPTH
+from cptlogs.ingest.mcap import McapScan
 from cptlogs.ingest.mcapscan import MAX_CHUNK_BYTES
 from cptlogs.ingest.profile import Profile
 
@@ -304,10 +305,14 @@ def _hand_made(path: Path, bomb: bytes) -> None:
     messages = b"".join(_record(0x05, struct.pack("<HIQQ", 1, i, T + i, T + i)
                                 + b'{"value": %d}' % i) for i in range(5))
     good = channel + messages
-    path.write_bytes(b"\x89MCAP0\r\n" + _record(0x01, _text("") + _text("test")) + bomb
-                     + _chunk(good, zstandard.compress(good), len(good))
-                     + _record(0x0F, struct.pack("<I", 0))
-                     + _record(0x02, struct.pack("<QQI", 0, 0, 0)) + b"\x89MCAP0\r\n")
+    path.write_bytes(_file(bomb + _chunk(good, zstandard.compress(good), len(good))))
+
+
+def _file(records: bytes) -> bytes:
+    """Magic, header, ``records``, DataEnd and footer (no summary, no CRCs) and magic."""
+    return (b"\x89MCAP0\r\n" + _record(0x01, _text("") + _text("test")) + records
+            + _record(0x0F, struct.pack("<I", 0))
+            + _record(0x02, struct.pack("<QQI", 0, 0, 0)) + b"\x89MCAP0\r\n")
 
 
 def test_chunk_declaring_more_than_the_limit_is_refused(tmp_path):
@@ -436,3 +441,63 @@ def test_file_without_summary_but_with_its_footer_is_complete(tmp_path):
     assert result.mission.chem["value"].tolist() == [0, 1, 2, 3, 4]
     assert result.mission.meta.provenance[0].complete is True
     assert not result.notes
+
+
+def _unchunked_chem(tmp_path) -> tuple[Path, bytes, list[int]]:
+    """Five chem messages 10..14 in an unchunked file with a data section CRC (which the
+    mcap writers of the conformance files set) and no Statistics record to count them,
+    and where each message record starts."""
+    from mcap.writer import Writer
+
+    log = tmp_path / "a.mcap"
+    with open(log, "wb") as f:
+        w = Writer(f, use_chunking=False, enable_data_crcs=True, use_statistics=False)
+        w.start()
+        ch = w.register_channel("/fluorometer", "json", 0)
+        for i in range(5):
+            w.add_message(ch, log_time=T + i, publish_time=T + i, data=b'{"value": %d}' % (10 + i))
+        w.finish()
+    data = log.read_bytes()
+    starts = [data.index(b'{"value": %d}' % (10 + i)) - 9 - 22 for i in range(5)]
+    assert all(data[s] == 0x05 for s in starts)
+    return log, data, starts
+
+
+def test_flipped_digit_in_an_unchunked_message_fails_the_data_crc(tmp_path):
+    """Nothing checks a message outside chunks but the DataEnd record's data section CRC."""
+    log, data, _ = _unchunked_chem(tmp_path)
+    log.write_bytes(data.replace(b'{"value": 12}', b'{"value": 13}'))
+    result = ingest([log], None)
+    assert result.mission.chem["value"].tolist() == [10, 11, 13, 13, 14]
+    assert result.mission.meta.provenance[0].complete is False
+    assert any("the data section's CRC (in its DataEnd record) does not match its bytes"
+               in n for n in result.notes)
+
+
+def test_length_that_swallows_the_next_message_fails_the_data_crc(tmp_path):
+    """Message 1's length grows by exactly message 2's record: the scan goes on at message
+    3 and every check but the data section CRC passes."""
+    log, data, starts = _unchunked_chem(tmp_path)
+    one, two, three = starts[1:4]
+    length = struct.unpack_from("<Q", data, one + 1)[0] + (three - two)
+    log.write_bytes(data[:one + 1] + struct.pack("<Q", length) + data[one + 9:])
+    scan = McapScan(log, [])
+    scan.run(None)
+    notes, _ = scan.notes()
+    assert scan.counts == {"/fluorometer": 4}
+    assert notes == [f"{log}: the data section's CRC (in its DataEnd record) does not match "
+                     "its bytes: a record that no other check covers is damaged, so messages "
+                     "may be altered or lost; 4 messages read"]
+
+
+def test_message_on_a_channel_declared_nowhere_is_an_error(tmp_path):
+    """An intact chunk (its CRC matches) holding a message of a channel no record declares."""
+    channel = _record(0x04, struct.pack("<HH", 1, 0) + _text("/fluorometer") + _text("json")
+                      + struct.pack("<I", 0))
+    records = channel + b"".join(_record(0x05, struct.pack("<HIQQ", cid, 0, T, T) + b'{"value": 1}')
+                                 for cid in (1, 7))
+    (tmp_path / "a.mcap").write_bytes(_file(_chunk(records, zstandard.compress(records),
+                                                   len(records))))
+    with pytest.raises(IngestError, match=r"a\.mcap: 1 messages on channels that no channel "
+                                          r"record declares; the file is malformed"):
+        ingest([tmp_path / "a.mcap"], None)
