@@ -1,12 +1,15 @@
 """MCAP logs: JSON messages (and ROS 2 CDR messages with ``cptlogs[ros2]``).
 
-Records are streamed in file order by ``cptlogs.ingest.mcapscan`` (chunk sizes
-bounded, CRCs checked, damage skipped), batched per channel, decoded a batch at
+Messages are streamed in file order by ``cptlogs.ingest.mcapscan``
+(``RecordScanner.messages``: chunk sizes bounded, CRCs checked, damage skipped),
+batched per channel, decoded a batch at
 a time into Arrow tables and reduced to the mapped fields, so memory stays flat
 with log length.  A damaged or cut-short file keeps every record that reads;
 ``cptlogs.ingest.mcaploss`` says what was lost (against the summary's
-Statistics when there is one) and marks the file incomplete.  Channel and
-schema records lost with a damaged chunk are taken from the summary.
+Statistics when there is one) and marks the file incomplete.  A file that does
+not end with its footer record and closing magic is cut short (or still being
+written) and incomplete too, even when it ends on a record boundary.  Channel
+and schema records lost with a damaged chunk are taken from the summary.
 """
 
 import io
