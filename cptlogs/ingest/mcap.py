@@ -119,19 +119,29 @@ class McapScan:
         self.summary: Summary | None = None
         self.scanner: RecordScanner | None = None
         self.bad_times: dict[str, int] = {}
+        self.not_json: dict[str, int] = {}
+        """Per topic, the JSON messages set aside for not being JSON objects."""
+        self.not_json_error: NotJsonObject | None = None
 
     def notes(self) -> tuple[list[str], str | None]:
         """The notes on what was damaged, cut off or dropped (none: the file is complete),
         and why the log's origin is surely lost, if it is (see ``mcaploss``)."""
-        notes = losses(self.path, self.scanner, self.summary, self.counts, self.bad_times)
+        notes = losses(self.path, self.scanner, self.summary, self.counts,
+                       {"bad_times": self.bad_times, "not_json": self.not_json})
         lost_notes, frame_lost = metadata_loss(self.path, self.incomplete, self.summary,
                                                self.cpt_read, METADATA_NAME)
         return notes + lost_notes, frame_lost
 
     @property
+    def damaged(self) -> bool:
+        """Whether the scan found damage: a record that does not read, or a data section
+        whose CRC does not match."""
+        return bool(self.scanner.damage) or self.scanner.data_crc_mismatch
+
+    @property
     def incomplete(self) -> bool:
         """Whether part of the file could not be read: damaged, or cut short."""
-        return bool(self.scanner.damage) or not self.scanner.ends_with_footer
+        return self.damaged or not self.scanner.ends_with_footer
 
     def run(self, progress: Progress | None) -> None:
         """Read every record that can be read; what could not is in ``self.scanner.damage``."""
@@ -142,6 +152,8 @@ class McapScan:
             raise IngestError(f"cannot read {self.path}: {err.strerror}") from err
         for route in self.routes.values():
             self._flush(route)
+        if self.not_json_error is not None and not self.damaged:
+            raise self.not_json_error
         for channel in self.summary.channels.values() if self.summary else ():
             self.counts.setdefault(channel.topic, 0)
 
@@ -213,7 +225,7 @@ class McapScan:
         if not route.payloads:
             return
         where = f"{self.path}: topic {route.channel.topic}"
-        table = decode(route.channel, route.schema, route.payloads, str(self.path))
+        table = self._decode(route)
         clocks = {"log_time": _ns(route.log_time), "publish_time": _ns(route.publish_time)}
         for spec in route.specs:
             try:
@@ -226,6 +238,28 @@ class McapScan:
         route.payloads.clear()
         route.log_time = array("q")
         route.publish_time = array("q")
+
+
+    def _decode(self, route: _Route) -> pa.Table:
+        """The batch as a table.  JSON messages that are not JSON objects, among others
+        that are (bit flips), are set aside: counted per topic, their first error kept
+        for :meth:`run`, which raises it unless the file proves damaged.  A batch of
+        nothing else raises at once (the topic is not JSON)."""
+        try:
+            return decode(route.channel, route.schema, route.payloads, str(self.path))
+        except NotJsonObject as err:
+            bad = _not_json_objects(route.payloads)
+            if len(bad) == len(route.payloads):
+                raise
+            self.not_json_error = self.not_json_error or err
+            topic = route.channel.topic
+            self.not_json[topic] = self.not_json.get(topic, 0) + len(bad)
+            self.counts[topic] -= len(bad)
+            keep = [i for i in range(len(route.payloads)) if i not in bad]
+            route.payloads = [route.payloads[i] for i in keep]
+            route.log_time = array("q", [route.log_time[i] for i in keep])
+            route.publish_time = array("q", [route.publish_time[i] for i in keep])
+        return decode(route.channel, route.schema, route.payloads, str(self.path))
 
 
 def _ns(values: array) -> np.ndarray:
@@ -266,18 +300,35 @@ def decode_json(payloads: list[bytes], where: str) -> pa.Table:
             return table
     except (pa.ArrowInvalid, UnicodeDecodeError):
         pass
-    rows = []
-    for i, payload in enumerate(payloads):
-        try:
-            row = json.loads(payload)
-        except (UnicodeDecodeError, json.JSONDecodeError) as err:
-            raise IngestError(f"{where}: message {i} of this batch is not JSON: {err}") from err
-        if not isinstance(row, dict):
-            raise IngestError(f"{where}: message {i} is JSON {type(row).__name__}, "
-                              "expected an object")
-        rows.append(row)
+    rows = [_json_object(payload, f"{where}: message {i}") for i, payload in enumerate(payloads)]
     try:
         return pa.Table.from_pylist(rows)
     except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
         raise IngestError(f"{where}: messages disagree on a field's type: {err}") from err
+
+
+class NotJsonObject(IngestError):
+    """A JSON message that does not parse, or is not an object."""
+
+
+def _json_object(payload: bytes, where: str) -> dict:
+    """The JSON object ``payload`` (not too deep: see ``decode_json``); ``where`` names it."""
+    try:
+        row = json.loads(payload)
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise NotJsonObject(f"{where} of this batch is not JSON: {err}") from err
+    if not isinstance(row, dict):
+        raise NotJsonObject(f"{where} is JSON {type(row).__name__}, expected an object")
+    return row
+
+
+def _not_json_objects(payloads: list[bytes]) -> set[int]:
+    """The indices of the payloads that are not JSON objects."""
+    bad = set()
+    for i, payload in enumerate(payloads):
+        try:
+            _json_object(payload, "")
+        except NotJsonObject:
+            bad.add(i)
+    return bad
 

@@ -1,27 +1,38 @@
 """What a damaged MCAP file lost: the notes that mark its provenance incomplete.
 
-The damage the record scanner found, a data section whose CRC does not match
-although every record read, a file that ends without its footer
-record and closing magic (cut short, or still being written, even on a record
-boundary), the messages the summary's Statistics record counts but the scan did
-not read (per topic when it counts per channel), messages dropped for times not
-representable as int64 nanoseconds or for a channel record that was lost, and a
-``cpt`` metadata record the summary indexes but the scan could not read, or that
-the damaged or missing part of a file without summary could have held.  Any
-note at all means ``complete: false``.
+The damage the record scanner found; a data section whose CRC does not match
+although every record read; a file that ends without its footer record and
+closing magic (cut short, or still being written, even on a record boundary);
+the messages the summary's Statistics record counts but the scan did not read
+(per topic when it counts per channel); messages dropped for times not
+representable as int64 nanoseconds, for not being JSON objects in a damaged
+file, or for a channel record that was lost; and a ``cpt`` metadata record the
+summary indexes but the scan could not read, or that the damaged or missing
+part of a file without summary could have held.  Any note at all means
+``complete: false``.
 """
 
 from pathlib import Path
 
 from cptlogs.ingest.mcapscan import Damage, RecordScanner, Summary
 
+DROPPED = {
+    "bad_times": "have a time at or after 2**63 ns (not representable as int64 "
+                 "nanoseconds; damaged)",
+    "not_json": "are not JSON objects in a damaged file (damaged themselves)",
+}
+"""Why messages that were read are dropped, as the notes say it."""
 SHOWN_RANGES = 4
 """Damaged byte ranges named in a note; the rest are counted."""
 
 
 def losses(path: Path, scanner: RecordScanner, summary: Summary | None,
-           counts: dict[str, int], bad_times: dict[str, int]) -> list[str]:
-    """One-line notes on everything of ``path`` that was damaged or dropped (empty: none)."""
+           counts: dict[str, int], dropped: dict[str, dict[str, int]]) -> list[str]:
+    """One-line notes on everything of ``path`` that was damaged or dropped (empty: none).
+
+    ``counts`` are the messages kept per topic; ``dropped`` the messages read but
+    dropped, per reason (``DROPPED``) and topic.
+    """
     kept = sum(counts.values())
     notes = []
     if scanner.recovered:
@@ -35,7 +46,8 @@ def losses(path: Path, scanner: RecordScanner, summary: Summary | None,
                          "what was lost)")
         else:
             notes.append(f"{where}; {_lost(stats.message_count, kept, summary, counts)}")
-    elif stats is not None and stats.message_count != kept + sum(bad_times.values()):
+    elif stats is not None and stats.message_count != kept + sum(
+            n for per_topic in dropped.values() for n in per_topic.values()):
         notes.append(f"{path}: the summary's statistics disagree with the records read: "
                      f"{_lost(stats.message_count, kept, summary, counts)}")
     if scanner.data_crc_mismatch:
@@ -46,9 +58,8 @@ def losses(path: Path, scanner: RecordScanner, summary: Summary | None,
         notes.append(f"{path}: ends at byte {scanner.size} without the footer record and "
                      "closing magic of a finished MCAP file: cut short, or still being "
                      f"written; {kept} messages read, whatever followed is missing")
-    notes.extend(f"{path}: {n} messages on {topic} have a time at or after 2**63 ns "
-                 "(not representable as int64 nanoseconds; damaged) and were dropped"
-                 for topic, n in sorted(bad_times.items()))
+    notes.extend(f"{path}: {n} messages on {topic} {DROPPED[reason]} and were dropped"
+                 for reason, per_topic in dropped.items() for topic, n in sorted(per_topic.items()))
     if scanner.orphans:
         notes.append(f"{path}: {scanner.orphans} messages on channels whose channel record was "
                      "damaged were dropped")

@@ -443,7 +443,7 @@ def test_file_without_summary_but_with_its_footer_is_complete(tmp_path):
     assert not result.notes
 
 
-def _unchunked_chem(tmp_path) -> tuple[Path, bytes, list[int]]:
+def _unchunked_chem(tmp_path, data_crc: bool = True) -> tuple[Path, bytes, list[int]]:
     """Five chem messages 10..14 in an unchunked file with a data section CRC (which the
     mcap writers of the conformance files set) and no Statistics record to count them,
     and where each message record starts."""
@@ -451,7 +451,7 @@ def _unchunked_chem(tmp_path) -> tuple[Path, bytes, list[int]]:
 
     log = tmp_path / "a.mcap"
     with open(log, "wb") as f:
-        w = Writer(f, use_chunking=False, enable_data_crcs=True, use_statistics=False)
+        w = Writer(f, use_chunking=False, enable_data_crcs=data_crc, use_statistics=False)
         w.start()
         ch = w.register_channel("/fluorometer", "json", 0)
         for i in range(5):
@@ -488,6 +488,28 @@ def test_length_that_swallows_the_next_message_fails_the_data_crc(tmp_path):
     assert notes == [f"{log}: the data section's CRC (in its DataEnd record) does not match "
                      "its bytes: a record that no other check covers is damaged, so messages "
                      "may be altered or lost; 4 messages read"]
+
+
+def test_message_that_is_not_json_in_a_damaged_file_is_dropped(tmp_path):
+    """The data section CRC proves the file damaged: the message is counted lost, the
+    others kept (not the whole file refused)."""
+    log, data, _ = _unchunked_chem(tmp_path)
+    log.write_bytes(data.replace(b'{"value": 12}', b'{"value"; 12}'))
+    result = ingest([log], None)
+    assert result.mission.chem["value"].tolist() == [10, 11, 13, 14]
+    (prov,) = result.mission.meta.provenance
+    assert prov.complete is False and prov.messages == 4
+    assert f"{log}: 1 messages on /fluorometer are not JSON objects in a damaged file " \
+           "(damaged themselves) and were dropped" in result.notes
+
+
+def test_message_that_is_not_json_in_an_intact_file_is_an_error(tmp_path):
+    """Without proof of damage (no data section CRC here) the topic is not what it says."""
+    log, data, _ = _unchunked_chem(tmp_path, data_crc=False)
+    log.write_bytes(data.replace(b'{"value": 12}', b'{"value"; 12}'))
+    with pytest.raises(IngestError, match=r"a\.mcap: topic /fluorometer: message 2 of this "
+                                          r"batch is not JSON: Expecting ':' delimiter"):
+        ingest([log], None)
 
 
 def test_message_on_a_channel_declared_nowhere_is_an_error(tmp_path):
