@@ -31,7 +31,7 @@ from cptlogs.ingest import ros2
 from cptlogs.ingest.extract import extract_stream
 from cptlogs.ingest.jsondepth import MAX_JSON_DEPTH, first_too_deep
 from cptlogs.ingest.mcaploss import losses, metadata_loss
-from cptlogs.ingest.mcapscan import MAGIC, RawMessage, RecordScanner, Summary, read_summary
+from cptlogs.ingest.mcapscan import MAGIC, RecordScanner, Summary, read_summary
 from cptlogs.ingest.profile import Profile, StreamSpec
 from cptlogs.ingest.source import InputData, Progress, file_provenance
 
@@ -167,8 +167,8 @@ class McapScan:
         done = 0
         try:
             for i, record in enumerate(self.scanner.messages()):
-                if type(record) is RawMessage:
-                    self._message(record)
+                if type(record) is tuple:
+                    self._message(*record)
                 elif type(record) is Channel:
                     self._channel(record)
                 elif type(record) is Schema:
@@ -206,18 +206,20 @@ class McapScan:
         if specs:
             self.routes[channel.id] = _Route(channel, self.schemas.get(channel.schema_id), specs)
 
-    def _message(self, message: RawMessage) -> None:
-        topic = message.channel.topic
-        if (message.log_time | message.publish_time) >> 63:
+    def _message(self, channel: Channel, _sequence: int, log_time: int, publish_time: int,
+                 data: bytes) -> None:
+        """One :data:`~cptlogs.ingest.mcapscan.RawMessage`, counted and queued for its route."""
+        topic = channel.topic
+        if (log_time | publish_time) >> 63:
             self.bad_times[topic] = self.bad_times.get(topic, 0) + 1
             return
         self.counts[topic] += 1
-        route = self.routes.get(message.channel.id)
+        route = self.routes.get(channel.id)
         if route is None:
             return
-        route.payloads.append(message.data)
-        route.log_time.append(message.log_time)
-        route.publish_time.append(message.publish_time)
+        route.payloads.append(data)
+        route.log_time.append(log_time)
+        route.publish_time.append(publish_time)
         if len(route.payloads) >= BATCH_MESSAGES:
             self._flush(route)
 

@@ -18,8 +18,9 @@ after the last DataEnd record when damage earlier in the file moved it.
 :meth:`RecordScanner.records` yields messages as plain tuples ``(channel_id,
 sequence, log_time, publish_time, data)``; schemas, channels and metadata as
 ``mcap.records`` objects.  :meth:`RecordScanner.messages` is the same stream with
-each message as a :class:`RawMessage` naming its channel's topic: the records the
-MCAP reader ingests.
+each message as a :data:`RawMessage` tuple ``(channel, sequence, log_time,
+publish_time, data)`` carrying its channel record (and so its topic): the records
+the MCAP reader ingests.
 
 A file is read *complete* only when it ends with its footer record and closing
 magic (:attr:`RecordScanner.ends_with_footer`): a file without them is cut
@@ -31,7 +32,6 @@ import struct
 import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import lz4.frame
 import numpy as np
@@ -67,18 +67,11 @@ MessageTuple = tuple[int, int, int, int, bytes]
 Record = Schema | Channel | Metadata | MessageTuple
 
 
-class RawMessage(NamedTuple):
-    """A message record as the file stores it, with its channel (times in ns since the epoch)."""
-
-    channel: Channel
-    sequence: int
-    log_time: int
-    publish_time: int
-    data: bytes
-
-    @property
-    def topic(self) -> str:
-        return self.channel.topic
+RawMessage = tuple[Channel, int, int, int, bytes]
+"""``(channel, sequence, log_time, publish_time, data)`` of a message record, with its
+channel record (``channel.topic`` is its topic; times in ns since the epoch).  A plain
+tuple, like :data:`MessageTuple`: a named tuple per message makes the scan half again
+as slow."""
 
 
 class Damaged(Exception):
@@ -389,7 +382,7 @@ class RecordScanner:
         self._known_channels = set(summary.channels) if summary else set()
 
     def messages(self) -> Iterator[Schema | Channel | Metadata | RawMessage]:
-        """:meth:`records` with each message as a :class:`RawMessage`, in file order.
+        """:meth:`records` with each message as a :data:`RawMessage`, in file order.
 
         A channel is the first record of its id.  A message whose channel record
         was lost to damage takes the summary's copy, yielded (with its schema, when
@@ -407,7 +400,7 @@ class RecordScanner:
                     if channel is None:
                         self.orphans += 1
                         continue
-                yield RawMessage(channel, *record[1:])
+                yield (channel, *record[1:])
                 continue
             if type(record) is Channel:
                 channels.setdefault(record.id, record)

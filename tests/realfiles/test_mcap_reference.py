@@ -32,7 +32,7 @@ from mcap.stream_reader import StreamReader
 
 from cptlogs.ingest import ingest
 from cptlogs.ingest.mcap import McapScan
-from cptlogs.ingest.mcapscan import MAGIC, RawMessage, RecordScanner, read_summary
+from cptlogs.ingest.mcapscan import MAGIC, RecordScanner, read_summary
 
 ROOT = DATA.parent.parent
 CORPUS = of_kind("mcap")
@@ -76,8 +76,9 @@ def scanner_messages(f: io.BufferedReader | io.BytesIO, size: int
     """The messages cptlogs' scanner yields, with the scanner (its damage and footer)."""
     assert f.read(len(MAGIC)) == MAGIC
     scanner = RecordScanner(f, size, read_summary(f, size))
-    out = [(m.topic, m.log_time, m.publish_time, m.sequence, m.data)
-           for m in scanner.messages() if type(m) is RawMessage]
+    out = [(channel.topic, log_time, publish_time, sequence, data)
+           for channel, sequence, log_time, publish_time, data
+           in (m for m in scanner.messages() if type(m) is tuple)]
     return out, scanner
 
 
