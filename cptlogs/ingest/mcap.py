@@ -181,7 +181,7 @@ class McapScan:
         finally:
             if progress is not None:
                 _report(progress, size, done)
-        if self.scanner.orphans and not self.scanner.damage:
+        if self.scanner.orphans and not self.damaged:
             raise IngestError(f"{self.path}: {self.scanner.orphans} messages on channels that "
                               "no channel record declares; the file is malformed")
         self._moved_metadata()
