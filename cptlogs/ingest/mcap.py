@@ -241,7 +241,6 @@ class McapScan:
         route.log_time = array("q")
         route.publish_time = array("q")
 
-
     def _decode(self, route: _Route) -> pa.Table:
         """The batch as a table.  JSON messages that are not JSON objects, among others
         that are (bit flips), are set aside: counted per topic, their first error kept
@@ -333,4 +332,3 @@ def _not_json_objects(payloads: list[bytes]) -> set[int]:
         except NotJsonObject:
             bad.add(i)
     return bad
-

@@ -83,9 +83,9 @@ def metadata_loss(path: Path, incomplete: bool, summary: Summary | None, cpt_rea
                 "origin/source unknown")
         return [f"{lost}; the log's source and chem settings are lost"], lost
     if incomplete and summary is None:
-        return [f"{path}: the damaged or missing part could have held a {name} metadata record: if "
-                "the log had one, its origin and source are lost and the origin is the "
-                "first fix; give the origin explicitly if you know it"], None
+        return [f"{path}: the damaged or missing part could have held a {name} metadata "
+                "record: if the log had one, its origin and source are lost and the origin "
+                "is the first fix; give the origin explicitly if you know it"], None
     return [], None
 
 
