@@ -1,12 +1,15 @@
 """MCAP logs: JSON messages (and ROS 2 CDR messages with ``cptlogs[ros2]``).
 
-Records are streamed in file order by ``cptlogs.ingest.mcapscan`` (chunk sizes
-bounded, CRCs checked, damage skipped), batched per channel, decoded a batch at
+Messages are streamed in file order by ``cptlogs.ingest.mcapscan``
+(``RecordScanner.messages``: chunk sizes bounded, CRCs checked, damage skipped),
+batched per channel, decoded a batch at
 a time into Arrow tables and reduced to the mapped fields, so memory stays flat
 with log length.  A damaged or cut-short file keeps every record that reads;
 ``cptlogs.ingest.mcaploss`` says what was lost (against the summary's
-Statistics when there is one) and marks the file incomplete.  Channel and
-schema records lost with a damaged chunk are taken from the summary.
+Statistics when there is one) and marks the file incomplete.  A file that does
+not end with its footer record and closing magic is cut short (or still being
+written) and incomplete too, even when it ends on a record boundary.  Channel
+and schema records lost with a damaged chunk are taken from the summary.
 """
 
 import io
@@ -61,13 +64,9 @@ class McapReader:
 
     def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
         specs = [s for s in profile.specs() if not (s.from_profile and s.file and not s.topic)]
-        scan = _Scan(path, specs)
+        scan = McapScan(path, specs)
         scan.run(progress)
-        notes = losses(scan.path, scan.scanner, scan.summary, scan.counts, scan.bad_times,
-                       scan.orphans)
-        lost_notes, frame_lost = metadata_loss(path, bool(scan.scanner.damage), scan.summary,
-                                               scan.cpt_read, METADATA_NAME)
-        notes.extend(lost_notes)
+        notes, frame_lost = scan.notes()
         for note in notes:
             log.warning("%s", note)
         _check_topics(path, specs, scan, notes)
@@ -82,12 +81,12 @@ class McapReader:
         )
 
 
-def _check_topics(path: Path, specs: list[StreamSpec], scan: "_Scan", notes: list[str]
+def _check_topics(path: Path, specs: list[StreamSpec], scan: "McapScan", notes: list[str]
                   ) -> None:
     """Raise when a topic the profile names, or every topic of the layout, is absent."""
     found = {s.stream for route in scan.routes.values() for s in route.specs}
     missing = [s for s in specs if s.from_profile and s.topic and s.stream not in found]
-    if (missing or not scan.routes) and scan.scanner.damage:
+    if (missing or not scan.routes) and scan.incomplete:
         raise IngestError(f"{notes[0]}; no message of the topics asked for could be read")
     if missing:
         raise IngestError(f"{path}: no topic {missing[0].topic!r} for [{missing[0].stream}]; "
@@ -98,8 +97,12 @@ def _check_topics(path: Path, specs: list[StreamSpec], scan: "_Scan", notes: lis
                           option="profile")
 
 
-class _Scan:
-    """One pass over the records of a file."""
+class McapScan:
+    """One pass over the records of a file: the mapped streams, and what was lost.
+
+    ``McapScan(path, []).run(None)`` reads a file without decoding anything;
+    :meth:`notes` is then empty exactly when the reader marks the file complete.
+    """
 
     def __init__(self, path: Path, specs: list[StreamSpec]) -> None:
         self.path = path
@@ -116,7 +119,29 @@ class _Scan:
         self.summary: Summary | None = None
         self.scanner: RecordScanner | None = None
         self.bad_times: dict[str, int] = {}
-        self.orphans = 0
+        self.not_json: dict[str, int] = {}
+        """Per topic, the JSON messages set aside for not being JSON objects."""
+        self.not_json_error: NotJsonObject | None = None
+
+    def notes(self) -> tuple[list[str], str | None]:
+        """The notes on what was damaged, cut off or dropped (none: the file is complete),
+        and why the log's origin is surely lost, if it is (see ``mcaploss``)."""
+        notes = losses(self.path, self.scanner, self.summary, self.counts,
+                       {"bad_times": self.bad_times, "not_json": self.not_json})
+        lost_notes, frame_lost = metadata_loss(self.path, self.incomplete, self.summary,
+                                               self.cpt_read, METADATA_NAME)
+        return notes + lost_notes, frame_lost
+
+    @property
+    def damaged(self) -> bool:
+        """Whether the scan found damage: a record that does not read, or a data section
+        whose CRC does not match."""
+        return bool(self.scanner.damage) or self.scanner.data_crc_mismatch
+
+    @property
+    def incomplete(self) -> bool:
+        """Whether part of the file could not be read: damaged, or cut short."""
+        return self.damaged or not self.scanner.ends_with_footer
 
     def run(self, progress: Progress | None) -> None:
         """Read every record that can be read; what could not is in ``self.scanner.damage``."""
@@ -127,6 +152,8 @@ class _Scan:
             raise IngestError(f"cannot read {self.path}: {err.strerror}") from err
         for route in self.routes.values():
             self._flush(route)
+        if self.not_json_error is not None and not self.damaged:
+            raise self.not_json_error
         for channel in self.summary.channels.values() if self.summary else ():
             self.counts.setdefault(channel.topic, 0)
 
@@ -139,7 +166,7 @@ class _Scan:
         self.scanner = RecordScanner(f, size, self.summary)
         done = 0
         try:
-            for i, record in enumerate(self.scanner.records()):
+            for i, record in enumerate(self.scanner.messages()):
                 if type(record) is tuple:
                     self._message(*record)
                 elif type(record) is Channel:
@@ -154,6 +181,9 @@ class _Scan:
         finally:
             if progress is not None:
                 _report(progress, size, done)
+        if self.scanner.orphans and not self.damaged:
+            raise IngestError(f"{self.path}: {self.scanner.orphans} messages on channels that "
+                              "no channel record declares; the file is malformed")
         self._moved_metadata()
 
     def _moved_metadata(self) -> None:
@@ -168,7 +198,7 @@ class _Scan:
                 return
 
     def _channel(self, channel: Channel) -> None:
-        if channel.id in self.topics:  # repeated in the summary section
+        if channel.id in self.topics:  # repeated in the data section
             return
         self.topics[channel.id] = channel.topic
         self.counts.setdefault(channel.topic, 0)
@@ -176,18 +206,15 @@ class _Scan:
         if specs:
             self.routes[channel.id] = _Route(channel, self.schemas.get(channel.schema_id), specs)
 
-    def _message(self, channel_id: int, _sequence: int, log_time: int, publish_time: int,
+    def _message(self, channel: Channel, _sequence: int, log_time: int, publish_time: int,
                  data: bytes) -> None:
-        topic = self.topics.get(channel_id)
-        if topic is None:
-            topic = self._lost_channel(channel_id)
-            if topic is None:
-                return
+        """One :data:`~cptlogs.ingest.mcapscan.RawMessage`, counted and queued for its route."""
+        topic = channel.topic
         if (log_time | publish_time) >> 63:
             self.bad_times[topic] = self.bad_times.get(topic, 0) + 1
             return
         self.counts[topic] += 1
-        route = self.routes.get(channel_id)
+        route = self.routes.get(channel.id)
         if route is None:
             return
         route.payloads.append(data)
@@ -196,24 +223,11 @@ class _Scan:
         if len(route.payloads) >= BATCH_MESSAGES:
             self._flush(route)
 
-    def _lost_channel(self, channel_id: int) -> str | None:
-        """The topic of a channel whose record was not read: from the summary, else None."""
-        channel = self.summary.channels.get(channel_id) if self.summary else None
-        if channel is not None:
-            if channel.schema_id not in self.schemas and channel.schema_id in self.summary.schemas:
-                self.schemas[channel.schema_id] = self.summary.schemas[channel.schema_id]
-            self._channel(channel)
-            return channel.topic
-        if not self.scanner.damage:
-            raise IngestError(f"{self.path}: message on unknown channel {channel_id}")
-        self.orphans += 1
-        return None
-
     def _flush(self, route: _Route) -> None:
         if not route.payloads:
             return
         where = f"{self.path}: topic {route.channel.topic}"
-        table = decode(route.channel, route.schema, route.payloads, str(self.path))
+        table = self._decode(route)
         clocks = {"log_time": _ns(route.log_time), "publish_time": _ns(route.publish_time)}
         for spec in route.specs:
             try:
@@ -226,6 +240,27 @@ class _Scan:
         route.payloads.clear()
         route.log_time = array("q")
         route.publish_time = array("q")
+
+    def _decode(self, route: _Route) -> pa.Table:
+        """The batch as a table.  JSON messages that are not JSON objects, among others
+        that are (bit flips), are set aside: counted per topic, their first error kept
+        for :meth:`run`, which raises it unless the file proves damaged.  A batch of
+        nothing else raises at once (the topic is not JSON)."""
+        try:
+            return decode(route.channel, route.schema, route.payloads, str(self.path))
+        except NotJsonObject as err:
+            bad = _not_json_objects(route.payloads)
+            if len(bad) == len(route.payloads):
+                raise
+            self.not_json_error = self.not_json_error or err
+            topic = route.channel.topic
+            self.not_json[topic] = self.not_json.get(topic, 0) + len(bad)
+            self.counts[topic] -= len(bad)
+            keep = [i for i in range(len(route.payloads)) if i not in bad]
+            route.payloads = [route.payloads[i] for i in keep]
+            route.log_time = array("q", [route.log_time[i] for i in keep])
+            route.publish_time = array("q", [route.publish_time[i] for i in keep])
+        return decode(route.channel, route.schema, route.payloads, str(self.path))
 
 
 def _ns(values: array) -> np.ndarray:
@@ -266,18 +301,34 @@ def decode_json(payloads: list[bytes], where: str) -> pa.Table:
             return table
     except (pa.ArrowInvalid, UnicodeDecodeError):
         pass
-    rows = []
-    for i, payload in enumerate(payloads):
-        try:
-            row = json.loads(payload)
-        except (UnicodeDecodeError, json.JSONDecodeError) as err:
-            raise IngestError(f"{where}: message {i} of this batch is not JSON: {err}") from err
-        if not isinstance(row, dict):
-            raise IngestError(f"{where}: message {i} is JSON {type(row).__name__}, "
-                              "expected an object")
-        rows.append(row)
+    rows = [_json_object(payload, f"{where}: message {i}") for i, payload in enumerate(payloads)]
     try:
         return pa.Table.from_pylist(rows)
     except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
         raise IngestError(f"{where}: messages disagree on a field's type: {err}") from err
 
+
+class NotJsonObject(IngestError):
+    """A JSON message that does not parse, or is not an object."""
+
+
+def _json_object(payload: bytes, where: str) -> dict:
+    """The JSON object ``payload`` (not too deep: see ``decode_json``); ``where`` names it."""
+    try:
+        row = json.loads(payload)
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise NotJsonObject(f"{where} of this batch is not JSON: {err}") from err
+    if not isinstance(row, dict):
+        raise NotJsonObject(f"{where} is JSON {type(row).__name__}, expected an object")
+    return row
+
+
+def _not_json_objects(payloads: list[bytes]) -> set[int]:
+    """The indices of the payloads that are not JSON objects."""
+    bad = set()
+    for i, payload in enumerate(payloads):
+        try:
+            _json_object(payload, "")
+        except NotJsonObject:
+            bad.add(i)
+    return bad

@@ -5,7 +5,9 @@ What each chunk holds is found with the ``mcap`` library on the intact file
 wrote the file, never from cptlogs' reader.
 """
 
+import io
 import json
+import re
 import struct
 import subprocess
 import sys
@@ -16,15 +18,17 @@ import pytest
 import zstandard
 from click.testing import CliRunner
 from mcap.data_stream import ReadDataStream
+from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
-from mcap.records import Chunk, Message
-from mcap.stream_reader import breakup_chunk
+from mcap.records import Channel, Chunk, Message
+from mcap.stream_reader import StreamReader, breakup_chunk
 
 from cli.main import cli
 from cptlogs import Mission
 from cptlogs.errors import IngestError
 from cptlogs.ingest import ingest
 from cptlogs.ingest.jsondepth import MAX_JSON_DEPTH
+from cptlogs.ingest.mcap import McapScan
 from cptlogs.ingest.mcapscan import MAX_CHUNK_BYTES
 from cptlogs.ingest.profile import Profile
 
@@ -301,10 +305,14 @@ def _hand_made(path: Path, bomb: bytes) -> None:
     messages = b"".join(_record(0x05, struct.pack("<HIQQ", 1, i, T + i, T + i)
                                 + b'{"value": %d}' % i) for i in range(5))
     good = channel + messages
-    path.write_bytes(b"\x89MCAP0\r\n" + _record(0x01, _text("") + _text("test")) + bomb
-                     + _chunk(good, zstandard.compress(good), len(good))
-                     + _record(0x0F, struct.pack("<I", 0))
-                     + _record(0x02, struct.pack("<QQI", 0, 0, 0)) + b"\x89MCAP0\r\n")
+    path.write_bytes(_file(bomb + _chunk(good, zstandard.compress(good), len(good))))
+
+
+def _file(records: bytes) -> bytes:
+    """Magic, header, ``records``, DataEnd and footer (no summary, no CRCs) and magic."""
+    return (b"\x89MCAP0\r\n" + _record(0x01, _text("") + _text("test")) + records
+            + _record(0x0F, struct.pack("<I", 0))
+            + _record(0x02, struct.pack("<QQI", 0, 0, 0)) + b"\x89MCAP0\r\n")
 
 
 def test_chunk_declaring_more_than_the_limit_is_refused(tmp_path):
@@ -355,3 +363,163 @@ def test_damaged_record_length_in_an_unchunked_file_costs_that_message(tmp_path,
     assert back.chem["value"].tolist() == [float(i) for i in range(N) if i != 1500]
     assert back.meta.provenance[0].complete is False
     assert any(f"1 of {N + 30} messages lost" in n for n in result.notes)
+
+
+STREAM_OF_TOPIC = {"/nav": "nav", "/adcp": "flow", "/fluorometer": "chem", "/behavior": "behavior"}
+
+
+def _boundaries(data: bytes) -> list[int]:
+    """Every offset where a top-level record ends, walked by opcode and length: from the
+    end of the opening magic to the end of the footer record (before the closing magic)."""
+    pos, out = 8, [8]
+    while pos < len(data) - 8:
+        op, length = struct.unpack_from("<BQ", data, pos)
+        pos += 9 + length
+        out.append(pos)
+        if op == 0x02:
+            break
+    return out
+
+
+def _library_topics(data: bytes) -> dict[str, int]:
+    """Messages per topic in the whole records of ``data``, by the mcap library's stream
+    reader (which raises where a file cut short ends)."""
+    topics, counts = {}, {}
+    try:
+        for record in StreamReader(io.BytesIO(data), skip_magic=False).records:
+            if isinstance(record, Channel):
+                topics.setdefault(record.id, record.topic)
+            elif isinstance(record, Message):
+                counts[topics[record.channel_id]] = counts.get(topics[record.channel_id], 0) + 1
+    except EndOfFile:
+        pass
+    return counts
+
+
+def test_every_cut_at_a_record_boundary_reads_as_cut_short(tmp_path):
+    """A copy of the duck mission ends at each boundary of its top-level records in turn
+    (the last one keeps the footer but not the closing magic): each keeps every message
+    of the records before the cut and says the file is cut short, complete: false."""
+    data = DUCK.read_bytes()
+    cuts = _boundaries(data)
+    assert cuts[-1] == len(data) - 8 and len(cuts) >= 20
+    log = tmp_path / "duck.mcap"
+    for cut in cuts:
+        log.write_bytes(data[:cut])
+        counts = _library_topics(data[:cut])
+        note = (f"{log}: ends at byte {cut} without the footer record and closing magic of a "
+                f"finished MCAP file: cut short, or still being written")
+        if not counts:
+            with pytest.raises(IngestError, match=re.escape(note)):
+                ingest([log], None)
+            continue
+        result = ingest([log], None)
+        (prov,) = result.mission.meta.provenance
+        assert prov.complete is False, cut
+        assert prov.messages == sum(counts.values()), cut
+        assert any(n.startswith(note) for n in result.notes), cut
+        for topic, stream in STREAM_OF_TOPIC.items():
+            assert len(getattr(result.mission, stream)) == counts.get(topic, 0), (cut, topic)
+    assert sum(_library_topics(data).values()) == _total(DUCK)
+
+
+def test_file_without_summary_but_with_its_footer_is_complete(tmp_path):
+    """A finished file need not have a summary: the footer and closing magic say it is."""
+    from mcap.writer import Writer
+
+    with open(tmp_path / "a.mcap", "wb") as f:
+        w = Writer(f, use_summary_offsets=False, use_statistics=False, use_chunking=False,
+                   repeat_channels=False, repeat_schemas=False)
+        w.start()
+        ch = w.register_channel("/fluorometer", "json", 0)
+        for i in range(5):
+            w.add_message(ch, log_time=T + i, publish_time=T + i, data=b'{"value": %d}' % i)
+        w.finish()
+    data = (tmp_path / "a.mcap").read_bytes()
+    assert struct.unpack_from("<Q", data, len(data) - 8 - 20)[0] == 0  # no summary
+    result = ingest([tmp_path / "a.mcap"], None)
+    assert result.mission.chem["value"].tolist() == [0, 1, 2, 3, 4]
+    assert result.mission.meta.provenance[0].complete is True
+    assert not result.notes
+
+
+def _unchunked_chem(tmp_path, data_crc: bool = True) -> tuple[Path, bytes, list[int]]:
+    """Five chem messages 10..14 in an unchunked file with a data section CRC (which the
+    mcap writers of the conformance files set) and no Statistics record to count them,
+    and where each message record starts."""
+    from mcap.writer import Writer
+
+    log = tmp_path / "a.mcap"
+    with open(log, "wb") as f:
+        w = Writer(f, use_chunking=False, enable_data_crcs=data_crc, use_statistics=False)
+        w.start()
+        ch = w.register_channel("/fluorometer", "json", 0)
+        for i in range(5):
+            w.add_message(ch, log_time=T + i, publish_time=T + i, data=b'{"value": %d}' % (10 + i))
+        w.finish()
+    data = log.read_bytes()
+    starts = [data.index(b'{"value": %d}' % (10 + i)) - 9 - 22 for i in range(5)]
+    assert all(data[s] == 0x05 for s in starts)
+    return log, data, starts
+
+
+def test_flipped_digit_in_an_unchunked_message_fails_the_data_crc(tmp_path):
+    """Nothing checks a message outside chunks but the DataEnd record's data section CRC."""
+    log, data, _ = _unchunked_chem(tmp_path)
+    log.write_bytes(data.replace(b'{"value": 12}', b'{"value": 13}'))
+    result = ingest([log], None)
+    assert result.mission.chem["value"].tolist() == [10, 11, 13, 13, 14]
+    assert result.mission.meta.provenance[0].complete is False
+    assert any("the data section's CRC (in its DataEnd record) does not match its bytes"
+               in n for n in result.notes)
+
+
+def test_length_that_swallows_the_next_message_fails_the_data_crc(tmp_path):
+    """Message 1's length grows by exactly message 2's record: the scan goes on at message
+    3 and every check but the data section CRC passes."""
+    log, data, starts = _unchunked_chem(tmp_path)
+    one, two, three = starts[1:4]
+    length = struct.unpack_from("<Q", data, one + 1)[0] + (three - two)
+    log.write_bytes(data[:one + 1] + struct.pack("<Q", length) + data[one + 9:])
+    scan = McapScan(log, [])
+    scan.run(None)
+    notes, _ = scan.notes()
+    assert scan.counts == {"/fluorometer": 4}
+    assert notes == [f"{log}: the data section's CRC (in its DataEnd record) does not match "
+                     "its bytes: a record that no other check covers is damaged, so messages "
+                     "may be altered or lost; 4 messages read"]
+
+
+def test_message_that_is_not_json_in_a_damaged_file_is_dropped(tmp_path):
+    """The data section CRC proves the file damaged: the message is counted lost, the
+    others kept (not the whole file refused)."""
+    log, data, _ = _unchunked_chem(tmp_path)
+    log.write_bytes(data.replace(b'{"value": 12}', b'{"value"; 12}'))
+    result = ingest([log], None)
+    assert result.mission.chem["value"].tolist() == [10, 11, 13, 14]
+    (prov,) = result.mission.meta.provenance
+    assert prov.complete is False and prov.messages == 4
+    assert f"{log}: 1 messages on /fluorometer are not JSON objects in a damaged file " \
+           "(damaged themselves) and were dropped" in result.notes
+
+
+def test_message_that_is_not_json_in_an_intact_file_is_an_error(tmp_path):
+    """Without proof of damage (no data section CRC here) the topic is not what it says."""
+    log, data, _ = _unchunked_chem(tmp_path, data_crc=False)
+    log.write_bytes(data.replace(b'{"value": 12}', b'{"value"; 12}'))
+    with pytest.raises(IngestError, match=r"a\.mcap: topic /fluorometer: message 2 of this "
+                                          r"batch is not JSON: Expecting ':' delimiter"):
+        ingest([log], None)
+
+
+def test_message_on_a_channel_declared_nowhere_is_an_error(tmp_path):
+    """An intact chunk (its CRC matches) holding a message of a channel no record declares."""
+    channel = _record(0x04, struct.pack("<HH", 1, 0) + _text("/fluorometer") + _text("json")
+                      + struct.pack("<I", 0))
+    records = channel + b"".join(_record(0x05, struct.pack("<HIQQ", cid, 0, T, T) + b'{"value": 1}')
+                                 for cid in (1, 7))
+    (tmp_path / "a.mcap").write_bytes(_file(_chunk(records, zstandard.compress(records),
+                                                   len(records))))
+    with pytest.raises(IngestError, match=r"a\.mcap: 1 messages on channels that no channel "
+                                          r"record declares; the file is malformed"):
+        ingest([tmp_path / "a.mcap"], None)
