@@ -11,6 +11,7 @@ import click
 
 from cli.spelling import SpellingCommand, parse_origin
 from cptlogs.errors import IngestError
+from cptlogs.flowref import MODES
 
 if TYPE_CHECKING:
     from cptlogs.ingest import IngestResult
@@ -48,6 +49,10 @@ def _size(path: Path) -> int:
 @click.option("--declination", type=float, metavar="DEG",
               help="Magnetic declination, degrees east positive, added to compass headings and "
                    "flow directions  [default: the profile's, else 0].")
+@click.option("--reference", type=click.Choice(MODES),
+              help="What ADCP water velocities are referenced to: bottom-track, gps (VTG, else "
+                   "GGA differences), none, or auto (bottom track where valid, else GPS)  "
+                   "[default: the profile's, else auto].")
 @click.option("--allow-disjoint", is_flag=True,
               help="Merge inputs whose time spans do not overlap (more than 5 min apart).")
 @click.option("--force", is_flag=True, help="Replace a mission directory cptlogs wrote.")
@@ -56,8 +61,8 @@ def _size(path: Path) -> int:
                                               "nothing.")
 def ingest(inputs: tuple[Path, ...], output: Path | None, profiles: tuple[str, ...],
            origin: str | None, mission_id: str | None, time_offsets: tuple[str, ...],
-           declination: float | None, allow_disjoint: bool, force: bool, strict: bool,
-           dry_run: bool) -> None:
+           declination: float | None, reference: str | None, allow_disjoint: bool,
+           force: bool, strict: bool, dry_run: bool) -> None:
     """Ingest INPUTS (MCAP files, CSV folders or files, PD0 files) into a mission dataset."""
     from cptlogs.ingest import ingest as ingest_logs
 
@@ -65,7 +70,7 @@ def ingest(inputs: tuple[Path, ...], output: Path | None, profiles: tuple[str, .
         raise IngestError("give the mission directory to write with -o/--output")
     kwargs = dict(profile=profiles, origin=parse_origin(origin), mission_id=mission_id,
                   time_offsets=parse_time_offsets(time_offsets), declination_deg=declination,
-                  allow_disjoint=allow_disjoint, force=force, strict=strict)
+                  reference=reference, allow_disjoint=allow_disjoint, force=force, strict=strict)
     target = None if dry_run else output
     total = sum(_size(p) for p in inputs)
     if total > PROGRESS_BYTES:

@@ -103,13 +103,21 @@ def json_mcap():
 def rewrite_table(mission_dir: Path, stream: str, edit) -> None:
     """Replace one Parquet table of a written mission by ``edit(DataFrame)``, keeping its schema.
 
-    NaN and inf stay floats (not nulls), as a tampered or foreign file may hold them.
+    NaN and inf stay floats (not nulls), as a tampered or foreign file may hold them; a
+    missing text is null.
     """
     file = mission_dir / f"{stream}.parquet"
     table = pq.read_table(file)
     df = edit(table.to_pandas())
-    arrays = [pa.array(df[f.name] if f.name == "time" else df[f.name].to_numpy(), type=f.type)
-              for f in table.schema]
+
+    def column(f: pa.Field) -> pa.Array:
+        if f.name == "time":
+            return pa.array(df[f.name], type=f.type)
+        if pa.types.is_string(f.type):
+            return pa.array(df[f.name], type=f.type, from_pandas=True)
+        return pa.array(df[f.name].to_numpy(), type=f.type)
+
+    arrays = [column(f) for f in table.schema]
     pq.write_table(pa.Table.from_arrays(arrays, schema=table.schema), file)
 
 

@@ -15,6 +15,7 @@ import pyarrow as pa
 from cptlogs.dataset.meta import InputStream, StreamInfo
 from cptlogs.dataset.schema import PROFILE, column_array, columns
 from cptlogs.errors import CptlogsError
+from cptlogs.flowref import REFERENCES
 from cptlogs.geo import LocalFrame
 from cptlogs.timefmt import PLAUSIBLE_RANGE, iso_utc, parse_iso_ns, plausible
 
@@ -57,6 +58,8 @@ def _check_stream(mission: "Mission", stream: str,
     if table.num_rows == 0:
         return [f"{stream}: the table has 0 rows (a stream that is present has at least one)"], None
     problems = _check_values(stream, table)
+    if stream == "flow":
+        problems += _check_references(table)
     found, t = _check_times(stream, table)
     if t is None:
         return [*problems, *found], None
@@ -64,6 +67,13 @@ def _check_stream(mission: "Mission", stream: str,
     if in_order and StreamInfo.of(t) != mission.meta.streams[stream]:
         found.append(f"{stream}: mission.json streams entry does not match the table")
     return [*problems, *found], int(t.min())
+
+
+def _check_references(table: pa.Table) -> list[str]:
+    """``flow.reference`` holds null or one of :data:`REFERENCES`."""
+    values = {v for v in table.column("reference").to_pylist() if v is not None}
+    bad = sorted(values - set(REFERENCES))
+    return [f"flow: reference values {bad} are not one of {list(REFERENCES)}"] if bad else []
 
 
 def _check_times(name: str, table: pa.Table) -> tuple[list[str], np.ndarray | None]:
@@ -99,6 +109,8 @@ def _check_values(stream: str, table: pa.Table) -> list[str]:
     problems = []
     for spec in columns(stream):
         if spec.name == "time":
+            continue
+        if not pa.types.is_floating(spec.type) and spec.nullable:
             continue
         if not pa.types.is_floating(spec.type):
             bad = table.column(spec.name).null_count

@@ -268,7 +268,7 @@ class MissionMeta:
 
 def _ingest(obj: dict[str, Any]) -> IngestRecord | None:
     """The ``ingest`` record: a required key (null allowed) from format 2, absent before."""
-    if obj["format"] != FORMAT:
+    if obj["format"] == READABLE_FORMATS[0]:
         if "ingest" in obj:
             raise DatasetError(f"mission.json: {obj['format']!r} has no 'ingest' key")
         return None

@@ -24,6 +24,7 @@ from cptlogs.dataset.meta import (
     as_origin,
 )
 from cptlogs.dataset.schema import (
+    FORMAT,
     PROFILE,
     READABLE_FORMATS,
     STREAMS,
@@ -139,9 +140,10 @@ class Mission:
         unknown = set(meta.streams) - set(STREAMS)
         if unknown:
             raise DatasetError(f"{meta_path}: unknown streams {sorted(unknown)}")
-        tables = {name: read_table(path, name) for name in meta.streams}
+        version = doc["format"]
+        tables = {name: read_table(path, name, version) for name in meta.streams}
         if (path / table_file(PROFILE)).is_file():
-            tables[PROFILE] = read_table(path, PROFILE)
+            tables[PROFILE] = read_table(path, PROFILE, version)
         mission = cls(meta=meta, path=path, **tables)
         if check:
             problems = check_mission(mission)
@@ -331,6 +333,9 @@ def normalise_table(stream: str, df: "pd.DataFrame") -> "pd.DataFrame":
     for spec in specs:
         if spec.name == "time":
             out["time"] = pd.to_datetime(df["time"], utc=True).dt.as_unit("ns")
+        elif spec.type == pa.string() and spec.nullable:
+            values = df[spec.name] if spec.name in df.columns else None
+            out[spec.name] = pd.Series(values, index=df.index, dtype="str")
         elif spec.type == pa.string():
             out[spec.name] = df[spec.name].astype("str")
         elif not spec.nullable and not pa.types.is_floating(spec.type):
@@ -350,11 +355,12 @@ def to_arrow(stream: str, df: "pd.DataFrame", chem_units: str | None = None) -> 
     return pa.Table.from_arrays(arrays, schema=schema)
 
 
-def read_table(path: Path, stream: str) -> pa.Table:
+def read_table(path: Path, stream: str, format_version: str = FORMAT) -> pa.Table:
     """Read and check one stream's (or ``flow_profile``'s) Parquet table of the mission at
-    ``path``: every page checksum, every text valid UTF-8, the columns and types of the
-    format.  The one reader of a mission's tables (:meth:`Mission.open`); read as one
-    file, not through ``pyarrow.dataset`` (which loads pandas)."""
+    ``path``: every page checksum, every text valid UTF-8, the columns and types of its
+    ``format_version``; a column that version lacks is added as nulls.  The one reader
+    of a mission's tables (:meth:`Mission.open`); read as one file, not through
+    ``pyarrow.dataset`` (which loads pandas)."""
     file = path / table_file(stream)
     try:  # a damaged file: a failed page checksum, bytes that are not UTF-8 text, ...
         with pq.ParquetFile(file, page_checksum_verification=True) as parquet:
@@ -363,11 +369,15 @@ def read_table(path: Path, stream: str) -> pa.Table:
         names = table.schema.names
     except (OSError, pa.ArrowException, UnicodeDecodeError) as err:
         raise DatasetError(f"{file}: cannot read the {stream} table: {err}") from err
-    expected = arrow_schema(stream)
+    expected = arrow_schema(stream, format_version=format_version)
     if not table.schema.equals(expected, check_metadata=False):
         raise DatasetError(
             f"{file}: columns {names} with types "
             f"{[str(t) for t in table.schema.types]} do not match the format: "
             f"expected {expected.names} with types {[str(t) for t in expected.types]}"
         )
+    current = arrow_schema(stream)
+    for index, column in enumerate(current):
+        if column.name not in names:
+            table = table.add_column(index, column, pa.nulls(table.num_rows, column.type))
     return table

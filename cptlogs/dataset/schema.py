@@ -1,4 +1,4 @@
-"""The tables of a mission dataset (format version 2): columns, types and quantities.
+"""The tables of a mission dataset (format version 3): columns, types and quantities.
 
 This module is the machine-readable half of ``docs/dataset.md``; the two change
 together, and only with the format version.
@@ -12,9 +12,10 @@ import pyarrow as pa
 from cptlogs.dataset import units
 from cptlogs.dataset.units import Quantity
 
-FORMAT = "cptlogs.mission/2"
-READABLE_FORMATS = ("cptlogs.mission/1", FORMAT)
-"""Every format version a reader accepts; format 1 lacks ``mission.json``'s ``ingest``."""
+FORMAT = "cptlogs.mission/3"
+READABLE_FORMATS = ("cptlogs.mission/1", "cptlogs.mission/2", FORMAT)
+"""Every format version a reader accepts; format 1 lacks ``mission.json``'s ``ingest``,
+formats 1 and 2 lack ``flow``'s ``reference`` column (:data:`NEWER_COLUMNS`)."""
 TIME_TYPE = pa.timestamp("ns", tz="UTC")
 
 
@@ -48,6 +49,7 @@ TABLES: dict[str, tuple[ColumnSpec, ...]] = {
         _time(),
         ColumnSpec("east_mps", pa.float64(), False, units.EAST),
         ColumnSpec("north_mps", pa.float64(), False, units.NORTH),
+        ColumnSpec("reference", pa.string(), True, units.REFERENCE),
     ),
     "chem": (
         _time(),
@@ -60,6 +62,12 @@ TABLES: dict[str, tuple[ColumnSpec, ...]] = {
 }
 
 STREAMS: tuple[str, ...] = tuple(TABLES)
+
+NEWER_COLUMNS: dict[str, dict[str, tuple[str, ...]]] = {
+    "cptlogs.mission/1": {"flow": ("reference",)},
+    "cptlogs.mission/2": {"flow": ("reference",)},
+}
+"""Per older format, the columns of each table it lacks (read as null)."""
 
 PROFILE = "flow_profile"
 """The optional per-cell ADCP table: not a stream (no ``mission.json`` entry, not in t0)."""
@@ -82,15 +90,18 @@ def columns(table: str) -> tuple[ColumnSpec, ...]:
     return TABLES[table] if table in TABLES else OPTIONAL_TABLES[table]
 
 
-def arrow_schema(stream: str, chem_units: str | None = None) -> pa.Schema:
+def arrow_schema(stream: str, chem_units: str | None = None,
+                 format_version: str = FORMAT) -> pa.Schema:
     """The Arrow schema of one stream's (or optional table's) Parquet table.
 
     Each field's metadata holds its quantity's unit, CF standard name and angle
     convention (``dataset.units``); ``chem_units`` is the unit of the chem value.
+    An older ``format_version`` leaves out the columns it lacks.
     """
+    lacks = NEWER_COLUMNS.get(format_version, {}).get(stream, ())
     return pa.schema([pa.field(c.name, c.type, nullable=c.nullable,
                                metadata=c.quantity.metadata(chem_units))
-                      for c in columns(stream)])
+                      for c in columns(stream) if c.name not in lacks])
 
 
 def table_file(stream: str) -> str:

@@ -62,6 +62,8 @@ MODE = Quantity("1", None, "the vehicle's own behaviour name")
 CELL = Quantity("1", None, "1-based depth cell, 1 nearest the transducer")
 RANGE = Quantity("m", None, "metres from the transducer to the cell centre along the "
                  "instrument axis")
+REFERENCE = Quantity("1", None, "what the platform's motion was taken from: bottom-track, "
+                     "gps or none (null: not an ADCP's velocity)")
 GOOD = Quantity("1", None, "the cell passed every quality screen")
 USED = Quantity("1", None, "the cell is in this time's flow row")
 FLOW_DIRECTION = Quantity("degree", "sea_water_velocity_to_direction", COMPASS_TOWARD,

@@ -1,9 +1,10 @@
 """What the ADCP readers (RDI PD0, Nortek AD2CP) share once velocities are in earth coordinates.
 
 The ``[flow] bins`` selection, the quality screens applied after the rotation
-(side-lobe limit, spikes), the per-ensemble average of the chosen cells,
-bottom-track removal, the per-cell profile table (``flow_profile``), the
-capture of DOLfYN's output and its time coordinate.  Each reader turns its
+(side-lobe limit, spikes), the per-ensemble average of the chosen cells, the
+velocity reference (``[flow] reference``: bottom track, GPS or none) and the
+count of dropped ensembles by reason, the per-cell profile table
+(``flow_profile``), the capture of DOLfYN's output and its time coordinate.  Each reader turns its
 file into an :class:`EarthProfile` and calls :func:`water_flow`; conventions
 and what was found on real files: ``docs/ingest.md``.
 """
@@ -15,7 +16,7 @@ import re
 import warnings
 from collections import Counter
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,7 @@ import pandas as pd
 
 from cptlogs.errors import IngestError, ProfileError
 from cptlogs.extras import optional_module
+from cptlogs.flowref import AUTO, BOTTOM_TRACK, GPS, NONE
 from cptlogs.ingest.profile import FlowSpec
 
 log = logging.getLogger(__name__)
@@ -37,6 +39,9 @@ About five times the single-ping horizontal noise of a 300 kHz ADCP in 1 m cells
 """
 SPIKE_WINDOW = 5
 """Cells in the neighbourhood of the spike test (centred on the cell)."""
+
+MIN_GPS_SPEED_MPS = 0.5
+"""Ensembles slower than this (GPS) are not used to compare GPS and bottom-track courses."""
 
 _CELLS = re.compile(r"^\s*(\d+)\s*(?:-\s*(\d+)\s*)?$")
 _METRES = re.compile(r"^\s*(\d+(?:\.\d*)?)\s*m?\s*-\s*(\d+(?:\.\d*)?)\s*m\s*$")
@@ -98,7 +103,9 @@ class EarthProfile:
     ``vel_bt`` (2, ensembles) bottom-track east, north (m/s, NaN where none)
     or None; ``dist_bt`` (beams, ensembles) bottom range per beam (m, 0 where
     not found) or None; ``beam_angle_deg`` and ``cell_size_m`` for the
-    side-lobe limit.
+    side-lobe limit; ``vel_gps`` (2, ensembles) the platform's velocity over
+    ground from GPS, east, north (m/s, in the frame of ``vel``; NaN where none)
+    or None when the file has no GPS.
     """
 
     time_ns: np.ndarray
@@ -109,19 +116,64 @@ class EarthProfile:
     dist_bt: np.ndarray | None
     beam_angle_deg: float
     cell_size_m: float
+    vel_gps: np.ndarray | None = None
 
     @property
     def has_bottom_track(self) -> bool:
         """Whether any ensemble has a bottom-track velocity."""
         return self.vel_bt is not None and bool(np.isfinite(self.vel_bt[:2]).any())
 
+    @property
+    def has_gps(self) -> bool:
+        """Whether any ensemble has a GPS velocity."""
+        return self.vel_gps is not None and bool(np.isfinite(self.vel_gps).all(axis=0).any())
+
+
+@dataclass(frozen=True)
+class EnsembleDrops:
+    """How many ensembles of a file gave no ``flow`` row, by reason.
+
+    ``damaged``: failed the checksum or header test (counted from the damaged
+    bytes at the typical ensemble length); ``cut_short``: the partial ensemble
+    at the end of a cut file; ``not_decoded``: intact but not decoded;
+    ``no_good_cell``: no cell left after the quality screens; ``no_reference``:
+    a good cell but none of the velocity references the ``reference`` mode
+    allows.
+    """
+
+    damaged: int = 0
+    cut_short: int = 0
+    not_decoded: int = 0
+    no_good_cell: int = 0
+    no_reference: int = 0
+
+    @property
+    def total(self) -> int:
+        """Every dropped ensemble."""
+        return sum(getattr(self, f.name) for f in fields(self))
+
+    def text(self, kept: int) -> str:
+        """The drop note: the file's ensembles, the kept ones and each reason's count."""
+        reasons = ", ".join(f"{getattr(self, f.name)} {f.name.replace('_', ' ')}"
+                            for f in fields(self))
+        return (f"ensembles: {kept + self.total} in the file, {kept} kept, {self.total} "
+                f"dropped ({reasons})")
+
 
 @dataclass(frozen=True)
 class AdcpFlow:
-    """What :func:`water_flow` gives: the ``flow`` rows and the per-cell profile (raw streams)."""
+    """What :func:`water_flow` gives: the ``flow`` rows and the per-cell profile (raw streams).
+
+    ``kept`` (ensembles,) says which ensembles of the profile gave a ``flow``
+    row; ``reference`` (ensembles,) what each one's platform motion was taken
+    from (``""`` where dropped); ``drops`` counts the rest by reason.
+    """
 
     flow: pd.DataFrame
     profile: pd.DataFrame
+    kept: np.ndarray
+    reference: np.ndarray
+    drops: EnsembleDrops
 
 
 def water_flow(prof: EarthProfile, path: Path, spec: FlowSpec,
@@ -138,30 +190,91 @@ def water_flow(prof: EarthProfile, path: Path, spec: FlowSpec,
         raise IngestError(f"{path}: [flow] bins = {selection.text!r} selects no cell; the file "
                           f"has cells 1-{len(range_m)} at {range_m[0]:.2f}-{range_m[-1]:.2f} m")
     use = cells_to_use(good, chosen)
-    over_ground = vel[:3].copy()
     notes.append(_bins_note(selection, use, range_m))
+    reference, platform = references(prof, spec.reference, path)
+    over_ground = vel[:3].copy()
+    over_ground[:2] -= platform[:, None, :]
     no_cell = ~use.any(axis=0)
-    drop = no_cell.copy()
-    if bottom_track_mode(spec.bottom_track, prof.has_bottom_track, path):
-        bt = prof.vel_bt
-        over_ground[:2] -= bt[:2, None, :]
-        no_bt = ~no_cell & ~(np.isfinite(bt[0]) & np.isfinite(bt[1]))
-        drop |= no_bt
-        notes.append(f"bottom track applied (water = measured - bottom-track velocity); "
-                     f"{int(no_bt.sum())} ensembles without bottom track dropped")
-    else:
-        notes.append("bottom track not applied: velocities are relative to the instrument"
-                     if prof.has_bottom_track else "no bottom track in the file: velocities "
-                     "as measured")
-    notes.append(_no_cell_note(prof.recorded, rotated, use, chosen))
-    keep = ~drop
+    no_reference = ~no_cell & (reference == "")
+    referenced = _reference_note(spec.reference, reference[~no_cell], prof)
+    unused = _no_cell_note(prof.recorded, rotated, use, chosen)
+    notes += [referenced, *filter(None, [compare_references(prof)]), unused]
+    keep = ~no_cell & ~no_reference
     if not keep.any():
-        raise IngestError(f"{path}: no ensemble gives a usable water velocity; {notes[-1]}"
-                          + ("" if no_cell.all() else f"; {notes[-2]}"))
+        raise IngestError(f"{path}: no ensemble gives a usable water velocity; {unused}"
+                          + ("" if no_cell.all() else f"; {referenced}"))
     east, north = average_cells(over_ground[0], use), average_cells(over_ground[1], use)
     flow = pd.DataFrame({"time_ns": prof.time_ns[keep], "east_mps": east[keep],
-                         "north_mps": north[keep]})
-    return AdcpFlow(flow, _profile_rows(prof, over_ground, prof.recorded, good, use & keep))
+                         "north_mps": north[keep], "reference": reference[keep]})
+    drops = EnsembleDrops(no_good_cell=int(no_cell.sum()), no_reference=int(no_reference.sum()))
+    return AdcpFlow(flow, _profile_rows(prof, over_ground, prof.recorded, good, use & keep),
+                    keep, np.where(keep, reference, ""), drops)
+
+
+def references(prof: EarthProfile, mode: str, path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Per ensemble, the reference ``mode`` gives it and the platform's motion to remove.
+
+    Returns the reference names (``bottom-track``, ``gps``, ``none``, or ``""``
+    where the mode allows none that the ensemble has) and the (2, ensembles)
+    velocity (m/s) subtracted from every cell: the bottom-track velocity
+    (the bottom's motion seen from the instrument, minus the platform's), minus
+    the GPS velocity, or 0.  ``auto`` is bottom track where valid, else GPS,
+    and ``none`` throughout for a file with neither.  IngestError when the mode
+    names a reference the file does not have at all.
+    """
+    count = len(prof.time_ns)
+    reference = np.full(count, "", dtype=object)
+    platform = np.zeros((2, count))
+    if mode == NONE or (mode == AUTO and not (prof.has_bottom_track or prof.has_gps)):
+        reference[:] = NONE
+        return reference, platform
+    for name, has, given in ((BOTTOM_TRACK, prof.has_bottom_track, prof.vel_bt),
+                             (GPS, prof.has_gps, prof.vel_gps)):
+        if mode == name and not has:
+            raise IngestError(f"{path}: [flow] reference = {mode!r} but the file has no "
+                              f"{'bottom-track' if name == BOTTOM_TRACK else 'GPS'} "
+                              "velocity; use 'auto' or 'none'", option="reference")
+        if mode not in (name, AUTO) or not has:
+            continue
+        valid = (reference == "") & np.isfinite(given[:2]).all(axis=0)
+        reference[valid] = name
+        platform[:, valid] = given[:2, valid] if name == BOTTOM_TRACK else -given[:2, valid]
+    return reference, platform
+
+
+def _reference_note(mode: str, reference: np.ndarray, prof: EarthProfile) -> str:
+    """How the ensembles with a good cell were referenced, and how many had no reference."""
+    counts = {name: int((reference == name).sum()) for name in (BOTTOM_TRACK, GPS, NONE)}
+    used = ", ".join(f"{n} {name}" for name, n in counts.items() if n)
+    missing = int((reference == "").sum())
+    has = [name for name, present in ((BOTTOM_TRACK, prof.has_bottom_track),
+                                      (GPS, prof.has_gps)) if present]
+    return (f"reference {mode!r} (water = measured - bottom-track velocity, or measured + "
+            f"GPS velocity; the file has {' and '.join(has) or 'neither'}): ensembles "
+            f"{used or 'none'}; {missing} without a reference dropped")
+
+
+def compare_references(prof: EarthProfile) -> str | None:
+    """The note comparing the platform velocity from GPS with minus the bottom-track velocity.
+
+    Over the ensembles that have both and move at least ``MIN_GPS_SPEED_MPS``:
+    equal speeds confirm the bottom-track sign; the course difference is the
+    error of the compass-based earth frame (declination, deviation).  None
+    when fewer than 3 ensembles have both.
+    """
+    if prof.vel_bt is None or prof.vel_gps is None:
+        return None
+    gps, bt = prof.vel_gps, -prof.vel_bt[:2]
+    speed = np.hypot(gps[0], gps[1])
+    both = np.isfinite(gps).all(axis=0) & np.isfinite(bt).all(axis=0)
+    moving = both & (speed > MIN_GPS_SPEED_MPS)
+    if moving.sum() < 3:
+        return None
+    turn = np.degrees(np.arctan2(gps[0], gps[1]) - np.arctan2(bt[0], bt[1]))[moving]
+    return (f"GPS vs bottom track over {int(moving.sum())} ensembles that have both: platform "
+            f"speed {speed[moving].mean():.2f} m/s (GPS), "
+            f"{np.hypot(bt[0], bt[1])[moving].mean():.2f} m/s (-bottom track); GPS course "
+            f"minus compass-frame course {np.median((turn + 180) % 360 - 180):+.1f} deg")
 
 
 def _profile_rows(prof: EarthProfile, vel: np.ndarray, recorded: np.ndarray,
@@ -287,14 +400,6 @@ def _bins_note(selection: BinSelection | None, use: np.ndarray, range_m: np.ndar
     if selection is None:
         return f"bins: default, the first {DEFAULT_CELLS} good cells of each ensemble; used {span}"
     return f"bins: {selection.text!r}; used {span}"
-
-
-def bottom_track_mode(mode: str, has_bt: bool, path: Path) -> bool:
-    """Whether to remove the platform's motion: ``auto`` when present, ``on`` requires it."""
-    if mode == "on" and not has_bt:
-        raise IngestError(f"{path}: [flow] bottom_track = 'on' but the file has no bottom-track "
-                          "velocity; use 'auto' or 'off'")
-    return has_bt and mode != "off"
 
 
 def dolfyn(purpose: str) -> Any:

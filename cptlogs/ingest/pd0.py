@@ -3,26 +3,33 @@
 The binary is decoded by MHKiT's DOLfYN (extra ``cptlogs[adcp]``) and rotated to
 earth coordinates with the instrument's own heading, pitch and roll.  Per
 ensemble, the chosen depth cells (``[flow] bins``) that pass the quality screen
-are averaged; with bottom track the platform's motion is removed.  Conventions,
-the ``bins`` syntax and what was found on real files: ``docs/ingest.md``.
+are averaged, and the platform's motion is removed with the reference
+``[flow] reference`` chooses (bottom track, GPS from VTG or GGA, or none).
+:func:`read_ensembles` gives every stage (earth velocities before the
+reference, the kept ensembles, the drops by reason); the reader is built on it.
+Conventions, the ``bins`` syntax and what was found on real files:
+``docs/ingest.md``.
 """
 
 import contextlib
+import dataclasses
 import logging
 import struct
 import tempfile
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from cptlogs.angles import rotate_clockwise
 from cptlogs.errors import IngestError
 from cptlogs.ingest.adcp import (
     AdcpFlow,
-    BinSelection,
     EarthProfile,
+    EnsembleDrops,
     dolfyn,
     dolfyn_read,
     parse_bins,
@@ -32,7 +39,6 @@ from cptlogs.ingest.adcp import (
     water_flow,
 )
 from cptlogs.ingest.pd0scan import (
-    MAX_DATA_TYPES,
     Pd0Layout,
     dropping,
     intact_bytes,
@@ -51,8 +57,10 @@ SENTINEL_MPS = -32.768
 """RDI's bad-velocity value (-32768 mm/s)."""
 MIN_PERCENT_GOOD = 50.0
 """A cell is good when at least this percentage of its pings gave a valid velocity."""
-MIN_GPS_SPEED_MPS = 0.5
-"""GPS fixes slower than this are not used to compare GPS and bottom-track courses."""
+GPS_GAP_S = 30.0
+"""GGA fixes further apart than this (s) are not differenced into a velocity."""
+EARTH_RADIUS_M = 6371008.8
+"""The mean Earth radius, for the local metres between two nearby GPS fixes."""
 
 def good_cells(vel: np.ndarray, percent_good: np.ndarray | None, coord_sys: str) -> np.ndarray:
     """Which (cell, ensemble) velocities are valid, from the data as recorded.
@@ -89,41 +97,79 @@ class Pd0Reader:
             return path.suffix.lower() in self.suffixes
         n_types = head[5]
         first_offset = struct.unpack_from("<H", head, 6)[0]
-        return 1 <= n_types <= MAX_DATA_TYPES and first_offset == 6 + 2 * n_types
+        return n_types >= 1 and first_offset == 6 + 2 * n_types
 
     def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
-        spec: FlowSpec = profile.flow
-        selection = parse_bins(spec.bins)
-        data, found = read_layout(path)
-        if not len(found.ensembles):
-            raise IngestError(f"{path}: not a readable RDI PD0 file: no ensemble with a "
-                              "consistent header and a matching checksum")
-        if len(found.ensembles) < 2:
-            raise IngestError(f"{path}: only 1 intact PD0 ensemble in the file; DOLfYN "
-                              "decodes files of two or more")
-        ds, found = _decode(path, data, found)
-        ds = _earth(ds, path)
-        notes = _layout_notes(found)
-        offset_ns = _gps_clock_offset_ns(ds, notes)
-        found_flow = _flow(ds, path, spec, selection, offset_ns, notes)
-        streams = {"flow": found_flow.flow}
-        if "latitude_gps" in ds:
-            streams["nav"] = _nav(ds, offset_ns, notes)
-            _compare_gps_bottom_track(ds, streams["nav"], offset_ns, notes)
-        n_read = ds.sizes["time"]
-        if n_read < len(found.ensembles):
-            notes.append(f"DOLfYN decoded {n_read} of the {len(found.ensembles)} intact "
-                         "ensembles in the file")
+        found = read_ensembles(path, profile.flow)
+        streams = {"flow": found.flow.flow}
+        if found.nav is not None:
+            streams["nav"] = found.nav
         if progress is not None:
             progress(path.stat().st_size)
-        complete = found.cut_at is None and not len(found.damaged)
+        complete = found.layout.cut_at is None and not len(found.layout.damaged)
         return InputData(
-            provenance=[file_provenance(path, self.name, complete, n_read)],
+            provenance=[file_provenance(path, self.name, complete, len(found.profile.time_ns))],
             streams=streams,
-            notes=[f"{path}: {note}" for note in notes],
+            notes=[f"{path}: {note}" for note in found.notes],
             fallback=frozenset({"nav"}),
-            flow_profile=found_flow.profile,
+            flow_profile=found.flow.profile,
         )
+
+
+@dataclass(frozen=True)
+class Pd0Ensembles:
+    """Every stage of one PD0 file's ensembles, as :func:`read_ensembles` gives them.
+
+    ``profile`` holds the decoded ensembles: their UTC times (after the GPS
+    clock correction) and earth velocities per cell, before any reference is
+    subtracted (``profile.vel``, (3, cells, ensembles) east, north, up m/s:
+    DOLfYN's ``rotate2(ds, "earth")``), with the bottom-track and GPS
+    velocities; ``flow`` what :func:`~cptlogs.ingest.adcp.water_flow` made of
+    them (``flow.kept``, ``flow.reference`` per ensemble); ``drops`` every
+    ensemble of the file that gave no ``flow`` row, by reason (``drops.total``
+    plus the kept ones is the number of ensembles in the file); ``nav`` the
+    GPS fixes (or None); ``notes`` what the reader noted.
+    """
+
+    layout: Pd0Layout
+    profile: EarthProfile
+    flow: AdcpFlow
+    drops: EnsembleDrops
+    nav: pd.DataFrame | None
+    notes: tuple[str, ...]
+
+
+def read_ensembles(path: Path, spec: FlowSpec | None = None) -> Pd0Ensembles:
+    """Scan, decode and rotate the PD0 file ``path``, then screen, reference and average it.
+
+    ``spec`` (default: the default ``[flow]``) gives the bins, the reference and
+    the declination.  IngestError for a file with no usable ensemble.
+    """
+    spec = spec or FlowSpec()
+    selection = parse_bins(spec.bins)
+    data, found = read_layout(path)
+    if not len(found.ensembles):
+        raise IngestError(f"{path}: not a readable RDI PD0 file: no ensemble with a "
+                          "consistent header and a matching checksum")
+    if len(found.ensembles) < 2:
+        raise IngestError(f"{path}: only 1 intact PD0 ensemble in the file; DOLfYN "
+                          "decodes files of two or more")
+    ds, found = _decode(path, data, found)
+    ds = _earth(ds, path)
+    notes = _layout_notes(found)
+    offset_ns = _gps_clock_offset_ns(ds, notes)
+    prof = _profile(ds, offset_ns, spec.declination_deg, notes)
+    nav = _nav(ds, offset_ns, notes) if "latitude_gps" in ds else None
+    flow = water_flow(prof, path, spec, selection, notes)
+    n_read = len(prof.time_ns)
+    if n_read < len(found.ensembles):
+        notes.append(f"DOLfYN decoded {n_read} of the {len(found.ensembles)} intact "
+                     "ensembles in the file")
+    drops = dataclasses.replace(
+        flow.drops, damaged=found.damaged_ensembles, not_decoded=len(found.ensembles) - n_read,
+        cut_short=int(found.cut_at is not None and not found.cut_block))
+    notes.append(drops.text(int(flow.kept.sum())))
+    return Pd0Ensembles(found, prof, flow, drops, nav, tuple(notes))
 
 
 def _layout_notes(found: Pd0Layout) -> list[str]:
@@ -135,7 +181,10 @@ def _layout_notes(found: Pd0Layout) -> list[str]:
                      f"header) and dropped, bytes {found.damage_text()}")
     if found.other_blocks:
         notes.append(f"{found.other_blocks} 0x7F79 blocks between ensembles skipped")
-    if found.cut_at is not None:
+    if found.cut_at is not None and found.cut_block:
+        notes.append(f"file ends inside a 0x7F79 block at byte {found.cut_at} (no ensemble "
+                     "in it)")
+    elif found.cut_at is not None:
         notes.append(f"file ends inside an ensemble at byte {found.cut_at}; the partial "
                      "ensemble is ignored")
     return notes
@@ -170,20 +219,20 @@ def _decode_intact(path: Path, data: np.ndarray, found: Pd0Layout, copy: bool = 
 @contextlib.contextmanager
 def _intact_copy(path: Path, data: np.ndarray, found: Pd0Layout, copy: bool = False
                  ) -> Iterator[Path]:
-    """``path`` itself when nothing is damaged (unless ``copy``), else a temporary file of
-    its intact ensembles.
+    """``path`` itself when nothing is damaged and bytes follow its last ensemble (unless
+    ``copy``), else a temporary file of its intact ensembles and a 4-byte 0x7F79 block.
 
-    A file that has bytes after its last intact ensemble gets a 4-byte 0x7F79
-    block after it in the copy: DOLfYN decodes an ensemble only when another
-    header (or the cut-short ensemble of the original) follows it.
+    DOLfYN decodes an ensemble only when another header (or the cut-short
+    ensemble of the original) follows it: on a file that ends with its last
+    ensemble it leaves that one out, the block after it in the copy keeps it.
     """
-    if not len(found.damaged) and not copy:
+    ends_on_last = found.ensembles[-1, 1] == found.size
+    if not len(found.damaged) and not copy and not ends_on_last:
         yield path
         return
-    ends_on_last = found.ensembles[-1, 1] == found.size
     with tempfile.TemporaryDirectory(prefix="cptlogs-pd0-") as tmp:
         copy = Path(tmp) / path.name
-        copy.write_bytes(intact_bytes(data, found) + (b"" if ends_on_last else END_BLOCK))
+        copy.write_bytes(intact_bytes(data, found) + END_BLOCK)
         yield copy
 
 
@@ -250,11 +299,11 @@ def _gps_clock_offset_ns(ds: Any, notes: list[str]) -> int:
     return offset
 
 
-def _flow(ds: Any, path: Path, spec: FlowSpec, selection: BinSelection | None,
-          offset_ns: int, notes: list[str]) -> AdcpFlow:
-    """The earth-frame profile of ``ds`` (after :func:`_earth`), averaged by ``water_flow``."""
+def _profile(ds: Any, offset_ns: int, declination_deg: float, notes: list[str]
+             ) -> EarthProfile:
+    """The earth-frame profile of ``ds`` (after :func:`_earth`), with its GPS velocity."""
     has_bt = "vel_bt" in ds
-    prof = EarthProfile(
+    return EarthProfile(
         time_ns=times_ns(ds["time"]) + offset_ns,
         range_m=ds["range"].values.astype(float),
         vel=ds["vel"].values[:3].astype(float),
@@ -263,8 +312,8 @@ def _flow(ds: Any, path: Path, spec: FlowSpec, selection: BinSelection | None,
         dist_bt=ds["dist_bt"].values.astype(float) if has_bt and "dist_bt" in ds else None,
         beam_angle_deg=float(ds.attrs.get("beam_angle", 0.0)),
         cell_size_m=float(ds.attrs.get("cell_size", 0.0)),
+        vel_gps=_gps_velocity(ds, declination_deg, notes),
     )
-    return water_flow(prof, path, spec, selection, notes)
 
 
 def _nav(ds: Any, offset_ns: int, notes: list[str]) -> pd.DataFrame:
@@ -282,34 +331,80 @@ def _nav(ds: Any, offset_ns: int, notes: list[str]) -> pd.DataFrame:
     return pd.DataFrame({"time_ns": time_ns[ok], "lat": lat[ok], "lon": lon[ok]})
 
 
-def _compare_gps_bottom_track(ds: Any, nav: pd.DataFrame, offset_ns: int,
-                              notes: list[str]) -> None:
-    """Note how the platform velocity from GPS compares with minus the bottom-track velocity.
+def _gps_velocity(ds: Any, declination_deg: float, notes: list[str]) -> np.ndarray | None:
+    """Per ensemble, the platform's velocity over ground from GPS (2, ensembles; m/s, NaN
+    where none), turned into the compass frame of ``vel`` by ``-declination_deg``; None
+    without GPS.
 
-    Equal speeds confirm the bottom-track sign; the course difference is the
-    error of the compass-based earth frame (magnetic declination, deviation).
+    An ensemble has a GPS velocity when DOLfYN gives it a GPS record (WinRiver II:
+    its last GGA of a new time; VMDAS: its navigation block), matched by the
+    ensemble's own time (``hdwtime_gps``).  It is the record's VTG speed and
+    track over ground where present, else the difference of the GGA positions
+    before and after it (``_gga_velocity``).
     """
-    if "vel_bt" not in ds or "hdwtime_gps" not in ds or len(nav) < 3:
-        return
-    t_s = (nav["time_ns"].to_numpy() - nav["time_ns"].iloc[0]) / 1e9
-    lat0 = np.radians(nav["lat"].mean())
-    x = np.radians(nav["lon"].to_numpy()) * 6371008.8 * np.cos(lat0)
-    y = np.radians(nav["lat"].to_numpy()) * 6371008.8
-    gps_e, gps_n = np.gradient(x, t_s), np.gradient(y, t_s)
-    ens_s = (times_ns(ds["time"]) + offset_ns
-             - nav["time_ns"].iloc[0]) / 1e9
-    bt = ds["vel_bt"].values.astype(float)
-    ok_bt = np.isfinite(bt[0]) & np.isfinite(bt[1])
-    bt_e = -np.interp(t_s, ens_s[ok_bt], bt[0][ok_bt])
-    bt_n = -np.interp(t_s, ens_s[ok_bt], bt[1][ok_bt])
-    moving = np.hypot(gps_e, gps_n) > MIN_GPS_SPEED_MPS
-    if moving.sum() < 3:
-        return
-    turn = np.degrees(np.arctan2(gps_e, gps_n) - np.arctan2(bt_e, bt_n))[moving]
-    notes.append(
-        f"GPS vs bottom track over {int(moving.sum())} fixes: platform speed "
-        f"{np.hypot(gps_e, gps_n)[moving].mean():.2f} m/s (GPS), "
-        f"{np.hypot(bt_e, bt_n)[moving].mean():.2f} m/s (-bottom track); GPS course minus "
-        f"compass-frame course {np.median((turn + 180) % 360 - 180):+.1f} deg "
-        f"(declination in the file: {ds.attrs.get('declination', 0.0)} deg)"
-    )
+    if "latitude_gps" not in ds or "hdwtime_gps" not in ds:
+        return None
+    rows = _gps_rows(ds["time"].values, ds["hdwtime_gps"].values)
+    vtg = _vtg_velocity(ds)
+    gga = _gga_velocity(ds)
+    from_vtg = np.isfinite(vtg).all(axis=0)
+    chosen = np.where(from_vtg, vtg, gga)
+    has = np.isfinite(chosen).all(axis=0) & (rows >= 0)
+    vel = np.full((2, ds.sizes["time"]), np.nan)
+    vel[:, rows[has]] = rotate_clockwise(chosen[0, has], chosen[1, has], -declination_deg)
+    notes.append(f"GPS velocity for {int(has.sum())} of {ds.sizes['time']} ensembles: "
+                 f"{int((has & from_vtg).sum())} from VTG, {int((has & ~from_vtg).sum())} from "
+                 f"differences of GGA positions (the fixes before and after, at most "
+                 f"{GPS_GAP_S:g} s apart, over the time between their GGA UTC times)")
+    return vel
+
+
+def _gps_rows(ens_time: np.ndarray, gps_ens_time: np.ndarray) -> np.ndarray:
+    """Per GPS record, the index of the ensemble with its ADCP time (-1 for none)."""
+    order = np.argsort(ens_time, kind="stable")
+    pos = np.clip(np.searchsorted(ens_time[order], gps_ens_time), 0, len(order) - 1)
+    return np.where(ens_time[order][pos] == gps_ens_time, order[pos], -1)
+
+
+def _vtg_velocity(ds: Any) -> np.ndarray:
+    """Per GPS record, east and north (m/s) from the VTG speed and true track; NaN without."""
+    count = ds.sizes["time_gps"]
+    if "speed_over_grnd_gps" not in ds or "dir_over_grnd_gps" not in ds:
+        return np.full((2, count), np.nan)
+    speed = ds["speed_over_grnd_gps"].values.astype(float)
+    track = np.radians(ds["dir_over_grnd_gps"].values.astype(float))
+    speed = np.where(speed >= 0, speed, np.nan)
+    return np.array([speed * np.sin(track), speed * np.cos(track)])
+
+
+def _gga_velocity(ds: Any) -> np.ndarray:
+    """Per GPS record, east and north (m/s) from the GGA positions of its neighbours.
+
+    The central difference of the valid fixes before and after a record (its
+    own position at either end of a run), over the difference of their GGA UTC
+    times (``time_gps``); a neighbour more than ``GPS_GAP_S`` away is not used.
+    Positions are local metres (equirectangular about each pair's latitude).
+    """
+    lat = ds["latitude_gps"].values.astype(float)
+    lon = ds["longitude_gps"].values.astype(float)
+    t_s = ds["time_gps"].values.astype("datetime64[ns]").astype("int64") / 1e9
+    ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90) & (np.abs(lon) <= 360)
+    if "fix_gps" in ds:
+        ok &= ds["fix_gps"].values > 0
+    vel = np.full((2, len(lat)), np.nan)
+    index = np.flatnonzero(ok)
+    if len(index) < 2:
+        return vel
+    t, la, lo = t_s[index], lat[index], lon[index]
+    gap = np.diff(t)
+    near = (gap > 0) & (gap <= GPS_GAP_S)
+    before = np.arange(len(index)) - np.concatenate([[False], near])
+    after = np.arange(len(index)) + np.concatenate([near, [False]])
+    span = t[after] - t[before]
+    moved = after > before
+    mid = np.radians((la[after] + la[before]) / 2)
+    east = np.radians(lo[after] - lo[before]) * EARTH_RADIUS_M * np.cos(mid)
+    north = np.radians(la[after] - la[before]) * EARTH_RADIUS_M
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vel[:, index[moved]] = np.array([east, north])[:, moved] / span[moved]
+    return vel

@@ -2,10 +2,13 @@
 
 A PD0 ensemble is ``0x7F 0x7F``, a 2-byte little-endian length ``n`` (the bytes
 from the first 0x7F up to, not including, the checksum), a spare byte, the number
-of data types, their offsets (the first one right after the offset table), the
-data, and a 2-byte checksum: the sum of the ``n`` bytes modulo 65536 (RDI
-"WorkHorse Commands and Output Data Format").  An ensemble is *intact* when its
-header is consistent and its checksum matches.  After anything else the scan
+of data types (one byte, 1-255), their 2-byte offsets (the first one right after
+the offset table, each further one past the one before and every one inside the
+``n`` bytes), the data, and a 2-byte checksum: the sum of the ``n`` bytes modulo
+65536 (RDI "WorkHorse Commands and Output Data Format").  An ensemble is *intact*
+when its header is consistent in these terms and its checksum matches, whatever
+its data types and however many (WinRiver II ensembles carry one 0x2022 block per
+NMEA sentence, 60 and more).  After anything else the scan
 resynchronises on the next intact ensemble, so damage costs only the ensembles
 it touches.  ``0x7F 0x79`` blocks (written between ensembles by some RDI
 software; DOLfYN skips them by their length) are skipped the same way.
@@ -20,10 +23,7 @@ import numpy as np
 
 from cptlogs.ingest.source import file_bytes
 
-MAX_DATA_TYPES = 32
-"""More data types than this in one header is not a PD0 header."""
-
-_ENSEMBLE, _OTHER, _DAMAGED, _CUT = 0, 1, 2, 3
+_ENSEMBLE, _OTHER, _DAMAGED, _CUT, _CUT_BLOCK = 0, 1, 2, 3, 4
 _NOT_ONE, _RUNS_PAST_END = -1, -2
 
 
@@ -32,8 +32,9 @@ class Pd0Layout:
     """Where the intact ensembles, the damaged stretches and a cut-short ensemble lie.
 
     ``ensembles`` and ``damaged`` are (rows, 2) int64 arrays of [start, end)
-    byte ranges, in file order; ``cut_at`` is the byte where an ensemble starts
-    that the end of the file cuts short (None when the file ends cleanly).
+    byte ranges, in file order; ``cut_at`` is the byte where an ensemble (or,
+    with ``cut_block``, a 0x7F79 block) starts that the end of the file cuts
+    short (None when the file ends cleanly).
     """
 
     size: int
@@ -41,6 +42,7 @@ class Pd0Layout:
     damaged: np.ndarray
     other_blocks: int
     cut_at: int | None
+    cut_block: bool = False
 
     @property
     def damaged_ensembles(self) -> int:
@@ -77,10 +79,11 @@ def layout(data: np.ndarray) -> Pd0Layout:
     np.cumsum(data, dtype=np.uint16, out=sums[1:])  # wraps modulo 65536, as the checksum
     kinds, starts, ends = _walk(data, sums)
     spans = np.stack([starts, ends], axis=1)
-    cut = spans[kinds == _CUT]
+    cut = spans[(kinds == _CUT) | (kinds == _CUT_BLOCK)]
     return Pd0Layout(size=len(data), ensembles=spans[kinds == _ENSEMBLE],
                      damaged=spans[kinds == _DAMAGED], other_blocks=int((kinds == _OTHER).sum()),
-                     cut_at=int(cut[0, 0]) if len(cut) else None)
+                     cut_at=int(cut[0, 0]) if len(cut) else None,
+                     cut_block=bool((kinds == _CUT_BLOCK).any()))
 
 
 def lone_data_types(data: np.ndarray, found: Pd0Layout) -> np.ndarray:
@@ -91,11 +94,15 @@ def lone_data_types(data: np.ndarray, found: Pd0Layout) -> np.ndarray:
     an ID its first ensemble lacks).  A real but rare data type looks the same,
     so this is only a suspicion.  With fewer than 3 ensembles nothing is judged.
     """
-    ids = _data_type_ids(data, found.ensembles[:, 0])
-    if len(ids) < 3:
-        return np.zeros(len(ids), dtype=bool)
-    values, counts = np.unique(ids[ids >= 0], return_counts=True)
-    return np.isin(ids, values[counts == 1]).any(axis=1)
+    starts = found.ensembles[:, 0]
+    lone = np.zeros(len(starts), dtype=bool)
+    if len(starts) < 3:
+        return lone
+    rows, ids = _data_type_ids(data, starts)
+    held = np.unique(np.stack([ids, rows], axis=1), axis=0)  # each ID once per ensemble
+    values, counts = np.unique(held[:, 0], return_counts=True)
+    lone[held[np.isin(held[:, 0], values[counts == 1]), 1]] = True
+    return lone
 
 
 def dropping(found: Pd0Layout, drop: np.ndarray) -> Pd0Layout:
@@ -112,13 +119,19 @@ def intact_bytes(data: np.ndarray, found: Pd0Layout) -> bytes:
 
 @numba.njit(cache=True)
 def _data_type_ids(data, starts):
-    """The data-type IDs of the (intact) ensembles at ``starts``: (ensembles, MAX_DATA_TYPES)."""
-    ids = np.full((len(starts), MAX_DATA_TYPES), -1, dtype=np.int64)
+    """The data-type IDs of the (intact) ensembles at ``starts``: (row, ID) int64 arrays."""
+    total = 0
+    for pos in starts:
+        total += data[pos + 5]
+    rows = np.empty(total, dtype=np.int64)
+    ids = np.empty(total, dtype=np.int64)
+    k = 0
     for row in range(len(starts)):
         pos = starts[row]
         for i in range(data[pos + 5]):
-            ids[row, i] = _u16(data, pos + _u16(data, pos + 6 + 2 * i))
-    return ids
+            rows[k], ids[k] = row, _u16(data, pos + _u16(data, pos + 6 + 2 * i))
+            k += 1
+    return rows, ids
 
 
 @numba.njit(cache=True)
@@ -137,7 +150,7 @@ def _ensemble_end(data, sums, pos):
     length = _u16(data, pos + 2)
     n_types = np.int64(data[pos + 5])
     header = 6 + 2 * n_types
-    if n_types < 1 or n_types > MAX_DATA_TYPES or length < header + 2:
+    if n_types < 1 or length < header + 2:
         return _NOT_ONE
     if pos + header > n:
         return _RUNS_PAST_END
@@ -155,13 +168,18 @@ def _ensemble_end(data, sums, pos):
 
 @numba.njit(cache=True)
 def _other_end(data, pos):
-    """End of a 0x7F79 block at ``pos`` that is followed by a header or the end; else -1."""
+    """End of a 0x7F79 block at ``pos`` that is followed by a header or the end; else -1,
+    or -2 when its length runs past the end."""
     n = len(data)
-    if pos + 4 > n or data[pos] != 0x7F or data[pos + 1] != 0x79:
+    if pos + 2 > n or data[pos] != 0x7F or data[pos + 1] != 0x79:
         return _NOT_ONE
+    if pos + 4 > n:
+        return _RUNS_PAST_END
     end = pos + _u16(data, pos + 2) + 2
-    if end < pos + 4 or end > n:
+    if end < pos + 4:
         return _NOT_ONE
+    if end > n:
+        return _RUNS_PAST_END
     if end == n:
         return end
     follows = end + 2 <= n and data[end] == 0x7F
@@ -198,7 +216,11 @@ def _walk(data, sums):
             if following > 0:
                 end, kind = following, _DAMAGED
             else:
-                kind = _CUT if _ensemble_end(data, sums, pos) == _RUNS_PAST_END else _DAMAGED
+                kind = _DAMAGED
+                if _ensemble_end(data, sums, pos) == _RUNS_PAST_END:
+                    kind = _CUT
+                elif _other_end(data, pos) == _RUNS_PAST_END:
+                    kind = _CUT_BLOCK
                 end = n
         kinds[count], starts[count], ends[count] = kind, pos, end
         count += 1

@@ -37,6 +37,7 @@ from cptlogs.ingest.profile import (
     mission_values,
     profile_tables,
     with_declination,
+    with_reference,
 )
 from cptlogs.ingest.provenance import captured_warnings, input_record, new_notes, used_inputs
 from cptlogs.ingest.source import InputData, Progress, Reader
@@ -83,6 +84,7 @@ def ingest(
     mission_id: str | None = None,
     time_offsets: Mapping[str | Path, float] | None = None,
     declination_deg: float | None = None,
+    reference: str | None = None,
     allow_disjoint: bool = False,
     force: bool = False,
     strict: bool = False,
@@ -100,16 +102,17 @@ def ingest(
     carry none; ``strict`` turns a damaged input into an error.
     ``time_offsets`` maps inputs (path or file name) to seconds added to all their
     times; ``declination_deg`` (east positive) replaces the profile's for nav and
-    flow.  Inputs whose spans do not overlap are a :class:`DisjointInputsError`
-    unless ``allow_disjoint`` (``cptlogs.ingest.clock``).  ``mission.json`` keeps
-    what was done (``cptlogs.ingest.provenance``).
+    flow; ``reference`` (``auto``, ``bottom-track``, ``gps``, ``none``) replaces the
+    flow's velocity reference for ADCP files.  Inputs whose spans do not overlap are a
+    :class:`DisjointInputsError` unless ``allow_disjoint`` (``cptlogs.ingest.clock``).
+    ``mission.json`` keeps what was done (``cptlogs.ingest.provenance``).
     """
     paths = as_input_paths(inputs)
     profile, origin = as_profile(profile), as_origin(origin)
     check_distinct(paths)
     if output is not None:
         check_output(output, MISSION_OUTPUT, force, inputs=paths)
-    profile = with_declination(profile, declination_deg)
+    profile = with_reference(with_declination(profile, declination_deg), reference)
     offsets = input_offsets(paths, time_offsets or {})
     readers = [detect(p) for p in paths]
     read = [_read(r, p, profile, progress, off)

@@ -8,6 +8,7 @@ key is documented in ``docs/ingest.md``; an unknown key is an error.
 """
 
 import contextlib
+import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields, replace
@@ -15,7 +16,10 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from cptlogs.errors import IngestError, ProfileError
+from cptlogs.flowref import MODES
 from cptlogs.tomlfile import read_toml
+
+log = logging.getLogger(__name__)
 
 MISSION_KEYS = (
     "mission_id", "origin_lat", "origin_lon", "full_scale", "threshold", "units",
@@ -167,7 +171,9 @@ class NavSpec(StreamSpec):
 class FlowSpec(StreamSpec):
     """Water velocity: east/north (m/s, earth frame) or direction and speed.
 
-    ``bins`` and ``bottom_track`` apply to ADCP profile files (``docs/ingest.md``);
+    ``bins`` and ``reference`` (what the platform's motion is taken from:
+    ``auto``, ``bottom-track``, ``gps`` or ``none``) apply to ADCP profile files
+    (``docs/ingest.md``);
     ``declination_deg`` (east positive) turns velocities from magnetic to true north.
     """
 
@@ -179,7 +185,7 @@ class FlowSpec(StreamSpec):
     direction_ref: str = "compass"
     direction_sense: str = "toward"
     bins: str | None = None
-    bottom_track: str = "auto"
+    reference: str = "auto"
     declination_deg: float = 0.0
 
 
@@ -218,7 +224,7 @@ CHOICES = {
     "direction_units": ("deg", "rad"),
     "direction_ref": ("compass", "math"),
     "direction_sense": ("toward", "from"),
-    "bottom_track": ("auto", "on", "off"),
+    "reference": MODES,
 }
 
 
@@ -375,6 +381,8 @@ def _parse_stream(spec: type[StreamSpec], doc: Any, name: str,
     doc = _table(doc, where)
     options = {f.name for f in fields(spec)} - {"fields", "required", "from_profile"}
     known = set(spec.ROLES) | options
+    if spec is FlowSpec:
+        doc = _old_bottom_track(doc, where)
     bad = set(doc) - known
     if bad:
         raise ProfileError(
@@ -390,6 +398,36 @@ def _parse_stream(spec: type[StreamSpec], doc: Any, name: str,
         spec.default(), fields=roles or dict(spec.default().fields),
         required=frozenset(roles), from_profile=True, **values,
     )
+
+
+OLD_BOTTOM_TRACK = "bottom_track"
+"""The flow key that ``reference`` replaces: ``on``, ``off``, ``auto`` read as below."""
+_OLD_REFERENCES = {"on": "bottom-track", "off": "none", "auto": "auto"}
+
+
+def with_reference(profile: Profile, reference: str | None) -> Profile:
+    """``profile`` with the flow's ``reference`` replaced; ``None`` keeps the profile's."""
+    if reference is None:
+        return profile
+    if reference not in CHOICES["reference"]:
+        raise IngestError(f"reference {reference!r}: expected one of "
+                          f"{list(CHOICES['reference'])}", option="reference")
+    return replace(profile, flow=replace(profile.flow, reference=reference))
+
+
+def _old_bottom_track(doc: dict[str, Any], where: str) -> dict[str, Any]:
+    """``doc`` with an old ``bottom_track`` key read as the ``reference`` it means."""
+    if OLD_BOTTOM_TRACK not in doc:
+        return doc
+    value = doc[OLD_BOTTOM_TRACK]
+    if "reference" in doc or value not in _OLD_REFERENCES:
+        raise ProfileError(f"{where} {OLD_BOTTOM_TRACK} = {_shown(value)}: replaced by "
+                           f"reference = one of {list(CHOICES['reference'])} (bottom_track "
+                           "'on' is 'bottom-track', 'off' is 'none'); give reference only")
+    log.warning("%s: bottom_track = %r is read as reference = %r (the key's new name)",
+                where, value, _OLD_REFERENCES[value])
+    rest = {k: v for k, v in doc.items() if k != OLD_BOTTOM_TRACK}
+    return {**rest, "reference": _OLD_REFERENCES[value]}
 
 
 def _text(value: Any, where: str, kind: str = "a field name (text)",

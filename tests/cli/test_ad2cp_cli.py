@@ -24,7 +24,7 @@ def test_ingest_validate_info(runner, tmp_path):
     assert "profile   59 times x 21 cells" in result.output
     assert "1 stretches of instrument text between records skipped" in result.output
     valid = runner.invoke(cli, ["validate", str(out)])
-    assert valid.exit_code == 0 and "valid cptlogs.mission/2 dataset" in valid.output
+    assert valid.exit_code == 0 and "valid cptlogs.mission/3 dataset" in valid.output
     info = runner.invoke(cli, ["info", str(out)])
     assert "profile    59 times x 21 cells, 0.60-10.60 m" in info.output
     mission = Mission.open(out)

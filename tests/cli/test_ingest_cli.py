@@ -26,7 +26,7 @@ def test_ingest_info_validate(runner, mission, tmp_path):
     assert info.exit_code == 0
     assert "hits       " in info.output and "duration   5.9 s" in info.output
     valid = runner.invoke(cli, ["validate", str(out)])
-    assert valid.exit_code == 0 and "valid cptlogs.mission/2 dataset" in valid.output
+    assert valid.exit_code == 0 and "valid cptlogs.mission/3 dataset" in valid.output
 
 
 def test_mixed_inputs_merge_streams(runner, mission, tmp_path):

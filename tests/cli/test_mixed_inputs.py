@@ -39,7 +39,7 @@ def test_pd0_mcap_csv_merge_and_declare(tmp_path):
     assert mission.streams == ("nav", "flow", "chem")
     assert [p.format for p in mission.meta.provenance] == ["mcap", "pd0", "csv"]
     assert len(mission.nav) == len(t)  # the vehicle's nav, not the ADCP's 34 GPS fixes
-    assert len(mission.flow) == 261
+    assert len(mission.flow) == 262
     assert mission.nav["x_m"].to_numpy() == pytest.approx(x, abs=1e-6)
     declared = runner.invoke(cli, ["declare", str(tmp_path / "m"), "--json"])
     assert declared.exit_code == 0, declared.output

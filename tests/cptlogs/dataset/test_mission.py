@@ -30,7 +30,7 @@ def test_mission_json_has_the_documented_keys(mission, tmp_path):
     doc = json.loads((tmp_path / "m" / "mission.json").read_text())
     assert list(doc)[:10] == ["format", "mission_id", "t0_utc", "origin", "chem", "source",
                               "streams", "provenance", "ingest", "created_by"]
-    assert doc["format"] == "cptlogs.mission/2"
+    assert doc["format"] == "cptlogs.mission/3"
     assert doc["ingest"] is None  # not made by ingest
     assert doc["t0_utc"] == "2023-11-14T22:13:20.000000000Z"  # 1.7e9 s after the epoch
     assert doc["streams"]["nav"] == {"rows": 60, "start_utc": "2023-11-14T22:13:20.000000000Z",
@@ -86,7 +86,7 @@ def test_existing_dataset_needs_force(mission, tmp_path):
 
 @pytest.mark.parametrize(("edit", "match"), [
     (lambda d: d.pop("chem"), "missing key 'chem'"),
-    (lambda d: d.update(format="cptlogs.mission/3"), "format is 'cptlogs.mission/3'"),
+    (lambda d: d.update(format="cptlogs.mission/4"), "format is 'cptlogs.mission/4'"),
     (lambda d: d.pop("ingest"), "missing key 'ingest'"),
     (lambda d: d.update(format="cptlogs.mission/1"), "'cptlogs.mission/1' has no 'ingest' key"),
     (lambda d: d.update(t0_utc="noon"), "'noon' is not an ISO 8601 time"),

@@ -98,8 +98,15 @@ def test_an_input_stream_the_mission_lacks_is_a_problem(mission, tmp_path):
         mission.with_meta(ingest=record).write(tmp_path / "m")
 
 
+def drop_flow_reference(folder):
+    """The flow table as formats 1 and 2 wrote it: no ``reference`` column."""
+    table = pq.read_table(folder / "flow.parquet")
+    pq.write_table(table.drop_columns(["reference"]), folder / "flow.parquet")
+
+
 def test_format_1_datasets_still_read(mission, tmp_path, rewrite_meta):
     mission.write(tmp_path / "m")
+    drop_flow_reference(tmp_path / "m")
 
     def to_format_1(doc):
         doc["format"] = "cptlogs.mission/1"
@@ -111,7 +118,20 @@ def test_format_1_datasets_still_read(mission, tmp_path, rewrite_meta):
     assert validate(tmp_path / "m") == []
     back.write(tmp_path / "m", force=True)  # a format 1 directory is cptlogs' own to replace
     assert json.loads((tmp_path / "m" / "mission.json").read_text())["format"] == \
-        "cptlogs.mission/2"
+        "cptlogs.mission/3"
+    assert back.flow["reference"].isna().all()
+
+
+def test_format_2_flow_reads_without_reference_but_not_format_3(mission, tmp_path,
+                                                                rewrite_meta):
+    mission.write(tmp_path / "m")
+    drop_flow_reference(tmp_path / "m")
+    with pytest.raises(DatasetError, match=r"flow.parquet: columns .* do not match the format"):
+        Mission.open(tmp_path / "m")
+    rewrite_meta(tmp_path / "m", lambda doc: doc.update(format="cptlogs.mission/2"))
+    back = Mission.open(tmp_path / "m")
+    assert list(back.flow.columns) == ["time", "east_mps", "north_mps", "reference"]
+    assert back.flow["reference"].isna().all() and validate(tmp_path / "m") == []
 
 
 def test_parquet_fields_carry_units_and_cf_names(mission, tmp_path):

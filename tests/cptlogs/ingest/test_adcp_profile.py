@@ -48,7 +48,7 @@ def test_default_bins_with_bottom_track_through_ingest(tmp_path):
     np.testing.assert_array_equal(got["time"], flow["time"])
     np.testing.assert_allclose(got[["east_mps", "north_mps"]], flow[["east_mps", "north_mps"]],
                                rtol=0, atol=1e-12)
-    assert cells["cell"].max() == 132 and cells["time"].nunique() == 261
+    assert cells["cell"].max() == 132 and cells["time"].nunique() == 262
     assert np.isfinite(cells.loc[cells["good"], "up_mps"]).all()
 
 

@@ -58,7 +58,7 @@ def test_the_issue_case_is_refused_naming_both_spans():
         ingest([DUCK, PD0], None)
     message = str(caught.value)
     stats, _ = duck_statistics()
-    assert f"{PD0} (2017-04-05T12:09:44.640000000Z .. 2017-04-05T12:15:24.120000000Z" in message
+    assert f"{PD0} (2017-04-05T12:09:44.640000000Z .. 2017-04-05T12:15:25.430000000Z" in message
     assert (f"{DUCK} ({utc(stats.message_start_time)} .. {utc(stats.message_end_time)}"
             in message)
     assert utc(stats.message_start_time) == "2026-01-01T00:00:00.000000000Z"
@@ -161,12 +161,12 @@ def test_the_mission_keeps_what_ingest_did(disjoint):
     assert set(mcap.streams) == {"nav", "flow", "chem", "behavior"}
     assert mcap.streams["chem"].rows == duck_statistics()[1]["/fluorometer"]
     assert set(pd0.streams) == {"flow", "flow_profile"}  # its GPS nav is a fallback, unused
-    assert pd0.streams["flow"].rows == 261
+    assert pd0.streams["flow"].rows == 262
     notes = " ".join(pd0.notes)
     assert "GPS UTC minus ADCP clock: +14425.92 s" in notes
-    assert "GPS course minus compass-frame course -21.4 deg" in notes
+    assert "GPS course minus compass-frame course -21.5 deg" in notes
     assert "515 spike cells" in notes
-    assert "DOLfYN decoded 261 of the 262 intact ensembles" in notes
+    assert "ensembles: 262 in the file, 262 kept" in notes
     assert any("chem starts 8.7 years after the first stream" in n for n in record.notes)
     assert record.profile_name == "default"
-    assert record.profile["flow"]["bottom_track"] == "auto"
+    assert record.profile["flow"]["reference"] == "auto"

@@ -37,8 +37,8 @@ WINRIVER = ADCP / "winriver01.PD0"  # ship coordinates, bottom track, GPS
 
 
 @functools.cache
-def read(path: Path, bins: str | None = None, bottom_track: str = "auto") -> InputData:
-    profile = Profile(flow=FlowSpec(bins=bins, bottom_track=bottom_track))
+def read(path: Path, bins: str | None = None, reference: str = "auto") -> InputData:
+    profile = Profile(flow=FlowSpec(bins=bins, reference=reference))
     return Pd0Reader().read(path, profile, None)
 
 
@@ -102,7 +102,7 @@ def cell_offset(data: bytearray, start: int, type_id: int, cell: int, size: int)
 # --- the real files -------------------------------------------------------------------
 
 @pytest.mark.parametrize(("path", "complete", "ensembles_read"), [
-    (BEAM, False, 22), (WITH_BT, False, 1721), (WINRIVER, True, 261),
+    (BEAM, False, 22), (WITH_BT, False, 1721), (WINRIVER, True, 262),
 ])
 def test_provenance_and_counts(path, complete, ensembles_read):
     data = read(path)
@@ -117,7 +117,8 @@ def test_provenance_and_counts(path, complete, ensembles_read):
 @pytest.mark.parametrize("path", [BEAM, WITH_BT, WINRIVER])
 def test_flow_is_a_valid_raw_stream(path):
     flow = read(path).streams["flow"]
-    assert list(flow.columns) == ["time_ns", "east_mps", "north_mps"]
+    assert list(flow.columns) == ["time_ns", "east_mps", "north_mps", "reference"]
+    assert set(flow["reference"]) == {"none" if path == BEAM else "bottom-track"}
     assert flow["time_ns"].dtype == np.int64
     assert np.isfinite(flow[["east_mps", "north_mps"]].to_numpy()).all()
     assert (np.diff(flow["time_ns"]) > 0).all()
@@ -138,7 +139,7 @@ def test_beam_file_rotated_to_earth():
 
 def test_bottom_track_sign_against_gps():
     """Removing the bottom track must add the boat's own velocity, which GPS measures."""
-    on, off = read(WINRIVER, bottom_track="on"), read(WINRIVER, bottom_track="off")
+    on, off = read(WINRIVER, reference="bottom-track"), read(WINRIVER, reference="none")
     nav = on.streams["nav"]
     frame = LocalFrame(float(nav["lat"].iloc[0]), float(nav["lon"].iloc[0]))
     x, y = frame.to_xy(nav["lat"].to_numpy(), nav["lon"].to_numpy())
@@ -169,7 +170,7 @@ def test_with_bt_speeds_plausible_for_a_coastal_site():
     assert coherence(flow) > 0.8
     # The first ~500 ensembles hold no valid cell (instrument not yet in the water).
     assert "809 of 1721 ensembles dropped: no good cell" in note(data, "no good cell")
-    assert "11 ensembles without bottom track dropped" in note(data, "bottom track applied")
+    assert "901 bottom-track; 11 without a reference dropped" in note(data, "reference 'auto'")
     assert len(flow) == 1721 - 809 - 11
 
 
@@ -187,15 +188,19 @@ def test_winriver_gps_nav_and_utc_clock():
 
 def test_winriver_notes_compare_gps_and_bottom_track():
     text = note(read(WINRIVER), "GPS vs bottom track")
-    assert "1.98 m/s (GPS), 1.92 m/s (-bottom track)" in text
-    assert "-21.4 deg" in text
+    assert "over 34 ensembles that have both" in text
+    assert "1.97 m/s (GPS), 1.92 m/s (-bottom track)" in text
+    assert "-21.5 deg" in text
 
 
-def test_bottom_track_off_and_on_without_it():
-    assert "not applied" in note(read(WINRIVER, bottom_track="off"), "bottom track")
-    with pytest.raises(IngestError, match=r"RDI_test01.000: \[flow\] bottom_track = 'on' but "
-                                          r"the file has no bottom-track velocity"):
-        read(BEAM, bottom_track="on")
+def test_reference_none_and_a_reference_the_file_lacks():
+    assert "ensembles 262 none" in note(read(WINRIVER, reference="none"), "reference 'none'")
+    with pytest.raises(IngestError, match=r"RDI_test01.000: \[flow\] reference = 'bottom-track' "
+                                          r"but the file has no bottom-track velocity") as err:
+        read(BEAM, reference="bottom-track")
+    assert err.value.option == "reference"
+    with pytest.raises(IngestError, match=r"reference = 'gps' but the file has no GPS velocity"):
+        read(WITH_BT, reference="gps")
 
 
 # --- bins -----------------------------------------------------------------------------
@@ -345,7 +350,7 @@ def test_sniff_by_content(tmp_path):
     renamed.write_bytes(WINRIVER.read_bytes())
     reader = Pd0Reader()
     assert reader.sniff(renamed, renamed.read_bytes()[:16])
-    assert len(reader.read(renamed, Profile(), None).streams["flow"]) == 261
+    assert len(reader.read(renamed, Profile(), None).streams["flow"]) == 262
     assert not reader.sniff(tmp_path / "x.000", b"\x89MCAP0\r\n" + bytes(8))
     assert not reader.sniff(tmp_path / "x.000", b"\x7f\x7f\x10\x00\x00\x07\x05\x00" + bytes(8))
     assert reader.sniff(tmp_path / "x.pd0", b"\x7f\x7f")
@@ -382,7 +387,7 @@ def test_ingest_winriver_into_a_valid_mission(tmp_path):
     ingest([renamed], out)
     assert validate(out) == []
     mission = Mission.open(out)
-    assert len(mission.flow) == 261 and len(mission.nav) == 34
+    assert len(mission.flow) == 262 and len(mission.nav) == 34
     assert mission.flow["time"].iloc[0] == pd.Timestamp("2017-04-05T12:09:44.64Z")
     assert mission.meta.provenance[0].format == "pd0"
     # The origin is the first GPS fix, so the first nav position is (0, 0) m.
@@ -431,7 +436,6 @@ def test_single_bit_flips_keep_every_intact_ensemble(tmp_path, path, first, seed
     (tmp_path / "intact.000").write_bytes(original)
     reference = Pd0Reader().read(tmp_path / "intact.000", Profile(), None)
     reference_rows = reference.streams["flow"][["east_mps", "north_mps"]].to_numpy()
-    ends_on_last = spans[-1][0] + spans[-1][1] + 2 == len(original)
     rng = np.random.default_rng(seed)
     for flip in range(FLIPS_PER_WINDOW):
         byte, bit = int(rng.integers(len(original))), int(rng.integers(8))
@@ -442,8 +446,9 @@ def test_single_bit_flips_keep_every_intact_ensemble(tmp_path, path, first, seed
         where = f"byte {byte} bit {bit} of {path.name} from ensemble {first}"
         data = Pd0Reader().read(target, Profile(), None)
         ok = checksum_ok(bytes(damaged), spans)
-        # DOLfYN never decodes the very last ensemble of a file that ends on it (see docs).
-        expected = sum(ok) - (ok[-1] and ends_on_last)
+        # Every intact ensemble, the last one too: DOLfYN on the file itself leaves out the
+        # last ensemble of a file that ends on it, the reader decodes it (docs/ingest.md).
+        expected = sum(ok)
         prov = data.provenance[0]
         assert prov.messages == expected, where
         rows = data.streams["flow"][["east_mps", "north_mps"]].to_numpy()
@@ -481,7 +486,7 @@ def test_cli_ingests_a_damaged_file_into_a_valid_mission(tmp_path):
     assert "1 of 262 ensembles damaged (checksum or header) and dropped" in result.output
     assert validate(tmp_path / "m") == []
     mission = Mission.open(tmp_path / "m")
-    assert len(mission.flow) == 260 and not mission.meta.provenance[0].complete
+    assert len(mission.flow) == 261 and not mission.meta.provenance[0].complete
     strict = runner.invoke(cli, ["ingest", str(tmp_path / "transect.PD0"), "-o",
                                  str(tmp_path / "s"), "--strict"])
     assert strict.exit_code == 2

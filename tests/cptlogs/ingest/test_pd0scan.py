@@ -34,7 +34,8 @@ def walk(data: bytes) -> list[tuple[int, int]]:
 
 @pytest.mark.parametrize(("name", "count", "cut_at"), [
     ("RDI_test01.000", 22, 19228), ("RDI_withBT.000", 1721, 999901),
-    ("winriver01.PD0", 262, None),
+    ("winriver01.PD0", 262, None), ("winriver02.PD0", 75, None),
+    ("RiverPro_test01.PD0", 273, None), ("vmdas01_wh.ENX", 3713, 3000104),
 ])
 def test_real_files(name, count, cut_at):
     data, found = read_layout(ADCP / name)
@@ -42,6 +43,23 @@ def test_real_files(name, count, cut_at):
     assert len(found.ensembles) == count and found.cut_at == cut_at
     assert len(found.damaged) == 0 and found.other_blocks == 0
     assert found.damaged_ensembles == 0
+
+
+def test_ensembles_with_many_data_types_are_intact():
+    """WinRiver II ensembles of 19-68 data types (one 0x2022 block per NMEA sentence)."""
+    data, found = read_layout(ADCP / "winriver02.PD0")
+    types = data[found.ensembles[:, 0] + 5]
+    assert types.min() == 19 and types.max() == 68
+    lengths = found.ensembles[:, 1] - found.ensembles[:, 0]
+    assert lengths.min() == 3766 + 2 and lengths.max() == 7293 + 2
+
+
+def test_a_file_cut_inside_a_0x7f79_block_loses_no_ensemble():
+    data, found = read_layout(ADCP / "RDI_7f79_2.000")
+    assert len(found.ensembles) == 2 and found.other_blocks == 1230
+    assert found.cut_at == 100316 and found.cut_block and len(found.damaged) == 0
+    assert data[100316:100318].tobytes() == b"\x7f\x79"
+    assert 100316 + struct.unpack_from("<H", data.tobytes(), 100318)[0] + 2 > len(data)
 
 
 def test_garbage_between_ensembles_is_one_damaged_stretch():

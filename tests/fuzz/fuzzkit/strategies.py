@@ -16,14 +16,14 @@ TABLE_KEYS = {
     "nav": ("lat", "lon", "x", "y", "depth", "altitude", "heading", "speed", "heading_units",
             "heading_ref", "heading_quaternion", "declination_deg"),
     "flow": ("east", "north", "direction", "speed", "direction_units", "direction_ref",
-             "direction_sense", "bins", "bottom_track", "declination_deg"),
+             "direction_sense", "bins", "reference", "declination_deg"),
     "chem": ("value", "scale", "offset", "full_scale", "threshold", "units"),
     "behavior": ("mode",),
 }
 MISSION_KEYS = ("mission_id", "origin_lat", "origin_lon", "full_scale", "threshold", "units",
                 "source_lat", "source_lon", "source_x", "source_y")
 CHOICES = ("s", "ms", "us", "ns", "deg", "rad", "compass", "math", "toward", "from", "auto",
-           "on", "off", "log_time", "publish_time", "1-3", "2.0m-4.5m", "0", "99")
+           "bottom-track", "gps", "none", "log_time", "publish_time", "1-3", "2.0m-4.5m", "0", "99")
 FIELDS = {"nav.csv": ("lat", "lon", "x", "y", "depth", "heading", "speed"),
           "adcp.csv": ("east", "north"), "fluorometer.csv": ("value",),
           "behavior.csv": ("mode",)}
