@@ -164,16 +164,22 @@ class EnsembleDrops:
 class AdcpFlow:
     """What :func:`water_flow` gives: the ``flow`` rows and the per-cell profile (raw streams).
 
-    ``kept`` (ensembles,) says which ensembles of the profile gave a ``flow``
-    row; ``reference`` (ensembles,) what each one's platform motion was taken
-    from (``""`` where dropped); ``drops`` counts the rest by reason.
+    Per ensemble of the profile: ``reference`` what its platform motion was
+    taken from (``""`` where dropped) and ``screen`` the :class:`EnsembleDrops`
+    reason that dropped it (``no_good_cell``, ``no_reference``; ``""`` where
+    kept); ``drops`` counts them.
     """
 
     flow: pd.DataFrame
     profile: pd.DataFrame
-    kept: np.ndarray
     reference: np.ndarray
+    screen: np.ndarray
     drops: EnsembleDrops
+
+    @property
+    def kept(self) -> np.ndarray:
+        """Which ensembles of the profile gave a ``flow`` row."""
+        return self.screen == ""
 
 
 def water_flow(prof: EarthProfile, path: Path, spec: FlowSpec,
@@ -206,9 +212,10 @@ def water_flow(prof: EarthProfile, path: Path, spec: FlowSpec,
     east, north = average_cells(over_ground[0], use), average_cells(over_ground[1], use)
     flow = pd.DataFrame({"time_ns": prof.time_ns[keep], "east_mps": east[keep],
                          "north_mps": north[keep], "reference": reference[keep]})
+    screen = np.where(no_cell, "no_good_cell", np.where(no_reference, "no_reference", ""))
     drops = EnsembleDrops(no_good_cell=int(no_cell.sum()), no_reference=int(no_reference.sum()))
     return AdcpFlow(flow, _profile_rows(prof, over_ground, prof.recorded, good, use & keep),
-                    keep, np.where(keep, reference, ""), drops)
+                    np.where(keep, reference, ""), screen, drops)
 
 
 def references(prof: EarthProfile, mode: str, path: Path) -> tuple[np.ndarray, np.ndarray]:

@@ -59,8 +59,9 @@ MIN_PERCENT_GOOD = 50.0
 """A cell is good when at least this percentage of its pings gave a valid velocity."""
 GPS_GAP_S = 30.0
 """GGA fixes further apart than this (s) are not differenced into a velocity."""
-EARTH_RADIUS_M = 6371008.8
-"""The mean Earth radius, for the local metres between two nearby GPS fixes."""
+WGS84_A_M, WGS84_E2 = 6378137.0, 6.69437999014e-3
+"""The WGS84 ellipsoid (semi-major axis, first eccentricity squared): the local metres
+between two nearby GPS fixes."""
 
 def good_cells(vel: np.ndarray, percent_good: np.ndarray | None, coord_sys: str) -> np.ndarray:
     """Which (cell, ensemble) velocities are valid, from the data as recorded.
@@ -383,7 +384,8 @@ def _gga_velocity(ds: Any) -> np.ndarray:
     The central difference of the valid fixes before and after a record (its
     own position at either end of a run), over the difference of their GGA UTC
     times (``time_gps``); a neighbour more than ``GPS_GAP_S`` away is not used.
-    Positions are local metres (equirectangular about each pair's latitude).
+    Positions are local metres on the WGS84 ellipsoid about each pair's mean
+    latitude (its prime-vertical and meridional radii).
     """
     lat = ds["latitude_gps"].values.astype(float)
     lon = ds["longitude_gps"].values.astype(float)
@@ -403,8 +405,9 @@ def _gga_velocity(ds: Any) -> np.ndarray:
     span = t[after] - t[before]
     moved = after > before
     mid = np.radians((la[after] + la[before]) / 2)
-    east = np.radians(lo[after] - lo[before]) * EARTH_RADIUS_M * np.cos(mid)
-    north = np.radians(la[after] - la[before]) * EARTH_RADIUS_M
+    w = 1.0 - WGS84_E2 * np.sin(mid) ** 2
+    east = np.radians(lo[after] - lo[before]) * WGS84_A_M / np.sqrt(w) * np.cos(mid)
+    north = np.radians(la[after] - la[before]) * WGS84_A_M * (1.0 - WGS84_E2) / w ** 1.5
     with np.errstate(invalid="ignore", divide="ignore"):
         vel[:, index[moved]] = np.array([east, north])[:, moved] / span[moved]
     return vel
