@@ -340,14 +340,17 @@ def _gps_velocity(ds: Any, declination_deg: float, notes: list[str]) -> np.ndarr
     An ensemble has a GPS velocity when DOLfYN gives it a GPS record (WinRiver II:
     its last GGA of a new time; VMDAS: its navigation block), matched by the
     ensemble's own time (``hdwtime_gps``).  It is the record's VTG speed and
-    track over ground where present, else the difference of the GGA positions
-    before and after it (``_gga_velocity``).
+    track over ground where present, else a difference of GGA positions: VMDAS's
+    own speed and direction made good (from its first and last fix of the
+    ensemble, at full resolution) where the file has them, else the difference
+    of the fixes before and after the record (``_gga_velocity``).
     """
     if "latitude_gps" not in ds or "hdwtime_gps" not in ds:
         return None
     rows = _gps_rows(ds["time"].values, ds["hdwtime_gps"].values)
-    vtg = _vtg_velocity(ds)
-    gga = _gga_velocity(ds)
+    vtg = _track_velocity(ds, "speed_over_grnd_gps", "dir_over_grnd_gps")
+    made_good = _track_velocity(ds, "speed_made_good_gps", "dir_made_good_gps")
+    gga = np.where(np.isfinite(made_good).all(axis=0), made_good, _gga_velocity(ds))
     from_vtg = np.isfinite(vtg).all(axis=0)
     chosen = np.where(from_vtg, vtg, gga)
     has = np.isfinite(chosen).all(axis=0) & (rows >= 0)
@@ -355,9 +358,16 @@ def _gps_velocity(ds: Any, declination_deg: float, notes: list[str]) -> np.ndarr
     vel[:, rows[has]] = rotate_clockwise(chosen[0, has], chosen[1, has], -declination_deg)
     notes.append(f"GPS velocity for {int(has.sum())} of {ds.sizes['time']} ensembles: "
                  f"{int((has & from_vtg).sum())} from VTG, {int((has & ~from_vtg).sum())} from "
-                 f"differences of GGA positions (the fixes before and after, at most "
-                 f"{GPS_GAP_S:g} s apart, over the time between their GGA UTC times)")
+                 f"differences of GGA positions ({_gga_method(ds)})")
     return vel
+
+
+def _gga_method(ds: Any) -> str:
+    """How this file's GGA differences are made, for the note."""
+    if "speed_made_good_gps" in ds:
+        return "VMDAS's speed made good: its first and last fix of each ensemble"
+    return (f"the fixes before and after, at most {GPS_GAP_S:g} s apart, over the time "
+            "between their GGA UTC times")
 
 
 def _gps_rows(ens_time: np.ndarray, gps_ens_time: np.ndarray) -> np.ndarray:
@@ -367,14 +377,20 @@ def _gps_rows(ens_time: np.ndarray, gps_ens_time: np.ndarray) -> np.ndarray:
     return np.where(ens_time[order][pos] == gps_ens_time, order[pos], -1)
 
 
-def _vtg_velocity(ds: Any) -> np.ndarray:
-    """Per GPS record, east and north (m/s) from the VTG speed and true track; NaN without."""
+def _track_velocity(ds: Any, speed_key: str, track_key: str) -> np.ndarray:
+    """Per GPS record, east and north (m/s) from a speed (m/s) and a true track (degrees).
+
+    NaN where the file has none: a missing or negative value, or exactly 0 m/s
+    toward exactly 0 degrees, which VMDAS writes when it had no sentence (a
+    platform at rest then gets its velocity from the GGA positions).
+    """
     count = ds.sizes["time_gps"]
-    if "speed_over_grnd_gps" not in ds or "dir_over_grnd_gps" not in ds:
+    if speed_key not in ds or track_key not in ds:
         return np.full((2, count), np.nan)
-    speed = ds["speed_over_grnd_gps"].values.astype(float)
-    track = np.radians(ds["dir_over_grnd_gps"].values.astype(float))
-    speed = np.where(speed >= 0, speed, np.nan)
+    speed = ds[speed_key].values.astype(float)
+    degrees = ds[track_key].values.astype(float)
+    speed = np.where((speed >= 0) & ((speed != 0) | (degrees != 0)), speed, np.nan)
+    track = np.radians(degrees)
     return np.array([speed * np.sin(track), speed * np.cos(track)])
 
 

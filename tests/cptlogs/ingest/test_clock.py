@@ -164,7 +164,7 @@ def test_the_mission_keeps_what_ingest_did(disjoint):
     assert pd0.streams["flow"].rows == 262
     notes = " ".join(pd0.notes)
     assert "GPS UTC minus ADCP clock: +14425.92 s" in notes
-    assert "GPS course minus compass-frame course -21.5 deg" in notes
+    assert "GPS course minus compass-frame course -21.4 deg" in notes
     assert "515 spike cells" in notes
     assert "ensembles: 262 in the file, 262 kept" in notes
     assert any("chem starts 8.7 years after the first stream" in n for n in record.notes)

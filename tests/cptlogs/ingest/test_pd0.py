@@ -190,7 +190,7 @@ def test_winriver_notes_compare_gps_and_bottom_track():
     text = note(read(WINRIVER), "GPS vs bottom track")
     assert "over 34 ensembles that have both" in text
     assert "1.97 m/s (GPS), 1.92 m/s (-bottom track)" in text
-    assert "-21.5 deg" in text
+    assert "-21.4 deg" in text
 
 
 def test_reference_none_and_a_reference_the_file_lacks():

@@ -109,17 +109,38 @@ def test_gps_from_gga_differences_over_their_utc_times():
     assert abs(np.hypot(*boat).mean() - bt_speed.mean()) < 0.05
 
 
+def track(ds, speed_key: str, track_key: str) -> np.ndarray:
+    speed = ds[speed_key].values.astype(float)
+    radians = np.radians(ds[track_key].values.astype(float))
+    return np.array([speed * np.sin(radians), speed * np.cos(radians)])
+
+
+def test_vmdas_without_vtg_uses_its_own_speed_made_good():
+    """VMDAS writes 0 m/s toward 0 deg when it had no VTG; its made-good comes from GGA."""
+    ds = dolfyn_ds(VMDAS)
+    assert not ds["speed_over_grnd_gps"].values.any()
+    found = ensembles(VMDAS)
+    assert set(found.flow.flow["reference"]) == {"gps"}
+    made_good = track(ds, "speed_made_good_gps", "dir_made_good_gps")
+    rows = gps_rows(ds)
+    np.testing.assert_allclose(found.profile.vel_gps[:, rows[1:]], made_good[:, 1:], rtol=0,
+                               atol=1e-9)
+    assert "3713 from differences of GGA positions (VMDAS's speed made good" in " ".join(
+        found.notes)
+
+
 def test_the_gps_velocity_is_turned_into_the_compass_frame_of_the_declination(tmp_path):
     """Ingest turns the flow by +declination; the GPS velocity (true north) must not be."""
-    ds = dolfyn_ds(VMDAS)
-    speed = ds["speed_over_grnd_gps"].values.astype(float)
-    track = np.radians(ds["dir_over_grnd_gps"].values.astype(float))
-    gps = np.array([speed * np.sin(track), speed * np.cos(track)])[:, :200]
+    ds = dolfyn_ds(RIVERPRO)
+    assert (gps_rows(ds) == np.arange(ds.sizes["time"])).all()  # one record per ensemble
+    kept = ensembles(RIVERPRO, "gps").flow.kept[:ds.sizes["time"]]  # DOLfYN's ensembles
+    gps = track(ds, "speed_over_grnd_gps", "dir_over_grnd_gps")[:, kept]
     flows = []
     for declination in (0.0, 10.0):
-        ingest([VMDAS], tmp_path / f"m{declination}", declination_deg=declination)
-        flows.append(Mission.open(tmp_path / f"m{declination}").flow.iloc[:200])
-    assert set(flows[0]["reference"]) == {"gps"}
+        ingest([RIVERPRO], tmp_path / f"m{declination}", declination_deg=declination,
+               reference="gps")
+        flows.append(Mission.open(tmp_path / f"m{declination}").flow.iloc[:gps.shape[1]])
+    assert set(flows[0]["reference"]) == {"gps"} and len(flows[0]) == gps.shape[1]
     water0 = flows[0][["east_mps", "north_mps"]].to_numpy().T - gps
     water10 = flows[1][["east_mps", "north_mps"]].to_numpy().T - gps
     np.testing.assert_allclose(water10, rotate_clockwise(*water0, 10.0), rtol=0, atol=1e-6)
