@@ -43,6 +43,9 @@ def test_the_corpus_has_the_pd0_files():
     assert names >= {"RDI_7f79_2.000", "RDI_test01.000", "RDI_withBT.000",
                      "RiverPro_test01.PD0", "vmdas01_wh.ENX", "winriver01.PD0",
                      "winriver02.PD0"}
+    # This module reads every one with the default [flow]; the contract test ingests
+    # them the same way (no corpus option).
+    assert all(e.options == () and e.must_succeed for e in PD0)
 
 
 def spec_walk(data: bytes) -> tuple[int, bool, bool]:
