@@ -225,16 +225,17 @@ def references(prof: EarthProfile, mode: str, path: Path) -> tuple[np.ndarray, n
     where the mode allows none that the ensemble has) and the (2, ensembles)
     velocity (m/s) subtracted from every cell: the bottom-track velocity
     (the bottom's motion seen from the instrument, minus the platform's), minus
-    the GPS velocity, or 0.  ``auto`` is bottom track where valid, else GPS,
+    the GPS velocity, or 0 (NaN where the ensemble has no reference, so its
+    cells are null in the profile).  ``auto`` is bottom track where valid, else GPS,
     and ``none`` throughout for a file with neither.  IngestError when the mode
     names a reference the file does not have at all.
     """
     count = len(prof.time_ns)
     reference = np.full(count, "", dtype=object)
-    platform = np.zeros((2, count))
+    platform = np.full((2, count), np.nan)
     if mode == NONE or (mode == AUTO and not (prof.has_bottom_track or prof.has_gps)):
         reference[:] = NONE
-        return reference, platform
+        return reference, np.zeros((2, count))
     for name, has, given in ((BOTTOM_TRACK, prof.has_bottom_track, prof.vel_bt),
                              (GPS, prof.has_gps, prof.vel_gps)):
         if mode == name and not has:
@@ -288,8 +289,8 @@ def _profile_rows(prof: EarthProfile, vel: np.ndarray, recorded: np.ndarray,
                   good: np.ndarray, used: np.ndarray) -> pd.DataFrame:
     """One row per (ensemble, cell), ensemble-major: the raw ``flow_profile`` stream.
 
-    Velocities are null where the cell had no valid value as recorded (or no
-    bottom track when it is applied); ``good`` says it passed every screen,
+    Velocities are null where the cell had no valid value as recorded (or its
+    ensemble no velocity reference); ``good`` says it passed every screen,
     ``used`` that it is in its ensemble's ``flow`` row.
     """
     cells, ensembles = len(prof.range_m), len(prof.time_ns)
