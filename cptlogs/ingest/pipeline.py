@@ -38,6 +38,7 @@ from cptlogs.ingest.profile import (
     mission_values,
     profile_tables,
     with_declination,
+    with_reference,
 )
 from cptlogs.ingest.provenance import captured_warnings, input_record, new_notes, used_inputs
 from cptlogs.ingest.source import InputData, Progress, Reader
@@ -85,6 +86,7 @@ def ingest(
     time_offsets: Mapping[str | Path, float] | None = None,
     declination_deg: float | None = None,
     ros_distro: str | None = None,
+    reference: str | None = None,
     allow_disjoint: bool = False,
     force: bool = False,
     strict: bool = False,
@@ -104,16 +106,17 @@ def ingest(
     times; ``declination_deg`` (east positive) replaces the profile's for nav and
     flow.  ``ros_distro`` names the ROS 2 distribution whose standard message types
     decode a bag that stores no definitions (``cptlogs.rosdistro``; default: the
-    current LTS).  Inputs whose spans do not overlap are a :class:`DisjointInputsError`
-    unless ``allow_disjoint`` (``cptlogs.ingest.clock``).  ``mission.json`` keeps
-    what was done (``cptlogs.ingest.provenance``).
+    current LTS).  ``reference`` (``auto``, ``bottom-track``, ``gps``, ``none``) replaces
+    the flow's velocity reference for ADCP files.  Inputs whose spans do not overlap are a
+    :class:`DisjointInputsError` unless ``allow_disjoint`` (``cptlogs.ingest.clock``).
+    ``mission.json`` keeps what was done (``cptlogs.ingest.provenance``).
     """
     paths = as_input_paths(inputs)
     profile, origin = as_profile(profile), as_origin(origin)
     check_distinct(paths)
     if output is not None:
         check_output(output, MISSION_OUTPUT, force, inputs=paths)
-    profile = with_declination(profile, declination_deg)
+    profile = with_reference(with_declination(profile, declination_deg), reference)
     if ros_distro is not None:
         profile = replace(profile, ros_distro=check_ros_distro(ros_distro))
     offsets = input_offsets(paths, time_offsets or {})
