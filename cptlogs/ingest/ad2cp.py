@@ -2,26 +2,33 @@
 
 The record layout is checked first (``ad2cpscan``: header and data checksums);
 the binary is decoded by MHKiT's DOLfYN (extra ``cptlogs[adcp]``) and rotated
-to earth coordinates with the instrument's own heading, pitch and roll.  The
-averaged profiles feed ``flow`` when the file has them, else the burst
-profiles; bins, screens, averaging and bottom track are shared with the PD0
-reader (``cptlogs.ingest.adcp``).  What real files taught us: ``docs/ingest.md``.
+to earth coordinates with the instrument's own heading, pitch and roll.  A
+file holds burst and/or averaged profiles (two *plans*; DOLfYN returns a
+dual-profile file as two datasets): one plan feeds ``flow`` (``[flow] plan``,
+by default the one with correlated cells at the higher ensemble rate), every
+cell of both goes to ``flow_profile``.  Bins, screens, averaging and bottom
+track are shared with the PD0 reader (``cptlogs.ingest.adcp``).  What real
+files taught us: ``docs/ingest.md``.
 """
 
 import contextlib
+import dataclasses
 import json
 import logging
 import os
 import tempfile
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from cptlogs.errors import IngestError
 from cptlogs.ingest.ad2cpscan import Ad2cpLayout, header_ok, read_layout
 from cptlogs.ingest.adcp import (
+    AdcpFlow,
     EarthProfile,
     dolfyn,
     dolfyn_read,
@@ -30,7 +37,7 @@ from cptlogs.ingest.adcp import (
     times_ns,
     water_flow,
 )
-from cptlogs.ingest.profile import Profile
+from cptlogs.ingest.profile import FlowSpec, Profile
 from cptlogs.ingest.source import InputData, Progress, file_provenance
 
 log = logging.getLogger(__name__)
@@ -41,12 +48,73 @@ BOTTOM_TRACK_GAP_S = 1.0
 """A bottom-track sample this far (s) from an ensemble is not used for it."""
 STRING_ID = 0xA0
 """The record ID of the instrument's text (its configuration at the start of a file)."""
-PLANS = (("_avg", "averaged"), ("", "burst"))
-"""DOLfYN's variable suffix of each measurement plan, in the order ``flow`` prefers them."""
-RECORD_IDS = {"_avg": 0x16, "": 0x15}
-"""The record ID of each plan's velocity profiles (Nortek's average and burst data records)."""
+SUFFIXES = {"burst": "", "averaged": "_avg"}
+"""DOLfYN's variable suffix of each measurement plan's velocity profiles."""
+RECORD_IDS = {"burst": 0x15, "averaged": 0x16}
+"""The record ID of each plan's velocity profiles (Nortek's burst and average data records)."""
+FILLED = "filled in by DOLfYN for a skipped or damaged ping"
+"""The drop reason of an ensemble DOLfYN made up (see :func:`_recorded_ensembles`)."""
 _PRINTABLE = frozenset(range(0x20, 0x7F)) | {9, 10, 13}
 _TEXT = _PRINTABLE | {0}
+
+
+@dataclass(frozen=True)
+class PlanProfile:
+    """One measurement plan's ensembles, in earth coordinates before any reference.
+
+    ``plan`` is ``"burst"`` or ``"averaged"``; ``profile`` holds the ensembles
+    DOLfYN decoded from records (``decoded`` in all, ``filled`` of them made
+    up by DOLfYN and left out); ``notes`` say how it was read.
+    """
+
+    plan: str
+    profile: EarthProfile
+    decoded: int
+    filled: int
+    notes: tuple[str, ...]
+
+    @property
+    def correlated(self) -> bool:
+        """Whether some cell is valid as recorded (finite, every beam correlated)."""
+        return bool(self.profile.recorded.any())
+
+    @property
+    def rate_hz(self) -> float:
+        """Ensembles per second over the plan's span (0 with fewer than two)."""
+        t_ns = self.profile.time_ns
+        span_s = (t_ns[-1] - t_ns[0]) / 1e9 if len(t_ns) > 1 else 0.0
+        return (len(t_ns) - 1) / span_s if span_s > 0 else 0.0
+
+
+@dataclass(frozen=True)
+class Ad2cpEnsembles:
+    """The ensembles of the plan that feeds ``flow``, as :class:`Ad2cpReader` reads them.
+
+    ``time_ns`` (ensembles,) int64 UTC (DOLfYN's times rounded to the
+    millisecond) and ``vel`` (3, cells, ensembles) east, north, up in m/s,
+    rotated to earth by DOLfYN, before any reference (bottom track) is
+    subtracted, of every ensemble DOLfYN decoded from a record; ``kept``
+    (ensembles,) those that give a ``flow`` row; ``dropped`` the ensembles
+    that give none, by reason, including those DOLfYN made up (``FILLED``,
+    absent from ``time_ns``): ``kept.sum() + sum(dropped.values())`` is the
+    number of ensembles DOLfYN returns for the plan.
+    """
+
+    plan: str
+    time_ns: np.ndarray
+    vel: np.ndarray
+    kept: np.ndarray
+    dropped: dict[str, int]
+
+
+@dataclass(frozen=True)
+class _Reading:
+    """Everything :class:`Ad2cpReader` makes of one file."""
+
+    ensembles: Ad2cpEnsembles
+    found: AdcpFlow
+    notes: list[str]
+    complete: bool
 
 
 class Ad2cpReader:
@@ -61,37 +129,54 @@ class Ad2cpReader:
         return header_ok(head)
 
     def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
-        data, found = read_layout(path)
-        if not len(found.records):
-            raise IngestError(f"{path}: not a readable Nortek AD2CP file: no record with "
-                              "matching header and data checksums")
-        if found.records[0, 0] != 0 or data[2] != STRING_ID:
-            raise IngestError(f"{path}: the AD2CP file does not start with an intact "
-                              "configuration record (ID 0xA0), which decoding needs")
-        if _count(data, found, STRING_ID) == len(found.records):
-            raise IngestError(f"{path}: the AD2CP file holds no data record, only the "
-                              "instrument's configuration text")
-        notes = _layout_notes(data, found)
-        ds = _decode(path, data, found)
-        suffix, plan = _plan(ds, path)
-        ds = _recorded_ensembles(_earth(ds, path, suffix, notes), suffix, notes)
-        notes.append(f"{plan} profiles used for flow ({ds.sizes[_dim('time', suffix)]} "
-                     f"ensembles, {ds.sizes[_dim('range', suffix)]} cells)")
-        notes.append(_screen_note(ds, suffix))
-        decoded, intact = ds.sizes[_dim("time", suffix)], _count(data, found, RECORD_IDS[suffix])
-        if decoded < intact:
-            notes.append(f"DOLfYN decoded {decoded} of the {intact} intact {plan} records")
-        prof = _profile(ds, suffix, notes)
-        found_flow = water_flow(prof, path, profile.flow, parse_bins(profile.flow.bins), notes)
+        reading = _read(path, profile.flow)
         if progress is not None:
             progress(path.stat().st_size)
-        complete = found.cut_at is None and not _damage(data, found)
         return InputData(
-            provenance=[file_provenance(path, self.name, complete, len(prof.time_ns))],
-            streams={"flow": found_flow.flow},
-            notes=[f"{path}: {note}" for note in notes],
-            flow_profile=found_flow.profile,
+            provenance=[file_provenance(path, self.name, reading.complete,
+                                        len(reading.ensembles.time_ns))],
+            streams={"flow": reading.found.flow},
+            notes=[f"{path}: {note}" for note in reading.notes],
+            flow_profile=reading.found.profile,
         )
+
+
+def earth_ensembles(path: Path, spec: FlowSpec | None = None) -> Ad2cpEnsembles:
+    """The earth velocities, times and drops of the plan of ``path`` that feeds ``flow``.
+
+    Exactly what :class:`Ad2cpReader` reads (``spec`` is the profile's
+    ``[flow]``, default keys without it), before any reference is
+    subtracted: compare it with ``dolfyn.rotate2(ds, "earth")``.  The same
+    IngestError as the reader when the file is refused.
+    """
+    return _read(path, spec or FlowSpec()).ensembles
+
+
+def _read(path: Path, spec: FlowSpec) -> _Reading:
+    """The checked layout, DOLfYN's decoding, both plans, and the flow of the chosen one."""
+    data, found = read_layout(path)
+    if not len(found.records):
+        raise IngestError(f"{path}: not a readable Nortek AD2CP file: no record with "
+                          "matching header and data checksums")
+    if found.records[0, 0] != 0 or data[2] != STRING_ID:
+        raise IngestError(f"{path}: the AD2CP file does not start with an intact "
+                          "configuration record (ID 0xA0), which decoding needs")
+    if _count(data, found, STRING_ID) == len(found.records):
+        raise IngestError(f"{path}: the AD2CP file holds no data record, only the "
+                          "instrument's configuration text")
+    notes = _layout_notes(data, found)
+    datasets = _plans(_decode(path, data, found), path)
+    intact = {plan: _count(data, found, RECORD_IDS[plan]) for plan in datasets}
+    used, other = _choose(datasets, path, spec.plan, intact, notes)
+    notes.extend(used.notes)
+    flow = water_flow(used.profile, path, spec, parse_bins(spec.bins), notes)
+    profile = _with_other(flow.profile, other, path, spec, notes)
+    kept = np.isin(used.profile.time_ns, flow.flow["time_ns"].to_numpy())
+    dropped = {FILLED: used.filled, **flow.dropped}
+    notes.append(_drops_note(used, int(kept.sum()), dropped))
+    ensembles = Ad2cpEnsembles(used.plan, used.profile.time_ns, used.profile.vel, kept, dropped)
+    return _Reading(ensembles, dataclasses.replace(flow, profile=profile), notes,
+                    found.cut_at is None and not _damage(data, found))
 
 
 def _dim(name: str, suffix: str) -> str:
@@ -163,17 +248,120 @@ def _source(path: Path, data: np.ndarray, found: Ad2cpLayout) -> Iterator[Path]:
         yield copy
 
 
-def _plan(ds: Any, path: Path) -> tuple[str, str]:
-    """The variable suffix and name of the plan that feeds ``flow`` (averaged before burst)."""
-    for suffix, plan in PLANS:
-        if f"vel{suffix}" in ds:
-            return suffix, plan
-    raise IngestError(f"{path}: the file has no averaged or burst velocity profiles "
-                      "(no 0x15 or 0x16 records)")
+def _plans(decoded: Any, path: Path) -> dict[str, Any]:
+    """Each plan with velocity profiles and DOLfYN's dataset holding it (burst first).
+
+    DOLfYN returns a dual-profile file (average records with burst or
+    echo-sounder ones) as a tuple of two datasets, any other file as one.
+    """
+    datasets = decoded if isinstance(decoded, tuple | list) else (decoded,)
+    plans = {plan: ds for plan, suffix in SUFFIXES.items()
+             for ds in datasets if f"vel{suffix}" in ds}
+    if not plans:
+        raise IngestError(f"{path}: the file has no averaged or burst velocity profiles "
+                          "(no 0x15 or 0x16 records)")
+    return plans
 
 
-def _recorded_ensembles(ds: Any, suffix: str, notes: list[str]) -> Any:
-    """``ds`` without the ensembles DOLfYN made up for skipped pings.
+def _plan_profile(ds: Any, plan: str, path: Path, intact: int) -> PlanProfile:
+    """One plan of the file in earth coordinates (IngestError when it cannot be rotated)."""
+    suffix, notes = SUFFIXES[plan], []
+    ds = _earth(ds, path, suffix, notes)
+    decoded = ds.sizes[_dim("time", suffix)]
+    ds, filled = _recorded_ensembles(ds, suffix)
+    notes.append(_screen_note(ds, suffix))
+    if decoded < intact:
+        notes.append(f"DOLfYN decoded {decoded} of the {intact} intact {plan} records")
+    return PlanProfile(plan, _profile(ds, suffix, notes), decoded, filled, tuple(notes))
+
+
+def _choose(datasets: dict[str, Any], path: Path, key: str, intact: dict[str, int],
+            notes: list[str]) -> tuple[PlanProfile, dict[str, PlanProfile | IngestError]]:
+    """The plan that feeds ``flow`` and the other one (or why it cannot be read).
+
+    ``key`` is ``[flow] plan``: ``auto`` takes the plan with correlated cells
+    at the higher ensemble rate among those that can be rotated to earth.
+    """
+    if key != "auto" and key not in datasets:
+        raise IngestError(f"{path}: [flow] plan = {key!r} but the file has no {key} velocity "
+                          f"profiles (record ID 0x{RECORD_IDS[key]:02X}); it has "
+                          f"{' and '.join(datasets)} ones")
+    read: dict[str, PlanProfile | IngestError] = {}
+    for plan, ds in datasets.items():
+        try:
+            read[plan] = _plan_profile(ds, plan, path, intact[plan])
+        except IngestError as err:
+            read[plan] = err
+    readable = [p for p in read.values() if isinstance(p, PlanProfile)]
+    chosen = read[key] if key != "auto" else max(
+        readable, key=lambda p: (p.correlated, p.rate_hz), default=next(iter(read.values())))
+    if isinstance(chosen, IngestError):
+        raise chosen
+    others = {plan: p for plan, p in read.items() if plan != chosen.plan}
+    notes.append(_choice_note(chosen, others, key, path))
+    return chosen, others
+
+
+def _choice_note(chosen: PlanProfile, others: dict[str, PlanProfile | IngestError],
+                 key: str, path: Path) -> str:
+    """Which plan feeds ``flow`` and why."""
+    prof = chosen.profile
+    head = (f"{chosen.plan} profiles used for flow ({len(prof.time_ns)} ensembles, "
+            f"{len(prof.range_m)} cells, {chosen.rate_hz:.3g} Hz)")
+    if key != "auto":
+        return f"{head}: [flow] plan = {key!r}"
+    if not others:
+        return f"{head}: the only plan with velocity profiles"
+    plan, other = next(iter(others.items()))
+    if isinstance(other, IngestError):
+        return f"{head}: the {plan} ones cannot be used ({_reason(other, path)})"
+    if chosen.correlated and not other.correlated:
+        return f"{head}: the {plan} ones have no correlated cell"
+    return (f"{head}, {'both' if chosen.correlated else 'neither'} with correlated cells: "
+            f"the higher ensemble rate (the {plan} ones {other.rate_hz:.3g} Hz)")
+
+
+def _reason(err: IngestError, path: Path) -> str:
+    return str(err).removeprefix(f"{path}: ")
+
+
+def _with_other(rows: pd.DataFrame, others: dict[str, PlanProfile | IngestError], path: Path,
+                spec: FlowSpec, notes: list[str]) -> pd.DataFrame:
+    """``rows`` (the ``flow`` plan's cells) with every cell of the other plan, none used.
+
+    The other plan takes the same screens and bottom track (``on`` read as
+    ``auto``, ``bins`` as the default: both name the ``flow`` plan).  Its
+    ensembles at a time the ``flow`` plan also has are left out, so a time and
+    a cell still name one row.
+    """
+    parts = [rows]
+    other_spec = dataclasses.replace(spec, bins=None, bottom_track="auto" if
+                                     spec.bottom_track == "on" else spec.bottom_track)
+    for plan, other in others.items():
+        if isinstance(other, IngestError):
+            notes.append(f"{plan} profiles left out of flow_profile: {_reason(other, path)}")
+            continue
+        cells = water_flow(other.profile, path, other_spec, None, [], required=False).profile
+        cells["used"] = False
+        clash = cells["time_ns"].isin(rows["time_ns"])
+        parts.append(cells[~clash])
+        notes.append(f"{plan} profiles in flow_profile too, none used: "
+                     f"{cells['time_ns'].nunique()} ensembles x {len(other.profile.range_m)} "
+                     f"cells, {int(cells['good'].sum())} good"
+                     + (f"; {cells.loc[clash, 'time_ns'].nunique()} ensembles at a time of the "
+                        f"flow plan left out" if clash.any() else ""))
+    table = pd.concat(parts, ignore_index=True)
+    return table.sort_values(["time_ns", "cell"], kind="stable").reset_index(drop=True)
+
+
+def _drops_note(used: PlanProfile, kept: int, dropped: dict[str, int]) -> str:
+    """Every ensemble DOLfYN decoded of the ``flow`` plan: kept, or dropped and why."""
+    drops = " + ".join(f"{count} dropped ({reason})" for reason, count in dropped.items())
+    return f"{used.plan} ensembles: {used.decoded} decoded by DOLfYN = {kept} kept + {drops}"
+
+
+def _recorded_ensembles(ds: Any, suffix: str) -> tuple[Any, int]:
+    """``ds`` without the ensembles DOLfYN made up for skipped pings, and how many they were.
 
     DOLfYN gives a ping missing from the sequence of ensemble numbers an
     interpolated time, a status word of 0 and zero (or NaN) velocities; a
@@ -185,15 +373,13 @@ def _recorded_ensembles(ds: Any, suffix: str, notes: list[str]) -> Any:
     status = f"status{suffix}"
     recorded = ~(empty & (ds[status].values == 0)) if status in ds else ~empty
     if recorded.all():
-        return ds
-    notes.append(f"{int((~recorded).sum())} ensembles DOLfYN filled in for skipped or "
-                 "damaged pings left out")
-    return ds.isel({time: np.flatnonzero(recorded)})
+        return ds, 0
+    return ds.isel({time: np.flatnonzero(recorded)}), int((~recorded).sum())
 
 
 def _screen_note(ds: Any, suffix: str) -> str:
     """How many cells the recorded-quality screen (``cpt_good``) set missing."""
-    good = ds["cpt_good"].values
+    good = ds[f"cpt_good{suffix}"].values
     if f"corr{suffix}" not in ds:
         return "no correlation data: only non-finite velocities are screened out"
     return (f"{int((~good).sum())} of {good.size} cells below {MIN_CORRELATION_PCT:g} % "
@@ -204,15 +390,15 @@ def _earth(ds: Any, path: Path, suffix: str, notes: list[str]) -> Any:
     """``ds`` with the plan's velocities in earth coordinates; IngestError without a heading.
 
     The quality mask needs the recorded coordinates, so it is stored first as
-    ``cpt_good``: finite in every beam and correlation of every beam at least
-    :data:`MIN_CORRELATION_PCT`.
+    ``cpt_good`` (with the plan's suffix): finite in every beam and correlation
+    of every beam at least :data:`MIN_CORRELATION_PCT`.
     """
     vel = ds[f"vel{suffix}"].values.astype(float)
     good = np.isfinite(vel).all(axis=0)
     corr = f"corr{suffix}"
     if corr in ds:
         good &= (ds[corr].values >= MIN_CORRELATION_PCT).all(axis=0)
-    ds["cpt_good"] = ((_dim("range", suffix), _dim("time", suffix)), good)
+    ds[f"cpt_good{suffix}"] = ((_dim("range", suffix), _dim("time", suffix)), good)
     coord_sys = ds.attrs.get("coord_sys")
     if coord_sys == "earth":
         notes.append("velocities recorded in earth coordinates")
@@ -265,7 +451,7 @@ def _profile(ds: Any, suffix: str, notes: list[str]) -> EarthProfile:
         time_ns=time_ns,
         range_m=ds[_dim("range", suffix)].values.astype(float),
         vel=ds[f"vel{suffix}"].values[:3].astype(float),
-        recorded=ds["cpt_good"].values,
+        recorded=ds[f"cpt_good{suffix}"].values,
         vel_bt=vel_bt,
         dist_bt=dist_bt,
         beam_angle_deg=float(ds.attrs.get("beam_angle", 0.0)),

@@ -118,17 +118,29 @@ class EarthProfile:
 
 @dataclass(frozen=True)
 class AdcpFlow:
-    """What :func:`water_flow` gives: the ``flow`` rows and the per-cell profile (raw streams)."""
+    """What :func:`water_flow` gives: the ``flow`` rows and the per-cell profile (raw streams).
+
+    ``dropped`` counts the ensembles that gave no ``flow`` row, by reason
+    (:data:`NO_GOOD_CELL`, :data:`NO_BOTTOM_TRACK`).
+    """
 
     flow: pd.DataFrame
     profile: pd.DataFrame
+    dropped: dict[str, int]
+
+
+NO_GOOD_CELL = "no good cell"
+NO_BOTTOM_TRACK = "no bottom track"
 
 
 def water_flow(prof: EarthProfile, path: Path, spec: FlowSpec,
-               selection: BinSelection | None, notes: list[str]) -> AdcpFlow:
+               selection: BinSelection | None, notes: list[str],
+               required: bool = True) -> AdcpFlow:
     """Per ensemble: earth-frame water velocity over ground from the used cells, and the profile.
 
-    IngestError when no ensemble is left: an ADCP file is read for its flow.
+    IngestError when no ensemble is left and ``required``: an ADCP file is
+    read for its flow (a second profile of the same file that only fills
+    ``flow_profile`` is not required to give one).
     """
     vel, range_m = prof.vel, prof.range_m
     rotated = prof.recorded & np.isfinite(vel[0]) & np.isfinite(vel[1])
@@ -142,6 +154,7 @@ def water_flow(prof: EarthProfile, path: Path, spec: FlowSpec,
     notes.append(_bins_note(selection, use, range_m))
     no_cell = ~use.any(axis=0)
     drop = no_cell.copy()
+    no_bt = np.zeros_like(no_cell)
     if bottom_track_mode(spec.bottom_track, prof.has_bottom_track, path):
         bt = prof.vel_bt
         over_ground[:2] -= bt[:2, None, :]
@@ -155,13 +168,14 @@ def water_flow(prof: EarthProfile, path: Path, spec: FlowSpec,
                      "as measured")
     notes.append(_no_cell_note(prof.recorded, rotated, use, chosen))
     keep = ~drop
-    if not keep.any():
+    if required and not keep.any():
         raise IngestError(f"{path}: no ensemble gives a usable water velocity; {notes[-1]}"
                           + ("" if no_cell.all() else f"; {notes[-2]}"))
     east, north = average_cells(over_ground[0], use), average_cells(over_ground[1], use)
     flow = pd.DataFrame({"time_ns": prof.time_ns[keep], "east_mps": east[keep],
                          "north_mps": north[keep]})
-    return AdcpFlow(flow, _profile_rows(prof, over_ground, prof.recorded, good, use & keep))
+    return AdcpFlow(flow, _profile_rows(prof, over_ground, prof.recorded, good, use & keep),
+                    {NO_GOOD_CELL: int(no_cell.sum()), NO_BOTTOM_TRACK: int(no_bt.sum())})
 
 
 def _profile_rows(prof: EarthProfile, vel: np.ndarray, recorded: np.ndarray,

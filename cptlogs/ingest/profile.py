@@ -167,7 +167,8 @@ class NavSpec(StreamSpec):
 class FlowSpec(StreamSpec):
     """Water velocity: east/north (m/s, earth frame) or direction and speed.
 
-    ``bins`` and ``bottom_track`` apply to ADCP profile files (``docs/ingest.md``);
+    ``bins`` and ``bottom_track`` apply to ADCP profile files, ``plan`` (which of an
+    AD2CP file's burst and averaged profiles feeds ``flow``) to AD2CP files (``docs/ingest.md``);
     ``declination_deg`` (east positive) turns velocities from magnetic to true north.
     """
 
@@ -180,6 +181,7 @@ class FlowSpec(StreamSpec):
     direction_sense: str = "toward"
     bins: str | None = None
     bottom_track: str = "auto"
+    plan: str = "auto"
     declination_deg: float = 0.0
 
 
@@ -219,6 +221,7 @@ CHOICES = {
     "direction_ref": ("compass", "math"),
     "direction_sense": ("toward", "from"),
     "bottom_track": ("auto", "on", "off"),
+    "plan": ("auto", "burst", "averaged"),
 }
 
 
