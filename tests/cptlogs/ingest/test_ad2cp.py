@@ -1,8 +1,10 @@
-"""The Nortek AD2CP reader on the four real files of tests/data/adcp (see its README.md).
+"""The Nortek AD2CP reader on the real files of tests/data/adcp (see its README.md).
 
 Expected values come from the files' own record headers, parsed here by hand
 (``records``), from the instrument's transformation matrix in its own
-configuration text, and from DOLfYN's reading of the same bytes.
+configuration text, and from DOLfYN's reading of the same bytes.  A dual-profile
+file with velocities in both plans is spliced here from two real Signature 1000
+files (``dual_profile``).
 """
 
 import re
@@ -14,10 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cptlogs.errors import IngestError, MissingExtraError
-from cptlogs.ingest.ad2cp import Ad2cpReader, nearest_within
+from cptlogs.errors import IngestError, MissingExtraError, ProfileError
+from cptlogs.ingest.ad2cp import Ad2cpReader, earth_ensembles, nearest_within
 from cptlogs.ingest.formats import detect
-from cptlogs.ingest.profile import FlowSpec, Profile
+from cptlogs.ingest.profile import FlowSpec, Profile, parse_profile
 from cptlogs.ingest.source import InputData
 
 ADCP = Path(__file__).parents[2] / "data" / "adcp"
@@ -25,11 +27,12 @@ ONLINE = ADCP / "Sig1000_online.ad2cp"
 AVERAGED = ADCP / "Sig100_raw_avg.ad2cp"
 WHOLE = ADCP / "Sig500_last_ensemble_is_whole.ad2cp"
 SKIPPED = ADCP / "Sig_SkippedPings01.ad2cp"
+DUAL_ECHO = ADCP / "Sig1000_dp_echo.ad2cp"
 BURST, AVERAGE, STRING = 0x15, 0x16, 0xA0
 
 
-def read(path: Path, bins: str | None = None) -> InputData:
-    return Ad2cpReader().read(path, Profile(flow=FlowSpec(bins=bins)), None)
+def read(path: Path, bins: str | None = None, plan: str = "auto") -> InputData:
+    return Ad2cpReader().read(path, Profile(flow=FlowSpec(bins=bins, plan=plan)), None)
 
 
 def records(path: Path) -> list[tuple[int, int, bytes]]:
@@ -266,3 +269,109 @@ def test_a_zeroed_record_is_damage_not_text(tmp_path):
     data = read(zeroed)
     assert data.provenance[0].complete is False
     assert f"bytes {start}-{end - 1}" in note(data, "damaged stretches")
+
+
+def record(rid: int, data: bytes) -> bytes:
+    """An AD2CP record with a 10-byte header and both checksums (data under 64 kB)."""
+    head = struct.pack("<BBBBHH", 0xA5, 10, rid, 0x10, len(data), nortek_checksum(data))
+    return head + struct.pack("<H", nortek_checksum(head)) + data
+
+
+def dual_profile(tmp_path: Path, correlated_average: bool) -> Path:
+    """A dual-profile Signature 1000 file with velocities in both plans.
+
+    The configuration and the 3 averaged records (ENU, 29 cells, 1 Hz, in air)
+    of Sig1000_dp_echo, whose burst plan is echo-sounder only, with the 59
+    burst records (beam, 21 cells, 16 Hz, correlated) of Sig1000_online and
+    that instrument's beam-to-XYZ matrix (``GETXFBURST``); an averaged record
+    after the 10th, 30th and 50th burst one.  With ``correlated_average``
+    every correlation byte of the averaged records (their last 4 x 29) is 90 %.
+    """
+    dual, online = records(DUAL_ECHO), records(ONLINE)
+    config = dual[0][2]
+    xf = [next(x for x in text.split(b"\r\n") if x.startswith(b"GETXFBURST"))
+          for text in (config, online[0][2])]
+    averages = [d for _, rid, d in dual if rid == AVERAGE]
+    if correlated_average:
+        averages = [d[:-4 * 29] + bytes([90]) * (4 * 29) for d in averages]
+    out = record(STRING, config.replace(xf[0], xf[1]))
+    for i, data in enumerate(d for _, rid, d in online if rid == BURST):
+        out += record(BURST, data) + (record(AVERAGE, averages[i // 20]) if i % 20 == 9 else b"")
+    path = tmp_path / "dual.ad2cp"
+    path.write_bytes(out)
+    return path
+
+
+def test_dual_profile_auto_takes_the_higher_rate_and_keeps_both_plans(tmp_path):
+    path = dual_profile(tmp_path, correlated_average=True)
+    data = read(path)
+    burst, average = burst_times_ns(path, BURST), burst_times_ns(path, AVERAGE)
+    assert len(burst) == 59 and len(average) == 3
+    flow, cells = data.streams["flow"], data.flow_profile
+    np.testing.assert_array_equal(flow["time_ns"].to_numpy(), (burst + 500_000) // 10**6 * 10**6)
+    assert "burst profiles used for flow (59 ensembles, 21 cells, 16 Hz), both with correlated " \
+           "cells: the higher ensemble rate (the averaged ones 1 Hz)" in note(data, "used for flow")
+    assert "averaged profiles in flow_profile too, none used: 3 ensembles x 29 cells" in note(
+        data, "flow_profile too")
+    per_time = cells.groupby("time_ns")["cell"].count()
+    assert len(cells) == 59 * 21 + 3 * 29 and sorted(set(per_time)) == [21, 29]
+    averaged = cells[cells["time_ns"].isin((average + 500_000) // 10**6 * 10**6)]
+    assert len(averaged) == 3 * 29 and not averaged["used"].any()
+    used = cells[cells["used"]].groupby("time_ns")[["east_mps", "north_mps"]].mean()
+    np.testing.assert_allclose(used.to_numpy(), flow[["east_mps", "north_mps"]].to_numpy())
+
+
+def test_plan_key_takes_the_averaged_profiles(tmp_path):
+    path = dual_profile(tmp_path, correlated_average=True)
+    data = read(path, plan="averaged")
+    average = burst_times_ns(path, AVERAGE)
+    np.testing.assert_array_equal(data.streams["flow"]["time_ns"].to_numpy(),
+                                  (average + 500_000) // 10**6 * 10**6)
+    assert "[flow] plan = 'averaged'" in note(data, "used for flow")
+    assert "burst profiles in flow_profile too, none used: 59 ensembles x 21 cells" in note(
+        data, "flow_profile too")
+    assert len(data.flow_profile) == 59 * 21 + 3 * 29
+
+
+def test_dual_profile_auto_takes_the_plan_with_correlated_cells(tmp_path):
+    """The averaged records as recorded (in air, 9 % correlation): the burst plan feeds flow."""
+    path = dual_profile(tmp_path, correlated_average=False)
+    assert "the averaged ones have no correlated cell" in note(read(path), "used for flow")
+    with pytest.raises(IngestError, match=r"no ensemble gives a usable water velocity; 3 of 3 "):
+        read(path, plan="averaged")
+
+
+def test_dual_profile_earth_velocities_are_dolfyns(tmp_path):
+    from mhkit import dolfyn
+
+    path = dual_profile(tmp_path, correlated_average=False)
+    ensembles = earth_ensembles(path)
+    copy = tmp_path / "copy" / path.name
+    copy.parent.mkdir()
+    copy.write_bytes(path.read_bytes())
+    burst, average = dolfyn.read(str(copy), userdata=False)
+    assert "vel_avg" in average and "vel" in burst
+    earth = dolfyn.rotate2(burst, "earth", inplace=False)["vel"].values[:3].astype(float)
+    assert ensembles.plan == "burst" and ensembles.kept.all()
+    np.testing.assert_allclose(ensembles.vel, earth, rtol=0, atol=1e-6, equal_nan=True)
+
+
+def test_the_dual_profile_echo_file_is_refused():
+    """Sig1000_dp_echo: averaged profiles in air, a burst plan of echo-sounder data only."""
+    with pytest.raises(IngestError, match=r"no ensemble gives a usable water velocity; 3 of 3 "
+                                          r"ensembles dropped: no good cell \(3 with no valid"):
+        read(DUAL_ECHO)
+
+
+def test_plan_key_names_a_plan_the_file_lacks():
+    with pytest.raises(IngestError, match=r"Sig_SkippedPings01.ad2cp: \[flow\] plan = 'averaged' "
+                                          r"but the file has no averaged velocity profiles "
+                                          r"\(record ID 0x16\); it has burst ones"):
+        read(SKIPPED, plan="averaged")
+
+
+def test_plan_key_values():
+    assert parse_profile({"flow": {"plan": "burst"}}, "p.toml").flow.plan == "burst"
+    with pytest.raises(ProfileError, match=r"plan = 'sideways': expected one of "
+                                           r"\['auto', 'burst', 'averaged'\]"):
+        parse_profile({"flow": {"plan": "sideways"}}, "p.toml")
