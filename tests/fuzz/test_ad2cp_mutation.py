@@ -1,4 +1,7 @@
-"""Seeded byte mutations of the four real Nortek AD2CP files against the ingest contract.
+"""Seeded byte mutations of real Nortek AD2CP files against the ingest contract.
+
+The files (``fuzzkit.samples.AD2CP_FILES``) are the small ones, among them the
+dual-profile Sig1000_dp_echo; the two over 1 MB are left to the contract test.
 
 Besides the contract (a valid dataset or one error line, no traceback, no
 stray file such as DOLfYN's ``.index`` beside the input), every flow row and
@@ -47,4 +50,4 @@ def test_ad2cp_mutation(name, seed, worker, tmp_path):
 
 def test_walk_finds_the_burst_and_average_records():
     """The independent walk counts what docs/ingest.md says each file holds."""
-    assert [len(profile_times(_original(n))) for n in AD2CP_FILES] == [59, 61, 150, 100]
+    assert [len(profile_times(_original(n))) for n in AD2CP_FILES] == [59, 61, 150, 100, 3, 116]

@@ -4,7 +4,7 @@ Expected values come from the files' own record headers, parsed here by hand
 (``records``), from the instrument's transformation matrix in its own
 configuration text, and from DOLfYN's reading of the same bytes.  A dual-profile
 file with velocities in both plans is spliced here from two real Signature 1000
-files (``dual_profile``).
+files (``fuzzkit.ad2cpfile.dual_profile``).
 """
 
 import re
@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fuzzkit.ad2cpfile import checksum, dual_profile
+from fuzzkit.ad2cpfile import records as walk
 
 from cptlogs.errors import IngestError, MissingExtraError, ProfileError
 from cptlogs.ingest.ad2cp import Ad2cpReader, earth_ensembles, nearest_within
@@ -36,19 +38,8 @@ def read(path: Path, bins: str | None = None, plan: str = "auto") -> InputData:
 
 
 def records(path: Path) -> list[tuple[int, int, bytes]]:
-    """(offset, ID, data) of each record, walking the headers by their sizes, resyncing on 0xA5."""
-    raw, out, pos = path.read_bytes(), [], 0
-    while pos + 10 <= len(raw):
-        sync, size, rid, family = raw[pos:pos + 4]
-        if sync != 0xA5 or size not in (10, 12) or family != 0x10:
-            pos += 1
-            continue
-        length = struct.unpack_from("<H" if size == 10 else "<I", raw, pos + 4)[0]
-        if pos + size + length > len(raw):
-            break
-        out.append((pos, rid, raw[pos + size:pos + size + length]))
-        pos += size + length
-    return out
+    """(offset, ID, data) of each checksum-valid record, walked by ``fuzzkit.ad2cpfile``."""
+    return list(walk(path.read_bytes()))
 
 
 def record_time_ns(data: bytes) -> int:
@@ -226,19 +217,14 @@ def test_bottom_track_matched_to_the_nearest_sample_within_the_gap():
     assert np.isnan(nearest_within(t[:0], t[:0], t, 10**9)).all()
 
 
-def nortek_checksum(data: bytes) -> int:
-    """0xB58C plus the 16-bit little-endian words (an odd last byte as its value x 256)."""
-    words = sum(struct.unpack_from(f"<{len(data) // 2}H", data))
-    odd = data[-1] << 8 if len(data) % 2 else 0
-    return (0xB58C + words + odd) % 65536
-
-
 def test_record_checksums_are_the_nortek_sum():
+    """Every record of the file passes the separate checksum: the walk covers every byte."""
     raw = SKIPPED.read_bytes()
-    for offset, _, data in records(SKIPPED)[:5]:
-        assert nortek_checksum(data) == struct.unpack_from("<H", raw, offset + 6)[0]
-        assert nortek_checksum(raw[offset:offset + 8]) == struct.unpack_from("<H", raw,
-                                                                            offset + 8)[0]
+    recs = records(SKIPPED)
+    assert [rid for _, rid, _ in recs].count(BURST) == 100 and len(recs) == 1 + 100 + 99
+    assert sum(raw[offset + 1] + len(data) for offset, _, data in recs) == len(raw)
+    offset, _, data = recs[1]
+    assert checksum(data) == struct.unpack_from("<H", raw, offset + 6)[0]
 
 
 def test_beam_velocities_without_a_valid_compass_are_refused(tmp_path):
@@ -250,8 +236,8 @@ def test_beam_velocities_without_a_valid_compass_are_refused(tmp_path):
         data = bytearray(data)
         data[2] &= ~0x04
         raw[offset + 10:offset + 10 + len(data)] = data
-        struct.pack_into("<H", raw, offset + 6, nortek_checksum(bytes(data)))
-        struct.pack_into("<H", raw, offset + 8, nortek_checksum(bytes(raw[offset:offset + 8])))
+        struct.pack_into("<H", raw, offset + 6, checksum(bytes(data)))
+        struct.pack_into("<H", raw, offset + 8, checksum(bytes(raw[offset:offset + 8])))
     patched = tmp_path / "nocompass.ad2cp"
     patched.write_bytes(bytes(raw))
     with pytest.raises(IngestError, match="velocities are in beam coordinates and the file has "
@@ -271,39 +257,12 @@ def test_a_zeroed_record_is_damage_not_text(tmp_path):
     assert f"bytes {start}-{end - 1}" in note(data, "damaged stretches")
 
 
-def record(rid: int, data: bytes) -> bytes:
-    """An AD2CP record with a 10-byte header and both checksums (data under 64 kB)."""
-    head = struct.pack("<BBBBHH", 0xA5, 10, rid, 0x10, len(data), nortek_checksum(data))
-    return head + struct.pack("<H", nortek_checksum(head)) + data
-
-
-def dual_profile(tmp_path: Path, correlated_average: bool) -> Path:
-    """A dual-profile Signature 1000 file with velocities in both plans.
-
-    The configuration and the 3 averaged records (ENU, 29 cells, 1 Hz, in air)
-    of Sig1000_dp_echo, whose burst plan is echo-sounder only, with the 59
-    burst records (beam, 21 cells, 16 Hz, correlated) of Sig1000_online and
-    that instrument's beam-to-XYZ matrix (``GETXFBURST``); an averaged record
-    after the 10th, 30th and 50th burst one.  With ``correlated_average``
-    every correlation byte of the averaged records (their last 4 x 29) is 90 %.
-    """
-    dual, online = records(DUAL_ECHO), records(ONLINE)
-    config = dual[0][2]
-    xf = [next(x for x in text.split(b"\r\n") if x.startswith(b"GETXFBURST"))
-          for text in (config, online[0][2])]
-    averages = [d for _, rid, d in dual if rid == AVERAGE]
-    if correlated_average:
-        averages = [d[:-4 * 29] + bytes([90]) * (4 * 29) for d in averages]
-    out = record(STRING, config.replace(xf[0], xf[1]))
-    for i, data in enumerate(d for _, rid, d in online if rid == BURST):
-        out += record(BURST, data) + (record(AVERAGE, averages[i // 20]) if i % 20 == 9 else b"")
-    path = tmp_path / "dual.ad2cp"
-    path.write_bytes(out)
-    return path
-
+def dual(tmp_path: Path, correlated_average: bool) -> Path:
+    """The spliced dual-profile file (``fuzzkit.ad2cpfile.dual_profile``) in ``tmp_path``."""
+    return dual_profile(DUAL_ECHO, ONLINE, tmp_path / "dual.ad2cp", correlated_average)
 
 def test_dual_profile_auto_takes_the_higher_rate_and_keeps_both_plans(tmp_path):
-    path = dual_profile(tmp_path, correlated_average=True)
+    path = dual(tmp_path, correlated_average=True)
     data = read(path)
     burst, average = burst_times_ns(path, BURST), burst_times_ns(path, AVERAGE)
     assert len(burst) == 59 and len(average) == 3
@@ -322,7 +281,7 @@ def test_dual_profile_auto_takes_the_higher_rate_and_keeps_both_plans(tmp_path):
 
 
 def test_plan_key_takes_the_averaged_profiles(tmp_path):
-    path = dual_profile(tmp_path, correlated_average=True)
+    path = dual(tmp_path, correlated_average=True)
     data = read(path, plan="averaged")
     average = burst_times_ns(path, AVERAGE)
     np.testing.assert_array_equal(data.streams["flow"]["time_ns"].to_numpy(),
@@ -335,7 +294,7 @@ def test_plan_key_takes_the_averaged_profiles(tmp_path):
 
 def test_dual_profile_auto_takes_the_plan_with_correlated_cells(tmp_path):
     """The averaged records as recorded (in air, 9 % correlation): the burst plan feeds flow."""
-    path = dual_profile(tmp_path, correlated_average=False)
+    path = dual(tmp_path, correlated_average=False)
     assert "the averaged ones have no correlated cell" in note(read(path), "used for flow")
     with pytest.raises(IngestError, match=r"no ensemble gives a usable water velocity; 3 of 3 "):
         read(path, plan="averaged")
@@ -344,7 +303,7 @@ def test_dual_profile_auto_takes_the_plan_with_correlated_cells(tmp_path):
 def test_dual_profile_earth_velocities_are_dolfyns(tmp_path):
     from mhkit import dolfyn
 
-    path = dual_profile(tmp_path, correlated_average=False)
+    path = dual(tmp_path, correlated_average=False)
     ensembles = earth_ensembles(path)
     copy = tmp_path / "copy" / path.name
     copy.parent.mkdir()

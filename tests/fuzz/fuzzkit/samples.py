@@ -11,7 +11,8 @@ SCI = ROOT / "data_samples" / "sci_mission"
 ADCP = ROOT / "tests" / "data" / "adcp"
 PD0_FILES = ("RDI_test01.000", "RDI_withBT.000", "winriver01.PD0")
 AD2CP_FILES = ("Sig1000_online.ad2cp", "Sig100_raw_avg.ad2cp",
-               "Sig500_last_ensemble_is_whole.ad2cp", "Sig_SkippedPings01.ad2cp")
+               "Sig500_last_ensemble_is_whole.ad2cp", "Sig_SkippedPings01.ad2cp",
+               "Sig1000_dp_echo.ad2cp", "Sig100_avg.ad2cp")
 
 
 def stream_times(dataset: Path) -> dict[str, set[int]]:
