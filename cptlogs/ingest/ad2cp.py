@@ -44,6 +44,12 @@ log = logging.getLogger(__name__)
 
 MIN_CORRELATION_PCT = 50.0
 """A cell is good when every beam's correlation is at least this (Nortek's usual threshold)."""
+NO_DATA_COUNT = -32768
+"""The 16-bit velocity count a Signature writes where it has no value (the lowest one).
+
+Sig100_avg.ad2cp holds it in all four components of 4950 cells, 691 of them
+with every beam's correlation above 50 %.
+"""
 BOTTOM_TRACK_GAP_S = 1.0
 """A bottom-track sample this far (s) from an ensemble is not used for it."""
 STRING_ID = 0xA0
@@ -380,25 +386,43 @@ def _recorded_ensembles(ds: Any, suffix: str) -> tuple[Any, int]:
 def _screen_note(ds: Any, suffix: str) -> str:
     """How many cells the recorded-quality screen (``cpt_good``) set missing."""
     good = ds[f"cpt_good{suffix}"].values
+    no_data = int(ds[f"cpt_no_data{suffix}"].values.sum())
+    held = f"{no_data} of them holding the no-data value {NO_DATA_COUNT}"
     if f"corr{suffix}" not in ds:
-        return "no correlation data: only non-finite velocities are screened out"
+        return (f"no correlation data: only non-finite velocities and the no-data value are "
+                f"screened out ({int((~good).sum())} cells, {held})")
     return (f"{int((~good).sum())} of {good.size} cells below {MIN_CORRELATION_PCT:g} % "
-            "correlation in some beam (or not finite) set missing")
+            f"correlation in some beam, not finite or with no data set missing ({held})")
+
+
+def no_data(vel: np.ndarray) -> np.ndarray:
+    """Where DOLfYN's velocities (float32, as decoded) hold :data:`NO_DATA_COUNT`.
+
+    DOLfYN scales the recorded 16-bit counts by the record's power of ten and
+    keeps no record of it, so the count is looked for at every scaling: only
+    the count -32768 itself gives one of these values.
+    """
+    markers = [np.float32(NO_DATA_COUNT * 10.0 ** power) for power in range(-6, 1)]
+    return np.isin(vel, markers)
 
 
 def _earth(ds: Any, path: Path, suffix: str, notes: list[str]) -> Any:
     """``ds`` with the plan's velocities in earth coordinates; IngestError without a heading.
 
     The quality mask needs the recorded coordinates, so it is stored first as
-    ``cpt_good`` (with the plan's suffix): finite in every beam and correlation
-    of every beam at least :data:`MIN_CORRELATION_PCT`.
+    ``cpt_good`` (with the plan's suffix): finite in every beam, no beam at the
+    no-data value (:func:`no_data`, also stored, as ``cpt_no_data``) and
+    correlation of every beam at least :data:`MIN_CORRELATION_PCT`.
     """
-    vel = ds[f"vel{suffix}"].values.astype(float)
-    good = np.isfinite(vel).all(axis=0)
+    vel = ds[f"vel{suffix}"].values
+    empty = no_data(vel).any(axis=0)
+    good = np.isfinite(vel).all(axis=0) & ~empty
     corr = f"corr{suffix}"
     if corr in ds:
         good &= (ds[corr].values >= MIN_CORRELATION_PCT).all(axis=0)
-    ds[f"cpt_good{suffix}"] = ((_dim("range", suffix), _dim("time", suffix)), good)
+    dims = (_dim("range", suffix), _dim("time", suffix))
+    ds[f"cpt_good{suffix}"] = (dims, good)
+    ds[f"cpt_no_data{suffix}"] = (dims, empty)
     coord_sys = ds.attrs.get("coord_sys")
     if coord_sys == "earth":
         notes.append("velocities recorded in earth coordinates")

@@ -30,6 +30,7 @@ AVERAGED = ADCP / "Sig100_raw_avg.ad2cp"
 WHOLE = ADCP / "Sig500_last_ensemble_is_whole.ad2cp"
 SKIPPED = ADCP / "Sig_SkippedPings01.ad2cp"
 DUAL_ECHO = ADCP / "Sig1000_dp_echo.ad2cp"
+AVERAGED_DEEP = ADCP / "Sig100_avg.ad2cp"
 BURST, AVERAGE, STRING = 0x15, 0x16, 0xA0
 
 
@@ -334,3 +335,24 @@ def test_plan_key_values():
     with pytest.raises(ProfileError, match=r"plan = 'sideways': expected one of "
                                            r"\['auto', 'burst', 'averaged'\]"):
         parse_profile({"flow": {"plan": "sideways"}}, "p.toml")
+
+
+def test_no_data_counts_are_never_good():
+    """Sig100_avg: cells whose recorded velocity count is -32768, parsed here from the records.
+
+    An averaged record's velocities are 16-bit counts from its data offset
+    (data byte 1), beam-major, 4 beams x 95 cells; DOLfYN decodes the first
+    115 of the 116 intact records.  Before this screen the no-data cells of two
+    ensembles in air reached ``flow`` as 46 m/s.
+    """
+    recs = [d for _, rid, d in records(AVERAGED_DEEP) if rid == AVERAGE][:115]
+    counts = np.stack([np.frombuffer(d, "<i2", count=4 * 95, offset=d[1]).reshape(4, 95)
+                       for d in recs])
+    empty = (counts == -32768).any(axis=1)
+    assert empty.sum() == 4950 and (counts == -32768).all(axis=1).sum() == 4950
+    data = read(AVERAGED_DEEP)
+    good = data.flow_profile.pivot(index="time_ns", columns="cell", values="good").to_numpy()
+    assert good.shape == empty.shape and not (good & empty).any()
+    assert "(4950 of them holding the no-data value -32768)" in note(data, "no-data value")
+    flow = data.streams["flow"]
+    assert np.hypot(flow["east_mps"], flow["north_mps"]).max() < 0.5
