@@ -4,6 +4,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from fuzzkit.ad2cpfile import dual_profile
 
 from cli.main import cli
 from cptlogs import Mission
@@ -53,3 +54,36 @@ def test_formats_lists_ad2cp_with_its_extra(runner):
     result = runner.invoke(cli, ["formats"])
     line = next(x for x in result.output.splitlines() if x.strip().startswith("ad2cp"))
     assert "cptlogs[adcp]" in line
+
+
+def test_dual_profile_with_the_plan_key_validates(runner, tmp_path):
+    """The spliced dual-profile file, its averaged plan chosen in a profile: both plans kept."""
+    path = dual_profile(ADCP / "Sig1000_dp_echo.ad2cp", ADCP / "Sig1000_online.ad2cp",
+                        tmp_path / "dual.ad2cp", correlated_average=True)
+    profile = tmp_path / "avg.toml"
+    profile.write_text('[flow]\nplan = "averaged"\n')
+    out = tmp_path / "m"
+    result = runner.invoke(cli, ["ingest", str(path), "--profile", str(profile), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "flow      3 rows" in result.output
+    assert "averaged profiles used for flow (3 ensembles, 29 cells, 1 Hz): [flow] plan = " \
+           "'averaged'" in result.output
+    assert runner.invoke(cli, ["validate", str(out)]).exit_code == 0
+    cells = Mission.open(out).flow_profile
+    per_time = cells.groupby("time")["cell"].transform("count")
+    assert len(cells) == 59 * 21 + 3 * 29 and set(per_time) == {21, 29}
+    assert cells.loc[per_time == 29, "used"].any() and not cells.loc[per_time == 21, "used"].any()
+    mission = Mission.open(out)
+    assert mission.meta.ingest.profile["flow"]["plan"] == "averaged"
+
+
+def test_a_plan_the_file_lacks_is_one_line_and_exit_2(runner, tmp_path):
+    profile = tmp_path / "burst.toml"
+    profile.write_text('[flow]\nplan = "burst"\n')
+    result = runner.invoke(cli, ["ingest", str(ADCP / "Sig100_avg.ad2cp"), "--profile",
+                                 str(profile), "-o", str(tmp_path / "m")])
+    assert result.exit_code == 2, result.output
+    assert result.output.strip().splitlines()[-1].endswith(
+        "[flow] plan = 'burst' but the file has no burst velocity profiles (record ID 0x15); "
+        "it has averaged ones")
+    assert not (tmp_path / "m").exists()
