@@ -70,14 +70,23 @@ class PlanProfile:
 
     ``plan`` is ``"burst"`` or ``"averaged"``; ``profile`` holds the ensembles
     DOLfYN decoded from records (``decoded`` in all, ``filled`` of them made
-    up by DOLfYN and left out); ``notes`` say how it was read.
+    up by DOLfYN and left out; the file holds ``intact`` records of the
+    plan); ``notes`` say how it was read.
     """
 
     plan: str
     profile: EarthProfile
     decoded: int
     filled: int
+    intact: int
     notes: tuple[str, ...]
+
+    @property
+    def decoded_note(self) -> str:
+        """How many of the plan's intact records DOLfYN returned, when not all ("" else)."""
+        if self.decoded >= self.intact:
+            return ""
+        return f"DOLfYN decoded {self.decoded} of the {self.intact} intact {self.plan} records"
 
     @property
     def correlated(self) -> bool:
@@ -272,13 +281,39 @@ def _plans(decoded: Any, path: Path) -> dict[str, Any]:
 def _plan_profile(ds: Any, plan: str, path: Path, intact: int) -> PlanProfile:
     """One plan of the file in earth coordinates (IngestError when it cannot be rotated)."""
     suffix, notes = SUFFIXES[plan], []
-    ds = _earth(ds, path, suffix, notes)
+    ds = _earth(_own_matrix(ds, plan, notes), path, suffix, notes)
     decoded = ds.sizes[_dim("time", suffix)]
     ds, filled = _recorded_ensembles(ds, suffix)
     notes.append(_screen_note(ds, suffix))
-    if decoded < intact:
-        notes.append(f"DOLfYN decoded {decoded} of the {intact} intact {plan} records")
-    return PlanProfile(plan, _profile(ds, suffix, notes), decoded, filled, tuple(notes))
+    found = PlanProfile(plan, _profile(ds, suffix, notes), decoded, filled, intact, ())
+    return dataclasses.replace(found, notes=tuple(notes + [found.decoded_note] * bool(
+        found.decoded_note)))
+
+
+def _own_matrix(ds: Any, plan: str, notes: list[str]) -> Any:
+    """``ds`` with its plan's own beam-to-XYZ matrix from the configuration text.
+
+    DOLfYN gives every dataset of a file the averaged plan's matrix
+    (``GETXFAVG``) when the file has averaged profiles, also the burst one of
+    a dual-profile file; a burst plan recorded in beam coordinates is rotated
+    with ``GETXFBURST``, as the instrument wrote it.  Only a matrix of the
+    shape DOLfYN's is taken (a burst plan of one vertical beam has 1 x 1).
+    """
+    config = ds.attrs.get("filehead_config")
+    if plan != "burst" or ds.attrs.get("coord_sys") != "beam" or not config:
+        return ds
+    try:
+        xf = json.loads(config)["XFBURST"]
+        own = np.array([[float(xf[f"M{r}{c}"]) for c in range(1, xf["COLS"] + 1)]
+                        for r in range(1, xf["ROWS"] + 1)])
+    except (TypeError, ValueError, KeyError):
+        return ds
+    used = ds["beam2inst_orientmat"]
+    if own.shape != used.shape or np.array_equal(own, used.values.astype(float)):
+        return ds
+    notes.append("burst velocities rotated with the burst plan's own beam-to-XYZ matrix "
+                 "(GETXFBURST; DOLfYN gives them the averaged plan's)")
+    return ds.assign(beam2inst_orientmat=(used.dims, own.astype(used.dtype)))
 
 
 def _choose(datasets: dict[str, Any], path: Path, key: str, intact: dict[str, int],
@@ -349,15 +384,23 @@ def _with_other(rows: pd.DataFrame, others: dict[str, PlanProfile | IngestError]
             continue
         cells = water_flow(other.profile, path, other_spec, None, [], required=False).profile
         cells["used"] = False
-        clash = cells["time_ns"].isin(rows["time_ns"])
+        clash = cells["time_ns"].isin(rows["time_ns"]).to_numpy()
         parts.append(cells[~clash])
-        notes.append(f"{plan} profiles in flow_profile too, none used: "
-                     f"{cells['time_ns'].nunique()} ensembles x {len(other.profile.range_m)} "
-                     f"cells, {int(cells['good'].sum())} good"
-                     + (f"; {cells.loc[clash, 'time_ns'].nunique()} ensembles at a time of the "
-                        f"flow plan left out" if clash.any() else ""))
+        notes.append(_other_note(other, cells[~clash], int(clash.sum())))
     table = pd.concat(parts, ignore_index=True)
     return table.sort_values(["time_ns", "cell"], kind="stable").reset_index(drop=True)
+
+
+def _other_note(other: PlanProfile, kept: pd.DataFrame, clashing_cells: int) -> str:
+    """What of the plan that does not feed ``flow`` is in ``flow_profile`` (``kept``)."""
+    n_cells = len(other.profile.range_m)
+    extra = [other.decoded_note] * bool(other.decoded_note)
+    extra += [f"{other.filled} ensembles {FILLED} left out"] * bool(other.filled)
+    extra += [f"{clashing_cells // n_cells} ensembles at a time of the flow plan left "
+              "out"] * bool(clashing_cells)
+    return (f"{other.plan} profiles in flow_profile too, none used: {len(kept) // n_cells} "
+            f"ensembles x {n_cells} cells, {int(kept['good'].sum())} good"
+            + "".join(f"; {text}" for text in extra))
 
 
 def _drops_note(used: PlanProfile, kept: int, dropped: dict[str, int]) -> str:

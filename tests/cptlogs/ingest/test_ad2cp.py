@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fuzzkit.ad2cpfile import checksum, dual_profile
+from fuzzkit.ad2cpfile import checksum, dual_profile, record
 from fuzzkit.ad2cpfile import records as walk
 
 from cptlogs.errors import IngestError, MissingExtraError, ProfileError
@@ -356,3 +356,48 @@ def test_no_data_counts_are_never_good():
     assert "(4950 of them holding the no-data value -32768)" in note(data, "no-data value")
     flow = data.streams["flow"]
     assert np.hypot(flow["east_mps"], flow["north_mps"]).max() < 0.5
+
+
+def test_burst_plan_rotated_with_its_own_matrix(tmp_path):
+    """A dual-profile file whose GETXFBURST differs from GETXFAVG (its X row negated).
+
+    DOLfYN rotates both plans with GETXFAVG; cptlogs with the burst plan's own
+    matrix, checked by hand for cell 1 of ensemble 0: beam -> XYZ with that
+    matrix (Z the mean of the two vertical estimates), then DOLfYN's AHRS
+    orientation matrix to earth; east and north, which ``flow`` takes.
+    """
+    from mhkit import dolfyn
+
+    line = next(x for x in walk(ONLINE.read_bytes()).__next__()[2].split(b"\r\n")
+                if x.startswith(b"GETXFBURST"))
+    m = {k: float(v) for k, v in re.findall(r"(M\d\d)=([-\d.]+)", line.decode())}
+    own = np.array([[m[f"M{r}{c}"] for c in range(1, 5)] for r in range(1, 5)])
+    own[0] = -own[0]
+    text = "GETXFBURST,ROWS=4,COLS=4," + ",".join(
+        f"M{r + 1}{c + 1}={own[r, c]:.4f}" for r in range(4) for c in range(4))
+    path = dual_profile(DUAL_ECHO, ONLINE, tmp_path / "dual.ad2cp", False, text.encode())
+    copy = tmp_path / "copy" / path.name
+    copy.parent.mkdir()
+    copy.write_bytes(path.read_bytes())
+    burst, _ = dolfyn.read(str(copy), userdata=False)
+    assert not np.allclose(burst["beam2inst_orientmat"].values, own)  # DOLfYN's is GETXFAVG
+    inst = own @ burst["vel"].values[:, 0, 0].astype(float)
+    xyz = np.array([inst[0], inst[1], (inst[2] + inst[3]) / 2])
+    earth = burst["orientmat"].values[:, :, 0].astype(float).T @ xyz
+    ensembles = earth_ensembles(path)
+    assert ensembles.vel[:2, 0, 0] == pytest.approx(earth[:2], abs=1e-5)
+    assert "own beam-to-XYZ matrix (GETXFBURST" in note(read(path), "GETXFBURST")
+
+
+def test_other_plan_at_a_time_of_the_flow_plan_is_left_out(tmp_path):
+    """Averaged records stamped with a burst record's time: a time and a cell name one row."""
+    path = dual(tmp_path, correlated_average=True)
+    recs = records(path)
+    stamp = next(d for _, rid, d in recs if rid == BURST)[8:16]
+    path.write_bytes(b"".join(record(rid, d[:8] + stamp + d[16:] if rid == AVERAGE else d)
+                              for _, rid, d in recs))
+    data = read(path)
+    assert "0 ensembles x 29 cells, 0 good; 3 ensembles at a time of the flow plan left out" \
+        in note(data, "flow_profile too")
+    assert len(data.flow_profile) == 59 * 21
+    assert not data.flow_profile.duplicated(["time_ns", "cell"]).any()

@@ -73,7 +73,8 @@ def record(rid: int, data: bytes) -> bytes:
     return head + struct.pack("<H", checksum(head)) + data
 
 
-def dual_profile(dual_echo: Path, online: Path, out: Path, correlated_average: bool) -> Path:
+def dual_profile(dual_echo: Path, online: Path, out: Path, correlated_average: bool,
+                 xf_burst: bytes | None = None) -> Path:
     """A dual-profile Signature 1000 file with velocities in both plans, written to ``out``.
 
     The configuration and the 3 averaged records (ENU, 29 cells, 1 Hz, in air)
@@ -82,7 +83,9 @@ def dual_profile(dual_echo: Path, online: Path, out: Path, correlated_average: b
     ``online`` (Sig1000_online) and that instrument's beam-to-XYZ matrix
     (``GETXFBURST``); an averaged record after the 10th, 30th and 50th burst
     one.  With ``correlated_average`` every correlation byte of the averaged
-    records (their last 4 beams x 29 cells) is 90 %.
+    records (their last 4 beams x 29 cells) is 90 %.  ``xf_burst`` replaces
+    that ``GETXFBURST`` line (DOLfYN rotates with ``GETXFAVG``, which here is
+    the same matrix).
     """
     dual, burst = list(records(dual_echo.read_bytes())), list(records(online.read_bytes()))
     config = dual[0][2]
@@ -91,7 +94,7 @@ def dual_profile(dual_echo: Path, online: Path, out: Path, correlated_average: b
     averages = [d for _, rid, d in dual if rid == AVERAGE]
     if correlated_average:
         averages = [d[:-4 * 29] + bytes([90]) * (4 * 29) for d in averages]
-    raw = record(STRING, config.replace(xf[0], xf[1]))
+    raw = record(STRING, config.replace(xf[0], xf_burst or xf[1]))
     for i, data in enumerate(d for _, rid, d in burst if rid == BURST):
         raw += record(BURST, data) + (record(AVERAGE, averages[i // 20]) if i % 20 == 9 else b"")
     out.write_bytes(raw)
