@@ -33,6 +33,7 @@ from cptlogs.ingest.profile import Profile, resolve_profile
 dolfyn = pytest.importorskip("mhkit.dolfyn", reason="the AD2CP reference needs the adcp extra")
 
 ENTRIES = [e for e in of_kind("adcp") if e.path.suffix.lower() == ".ad2cp"]
+READ = [e for e in ENTRIES if not e.must_refuse]
 VEL_TOL_MPS = 1e-6
 TIME_TOL_NS = 500_000  # DOLfYN's float seconds rounded to the millisecond
 
@@ -128,14 +129,13 @@ def test_refused_only_when_dolfyn_has_no_usable_cell(entry, reference, ours):
 
 def _read(entry: Entry, reference, ours):
     got = ours(entry)
-    if isinstance(got, IngestError):
-        pytest.skip(f"refused on purpose: {entry.must_refuse}")
+    assert not isinstance(got, IngestError), f"{entry.rel} refused: {got}"
     ensembles, data = got
     ds, earth = reference(entry)[ensembles.plan]
     return ensembles, data, ds, earth
 
 
-@pytest.mark.parametrize("entry", ENTRIES, ids=[e.rel for e in ENTRIES])
+@pytest.mark.parametrize("entry", READ, ids=[e.rel for e in READ])
 def test_every_ensemble_is_kept_or_dropped_for_a_named_reason(entry, reference, ours):
     ensembles, data, ds, _ = _read(entry, reference, ours)
     from_record = recorded(ds, ensembles.plan)
@@ -149,7 +149,7 @@ def test_every_ensemble_is_kept_or_dropped_for_a_named_reason(entry, reference, 
         assert f"{count} dropped ({reason})" in note
 
 
-@pytest.mark.parametrize("entry", ENTRIES, ids=[e.rel for e in ENTRIES])
+@pytest.mark.parametrize("entry", READ, ids=[e.rel for e in READ])
 def test_earth_velocities_are_dolfyns(entry, reference, ours):
     """Every cell of every ensemble from a record, before any reference is subtracted."""
     ensembles, _, ds, earth = _read(entry, reference, ours)
@@ -160,7 +160,7 @@ def test_earth_velocities_are_dolfyns(entry, reference, ours):
     assert np.isfinite(ensembles.vel[:, :, ensembles.kept]).any()
 
 
-@pytest.mark.parametrize("entry", ENTRIES, ids=[e.rel for e in ENTRIES])
+@pytest.mark.parametrize("entry", READ, ids=[e.rel for e in READ])
 def test_times_are_dolfyns(entry, reference, ours):
     ensembles, data, ds, _ = _read(entry, reference, ours)
     time = f"time{SUFFIXES[ensembles.plan]}"
@@ -172,7 +172,7 @@ def test_times_are_dolfyns(entry, reference, ours):
                                   ensembles.time_ns[ensembles.kept])
 
 
-@pytest.mark.parametrize("entry", ENTRIES, ids=[e.rel for e in ENTRIES])
+@pytest.mark.parametrize("entry", READ, ids=[e.rel for e in READ])
 def test_flow_profile_holds_every_cell_of_every_plan(entry, reference, ours):
     """Each plan DOLfYN decoded has its recorded ensembles' cells; only the flow plan's are used."""
     ensembles, data, _, _ = _read(entry, reference, ours)
