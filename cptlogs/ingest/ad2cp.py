@@ -186,10 +186,10 @@ def _read(path: Path, spec: FlowSpec) -> _Reading:
     notes.extend(used.notes)
     flow = water_flow(used.profile, path, spec, parse_bins(spec.bins), notes)
     profile = _with_other(flow.profile, other, path, spec, notes)
-    kept = np.isin(used.profile.time_ns, flow.flow["time_ns"].to_numpy())
     dropped = {FILLED: used.filled, **flow.dropped}
-    notes.append(_drops_note(used, int(kept.sum()), dropped))
-    ensembles = Ad2cpEnsembles(used.plan, used.profile.time_ns, used.profile.vel, kept, dropped)
+    notes.append(_drops_note(used, int(flow.kept.sum()), dropped))
+    ensembles = Ad2cpEnsembles(used.plan, used.profile.time_ns, used.profile.vel, flow.kept,
+                               dropped)
     return _Reading(ensembles, dataclasses.replace(flow, profile=profile), notes,
                     found.cut_at is None and not _damage(data, found))
 

@@ -120,12 +120,14 @@ class EarthProfile:
 class AdcpFlow:
     """What :func:`water_flow` gives: the ``flow`` rows and the per-cell profile (raw streams).
 
-    ``dropped`` counts the ensembles that gave no ``flow`` row, by reason
-    (:data:`NO_GOOD_CELL`, :data:`NO_BOTTOM_TRACK`).
+    ``kept`` (ensembles,) says which ensembles of the profile gave a ``flow``
+    row; ``dropped`` counts the others by reason (:data:`NO_GOOD_CELL`,
+    :data:`NO_BOTTOM_TRACK`).
     """
 
     flow: pd.DataFrame
     profile: pd.DataFrame
+    kept: np.ndarray
     dropped: dict[str, int]
 
 
@@ -175,7 +177,7 @@ def water_flow(prof: EarthProfile, path: Path, spec: FlowSpec,
     flow = pd.DataFrame({"time_ns": prof.time_ns[keep], "east_mps": east[keep],
                          "north_mps": north[keep]})
     return AdcpFlow(flow, _profile_rows(prof, over_ground, prof.recorded, good, use & keep),
-                    {NO_GOOD_CELL: int(no_cell.sum()), NO_BOTTOM_TRACK: int(no_bt.sum())})
+                    keep, {NO_GOOD_CELL: int(no_cell.sum()), NO_BOTTOM_TRACK: int(no_bt.sum())})
 
 
 def _profile_rows(prof: EarthProfile, vel: np.ndarray, recorded: np.ndarray,
