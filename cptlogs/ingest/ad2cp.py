@@ -293,27 +293,38 @@ def _plan_profile(ds: Any, plan: str, path: Path, intact: int) -> PlanProfile:
 def _own_matrix(ds: Any, plan: str, notes: list[str]) -> Any:
     """``ds`` with its plan's own beam-to-XYZ matrix from the configuration text.
 
-    DOLfYN gives every dataset of a file the averaged plan's matrix
-    (``GETXFAVG``) when the file has averaged profiles, also the burst one of
-    a dual-profile file; a burst plan recorded in beam coordinates is rotated
-    with ``GETXFBURST``, as the instrument wrote it.  Only a matrix of the
-    shape DOLfYN's is taken (a burst plan of one vertical beam has 1 x 1).
+    DOLfYN gives every dataset of a file with averaged profiles the averaged
+    plan's matrix (``GETXFAVG``), also the burst one of a dual-profile file,
+    and its split of such a file moves the matrix to the averaged dataset
+    when it has as many ensembles as the matrix has columns; a burst plan
+    recorded in beam coordinates is rotated with ``GETXFBURST``, as the
+    instrument wrote it.  Only a matrix of one row and column per beam is
+    taken (a burst plan of one vertical beam has 1 x 1).
     """
-    config = ds.attrs.get("filehead_config")
-    if plan != "burst" or ds.attrs.get("coord_sys") != "beam" or not config:
+    own = _burst_matrix(ds) if plan == "burst" and ds.attrs.get("coord_sys") == "beam" else None
+    if own is None:
         return ds
+    if "beam2inst_orientmat" not in ds:
+        notes.append("burst velocities rotated with the burst plan's beam-to-XYZ matrix "
+                     "(GETXFBURST; DOLfYN's dataset lacks it)")
+    elif np.array_equal(own, ds["beam2inst_orientmat"].values.astype(float)):
+        return ds
+    else:
+        notes.append("burst velocities rotated with the burst plan's own beam-to-XYZ matrix "
+                     "(GETXFBURST; DOLfYN gives them the averaged plan's)")
+    return ds.assign(beam2inst_orientmat=(("x1", "x2"), own.astype(np.float32)))
+
+
+def _burst_matrix(ds: Any) -> np.ndarray | None:
+    """``GETXFBURST`` of the configuration DOLfYN keeps, when it is one row per beam."""
     try:
-        xf = json.loads(config)["XFBURST"]
+        xf = json.loads(ds.attrs["filehead_config"])["XFBURST"]
         own = np.array([[float(xf[f"M{r}{c}"]) for c in range(1, xf["COLS"] + 1)]
                         for r in range(1, xf["ROWS"] + 1)])
     except (TypeError, ValueError, KeyError):
-        return ds
-    used = ds["beam2inst_orientmat"]
-    if own.shape != used.shape or np.array_equal(own, used.values.astype(float)):
-        return ds
-    notes.append("burst velocities rotated with the burst plan's own beam-to-XYZ matrix "
-                 "(GETXFBURST; DOLfYN gives them the averaged plan's)")
-    return ds.assign(beam2inst_orientmat=(used.dims, own.astype(used.dtype)))
+        return None
+    beams = ds["vel"].shape[0]
+    return own if own.shape == (beams, beams) else None
 
 
 def _choose(datasets: dict[str, Any], path: Path, key: str, intact: dict[str, int],

@@ -401,3 +401,36 @@ def test_other_plan_at_a_time_of_the_flow_plan_is_left_out(tmp_path):
         in note(data, "flow_profile too")
     assert len(data.flow_profile) == 59 * 21
     assert not data.flow_profile.duplicated(["time_ns", "cell"]).any()
+
+
+def test_burst_matrix_restored_when_dolfyns_split_drops_it(tmp_path):
+    """Four averaged ensembles: DOLfYN's split moves the 4 x 4 burst matrix to the averaged set.
+
+    A fourth averaged record (the third one a second later) after the 56th
+    burst one; the burst plan still feeds flow, rotated as by hand with the
+    file's own GETXFBURST.
+    """
+    from mhkit import dolfyn
+
+    path = dual(tmp_path, correlated_average=True)
+    recs = records(path)
+    last = [d for _, rid, d in recs if rid == AVERAGE][-1]
+    fourth = record(AVERAGE, last[:13] + bytes([last[13] + 1]) + last[14:])
+    bursts = [i for i, (_, rid, _) in enumerate(recs) if rid == BURST]
+    path.write_bytes(b"".join(record(rid, d) + (fourth if i == bursts[55] else b"")
+                              for i, (_, rid, d) in enumerate(recs)))
+    copy = tmp_path / "copy" / path.name
+    copy.parent.mkdir()
+    copy.write_bytes(path.read_bytes())
+    burst, average = dolfyn.read(str(copy), userdata=False)
+    assert average.sizes["time_avg"] == 4 and "beam2inst_orientmat" not in burst
+    line = next(x for x in recs[0][2].split(b"\r\n") if x.startswith(b"GETXFBURST"))
+    m = {k: float(v) for k, v in re.findall(r"(M\d\d)=([-\d.]+)", line.decode())}
+    own = np.array([[m[f"M{r}{c}"] for c in range(1, 5)] for r in range(1, 5)])
+    inst = own @ burst["vel"].values[:, 0, 0].astype(float)
+    xyz = np.array([inst[0], inst[1], (inst[2] + inst[3]) / 2])
+    earth = burst["orientmat"].values[:, :, 0].astype(float).T @ xyz
+    data = read(path)
+    assert "(GETXFBURST; DOLfYN's dataset lacks it)" in note(data, "GETXFBURST")
+    assert len(data.streams["flow"]) == 59
+    assert earth_ensembles(path).vel[:2, 0, 0] == pytest.approx(earth[:2], abs=1e-5)
