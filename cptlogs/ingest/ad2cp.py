@@ -23,9 +23,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from cptlogs.errors import IngestError
+from cptlogs.ingest.ad2cpplan import (
+    FILLED,
+    RECORD_IDS,
+    SUFFIXES,
+    PlanProfile,
+    choose_plan,
+    drops_note,
+    with_other_plan,
+)
 from cptlogs.ingest.ad2cpscan import Ad2cpLayout, header_ok, read_layout
 from cptlogs.ingest.adcp import (
     AdcpFlow,
@@ -54,51 +62,8 @@ BOTTOM_TRACK_GAP_S = 1.0
 """A bottom-track sample this far (s) from an ensemble is not used for it."""
 STRING_ID = 0xA0
 """The record ID of the instrument's text (its configuration at the start of a file)."""
-SUFFIXES = {"burst": "", "averaged": "_avg"}
-"""DOLfYN's variable suffix of each measurement plan's velocity profiles."""
-RECORD_IDS = {"burst": 0x15, "averaged": 0x16}
-"""The record ID of each plan's velocity profiles (Nortek's burst and average data records)."""
-FILLED = "filled in by DOLfYN for a skipped or damaged ping"
-"""The drop reason of an ensemble DOLfYN made up (see :func:`_recorded_ensembles`)."""
 _PRINTABLE = frozenset(range(0x20, 0x7F)) | {9, 10, 13}
 _TEXT = _PRINTABLE | {0}
-
-
-@dataclass(frozen=True)
-class PlanProfile:
-    """One measurement plan's ensembles, in earth coordinates before any reference.
-
-    ``plan`` is ``"burst"`` or ``"averaged"``; ``profile`` holds the ensembles
-    DOLfYN decoded from records (``decoded`` in all, ``filled`` of them made
-    up by DOLfYN and left out; the file holds ``intact`` records of the
-    plan); ``notes`` say how it was read.
-    """
-
-    plan: str
-    profile: EarthProfile
-    decoded: int
-    filled: int
-    intact: int
-    notes: tuple[str, ...]
-
-    @property
-    def decoded_note(self) -> str:
-        """How many of the plan's intact records DOLfYN returned, when not all ("" else)."""
-        if self.decoded >= self.intact:
-            return ""
-        return f"DOLfYN decoded {self.decoded} of the {self.intact} intact {self.plan} records"
-
-    @property
-    def correlated(self) -> bool:
-        """Whether some cell is valid as recorded (finite, every beam correlated)."""
-        return bool(self.profile.recorded.any())
-
-    @property
-    def rate_hz(self) -> float:
-        """Ensembles per second over the plan's span (0 with fewer than two)."""
-        t_ns = self.profile.time_ns
-        span_s = (t_ns[-1] - t_ns[0]) / 1e9 if len(t_ns) > 1 else 0.0
-        return (len(t_ns) - 1) / span_s if span_s > 0 else 0.0
 
 
 @dataclass(frozen=True)
@@ -182,12 +147,13 @@ def _read(path: Path, spec: FlowSpec) -> _Reading:
     notes = _layout_notes(data, found)
     datasets = _plans(_decode(path, data, found), path)
     intact = {plan: _count(data, found, RECORD_IDS[plan]) for plan in datasets}
-    used, other = _choose(datasets, path, spec.plan, intact, notes)
+    used, other = choose_plan({plan: _try_plan(ds, plan, path, intact[plan])
+                               for plan, ds in datasets.items()}, spec.plan, path, notes)
     notes.extend(used.notes)
     flow = water_flow(used.profile, path, spec, parse_bins(spec.bins), notes)
-    profile = _with_other(flow.profile, other, path, spec, notes)
+    profile = with_other_plan(flow.profile, other, path, spec, notes)
     dropped = {FILLED: used.filled, **flow.dropped}
-    notes.append(_drops_note(used, int(flow.kept.sum()), dropped))
+    notes.append(drops_note(used, int(flow.kept.sum()), dropped))
     ensembles = Ad2cpEnsembles(used.plan, used.profile.time_ns, used.profile.vel, flow.kept,
                                dropped)
     return _Reading(ensembles, dataclasses.replace(flow, profile=profile), notes,
@@ -290,6 +256,14 @@ def _plan_profile(ds: Any, plan: str, path: Path, intact: int) -> PlanProfile:
         found.decoded_note)))
 
 
+def _try_plan(ds: Any, plan: str, path: Path, intact: int) -> PlanProfile | IngestError:
+    """The plan read to earth, or the IngestError saying why it cannot be."""
+    try:
+        return _plan_profile(ds, plan, path, intact)
+    except IngestError as err:
+        return err
+
+
 def _own_matrix(ds: Any, plan: str, notes: list[str]) -> Any:
     """``ds`` with its plan's own beam-to-XYZ matrix from the configuration text.
 
@@ -325,99 +299,6 @@ def _burst_matrix(ds: Any) -> np.ndarray | None:
         return None
     beams = ds["vel"].shape[0]
     return own if own.shape == (beams, beams) else None
-
-
-def _choose(datasets: dict[str, Any], path: Path, key: str, intact: dict[str, int],
-            notes: list[str]) -> tuple[PlanProfile, dict[str, PlanProfile | IngestError]]:
-    """The plan that feeds ``flow`` and the other one (or why it cannot be read).
-
-    ``key`` is ``[flow] plan``: ``auto`` takes the plan with correlated cells
-    at the higher ensemble rate among those that can be rotated to earth.
-    """
-    if key != "auto" and key not in datasets:
-        raise IngestError(f"{path}: [flow] plan = {key!r} but the file has no {key} velocity "
-                          f"profiles (record ID 0x{RECORD_IDS[key]:02X}); it has "
-                          f"{' and '.join(datasets)} ones")
-    read: dict[str, PlanProfile | IngestError] = {}
-    for plan, ds in datasets.items():
-        try:
-            read[plan] = _plan_profile(ds, plan, path, intact[plan])
-        except IngestError as err:
-            read[plan] = err
-    readable = [p for p in read.values() if isinstance(p, PlanProfile)]
-    chosen = read[key] if key != "auto" else max(
-        readable, key=lambda p: (p.correlated, p.rate_hz), default=next(iter(read.values())))
-    if isinstance(chosen, IngestError):
-        raise chosen
-    others = {plan: p for plan, p in read.items() if plan != chosen.plan}
-    notes.append(_choice_note(chosen, others, key, path))
-    return chosen, others
-
-
-def _choice_note(chosen: PlanProfile, others: dict[str, PlanProfile | IngestError],
-                 key: str, path: Path) -> str:
-    """Which plan feeds ``flow`` and why."""
-    prof = chosen.profile
-    head = (f"{chosen.plan} profiles used for flow ({len(prof.time_ns)} ensembles, "
-            f"{len(prof.range_m)} cells, {chosen.rate_hz:.3g} Hz)")
-    if key != "auto":
-        return f"{head}: [flow] plan = {key!r}"
-    if not others:
-        return f"{head}: the only plan with velocity profiles"
-    plan, other = next(iter(others.items()))
-    if isinstance(other, IngestError):
-        return f"{head}: the {plan} ones cannot be used ({_reason(other, path)})"
-    if chosen.correlated and not other.correlated:
-        return f"{head}: the {plan} ones have no correlated cell"
-    return (f"{head}, {'both' if chosen.correlated else 'neither'} with correlated cells: "
-            f"the higher ensemble rate (the {plan} ones {other.rate_hz:.3g} Hz)")
-
-
-def _reason(err: IngestError, path: Path) -> str:
-    return str(err).removeprefix(f"{path}: ")
-
-
-def _with_other(rows: pd.DataFrame, others: dict[str, PlanProfile | IngestError], path: Path,
-                spec: FlowSpec, notes: list[str]) -> pd.DataFrame:
-    """``rows`` (the ``flow`` plan's cells) with every cell of the other plan, none used.
-
-    The other plan takes the same screens and bottom track (``on`` read as
-    ``auto``, ``bins`` as the default: both name the ``flow`` plan).  Its
-    ensembles at a time the ``flow`` plan also has are left out, so a time and
-    a cell still name one row.
-    """
-    parts = [rows]
-    other_spec = dataclasses.replace(spec, bins=None, bottom_track="auto" if
-                                     spec.bottom_track == "on" else spec.bottom_track)
-    for plan, other in others.items():
-        if isinstance(other, IngestError):
-            notes.append(f"{plan} profiles left out of flow_profile: {_reason(other, path)}")
-            continue
-        cells = water_flow(other.profile, path, other_spec, None, [], required=False).profile
-        cells["used"] = False
-        clash = cells["time_ns"].isin(rows["time_ns"]).to_numpy()
-        parts.append(cells[~clash])
-        notes.append(_other_note(other, cells[~clash], int(clash.sum())))
-    table = pd.concat(parts, ignore_index=True)
-    return table.sort_values(["time_ns", "cell"], kind="stable").reset_index(drop=True)
-
-
-def _other_note(other: PlanProfile, kept: pd.DataFrame, clashing_cells: int) -> str:
-    """What of the plan that does not feed ``flow`` is in ``flow_profile`` (``kept``)."""
-    n_cells = len(other.profile.range_m)
-    extra = [other.decoded_note] * bool(other.decoded_note)
-    extra += [f"{other.filled} ensembles {FILLED} left out"] * bool(other.filled)
-    extra += [f"{clashing_cells // n_cells} ensembles at a time of the flow plan left "
-              "out"] * bool(clashing_cells)
-    return (f"{other.plan} profiles in flow_profile too, none used: {len(kept) // n_cells} "
-            f"ensembles x {n_cells} cells, {int(kept['good'].sum())} good"
-            + "".join(f"; {text}" for text in extra))
-
-
-def _drops_note(used: PlanProfile, kept: int, dropped: dict[str, int]) -> str:
-    """Every ensemble DOLfYN decoded of the ``flow`` plan: kept, or dropped and why."""
-    drops = " + ".join(f"{count} dropped ({reason})" for reason, count in dropped.items())
-    return f"{used.plan} ensembles: {used.decoded} decoded by DOLfYN = {kept} kept + {drops}"
 
 
 def _recorded_ensembles(ds: Any, suffix: str) -> tuple[Any, int]:
