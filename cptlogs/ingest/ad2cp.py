@@ -2,26 +2,41 @@
 
 The record layout is checked first (``ad2cpscan``: header and data checksums);
 the binary is decoded by MHKiT's DOLfYN (extra ``cptlogs[adcp]``) and rotated
-to earth coordinates with the instrument's own heading, pitch and roll.  The
-averaged profiles feed ``flow`` when the file has them, else the burst
-profiles; bins, screens, averaging and bottom track are shared with the PD0
-reader (``cptlogs.ingest.adcp``).  What real files taught us: ``docs/ingest.md``.
+to earth coordinates with the instrument's own heading, pitch and roll.  A
+file holds burst and/or averaged profiles (two *plans*; DOLfYN returns a
+dual-profile file as two datasets): one plan feeds ``flow`` (``[flow] plan``,
+by default the one with correlated cells at the higher ensemble rate), every
+cell of both goes to ``flow_profile``.  Bins, screens, averaging and bottom
+track are shared with the PD0 reader (``cptlogs.ingest.adcp``).  What real
+files taught us: ``docs/ingest.md``.
 """
 
 import contextlib
+import dataclasses
 import json
 import logging
 import os
 import tempfile
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from cptlogs.errors import IngestError
+from cptlogs.ingest.ad2cpplan import (
+    FILLED,
+    RECORD_IDS,
+    SUFFIXES,
+    PlanProfile,
+    choose_plan,
+    drops_note,
+    with_other_plan,
+)
 from cptlogs.ingest.ad2cpscan import Ad2cpLayout, header_ok, read_layout
 from cptlogs.ingest.adcp import (
+    AdcpFlow,
     EarthProfile,
     dolfyn,
     dolfyn_read,
@@ -30,23 +45,56 @@ from cptlogs.ingest.adcp import (
     times_ns,
     water_flow,
 )
-from cptlogs.ingest.profile import Profile
+from cptlogs.ingest.profile import FlowSpec, Profile
 from cptlogs.ingest.source import InputData, Progress, file_provenance
 
 log = logging.getLogger(__name__)
 
 MIN_CORRELATION_PCT = 50.0
 """A cell is good when every beam's correlation is at least this (Nortek's usual threshold)."""
+NO_DATA_COUNT = -32768
+"""The 16-bit velocity count a Signature writes where it has no value (the lowest one).
+
+Sig100_avg.ad2cp holds it in all four components of 4950 cells, 691 of them
+with every beam's correlation above 50 %.
+"""
 BOTTOM_TRACK_GAP_S = 1.0
 """A bottom-track sample this far (s) from an ensemble is not used for it."""
 STRING_ID = 0xA0
 """The record ID of the instrument's text (its configuration at the start of a file)."""
-PLANS = (("_avg", "averaged"), ("", "burst"))
-"""DOLfYN's variable suffix of each measurement plan, in the order ``flow`` prefers them."""
-RECORD_IDS = {"_avg": 0x16, "": 0x15}
-"""The record ID of each plan's velocity profiles (Nortek's average and burst data records)."""
 _PRINTABLE = frozenset(range(0x20, 0x7F)) | {9, 10, 13}
 _TEXT = _PRINTABLE | {0}
+
+
+@dataclass(frozen=True)
+class Ad2cpEnsembles:
+    """The ensembles of the plan that feeds ``flow``, as :class:`Ad2cpReader` reads them.
+
+    ``time_ns`` (ensembles,) int64 UTC (DOLfYN's times rounded to the
+    millisecond) and ``vel`` (3, cells, ensembles) east, north, up in m/s,
+    rotated to earth by DOLfYN, before any velocity reference (bottom track) is
+    subtracted, of every ensemble DOLfYN decoded from a record; ``kept``
+    (ensembles,) those that give a ``flow`` row; ``dropped`` the ensembles
+    that give none, by reason, including those DOLfYN made up (``FILLED``,
+    absent from ``time_ns``): ``kept.sum() + sum(dropped.values())`` is the
+    number of ensembles DOLfYN returns for the plan.
+    """
+
+    plan: str
+    time_ns: np.ndarray
+    vel: np.ndarray
+    kept: np.ndarray
+    dropped: dict[str, int]
+
+
+@dataclass(frozen=True)
+class _Reading:
+    """Everything :class:`Ad2cpReader` makes of one file."""
+
+    ensembles: Ad2cpEnsembles
+    found: AdcpFlow
+    notes: list[str]
+    complete: bool
 
 
 class Ad2cpReader:
@@ -61,37 +109,56 @@ class Ad2cpReader:
         return header_ok(head)
 
     def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
-        data, found = read_layout(path)
-        if not len(found.records):
-            raise IngestError(f"{path}: not a readable Nortek AD2CP file: no record with "
-                              "matching header and data checksums")
-        if found.records[0, 0] != 0 or data[2] != STRING_ID:
-            raise IngestError(f"{path}: the AD2CP file does not start with an intact "
-                              "configuration record (ID 0xA0), which decoding needs")
-        if _count(data, found, STRING_ID) == len(found.records):
-            raise IngestError(f"{path}: the AD2CP file holds no data record, only the "
-                              "instrument's configuration text")
-        notes = _layout_notes(data, found)
-        ds = _decode(path, data, found)
-        suffix, plan = _plan(ds, path)
-        ds = _recorded_ensembles(_earth(ds, path, suffix, notes), suffix, notes)
-        notes.append(f"{plan} profiles used for flow ({ds.sizes[_dim('time', suffix)]} "
-                     f"ensembles, {ds.sizes[_dim('range', suffix)]} cells)")
-        notes.append(_screen_note(ds, suffix))
-        decoded, intact = ds.sizes[_dim("time", suffix)], _count(data, found, RECORD_IDS[suffix])
-        if decoded < intact:
-            notes.append(f"DOLfYN decoded {decoded} of the {intact} intact {plan} records")
-        prof = _profile(ds, suffix, notes)
-        found_flow = water_flow(prof, path, profile.flow, parse_bins(profile.flow.bins), notes)
+        reading = _read(path, profile.flow)
         if progress is not None:
             progress(path.stat().st_size)
-        complete = found.cut_at is None and not _damage(data, found)
         return InputData(
-            provenance=[file_provenance(path, self.name, complete, len(prof.time_ns))],
-            streams={"flow": found_flow.flow},
-            notes=[f"{path}: {note}" for note in notes],
-            flow_profile=found_flow.profile,
+            provenance=[file_provenance(path, self.name, reading.complete,
+                                        len(reading.ensembles.time_ns))],
+            streams={"flow": reading.found.flow},
+            notes=[f"{path}: {note}" for note in reading.notes],
+            flow_profile=reading.found.profile,
         )
+
+
+def earth_ensembles(path: Path, spec: FlowSpec | None = None) -> Ad2cpEnsembles:
+    """The earth velocities, times and drops of the plan of ``path`` that feeds ``flow``.
+
+    Exactly what :class:`Ad2cpReader` reads (``spec`` is the profile's
+    ``[flow]``, default keys without it), before any reference is
+    subtracted: compare it with ``dolfyn.rotate2(ds, "earth")``.  The same
+    IngestError as the reader when the file is refused.
+    """
+    return _read(path, spec or FlowSpec()).ensembles
+
+
+def _read(path: Path, spec: FlowSpec) -> _Reading:
+    """The checked layout, DOLfYN's decoding, both plans, and the flow of the chosen one."""
+    data, found = read_layout(path)
+    if not len(found.records):
+        raise IngestError(f"{path}: not a readable Nortek AD2CP file: no record with "
+                          "matching header and data checksums")
+    if found.records[0, 0] != 0 or data[2] != STRING_ID:
+        raise IngestError(f"{path}: the AD2CP file does not start with an intact "
+                          "configuration record (ID 0xA0), which decoding needs")
+    if _count(data, found, STRING_ID) == len(found.records):
+        raise IngestError(f"{path}: the AD2CP file holds no data record, only the "
+                          "instrument's configuration text")
+    notes = _layout_notes(data, found)
+    datasets = _plans(_decode(path, data, found), path)
+    intact = {plan: _count(data, found, RECORD_IDS[plan]) for plan in datasets}
+    used, other = choose_plan({plan: _try_plan(ds, plan, path, intact[plan])
+                               for plan, ds in datasets.items()}, spec.plan, path, notes)
+    notes.extend(used.notes)
+    flow = water_flow(used.profile, path, spec, parse_bins(spec.bins), notes)
+    profile = with_other_plan(flow.profile, other, path, spec, notes)
+    dropped = {FILLED: used.filled, "no good cell": flow.drops.no_good_cell,
+               "no reference": flow.drops.no_reference}
+    notes.append(drops_note(used, int(flow.kept.sum()), dropped))
+    ensembles = Ad2cpEnsembles(used.plan, used.profile.time_ns, used.profile.vel, flow.kept,
+                               dropped)
+    return _Reading(ensembles, dataclasses.replace(flow, profile=profile), notes,
+                    found.cut_at is None and not _damage(data, found))
 
 
 def _dim(name: str, suffix: str) -> str:
@@ -163,17 +230,80 @@ def _source(path: Path, data: np.ndarray, found: Ad2cpLayout) -> Iterator[Path]:
         yield copy
 
 
-def _plan(ds: Any, path: Path) -> tuple[str, str]:
-    """The variable suffix and name of the plan that feeds ``flow`` (averaged before burst)."""
-    for suffix, plan in PLANS:
-        if f"vel{suffix}" in ds:
-            return suffix, plan
-    raise IngestError(f"{path}: the file has no averaged or burst velocity profiles "
-                      "(no 0x15 or 0x16 records)")
+def _plans(decoded: Any, path: Path) -> dict[str, Any]:
+    """Each plan with velocity profiles and DOLfYN's dataset holding it (burst first).
+
+    DOLfYN returns a dual-profile file (average records with burst or
+    echo-sounder ones) as a tuple of two datasets, any other file as one.
+    """
+    datasets = decoded if isinstance(decoded, tuple | list) else (decoded,)
+    plans = {plan: ds for plan, suffix in SUFFIXES.items()
+             for ds in datasets if f"vel{suffix}" in ds}
+    if not plans:
+        raise IngestError(f"{path}: the file has no averaged or burst velocity profiles "
+                          "(no 0x15 or 0x16 records)")
+    return plans
 
 
-def _recorded_ensembles(ds: Any, suffix: str, notes: list[str]) -> Any:
-    """``ds`` without the ensembles DOLfYN made up for skipped pings.
+def _plan_profile(ds: Any, plan: str, path: Path, intact: int) -> PlanProfile:
+    """One plan of the file in earth coordinates (IngestError when it cannot be rotated)."""
+    suffix, notes = SUFFIXES[plan], []
+    ds = _earth(_own_matrix(ds, plan, notes), path, suffix, notes)
+    decoded = ds.sizes[_dim("time", suffix)]
+    ds, filled = _recorded_ensembles(ds, suffix)
+    notes.append(_screen_note(ds, suffix))
+    found = PlanProfile(plan, _profile(ds, suffix, notes), decoded, filled, intact, ())
+    return dataclasses.replace(found, notes=tuple(notes + [found.decoded_note] * bool(
+        found.decoded_note)))
+
+
+def _try_plan(ds: Any, plan: str, path: Path, intact: int) -> PlanProfile | IngestError:
+    """The plan read to earth, or the IngestError saying why it cannot be."""
+    try:
+        return _plan_profile(ds, plan, path, intact)
+    except IngestError as err:
+        return err
+
+
+def _own_matrix(ds: Any, plan: str, notes: list[str]) -> Any:
+    """``ds`` with its plan's own beam-to-XYZ matrix from the configuration text.
+
+    DOLfYN gives every dataset of a file with averaged profiles the averaged
+    plan's matrix (``GETXFAVG``), also the burst one of a dual-profile file,
+    and its split of such a file moves the matrix to the averaged dataset
+    when it has as many ensembles as the matrix has columns; a burst plan
+    recorded in beam coordinates is rotated with ``GETXFBURST``, as the
+    instrument wrote it.  Only a matrix of one row and column per beam is
+    taken (a burst plan of one vertical beam has 1 x 1).
+    """
+    own = _burst_matrix(ds) if plan == "burst" and ds.attrs.get("coord_sys") == "beam" else None
+    if own is None:
+        return ds
+    if "beam2inst_orientmat" not in ds:
+        notes.append("burst velocities rotated with the burst plan's beam-to-XYZ matrix "
+                     "(GETXFBURST; DOLfYN's dataset lacks it)")
+    elif np.array_equal(own, ds["beam2inst_orientmat"].values.astype(float)):
+        return ds
+    else:
+        notes.append("burst velocities rotated with the burst plan's own beam-to-XYZ matrix "
+                     "(GETXFBURST; DOLfYN gives them the averaged plan's)")
+    return ds.assign(beam2inst_orientmat=(("x1", "x2"), own.astype(np.float32)))
+
+
+def _burst_matrix(ds: Any) -> np.ndarray | None:
+    """``GETXFBURST`` of the configuration DOLfYN keeps, when it is one row per beam."""
+    try:
+        xf = json.loads(ds.attrs["filehead_config"])["XFBURST"]
+        own = np.array([[float(xf[f"M{r}{c}"]) for c in range(1, xf["COLS"] + 1)]
+                        for r in range(1, xf["ROWS"] + 1)])
+    except (TypeError, ValueError, KeyError):
+        return None
+    beams = ds["vel"].shape[0]
+    return own if own.shape == (beams, beams) else None
+
+
+def _recorded_ensembles(ds: Any, suffix: str) -> tuple[Any, int]:
+    """``ds`` without the ensembles DOLfYN made up for skipped pings, and how many they were.
 
     DOLfYN gives a ping missing from the sequence of ensemble numbers an
     interpolated time, a status word of 0 and zero (or NaN) velocities; a
@@ -185,34 +315,50 @@ def _recorded_ensembles(ds: Any, suffix: str, notes: list[str]) -> Any:
     status = f"status{suffix}"
     recorded = ~(empty & (ds[status].values == 0)) if status in ds else ~empty
     if recorded.all():
-        return ds
-    notes.append(f"{int((~recorded).sum())} ensembles DOLfYN filled in for skipped or "
-                 "damaged pings left out")
-    return ds.isel({time: np.flatnonzero(recorded)})
+        return ds, 0
+    return ds.isel({time: np.flatnonzero(recorded)}), int((~recorded).sum())
 
 
 def _screen_note(ds: Any, suffix: str) -> str:
     """How many cells the recorded-quality screen (``cpt_good``) set missing."""
-    good = ds["cpt_good"].values
+    good = ds[f"cpt_good{suffix}"].values
+    no_data = int(ds[f"cpt_no_data{suffix}"].values.sum())
+    held = f"{no_data} of them holding the no-data value {NO_DATA_COUNT}"
     if f"corr{suffix}" not in ds:
-        return "no correlation data: only non-finite velocities are screened out"
+        return (f"no correlation data: only non-finite velocities and the no-data value are "
+                f"screened out ({int((~good).sum())} cells, {held})")
     return (f"{int((~good).sum())} of {good.size} cells below {MIN_CORRELATION_PCT:g} % "
-            "correlation in some beam (or not finite) set missing")
+            f"correlation in some beam, not finite or with no data set missing ({held})")
+
+
+def no_data(vel: np.ndarray) -> np.ndarray:
+    """Where DOLfYN's velocities (float32, as decoded) hold :data:`NO_DATA_COUNT`.
+
+    DOLfYN scales the recorded 16-bit counts by the record's power of ten and
+    keeps no record of it, so the count is looked for at every scaling: only
+    the count -32768 itself gives one of these values.
+    """
+    markers = [np.float32(NO_DATA_COUNT * 10.0 ** power) for power in range(-6, 1)]
+    return np.isin(vel, markers)
 
 
 def _earth(ds: Any, path: Path, suffix: str, notes: list[str]) -> Any:
     """``ds`` with the plan's velocities in earth coordinates; IngestError without a heading.
 
     The quality mask needs the recorded coordinates, so it is stored first as
-    ``cpt_good``: finite in every beam and correlation of every beam at least
-    :data:`MIN_CORRELATION_PCT`.
+    ``cpt_good`` (with the plan's suffix): finite in every beam, no beam at the
+    no-data value (:func:`no_data`, also stored, as ``cpt_no_data``) and
+    correlation of every beam at least :data:`MIN_CORRELATION_PCT`.
     """
-    vel = ds[f"vel{suffix}"].values.astype(float)
-    good = np.isfinite(vel).all(axis=0)
+    vel = ds[f"vel{suffix}"].values
+    empty = no_data(vel).any(axis=0)
+    good = np.isfinite(vel).all(axis=0) & ~empty
     corr = f"corr{suffix}"
     if corr in ds:
         good &= (ds[corr].values >= MIN_CORRELATION_PCT).all(axis=0)
-    ds["cpt_good"] = ((_dim("range", suffix), _dim("time", suffix)), good)
+    dims = (_dim("range", suffix), _dim("time", suffix))
+    ds[f"cpt_good{suffix}"] = (dims, good)
+    ds[f"cpt_no_data{suffix}"] = (dims, empty)
     coord_sys = ds.attrs.get("coord_sys")
     if coord_sys == "earth":
         notes.append("velocities recorded in earth coordinates")
@@ -265,7 +411,7 @@ def _profile(ds: Any, suffix: str, notes: list[str]) -> EarthProfile:
         time_ns=time_ns,
         range_m=ds[_dim("range", suffix)].values.astype(float),
         vel=ds[f"vel{suffix}"].values[:3].astype(float),
-        recorded=ds["cpt_good"].values,
+        recorded=ds[f"cpt_good{suffix}"].values,
         vel_bt=vel_bt,
         dist_bt=dist_bt,
         beam_angle_deg=float(ds.attrs.get("beam_angle", 0.0)),

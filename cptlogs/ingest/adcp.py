@@ -183,10 +183,13 @@ class AdcpFlow:
 
 
 def water_flow(prof: EarthProfile, path: Path, spec: FlowSpec,
-               selection: BinSelection | None, notes: list[str]) -> AdcpFlow:
+               selection: BinSelection | None, notes: list[str],
+               required: bool = True) -> AdcpFlow:
     """Per ensemble: earth-frame water velocity over ground from the used cells, and the profile.
 
-    IngestError when no ensemble is left: an ADCP file is read for its flow.
+    IngestError when no ensemble is left and ``required``: an ADCP file is
+    read for its flow (a second profile of the same file that only fills
+    ``flow_profile`` is not required to give one).
     """
     vel, range_m = prof.vel, prof.range_m
     rotated = prof.recorded & np.isfinite(vel[0]) & np.isfinite(vel[1])
@@ -206,7 +209,7 @@ def water_flow(prof: EarthProfile, path: Path, spec: FlowSpec,
     unused = _no_cell_note(prof.recorded, rotated, use, chosen)
     notes += [referenced, *filter(None, [compare_references(prof)]), unused]
     keep = ~no_cell & ~no_reference
-    if not keep.any():
+    if required and not keep.any():
         raise IngestError(f"{path}: no ensemble gives a usable water velocity; {unused}"
                           + ("" if no_cell.all() else f"; {referenced}"))
     east, north = average_cells(over_ground[0], use), average_cells(over_ground[1], use)

@@ -172,8 +172,9 @@ class FlowSpec(StreamSpec):
     """Water velocity: east/north (m/s, earth frame) or direction and speed.
 
     ``bins`` and ``reference`` (what the platform's motion is taken from:
-    ``auto``, ``bottom-track``, ``gps`` or ``none``) apply to ADCP profile files
-    (``docs/ingest.md``);
+    ``auto``, ``bottom-track``, ``gps`` or ``none``) apply to ADCP profile files,
+    ``plan`` (which of an AD2CP file's burst and averaged profiles feeds ``flow``)
+    to AD2CP files (``docs/ingest.md``);
     ``declination_deg`` (east positive) turns velocities from magnetic to true north.
     """
 
@@ -186,6 +187,7 @@ class FlowSpec(StreamSpec):
     direction_sense: str = "toward"
     bins: str | None = None
     reference: str = "auto"
+    plan: str = "auto"
     declination_deg: float = 0.0
 
 
@@ -225,6 +227,7 @@ CHOICES = {
     "direction_ref": ("compass", "math"),
     "direction_sense": ("toward", "from"),
     "reference": MODES,
+    "plan": ("auto", "burst", "averaged"),
 }
 
 

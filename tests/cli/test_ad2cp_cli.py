@@ -5,6 +5,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from fuzzkit.ad2cpfile import dual_profile
 
 from cli.main import cli
 from cptlogs import Mission
@@ -74,3 +75,34 @@ def test_the_info_help_example_shows_the_profile_line_alone(runner, tmp_path, mo
     kept = [line for line in text.splitlines() if re.search(pattern.strip("'"), line)]
     assert len(kept) == 1 and kept[0].startswith("profile    100 times x 70 cells, ")
     assert sum("profile" in line for line in text.splitlines()) > 1  # a plain grep's lines
+def test_dual_profile_with_the_plan_key_validates(runner, tmp_path):
+    """The spliced dual-profile file, its averaged plan chosen in a profile: both plans kept."""
+    path = dual_profile(ADCP / "Sig1000_dp_echo.ad2cp", ADCP / "Sig1000_online.ad2cp",
+                        tmp_path / "dual.ad2cp", correlated_average=True)
+    profile = tmp_path / "avg.toml"
+    profile.write_text('[flow]\nplan = "averaged"\n')
+    out = tmp_path / "m"
+    result = runner.invoke(cli, ["ingest", str(path), "--profile", str(profile), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "flow      3 rows" in result.output
+    assert "averaged profiles used for flow (3 ensembles, 29 cells, 1 Hz): [flow] plan = " \
+           "'averaged'" in result.output
+    assert runner.invoke(cli, ["validate", str(out)]).exit_code == 0
+    cells = Mission.open(out).flow_profile
+    per_time = cells.groupby("time")["cell"].transform("count")
+    assert len(cells) == 59 * 21 + 3 * 29 and set(per_time) == {21, 29}
+    assert cells.loc[per_time == 29, "used"].any() and not cells.loc[per_time == 21, "used"].any()
+    mission = Mission.open(out)
+    assert mission.meta.ingest.profile["flow"]["plan"] == "averaged"
+
+
+def test_a_plan_the_file_lacks_is_one_line_and_exit_2(runner, tmp_path):
+    profile = tmp_path / "burst.toml"
+    profile.write_text('[flow]\nplan = "burst"\n')
+    result = runner.invoke(cli, ["ingest", str(ADCP / "Sig100_avg.ad2cp"), "--profile",
+                                 str(profile), "-o", str(tmp_path / "m")])
+    assert result.exit_code == 2, result.output
+    assert result.output.strip().splitlines()[-1].endswith(
+        "[flow] plan = 'burst' but the file has no burst velocity profiles (record ID 0x15); "
+        "it has averaged ones")
+    assert not (tmp_path / "m").exists()
