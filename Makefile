@@ -4,12 +4,12 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test fuzz lint clean
+.PHONY: demo test browser fuzz lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,adcp,ros,ros2,dask,export]'
+	$(PY) -m pip install --quiet -e '.[test,adcp,ros,ros2,dask,export,report]'
 	touch $(STAMP)
 
 CPTLOGS := $(VENV)/bin/cptlogs
@@ -23,7 +23,17 @@ demo: $(STAMP)
 	$(CPTLOGS) declare out/sci --json
 	$(CPTLOGS) report out/duck -o out/report.html --force
 
-test: $(STAMP)
+# The report's browser tests drive Debian's chromium (tests/cptlogs/report/test_replay_browser.py).
+BROWSER := /usr/bin/chromium
+
+browser:
+	@if [ -x $(BROWSER) ]; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \
+	    >/dev/null 2>&1 || echo "browser tests will not run: apt-get could not install chromium"; \
+	else echo "browser tests will not run: $(BROWSER) is missing and only root can apt-get install chromium"; fi
+
+test: $(STAMP) browser
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest
 

@@ -9,6 +9,7 @@ network access and can be mailed as is.  All text from the mission is escaped.
 import base64
 import html
 import json
+import logging
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +22,7 @@ from cptlogs.atomic import atomic_file
 from cptlogs.dataset import Mission
 from cptlogs.dataset.meta import IngestRecord
 from cptlogs.dataset.summary import input_notes, profile_options, summarize
+from cptlogs.errors import MissingExtraError
 from cptlogs.humanfmt import count, offset_s
 from cptlogs.outputs import HTML, HTML_META
 from cptlogs.replay.compare import NONE_NOTE, side_by_side
@@ -35,8 +37,11 @@ from cptlogs.report.mapplot import map_figure
 from cptlogs.report.montecarlo import montecarlo_figure
 from cptlogs.report.output import figure_bytes
 from cptlogs.report.quantities import cell_text, is_number, quantity_format
+from cptlogs.report.replaymodel import replay_model
 from cptlogs.report.sweepplot import sweep_figure
 from cptlogs.table2 import Table2
+
+log = logging.getLogger(__name__)
 
 FIGURE_PX_PER_IN = 100
 """CSS pixels per figure inch: an 8 pt legend is 11 px, a 9 pt title 12.5 px, and the
@@ -104,16 +109,20 @@ class CompareSection:
 
 def report_html(mission: Mission, result: Declaration | None,
                 sweep: SweepSection | None = None, montecarlo: MonteCarloSection | None = None,
-                dpi: float = REPORT_DPI, compare: CompareSection | None = None) -> str:
+                dpi: float = REPORT_DPI, compare: CompareSection | None = None,
+                replay: bool = True) -> str:
     """The report of ``mission`` (and of its replay ``result``, ``None`` when it cannot be
     replayed) as one HTML document; ``sweep``, ``montecarlo`` and ``compare`` add their
-    sections."""
+    sections.  ``replay`` adds the interactive replay of ``result`` when the optional
+    package Bokeh is installed (:mod:`cptlogs.report.replayview`; without it a log line
+    says how to install it)."""
     parts = [f"<h1>cptlogs report: mission {_e(mission.meta.mission_id)}</h1>",
              f"<p>Made by cptlogs {_e(__version__)} from "
              f"<code>{_e(str(mission.path or '(in memory)'))}</code>.</p>",
              "<h2>Summary</h2>",
              f"<pre>{_e(summarize(mission).to_text(provenance=False))}</pre>",
              *_declaration(mission, result),
+             *(_replay(mission, result) if replay else []),
              *_figures(mission, result, dpi),
              *_provenance(mission)]
     if mission.meta.attributes:
@@ -197,6 +206,22 @@ def _declaration(mission: Mission, result: Declaration | None) -> list[str]:
     parts.append(field_table(("result", "value"), [(k, v) for k, v in doc.items()
                                                     if k != "mission"]))
     return parts
+
+
+def _replay(mission: Mission, result: Declaration | None) -> list[str]:
+    """The interactive replay section; a note when there is nothing to replay, nothing
+    (and a log line) without Bokeh."""
+    from cptlogs.report import replayview
+
+    parts = ["<h2>Replay: the declaration in time</h2>"]
+    if result is None:
+        return [*parts, _note("No replay: the mission was not replayed.")]
+    try:
+        replayview.bokeh_version()
+    except MissingExtraError as err:
+        log.info("report without its interactive replay: %s", err)
+        return []
+    return [*parts, replayview.replay_html(replay_model(mission, result))]
 
 
 def _figures(mission: Mission, result: Declaration | None, dpi: float) -> list[str]:

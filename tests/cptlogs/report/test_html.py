@@ -39,6 +39,11 @@ class Collector(HTMLParser):
         self.text.append(data)
 
 
+def without_scripts(text):
+    """The report's markup and text, its scripts (the replay's code and data) left out."""
+    return re.sub(r"<script\b[^>]*>.*?</script>", "", text, flags=re.S)
+
+
 def parse(text):
     parser = Collector()
     parser.feed(text)
@@ -48,7 +53,10 @@ def parse(text):
 def test_report_is_self_contained_and_embeds_the_figures(fig_mission):
     mission = fig_mission()
     text = report_html(mission, declare(mission), dpi=30)
-    assert "http://" not in text and "https://" not in text
+    # Bokeh's inlined library names URLs in its code (none is fetched: the browser test
+    # counts requests); the report's own text and markup name none.
+    markup = without_scripts(text)
+    assert "http://" not in markup and "https://" not in markup
     parsed = parse(text)
     for tag, attrs in parsed.tags:
         for name in ("src", "href"):
@@ -200,4 +208,4 @@ def test_tables_give_each_quantity_one_precision_and_yes_or_no(fig_mission):
     assert first == ["4.00", "30.00", "0.00", "90.0", "1.000", "9.00", "n/a", "no"]  # R: none
     assert [re.findall(r"<td[^>]*>([^<]*)</td>", row)[-1] for _, row in lcdps] == \
         ["no", "no", "no", "yes", "yes"]
-    assert "True" not in text and "False" not in text
+    assert "True" not in without_scripts(text) and "False" not in without_scripts(text)

@@ -1,0 +1,221 @@
+// The report's interactive replay: the slider's time t drives the Bokeh sources.
+// Every number drawn comes from the replay model (JSON written by cptlogs); this file
+// only picks, for a time t, the part of it that exists at t.  The page's state is
+// window.cptlogsReplay (docs/report.md, "Interactive replay").
+(function () {
+  "use strict";
+
+  // How many of the sorted times ts are <= t.
+  function upto(ts, t) {
+    let lo = 0, hi = ts.length;
+    while (lo < hi) {
+      const mid = (lo + hi) >> 1;
+      if (ts[mid] <= t) lo = mid + 1; else hi = mid;
+    }
+    return lo;
+  }
+
+  function floats(values) {
+    return Float64Array.from(values, (v) => (v === null ? NaN : v));
+  }
+
+  function lines(raw) {
+    return {t: floats(raw.t), x: floats(raw.x), y: floats(raw.y)};
+  }
+
+  // The lines up to t, ending at the point interpolated at t inside a run.
+  function prefix(line, t) {
+    const k = upto(line.t, t);
+    const n = line.t.length;
+    const x = new Float64Array(k + 1), y = new Float64Array(k + 1);
+    x.set(line.x.subarray(0, k));
+    y.set(line.y.subarray(0, k));
+    x[k] = NaN; y[k] = NaN;
+    if (k > 0 && k < n && !isNaN(line.x[k - 1]) && !isNaN(line.x[k])) {
+      const f = (t - line.t[k - 1]) / (line.t[k] - line.t[k - 1] || 1);
+      x[k] = line.x[k - 1] + f * (line.x[k] - line.x[k - 1]);
+      y[k] = line.y[k - 1] + f * (line.y[k] - line.y[k - 1]);
+    }
+    return {x: x, y: y, last: k > 0 ? [x[k] === x[k] ? x[k] : x[k - 1],
+                                         y[k] === y[k] ? y[k] : y[k - 1], line.t[k - 1]] : null};
+  }
+
+  function fmt(v, digits) { return v === null || v === undefined ? "n/a" : v.toFixed(digits); }
+
+  function start(model, doc, views) {
+    const meta = model.meta;
+    const get = (name) => doc.get_model_by_name(name);
+    const tracks = Object.keys(model.track).map((mode) =>
+      ({line: lines(model.track[mode]), source: get("track-" + mode)}));
+    const hits = {line: lines(model.hits), source: get("hits")};
+    const L = model.lcdps, E = model.evaluations;
+    const tEval = floats(E.t_eval_s), tLast = floats(L.t_last_s);
+    const tEvents = floats(model.events.t_s);
+    const flowT = floats(model.flow.t_s);
+    const spans = ["chem", "flow", "mode", "r"].map((n) => get("cursor-" + n)).filter(Boolean);
+    const el = (id) => document.getElementById(id);
+    const slider = el("replay-slider"), clock = el("replay-time");
+    const status = el("replay-status"), cursor = el("replay-cursor");
+    const state = {t: NaN, lcdps: [], evaluation: null, held: [], members: [], box: null,
+                   r_m: null, declared: false, event: -1, playing: false, speed: 1,
+                   lastRedrawMs: NaN, ready: false};
+
+    function utc(t) {
+      const t0 = Date.parse(meta.t0_utc.slice(0, 23) + "Z");
+      return new Date(t0 + t * 1000).toISOString();
+    }
+
+    function set(name, data) { get(name).data = data; }
+
+    function redraw(t) {
+      const began = performance.now();
+      state.t = t;
+      let vehicle = null;
+      for (const tr of tracks) {
+        const p = prefix(tr.line, t);
+        tr.source.data = {x: p.x, y: p.y};
+        if (p.last && (!vehicle || p.last[2] >= vehicle[2])) vehicle = p.last;
+      }
+      const h = prefix(hits.line, t);
+      hits.source.data = {x: h.x, y: h.y};
+      const nL = upto(tLast, t), k = upto(tEval, t) - 1;
+      const ev = k >= 0 ? k : null;
+      const held = ev === null ? [] : (E.held ? E.held[ev] : []);
+      const members = ev === null || !E.members ? [] : E.members[ev];
+      const box = ev === null || !E.box ? null : E.box[ev];
+      const visible = [...Array(nL).keys()];
+      set("lcdps", {
+        x: visible.map((i) => L.x_m[i]), y: visible.map((i) => L.y_m[i]),
+        n: visible.map((i) => String(L.n[i])), t_last: visible.map((i) => L.t_last_s[i]),
+        utc: visible.map((i) => L.utc[i]), f_dir: visible.map((i) => L.f_dir_deg[i]),
+        rank: visible.map((i) => (held.includes(i) ? String(held.indexOf(i) + 1) + " of "
+                                  + held.length : "not held")),
+        in_box: visible.map((i) => (members.includes(i) ? "yes" : "no")),
+      });
+      const shown = (ids) => ({x: ids.map((i) => L.x_m[i]), y: ids.map((i) => L.y_m[i])});
+      set("held", shown(held.filter((i) => i < nL)));
+      set("members", shown(members));
+      if (box) {
+        const top = box.reduce((a, c) => (c[1] > a[1] ? c : a));
+        set("box", {x: box.map((c) => c[0]), y: box.map((c) => c[1])});
+        set("box-label", {x: [top[0]], y: [top[1]], text: [
+          "R " + fmt(E.r_m[ev], 2) + " m " + (E.declared[ev] ? "<=" : ">") + " eps "
+          + meta.params.eps_m + " m"]});
+      } else {
+        set("box", {x: [], y: []});
+        set("box-label", {x: [], y: [], text: []});
+      }
+      const dec = meta.declared;
+      state.declared = dec !== null && t >= dec.t_s;
+      set("declared", state.declared ? {x: [dec.x_m], y: [dec.y_m]} : {x: [], y: []});
+      set("vehicle", vehicle ? {x: [vehicle[0]], y: [vehicle[1]]} : {x: [], y: []});
+      const f = upto(flowT, t) - 1;
+      const arrow = get("flow-arrow");
+      if (vehicle && f >= 0) {
+        const s = meta.arrow_m_per_mps;
+        arrow.data = {x0: [vehicle[0]], y0: [vehicle[1]],
+                      x1: [vehicle[0] + s * model.flow.east_mps[f]],
+                      y1: [vehicle[1] + s * model.flow.north_mps[f]]};
+      } else {
+        arrow.data = {x0: [], y0: [], x1: [], y1: []};
+      }
+      for (const span of spans) span.location = t;
+      Object.assign(state, {lcdps: visible, evaluation: ev, held: held, members: members,
+                            box: box, r_m: ev === null || !E.r_m ? null : E.r_m[ev],
+                            event: upto(tEvents, t) - 1});
+      slider.value = String(t);
+      clock.textContent = "t " + t.toFixed(2) + " s (" + utc(t) + ")";
+      const evText = ev === null ? "no evaluation yet" : "evaluation " + (ev + 1) + " at "
+        + E.t_eval_s[ev].toFixed(2) + " s: " + (E.r_m && E.r_m[ev] !== null
+          ? "R " + E.r_m[ev].toFixed(2) + " m, eps " + meta.params.eps_m + " m, "
+          : "not evaluated, ") + (E.declared[ev] ? "declares" : "no declaration");
+      const at = state.event >= 0 && tEvents[state.event] === t
+        ? "; event: " + model.events.kinds[state.event] : "";
+      status.textContent = nL + " LCDPs formed; " + evText
+        + (state.declared ? "; declared source shown" : "") + at;
+      flowText(f);
+      state.lastRedrawMs = performance.now() - began;
+    }
+
+    function flowText(f) {
+      el("replay-flow").textContent = f < 0 ? "" : "flow " + model.flow.speed_mps[f].toFixed(2)
+        + " m/s toward " + model.flow.dir_deg[f].toFixed(0) + " deg";
+    }
+
+    function setTime(t) {
+      const clamped = Math.min(Math.max(Number(t), meta.t_start_s), meta.t_end_s);
+      redraw(clamped);
+      return state.t;
+    }
+
+    function step(direction) {
+      const i = direction > 0 ? upto(tEvents, state.t)
+        : upto(tEvents, state.t - 1e-9) - 1;
+      if (i >= 0 && i < tEvents.length) setTime(tEvents[i]);
+      return state.t;
+    }
+
+    let last = null;
+    function tick(now) {
+      if (!state.playing) return;
+      if (last !== null) {
+        const t = state.t + (now - last) / 1000 * state.speed;
+        setTime(t);
+        if (t >= meta.t_end_s) { pause(); return; }
+      }
+      last = now;
+      requestAnimationFrame(tick);
+    }
+    function play() {
+      if (state.t >= meta.t_end_s) setTime(meta.t_start_s);
+      state.playing = true; last = null;
+      el("replay-play").textContent = "Pause";
+      requestAnimationFrame(tick);
+    }
+    function pause() { state.playing = false; el("replay-play").textContent = "Play"; }
+
+    function pointer(x, y) {
+      const g = meta.latlon;
+      if (!g) { cursor.textContent = "cursor x " + x.toFixed(2) + " m, y " + y.toFixed(2) + " m"; return; }
+      const dx = x - g.x_m, dy = y - g.y_m;
+      const lat = g.lat + g.dlat_dx * dx + g.dlat_dy * dy;
+      const lon = g.lon + g.dlon_dx * dx + g.dlon_dy * dy;
+      cursor.textContent = "cursor lat " + lat.toFixed(7) + ", lon " + lon.toFixed(7)
+        + " (x " + x.toFixed(2) + " m, y " + y.toFixed(2) + " m)";
+    }
+
+    // Page coordinates (CSS px) of the map point x, y (m): for hovering in tests.
+    function screenXY(x, y) {
+      const view = views.get_one(get("map"));
+      const box = view.canvas_view.el.getBoundingClientRect();
+      return [box.left + view.frame.x_scale.compute(x), box.top + view.frame.y_scale.compute(y)];
+    }
+
+    slider.min = String(meta.t_start_s); slider.max = String(meta.t_end_s);
+    slider.addEventListener("input", () => setTime(slider.value));
+    el("replay-prev").addEventListener("click", () => step(-1));
+    el("replay-next").addEventListener("click", () => step(1));
+    el("replay-play").addEventListener("click", () => (state.playing ? pause() : play()));
+    el("replay-speed").addEventListener("change", (e) => { state.speed = Number(e.target.value); });
+    document.addEventListener("keydown", (e) => {
+      if (e.key !== "ArrowLeft" && e.key !== "ArrowRight") return;
+      if (e.target && e.target.tagName === "SELECT") return;
+      e.preventDefault();
+      step(e.key === "ArrowRight" ? 1 : -1);
+    });
+    Object.assign(state, {setTime: setTime, step: step, play: play, pause: pause,
+                          pointer: pointer, screenXY: screenXY, events: model.events});
+    window.cptlogsReplay = state;
+    setTime(dec0(meta));
+    state.ready = true;
+    document.getElementById("cptlogs-replay").dataset.ready = "true";
+  }
+
+  function dec0(meta) { return meta.declared ? meta.declared.t_s : meta.t_end_s; }
+
+  const model = JSON.parse(document.getElementById("cptlogs-replay-model").textContent);
+  const item = JSON.parse(document.getElementById("cptlogs-replay-item").textContent);
+  Bokeh.embed.embed_item(item, "cptlogs-replay-plot").then((views) => {
+    start(model, Bokeh.documents[Bokeh.documents.length - 1], views);
+  });
+})();

@@ -1,0 +1,238 @@
+"""The report's interactive replay section: Bokeh plots of a :class:`ReplayModel` and the
+page controls, in one piece of HTML with Bokeh's JavaScript inlined (no network).
+
+:func:`replay_html` needs the optional package ``bokeh`` (``pip install
+'cptlogs[report]'``), imported when it runs (:class:`~cptlogs.errors.MissingExtraError`
+without it).  The map and the time series are Bokeh figures whose sources start empty;
+``replay.js`` fills them for the slider's time from the model's JSON
+(``docs/report.md``, *Interactive replay*).
+"""
+
+import html
+import json
+from importlib.resources import files
+from typing import Any
+
+import numpy as np
+
+from cptlogs.extras import optional_module
+from cptlogs.report import style
+from cptlogs.report.replaymodel import ReplayModel
+
+EXTRA = "report"
+MAP_SIZE_PX = (1100, 620)
+SERIES_SIZE_PX = (1100, 130)
+SPEEDS = (1, 2, 5, 10, 20, 50, 100)
+"""Playback speeds offered (times real time)."""
+HELD_COLOR = style.OKABE_ITO["blue"]
+MEMBER_COLOR = style.OKABE_ITO["reddish purple"]
+CONTROLS = """
+<div class="replay-controls">
+<button id="replay-play" type="button">Play</button>
+<label>speed <select id="replay-speed">{speeds}</select></label>
+<button id="replay-prev" type="button" title="previous event (left arrow)">&#9664; event</button>
+<input id="replay-slider" type="range" step="any" aria-label="time">
+<button id="replay-next" type="button" title="next event (right arrow)">event &#9654;</button>
+<span id="replay-time"></span>
+</div>
+<p id="replay-status"></p>
+<p><span id="replay-flow"></span> <span id="replay-cursor"></span></p>
+"""
+STYLE = """
+.replay-controls { display: flex; gap: 0.5em; align-items: center; flex-wrap: wrap; }
+#replay-slider { flex: 1 1 20em; }
+#replay-status, #replay-flow, #replay-cursor { font-size: 0.9em; margin: 0.3em 0; }
+"""
+
+
+def bokeh_version() -> str:
+    """The installed Bokeh's version (:class:`MissingExtraError` without it)."""
+    return _bokeh("bokeh").__version__
+
+
+def _bokeh(name: str) -> Any:
+    return optional_module(name, "bokeh", EXTRA, "the report's interactive replay")
+
+
+def replay_html(model: ReplayModel) -> str:
+    """The replay section's HTML (controls, plots, model, Bokeh's and the page's scripts)."""
+    embed = _bokeh("bokeh.embed")
+    resources = _bokeh("bokeh.resources")
+    layout = _bokeh("bokeh.layouts").column(_map(model), *_series(model))
+    item = embed.json_item(layout, "cptlogs-replay-plot")
+    bokeh_js = resources.Resources(mode="inline", components=["bokeh"]).render_js()
+    speeds = "".join(f'<option value="{s}">x{s}</option>' for s in SPEEDS)
+    script = files("cptlogs.report").joinpath("replay.js").read_text(encoding="utf-8")
+    return "\n".join([
+        f"<style>{STYLE}</style>",
+        '<div id="cptlogs-replay">', CONTROLS.format(speeds=speeds),
+        '<div id="cptlogs-replay-plot"></div>', "</div>",
+        _json_script("cptlogs-replay-model", model.to_json()),
+        _json_script("cptlogs-replay-item", item),
+        bokeh_js, f"<script>{script}</script>"])
+
+
+def _json_script(element_id: str, doc: Any) -> str:
+    text = json.dumps(doc, allow_nan=False, separators=(",", ":")).replace("<", "\\u003c")
+    return (f'<script type="application/json" id="{html.escape(element_id)}">'
+            f"{text}</script>")
+
+
+def _empty(*columns: str) -> Any:
+    return _bokeh("bokeh.models").ColumnDataSource({c: [] for c in columns})
+
+
+def _map(model: ReplayModel) -> Any:
+    bm = _bokeh("bokeh.models")
+    plotting = _bokeh("bokeh.plotting")
+    meta = model.meta
+    frame = "of the origin" if meta["latlon"] is not None else "in the local frame"
+    p = plotting.figure(name="map", width=MAP_SIZE_PX[0], height=MAP_SIZE_PX[1],
+                        match_aspect=True, tools="pan,wheel_zoom,box_zoom,reset",
+                        active_scroll="wheel_zoom", x_axis_label=f"x (m east {frame})",
+                        y_axis_label=f"y (m north {frame})",
+                        title=f"mission {meta['mission']}: replay of {meta['method']}")
+    whole = [p.line(*(np.concatenate([getattr(t, c) for t in model.track.values()])
+                      for c in ("x_m", "y_m")),
+                    color="#dddddd", line_width=1, legend_label="whole track")]
+    source = meta["source"]
+    if source is not None:
+        p.circle([source["x_m"]], [source["y_m"]], radius=meta["valid_radius_m"],
+                 fill_color=None, line_color="#555555", line_dash="dashed",
+                 legend_label=f"{meta['valid_radius_m']:g} m of the true source")
+        whole.append(p.scatter([source["x_m"]], [source["y_m"]], marker="x", size=14,
+                               line_width=2.5, color=style.SOURCE_COLOR,
+                               legend_label="true source"))
+    p.x_range = bm.DataRange1d(renderers=whole, range_padding=0.05)
+    p.y_range = bm.DataRange1d(renderers=whole, range_padding=0.05)
+    p.line("x", "y", source=_named(_empty("x", "y"), "hits"), color=style.HIT_COLOR,
+           line_width=7, line_alpha=0.55, line_cap="round", legend_label="odor hits (runs)")
+    for mode, color in _track_colors(model).items():
+        p.line("x", "y", source=_named(_empty("x", "y"), f"track-{mode}"), color=color,
+               line_width=2, legend_label=f"track: {mode}")
+    p.add_layout(bm.Arrow(end=bm.VeeHead(size=9, line_color=style.FLOW_COLOR),
+                          x_start="x0", y_start="y0", x_end="x1", y_end="y1",
+                          line_color=style.FLOW_COLOR, line_width=2,
+                          source=_named(_empty("x0", "y0", "x1", "y1"), "flow-arrow")))
+    p.patch("x", "y", source=_named(_empty("x", "y"), "box"), fill_color=None,
+            line_color=style.BOX_COLOR, line_width=2, legend_label="SIZ box")
+    p.add_layout(bm.LabelSet(x="x", y="y", text="text", y_offset=6, text_font_size="11px",
+                             source=_named(_empty("x", "y", "text"), "box-label")))
+    p.scatter("x", "y", source=_named(_empty("x", "y"), "held"), size=15, fill_color=None,
+              line_color=HELD_COLOR, line_width=2, legend_label="held (last n_m)")
+    p.scatter("x", "y", source=_named(_empty("x", "y"), "members"), size=11,
+              color=MEMBER_COLOR, legend_label="n_dec most up-flow")
+    lcdps = _named(_empty("x", "y", "n", "t_last", "utc", "f_dir", "rank", "in_box"), "lcdps")
+    dots = p.scatter("x", "y", source=lcdps, size=7, color=style.LCDP_COLOR,
+                     legend_label="LCDPs formed")
+    p.add_layout(bm.LabelSet(x="x", y="y", text="n", x_offset=5, y_offset=4, source=lcdps,
+                             text_font_size="11px"))
+    p.scatter("x", "y", source=_named(_empty("x", "y"), "declared"), marker="star", size=20,
+              color=style.DECLARED_COLOR, line_color="black", legend_label="declared source")
+    p.scatter("x", "y", source=_named(_empty("x", "y"), "vehicle"), marker="circle", size=9,
+              fill_color="white", line_color="black", line_width=2, legend_label="vehicle")
+    p.add_tools(bm.HoverTool(renderers=[dots], tooltips=[
+        ("LCDP", "@n"), ("T_last", "@t_last{0.00} s (@utc)"), ("flow toward", "@f_dir{0.0} deg"),
+        ("up-flow rank", "@rank"), ("in the box", "@in_box")]))
+    p.js_on_event("mousemove", _call("pointer(cb_obj.x, cb_obj.y)"))
+    p.add_layout(p.legend[0], "right")
+    p.legend.click_policy = "hide"
+    p.legend.label_text_font_size = "10px"
+    p.legend.background_fill_alpha = 0.7
+    return p
+
+
+def _track_colors(model: ReplayModel) -> dict[str, str]:
+    colors = model.meta["mode_colors"]
+    return {mode: colors.get(mode, style.NO_MODE_COLOR) for mode in model.track}
+
+
+def _named(source: Any, name: str) -> Any:
+    source.name = name
+    return source
+
+
+def _call(code: str) -> Any:
+    return _bokeh("bokeh.models").CustomJS(
+        code=f"if (window.cptlogsReplay) window.cptlogsReplay.{code};")
+
+
+def _series(model: ReplayModel) -> list[Any]:
+    bm = _bokeh("bokeh.models")
+    meta = model.meta
+    t_range = bm.Range1d(meta["t_start_s"], meta["t_end_s"],
+                         bounds=(meta["t_start_s"], meta["t_end_s"]))
+    plots = []
+    chem = _series_plot("chem", t_range, f"chem ({meta['chem_units']})",
+                        (min(model.chem["value"].min(), meta["threshold"]),
+                         max(model.chem["value"].max(), meta["threshold"])))
+    chem.line(model.chem["t_s"], model.chem["value"], color="#444444", line_width=1)
+    chem.add_layout(bm.Span(location=meta["threshold"], dimension="width", line_dash="dashed",
+                            line_color=style.OKABE_ITO["vermillion"]))
+    plots.append(chem)
+    flow = _series_plot("flow", t_range, "flow (m/s)",
+                        (0.0, max(float(model.flow["speed_mps"].max()), 0.1) * 1.1))
+    flow.line(model.flow["t_s"], model.flow["speed_mps"], color=style.OKABE_ITO["blue"],
+              legend_label="speed")
+    flow.extra_y_ranges = {"dir": bm.Range1d(0, 360, bounds=(0, 360))}
+    flow.add_layout(bm.LinearAxis(y_range_name="dir", axis_label="toward (deg)"), "right")
+    flow.scatter(model.flow["t_s"], model.flow["dir_deg"], y_range_name="dir", size=2,
+                 color=style.OKABE_ITO["orange"], legend_label="direction")
+    flow.legend.location = "top_left"
+    flow.legend.label_text_font_size = "9px"
+    plots.append(flow)
+    modes = _series_plot("mode", t_range, "behaviour", (0.0, 1.0))
+    colors = _track_colors(model)
+    modes.quad(left=model.modes["t0_s"], right=model.modes["t1_s"], bottom=0, top=1,
+               color=[colors.get(m, style.NO_MODE_COLOR) for m in model.modes["mode"]])
+    modes.yaxis.visible = False
+    plots.append(modes)
+    if "r_m" in model.evaluations:
+        plots.append(_r_plot(model, t_range))
+    plots[-1].xaxis.axis_label = meta["time_label"]
+    return plots
+
+
+def _series_plot(name: str, t_range: Any, label: str, y: tuple[float, float],
+                 y_axis_type: str = "linear") -> Any:
+    bm = _bokeh("bokeh.models")
+    low, high = float(y[0]), float(y[1])
+    if y_axis_type == "linear":
+        pad = (high - low) * 0.05 or 1.0
+        low, high = low - pad, high + pad
+    p = _bokeh("bokeh.plotting").figure(
+        width=SERIES_SIZE_PX[0], height=SERIES_SIZE_PX[1], x_range=t_range,
+        y_range=bm.Range1d(low, high, bounds=(low, high)), y_axis_type=y_axis_type,
+        tools="ypan,xwheel_zoom,reset", active_drag="ypan", active_scroll="xwheel_zoom",
+        y_axis_label=label, toolbar_location="right")
+    p.add_layout(bm.Span(name=f"cursor-{name}", location=t_range.start, dimension="height",
+                         line_color="black", line_width=1.5))
+    p.js_on_event("tap", _call("setTime(cb_obj.x)"))
+    p.js_on_event("pan", _call("setTime(cb_obj.x)"))
+    return p
+
+
+def _r_plot(model: ReplayModel, t_range: Any) -> Any:
+    bm = _bokeh("bokeh.models")
+    meta = model.meta
+    rows = model.evaluations[model.evaluations["r_m"].notna()]
+    eps = meta["params"]["eps_m"]
+    r = rows["r_m"].to_numpy(float)
+    values = [*r, eps]
+    low, high = min(values), max(values)
+    log = high > 50 * max(low, 1e-9)
+    span = (low / 1.5, high * 1.5) if log else (0.0, high)
+    p = _series_plot("r", t_range, "R (m)", span, "log" if log else "linear")
+    source = bm.ColumnDataSource({
+        "t": rows["t_eval_s"], "r": r, "k": rows.index.to_numpy() + 1,
+        "decision": ["declares (R <= eps)" if d else "no declaration (R > eps)"
+                     for d in rows["declared"]],
+        "color": [style.OKABE_ITO["reddish purple"] if d else "#444444"
+                  for d in rows["declared"]]})
+    dots = p.scatter("t", "r", source=source, size=7, color="color")
+    p.add_layout(bm.Span(location=eps, dimension="width", line_dash="dashed",
+                         line_color=style.OKABE_ITO["vermillion"]))
+    p.add_tools(bm.HoverTool(renderers=[dots], tooltips=[
+        ("evaluation", "@k"), ("t_eval", "@t{0.00} s"), ("R", "@r{0.00} m"),
+        ("decision", "@decision")]))
+    return p
