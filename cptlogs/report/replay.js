@@ -44,10 +44,14 @@
 
   function start(model, doc, views) {
     const meta = model.meta;
-    const get = (name) => doc.get_model_by_name(name);
+    const found = new Map();
+    const get = (name) => {
+      if (!found.has(name)) found.set(name, doc.get_model_by_name(name));
+      return found.get(name);
+    };
     const tracks = Object.keys(model.track).map((mode) =>
-      ({line: lines(model.track[mode]), source: get("track-" + mode)}));
-    const hits = {line: lines(model.hits), source: get("hits")};
+      ({line: lines(model.track[mode]), source: get("track-" + mode), n: -1, moving: false}));
+    const hits = {line: lines(model.hits), source: get("hits"), n: -1, moving: false};
     const L = model.lcdps, E = model.evaluations;
     const tEval = floats(E.t_eval_s), tLast = floats(L.t_last_s);
     const tEvents = floats(model.events.t_s);
@@ -67,19 +71,19 @@
 
     function set(name, data) { get(name).data = data; }
 
-    function redraw(t) {
-      const began = performance.now();
-      state.t = t;
-      let vehicle = null;
-      for (const tr of tracks) {
-        const p = prefix(tr.line, t);
-        tr.source.data = {x: p.x, y: p.y};
-        if (p.last && (!vehicle || p.last[2] >= vehicle[2])) vehicle = p.last;
+    // Redraw a line only when its part up to t changed.
+    function drawLine(item, t) {
+      const p = prefix(item.line, t);
+      const moving = !isNaN(p.x[p.x.length - 1]);
+      if (p.x.length !== item.n || moving || item.moving) {
+        item.source.data = {x: p.x, y: p.y};
+        item.n = p.x.length; item.moving = moving;
       }
-      const h = prefix(hits.line, t);
-      hits.source.data = {x: h.x, y: h.y};
-      const nL = upto(tLast, t), k = upto(tEval, t) - 1;
-      const ev = k >= 0 ? k : null;
+      return p.last;
+    }
+
+    // The LCDPs formed, the declarer's state at evaluation ev and the declared source.
+    function drawDeclarer(nL, ev, declared) {
       const held = ev === null ? [] : (E.held ? E.held[ev] : []);
       const members = ev === null || !E.members ? [] : E.members[ev];
       const box = ev === null || !E.box ? null : E.box[ev];
@@ -106,8 +110,27 @@
         set("box-label", {x: [], y: [], text: []});
       }
       const dec = meta.declared;
-      state.declared = dec !== null && t >= dec.t_s;
-      set("declared", state.declared ? {x: [dec.x_m], y: [dec.y_m]} : {x: [], y: []});
+      set("declared", declared ? {x: [dec.x_m], y: [dec.y_m]} : {x: [], y: []});
+      Object.assign(state, {lcdps: visible, evaluation: ev, held: held, members: members,
+                            box: box, r_m: ev === null || !E.r_m ? null : E.r_m[ev],
+                            declared: declared});
+    }
+
+    let drawn = null;
+    function redraw(t) {
+      const began = performance.now();
+      state.t = t;
+      let vehicle = null;
+      for (const tr of tracks) {
+        const last = drawLine(tr, t);
+        if (last && (!vehicle || last[2] >= vehicle[2])) vehicle = last;
+      }
+      drawLine(hits, t);
+      const nL = upto(tLast, t), k = upto(tEval, t) - 1;
+      const ev = k >= 0 ? k : null;
+      const declared = meta.declared !== null && t >= meta.declared.t_s;
+      const key = nL + "/" + ev + "/" + declared;
+      if (key !== drawn) { drawDeclarer(nL, ev, declared); drawn = key; }
       set("vehicle", vehicle ? {x: [vehicle[0]], y: [vehicle[1]]} : {x: [], y: []});
       const f = upto(flowT, t) - 1;
       const arrow = get("flow-arrow");
@@ -120,9 +143,7 @@
         arrow.data = {x0: [], y0: [], x1: [], y1: []};
       }
       for (const span of spans) span.location = t;
-      Object.assign(state, {lcdps: visible, evaluation: ev, held: held, members: members,
-                            box: box, r_m: ev === null || !E.r_m ? null : E.r_m[ev],
-                            event: upto(tEvents, t) - 1});
+      state.event = upto(tEvents, t) - 1;
       slider.value = String(t);
       clock.textContent = "t " + t.toFixed(2) + " s (" + utc(t) + ")";
       const evText = ev === null ? "no evaluation yet" : "evaluation " + (ev + 1) + " at "
@@ -184,9 +205,10 @@
         + " (x " + x.toFixed(2) + " m, y " + y.toFixed(2) + " m)";
     }
 
-    // Page coordinates (CSS px) of the map point x, y (m): for hovering in tests.
-    function screenXY(x, y) {
-      const view = views.get_one(get("map"));
+    // Page coordinates (CSS px) of the point x, y of the map (m) or of the time series
+    // plot ("chem", "flow", "mode", "r": x in s): for hovering and clicking in tests.
+    function screenXY(x, y, plot) {
+      const view = views.get_one(get(!plot || plot === "map" ? "map" : "series-" + plot));
       const box = view.canvas_view.el.getBoundingClientRect();
       return [box.left + view.frame.x_scale.compute(x), box.top + view.frame.y_scale.compute(y)];
     }

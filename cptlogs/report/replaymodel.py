@@ -33,7 +33,7 @@ from cptlogs.timefmt import iso_utc, iso_utc_array
 TRACK_TOLERANCE_M = 0.03
 """The simplified track and hit runs stay within this distance (m) of every fix."""
 HIT_RUN_GAP_S = 1.0
-"""Hits less than this apart (s) are one hit run, drawn as one stroke along the track."""
+"""Hits at most this far apart (s) are one hit run, drawn as one stroke along the track."""
 CHEM_BINS = 2000
 """A fluorometer trace of more than twice this many samples is drawn as its minimum and
 maximum in this many time bins (every excursion above the threshold stays visible)."""
@@ -179,13 +179,13 @@ def _joined(t: np.ndarray, x: np.ndarray, y: np.ndarray,
 
 
 def hit_runs(mission: Mission, threshold: float) -> TimedLines:
-    """The hits (chem value > ``threshold``) as runs of hits under :data:`HIT_RUN_GAP_S`
+    """The hits (chem value > ``threshold``) as runs of hits at most :data:`HIT_RUN_GAP_S`
     apart, each the vehicle's positions at its hits, simplified; a run of one hit is a
     stroke to a point 1 mm east, so it is drawn."""
     t_chem = mission.t_s("chem")
     t = t_chem[mission.table("chem")["value"].to_numpy(float) > threshold]
     x, y = mission.position_at(t)
-    breaks = np.flatnonzero(np.diff(t) >= HIT_RUN_GAP_S) + 1
+    breaks = np.flatnonzero(np.diff(t) > HIT_RUN_GAP_S) + 1
     runs = []
     for a, b in zip(np.r_[0, breaks], np.r_[breaks, len(t)], strict=True):
         if b - a == 1:

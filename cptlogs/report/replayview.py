@@ -36,12 +36,15 @@ CONTROLS = """
 <span id="replay-time"></span>
 </div>
 <p id="replay-status"></p>
-<p><span id="replay-flow"></span> <span id="replay-cursor"></span></p>
+<p id="replay-readout"><span id="replay-flow"></span> <span id="replay-cursor"></span></p>
 """
 STYLE = """
 .replay-controls { display: flex; gap: 0.5em; align-items: center; flex-wrap: wrap; }
 #replay-slider { flex: 1 1 20em; }
-#replay-status, #replay-flow, #replay-cursor { font-size: 0.9em; margin: 0.3em 0; }
+#replay-time { display: inline-block; width: 24em; height: 1.4em; contain: strict;
+  font-variant-numeric: tabular-nums; }
+#replay-status, #replay-readout { font-size: 0.9em; margin: 0.3em 0; height: 1.4em;
+  white-space: nowrap; overflow: hidden; text-overflow: ellipsis; contain: strict; }
 """
 
 
@@ -105,32 +108,29 @@ def _map(model: ReplayModel) -> Any:
                                legend_label="true source"))
     p.x_range = bm.DataRange1d(renderers=whole, range_padding=0.05)
     p.y_range = bm.DataRange1d(renderers=whole, range_padding=0.05)
-    p.line("x", "y", source=_named(_empty("x", "y"), "hits"), color=style.HIT_COLOR,
-           line_width=7, line_alpha=0.55, line_cap="round", legend_label="odor hits (runs)")
+    _layer(p, "line", "hits", "odor hits (runs)", color=style.HIT_COLOR, line_width=7,
+           line_alpha=0.55, line_cap="round")
     for mode, color in _track_colors(model).items():
-        p.line("x", "y", source=_named(_empty("x", "y"), f"track-{mode}"), color=color,
-               line_width=2, legend_label=f"track: {mode}")
+        _layer(p, "line", f"track-{mode}", f"track: {mode}", color=color, line_width=2)
     p.add_layout(bm.Arrow(end=bm.VeeHead(size=9, line_color=style.FLOW_COLOR),
                           x_start="x0", y_start="y0", x_end="x1", y_end="y1",
                           line_color=style.FLOW_COLOR, line_width=2,
                           source=_named(_empty("x0", "y0", "x1", "y1"), "flow-arrow")))
-    p.patch("x", "y", source=_named(_empty("x", "y"), "box"), fill_color=None,
-            line_color=style.BOX_COLOR, line_width=2, legend_label="SIZ box")
+    _layer(p, "patch", "box", "SIZ box", fill_color=None, line_color=style.BOX_COLOR,
+           line_width=2)
     p.add_layout(bm.LabelSet(x="x", y="y", text="text", y_offset=6, text_font_size="11px",
                              source=_named(_empty("x", "y", "text"), "box-label")))
-    p.scatter("x", "y", source=_named(_empty("x", "y"), "held"), size=15, fill_color=None,
-              line_color=HELD_COLOR, line_width=2, legend_label="held (last n_m)")
-    p.scatter("x", "y", source=_named(_empty("x", "y"), "members"), size=11,
-              color=MEMBER_COLOR, legend_label="n_dec most up-flow")
+    _layer(p, "scatter", "held", "held (last n_m)", size=15, fill_color=None,
+           line_color=HELD_COLOR, line_width=2)
+    _layer(p, "scatter", "members", "n_dec most up-flow", size=11, color=MEMBER_COLOR)
     lcdps = _named(_empty("x", "y", "n", "t_last", "utc", "f_dir", "rank", "in_box"), "lcdps")
-    dots = p.scatter("x", "y", source=lcdps, size=7, color=style.LCDP_COLOR,
-                     legend_label="LCDPs formed")
+    dots = _layer(p, "scatter", lcdps, "LCDPs formed", size=7, color=style.LCDP_COLOR)
     p.add_layout(bm.LabelSet(x="x", y="y", text="n", x_offset=5, y_offset=4, source=lcdps,
                              text_font_size="11px"))
-    p.scatter("x", "y", source=_named(_empty("x", "y"), "declared"), marker="star", size=20,
-              color=style.DECLARED_COLOR, line_color="black", legend_label="declared source")
-    p.scatter("x", "y", source=_named(_empty("x", "y"), "vehicle"), marker="circle", size=9,
-              fill_color="white", line_color="black", line_width=2, legend_label="vehicle")
+    _layer(p, "scatter", "declared", "declared source", marker="star", size=20,
+           color=style.DECLARED_COLOR, line_color="black")
+    _layer(p, "scatter", "vehicle", "vehicle", marker="circle", size=9, fill_color="white",
+           line_color="black", line_width=2)
     p.add_tools(bm.HoverTool(renderers=[dots], tooltips=[
         ("LCDP", "@n"), ("T_last", "@t_last{0.00} s (@utc)"), ("flow toward", "@f_dir{0.0} deg"),
         ("up-flow rank", "@rank"), ("in the box", "@in_box")]))
@@ -140,6 +140,22 @@ def _map(model: ReplayModel) -> Any:
     p.legend.label_text_font_size = "10px"
     p.legend.background_fill_alpha = 0.7
     return p
+
+
+def _layer(p: Any, glyph: str, source: Any, label: str, **style_: Any) -> Any:
+    """A glyph of ``p`` drawing ``source`` (a source, or the name of a new empty x/y one)
+    with a legend entry of its own: an empty copy of the glyph that never changes and
+    shows and hides the drawn one by its name, so the legend refers to nothing that
+    changes (Bokeh redraws a legend, a canvas per entry, whenever a model it refers to
+    changes: it was most of a redraw's time)."""
+    if isinstance(source, str):
+        source = _named(_empty("x", "y"), source)
+    name = f"layer-{source.name}"
+    drawn = getattr(p, glyph)("x", "y", source=source, name=name, **style_)
+    entry = getattr(p, glyph)([], [], legend_label=label, **style_)
+    entry.js_on_change("visible", _bokeh("bokeh.models").CustomJS(
+        code=f"cb_obj.document.get_model_by_name({json.dumps(name)}).visible = cb_obj.visible;"))
+    return drawn
 
 
 def _track_colors(model: ReplayModel) -> dict[str, str]:
@@ -170,16 +186,15 @@ def _series(model: ReplayModel) -> list[Any]:
     chem.add_layout(bm.Span(location=meta["threshold"], dimension="width", line_dash="dashed",
                             line_color=style.OKABE_ITO["vermillion"]))
     plots.append(chem)
-    flow = _series_plot("flow", t_range, "flow (m/s)",
+    flow = _series_plot("flow", t_range, "flow speed (m/s)",
                         (0.0, max(float(model.flow["speed_mps"].max()), 0.1) * 1.1))
-    flow.line(model.flow["t_s"], model.flow["speed_mps"], color=style.OKABE_ITO["blue"],
-              legend_label="speed")
+    flow.line(model.flow["t_s"], model.flow["speed_mps"], color=style.OKABE_ITO["blue"])
+    flow.yaxis.axis_label_text_color = style.OKABE_ITO["blue"]
     flow.extra_y_ranges = {"dir": bm.Range1d(0, 360, bounds=(0, 360))}
-    flow.add_layout(bm.LinearAxis(y_range_name="dir", axis_label="toward (deg)"), "right")
+    flow.add_layout(bm.LinearAxis(y_range_name="dir", axis_label="toward (deg)",
+                                  axis_label_text_color=style.OKABE_ITO["orange"]), "right")
     flow.scatter(model.flow["t_s"], model.flow["dir_deg"], y_range_name="dir", size=2,
-                 color=style.OKABE_ITO["orange"], legend_label="direction")
-    flow.legend.location = "top_left"
-    flow.legend.label_text_font_size = "9px"
+                 color=style.OKABE_ITO["orange"])
     plots.append(flow)
     modes = _series_plot("mode", t_range, "behaviour", (0.0, 1.0))
     colors = _track_colors(model)
@@ -201,12 +216,12 @@ def _series_plot(name: str, t_range: Any, label: str, y: tuple[float, float],
         pad = (high - low) * 0.05 or 1.0
         low, high = low - pad, high + pad
     p = _bokeh("bokeh.plotting").figure(
-        width=SERIES_SIZE_PX[0], height=SERIES_SIZE_PX[1], x_range=t_range,
+        name=f"series-{name}", width=SERIES_SIZE_PX[0], height=SERIES_SIZE_PX[1], x_range=t_range,
         y_range=bm.Range1d(low, high, bounds=(low, high)), y_axis_type=y_axis_type,
         tools="ypan,xwheel_zoom,reset", active_drag="ypan", active_scroll="xwheel_zoom",
         y_axis_label=label, toolbar_location="right")
     p.add_layout(bm.Span(name=f"cursor-{name}", location=t_range.start, dimension="height",
-                         line_color="black", line_width=1.5))
+                         line_color="black", line_width=1.5, level="overlay"))
     p.js_on_event("tap", _call("setTime(cb_obj.x)"))
     p.js_on_event("pan", _call("setTime(cb_obj.x)"))
     return p
