@@ -62,7 +62,7 @@
     const status = el("replay-status"), cursor = el("replay-cursor");
     const state = {t: NaN, lcdps: [], evaluation: null, held: [], members: [], box: null,
                    r_m: null, declared: false, event: -1, playing: false, speed: 1,
-                   lastRedrawMs: NaN, ready: false};
+                   lastRedrawMs: NaN, readyMs: NaN, ready: false};
 
     function utc(t) {
       const t0 = Date.parse(meta.t0_utc.slice(0, 23) + "Z");
@@ -229,15 +229,29 @@
                           pointer: pointer, screenXY: screenXY, events: model.events});
     window.cptlogsReplay = state;
     setTime(dec0(meta));
+    state.readyMs = performance.now();
     state.ready = true;
     document.getElementById("cptlogs-replay").dataset.ready = "true";
   }
 
   function dec0(meta) { return meta.declared ? meta.declared.t_s : meta.t_end_s; }
 
-  const model = JSON.parse(document.getElementById("cptlogs-replay-model").textContent);
-  const item = JSON.parse(document.getElementById("cptlogs-replay-item").textContent);
-  Bokeh.embed.embed_item(item, "cptlogs-replay-plot").then((views) => {
+  // Bokeh's library, inlined gzipped and base64-encoded: inflate it and run it.
+  async function loadBokeh() {
+    const packed = atob(document.getElementById("cptlogs-bokeh").textContent);
+    const bytes = Uint8Array.from(packed, (c) => c.charCodeAt(0));
+    const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"));
+    (0, eval)(await new Response(stream).text());
+  }
+
+  async function main() {
+    if (!window.Bokeh) await loadBokeh();
+    Bokeh.set_log_level("warn");
+    const model = JSON.parse(document.getElementById("cptlogs-replay-model").textContent);
+    const item = JSON.parse(document.getElementById("cptlogs-replay-item").textContent);
+    const views = await Bokeh.embed.embed_item(item, "cptlogs-replay-plot");
     start(model, Bokeh.documents[Bokeh.documents.length - 1], views);
-  });
+  }
+
+  main().catch((err) => console.error("cptlogs replay: " + err));
 })();

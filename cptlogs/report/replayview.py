@@ -1,5 +1,7 @@
 """The report's interactive replay section: Bokeh plots of a :class:`ReplayModel` and the
-page controls, in one piece of HTML with Bokeh's JavaScript inlined (no network).
+page controls, in one piece of HTML with Bokeh's JavaScript inlined (no network), gzipped
+and base64-encoded (0.47 MB instead of 1.27 MB; the page inflates it with the browser's
+``DecompressionStream``).
 
 :func:`replay_html` needs the optional package ``bokeh`` (``pip install
 'cptlogs[report]'``), imported when it runs (:class:`~cptlogs.errors.MissingExtraError`
@@ -8,6 +10,8 @@ without it).  The map and the time series are Bokeh figures whose sources start 
 (``docs/report.md``, *Interactive replay*).
 """
 
+import base64
+import gzip
 import html
 import json
 from importlib.resources import files
@@ -63,7 +67,8 @@ def replay_html(model: ReplayModel) -> str:
     resources = _bokeh("bokeh.resources")
     layout = _bokeh("bokeh.layouts").column(_map(model), *_series(model))
     item = embed.json_item(layout, "cptlogs-replay-plot")
-    bokeh_js = resources.Resources(mode="inline", components=["bokeh"]).render_js()
+    bokeh_js = resources.Resources(mode="inline", components=["bokeh"]).js_raw[0]
+    packed = base64.b64encode(gzip.compress(bokeh_js.encode("utf-8"), 9, mtime=0))
     speeds = "".join(f'<option value="{s}">x{s}</option>' for s in SPEEDS)
     script = files("cptlogs.report").joinpath("replay.js").read_text(encoding="utf-8")
     return "\n".join([
@@ -72,7 +77,8 @@ def replay_html(model: ReplayModel) -> str:
         '<div id="cptlogs-replay-plot"></div>', "</div>",
         _json_script("cptlogs-replay-model", model.to_json()),
         _json_script("cptlogs-replay-item", item),
-        bokeh_js, f"<script>{script}</script>"])
+        f'<script type="application/octet-stream" id="cptlogs-bokeh">{packed.decode()}</script>',
+        f"<script>{script}</script>"])
 
 
 def _json_script(element_id: str, doc: Any) -> str:
@@ -152,7 +158,7 @@ def _layer(p: Any, glyph: str, source: Any, label: str, **style_: Any) -> Any:
         source = _named(_empty("x", "y"), source)
     name = f"layer-{source.name}"
     drawn = getattr(p, glyph)("x", "y", source=source, name=name, **style_)
-    entry = getattr(p, glyph)([], [], legend_label=label, **style_)
+    entry = getattr(p, glyph)([np.nan], [np.nan], legend_label=label, **style_)
     entry.js_on_change("visible", _bokeh("bokeh.models").CustomJS(
         code=f"cb_obj.document.get_model_by_name({json.dumps(name)}).visible = cb_obj.visible;"))
     return drawn
