@@ -9,7 +9,7 @@ is ready, i.e. since navigation started), and the slider redraw at 30 seeded tim
 the page's own update of the plots' sources (``cptlogsReplay.lastRedrawMs``) and the
 time until the next frame is painted (``requestAnimationFrame``, so at least one frame
 interval), median and maximum.  ``--screenshot PATH`` also writes the duck sample's
-replay at its declaration time as a PNG (``docs/img/replay.png``).
+replay at its declaration time, zoomed on the SIZ box, as a PNG (``docs/img/replay.png``).
 Run: ``.venv/bin/python benchmarks/viewer.py`` (needs ``/usr/bin/chromium``).
 """
 
@@ -70,6 +70,7 @@ def measure(browser, path: Path, name: str, screenshot: Path | None = None) -> N
     if screenshot is not None:
         if meta["declared"] is not None:
             page.evaluate(f"window.cptlogsReplay.setTime({meta['declared']['t_s']!r})")
+            page.click("#replay-zoom")
         page.wait_for_timeout(500)
         page.locator("#cptlogs-replay").screenshot(path=str(screenshot))
         print(f"wrote {screenshot}")

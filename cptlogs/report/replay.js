@@ -213,9 +213,25 @@
       return [box.left + view.frame.x_scale.compute(x), box.top + view.frame.y_scale.compute(y)];
     }
 
+    // Zoom the map on the SIZ box at t (the validity circle's size around it at least),
+    // keeping the map's scale equal in x and y; the map's reset tool zooms out again.
+    function zoomBox() {
+      const box = state.box;
+      if (!box) return;
+      const map = get("map"), frame = views.get_one(map).frame.bbox;
+      const xs = box.map((c) => c[0]), ys = box.map((c) => c[1]);
+      const cx = (Math.min(...xs) + Math.max(...xs)) / 2;
+      const cy = (Math.min(...ys) + Math.max(...ys)) / 2;
+      const half = Math.max(1.2 * meta.valid_radius_m, 3 * (state.r_m || 0));
+      const wide = half * frame.width / frame.height;
+      map.x_range.setv({start: cx - wide, end: cx + wide});
+      map.y_range.setv({start: cy - half, end: cy + half});
+    }
+
     slider.min = String(meta.t_start_s); slider.max = String(meta.t_end_s);
     slider.addEventListener("input", () => setTime(slider.value));
     el("replay-prev").addEventListener("click", () => step(-1));
+    el("replay-zoom").addEventListener("click", zoomBox);
     el("replay-next").addEventListener("click", () => step(1));
     el("replay-play").addEventListener("click", () => (state.playing ? pause() : play()));
     el("replay-speed").addEventListener("change", (e) => { state.speed = Number(e.target.value); });
@@ -226,7 +242,7 @@
       step(e.key === "ArrowRight" ? 1 : -1);
     });
     Object.assign(state, {setTime: setTime, step: step, play: play, pause: pause,
-                          pointer: pointer, screenXY: screenXY, events: model.events});
+                          pointer: pointer, screenXY: screenXY, zoomBox: zoomBox, events: model.events});
     window.cptlogsReplay = state;
     setTime(dec0(meta));
     state.readyMs = performance.now();
@@ -239,7 +255,8 @@
   // Bokeh's library, inlined gzipped and base64-encoded: inflate it and run it.
   async function loadBokeh() {
     const packed = atob(document.getElementById("cptlogs-bokeh").textContent);
-    const bytes = Uint8Array.from(packed, (c) => c.charCodeAt(0));
+    const bytes = new Uint8Array(packed.length);
+    for (let i = 0; i < packed.length; i++) bytes[i] = packed.charCodeAt(i);
     const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"));
     (0, eval)(await new Response(stream).text());
   }

@@ -38,6 +38,7 @@ CONTROLS = """
 <input id="replay-slider" type="range" step="any" aria-label="time">
 <button id="replay-next" type="button" title="next event (right arrow)">event &#9654;</button>
 <span id="replay-time"></span>
+<button id="replay-zoom" type="button" title="zoom the map on the SIZ box (reset: the map's reset tool)">zoom on the box</button>
 </div>
 <p id="replay-status"></p>
 <p id="replay-readout"><span id="replay-flow"></span> <span id="replay-cursor"></span></p>
