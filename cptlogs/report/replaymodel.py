@@ -87,18 +87,19 @@ class ReplayModel:
 
 def replay_model(mission: Mission, result: Declaration) -> ReplayModel:
     """The replay of ``result`` (a replay of ``mission``, which has nav, chem and flow)."""
-    track = track_lines(mission)
+    at_nav = modes_at_nav(mission)
+    track = track_lines(mission, at_nav)
     lcdps = lcdp_rows(mission, result)
     evaluations = evaluation_rows(result)
     hits = hit_runs(mission, result.threshold)
-    modes = mode_runs(mission)
+    modes = mode_runs(mission, at_nav)
     return ReplayModel(
-        meta=_meta(mission, result), track=track, hits=hits, lcdps=lcdps,
+        meta=_meta(mission, result, at_nav), track=track, hits=hits, lcdps=lcdps,
         evaluations=evaluations, chem=chem_envelope(mission), flow=flow_rows(mission),
         modes=modes, events=events(lcdps, evaluations, hits, modes, result))
 
 
-def _meta(mission: Mission, result: Declaration) -> dict[str, Any]:
+def _meta(mission: Mission, result: Declaration, modes: np.ndarray | None) -> dict[str, Any]:
     x, y = (mission.nav[c].to_numpy(float) for c in ("x_m", "y_m"))
     t = mission.t_s("nav")
     source = layers.source_xy(mission)
@@ -122,14 +123,10 @@ def _meta(mission: Mission, result: Declaration) -> dict[str, Any]:
         "arrow_m_per_mps": ARROW_SHARE * span / (median or 1.0),
         "latlon": latlon_linear(mission, (float(np.mean([x.min(), x.max()])),
                                           float(np.mean([y.min(), y.max()])))),
-        "mode_colors": {m: c for m, (c, _) in _styles(mission).items()},
+        "mode_colors": {} if modes is None else
+        {m: c for m, (c, _) in style.mode_styles(modes).items()},
         "track_tolerance_m": TRACK_TOLERANCE_M, "hit_run_gap_s": HIT_RUN_GAP_S,
     }
-
-
-def _styles(mission: Mission) -> dict[str, tuple[str, object]]:
-    modes = modes_at_nav(mission)
-    return style.mode_styles(modes) if modes is not None else {}
 
 
 def latlon_linear(mission: Mission, centre: tuple[float, float]) -> dict[str, float] | None:
@@ -143,19 +140,19 @@ def latlon_linear(mission: Mission, centre: tuple[float, float]) -> dict[str, fl
     step = 100.0
     lat, lon = LocalFrame(origin.lat, origin.lon).to_latlon([cx, cx + step, cx],
                                                             [cy, cy, cy + step])
-    dlon = (np.diff(lon[[0, 1]]) + 180) % 360 - 180, (np.diff(lon[[0, 2]]) + 180) % 360 - 180
+    dlon = (lon[1:] - lon[0] + 180) % 360 - 180  # across the antimeridian too
     return {"x_m": cx, "y_m": cy, "lat": float(lat[0]), "lon": float(lon[0]),
             "dlat_dx": float(lat[1] - lat[0]) / step, "dlat_dy": float(lat[2] - lat[0]) / step,
-            "dlon_dx": float(dlon[0][0]) / step, "dlon_dy": float(dlon[1][0]) / step}
+            "dlon_dx": float(dlon[0]) / step, "dlon_dy": float(dlon[1]) / step}
 
 
-def track_lines(mission: Mission) -> dict[str, TimedLines]:
-    """The track as the static map draws it (one run per behaviour mode, short runs in the
-    mode before them: :func:`~cptlogs.report.mapplot.drawn_runs`), simplified, by mode
-    (``"track"`` without a behaviour log)."""
+def track_lines(mission: Mission, modes: np.ndarray | None) -> dict[str, TimedLines]:
+    """The track as the static map draws it (one run per behaviour mode, ``modes`` at each
+    fix, :func:`~cptlogs.report.mapplot.modes_at_nav`, short runs in the mode before them:
+    :func:`~cptlogs.report.mapplot.drawn_runs`), simplified, by mode (``"track"`` without
+    a behaviour log)."""
     x, y = (mission.nav[c].to_numpy(float) for c in ("x_m", "y_m"))
     t = mission.t_s("nav")
-    modes = modes_at_nav(mission)
     keys = modes if modes is not None else np.full(len(x), "track", dtype=object)
     runs, _ = drawn_runs(keys, t)
     if not runs:
@@ -186,16 +183,18 @@ def hit_runs(mission: Mission, threshold: float) -> TimedLines:
     t = t_chem[mission.table("chem")["value"].to_numpy(float) > threshold]
     x, y = mission.position_at(t)
     breaks = np.flatnonzero(np.diff(t) > HIT_RUN_GAP_S) + 1
+    starts, ends = np.r_[0, breaks], np.r_[breaks, len(t)]
+    single = starts[ends - starts == 1]
     runs = []
-    for a, b in zip(np.r_[0, breaks], np.r_[breaks, len(t)], strict=True):
-        if b - a == 1:
-            t, x, y = np.append(t, t[a]), np.append(x, x[a] + 1e-3), np.append(y, y[a])
-            runs.append(np.array([a, len(t) - 1]))
+    for a, b in zip(starts.tolist(), ends.tolist(), strict=True):
+        if b - a == 1:  # its second point is appended after every hit
+            runs.append(np.array([a, len(t) + np.searchsorted(single, a)]))
         elif b > a:
             runs.append(np.flatnonzero(simplify(x[a:b], y[a:b], TRACK_TOLERANCE_M)) + a)
     if not runs:
         return TimedLines(np.empty(0), np.empty(0), np.empty(0))
-    return _joined(t, x, y, runs)
+    return _joined(np.r_[t, t[single]], np.r_[x, x[single] + 1e-3], np.r_[y, y[single]],
+                   runs)
 
 
 def lcdp_rows(mission: Mission, result: Declaration) -> pd.DataFrame:
@@ -275,10 +274,9 @@ def flow_rows(mission: Mission) -> pd.DataFrame:
                          "dir_deg": direction})
 
 
-def mode_runs(mission: Mission) -> pd.DataFrame:
-    """The behaviour band: ``t0_s, t1_s, mode`` of each run the track draws (none without
-    a behaviour log)."""
-    modes = modes_at_nav(mission)
+def mode_runs(mission: Mission, modes: np.ndarray | None) -> pd.DataFrame:
+    """The behaviour band: ``t0_s, t1_s, mode`` of each run the track draws (``modes`` at
+    each fix; none without a behaviour log)."""
     if modes is None:
         return pd.DataFrame({"t0_s": [], "t1_s": [], "mode": []})
     t = mission.t_s("nav")
@@ -294,7 +292,7 @@ def events(lcdps: pd.DataFrame, evaluations: pd.DataFrame, hits: TimedLines,
     starts = hits.t_s[np.r_[True, np.isnan(hits.x_m[:-1])]] if len(hits.t_s) else []
     declared = [result.t_s] if result.declared else []
     parts = [(starts, "hit run"), (lcdps["t_last_s"], "LCDP"),
-             (evaluations["t_eval_s"], "evaluation"), (modes["t0_s"][1:], "behaviour"),
+             (evaluations["t_eval_s"], "evaluation"), (modes["t0_s"].iloc[1:], "behaviour"),
              (declared, "declaration")]
     table = pd.concat([pd.DataFrame({"t_s": np.asarray(t, float), "kind": kind})
                        for t, kind in parts])

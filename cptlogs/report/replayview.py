@@ -38,7 +38,8 @@ CONTROLS = """
 <input id="replay-slider" type="range" step="any" aria-label="time">
 <button id="replay-next" type="button" title="next event (right arrow)">event &#9654;</button>
 <span id="replay-time"></span>
-<button id="replay-zoom" type="button" title="zoom the map on the SIZ box (reset: the map's reset tool)">zoom on the box</button>
+<button id="replay-zoom" type="button" title="zoom the map on the SIZ box (reset tool: all)">
+zoom on the box</button>
 </div>
 <p id="replay-status"></p>
 <p id="replay-readout"><span id="replay-flow"></span> <span id="replay-cursor"></span></p>
@@ -226,7 +227,7 @@ def _series_plot(name: str, t_range: Any, label: str, y: tuple[float, float],
         name=f"series-{name}", width=SERIES_SIZE_PX[0], height=SERIES_SIZE_PX[1], x_range=t_range,
         y_range=bm.Range1d(low, high, bounds=(low, high)), y_axis_type=y_axis_type,
         tools="ypan,xwheel_zoom,reset", active_drag="ypan", active_scroll="xwheel_zoom",
-        y_axis_label=label, toolbar_location="right")
+        y_axis_label=label, toolbar_location=None)
     p.add_layout(bm.Span(name=f"cursor-{name}", location=t_range.start, dimension="height",
                          line_color="black", line_width=1.5, level="overlay"))
     p.js_on_event("tap", _call("setTime(cb_obj.x)"))

@@ -68,6 +68,17 @@ def test_events_are_the_hit_runs_lcdps_evaluations_mode_changes_and_declaration(
     assert list(model.events["t_s"]) == sorted(set(model.events["t_s"]))
 
 
+def test_a_run_of_one_hit_is_a_one_millimetre_stroke_and_longer_runs_follow_the_track(
+        fig_mission):
+    mission = fig_mission()
+    hits = replay_model(mission, declare(mission)).hits
+    runs = np.split(np.c_[hits.t_s, hits.x_m, hits.y_m],
+                    np.flatnonzero(np.isnan(hits.x_m)) + 1)[:-1]
+    by_start = {run[0, 0]: run[:-1] for run in runs}
+    assert by_start[20.0].tolist() == [[20.0, 21.0, -1.0], [20.0, 21.001, -1.0]]
+    assert by_start[2.0].tolist() == [[2.0, 40.0, 0.0], [4.0, 30.0, 0.0]]  # 3 s: a line
+
+
 def test_the_json_document_is_strict_json_and_keeps_the_evaluations_exact(fig_mission):
     mission = fig_mission()
     result = declare(mission)
