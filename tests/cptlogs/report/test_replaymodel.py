@@ -4,6 +4,7 @@ hand-worked mission of conftest.py; what is decimated stays within its tolerance
 import itertools
 import json
 import logging
+import re
 
 import numpy as np
 import pytest
@@ -135,3 +136,16 @@ def test_without_bokeh_the_report_is_static_and_a_log_line_says_how(fig_mission,
         text = report_html(mission, declare(mission), dpi=30)
     assert "pip install 'cptlogs[report]'" in caplog.text
     assert "cptlogs-replay" not in text and "<h2>Map</h2>" in text
+
+
+def test_a_mission_without_behaviour_source_or_declaration_gets_its_section(fig_mission):
+    mission = fig_mission("a</script><!--b", streams=("nav", "flow", "chem"), source=False,
+                          hits=[2, 3])
+    result = declare(mission)
+    assert not result.declared
+    model = replay_model(mission, result)
+    assert list(model.track) == ["track"] and model.modes.empty
+    assert model.meta["declared"] is None and model.meta["source"] is None
+    text = replayview.replay_html(model)
+    embedded = re.search(r'id="cptlogs-replay-model">(.*?)</script>', text, re.S).group(1)
+    assert json.loads(embedded)["meta"]["mission"] == "a</script><!--b"  # "<" escaped
