@@ -36,8 +36,11 @@
       x[k] = line.x[k - 1] + f * (line.x[k] - line.x[k - 1]);
       y[k] = line.y[k - 1] + f * (line.y[k] - line.y[k - 1]);
     }
-    return {x: x, y: y, last: k > 0 ? [x[k] === x[k] ? x[k] : x[k - 1],
-                                         y[k] === y[k] ? y[k] : y[k - 1], line.t[k - 1]] : null};
+    // The last point drawn, [x, y, t] (none before the line starts or at a break).
+    const end = isNaN(x[k]) ? k - 1 : k;
+    const last = end >= 0 && !isNaN(x[end])
+      ? [x[end], y[end], end === k ? t : line.t[k - 1]] : null;
+    return {x: x, y: y, last: last};
   }
 
   function fmt(v, digits) { return v === null || v === undefined ? "n/a" : v.toFixed(digits); }

@@ -166,6 +166,7 @@ def test_report_writes_one_self_contained_file(mission, tmp_path):
     text = out.read_text(encoding="utf-8")
     markup = re.sub(r"<script\b[^>]*>.*?</script>", "", text, flags=re.S)  # no Bokeh code
     assert "http://" not in markup and "https://" not in markup
+    assert 'id="cptlogs-replay-model"' in text  # the interactive replay (cptlogs[report])
     assert len(re.findall(r'src="data:image/png;base64,', text)) == 4
     assert '<tr><td>eps_m</td><td class="num">3.00</td></tr>' in text
     again = run("report", mission, "-o", out)
