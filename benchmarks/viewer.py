@@ -8,7 +8,8 @@ the report, the time to interactive (``performance.now()`` in the page when the 
 is ready, i.e. since navigation started), and the slider redraw at 30 seeded times:
 the page's own update of the plots' sources (``cptlogsReplay.lastRedrawMs``) and the
 time until the next frame is painted (``requestAnimationFrame``, so at least one frame
-interval), median and maximum.  ``--screenshot PATH`` also writes the duck sample's
+interval), median and maximum; and, as a baseline for the machine's load, the time a page
+of one empty Bokeh plot takes to render.  ``--screenshot PATH`` also writes the duck sample's
 replay at its declaration time, zoomed on the SIZ box, as a PNG (``docs/img/replay.png``).
 Run: ``.venv/bin/python benchmarks/viewer.py`` (needs ``/usr/bin/chromium``).
 """
@@ -77,6 +78,25 @@ def measure(browser, path: Path, name: str, screenshot: Path | None = None) -> N
     page.close()
 
 
+def baseline(browser, out: Path) -> None:
+    """The same for a page of one empty Bokeh plot (Bokeh's own ``file_html``, its library
+    inlined): what the machine's load does to any Bokeh page, beside the replay's."""
+    from bokeh.embed import file_html
+    from bokeh.plotting import figure
+    from bokeh.resources import INLINE
+
+    path = out / "empty.html"
+    path.write_text(file_html(figure(width=300, height=200), INLINE, "empty"),
+                    encoding="utf-8")
+    page = browser.new_page()
+    page.goto(path.as_uri())
+    page.wait_for_function("window.Bokeh && Bokeh.documents.length > 0 && "
+                           "Bokeh.documents[0].is_idle", timeout=120_000)
+    print(f"one empty Bokeh plot (baseline): interactive after "
+          f"{page.evaluate('performance.now()') / 1000:.2f} s")
+    page.close()
+
+
 def write(mission: Mission, out: Path, name: str) -> Path:
     start = time.perf_counter()
     result = declare(mission)
@@ -104,6 +124,7 @@ def main() -> None:
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True,
                                          args=LAUNCH_ARGS)
+            baseline(browser, out)
             measure(browser, duck, "duck sample", args.screenshot)
             measure(browser, hours, "2-hour mission")
             browser.close()
