@@ -83,6 +83,8 @@ PLOT_SCHEMAS: dict[str, dict[str, Any]] = {
         "north": ("number", "m/s toward north"),
         "speed": ("number", "m/s"),
         "direction": ("number", "degrees clockwise from north the water flows toward"),
+        "velocity_reference": ("string", "what the platform's motion is taken from: "
+                               "bottom-track, gps or none (ADCP flow; missing when unknown)"),
     }),
     "chem": _plot_schema("cptlogs.Chem", "Chemical sensor", {
         "value": ("number", "sensor value in the mission's chem units"),

@@ -27,7 +27,7 @@ CSV_OUTPUT = DirOutput("a CSV export folder", lambda path: read_manifest(path) i
 FIELDS = {
     "nav": {"lat": "lat", "lon": "lon", "x_m": "x", "y_m": "y", "depth_m": "depth",
             "altitude_m": "altitude", "heading_deg": "heading", "speed_mps": "speed"},
-    "flow": {"east_mps": "east", "north_mps": "north"},
+    "flow": {"east_mps": "east", "north_mps": "north", "reference": "velocity_reference"},
     "chem": {"value": "value"},
     "behavior": {"mode": "mode"},
 }

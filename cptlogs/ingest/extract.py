@@ -11,6 +11,7 @@ import pyarrow as pa
 
 from cptlogs.angles import flow_components, heading_from_quaternion, to_compass_deg
 from cptlogs.errors import IngestError
+from cptlogs.flowref import REFERENCES
 from cptlogs.ingest.fields import first_keys, has_field, numbers, texts, times_ns
 from cptlogs.ingest.profile import ChemSpec, FlowSpec, NavSpec, StreamSpec
 
@@ -86,6 +87,13 @@ def _nav(spec: NavSpec, table: pa.Table, where: str) -> dict[str, np.ndarray]:
 
 
 def _flow(spec: FlowSpec, table: pa.Table, where: str) -> dict[str, np.ndarray]:
+    cols = _velocity(spec, table, where)
+    if _present(spec, "velocity_reference", table):
+        cols["reference"] = _references(spec, table, where)
+    return cols
+
+
+def _velocity(spec: FlowSpec, table: pa.Table, where: str) -> dict[str, np.ndarray]:
     if _present(spec, "east", table) and _present(spec, "north", table):
         return {"east_mps": _num(spec, table, "east", where),
                 "north_mps": _num(spec, table, "north", where)}
@@ -96,6 +104,18 @@ def _flow(spec: FlowSpec, table: pa.Table, where: str) -> dict[str, np.ndarray]:
                                       spec.direction_sense)
         return {"east_mps": east, "north_mps": north}
     raise _missing(spec, table, where, "east and north, or direction and speed")
+
+
+def _references(spec: FlowSpec, table: pa.Table, where: str) -> np.ndarray:
+    """The per-row velocity references, each null (also for empty text, as a CSV
+    cell writes it) or one of :data:`REFERENCES`."""
+    values = texts(table, _path(spec, "velocity_reference", table, where), where)
+    values[values == ""] = None
+    bad = sorted({v for v in values if v is not None} - set(REFERENCES))
+    if bad:
+        raise IngestError(f"{where}: velocity_reference values {bad[:3]} are not one of "
+                          f"{list(REFERENCES)}")
+    return values
 
 
 def _missing(spec: StreamSpec, table: pa.Table, where: str, wanted: str) -> IngestError:

@@ -176,10 +176,13 @@ class FlowSpec(StreamSpec):
     ``plan`` (which of an AD2CP file's burst and averaged profiles feeds ``flow``)
     to AD2CP files (``docs/ingest.md``);
     ``declination_deg`` (east positive) turns velocities from magnetic to true north.
+    The optional role ``velocity_reference`` is a text field naming each row's
+    reference as ``flow.reference`` stores it (what cptlogs' own logs carry).
     """
 
     STREAM: ClassVar[str] = "flow"
-    ROLES: ClassVar[tuple[str, ...]] = ("east", "north", "direction", "speed")
+    ROLES: ClassVar[tuple[str, ...]] = ("east", "north", "direction", "speed",
+                                        "velocity_reference")
     DEFAULT_TOPIC: ClassVar[str] = "/adcp"
     DEFAULT_FILE: ClassVar[str] = "adcp.csv"
     direction_units: str = "deg"

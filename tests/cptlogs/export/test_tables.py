@@ -32,10 +32,18 @@ def test_every_table_reads_back_as_the_dataset(missions, declarations, tmp_path,
         assert re.match(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{9}Z,", text), text
         assert (pd.to_datetime(back["time"], utc=True) == df["time"]).all()
         for column in df.columns[1:]:
-            np.testing.assert_array_equal(back[column].to_numpy(), df[column].to_numpy())
+            np.testing.assert_array_equal(_plain(back[column]), _plain(df[column]))
     lcdps = pd.read_csv(folder / "lcdps.csv")
     np.testing.assert_array_equal(lcdps["t_last_s"], declarations[name].lcdps["t_last_s"])
     assert json.loads((folder / META_FILE).read_text())["mission_id"] == m.meta.mission_id
+
+
+def _plain(column: pd.Series) -> np.ndarray:
+    """The values, numbers as they are and every missing text as None (a text column
+    with no value reads back from CSV as floats)."""
+    if column.dtype != object and not column.isna().all():
+        return column.to_numpy()
+    return np.array([None if pd.isna(v) else v for v in column], dtype=object)
 
 
 def test_force_replaces_only_a_csv_folder_cptlogs_wrote(tmp_path):

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from cptlogs import Mission
-from cptlogs.errors import OutputExistsError
+from cptlogs.errors import IngestError, OutputExistsError
 from cptlogs.export import write_csv, write_mcap
 from cptlogs.files.outputs import MANIFEST
 from cptlogs.ingest import ingest
@@ -121,3 +121,33 @@ def test_interrupted_write_leaves_no_half_dataset(mission, tmp_path, monkeypatch
     with pytest.raises(KeyboardInterrupt):
         ingest([log], tmp_path / "m")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["l.mcap"]
+
+
+def _log_with_references(json_mcap, path, references):
+    t0 = 1_700_000_000_000_000_000
+    messages = [("/nav", t0 + i * 10**9, {"x": float(i), "y": 0.0}) for i in range(10)]
+    messages += [("/fluorometer", t0 + i * 10**9, {"value": 0.1}) for i in range(10)]
+    messages += [("/adcp", t0 + i * 10**9, {"east": 0.1, "north": 0.2, **ref})
+                 for i, ref in enumerate(references)]
+    return json_mcap(path, messages)
+
+
+def test_velocity_reference_field_gives_flow_reference(json_mcap, tmp_path):
+    refs = [{"velocity_reference": "gps"}, {"velocity_reference": "bottom-track"}, {},
+            {"velocity_reference": "none"}]
+    ingest([_log_with_references(json_mcap, tmp_path / "r.mcap", refs)], tmp_path / "m")
+    flow = Mission.open(tmp_path / "m").flow
+    assert [None if pd.isna(v) else v for v in flow["reference"]] == [
+        "gps", "bottom-track", None, "none"]
+    for fmt, write in WRITERS.items():  # the default layouts carry it, unknown ones too
+        ingest([write(Mission.open(tmp_path / "m"), tmp_path)], tmp_path / fmt)
+        pd.testing.assert_frame_equal(Mission.open(tmp_path / fmt).flow, flow)
+
+
+def test_a_velocity_reference_outside_the_references_is_one_line(json_mcap, tmp_path):
+    refs = [{"velocity_reference": "gps"}, {"velocity_reference": "dead-reckoning"}]
+    log = _log_with_references(json_mcap, tmp_path / "r.mcap", refs)
+    with pytest.raises(IngestError, match=r"velocity_reference values \['dead-reckoning'\] "
+                                          r"are not one of \['bottom-track', 'gps', 'none'\]"):
+        ingest([log], tmp_path / "m")
+    assert not (tmp_path / "m").exists()
