@@ -5,8 +5,10 @@ or a ROS 2 bag folder (a folder holding ``metadata.yaml``, taken whole). A file 
 into ``tests/data`` is in the corpus without new code: it is ingested with no option and
 must keep the contract of :mod:`fuzzkit.contract`. ``tests/data/corpus.toml`` adds, for
 the inputs matched by a glob, the ``--profile`` files or names to ingest them with, extra
-options, and what the outcome must be (``must_succeed``: a reason the file holds intact
-data; ``must_refuse``: a reason nothing in it is a mission).
+options, what the outcome must be (``must_succeed``: a reason the file holds intact
+data; ``must_refuse``: a reason nothing in it is a mission), the ``instrument`` or writer
+that made it and, with ``aggregate = true``, that the corpus table of ``docs/ingest.md``
+(:mod:`table`) lists these inputs one row per name stem and outcome, not one per file.
 """
 
 import tomllib
@@ -29,11 +31,24 @@ class Entry:
     must_succeed: str | None = None
     must_refuse: str | None = None
     tags: frozenset[str] = field(default_factory=frozenset)
+    instrument: str | None = None
+    aggregate: bool = False
 
     @property
     def rel(self) -> str:
         """The path under ``tests/data``, the entry's name in test ids."""
         return self.path.relative_to(DATA).as_posix()
+
+    @property
+    def profiles(self) -> tuple[str, ...]:
+        """The ``--profile`` files or names of the options, in order (later ones win).
+
+        Raises ``ValueError`` when the options hold anything else, which only the command
+        line takes."""
+        flags, values = self.options[::2], self.options[1::2]
+        if any(flag != "--profile" for flag in flags) or len(flags) != len(values):
+            raise ValueError(f"{self.rel}: options {self.options} are not --profile alone")
+        return tuple(values)
 
     @property
     def kind(self) -> str:
@@ -73,7 +88,8 @@ def _entry(path: Path, root: Path, rules: list[dict]) -> Entry:
             options += ["--profile", str(local if local.exists() else profile)]
         options += rule.get("options", [])
         tags |= set(rule.get("tags", []))
-        fields.update({k: rule[k] for k in ("must_succeed", "must_refuse") if k in rule})
+        fields.update({k: rule[k] for k in ("must_succeed", "must_refuse", "instrument",
+                                            "aggregate") if k in rule})
     return Entry(path, tuple(options), tags=frozenset(tags), **fields)
 
 

@@ -15,6 +15,7 @@ documented marker (a status word of 0), not from cptlogs.
 import logging
 import shutil
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -40,35 +41,38 @@ TIME_TOL_NS = 500_000  # DOLfYN's float seconds rounded to the millisecond
 
 def profile_of(entry: Entry) -> Profile:
     """The profile the corpus ingests ``entry`` with (its ``--profile`` options only)."""
-    options = list(entry.options)
-    assert all(o == "--profile" for o in options[::2]), f"{entry.rel}: {options}"
     profile = Profile()
-    for name in options[1::2]:
+    for name in entry.profiles:
         profile = resolve_profile(name)
     return profile
 
 
+def dolfyn_plans(path: Path, folder: Path) -> dict:
+    """DOLfYN's plans of ``path``, each rotated to earth: {plan: (dataset, earth dataset)},
+    read from a copy in ``folder`` (DOLfYN writes an index beside the file it reads)."""
+    copy = folder / path.name
+    shutil.copyfile(path, copy)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        logging.disable(logging.WARNING)
+        try:
+            raw = dolfyn.read(str(copy), userdata=False)
+            datasets = raw if isinstance(raw, tuple) else (raw,)
+            return {plan: (ds, dolfyn.rotate2(ds, "earth", inplace=False))
+                    for plan, suffix in SUFFIXES.items() for ds in datasets
+                    if f"vel{suffix}" in ds}
+        finally:
+            logging.disable(logging.NOTSET)
+
+
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
-    """DOLfYN's plans of an entry, each rotated to earth: {plan: (dataset, earth dataset)}."""
+    """DOLfYN's plans of an entry (:func:`dolfyn_plans`), read once per module."""
     cache: dict[str, dict] = {}
 
     def read(entry: Entry) -> dict:
         if entry.rel not in cache:
-            copy = tmp_path_factory.mktemp("dolfyn") / entry.path.name
-            shutil.copyfile(entry.path, copy)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                logging.disable(logging.WARNING)
-                try:
-                    raw = dolfyn.read(str(copy), userdata=False)
-                    datasets = raw if isinstance(raw, tuple) else (raw,)
-                    cache[entry.rel] = {
-                        plan: (ds, dolfyn.rotate2(ds, "earth", inplace=False))
-                        for plan, suffix in SUFFIXES.items() for ds in datasets
-                        if f"vel{suffix}" in ds}
-                finally:
-                    logging.disable(logging.NOTSET)
+            cache[entry.rel] = dolfyn_plans(entry.path, tmp_path_factory.mktemp("dolfyn"))
         return cache[entry.rel]
 
     return read

@@ -37,8 +37,7 @@ COLUMNS = {"x": "x_m", "y": "y_m", "heading": "heading_deg", "value": "value",
 
 def profile_of(entry: Entry):
     """The profile ``entry``'s ``--profile`` options name (combined, later ones win)."""
-    paths = [entry.options[i + 1] for i, opt in enumerate(entry.options) if opt == "--profile"]
-    return as_profile(paths)
+    return as_profile(list(entry.profiles))
 
 
 def tree_hashes(root: Path) -> dict[str, str]:
