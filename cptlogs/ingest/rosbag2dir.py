@@ -15,7 +15,9 @@ the ``-shm`` index), which also skips its write-ahead log.  A ``-wal`` file hold
 frames (a recorder killed before it checkpointed) is therefore applied to a copy of the
 database in a temporary folder, and the copy is read: the input is never opened for
 writing, which would checkpoint and change it.  A bag compressed with zstd (per file or
-per message) is read through rosbags' folder reader, which decompresses it.
+per message) is read through rosbags' folder reader, which decompresses it.  An MCAP
+storage file that rosbags cannot open because the QoS metadata of topics not mapped is
+damaged is read with cptlogs' own MCAP scanner instead (:mod:`cptlogs.ingest.rosbag2mcap`).
 """
 
 import shutil
@@ -27,6 +29,7 @@ from pathlib import Path, PurePath
 
 from cptlogs.errors import CptlogsError, IngestError
 from cptlogs.imports import optional_module
+from cptlogs.ingest.rosbag2mcap import ScannedStorage, damaged_qos, scanned_storage
 from cptlogs.ingest.rosdecode import BagContent, Decoders, check_read, read_topics, shown
 
 METADATA = "metadata.yaml"
@@ -55,13 +58,11 @@ def read_rosbag2(path: Path, wanted: set[str], decoders: Decoders) -> BagContent
     bag incomplete.
     """
     stated = read_metadata(path)
-    rosbag2 = optional_module("rosbags.rosbag2", "rosbags", "ros", "reading ROS bags")
     bag = BagContent()
     try:
         with ExitStack() as stack:
             for source in _sources(path, stated, stack, bag.notes):
-                with rosbag2.Reader(source) as reader:
-                    read_topics(bag, reader, wanted, decoders)
+                _read_storage(bag, source, wanted, decoders)
     except CptlogsError:
         raise
     except Exception as err:  # rosbags' (and its storage's) failure on this folder
@@ -69,6 +70,46 @@ def read_rosbag2(path: Path, wanted: set[str], decoders: Decoders) -> BagContent
     check_read(bag, wanted, str(path), "its storage")
     _compare(bag, stated, wanted, path)
     return bag
+
+
+def _read_storage(bag: BagContent, source: Path, wanted: set[str], decoders: Decoders) -> None:
+    """The messages of one storage file (or a compressed folder) read into ``bag``, by
+    rosbags, or by cptlogs' MCAP scanner when only QoS metadata of topics not mapped stops
+    rosbags from opening an MCAP file (:mod:`cptlogs.ingest.rosbag2mcap`)."""
+    rosbag2 = optional_module("rosbags.rosbag2", "rosbags", "ros", "reading ROS bags")
+    try:
+        reader = rosbag2.Reader(source)
+        reader.open()
+    except Exception:
+        storage = (_scanned_instead(bag, source, wanted)
+                   if source.suffix == STORAGE_SUFFIXES["mcap"] else None)
+        if storage is None:
+            raise
+        read_topics(bag, storage, wanted, decoders)
+        return
+    try:
+        read_topics(bag, reader, wanted, decoders)
+    finally:
+        reader.close()
+
+
+def _scanned_instead(bag: BagContent, source: Path, wanted: set[str]
+                     ) -> ScannedStorage | None:
+    """The MCAP storage ``source`` that rosbags cannot open, read by cptlogs' scanner, with
+    a note, when QoS metadata of topics not mapped is what stops rosbags and the file has
+    no other damage; else None (rosbags' error stands)."""
+    damaged = damaged_qos(source)
+    mapped = sorted(wanted & set(damaged))
+    if mapped:
+        raise IngestError(f"{source}: the QoS metadata of topic {mapped[0]}, which the profile "
+                          f"maps, is damaged ({damaged[mapped[0]]}); the bag cannot be read")
+    storage = scanned_storage(source) if damaged else None
+    if storage is None:
+        return None
+    bag.lose(f"{source}: the QoS metadata of {', '.join(sorted(damaged))} (not mapped) is "
+             f"damaged ({next(iter(damaged.values()))}), which stops rosbags' reader: read "
+             "with cptlogs' MCAP record scanner instead, no other damage found")
+    return storage
 
 
 def read_metadata(path: Path) -> StatedBag:

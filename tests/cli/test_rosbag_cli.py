@@ -18,6 +18,7 @@ from cptlogs.export.bagwrite import write_bag, write_rosbag2
 from cptlogs.ingest import ingest
 from sim.mission import export_logs
 from tests.conftest import assert_declares_as_online
+from tests.cptlogs.ingest.test_rosbag2mcap import with_qos_flipped
 
 SAMPLES = Path(__file__).resolve().parents[2] / "data_samples"
 FAST = "t_max_s = 20.0\nspinup_s = 10.0\n"
@@ -201,3 +202,17 @@ def test_bit_flipped_turtlesim_bags_exit_0_or_one_line(tmp_path):
             assert_one_error_line(res)
         outcomes.append(res.exit_code)
     assert set(outcomes) <= {0, 2}
+
+
+def test_damaged_qos_of_a_topic_not_mapped_exits_0_and_strict_refuses(tmp_path):
+    bag = with_qos_flipped(tmp_path, "/test_topic2")
+    profile = str(REAL / "service-events-strings.toml")
+    out = tmp_path / "m"
+    res = CliRunner().invoke(cli, ["ingest", str(bag), "--profile", profile, "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "QoS metadata of /test_topic2 (not mapped) is damaged" in res.output
+    assert CliRunner().invoke(cli, ["validate", str(out)]).exit_code == 0
+    res = CliRunner().invoke(cli, ["ingest", str(bag), "--profile", profile, "--strict",
+                                   "-o", str(tmp_path / "strict")])
+    assert_one_error_line(res, "strict")
+    assert not (tmp_path / "strict").exists()
