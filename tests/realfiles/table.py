@@ -34,6 +34,8 @@ HEADER = ("| input | instrument or writer | the reference decoder reads | cptlog
           "| --- | --- | --- | --- | --- |")
 ROW = re.compile(r"^\| `(?P<label>[^`]+)`(?: \((?P<files>[\d,]+) files\))? \|")
 """The first cell of a row: the input (or the stem glob of aggregated ones) and its count."""
+REFUSED = "nothing: refused (exit 2)"
+"""What the table says cptlogs keeps of an input it refuses."""
 COUNTING_NOTE = re.compile(r"^(?:\w+ )?ensembles: |^DOLfYN decoded |^file ends inside ")
 """cptlogs' notes that count records lost or dropped: the ADCP readers' lines accounting
 for every ensemble, the records DOLfYN did not decode, a cut-short last record."""
@@ -117,7 +119,7 @@ def cptlogs_reading(entry: Entry) -> tuple[str, str]:
     try:
         result = ingest([entry.path], None, profile=list(entry.profiles))
     except CptlogsError as err:
-        return "nothing: refused (exit 2)", f"refused: {_local(str(err), entry)}"
+        return REFUSED, f"refused: {_local(str(err), entry)}"
     kept = ", ".join(f"{r.stream} {count(r.rows, 'row')}" for r in result.streams)
     dropped = [f"{r.stream}: {r.rows_in - r.rows:,} of {r.rows_in:,} rows dropped in cleaning "
                f"({r.duplicates:,} duplicates, {r.non_finite:,} non-finite)"
@@ -198,9 +200,10 @@ def section(doc: str) -> str:
 
 
 def with_section(doc: str, text: str) -> str:
-    """``doc`` with ``text`` between the markers."""
+    """``doc`` with ``text`` between the markers, a blank line either side (so that the
+    markers, HTML comments, are no table row)."""
     start, end = _bounds(doc)
-    return f"{doc[:start]}\n{text}\n{doc[end:]}"
+    return f"{doc[:start]}\n\n{text}\n\n{doc[end:]}"
 
 
 def listed(doc: str) -> list[tuple[str, int]]:

@@ -4,18 +4,34 @@ Regenerating the table decodes every file twice, with its reference decoder and 
 cptlogs (over a minute on the 2-core machine), so the suite does not: these checks read
 the section as it is, without decoding. They fail when an input of the corpus is missing
 from it (a file added to ``tests/data`` without ``python tests/realfiles/table.py``), when
-a row names no input, or when an aggregated row counts other files than its glob matches.
+a row names no input, when an aggregated row counts other files than its glob matches, or
+when a row's instrument or outcome (refused or not) is not the manifest's.
 ``python tests/realfiles/table.py --check`` compares the section with a fresh generation.
 """
 
+import re
 from fnmatch import fnmatchcase
 from pathlib import Path
 
 import pytest
 from corpus import DATA, Entry, entries
-from table import BEGIN, DOC, END, HEADER, Row, aggregated, listed, section, with_section
+from table import (
+    BEGIN,
+    DOC,
+    END,
+    HEADER,
+    REFUSED,
+    ROW,
+    Row,
+    aggregated,
+    listed,
+    section,
+    with_section,
+)
 
 CORPUS = entries()
+CELL = re.compile(r"(?<!\\)\|")
+"""The cell separator of a row (``\\|`` is a pipe inside a cell)."""
 
 
 @pytest.fixture(scope="module")
@@ -51,6 +67,20 @@ def test_the_717_mcap_conformance_variants_are_aggregated(rows):
     assert len(conformance) < 10
 
 
+def test_each_row_agrees_with_the_manifest_on_instrument_and_outcome():
+    """The instrument cell is the manifest's, and a row refuses exactly when the manifest
+    says its inputs must be refused (a stale table after a manifest change fails here)."""
+    doc = DOC.read_text()
+    for line in section(doc).splitlines():
+        row = ROW.match(line)
+        if row is None:
+            continue
+        _, instrument, _, kept, _ = (c.strip() for c in CELL.split(line)[1:-1])
+        for entry in (e for e in CORPUS if fnmatchcase(e.rel, row["label"])):
+            assert instrument == entry.instrument, entry.rel
+            assert (kept == REFUSED) == bool(entry.must_refuse), entry.rel
+
+
 def test_every_input_names_its_instrument_or_writer():
     assert [e.rel for e in CORPUS if not e.instrument] == []
 
@@ -77,7 +107,7 @@ def test_a_row_of_several_files_reads_back_with_its_count():
     line = Row("f/One*", 1234, "w", "r", "k", "a | b").markdown()
     assert line == "| `f/One*` (1,234 files) | w | r | k | a \\| b |"
     doc = with_section(f"intro\n{BEGIN}\nold\n{END}\nrest\n", f"{HEADER}\n{line}")
-    assert doc == f"intro\n{BEGIN}\n{HEADER}\n{line}\n{END}\nrest\n"
+    assert doc == f"intro\n{BEGIN}\n\n{HEADER}\n{line}\n\n{END}\nrest\n"
     assert listed(doc) == [("f/One*", 1234)]
 
 
