@@ -80,3 +80,7 @@ class MissingExtraError(CptlogsError):
 
 class ExportError(CptlogsError):
     """A mission cannot be exported as asked (e.g. with a declaration of another mission)."""
+
+
+class WatchError(CptlogsError):
+    """A watch of growing logs cannot run as asked (e.g. a method without an online step)."""

@@ -45,6 +45,12 @@ def measured(value: float, spec: str, unit: str = "") -> str:
     return f"{value:{spec}} {unit}" if unit else f"{value:{spec}}"
 
 
+def latlon(lat: float, lon: float) -> str:
+    """A position in degrees with its hemispheres, five decimals (about a metre):
+    ``36.18330 N 75.74976 W``."""
+    return f"{abs(lat):.5f} {'N' if lat >= 0 else 'S'} {abs(lon):.5f} {'E' if lon >= 0 else 'W'}"
+
+
 def noun(n: int, word: str, plural: str | None = None) -> str:
     """``word`` as ``n`` of it needs: itself for 1, else ``plural`` (default ``word + "s"``)."""
     return word if n == 1 else plural or word + "s"

@@ -204,12 +204,16 @@ def declare(
     if streams.n_hits == 0:
         log.warning("mission %r: no chem value above the threshold %g: no LCDP, no declaration",
                     mission.meta.mission_id, streams.threshold)
-    return _result(mission, method, params, streams.n_hits, method.replay(streams, params))
+    return declaration_of(mission, method, params, streams.n_hits,
+                          method.replay(streams, params))
 
 
-def _result(
+def declaration_of(
     mission: Mission, method: Method, params: Any, n_hits: int, replayed: Evaluations,
 ) -> Declaration:
+    """The :class:`Declaration` of ``replayed``, evaluations of ``method`` with ``params``
+    over ``mission`` whose log held ``n_hits`` hits (an offline replay, or an online one:
+    ``cptlogs watch``)."""
     common = {"mission_id": mission.meta.mission_id, "method": method, "params": params,
               "n_hits": n_hits, "replayed": replayed}
     first = replayed.first

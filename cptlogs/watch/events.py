@@ -1,0 +1,197 @@
+"""What ``cptlogs watch`` reports: one :class:`Event` per thing that happened, as a line
+for people and a JSON object.
+
+:func:`live_events` lists every event of a :class:`~cptlogs.watch.replay.LiveReplay` in
+the order they happened: each LCDP as it becomes known (at ``t_eval``) and the method's
+evaluation there, the first declaration (the object ``cptlogs declare --json`` prints
+for that moment), and with ``verbose`` the runs of hits (once they end) and the
+behaviour changes.  Events are a pure function of the settled samples, so the list of a
+later snapshot starts with the list of an earlier one unless the data before the
+horizon changed (:mod:`cptlogs.watch.session` says so).  :func:`notice` and
+:func:`revised` are the other events.
+"""
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from cptlogs.geo import LocalFrame
+from cptlogs.humanfmt import count, latlon
+from cptlogs.replay.declare import Declaration, declaration_of
+from cptlogs.replay.lcdpmethod import ONLINE_LCDP_COLUMNS
+from cptlogs.replay.method import Evaluations
+from cptlogs.timefmt import NS_PER_S
+from cptlogs.watch.replay import LiveReplay
+
+ORDER = ("hits", "behavior", "lcdp", "evaluation", "declaration")
+"""The live events' kinds, in the order events at the same time are listed."""
+
+
+@dataclass(frozen=True)
+class Event:
+    """One event: its ``kind``, the log time it happened (s since the mission's ``t0``;
+    ``None`` for notices), its line for people and its JSON fields."""
+
+    kind: str
+    t_s: float | None
+    text: str
+    doc: Mapping[str, Any]
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON object: ``event`` (the kind), then the fields."""
+        return {"event": self.kind, **self.doc}
+
+
+def notice(text: str, kind: str = "notice") -> Event:
+    """A notice: a file restarted, a stream behind, what the watch waits for, ..."""
+    return Event(kind, None, text, {"message": text})
+
+
+def revised(first: Event, n: int, reason: str) -> Event:
+    """The events from ``first`` on (``n`` of them) were reported on data that changed."""
+    text = f"revised: {count(n, 'event')} from '{first.text}' on no longer hold ({reason})"
+    return Event("revised", None, text, {"events": n, "reason": reason})
+
+
+def live_events(live: LiveReplay, horizon_ns: int | None, verbose: bool = False) -> list[Event]:
+    """Every event of ``live`` up to ``horizon_ns`` (ns since the epoch; ``None``: all),
+    in the order they happened."""
+    events = _evaluation_events(live)
+    if verbose:
+        events += _hit_events(live) + _behaviour_events(live, horizon_ns)
+    return sorted(events, key=lambda e: (e.t_s, ORDER.index(e.kind)))
+
+
+def _evaluation_events(live: LiveReplay) -> list[Event]:
+    columns = live.evaluations.columns
+    frame = _frame(live)
+    events, first = [], live.evaluations.first
+    for i in range(len(live.evaluations)):
+        row = {name: _value(columns[name][i]) for name in columns}
+        if live.method.per_lcdp:
+            events.append(_lcdp_event(i, row, frame))
+        events.append(_evaluation_event(live, row, frame, first is not None and i > first))
+        if i == first:
+            events.append(_declaration_event(live, i))
+    return events
+
+
+def _frame(live: LiveReplay) -> LocalFrame | None:
+    origin = live.mission.meta.origin
+    return None if origin is None else LocalFrame(origin.lat, origin.lon)
+
+
+def _value(value: Any) -> Any:
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    value = float(value)
+    return None if math.isnan(value) else value
+
+
+def _place(x: float | None, y: float | None, frame: LocalFrame | None) -> tuple[str, dict]:
+    """A position as text (with lat/lon when the mission has an origin) and as JSON."""
+    if x is None or y is None:
+        return "no position", {}
+    text, doc = f"({x:.1f}, {y:.1f}) m", {}
+    if frame is not None:
+        lat, lon = (float(v) for v in frame.to_latlon(x, y))
+        text, doc = f"{text}, {latlon(lat, lon)}", {"lat": lat, "lon": lon}
+    return text, doc
+
+
+def _lcdp_event(i: int, row: dict, frame: LocalFrame | None) -> Event:
+    _, ll = _place(row["x_m"], row["y_m"], frame)
+    doc = {"lcdp": i + 1, "t_last_s": row["t_last_s"], "x_m": row["x_m"], "y_m": row["y_m"],
+           **ll, "t_eval_s": row["t_eval_s"]}
+    return Event("lcdp", row["t_eval_s"],
+                 f"LCDP {i + 1} at {row['t_last_s']:.1f} s ({row['x_m']:.1f}, "
+                 f"{row['y_m']:.1f}) m", doc)
+
+
+def _evaluation_event(live: LiveReplay, row: dict, frame: LocalFrame | None,
+                      again: bool) -> Event:
+    own = [n for n in live.method.online_columns if n not in ONLINE_LCDP_COLUMNS]
+    doc = {"method": live.method.name, "t_eval": row["t_eval_s"], "est_x_m": row["est_x_m"],
+           "est_y_m": row["est_y_m"], **{n: row[n] for n in own}, "declared": row["declared"]}
+    t = row["t_eval_s"]
+    if "r_m" in row:
+        p = live.params
+        if row["r_m"] is None:
+            head = (f"SIZ at {t:.1f} s: not evaluated (fewer than n_ini {p.n_ini} LCDPs kept, "
+                    "or zero flow)")
+        else:
+            relation = "<=" if row["declared"] else ">"
+            head = f"SIZ at {t:.1f} s: R {row['r_m']:.1f} m {relation} eps {p.eps_m:g} m"
+    elif row["est_x_m"] is None:
+        head = f"{live.method.name} at {t:.1f} s: no estimate"
+    else:
+        head = (f"{live.method.name} at {t:.1f} s: estimate ({row['est_x_m']:.1f}, "
+                f"{row['est_y_m']:.1f}) m")
+    if row["declared"]:
+        where, _ = _place(row["est_x_m"], row["est_y_m"], frame)
+        head += (f": would declare {where}; the first declaration stands" if again
+                 else f": declared {where}")
+    return Event("evaluation", t, head, doc)
+
+
+def _declaration_event(live: LiveReplay, i: int) -> Event:
+    result = declaration_at(live, i)
+    text = "\n".join(result.summary().splitlines()[2:])
+    return Event("declaration", result.t_s, text, result.to_json())
+
+
+def declaration_at(live: LiveReplay, i: int | None = None) -> Declaration:
+    """The declaration as of evaluation ``i`` (default: the last one): what ``declare``
+    reports for the samples up to it."""
+    n = len(live.evaluations) if i is None else i + 1
+    columns = {name: values[:n] for name, values in live.evaluations.columns.items()}
+    t_ns = live.streams.t_ns
+    end = len(t_ns) if i is None else int(
+        np.searchsorted(t_ns, round(float(columns["t_eval_s"][-1]) * NS_PER_S), side="right"))
+    n_hits = int(np.count_nonzero(live.streams.hit[:end]))
+    return declaration_of(live.mission, live.method, live.params, n_hits, Evaluations(columns))
+
+
+def _hit_events(live: LiveReplay) -> list[Event]:
+    """One event per run of consecutive hit samples that a later sample ended."""
+    s = live.streams
+    hit = s.hit.astype(np.int8)
+    edges = np.diff(np.concatenate(([0], hit, [0])))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    units = live.mission.meta.chem.units
+    events = []
+    for a, b in zip(starts, ends, strict=True):
+        if b >= len(hit):
+            continue  # still in contact: the run has not ended
+        t0, t1 = s.t_ns[a] / NS_PER_S, s.t_ns[b - 1] / NS_PER_S
+        peak = float(np.max(s.value[a:b]))
+        x, y = float(s.x_m[a]), float(s.y_m[a])
+        text = (f"hits {t0:.1f}-{t1:.1f} s: {count(int(b - a), 'sample')}, peak {peak:g} "
+                f"{units} from ({x:.1f}, {y:.1f}) m")
+        events.append(Event("hits", float(t1), text, {
+            "t_first_s": float(t0), "t_last_s": float(t1), "samples": int(b - a),
+            "peak": peak, "x_m": x, "y_m": y}))
+    return events
+
+
+def _behaviour_events(live: LiveReplay, horizon_ns: int | None) -> list[Event]:
+    """One event per change of the behaviour log's mode up to the horizon."""
+    mission = live.mission
+    if "behavior" not in mission.streams:
+        return []
+    t_ns = mission.column("behavior", "time")
+    modes = mission.column("behavior", "mode")
+    events, last = [], None
+    for t, mode in zip(t_ns, modes, strict=True):
+        if horizon_ns is not None and t > horizon_ns:
+            break
+        if mode != last:
+            t_s = (int(t) - mission.meta.t0_ns) / NS_PER_S
+            events.append(Event("behavior", t_s, f"behaviour {mode} at {t_s:.1f} s",
+                                {"t_s": t_s, "mode": str(mode)}))
+        last = mode
+    return events
+

@@ -1,0 +1,56 @@
+"""The lag gate: up to which time every stream being logged has data.
+
+A chem sample at ``t`` is stepped through the declarer only once nav, flow and chem
+all have data up to ``t``: its position and flow are then interpolated between samples
+on both sides, as on the finished log, so the evaluation does not depend on which
+stream's file was written first.  A stream more than ``max_lag_s`` (log time) behind
+the furthest one is no longer waited for (the step then holds its last value, as
+``Mission.position_at`` does past a stream's end); without ``max_lag_s`` the gate waits
+for it until the watch ends.  Either way a stream that far behind (or
+:data:`SILENT_S` without ``max_lag_s``) is reported once, and again when it catches up.
+"""
+
+from dataclasses import dataclass, field
+
+from cptlogs.dataset import Mission
+from cptlogs.humanfmt import duration
+from cptlogs.replay.lcdp import REQUIRED_STREAMS
+from cptlogs.timefmt import NS_PER_S
+
+SILENT_S = 60.0
+"""Without a lag limit, a stream this far behind the others (s, log time) is reported."""
+
+
+@dataclass
+class LagGate:
+    """The gate's state between snapshots: the streams reported behind."""
+
+    max_lag_s: float | None = None
+    behind: set[str] = field(default_factory=set)
+
+    def horizon(self, mission: Mission) -> tuple[int | None, list[str]]:
+        """The last time (int64 ns since the epoch) up to which every stream waited for
+        has data (``None`` while a stream the declarers need has none), and the notices
+        of streams falling behind or catching up."""
+        last = {s: int(mission.column(s, "time")[-1]) for s in REQUIRED_STREAMS
+                if s in mission.streams and len(mission.table(s))}
+        if len(last) < len(REQUIRED_STREAMS):
+            return None, []
+        lead = max(last, key=last.get)
+        limit = SILENT_S if self.max_lag_s is None else self.max_lag_s
+        notices = []
+        for stream, t in last.items():
+            lag_s = (last[lead] - t) / NS_PER_S
+            if lag_s > limit and stream not in self.behind:
+                self.behind.add(stream)
+                what = ("stopped waiting for" if self.max_lag_s is not None
+                        else "still waiting for")
+                notices.append(f"{what} {stream}: no sample after "
+                               f"{(t - mission.meta.t0_ns) / NS_PER_S:.1f} s, "
+                               f"{duration(lag_s)} behind {lead}")
+            elif lag_s <= limit and stream in self.behind:
+                self.behind.discard(stream)
+                notices.append(f"{stream} caught up")
+        waited = [t for s, t in last.items()
+                  if self.max_lag_s is None or s not in self.behind]
+        return min(waited), notices

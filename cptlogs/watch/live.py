@@ -1,0 +1,133 @@
+"""The inputs being written, ingested as they stand: exactly what ``ingest`` makes of them.
+
+:class:`LiveInputs` follows every input (:mod:`cptlogs.watch.tail`) into a private
+folder holding, under the same file names, the complete records of each, and
+:meth:`LiveInputs.snapshot` runs the ingest pipeline over those copies: the same
+readers, profiles, units, cleaning, merge and checks as ``cptlogs ingest``, so what is
+declared live is what ``declare`` gives on an ingest of the same bytes.  A snapshot
+that does not ingest yet (a stream still missing, a file still empty) is not an error
+while the logs grow: its one-line reason, naming the real inputs, is kept.
+:meth:`LiveInputs.final` ingests the real files themselves once the watch ends.
+"""
+
+import logging
+import shutil
+import tempfile
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from cptlogs.errors import CptlogsError
+from cptlogs.ingest import IngestResult, ingest
+from cptlogs.ingest.clock import check_distinct
+from cptlogs.ingest.pipeline import as_input_paths
+from cptlogs.watch.tail import Poll, TailedFile, TailedFolder, tailed
+
+
+@dataclass(frozen=True)
+class IngestOptions:
+    """What :func:`cptlogs.ingest.ingest` takes besides the inputs, the output and
+    ``force`` (the same names and meanings)."""
+
+    profile: Any = None
+    origin: Any = None
+    mission_id: str | None = None
+    time_offsets: Mapping[str, float] = field(default_factory=dict)
+    declination_deg: float | None = None
+    ros_distro: str | None = None
+    reference: str | None = None
+    allow_disjoint: bool = False
+    strict: bool = False
+
+    def kwargs(self, offsets: Mapping[str, float] | None = None) -> dict[str, Any]:
+        """The keyword arguments of ``ingest``, ``time_offsets`` replaced by ``offsets``."""
+        return dict(profile=self.profile, origin=self.origin, mission_id=self.mission_id,
+                    time_offsets=dict(self.time_offsets if offsets is None else offsets),
+                    declination_deg=self.declination_deg, ros_distro=self.ros_distro,
+                    reference=self.reference, allow_disjoint=self.allow_disjoint,
+                    strict=self.strict)
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """One ingest of the inputs' complete records: its result, or why there is none yet."""
+
+    result: IngestResult | None
+    problem: str | None = None
+
+
+class LiveInputs:
+    """Every input followed, and ingested on demand (close it, or use it as a context
+    manager, to close the files and remove the copies)."""
+
+    def __init__(self, inputs: Path | str | Sequence[Path | str], options: IngestOptions) -> None:
+        self.paths = as_input_paths(inputs)
+        check_distinct(self.paths)
+        self.options = options
+        self.folder = Path(tempfile.mkdtemp(prefix="cptlogs-watch-"))
+        self.copies = [self.folder / str(i) / p.name for i, p in enumerate(self.paths)]
+        self.tailed: list[TailedFile | TailedFolder] = [
+            tailed(p, c) for p, c in zip(self.paths, self.copies, strict=True)]
+        self.offsets = {_copy_key(key, self.paths, self.copies): s
+                        for key, s in options.time_offsets.items()}
+
+    def __enter__(self) -> "LiveInputs":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Close every input and remove the copies."""
+        for t in self.tailed:
+            t.close()
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+    def poll(self) -> Poll:
+        """Read what every input gained."""
+        result = Poll()
+        for t in self.tailed:
+            result += t.poll()
+        return result
+
+    def snapshot(self) -> Snapshot:
+        """The ingest of the complete records read so far (nothing written)."""
+        missing = [p for p, t in zip(self.paths, self.tailed, strict=True) if not t.exists]
+        if missing:
+            return Snapshot(None, f"{missing[0]}: waiting for the file")
+        try:
+            with _quiet():
+                return Snapshot(ingest(self.copies, None, **self.options.kwargs(self.offsets)))
+        except CptlogsError as err:
+            return Snapshot(None, self._real_names(" ".join(str(err).split())))
+
+    def final(self, output: Path | str | None, force: bool = False) -> IngestResult:
+        """``ingest`` of the real files as they are now, written to ``output`` (if given)."""
+        return ingest(self.paths, output, force=force, **self.options.kwargs())
+
+    def _real_names(self, text: str) -> str:
+        for path, copy in zip(self.paths, self.copies, strict=True):
+            text = text.replace(str(copy), str(path))
+        return text
+
+
+def _copy_key(key: str, paths: list[Path], copies: list[Path]) -> str:
+    """A time offset's input as the copies are named: a path of an input becomes its
+    copy's; a file name alone stays (the copies keep the names)."""
+    for path, copy in zip(paths, copies, strict=True):
+        if Path(key).resolve() == path.resolve():
+            return str(copy)
+    return key
+
+
+@contextmanager
+def _quiet() -> Iterator[None]:
+    """Warnings of a snapshot's ingest are not printed: the files are unfinished by
+    nature; the final ingest prints its own."""
+    logging.disable(logging.WARNING)
+    try:
+        yield
+    finally:
+        logging.disable(logging.NOTSET)

@@ -1,0 +1,202 @@
+"""The watch loop: poll the inputs, ingest what is complete, step the declarer up to the
+lag gate's horizon, report what is new; at the end ingest the finished files.
+
+:class:`Watch` is driven by :meth:`Watch.step` (one poll) or :meth:`Watch.run` (poll
+every ``poll_s`` until the inputs stop growing for ``idle_s``, or Ctrl-C).  Time comes
+from the ``clock`` it is given and sleeping from ``run``'s ``sleep``, so a test drives
+it without waiting.  Every event goes to ``emit`` as it happens.  The events of each
+snapshot are recomputed from its data (:func:`cptlogs.watch.events.live_events`); those
+already reported are only extended, and when the data before the horizon changed (the
+log's origin or threshold arrived, a file was replaced) a ``revised`` event says from
+which event on the earlier ones no longer hold and the new ones follow.
+"""
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from cptlogs.dataset import Mission
+from cptlogs.dataset.mission import MISSION_OUTPUT
+from cptlogs.errors import WatchError
+from cptlogs.files.outputs import check_output
+from cptlogs.humanfmt import count, duration
+from cptlogs.ingest import IngestResult
+from cptlogs.replay.method import Method
+from cptlogs.replay.methods import DEFAULT_METHOD, get_method
+from cptlogs.timefmt import NS_PER_S
+from cptlogs.watch.events import Event, declaration_at, live_events, notice, revised
+from cptlogs.watch.gate import LagGate
+from cptlogs.watch.live import IngestOptions, LiveInputs, Snapshot
+from cptlogs.watch.replay import check_online, live_replay
+
+Declarer = Callable[[Mission], tuple[Method, Any]]
+"""The method and parameters to declare with on a mission (``cptlogs watch`` gives
+``declare``'s resolution of its options)."""
+
+
+@dataclass(frozen=True)
+class WatchParams:
+    """How the watch follows: ``idle_s``, seconds without growth of any input that end it
+    (``None``: only Ctrl-C); ``max_lag_s``, log seconds a stream may fall behind the
+    furthest before it is no longer waited for (``None``: wait to the end;
+    :mod:`cptlogs.watch.gate`); ``poll_s``, seconds between polls; ``verbose``: hits and
+    behaviour changes too."""
+
+    idle_s: float | None = None
+    max_lag_s: float | None = None
+    poll_s: float = 0.5
+    verbose: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("idle_s", "max_lag_s", "poll_s"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise WatchError(f"{name} must be a finite number of seconds above 0, got "
+                                 f"{value!r}", option=name)
+
+
+def default_declarer(mission: Mission) -> tuple[Method, Any]:
+    """The default method with its defaults."""
+    method = get_method(DEFAULT_METHOD)
+    return method, method.defaults()
+
+
+class Watch:
+    """Follow ``inputs`` and report to ``emit``; ``output`` (with ``force``) is the mission
+    dataset written at the end (checked at once, as ``ingest`` checks it)."""
+
+    def __init__(self, inputs: Path | str | Sequence[Path | str], emit: Callable[[Event], None],
+                 *, output: Path | str | None = None, force: bool = False,
+                 ingest_options: IngestOptions | None = None, params: WatchParams | None = None,
+                 declarer: Declarer = default_declarer,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.live = LiveInputs(inputs, ingest_options or IngestOptions())
+        if output is not None:
+            check_output(output, MISSION_OUTPUT, force, inputs=self.live.paths)
+        self.emit, self.output, self.force = emit, output, force
+        self.params = params or WatchParams()
+        self.declarer, self.clock = declarer, clock
+        self.gate = LagGate(self.params.max_lag_s)
+        self.reported: list[Event] = []
+        self.basis: dict[str, Any] | None = None
+        self.waiting: str | None = None
+        self.last_growth = clock()
+        self.status = "waiting for data"
+
+    def close(self) -> None:
+        """Close the inputs and remove the copies."""
+        self.live.close()
+
+    def __enter__(self) -> "Watch":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def step(self) -> bool:
+        """Poll the inputs once and report what is new; False once they have not grown
+        for ``idle_s``."""
+        polled = self.live.poll()
+        for line in polled.restarts:
+            self._say(notice(line, "restart"))
+        now = self.clock()
+        if polled.read or polled.restarts:
+            self.last_growth = now
+        if polled.added or polled.restarts:
+            self._update(self.live.snapshot())
+        idle = self.params.idle_s
+        return idle is None or now - self.last_growth < idle
+
+    def run(self, sleep: Callable[[float], None] = time.sleep) -> IngestResult:
+        """Poll until the inputs stop growing for ``idle_s`` or Ctrl-C, then
+        :meth:`finish`."""
+        try:
+            while self.step():
+                sleep(self.params.poll_s)
+            reason = f"no growth for {duration(self.params.idle_s)}"
+        except KeyboardInterrupt:
+            reason = "interrupted"
+        return self.finish(reason)
+
+    def finish(self, reason: str) -> IngestResult:
+        """Ingest the finished files (writing ``output``), report the events of every
+        sample and the end: ``declare``'s summary of the online evaluations."""
+        result = self.live.final(self.output, self.force)
+        mission = result.mission
+        method, params = self.declarer(mission)
+        live = live_replay(mission, method, params, None)
+        self._publish(live_events(live, None, self.params.verbose), mission)
+        declaration = declaration_at(live)
+        lines = [f"end ({reason})", declaration.summary()]
+        if result.path is not None:
+            lines.append(f"wrote {result.path} (mission {mission.meta.mission_id})")
+        self._say(Event("end", None, "\n".join(lines),
+                        {"reason": reason, "output": None if result.path is None
+                         else str(result.path), **declaration.to_json()}))
+        return result
+
+    def _say(self, event: Event) -> None:
+        self.emit(event)
+
+    def _update(self, snapshot: Snapshot) -> None:
+        if snapshot.result is None:
+            self._wait(snapshot.problem)
+            return
+        mission = snapshot.result.mission
+        horizon, notices = self.gate.horizon(mission)
+        for line in notices:
+            self._say(notice(line, "lag"))
+        if horizon is None:
+            missing = sorted({"nav", "flow", "chem"} - set(mission.streams))
+            self._wait(f"no {' and no '.join(missing)} stream yet")
+            return
+        self.waiting = None
+        method, params = self.declarer(mission)
+        check_online(method)
+        live = live_replay(mission, method, params, horizon)
+        self._publish(live_events(live, horizon, self.params.verbose), mission)
+        t_s = (horizon - mission.meta.t0_ns) / NS_PER_S
+        behind = f", behind: {', '.join(sorted(self.gate.behind))}" if self.gate.behind else ""
+        self.status = (f"evaluated to {t_s:.1f} s, "
+                       f"{count(len(live.evaluations), 'evaluation')}{behind}")
+
+    def _wait(self, problem: str | None) -> None:
+        if problem and problem != self.waiting:
+            self._say(notice(f"waiting: {problem}", "waiting"))
+        self.waiting = problem
+        self.status = f"waiting: {problem}"
+
+    def _publish(self, events: list[Event], mission: Mission) -> None:
+        """Report ``events`` beyond those reported; a ``revised`` event first when the
+        reported ones are not where they start."""
+        same = 0
+        for old, new in zip(self.reported, events, strict=False):
+            if old != new:
+                break
+            same += 1
+        basis = _basis(mission)
+        if same < len(self.reported):
+            self._say(revised(self.reported[same], len(self.reported) - same,
+                              _why(self.basis, basis)))
+            del self.reported[same:]
+        self.basis = basis
+        for event in events[same:]:
+            self._say(event)
+            self.reported.append(event)
+
+
+def _basis(mission: Mission) -> dict[str, Any]:
+    """What the events' values rest on besides the samples."""
+    meta = mission.meta
+    return {"origin": meta.origin, "threshold": meta.chem.threshold, "t0": meta.t0_ns,
+            "mission id": meta.mission_id, "source": meta.source}
+
+
+def _why(old: dict[str, Any] | None, new: dict[str, Any]) -> str:
+    changed = [k for k in new if old is not None and old[k] != new[k]]
+    if changed:
+        return f"the mission's {', '.join(changed)} changed"
+    return "the data before the horizon changed"
