@@ -32,6 +32,7 @@ COMMANDS = {
     "report": ("cli.report:report", "Write a one-file HTML report of a mission."),
     "sim": ("cli.sim:sim", "Simulate missions: one run, or a Monte Carlo campaign."),
     "export": ("cli.export:export_cmd", "Export a mission: NetCDF-CF, GeoJSON, KML, CSV, MCAP."),
+    "watch": ("cli.watch:watch", "Follow logs being written; declare live, as the vehicle would."),
 }
 
 

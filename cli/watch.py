@@ -1,0 +1,106 @@
+"""``cptlogs watch``: follow logs while they are written and declare live
+(cptlogs.watch; docs/watch.md).
+
+The ingest options are ``cptlogs ingest``'s own and the declarer options ``declare``'s
+(the same click parameters); the library is imported when the command runs."""
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+
+from cli.ingest import ingest as ingest_command
+from cli.ingest import parse_time_offsets
+from cli.siz_options import declarer_options, option_values, resolve
+from cli.spelling import SpellingCommand, parse_origin
+from cptlogs.replay.methods import DEFAULT_METHOD, get_method
+
+INGEST_OPTIONS = ("profiles", "origin", "mission_id", "time_offsets", "declination",
+                  "reference", "allow_disjoint", "strict", "force")
+"""The options taken from ``cptlogs ingest``, by their Python names."""
+
+EXAMPLES = """\b
+Examples:
+  cptlogs watch mission.alog --profile moos-nav --origin 36.18,-75.75 --idle 30
+  cptlogs watch mission.alog adcp.PD0 --max-lag 20 -v -o out/m
+  cptlogs watch recording.mcap --json --eps 3"""
+
+
+@declarer_options
+@click.command(cls=SpellingCommand, epilog=EXAMPLES)
+@click.argument("logs", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("-o", "--output", type=click.Path(path_type=Path),
+              help="Mission directory written at the end, as ingest writes it from the "
+                   "finished files  [default: none].")
+@click.option("--json", "as_json", is_flag=True, help="One JSON object per event.")
+@click.option("--idle", type=float, metavar="S",
+              help="End after S seconds without growth of any log  [default: only Ctrl-C].")
+@click.option("--max-lag", type=float, metavar="S",
+              help="Stop waiting for a stream S log seconds behind the others  [default: "
+                   "wait to the end].")
+@click.option("-v", "--verbose", is_flag=True, help="Report hits and behaviour changes too.")
+def watch(logs: tuple[Path, ...], output: Path | None, as_json: bool, idle: float | None,
+          max_lag: float | None, verbose: bool, **options: Any) -> None:
+    """Follow LOGS (an alog, an MCAP file, a CSV folder, ...) while they are written and
+    report each LCDP, evaluation and the declaration as they happen.
+
+    Logs are read read-only, merged as ingest merges them, and declared with the
+    method's online step; at the end (--idle, or Ctrl-C) -o writes the mission dataset."""
+    from cptlogs.watch.live import IngestOptions
+    from cptlogs.watch.replay import check_online
+    from cptlogs.watch.session import Watch, WatchParams
+
+    declarer = {k: options.pop(k) for k in list(options) if k not in INGEST_OPTIONS}
+    method = get_method(declarer["method"] or DEFAULT_METHOD)
+    method.make_params(option_values(method, **_without_method(declarer)))
+    check_online(method)
+    ingest_options = IngestOptions(
+        profile=options["profiles"], origin=parse_origin(options["origin"]),
+        mission_id=options["mission_id"],
+        time_offsets=parse_time_offsets(options["time_offsets"]),
+        declination_deg=options["declination"], reference=options["reference"],
+        allow_disjoint=options["allow_disjoint"], strict=options["strict"])
+    params = WatchParams(idle_s=idle, max_lag_s=max_lag, verbose=verbose)
+    emit = _json_line if as_json else _text_line
+    with Watch(logs, emit, output=output, force=options["force"],
+               ingest_options=ingest_options, params=params,
+               declarer=lambda mission: resolve(mission, **declarer)) as session:
+        session.run(sleep=_status_sleep(session))
+    _status("")
+
+
+def _without_method(options: dict[str, Any]) -> dict[str, Any]:
+    """The declarer options but ``--method`` (``option_values`` takes the method apart)."""
+    return {k: v for k, v in options.items() if k != "method"}
+
+
+def _text_line(event: Any) -> None:
+    _status("")
+    click.echo(event.text)
+
+
+def _json_line(event: Any) -> None:
+    _status("")
+    click.echo(json.dumps(event.to_json(), allow_nan=False))
+
+
+def _status(text: str) -> None:
+    """The status line on stderr, only when it is a terminal."""
+    if sys.stderr.isatty():
+        sys.stderr.write(f"\r\x1b[K{text}")
+        sys.stderr.flush()
+
+
+def _status_sleep(session: Any) -> Any:
+    import time
+
+    def sleep(seconds: float) -> None:
+        _status(f"cptlogs watch: {session.status}")
+        time.sleep(seconds)
+
+    return sleep
+
+
+watch.params.extend(p for p in ingest_command.params if p.name in INGEST_OPTIONS)
