@@ -23,7 +23,7 @@ from cptlogs.errors import CptlogsError
 from cptlogs.ingest import IngestResult, ingest
 from cptlogs.ingest.clock import check_distinct
 from cptlogs.ingest.pipeline import as_input_paths
-from cptlogs.watch.tail import Poll, TailedFile, TailedFolder, tailed
+from cptlogs.watch.tail import Poll, TailedPath
 
 
 @dataclass(frozen=True)
@@ -68,8 +68,7 @@ class LiveInputs:
         self.options = options
         self.folder = Path(tempfile.mkdtemp(prefix="cptlogs-watch-"))
         self.copies = [self.folder / str(i) / p.name for i, p in enumerate(self.paths)]
-        self.tailed: list[TailedFile | TailedFolder] = [
-            tailed(p, c) for p, c in zip(self.paths, self.copies, strict=True)]
+        self.tailed = [TailedPath(p, c) for p, c in zip(self.paths, self.copies, strict=True)]
         self.offsets = {_copy_key(key, self.paths, self.copies): s
                         for key, s in options.time_offsets.items()}
 

@@ -6,9 +6,10 @@ every ``poll_s`` until the inputs stop growing for ``idle_s``, or Ctrl-C).  Time
 from the ``clock`` it is given and sleeping from ``run``'s ``sleep``, so a test drives
 it without waiting.  Every event goes to ``emit`` as it happens.  The events of each
 snapshot are recomputed from its data (:func:`cptlogs.watch.events.live_events`); those
-already reported are only extended, and when the data before the horizon changed (the
-log's origin or threshold arrived, a file was replaced) a ``revised`` event says from
-which event on the earlier ones no longer hold and the new ones follow.
+already reported (:attr:`Watch.reported`) are only extended, and when the data before
+the horizon changed (the log's origin or threshold arrived, a file was replaced) a
+``revised`` event says from which event on the earlier ones no longer hold and the new
+ones follow.
 """
 
 import math
@@ -80,7 +81,7 @@ class Watch:
         self.params = params or WatchParams()
         self.declarer, self.clock = declarer, clock
         self.gate = LagGate(self.params.max_lag_s)
-        self.reported: list[Event] = []
+        self.reported: dict[str, list[Event]] = {"declarer": [], "behaviour": []}
         self.basis: dict[str, Any] | None = None
         self.waiting: str | None = None
         self.last_growth = clock()
@@ -171,21 +172,30 @@ class Watch:
 
     def _publish(self, events: list[Event], mission: Mission) -> None:
         """Report ``events`` beyond those reported; a ``revised`` event first when the
-        reported ones are not where they start."""
+        reported ones are not where they start.  Behaviour changes are a list of their
+        own: the behaviour log is not waited for (it records changes, not samples), so a
+        change may arrive after later events and is reported when it does."""
+        basis = _basis(mission)
+        for group, reported in self.reported.items():
+            self._extend(reported, [e for e in events if _group(e) == group], basis)
+        self.basis = basis
+
+    def _extend(self, reported: list[Event], events: list[Event], basis: dict) -> None:
         same = 0
-        for old, new in zip(self.reported, events, strict=False):
+        for old, new in zip(reported, events, strict=False):
             if old != new:
                 break
             same += 1
-        basis = _basis(mission)
-        if same < len(self.reported):
-            self._say(revised(self.reported[same], len(self.reported) - same,
-                              _why(self.basis, basis)))
-            del self.reported[same:]
-        self.basis = basis
+        if same < len(reported):
+            self._say(revised(reported[same], len(reported) - same, _why(self.basis, basis)))
+            del reported[same:]
         for event in events[same:]:
             self._say(event)
-            self.reported.append(event)
+            reported.append(event)
+
+
+def _group(event: Event) -> str:
+    return "behaviour" if event.kind == "behavior" else "declarer"
 
 
 def _basis(mission: Mission) -> dict[str, Any]:

@@ -7,7 +7,8 @@ written.  It follows the name, as ``tail -F`` does: a file replaced by another (
 inode: rotation, an editor's save), cut shorter than what was read (truncation) or
 whose first bytes changed (rewritten in place) is read again from its start, and
 :meth:`TailedFile.poll` says which.  :class:`TailedFolder` does the same for every file
-of a folder (a CSV folder).  The copies are what :mod:`cptlogs.watch.live` ingests.
+of a folder (a CSV folder), and :class:`TailedPath` waits for an input that does not exist
+yet.  The copies are what :mod:`cptlogs.watch.live` ingests.
 """
 
 import os
@@ -158,6 +159,30 @@ def _entries(folder: Path) -> list[Path]:
         return []
 
 
-def tailed(path: Path, copy: Path) -> TailedFile | TailedFolder:
-    """A follower for ``path``: a folder's when it is a folder, else a file's."""
-    return TailedFolder(path, copy) if Path(path).is_dir() else TailedFile(path, copy)
+class TailedPath:
+    """An input that may not exist yet: followed as a folder or a file once it appears."""
+
+    def __init__(self, path: Path, copy: Path) -> None:
+        self.path, self.copy = Path(path), Path(copy)
+        self.inner: TailedFile | TailedFolder | None = None
+
+    @property
+    def exists(self) -> bool:
+        """Whether the input has been opened."""
+        return self.inner is not None and self.inner.exists
+
+    def close(self) -> None:
+        """Close what was opened."""
+        if self.inner is not None:
+            self.inner.close()
+
+    def poll(self) -> Poll:
+        """Poll the file or folder, once there is one."""
+        if self.inner is None:
+            if self.path.is_dir():
+                self.inner = TailedFolder(self.path, self.copy)
+            elif self.path.exists():
+                self.inner = TailedFile(self.path, self.copy)
+            else:
+                return Poll()
+        return self.inner.poll()

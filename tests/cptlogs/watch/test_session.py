@@ -1,0 +1,215 @@
+"""The heart of watch: logs written in chunks cut anywhere give, live, exactly what
+``declare`` gives on the finished files, and at the end the dataset ``ingest`` writes.
+
+Each case appends finished logs (the samples of data_samples/, a simulated mission
+exported as alog, MCAP and CSV, an unchunked MCAP, an alog beside a real PD0 file) to
+their files in random pieces (:mod:`chunks`, seeded generators) and polls the watch's
+loop after every piece, with a fake clock: no sleeping, no timing."""
+
+import math
+from pathlib import Path
+
+import mcap.reader
+import mcap.writer
+import numpy as np
+import pandas as pd
+import pytest
+
+from cptlogs import Mission
+from cptlogs.export.alogwrite import write_alog
+from cptlogs.ingest import ingest
+from cptlogs.replay.declare import declare
+from cptlogs.watch.live import IngestOptions
+from cptlogs.watch.session import Watch, WatchParams
+from tests.cptlogs.watch.chunks import sources, write_in_chunks
+
+ROOT = Path(__file__).parents[3]
+DUCK = ROOT / "data_samples" / "duck_mission.mcap"
+SCI = ROOT / "data_samples" / "sci_mission"
+WINRIVER = ROOT / "tests" / "data" / "adcp" / "winriver01.PD0"
+WINRIVER_START_NS = 1_491_394_184_640_000_000  # its first ensemble (tests/cli/test_mixed_inputs.py)
+DECLARATION_KEYS = ("declared", "t_s", "time_utc", "x_m", "y_m", "lat", "lon", "n_lcdps_seen",
+                    "error_m", "method", "params", "mission")
+
+
+PLAIN = IngestOptions()
+"""No profile, no origin: what ``ingest LOG`` does."""
+
+
+class FakeClock:
+    """A clock that advances one second per reading."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        self.now += 1.0
+        return self.now
+
+
+def watch_in_chunks(logs: list[Path], tmp: Path, seed: int, chunks: int,
+                    options: IngestOptions = PLAIN):
+    """Write ``logs`` under ``tmp/live`` in chunks, polling a watch after each; the
+    watch's events, its final reported events and the paths written."""
+    targets = [tmp / "live" / log.name for log in logs]
+    pairs = [pair for log, target in zip(logs, targets, strict=True)
+             for pair in sources(log, target)]
+    events = []
+    with Watch(targets, events.append, output=tmp / "watched", ingest_options=options,
+               params=WatchParams(verbose=True), clock=FakeClock()) as watch:
+        write_in_chunks(pairs, np.random.default_rng(seed), chunks, watch.step)
+        watch.finish("test")
+        return events, [*watch.reported["declarer"], *watch.reported["behaviour"]], targets
+
+
+def _nan(value):
+    return math.nan if value is None else value
+
+
+def assert_declare_equal(reported, mission: Mission) -> None:
+    """The reported LCDPs, evaluations and declaration are ``declare``'s on ``mission``."""
+    result = declare(mission)
+    table = result.lcdps
+    lcdps = [e.doc for e in reported if e.kind == "lcdp"]
+    evaluations = [e.doc for e in reported if e.kind == "evaluation"]
+    assert len(lcdps) == len(evaluations) == len(table) > 3
+    for name in ("t_last_s", "x_m", "y_m", "t_eval_s"):
+        assert [d[name] for d in lcdps] == table[name].tolist(), name
+    assert [d["t_eval"] for d in evaluations] == table["t_eval_s"].tolist()
+    for name in ("est_x_m", "est_y_m", "r_m", "xf_min_m", "xf_max_m", "yf_min_m", "yf_max_m"):
+        np.testing.assert_array_equal([_nan(d[name]) for d in evaluations], table[name],
+                                      err_msg=name)
+    assert [d["declared"] for d in evaluations] == table["declared"].tolist()
+    declarations = [e.doc for e in reported if e.kind == "declaration"]
+    assert result.declared and len(declarations) == 1
+    expected = result.to_json()
+    assert {k: declarations[0][k] for k in DECLARATION_KEYS} == {
+        k: expected[k] for k in DECLARATION_KEYS}
+
+
+def assert_same_dataset(watched: Path, ingested: Path) -> None:
+    names = sorted(p.name for p in ingested.iterdir())
+    assert sorted(p.name for p in watched.iterdir()) == names
+    for name in names:
+        assert (watched / name).read_bytes() == (ingested / name).read_bytes(), name
+
+
+def assert_no_data_revised(events) -> None:
+    """Revisions only ever come from the log's metadata arriving, never from data read
+    before it was complete."""
+    for event in events:
+        if event.kind == "revised":
+            assert event.doc["reason"].startswith("the mission's "), event.text
+
+
+def check_case(logs, tmp_path, seed, chunks, options=PLAIN, revisable=False):
+    """``revisable``: a log whose reader makes earlier rows from later ones."""
+    events, reported, targets = watch_in_chunks(logs, tmp_path, seed, chunks, options)
+    reference = ingest(targets, tmp_path / "ingested", **options.kwargs())
+    assert_same_dataset(tmp_path / "watched", tmp_path / "ingested")
+    assert_declare_equal(reported, reference.mission)
+    if not revisable:
+        assert_no_data_revised(events)
+    assert events[-1].kind == "end" and events[-1].doc["declared"]
+    return events, reported
+
+
+def test_the_duck_mcap_written_in_chunks(tmp_path):
+    events, _ = check_case([DUCK], tmp_path, seed=1, chunks=10)
+    assert any(e.kind == "lcdp" for e in events[:-10])  # reported before the end
+
+
+def test_the_sci_csv_folder_appended_in_chunks(tmp_path):
+    check_case([SCI], tmp_path, seed=2, chunks=10)
+
+
+def _unchunked(source: Path, target: Path) -> Path:
+    """``source`` rewritten without chunks, its metadata after the messages."""
+    with open(source, "rb") as f:
+        reader = mcap.reader.make_reader(f)
+        messages = list(reader.iter_messages())
+        metadata = list(reader.iter_metadata())
+    with open(target, "wb") as out:
+        writer = mcap.writer.Writer(out, use_chunking=False)
+        writer.start()
+        schemas, channels = {}, {}
+        for schema, channel, message in messages:
+            if schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding,
+                                                            schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, schemas[schema.id])
+            writer.add_message(channels[channel.id], message.log_time, message.data,
+                               message.publish_time, message.sequence)
+        for record in metadata:
+            writer.add_metadata(record.name, record.metadata)
+        writer.finish()
+    return target
+
+
+def test_an_unchunked_mcap_written_in_chunks(tmp_path):
+    log = _unchunked(DUCK, tmp_path / "unchunked.mcap")
+    check_case([log], tmp_path, seed=3, chunks=12)
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    """A short simulated mission exported as alog, MCAP and CSV (``sim run --export``)."""
+    from sim.mission import export_logs, to_mission
+    from sim.params import SimParams
+    from sim.run import run
+
+    folder = tmp_path_factory.mktemp("sim")
+    mission = to_mission(run(SimParams(t_max_s=300.0), 16), mission_id="sim16",
+                         origin=(36.1833, -75.75))
+    return {fmt: export_logs(mission, fmt, folder / name)
+            for fmt, name in (("alog", "sim16.alog"), ("mcap", "sim16.mcap"),
+                              ("csv", "sim16"))}
+
+
+@pytest.mark.parametrize("fmt", ["alog", "mcap", "csv"])
+def test_a_simulated_mission_exported_and_written_in_chunks(simulated, tmp_path, fmt):
+    options = (IngestOptions(profile="moos-nav", origin="36.1833,-75.75") if fmt == "alog"
+               else IngestOptions())
+    events, _ = check_case([simulated[fmt]], tmp_path, seed=4, chunks=10, options=options)
+    if fmt == "alog":  # no metadata to wait for: nothing is ever revised
+        assert not any(e.kind == "revised" for e in events)
+
+
+def test_the_events_do_not_depend_on_the_chunks(simulated, tmp_path):
+    options = IngestOptions(profile="moos-nav", origin="36.1833,-75.75")
+    runs = [watch_in_chunks([simulated["alog"]], tmp_path / str(seed), seed, chunks, options)
+            for seed, chunks in ((5, 9), (6, 15), (7, 1))]
+    reported = [r for _, r, _ in runs]
+    assert any(e.kind == "hits" for e in reported[0])
+    assert any(e.kind == "behavior" for e in reported[0])
+    assert reported[0] == reported[1] == reported[2]
+    live = [[e for e in events if e.kind not in ("end", "behavior")] for events, _, _ in runs]
+    assert live[0] == live[1] == live[2]  # the very same lines, in the same order
+
+
+def _vehicle_and_fluorometer(path: Path) -> Path:
+    """Nav and chem on the PD0's clock as one alog (the flow comes from the PD0)."""
+    t = np.arange(0.0, 330.0, 0.1)
+    times = pd.Series(pd.to_datetime(WINRIVER_START_NS + np.round(t * 1e9).astype(np.int64),
+                                     utc=True))
+    x = 40.0 - 0.1 * t + 3.0 * np.sin(t / 5.0)
+    y = 3.0 * np.cos(t / 5.0)
+    hits = (np.abs(y) < 1.0) & ((t % 37.0) < 25.0)
+    mission = Mission.build("vehicle", nav=pd.DataFrame({"time": times, "x_m": x, "y_m": y}),
+                            chem=pd.DataFrame({"time": times,
+                                               "value": np.where(hits, 1.0, 0.05)}))
+    return write_alog(mission, path)
+
+
+def test_an_alog_and_a_pd0_written_side_by_side(tmp_path):
+    """The PD0 reader moves every ensemble by the median GPS-minus-ADCP clock offset of
+    all the file's fixes, and differences GGA fixes on both sides of an ensemble: rows
+    already read change as the file grows, so events may be revised; the end is still
+    ``declare``'s."""
+    alog = _vehicle_and_fluorometer(tmp_path / "vehicle.alog")
+    options = IngestOptions(profile="moos-nav", origin="44.92,-66.99")
+    events, _ = check_case([alog, WINRIVER], tmp_path, seed=8, chunks=6, options=options,
+                           revisable=True)
+    assert any(e.kind == "lag" for e in events) or any(e.kind == "lcdp" for e in events)
