@@ -11,6 +11,7 @@ from typing import Any
 
 import click
 
+from cli.hints import name_flags
 from cli.ingest import ingest as ingest_command
 from cli.ingest import parse_time_offsets
 from cli.siz_options import declarer_options, option_values, resolve
@@ -62,6 +63,7 @@ def watch(logs: tuple[Path, ...], output: Path | None, as_json: bool, idle: floa
         time_offsets=parse_time_offsets(options["time_offsets"]),
         declination_deg=options["declination"], reference=options["reference"],
         allow_disjoint=options["allow_disjoint"], strict=options["strict"])
+    name_flags({"idle_s": "--idle", "max_lag_s": "--max-lag"})
     params = WatchParams(idle_s=idle, max_lag_s=max_lag, verbose=verbose)
     emit = _json_line if as_json else _text_line
     with Watch(logs, emit, output=output, force=options["force"],
