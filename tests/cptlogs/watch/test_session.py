@@ -7,6 +7,8 @@ their files in random pieces (:mod:`chunks`, seeded generators) and polls the wa
 loop after every piece, with a fake clock: no sleeping, no timing."""
 
 import math
+import os
+import shutil
 from pathlib import Path
 
 import mcap.reader
@@ -213,3 +215,89 @@ def test_an_alog_and_a_pd0_written_side_by_side(tmp_path):
     events, _ = check_case([alog, WINRIVER], tmp_path, seed=8, chunks=6, options=options,
                            revisable=True)
     assert any(e.kind == "lag" for e in events) or any(e.kind == "lcdp" for e in events)
+
+
+def test_a_replaced_log_is_said_and_followed_to_the_same_end(tmp_path):
+    live = tmp_path / "live" / "sci"
+    shutil.copytree(SCI, live)
+    events = []
+    with Watch([live], events.append, params=WatchParams(), clock=FakeClock()) as watch:
+        watch.step()
+        first = [e for e in events if e.kind == "lcdp"]
+        nav = live / "nav.csv"
+        text = nav.read_bytes()
+        nav.write_bytes(text[:len(text) // 2])  # truncated in place: a logger restarted
+        watch.step()
+        (live / "rewritten.tmp").write_bytes(text)
+        os.replace(live / "rewritten.tmp", nav)  # then replaced by the whole file
+        watch.step()
+        watch.finish("test")
+        reported = watch.reported["declarer"]
+    restarts = [e.text for e in events if e.kind == "restart"]
+    assert restarts == [f"{nav}: truncated to {len(text) // 2} bytes (after {len(text)} read); "
+                        "reading it again from the start",
+                        f"{nav}: replaced by a new file; reading it again from the start"]
+    assert any(e.kind == "revised" for e in events)  # what rested on the lost half
+    assert first and [e for e in reported if e.kind == "lcdp"] == first
+    assert_declare_equal(reported, ingest(live, None).mission)
+
+
+def test_max_lag_stops_waiting_for_a_silent_stream_and_says_which(tmp_path):
+    live = tmp_path / "live" / "sci"
+    live.mkdir(parents=True)
+    for name in ("nav.csv", "fluorometer.csv", "mission.toml"):
+        shutil.copy(SCI / name, live / name)
+    lines = (SCI / "adcp.csv").read_bytes().splitlines(keepends=True)
+    (live / "adcp.csv").write_bytes(b"".join(lines[:11]))  # 10 samples, then silence
+    for max_lag, expected in ((None, "still waiting for flow"), (30.0, "stopped waiting for flow")):
+        events = []
+        with Watch([live], events.append, params=WatchParams(max_lag_s=max_lag),
+                   clock=FakeClock()) as watch:
+            watch.step()
+        lags = [e.text for e in events if e.kind == "lag"]
+        assert len(lags) == 1 and lags[0].startswith(f"{expected}: no sample after "), lags
+        lcdps = [e for e in events if e.kind == "lcdp"]
+        if max_lag is None:
+            assert lcdps == []  # every LCDP is after the flow's last sample
+        else:
+            assert len(lcdps) > 3  # declared on the flow held from its last sample
+
+
+def test_ctrl_c_ends_the_watch_with_the_dataset(tmp_path):
+    live = tmp_path / "live" / "duck.mcap"
+    live.parent.mkdir()
+    shutil.copy(DUCK, live)
+    events, naps = [], []
+
+    def sleep(seconds):
+        naps.append(seconds)
+        if len(naps) == 3:
+            raise KeyboardInterrupt
+
+    with Watch([live], events.append, output=tmp_path / "m", clock=FakeClock()) as watch:
+        result = watch.run(sleep=sleep)
+    assert naps == [0.5, 0.5, 0.5]
+    assert events[-1].kind == "end" and events[-1].doc["reason"] == "interrupted"
+    assert result.path == tmp_path / "m" and Mission.open(tmp_path / "m").streams
+
+
+def test_idle_ends_the_watch_on_the_clock_it_is_given(tmp_path):
+    live = tmp_path / "duck.mcap"
+    shutil.copy(DUCK, live)
+    events = []
+    with Watch([live], events.append, params=WatchParams(idle_s=3.0),
+               clock=FakeClock()) as watch:
+        watch.run(sleep=lambda s: None)  # the fake clock advances 1 s a poll
+    assert events[-1].doc["reason"] == "no growth for 3 s"
+
+
+def test_a_method_without_online_step_is_refused():
+    from dataclasses import replace
+
+    from cptlogs.errors import WatchError
+    from cptlogs.replay.methods import get_method
+    from cptlogs.watch.replay import check_online
+
+    offline = replace(get_method("siz_m"), online_kernel="")
+    with pytest.raises(WatchError, match="method siz_m has no online step"):
+        check_online(offline)
