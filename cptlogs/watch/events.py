@@ -4,8 +4,8 @@ for people and a JSON object.
 :func:`live_events` lists every event of a :class:`~cptlogs.watch.replay.LiveReplay` in
 the order they happened: each LCDP as it becomes known (at ``t_eval``) and the method's
 evaluation there, the first declaration (the object ``cptlogs declare --json`` prints
-for that moment), and with ``verbose`` the runs of hits (once they end) and the
-behaviour changes.  Events are a pure function of the settled samples, so the list of a
+for that moment), and with ``verbose`` the first hit of each contact and the behaviour
+changes.  Events are a pure function of the settled samples, so the list of a
 later snapshot starts with the list of an earlier one unless the data before the
 horizon changed (:mod:`cptlogs.watch.session` says so).  :func:`notice` and
 :func:`revised` are the other events.
@@ -21,12 +21,13 @@ import numpy as np
 from cptlogs.geo import LocalFrame
 from cptlogs.humanfmt import count, latlon
 from cptlogs.replay.declare import Declaration, declaration_of
+from cptlogs.replay.lcdp import contact_lost, lam_ns
 from cptlogs.replay.lcdpmethod import ONLINE_LCDP_COLUMNS
 from cptlogs.replay.method import Evaluations
 from cptlogs.timefmt import NS_PER_S
 from cptlogs.watch.replay import LiveReplay
 
-ORDER = ("hits", "behavior", "lcdp", "evaluation", "declaration")
+ORDER = ("hit", "behavior", "lcdp", "evaluation", "declaration")
 """The live events' kinds, in the order events at the same time are listed."""
 
 
@@ -91,11 +92,16 @@ def _value(value: Any) -> Any:
     return None if math.isnan(value) else value
 
 
+def _m(value: float) -> str:
+    """Metres to a decimal, never ``-0.0``."""
+    return f"{round(value, 1) + 0.0:.1f}"
+
+
 def _place(x: float | None, y: float | None, frame: LocalFrame | None) -> tuple[str, dict]:
     """A position as text (with lat/lon when the mission has an origin) and as JSON."""
     if x is None or y is None:
         return "no position", {}
-    text, doc = f"({x:.1f}, {y:.1f}) m", {}
+    text, doc = f"({_m(x)}, {_m(y)}) m", {}
     if frame is not None:
         lat, lon = (float(v) for v in frame.to_latlon(x, y))
         text, doc = f"{text}, {latlon(lat, lon)}", {"lat": lat, "lon": lon}
@@ -107,8 +113,8 @@ def _lcdp_event(i: int, row: dict, frame: LocalFrame | None) -> Event:
     doc = {"lcdp": i + 1, "t_last_s": row["t_last_s"], "x_m": row["x_m"], "y_m": row["y_m"],
            **ll, "t_eval_s": row["t_eval_s"]}
     return Event("lcdp", row["t_eval_s"],
-                 f"LCDP {i + 1} at {row['t_last_s']:.1f} s ({row['x_m']:.1f}, "
-                 f"{row['y_m']:.1f}) m", doc)
+                 f"LCDP {i + 1} at {row['t_last_s']:.1f} s ({_m(row['x_m'])}, "
+                 f"{_m(row['y_m'])}) m", doc)
 
 
 def _evaluation_event(live: LiveReplay, row: dict, frame: LocalFrame | None,
@@ -128,8 +134,8 @@ def _evaluation_event(live: LiveReplay, row: dict, frame: LocalFrame | None,
     elif row["est_x_m"] is None:
         head = f"{live.method.name} at {t:.1f} s: no estimate"
     else:
-        head = (f"{live.method.name} at {t:.1f} s: estimate ({row['est_x_m']:.1f}, "
-                f"{row['est_y_m']:.1f}) m")
+        head = (f"{live.method.name} at {t:.1f} s: estimate ({_m(row['est_x_m'])}, "
+                f"{_m(row['est_y_m'])}) m")
     if row["declared"]:
         where, _ = _place(row["est_x_m"], row["est_y_m"], frame)
         head += (f": would declare {where}; the first declaration stands" if again
@@ -156,24 +162,25 @@ def declaration_at(live: LiveReplay, i: int | None = None) -> Declaration:
 
 
 def _hit_events(live: LiveReplay) -> list[Event]:
-    """One event per run of consecutive hit samples that a later sample ended."""
+    """One event per contact's first hit: a hit ``lam_s`` or more after the hit before
+    it (the LCDP rule's gap; every hit after a sample without one for a method without
+    ``lam_s``)."""
     s = live.streams
-    hit = s.hit.astype(np.int8)
-    edges = np.diff(np.concatenate(([0], hit, [0])))
-    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    hits = np.flatnonzero(s.hit)
+    lam_s = getattr(live.params, "lam_s", None)
+    if lam_s is None:
+        starts = hits[np.diff(np.concatenate(([-2], hits))) > 1]
+    else:
+        gaps = np.diff(np.concatenate(([np.iinfo(np.int64).min // 2], s.t_ns[hits])))
+        starts = hits[contact_lost.py_func(gaps, lam_ns(lam_s))]
     units = live.mission.meta.chem.units
     events = []
-    for a, b in zip(starts, ends, strict=True):
-        if b >= len(hit):
-            continue  # still in contact: the run has not ended
-        t0, t1 = s.t_ns[a] / NS_PER_S, s.t_ns[b - 1] / NS_PER_S
-        peak = float(np.max(s.value[a:b]))
-        x, y = float(s.x_m[a]), float(s.y_m[a])
-        text = (f"hits {t0:.1f}-{t1:.1f} s: {count(int(b - a), 'sample')}, peak {peak:g} "
-                f"{units} from ({x:.1f}, {y:.1f}) m")
-        events.append(Event("hits", float(t1), text, {
-            "t_first_s": float(t0), "t_last_s": float(t1), "samples": int(b - a),
-            "peak": peak, "x_m": x, "y_m": y}))
+    for i in starts:
+        t, value = s.t_ns[i] / NS_PER_S, float(s.value[i])
+        x, y = float(s.x_m[i]), float(s.y_m[i])
+        events.append(Event("hit", float(t), f"hit at {t:.1f} s ({_m(x)}, {_m(y)}) m: "
+                                            f"{value:.3g} {units}, a new contact",
+                            {"t_s": float(t), "value": value, "x_m": x, "y_m": y}))
     return events
 
 

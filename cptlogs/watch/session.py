@@ -28,7 +28,14 @@ from cptlogs.ingest import IngestResult
 from cptlogs.replay.method import Method
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
 from cptlogs.timefmt import NS_PER_S
-from cptlogs.watch.events import Event, declaration_at, live_events, notice, revised
+from cptlogs.watch.events import (
+    ORDER,
+    Event,
+    declaration_at,
+    live_events,
+    notice,
+    revised,
+)
 from cptlogs.watch.gate import LagGate
 from cptlogs.watch.live import IngestOptions, LiveInputs, Snapshot
 from cptlogs.watch.replay import check_online, live_replay
@@ -176,11 +183,16 @@ class Watch:
         own: the behaviour log is not waited for (it records changes, not samples), so a
         change may arrive after later events and is reported when it does."""
         basis = _basis(mission)
-        for group, reported in self.reported.items():
-            self._extend(reported, [e for e in events if _group(e) == group], basis)
+        new = [e for group, reported in self.reported.items()
+               for e in self._extend(reported, [e for e in events if _group(e) == group],
+                                     basis)]
         self.basis = basis
+        for event in sorted(new, key=lambda e: (e.t_s, ORDER.index(e.kind))):
+            self._say(event)
 
-    def _extend(self, reported: list[Event], events: list[Event], basis: dict) -> None:
+    def _extend(self, reported: list[Event], events: list[Event], basis: dict) -> list[Event]:
+        """The events of ``events`` beyond ``reported`` (added to it), after saying which
+        reported ones no longer hold."""
         same = 0
         for old, new in zip(reported, events, strict=False):
             if old != new:
@@ -189,9 +201,8 @@ class Watch:
         if same < len(reported):
             self._say(revised(reported[same], len(reported) - same, _why(self.basis, basis)))
             del reported[same:]
-        for event in events[same:]:
-            self._say(event)
-            reported.append(event)
+        reported.extend(events[same:])
+        return events[same:]
 
 
 def _group(event: Event) -> str:

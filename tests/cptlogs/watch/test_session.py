@@ -184,7 +184,8 @@ def test_the_events_do_not_depend_on_the_chunks(simulated, tmp_path):
     runs = [watch_in_chunks([simulated["alog"]], tmp_path / str(seed), seed, chunks, options)
             for seed, chunks in ((5, 9), (6, 15), (7, 1))]
     reported = [r for _, r, _ in runs]
-    assert any(e.kind == "hits" for e in reported[0])
+    contacts = sum(e.kind == "hit" for e in reported[0])  # each ends in one LCDP
+    assert contacts - sum(e.kind == "lcdp" for e in reported[0]) in (0, 1)
     assert any(e.kind == "behavior" for e in reported[0])
     assert reported[0] == reported[1] == reported[2]
     live = [[e for e in events if e.kind not in ("end", "behavior")] for events, _, _ in runs]
