@@ -65,3 +65,11 @@ def test_measured_gives_the_unit_after_a_space_and_n_a_alone_for_nan():
     assert measured(0.5, ".3f") == "0.500"
     assert measured(12.3456, ".2f", "%") == "12.35 %"
     assert measured(float("nan"), ".2f", "m") == "n/a"
+
+
+def test_latlon_gives_hemispheres_and_five_decimals():
+    from cptlogs.humanfmt import latlon
+
+    assert latlon(36.1832991, -75.7497645) == "36.18330 N 75.74976 W"
+    assert latlon(-33.9, 151.2) == "33.90000 S 151.20000 E"
+    assert latlon(0.0, 0.0) == "0.00000 N 0.00000 E"
