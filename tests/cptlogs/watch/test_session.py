@@ -302,3 +302,22 @@ def test_a_method_without_online_step_is_refused():
     offline = replace(get_method("siz_m"), online_kernel="")
     with pytest.raises(WatchError, match="method siz_m has no online step"):
         check_online(offline)
+
+
+@pytest.mark.parametrize("offset", [1000, 516_633 + 1 + 7])  # in chunk 1's data; chunk 2's length
+def test_a_damaged_mcap_being_written_ends_as_ingest_reads_it(tmp_path, offset):
+    damaged = bytearray(DUCK.read_bytes())
+    damaged[offset] ^= 0x40
+    log = tmp_path / "damaged.mcap"
+    log.write_bytes(bytes(damaged))
+    events, reported, targets = watch_in_chunks([log], tmp_path, seed=9, chunks=8)
+    reference = ingest(targets, tmp_path / "ingested")
+    assert_same_dataset(tmp_path / "watched", tmp_path / "ingested")
+    assert not all(p.complete for p in reference.mission.meta.provenance)
+    result = declare(reference.mission)
+    evaluations = [e.doc for e in reported if e.kind == "evaluation"]
+    assert [d["t_eval"] for d in evaluations] == result.lcdps["t_eval_s"].tolist()
+    assert [d["declared"] for d in evaluations] == result.lcdps["declared"].tolist()
+    end = events[-1].doc
+    assert {k: end[k] for k in DECLARATION_KEYS} == {
+        k: result.to_json()[k] for k in DECLARATION_KEYS}
