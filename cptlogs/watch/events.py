@@ -46,8 +46,9 @@ class Event:
         return {"event": self.kind, **self.doc}
 
 
-def notice(text: str, kind: str = "notice") -> Event:
-    """A notice: a file restarted, a stream behind, what the watch waits for, ..."""
+def notice(text: str, kind: str) -> Event:
+    """A notice of ``kind``: ``restart`` (a file read again), ``lag`` (a stream behind or
+    back), ``silent`` (an input not growing, or again), ``waiting`` (what is missing)."""
     return Event(kind, None, text, {"message": text})
 
 

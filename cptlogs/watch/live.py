@@ -84,12 +84,9 @@ class LiveInputs:
             t.close()
         shutil.rmtree(self.folder, ignore_errors=True)
 
-    def poll(self) -> Poll:
-        """Read what every input gained."""
-        result = Poll()
-        for t in self.tailed:
-            result += t.poll()
-        return result
+    def poll(self) -> list[Poll]:
+        """Read what every input gained: one :class:`Poll` per input."""
+        return [t.poll() for t in self.tailed]
 
     def snapshot(self) -> Snapshot:
         """The ingest of the complete records read so far (nothing written)."""

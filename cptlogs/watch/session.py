@@ -50,16 +50,18 @@ class WatchParams:
     """How the watch follows: ``idle_s``, seconds without growth of any input that end it
     (``None``: only Ctrl-C); ``max_lag_s``, log seconds a stream may fall behind the
     furthest before it is no longer waited for (``None``: wait to the end;
-    :mod:`cptlogs.watch.gate`); ``poll_s``, seconds between polls; ``verbose``: hits and
-    behaviour changes too."""
+    :mod:`cptlogs.watch.gate`); ``poll_s``, seconds between polls; ``silent_s``, seconds
+    after which an input that stopped growing while another grows is reported;
+    ``verbose``: hits and behaviour changes too."""
 
     idle_s: float | None = None
     max_lag_s: float | None = None
     poll_s: float = 0.5
+    silent_s: float = 30.0
     verbose: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("idle_s", "max_lag_s", "poll_s"):
+        for name in ("idle_s", "max_lag_s", "poll_s", "silent_s"):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise WatchError(f"{name} must be a finite number of seconds above 0, got "
@@ -92,6 +94,8 @@ class Watch:
         self.basis: dict[str, Any] | None = None
         self.waiting: str | None = None
         self.last_growth = clock()
+        self.grown: dict[Path, float] = {}
+        self.silent: set[Path] = set()
         self.status = "waiting for data"
 
     def close(self) -> None:
@@ -107,16 +111,34 @@ class Watch:
     def step(self) -> bool:
         """Poll the inputs once and report what is new; False once they have not grown
         for ``idle_s``."""
-        polled = self.live.poll()
-        for line in polled.restarts:
-            self._say(notice(line, "restart"))
+        polls = self.live.poll()
         now = self.clock()
-        if polled.read or polled.restarts:
+        for path, polled in zip(self.live.paths, polls, strict=True):
+            for line in polled.restarts:
+                self._say(notice(line, "restart"))
+            if polled.read or polled.restarts:
+                self.grown[path] = now
+        self._silence(now)
+        if any(p.read or p.restarts for p in polls):
             self.last_growth = now
-        if polled.added or polled.restarts:
+        if any(p.added or p.restarts for p in polls):
             self._update(self.live.snapshot())
         idle = self.params.idle_s
         return idle is None or now - self.last_growth < idle
+
+    def _silence(self, now: float) -> None:
+        """Say once when an input that grew has not grown for ``silent_s`` while another
+        has, and when it grows again."""
+        latest = max(self.grown.values(), default=None)
+        for path, t in self.grown.items():
+            quiet = latest - t >= self.params.silent_s
+            if quiet and path not in self.silent:
+                self.silent.add(path)
+                self._say(notice(f"{path}: no new data for {duration(now - t)} while another "
+                                 "log grows", "silent"))
+            elif not quiet and path in self.silent:
+                self.silent.discard(path)
+                self._say(notice(f"{path}: growing again", "silent"))
 
     def run(self, sleep: Callable[[float], None] = time.sleep) -> IngestResult:
         """Poll until the inputs stop growing for ``idle_s`` or Ctrl-C, then

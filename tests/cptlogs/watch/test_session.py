@@ -321,3 +321,23 @@ def test_a_damaged_mcap_being_written_ends_as_ingest_reads_it(tmp_path, offset):
     end = events[-1].doc
     assert {k: end[k] for k in DECLARATION_KEYS} == {
         k: result.to_json()[k] for k in DECLARATION_KEYS}
+
+
+def test_an_input_that_stops_growing_while_another_grows_is_reported(tmp_path):
+    a, b = tmp_path / "a.alog", tmp_path / "b.alog"
+    a.write_text("%% LOGSTART 1767225600.0\n")
+    b.write_text("%% LOGSTART 1767225600.0\n")
+    events = []
+    with Watch([a, b], events.append, params=WatchParams(silent_s=3.0),
+               clock=FakeClock()) as watch:
+        watch.step()  # both read at t = 2 s
+        for i in range(3):  # a grows at t = 3, 4, 5 s; b stays
+            with open(a, "a") as f:
+                f.write(f"{i}.0 NAV_X pNav 1\n")
+            watch.step()
+        with open(b, "a") as f:
+            f.write("0.0 NAV_Y pNav 1\n")
+        watch.step()
+    silent = [e.text for e in events if e.kind == "silent"]
+    assert silent == [f"{b}: no new data for 3 s while another log grows",
+                      f"{b}: growing again"]
