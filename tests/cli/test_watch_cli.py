@@ -71,3 +71,11 @@ def test_an_existing_output_is_refused_before_watching(tmp_path):
     (tmp_path / "out" / "notes.txt").write_text("mine")
     result = CliRunner().invoke(cli, ["watch", str(DUCK), "-o", str(tmp_path / "out")])
     assert result.exit_code == 2 and "cptlogs: error:" in result.stderr
+
+
+def test_json_lines_with_verbose_are_one_object_per_event(tmp_path):
+    result = CliRunner().invoke(cli, ["watch", str(DUCK), "--idle", "0.1", "--json", "-v"])
+    assert result.exit_code == 0, result.output
+    kinds = [json.loads(line)["event"] for line in result.output.splitlines()]
+    assert {"hit", "behavior", "lcdp", "evaluation", "declaration"} <= set(kinds)
+    assert kinds[-1] == "end" and kinds.count("declaration") == 1

@@ -341,3 +341,16 @@ def test_an_input_that_stops_growing_while_another_grows_is_reported(tmp_path):
     silent = [e.text for e in events if e.kind == "silent"]
     assert silent == [f"{b}: no new data for 3 s while another log grows",
                       f"{b}: growing again"]
+
+
+def test_a_writer_killed_in_the_middle_of_a_line(simulated, tmp_path):
+    """The alog ends inside a line: watch never reads it, and the end is ingest's (which
+    ignores that line and says so)."""
+    whole = simulated["alog"].read_bytes()
+    cut = tmp_path / "cut.alog"
+    cut.write_bytes(whole[:whole.rindex(b"\n", 0, len(whole) - 1) + 9])
+    options = IngestOptions(profile="moos-nav", origin="36.1833,-75.75")
+    events, _ = check_case([cut], tmp_path, seed=10, chunks=6, options=options)
+    assert not any(e.kind == "revised" for e in events)
+    reference = ingest(tmp_path / "live" / "cut.alog", None, **options.kwargs())
+    assert not reference.mission.meta.provenance[0].complete
