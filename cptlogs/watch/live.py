@@ -41,13 +41,16 @@ class IngestOptions:
     allow_disjoint: bool = False
     strict: bool = False
 
-    def kwargs(self, offsets: Mapping[str, float] | None = None) -> dict[str, Any]:
-        """The keyword arguments of ``ingest``, ``time_offsets`` replaced by ``offsets``."""
+    def kwargs(self, offsets: Mapping[str, float] | None = None,
+               live: bool = False) -> dict[str, Any]:
+        """The keyword arguments of ``ingest``, ``time_offsets`` replaced by ``offsets``;
+        ``live``: for a snapshot of files still being written, which are cut short by
+        nature, so ``strict`` applies to the finished files alone."""
         return dict(profile=self.profile, origin=self.origin, mission_id=self.mission_id,
                     time_offsets=dict(self.time_offsets if offsets is None else offsets),
                     declination_deg=self.declination_deg, ros_distro=self.ros_distro,
                     reference=self.reference, allow_disjoint=self.allow_disjoint,
-                    strict=self.strict)
+                    strict=self.strict and not live)
 
 
 @dataclass(frozen=True)
@@ -95,7 +98,8 @@ class LiveInputs:
             return Snapshot(None, f"{missing[0]}: waiting for the file")
         try:
             with _quiet():
-                return Snapshot(ingest(self.copies, None, **self.options.kwargs(self.offsets)))
+                return Snapshot(ingest(self.copies, None,
+                                       **self.options.kwargs(self.offsets, live=True)))
         except CptlogsError as err:
             return Snapshot(None, self._real_names(" ".join(str(err).split())))
 

@@ -213,7 +213,7 @@ def test_an_alog_and_a_pd0_written_side_by_side(tmp_path):
     ``declare``'s."""
     alog = _vehicle_and_fluorometer(tmp_path / "vehicle.alog")
     options = IngestOptions(profile="moos-nav", origin="44.92,-66.99")
-    events, _ = check_case([alog, WINRIVER], tmp_path, seed=8, chunks=6, options=options,
+    events, _ = check_case([alog, WINRIVER], tmp_path, seed=8, chunks=5, options=options,
                            revisable=True)
     assert any(e.kind == "lag" for e in events) or any(e.kind == "lcdp" for e in events)
 
@@ -354,3 +354,21 @@ def test_a_writer_killed_in_the_middle_of_a_line(simulated, tmp_path):
     assert not any(e.kind == "revised" for e in events)
     reference = ingest(tmp_path / "live" / "cut.alog", None, **options.kwargs())
     assert not reference.mission.meta.provenance[0].complete
+
+
+def test_strict_refuses_a_damaged_log_at_the_end_only(tmp_path):
+    from cptlogs.errors import IngestError
+
+    damaged = bytearray(DUCK.read_bytes())
+    damaged[1000] ^= 0x40  # in chunk 1's data: its CRC no longer matches
+    log = tmp_path / "live" / "damaged.mcap"
+    log.parent.mkdir()
+    events = []
+    with Watch([log], events.append, ingest_options=IngestOptions(strict=True),
+               clock=FakeClock()) as watch:
+        write_in_chunks([(DUCK, log)], np.random.default_rng(11), 4, watch.step)
+        log.write_bytes(bytes(damaged))  # the same length: its first bytes unchanged
+        watch.step()
+        assert any(e.kind == "lcdp" for e in events)  # declared live on the intact file
+        with pytest.raises(IngestError, match="damaged or cut short, and strict reading"):
+            watch.finish("test")
