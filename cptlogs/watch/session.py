@@ -25,6 +25,7 @@ from cptlogs.errors import WatchError
 from cptlogs.files.outputs import check_output
 from cptlogs.humanfmt import count, duration
 from cptlogs.ingest import IngestResult
+from cptlogs.ingest.pipeline import as_input_paths
 from cptlogs.replay.method import Method
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
 from cptlogs.timefmt import NS_PER_S
@@ -83,9 +84,9 @@ class Watch:
                  ingest_options: IngestOptions | None = None, params: WatchParams | None = None,
                  declarer: Declarer = default_declarer,
                  clock: Callable[[], float] = time.monotonic) -> None:
-        self.live = LiveInputs(inputs, ingest_options or IngestOptions())
         if output is not None:
-            check_output(output, MISSION_OUTPUT, force, inputs=self.live.paths)
+            check_output(output, MISSION_OUTPUT, force, inputs=as_input_paths(inputs))
+        self.live = LiveInputs(inputs, ingest_options or IngestOptions())
         self.emit, self.output, self.force = emit, output, force
         self.params = params or WatchParams()
         self.declarer, self.clock = declarer, clock
