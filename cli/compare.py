@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 import click
 
+from cli.declarer_options import parse_method
 from cli.hints import name_flags
 from cptlogs.replay.methods import method_names
 
@@ -25,21 +26,6 @@ Examples:
   cptlogs compare out/mc300 --method siz_m --method siz_m:eps_m=3 -o out/compare.parquet
   cptlogs compare out/mc300/missions --json
   cptlogs compare --rows out/compare.parquet --seed 1"""
-
-
-def parse_method(text: str) -> "MethodSpec":
-    """``NAME`` or ``NAME:KEY=VALUE,KEY=VALUE`` as a :class:`MethodSpec` (values as text)."""
-    from cptlogs.replay.compare import MethodSpec
-
-    name, _, rest = text.partition(":")
-    params = {}
-    for item in filter(None, (p.strip() for p in rest.split(","))):
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip() or not value.strip():
-            raise click.BadParameter(f"{text!r}: expected NAME or NAME:KEY=VALUE,... "
-                                     "e.g. siz_m:eps_m=3,n_dec=4", param_hint="--method")
-        params[key.strip()] = value.strip()
-    return MethodSpec(name.strip(), params)
 
 
 @click.command(epilog=EXAMPLES)

@@ -1,15 +1,19 @@
 """``--method NAME`` and ``--param NAME=VALUE``: choosing a declaration
 method and its parameters on the command line (``declare``, ``sweep``, ``sim run``,
-``sim montecarlo``; ``docs/declarers.md``)."""
+``sim montecarlo``; ``docs/declarers.md``), and the repeatable ``--method
+NAME[:KEY=VALUE,...]`` of ``compare`` and ``report`` (:func:`parse_method`)."""
 
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from cli.hints import name_flags
 from cptlogs.errors import CptlogsError
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method, method_names
+
+if TYPE_CHECKING:
+    from cptlogs.replay.compare import MethodSpec
 
 
 class DeclarerOptionError(CptlogsError):
@@ -33,6 +37,21 @@ def parse_params(texts: tuple[str, ...]) -> dict[str, str]:
             raise DeclarerOptionError(f"--param {name} is given twice")
         values[name] = value
     return values
+
+
+def parse_method(text: str) -> "MethodSpec":
+    """``NAME`` or ``NAME:KEY=VALUE,KEY=VALUE`` as a :class:`MethodSpec` (values as text)."""
+    from cptlogs.replay.compare import MethodSpec
+
+    name, _, rest = text.partition(":")
+    params = {}
+    for item in filter(None, (p.strip() for p in rest.split(","))):
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip() or not value.strip():
+            raise click.BadParameter(f"{text!r}: expected NAME or NAME:KEY=VALUE,... "
+                                     "e.g. siz_m:eps_m=3,n_dec=4", param_hint="--method")
+        params[key.strip()] = value.strip()
+    return MethodSpec(name.strip(), params)
 
 
 def param_flags(method: Any, given: dict[str, str]) -> dict[str, str]:

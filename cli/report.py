@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from cli.siz_options import replay, siz_options
+from cli.siz_options import replays, report_options
 
 PATH = click.Path(path_type=Path)
 
@@ -14,10 +14,11 @@ EXAMPLES = """\b
 Examples:
   cptlogs report out/duck -o out/report.html
   cptlogs report out/duck --sweep out/sweep.parquet --montecarlo out/mc1000 -o out/all.html
-  cptlogs report out/duck --compare out/compare.parquet -o out/compare.html"""
+  cptlogs report out/duck --compare out/compare.parquet -o out/compare.html
+  cptlogs report out/duck --method siz_m --method likelihood --method upflow_cluster:k=2"""
 
 
-@siz_options
+@report_options
 @click.command(epilog=EXAMPLES)
 @click.argument("mission", type=click.Path(file_okay=False, path_type=Path))
 @click.option("-o", "--output", type=PATH, default=Path("report.html"), show_default=True,
@@ -47,6 +48,7 @@ def report(mission: Path, output: Path, sweep_file: Path | None, results: Path |
     sweep = SweepSection(read_sweep(sweep_file), str(sweep_file)) if sweep_file else None
     campaign = campaign_section(results) if results else None
     compared = CompareSection(read_compare(comparison), str(comparison)) if comparison else None
-    write_report(report_html(m, replay(m, **siz), sweep, campaign, compare=compared), output,
-                 force=force)
+    results = replays(m, **siz) or [None]
+    write_report(report_html(m, results[0], sweep, campaign, compare=compared,
+                             others=results[1:]), output, force=force)
     click.echo(f"wrote {output}")

@@ -1,8 +1,10 @@
 """The declarer options of ``cptlogs declare`` (``--method --param`` and the SIZ_M options
 ``--eps --n-dec --n-m --n-ini --lam --threshold --estimate``), attached unchanged to
 ``plot map``, ``plot lcdp`` and ``report`` so the figures show exactly what ``declare``
-with the same options gives, and how they become a method and its parameters.  The
-replay is imported when a command runs: the help needs only the defaults."""
+with the same options gives, and how they become a method and its parameters;
+``report`` takes ``--method`` repeatable, as ``compare`` does (:func:`report_options`,
+:func:`replays`).  The replay is imported when a command runs: the help needs only the
+defaults."""
 
 from typing import TYPE_CHECKING, Any
 
@@ -13,6 +15,7 @@ from cli.declarer_options import (
     method_option,
     param_flags,
     param_option,
+    parse_method,
     parse_params,
 )
 from cli.hints import name_flags, option_flag
@@ -69,6 +72,47 @@ def siz_options(command: click.Command) -> click.Command:
 
     command.params.extend(p for p in declare.params if p.name in NAMES)
     return command
+
+
+def report_options(command: click.Command) -> click.Command:
+    """The declare command's declarer options with ``--method`` repeatable, each
+    ``NAME[:KEY=VALUE,...]`` as for ``compare`` (use above ``@...command``)."""
+    from cli.replay import declare
+
+    command.params.extend(p for p in declare.params if p.name in NAMES and p.name != "method")
+    command.params.append(click.Option(
+        ["--method", "methods"], multiple=True, metavar="NAME[:KEY=VALUE,...]",
+        help="Declaration method (repeatable: several are layers of the replay, each with "
+             "the parameters given after its name; cptlogs declare --help lists them)  "
+             f"[default: {DEFAULT_METHOD}, or a simulated mission's own]."))
+    return command
+
+
+def replays(mission: "Mission", methods: tuple[str, ...] = (), **options: Any
+            ) -> "list[Declaration] | None":
+    """The replays ``report`` asks for: with one ``--method`` (or none) the one
+    :func:`replay` of the declare options (its ``KEY=VALUE`` as ``--param``); with several,
+    each as ``compare`` replays it (exactly its parameters, ``--param`` and the SIZ options
+    not allowed); ``None`` when the mission lacks a stream the replay needs."""
+    from cptlogs.replay.compare import prepare_methods
+    from cptlogs.replay.lcdp import REQUIRED_STREAMS
+
+    specs = [parse_method(text) for text in methods]
+    if len(specs) <= 1:
+        spec = specs[0] if specs else None
+        param = (*options.pop("param"), *(f"{k}={v}" for k, v in
+                                          (spec.params.items() if spec else ())))
+        result = replay(mission, method=spec.name if spec else None, param=param, **options)
+        return None if result is None else [result]
+    given = [option_flag(o) for o, v in options.items() if v not in (None, ())]
+    if given:
+        raise DeclarerOptionError(f"{', '.join(given)} with several --method: give each "
+                                  "method its parameters as --method NAME:KEY=VALUE,...")
+    name_flags({key: "--method" for spec in specs for key in spec.params})
+    prepared = prepare_methods(specs)
+    if not set(REQUIRED_STREAMS) <= set(mission.streams):
+        return None
+    return [method.replay(mission) for method in prepared]
 
 
 def field_of(option: str) -> str:

@@ -11,6 +11,7 @@ equations and where every default comes from.
 """
 
 import math
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, replace
 from numbers import Real
 
@@ -219,14 +220,73 @@ def _replay(s, q, t_ns, hit, x, y, fe, fn):
 def replay_state(streams: Streams, params: LikelihoodParams) -> OnlineState:
     """The map after every sample of ``streams`` (the online step on each, with the
     position and flow there); missing bounds come from the track (:func:`with_track_bounds`)."""
+    state, q = _fresh(streams, params)
+    _replay(state, q, *_arrays(streams))
+    return state
+
+
+def _fresh(streams: Streams, params: LikelihoodParams) -> tuple[OnlineState, np.ndarray]:
+    """A fresh state sized for ``streams`` and the step's ``q`` (bounds from the track)."""
     announce_if_stale()
     params = with_track_bounds(params, streams.x_m, streams.y_m)
     span_ns = int(streams.t_ns[-1] - streams.t_ns[0])
     state = new_state(params, min(len(streams.t_ns),
                                   span_ns // round(params.obs_period_s * NS_PER_S) + 2))
-    _replay(state, online_vector(params), streams.t_ns, streams.hit, streams.x_m, streams.y_m,
-            streams.east_mps, streams.north_mps)
-    return state
+    return state, online_vector(params)
+
+
+def _arrays(streams: Streams) -> tuple[np.ndarray, ...]:
+    return (streams.t_ns, streams.hit, streams.x_m, streams.y_m, streams.east_mps,
+            streams.north_mps)
+
+
+@numba.njit(cache=True)
+def _replay_until(s, q, start, rows, t_ns, hit, x, y, fe, fn):
+    """The online step from sample ``start`` on until the state holds ``rows``
+    evaluations; returns the index of the next sample (``len(t_ns)`` at the end)."""
+    i = start
+    while i < len(t_ns) and s.n[lk.N_ROWS] < rows:
+        lk.online_step(s, q, t_ns[i], hit[i], 0.0, x[i], y[i], fe[i], fn[i])
+        i += 1
+    return i
+
+
+def posterior(log_map: np.ndarray) -> np.ndarray:
+    """The normalised posterior (probability per cell, summing to 1) of a log-posterior map,
+    as :func:`likelihood_kernel.evaluate` normalises it: cells more than
+    :data:`likelihood_kernel.NEGLIGIBLE_LOG` below the maximum count as 0."""
+    best = np.max(log_map)
+    if not math.isfinite(best):  # every cell ruled out (an absurd kappa): no posterior
+        return np.zeros_like(log_map)
+    p = np.exp(log_map - best)
+    p[log_map <= best - lk.NEGLIGIBLE_LOG] = 0.0
+    return p / p.sum()
+
+
+def posterior_maps(streams: Streams, params: LikelihoodParams,
+                   rows: Iterable[int]) -> Iterator[tuple[int, np.ndarray]]:
+    """The posterior map (:func:`posterior` of the grid, ``[i, j]`` = cell ``i`` east,
+    ``j`` north of the grid's origin) right after each evaluation ``rows`` names (0-based,
+    in the order of :func:`replay`'s), as ``(row, map)``, from the same online step as
+    :func:`replay`.  An evaluation the next one's sample also makes (a bin closed late by
+    a sample that closes its own bin) has no map of its own and is left out.  The grid's
+    bounds are those of :func:`with_track_bounds` (:func:`grid_bounds`)."""
+    state, q = _fresh(streams, params)
+    arrays = _arrays(streams)
+    start = 0
+    for row in sorted(set(rows)):
+        start = _replay_until(state, q, start, row + 1, *arrays)
+        if state.n[lk.N_ROWS] == row + 1:
+            yield row, posterior(state.grid)
+        elif state.n[lk.N_ROWS] <= row:
+            return
+
+
+def grid_bounds(streams: Streams, params: LikelihoodParams) -> tuple[float, float, float]:
+    """The grid's origin ``(x_min_m, y_min_m)`` (its first cell's lower-left corner, m) and
+    ``cell_m`` as the replay of ``params`` over ``streams`` uses them."""
+    bounded = with_track_bounds(params, streams.x_m, streams.y_m)
+    return bounded.x_min_m, bounded.y_min_m, bounded.cell_m
 
 
 def replay(streams: Streams, params: LikelihoodParams) -> Evaluations:

@@ -38,7 +38,7 @@ from cptlogs.report.mapplot import map_figure
 from cptlogs.report.montecarlo import montecarlo_figure
 from cptlogs.report.output import figure_bytes
 from cptlogs.report.quantities import cell_text, is_number, quantity_format
-from cptlogs.report.replaymodel import replay_model
+from cptlogs.report.replaymodel import declarer_labels, replay_model
 from cptlogs.report.sweepplot import sweep_figure
 
 log = logging.getLogger(__name__)
@@ -110,19 +110,22 @@ class CompareSection:
 def report_html(mission: Mission, result: Declaration | None,
                 sweep: SweepSection | None = None, montecarlo: MonteCarloSection | None = None,
                 dpi: float = REPORT_DPI, compare: CompareSection | None = None,
-                replay: bool = True) -> str:
+                replay: bool = True, others: Sequence[Declaration] = ()) -> str:
     """The report of ``mission`` (and of its replay ``result``, ``None`` when it cannot be
     replayed) as one HTML document; ``sweep``, ``montecarlo`` and ``compare`` add their
     sections.  ``replay`` adds the interactive replay of ``result`` when the optional
-    package Bokeh is installed (:mod:`cptlogs.report.replayview`; without it a log line
-    says how to install it)."""
+    package Bokeh is installed (:mod:`cptlogs.report.replayview`; without it one line of
+    the report and a log line say how to install it); ``others`` (more replays of
+    ``mission``, other declarers) are layers of their own in it and rows of a table of
+    the declarers."""
     parts = [f"<h1>cptlogs report: mission {_e(mission.meta.mission_id)}</h1>",
              f"<p>Made by cptlogs {_e(__version__)} from "
              f"<code>{_e(str(mission.path or '(in memory)'))}</code>.</p>",
              "<h2>Summary</h2>",
              f"<pre>{_e(summarize(mission).to_text(provenance=False))}</pre>",
              *_declaration(mission, result),
-             *(_replay(mission, result) if replay else []),
+             *_declarers(result, others),
+             *(_replay(mission, result, others) if replay else []),
              *_figures(mission, result, dpi),
              *_provenance(mission)]
     if mission.meta.attributes:
@@ -208,9 +211,22 @@ def _declaration(mission: Mission, result: Declaration | None) -> list[str]:
     return parts
 
 
-def _replay(mission: Mission, result: Declaration | None) -> list[str]:
-    """The interactive replay section; a note when there is nothing to replay, nothing
-    (and a log line) without Bokeh."""
+def _declarers(result: Declaration | None, others: Sequence[Declaration]) -> list[str]:
+    """With other declarers, one row per declarer: its outcome as ``declare`` reports it."""
+    if result is None or not others:
+        return []
+    results = [result, *others]
+    rows = [(label, r.declared, r.t_s, r.x_m, r.y_m, r.error_m, r.n_lcdps)
+            for label, r in zip(declarer_labels(results), results, strict=True)]
+    return ["<h2>Declarers replayed</h2>",
+            table_html(("declarer", "declared", "t_s", "x_m", "y_m", "error_m",
+                        "evaluations"), rows)]
+
+
+def _replay(mission: Mission, result: Declaration | None,
+            others: Sequence[Declaration] = ()) -> list[str]:
+    """The interactive replay section; a note when there is nothing to replay, and one
+    saying how to get it (and a log line) without Bokeh."""
     from cptlogs.report import replayview
 
     parts = ["<h2>Replay: the declaration in time</h2>"]
@@ -220,8 +236,8 @@ def _replay(mission: Mission, result: Declaration | None) -> list[str]:
         replayview.bokeh_version()
     except MissingExtraError as err:
         log.info("report without its interactive replay: %s", err)
-        return []
-    return [*parts, replayview.replay_html(replay_model(mission, result))]
+        return [*parts, _note(f"No interactive replay: {err}")]
+    return [*parts, replayview.replay_html(replay_model(mission, result, others))]
 
 
 def _figures(mission: Mission, result: Declaration | None, dpi: float) -> list[str]:

@@ -265,8 +265,9 @@ def box_members(result: Declaration, k: int) -> list[int]:
 def _draw_declaration(ax: Axes, result: Declaration) -> None:
     box = shown_box(result)
     first = box_members(result, box) if box is not None else []
-    layers.draw_lcdps(ax, result.lcdps, result.n_lcdps_seen if result.declared else None,
-                      first)
+    if result.method.per_lcdp:  # a method without LCDPs (likelihood) draws none
+        layers.draw_lcdps(ax, result.lcdps, result.n_lcdps_seen if result.declared else None,
+                          first)
     if box is not None:
         row = result.lcdps.iloc[box]
         label = (f"SIZ box at LCDP {box + 1} (R {row['r_m']:.1f} m)" if result.declared else

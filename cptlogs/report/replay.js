@@ -45,7 +45,27 @@
 
   function fmt(v, digits) { return v === null || v === undefined ? "n/a" : v.toFixed(digits); }
 
-  function start(model, doc, views) {
+  // A posterior layer's maps: the levels of snapshot k as log10(p / p_max) (NaN: none),
+  // the Bokeh image of it, made once per snapshot when first drawn.
+  function posteriorMaps(layer, bytes) {
+    const S = layer.snapshots, made = new Map();
+    const nd = Bokeh.require("core/util/ndarray");
+    const step = layer.decades / (layer.top_level - 1);
+    function image(k) {
+      if (!made.has(k)) {
+        const n = S.w[k] * S.h[k], v = new Float64Array(n);
+        for (let i = 0; i < n; i++) {
+          const level = bytes[S.offset[k] + i];
+          v[i] = level === 0 ? NaN : (level - 1) * step - layer.decades;
+        }
+        made.set(k, nd.ndarray(v, {shape: [S.h[k], S.w[k]]}));
+      }
+      return made.get(k);
+    }
+    return {t: floats(S.t_eval_s), image: image, S: S};
+  }
+
+  function start(model, doc, views, bytes) {
     const meta = model.meta;
     const found = new Map();
     const get = (name) => {
@@ -65,7 +85,15 @@
     const status = el("replay-status"), cursor = el("replay-cursor");
     const state = {t: NaN, lcdps: [], evaluation: null, held: [], members: [], box: null,
                    r_m: null, declared: false, event: -1, playing: false, speed: 1,
-                   lastRedrawMs: NaN, readyMs: NaN, ready: false};
+                   lastRedrawMs: NaN, readyMs: NaN, ready: false, others: [],
+                   snapshots: []};
+    // Every declarer's posterior layer (null for none): 0 the primary, k the k-th other.
+    const posteriors = [model.posterior, ...model.others.map((o) => o.posterior)].map(
+      (layer, k) => (layer ? {maps: posteriorMaps(layer, bytes[k]), source: get("posterior-" + k),
+                              drawn: -2} : null));
+    const others = model.others.map((o, i) => ({
+      o: o, k: i + 1, tLast: floats(o.lcdps.t_last_s), tEval: floats(o.evaluations.t_eval_s),
+      drawn: null, line: el("replay-layer-" + (i + 1))}));
 
     function utc(t) {
       const t0 = Date.parse(meta.t0_utc.slice(0, 23) + "Z");
@@ -114,9 +142,53 @@
       }
       const dec = meta.declared;
       set("declared", declared ? {x: [dec.x_m], y: [dec.y_m]} : {x: [], y: []});
+      set("estimate", estimate(E, ev));
       Object.assign(state, {lcdps: visible, evaluation: ev, held: held, members: members,
                             box: box, r_m: ev === null || !E.r_m ? null : E.r_m[ev],
                             declared: declared});
+    }
+
+    // The estimate of evaluation ev of the evaluations E (none before the first or NaN).
+    function estimate(E, ev) {
+      return ev === null || E.est_x_m[ev] === null ? {x: [], y: []}
+        : {x: [E.est_x_m[ev]], y: [E.est_y_m[ev]]};
+    }
+
+    // Declarer k's posterior map at t: the last snapshot at or before t.
+    function drawPosterior(k, t) {
+      const p = posteriors[k];
+      if (!p) return null;
+      const i = upto(p.maps.t, t) - 1;
+      if (i !== p.drawn) {
+        const S = p.maps.S;
+        p.source.data = i < 0 ? {image: [], x: [], y: [], dw: [], dh: []}
+          : {image: [p.maps.image(i)], x: [S.x_m[i]], y: [S.y_m[i]], dw: [S.dw_m[i]],
+             dh: [S.dh_m[i]]};
+        p.drawn = i;
+      }
+      return i < 0 ? null : i;
+    }
+
+    // Another declarer at t: its LCDPs formed, its estimate and its declared source.
+    function drawOther(d, t) {
+      const o = d.o, E = o.evaluations;
+      const nL = upto(d.tLast, t), k = upto(d.tEval, t) - 1;
+      const ev = k >= 0 ? k : null;
+      const declared = o.declared !== null && t >= o.declared.t_s;
+      const key = nL + "/" + ev + "/" + declared;
+      if (key !== d.drawn) {
+        set("d" + d.k + "-lcdps", {x: o.lcdps.x_m.slice(0, nL), y: o.lcdps.y_m.slice(0, nL)});
+        set("d" + d.k + "-estimate", estimate(E, ev));
+        set("d" + d.k + "-declared", declared ? {x: [o.declared.x_m], y: [o.declared.y_m]}
+          : {x: [], y: []});
+        d.line.textContent = (o.lcdps.t_last_s.length ? nL + " LCDPs formed; " : "")
+          + (ev === null ? "no evaluation yet" : "evaluation " + (ev + 1) + " at "
+             + E.t_eval_s[ev].toFixed(2) + " s" + (E.mass ? ", mass " + fmt(E.mass[ev], 3)
+               : "") + (E.declared[ev] ? ", declares" : ", no declaration"))
+          + (declared ? "; declared at " + o.declared.t_s.toFixed(2) + " s" : "");
+        d.drawn = key;
+      }
+      return {lcdps: nL, evaluation: ev, declared: declared};
     }
 
     let drawn = null;
@@ -134,6 +206,8 @@
       const declared = meta.declared !== null && t >= meta.declared.t_s;
       const key = nL + "/" + ev + "/" + declared;
       if (key !== drawn) { drawDeclarer(nL, ev, declared); drawn = key; }
+      state.others = others.map((d) => drawOther(d, t));
+      state.snapshots = posteriors.map((p, k) => drawPosterior(k, t));
       set("vehicle", vehicle ? {x: [vehicle[0]], y: [vehicle[1]]} : {x: [], y: []});
       const f = upto(flowT, t) - 1;
       const arrow = get("flow-arrow");
@@ -150,12 +224,21 @@
       slider.value = String(t);
       clock.textContent = "t " + t.toFixed(2) + " s (" + utc(t) + ")";
       const evText = ev === null ? "no evaluation yet" : "evaluation " + (ev + 1) + " at "
-        + E.t_eval_s[ev].toFixed(2) + " s: " + (E.r_m && E.r_m[ev] !== null
+        + E.t_eval_s[ev].toFixed(2) + " s: " + (E.r_m ? (E.r_m[ev] !== null
           ? "R " + E.r_m[ev].toFixed(2) + " m, eps " + meta.params.eps_m + " m, "
-          : "not evaluated, ") + (E.declared[ev] ? "declares" : "no declaration");
+          : "not evaluated, ") : "") + (E.declared[ev] ? "declares" : "no declaration");
       const at = state.event >= 0 && tEvents[state.event] === t
         ? "; event: " + model.events.kinds[state.event] : "";
-      status.textContent = nL + " LCDPs formed; " + evText
+      const own = el("replay-layer-0");
+      if (own) own.textContent = evText + (state.declared ? "; declared at "
+                                           + meta.declared.t_s.toFixed(2) + " s" : "");
+      const snap = state.snapshots[0], post = posteriors[0];
+      const postText = snap === null || snap === undefined ? "" : "; posterior of evaluation "
+        + (post.maps.S.evaluation[snap] + 1) + " (" + post.maps.S.t_eval_s[snap].toFixed(2)
+        + " s)" + (E.mass ? ", mass " + fmt(E.mass[post.maps.S.evaluation[snap]], 3)
+                   + " within " + meta.params.radius_m + " m of its mode" : "");
+      status.textContent = (L.n.length || !E.mass ? nL + " LCDPs formed; " : "") + evText
+        + postText
         + (state.declared ? "; declared source shown" : "") + at;
       flowText(f);
       state.lastRedrawMs = performance.now() - began;
@@ -238,6 +321,17 @@
     el("replay-next").addEventListener("click", () => step(1));
     el("replay-play").addEventListener("click", () => (state.playing ? pause() : play()));
     el("replay-speed").addEventListener("change", (e) => { state.speed = Number(e.target.value); });
+    // A declarer's checkbox shows or hides its layers (and their legend entries).
+    for (const box of document.querySelectorAll("#replay-layers input[data-names]")) {
+      box.addEventListener("change", () => {
+        for (const name of JSON.parse(box.dataset.names)) {
+          for (const n of [name, name.replace(/^layer-/, "entry-")]) {
+            const m = get(n);
+            if (m) m.visible = box.checked;
+          }
+        }
+      });
+    }
     document.addEventListener("keydown", (e) => {
       if (e.key !== "ArrowLeft" && e.key !== "ArrowRight") return;
       if (e.target && e.target.tagName === "SELECT") return;
@@ -255,13 +349,19 @@
 
   function dec0(meta) { return meta.declared ? meta.declared.t_s : meta.t_end_s; }
 
-  // Bokeh's library, inlined gzipped and base64-encoded: inflate it and run it.
-  async function loadBokeh() {
-    const packed = atob(document.getElementById("cptlogs-bokeh").textContent);
+  // Base64 text of gzipped bytes, inflated.
+  async function inflate(text) {
+    const packed = atob(text);
     const bytes = new Uint8Array(packed.length);
     for (let i = 0; i < packed.length; i++) bytes[i] = packed.charCodeAt(i);
     const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"));
-    (0, eval)(await new Response(stream).text());
+    return new Uint8Array(await new Response(stream).arrayBuffer());
+  }
+
+  // Bokeh's library, inlined gzipped and base64-encoded: inflate it and run it.
+  async function loadBokeh() {
+    const bytes = await inflate(document.getElementById("cptlogs-bokeh").textContent);
+    (0, eval)(new TextDecoder().decode(bytes));
   }
 
   async function main() {
@@ -270,7 +370,9 @@
     const model = JSON.parse(document.getElementById("cptlogs-replay-model").textContent);
     const item = JSON.parse(document.getElementById("cptlogs-replay-item").textContent);
     const views = await Bokeh.embed.embed_item(item, "cptlogs-replay-plot");
-    start(model, Bokeh.documents[Bokeh.documents.length - 1], views);
+    const layers = [model.posterior, ...model.others.map((o) => o.posterior)];
+    const bytes = await Promise.all(layers.map((l) => (l ? inflate(l.data) : null)));
+    start(model, Bokeh.documents[Bokeh.documents.length - 1], views, bytes);
   }
 
   main().catch((err) => console.error("cptlogs replay: " + err));

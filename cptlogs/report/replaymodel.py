@@ -8,11 +8,15 @@ box's members) are the replay's own table, every row of it, and the up-flow orde
 LCDPs each evaluation holds is the SIZ_M kernel's own (:func:`held_upflow`).  Only what
 is drawn and not used by the declarer is decimated: the track is simplified within
 :data:`TRACK_TOLERANCE_M`, hits are drawn as runs, and the fluorometer trace as its
-minimum and maximum per time bin.
+minimum and maximum per time bin.  Other declarers replayed over the same mission
+(:class:`OtherDeclarer`) are layers of their own: their LCDPs, evaluations and
+declaration, and for ``likelihood`` the posterior map at its evaluation times
+(:mod:`cptlogs.report.posteriorlayer`).
 """
 
 import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -27,6 +31,7 @@ from cptlogs.replay.declare import Declaration
 from cptlogs.replay.siz import siz_evaluate_box
 from cptlogs.report import layers, style
 from cptlogs.report.mapplot import ARROW_SHARE, drawn_runs, modes_at_nav
+from cptlogs.report.posteriorlayer import posterior_layer
 from cptlogs.report.simplify import simplify
 from cptlogs.timefmt import iso_utc, iso_utc_array
 
@@ -44,6 +49,35 @@ EVENT_KINDS = ("hit run", "LCDP", "evaluation", "behaviour", "declaration")
 """What the page's event stepping visits, as the events table names them."""
 COORD_DIGITS = 3
 """Decimals (mm, ms) of the drawn-only coordinates and times (track, hits, series)."""
+LIKELIHOOD_COLUMNS = ("mass", "mode_x_m", "mode_y_m", "n_detections")
+"""The ``likelihood`` evaluations' own columns the page shows (``likelihood_kernel``)."""
+OTHER_COLORS = tuple(style.OKABE_ITO[c] for c in ("sky blue", "bluish green", "vermillion",
+                                                   "orange", "blue"))
+"""The colours of the other declarers' layers, in the order given (then again)."""
+
+
+@dataclass(frozen=True)
+class OtherDeclarer:
+    """Another declarer's replay of the mission, drawn as its own layer: its ``label``
+    (the method, and the parameters in which it differs from its defaults), ``color``,
+    its LCDPs (an LCDP method's; none for another), its evaluations (``t_eval_s``,
+    ``declared``, ``est_x_m``, ``est_y_m``, and :data:`LIKELIHOOD_COLUMNS`), its
+    declaration (as the primary's in ``meta``) and its posterior layer (``likelihood``)."""
+
+    label: str
+    method: str
+    params: dict[str, Any]
+    color: str
+    lcdps: pd.DataFrame
+    evaluations: pd.DataFrame
+    declared: dict[str, Any] | None
+    posterior: dict[str, Any] | None
+
+    def to_json(self) -> dict[str, Any]:
+        return {"label": self.label, "method": self.method, "params": self.params,
+                "color": self.color, "lcdps": _columns(self.lcdps),
+                "evaluations": _columns(self.evaluations), "declared": self.declared,
+                "posterior": self.posterior}
 
 
 @dataclass(frozen=True)
@@ -73,10 +107,13 @@ class ReplayModel:
     flow: pd.DataFrame
     modes: pd.DataFrame
     events: pd.DataFrame
+    posterior: dict[str, Any] | None = None
+    others: tuple[OtherDeclarer, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """The JSON document of the page (NaN as ``null``)."""
-        return {"meta": self.meta,
+        return {"meta": self.meta, "posterior": self.posterior,
+                "others": [other.to_json() for other in self.others],
                 "track": {mode: lines.to_json() for mode, lines in self.track.items()},
                 "hits": self.hits.to_json(),
                 "lcdps": _columns(self.lcdps), "evaluations": _columns(self.evaluations),
@@ -85,18 +122,62 @@ class ReplayModel:
                 "modes": _columns(self.modes), "events": _columns(self.events)}
 
 
-def replay_model(mission: Mission, result: Declaration) -> ReplayModel:
-    """The replay of ``result`` (a replay of ``mission``, which has nav, chem and flow)."""
+def replay_model(mission: Mission, result: Declaration,
+                 others: Sequence[Declaration] = ()) -> ReplayModel:
+    """The replay of ``result`` (a replay of ``mission``, which has nav, chem and flow),
+    with ``others`` (more replays of ``mission``) as layers of their own."""
     at_nav = modes_at_nav(mission)
     track = track_lines(mission, at_nav)
     lcdps = lcdp_rows(mission, result)
     evaluations = evaluation_rows(result)
     hits = hit_runs(mission, result.threshold)
     modes = mode_runs(mission, at_nav)
+    labels = declarer_labels([result, *others])
+    layers_ = tuple(other_declarer(mission, other, label, OTHER_COLORS[k % len(OTHER_COLORS)])
+                    for k, (other, label) in enumerate(zip(others, labels[1:], strict=True)))
+    meta = _meta(mission, result, at_nav) | {"label": labels[0]}
     return ReplayModel(
-        meta=_meta(mission, result, at_nav), track=track, hits=hits, lcdps=lcdps,
+        meta=meta, track=track, hits=hits, lcdps=lcdps,
         evaluations=evaluations, chem=chem_envelope(mission), flow=flow_rows(mission),
-        modes=modes, events=events(lcdps, evaluations, hits, modes, result))
+        modes=modes, events=events(lcdps, evaluations, hits, modes, result, layers_),
+        posterior=posterior_layer(mission, result), others=layers_)
+
+
+def declarer_labels(results: Sequence[Declaration]) -> list[str]:
+    """Each replay's label: its method's name, then the parameters (but the threshold,
+    each mission's own by default) in which it differs from the method's defaults
+    (``siz_m eps_m=3.0``)."""
+    out = []
+    for result in results:
+        defaults = result.method.defaults()
+        changed = [f"{f.name}={getattr(result.params, f.name)}" for f in fields(defaults)
+                   if f.name != "threshold"
+                   and getattr(result.params, f.name) != getattr(defaults, f.name)]
+        out.append(" ".join([result.method.name, *changed]))
+    return out
+
+
+def other_declarer(mission: Mission, result: Declaration, label: str,
+                   color: str) -> OtherDeclarer:
+    """The layer of ``result``, another replay of ``mission``."""
+    lcdps = lcdp_rows(mission, result)[["t_last_s", "x_m", "y_m"]]
+    evaluations = evaluation_rows(result)
+    keep = [c for c in ("t_eval_s", "declared", "est_x_m", "est_y_m", *LIKELIHOOD_COLUMNS)
+            if c in evaluations]
+    return OtherDeclarer(label=label, method=result.method.name,
+                         params=result.params_json(), color=color, lcdps=lcdps,
+                         evaluations=evaluations[keep].reset_index(drop=True),
+                         declared=_declared(result),
+                         posterior=posterior_layer(mission, result))
+
+
+def _declared(result: Declaration) -> dict[str, Any] | None:
+    """The declaration as ``declare --json`` gives it (``None`` without one)."""
+    if not result.declared:
+        return None
+    return {"t_s": result.t_s, "x_m": result.x_m, "y_m": result.y_m,
+            "time_utc": result.time_utc, "lat": result.lat, "lon": result.lon,
+            "error_m": result.error_m}
 
 
 def _meta(mission: Mission, result: Declaration, modes: np.ndarray | None) -> dict[str, Any]:
@@ -106,11 +187,7 @@ def _meta(mission: Mission, result: Declaration, modes: np.ndarray | None) -> di
     speed = np.hypot(*mission.flow_at(mission.t_s("flow")))
     span = max(float(np.ptp(x)), float(np.ptp(y)), 1.0)
     median = float(np.median(speed)) if len(speed) else 0.0
-    declared = None
-    if result.declared:
-        declared = {"t_s": result.t_s, "x_m": result.x_m, "y_m": result.y_m,
-                    "time_utc": result.time_utc, "lat": result.lat, "lon": result.lon,
-                    "error_m": result.error_m}
+    declared = _declared(result)
     return {
         "mission": mission.meta.mission_id, "t0_utc": iso_utc(mission.meta.t0_ns),
         "time_label": style.time_label(mission),
@@ -211,12 +288,16 @@ def lcdp_rows(mission: Mission, result: Declaration) -> pd.DataFrame:
 
 
 def evaluation_rows(result: Declaration) -> pd.DataFrame:
-    """Every evaluation: ``t_eval_s``, ``declared``, the estimate, and for SIZ_M ``r_m``,
+    """Every evaluation: ``t_eval_s``, ``declared``, the estimate, for ``likelihood`` its
+    :data:`LIKELIHOOD_COLUMNS`, and for SIZ_M ``r_m``,
     the box corners (``box`` as ``[[x, y] x 4]``), ``members`` (the box's LCDPs, 0-based,
     most up-flow first) and ``held`` (:func:`held_upflow`)."""
     table = result.lcdps
     rows = pd.DataFrame({"t_eval_s": table["t_eval_s"], "declared": table["declared"],
                          "est_x_m": table["est_x_m"], "est_y_m": table["est_y_m"]})
+    for name in LIKELIHOOD_COLUMNS:
+        if name in table:
+            rows[name] = table[name]
     if "r_m" not in table:
         return rows
     corners = np.stack([table[[f"box_x{i}_m", f"box_y{i}_m"]].to_numpy(float)
@@ -286,17 +367,20 @@ def mode_runs(mission: Mission, modes: np.ndarray | None) -> pd.DataFrame:
 
 
 def events(lcdps: pd.DataFrame, evaluations: pd.DataFrame, hits: TimedLines,
-           modes: pd.DataFrame, result: Declaration) -> pd.DataFrame:
+           modes: pd.DataFrame, result: Declaration,
+           others: Sequence[OtherDeclarer] = ()) -> pd.DataFrame:
     """The times the page steps to, in order, one row per time: ``t_s`` and ``kinds``
-    (:data:`EVENT_KINDS` happening then, joined by ``", "``)."""
+    (:data:`EVENT_KINDS` happening then, joined by ``", "``; another declarer's
+    declaration is ``"declaration: LABEL"``, after the primary's)."""
     starts = hits.t_s[np.r_[True, np.isnan(hits.x_m[:-1])]] if len(hits.t_s) else []
     declared = [result.t_s] if result.declared else []
     parts = [(starts, "hit run"), (lcdps["t_last_s"], "LCDP"),
              (evaluations["t_eval_s"], "evaluation"), (modes["t0_s"].iloc[1:], "behaviour"),
              (declared, "declaration")]
+    parts += [([o.declared["t_s"]], f"declaration: {o.label}") for o in others if o.declared]
     table = pd.concat([pd.DataFrame({"t_s": np.asarray(t, float), "kind": kind})
                        for t, kind in parts])
-    table["order"] = table["kind"].map(EVENT_KINDS.index)
+    table["order"] = table["kind"].map({kind: k for k, (_, kind) in enumerate(parts)})
     table = table.sort_values(["t_s", "order"], kind="stable")
     joined = table.groupby("t_s", sort=True)["kind"].agg(lambda k: ", ".join(dict.fromkeys(k)))
     return pd.DataFrame({"t_s": joined.index.to_numpy(float), "kinds": joined.to_numpy()})

@@ -7,7 +7,9 @@ and base64-encoded (0.47 MB instead of 1.27 MB; the page inflates it with the br
 'cptlogs[report]'``), imported when it runs (:class:`~cptlogs.errors.MissingExtraError`
 without it).  The map and the time series are Bokeh figures whose sources start empty;
 ``replay.js`` fills them for the slider's time from the model's JSON
-(``docs/report.md``, *Interactive replay*).
+(``docs/report.md``, *Interactive replay*).  Each declarer's layers (the primary's LCDPs,
+box and declared source; another's LCDPs, estimate and declared source; a
+``likelihood`` posterior map) are named in its checkbox, which shows and hides them.
 """
 
 import base64
@@ -30,6 +32,11 @@ SPEEDS = (1, 2, 5, 10, 20, 50, 100)
 """Playback speeds offered (times real time)."""
 HELD_COLOR = style.OKABE_ITO["blue"]
 MEMBER_COLOR = style.OKABE_ITO["reddish purple"]
+POSTERIOR_PALETTE = "Cividis256"
+POSTERIOR_ALPHA = 0.6
+LAYER = """<label class="replay-layer"><input type="checkbox" checked data-declarer="{k}"
+data-names="{names}"> <span style="color: {color}">&#9632;</span> {label}:
+<span id="replay-layer-{k}"></span></label>"""
 CONTROLS = """
 <div class="replay-controls">
 <button id="replay-play" type="button">Play</button>
@@ -51,6 +58,9 @@ STYLE = """
   font-variant-numeric: tabular-nums; }
 #replay-status, #replay-readout { font-size: 0.9em; margin: 0.3em 0; height: 1.4em;
   white-space: nowrap; overflow: hidden; text-overflow: ellipsis; contain: strict; }
+#replay-layers { font-size: 0.9em; margin: 0.3em 0; contain: strict; }
+.replay-layer { display: block; height: 1.4em; white-space: nowrap; overflow: hidden;
+  text-overflow: ellipsis; }
 """
 
 
@@ -67,7 +77,8 @@ def replay_html(model: ReplayModel) -> str:
     """The replay section's HTML (controls, plots, model, Bokeh's and the page's scripts)."""
     embed = _bokeh("bokeh.embed")
     resources = _bokeh("bokeh.resources")
-    layout = _bokeh("bokeh.layouts").column(_map(model), *_series(model))
+    plot, groups = _map(model)
+    layout = _bokeh("bokeh.layouts").column(plot, *_series(model))
     item = embed.json_item(layout, "cptlogs-replay-plot")
     bokeh_js = resources.Resources(mode="inline", components=["bokeh"]).js_raw[0]
     packed = base64.b64encode(gzip.compress(bokeh_js.encode("utf-8"), 9, mtime=0))
@@ -75,12 +86,26 @@ def replay_html(model: ReplayModel) -> str:
     script = files("cptlogs.report").joinpath("replay.js").read_text(encoding="utf-8")
     return "\n".join([
         f"<style>{STYLE}</style>",
-        '<div id="cptlogs-replay">', CONTROLS.format(speeds=speeds),
+        '<div id="cptlogs-replay">', CONTROLS.format(speeds=speeds), _layers(model, groups),
         '<div id="cptlogs-replay-plot"></div>', "</div>",
         _json_script("cptlogs-replay-model", model.to_json()),
         _json_script("cptlogs-replay-item", item),
         f'<script type="application/octet-stream" id="cptlogs-bokeh">{packed.decode()}</script>',
         f"<script>{script}</script>"])
+
+
+def _layers(model: ReplayModel, groups: list[list[str]]) -> str:
+    """One checkbox per declarer when there are several: it shows and hides the models
+    named in ``data-names``; its line gives the declarer's state at t."""
+    if not model.others:
+        return ""
+    colors = [style.DECLARED_COLOR, *(o.color for o in model.others)]
+    labels = [model.meta["label"], *(o.label for o in model.others)]
+    rows = [LAYER.format(k=k, names=html.escape(json.dumps(names)), color=color,
+                         label=html.escape(label))
+            for k, (names, color, label) in enumerate(zip(groups, colors, labels, strict=True))]
+    return (f'<div id="replay-layers" style="height: {1.4 * len(rows):.1f}em">'
+            + "".join(rows) + "</div>")
 
 
 def _json_script(element_id: str, doc: Any) -> str:
@@ -116,6 +141,18 @@ def _map(model: ReplayModel) -> Any:
                                legend_label="true source"))
     p.x_range = bm.DataRange1d(renderers=whole, range_padding=0.05)
     p.y_range = bm.DataRange1d(renderers=whole, range_padding=0.05)
+    posteriors = [model.posterior, *(o.posterior for o in model.others)]
+    groups: list[list[str]] = [[] for _ in posteriors]
+    mapper = bm.LinearColorMapper(palette=POSTERIOR_PALETTE, nan_color="rgba(0, 0, 0, 0)",
+                                  low=-6.0, high=0.0)
+    for k, layer in enumerate(posteriors):
+        if layer is not None:
+            mapper.low = -layer["decades"]
+            groups[k].append(_posterior(p, k, mapper).name)
+    if any(layer is not None for layer in posteriors):
+        p.add_layout(bm.ColorBar(color_mapper=mapper, height=8, title_text_font_size="10px",
+                                 title="posterior per cell, decades below the map's maximum"),
+                     "below")
     _layer(p, "line", "hits", "odor hits (runs)", color=style.HIT_COLOR, line_width=7,
            line_alpha=0.55, line_cap="round")
     for mode, color in _track_colors(model).items():
@@ -124,19 +161,32 @@ def _map(model: ReplayModel) -> Any:
                           x_start="x0", y_start="y0", x_end="x1", y_end="y1",
                           line_color=style.FLOW_COLOR, line_width=2,
                           source=_named(_empty("x0", "y0", "x1", "y1"), "flow-arrow")))
-    _layer(p, "patch", "box", "SIZ box", fill_color=None, line_color=style.BOX_COLOR,
-           line_width=2)
-    p.add_layout(bm.LabelSet(x="x", y="y", text="text", y_offset=6, text_font_size="11px",
-                             source=_named(_empty("x", "y", "text"), "box-label")))
-    _layer(p, "scatter", "held", "held (last n_m)", size=15, fill_color=None,
-           line_color=HELD_COLOR, line_width=2)
-    _layer(p, "scatter", "members", "n_dec most up-flow", size=11, color=MEMBER_COLOR)
+    mine = groups[0]
+    mine.append(_layer(p, "patch", "box", "SIZ box", fill_color=None,
+                       line_color=style.BOX_COLOR, line_width=2).name)
+    mine.append(_label_set(p, "box-labels", x="x", y="y", text="text", y_offset=6,
+                           source=_named(_empty("x", "y", "text"), "box-label")))
+    mine.append(_layer(p, "scatter", "held", "held (last n_m)", size=15, fill_color=None,
+                       line_color=HELD_COLOR, line_width=2).name)
+    mine.append(_layer(p, "scatter", "members", "n_dec most up-flow", size=11,
+                       color=MEMBER_COLOR).name)
     lcdps = _named(_empty("x", "y", "n", "t_last", "utc", "f_dir", "rank", "in_box"), "lcdps")
     dots = _layer(p, "scatter", lcdps, "LCDPs formed", size=7, color=style.LCDP_COLOR)
-    p.add_layout(bm.LabelSet(x="x", y="y", text="n", x_offset=5, y_offset=4, source=lcdps,
-                             text_font_size="11px"))
-    _layer(p, "scatter", "declared", "declared source", marker="star", size=20,
-           color=style.DECLARED_COLOR, line_color="black")
+    mine.append(dots.name)
+    mine.append(_label_set(p, "lcdp-labels", x="x", y="y", text="n", x_offset=5, y_offset=4,
+                           source=lcdps))
+    mine.append(_layer(p, "scatter", "estimate", "estimate at t", marker="cross", size=14,
+                       line_width=2, color="black").name)
+    mine.append(_layer(p, "scatter", "declared", "declared source", marker="star", size=20,
+                       color=style.DECLARED_COLOR, line_color="black").name)
+    for k, other in enumerate(model.others, start=1):
+        groups[k] += [
+            _layer(p, "scatter", f"d{k}-lcdps", None, size=9, fill_color=None,
+                   line_color=other.color, line_width=2).name,
+            _layer(p, "scatter", f"d{k}-estimate", None, marker="cross", size=14,
+                   line_width=2, color=other.color).name,
+            _layer(p, "scatter", f"d{k}-declared", f"declared: {other.label}", marker="star",
+                   size=20, color=other.color, line_color="black").name]
     _layer(p, "scatter", "vehicle", "vehicle", marker="circle", size=9, fill_color="white",
            line_color="black", line_width=2)
     p.add_tools(bm.HoverTool(renderers=[dots], tooltips=[
@@ -147,23 +197,40 @@ def _map(model: ReplayModel) -> Any:
     p.legend.click_policy = "hide"
     p.legend.label_text_font_size = "10px"
     p.legend.background_fill_alpha = 0.7
-    return p
+    return p, groups
 
 
-def _layer(p: Any, glyph: str, source: Any, label: str, **style_: Any) -> Any:
+def _layer(p: Any, glyph: str, source: Any, label: str | None, **style_: Any) -> Any:
     """A glyph of ``p`` drawing ``source`` (a source, or the name of a new empty x/y one)
-    with a legend entry of its own: an empty copy of the glyph that never changes and
-    shows and hides the drawn one by its name, so the legend refers to nothing that
-    changes (Bokeh redraws a legend, a canvas per entry, whenever a model it refers to
-    changes: it was most of a redraw's time)."""
+    with a legend entry of its own (none without ``label``): an empty copy of the glyph
+    that never changes and shows and hides the drawn one by its name, so the legend
+    refers to nothing that changes (Bokeh redraws a legend, a canvas per entry, whenever
+    a model it refers to changes: it was most of a redraw's time)."""
     if isinstance(source, str):
         source = _named(_empty("x", "y"), source)
     name = f"layer-{source.name}"
     drawn = getattr(p, glyph)("x", "y", source=source, name=name, **style_)
-    entry = getattr(p, glyph)([np.nan], [np.nan], legend_label=label, **style_)
-    entry.js_on_change("visible", _bokeh("bokeh.models").CustomJS(
-        code=f"cb_obj.document.get_model_by_name({json.dumps(name)}).visible = cb_obj.visible;"))
+    if label is not None:
+        entry = getattr(p, glyph)([np.nan], [np.nan], legend_label=label,
+                                  name=f"entry-{source.name}", **style_)
+        entry.js_on_change("visible", _bokeh("bokeh.models").CustomJS(
+            code=f"cb_obj.document.get_model_by_name({json.dumps(name)}).visible = "
+                 "cb_obj.visible;"))
     return drawn
+
+
+def _label_set(p: Any, name: str, **kwargs: Any) -> str:
+    """A label set of ``p`` named ``name`` (11 px text); returns its name."""
+    p.add_layout(_bokeh("bokeh.models").LabelSet(name=name, text_font_size="11px", **kwargs))
+    return name
+
+
+def _posterior(p: Any, k: int, mapper: Any) -> Any:
+    """The image of declarer ``k``'s posterior map (``replay.js`` fills it)."""
+    source = _named(_empty("image", "x", "y", "dw", "dh"), f"posterior-{k}")
+    return p.image(image="image", x="x", y="y", dw="dw", dh="dh", source=source,
+                   color_mapper=mapper, global_alpha=POSTERIOR_ALPHA,
+                   name=f"layer-posterior-{k}")
 
 
 def _track_colors(model: ReplayModel) -> dict[str, str]:

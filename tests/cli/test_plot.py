@@ -4,6 +4,7 @@ The mission (as in test_replay.py): LCDPs at (30,0) (20,1) (21,-1) (19.5,0.5) (4
 in an east flow; with the defaults SIZ_M declares at 38 s the mean of LCDPs 2-4.
 """
 
+import importlib
 import json
 import re
 import struct
@@ -17,6 +18,7 @@ from click.testing import CliRunner
 from PIL import Image
 
 from cli.main import cli
+from cptlogs import imports
 from cptlogs.dataset import Mission, Origin, Source
 from cptlogs.replay.sweep import SweepGrid, sweep, write_sweep
 from sim.params import SimParams
@@ -180,6 +182,48 @@ def test_report_on_the_duck_sample(tmp_path):
     text = (tmp_path / "duck.html").read_text(encoding="utf-8")
     online = json.loads((SAMPLES / "duck_mission.online.json").read_text())  # the vehicle's
     assert "duck-sample" in text and f"error {online['error_m']:.1f} m" in text
+
+
+def test_report_with_several_methods_takes_each_ones_parameters_after_its_name(mission,
+                                                                             tmp_path):
+    out = tmp_path / "r.html"
+    result = run("report", mission, "-o", out, "--method", "siz_m:eps_m=3",
+                 "--method", "upflow_cluster:k=2")
+    assert result.exit_code == 0, result.output
+    text = out.read_text(encoding="utf-8")
+    # the hand-worked mission: SIZ_M declares at 38 s; upflow_cluster k=2 at LCDP 3
+    # (20, 1) and (21, -1) are 2.24 m apart, within radius_m 4: at its t_eval 25 s
+    assert "<h2>Declarers replayed</h2>" in text
+    assert re.search(r"<td>siz_m eps_m=3.0</td><td>yes</td><td class=\"num\">38.00</td>",
+                     text)
+    assert re.search(r"<td>upflow_cluster k=2</td><td>yes</td><td class=\"num\">25.00</td>",
+                     text)
+    both = run("report", mission, "-o", out, "--force", "--method", "siz_m",
+               "--method", "likelihood", "--eps", 3)
+    assert both.exit_code == 2
+    assert "--eps with several --method: give each method its parameters as --method " \
+        "NAME:KEY=VALUE,..." in both.stderr
+    twice = run("report", mission, "-o", out, "--force", "--method", "siz_m",
+                "--method", "siz_m")
+    assert twice.exit_code == 2 and "is given twice" in twice.stderr
+
+
+def test_report_without_the_report_extra_is_static_and_says_how(mission, tmp_path,
+                                                                  monkeypatch):
+    real = importlib.import_module
+
+    def import_module(name, *args):  # as without cptlogs[report]: no Bokeh to import
+        if name.partition(".")[0] == "bokeh":
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        return real(name, *args)
+
+    monkeypatch.setattr(imports.importlib, "import_module", import_module)
+    result = run("report", mission, "-o", tmp_path / "r.html")
+    assert result.exit_code == 0, result.output
+    text = (tmp_path / "r.html").read_text(encoding="utf-8")
+    assert "<script" not in text and text.count("<img ") == 3
+    assert "No interactive replay: " in text and "pip install &#x27;cptlogs[report]&#x27;" in text
+    assert "report without its interactive replay" in result.stderr
 
 
 def write_campaign(path: Path) -> Path:

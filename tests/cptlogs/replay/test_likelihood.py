@@ -16,7 +16,9 @@ from cptlogs.replay.likelihood import (
     grid_shape,
     new_state,
     online_vector,
+    posterior_maps,
     replay_state,
+    with_track_bounds,
 )
 from cptlogs.replay.method import Streams
 
@@ -200,6 +202,27 @@ def test_the_offline_replay_bounds_the_grid_by_the_track_and_evaluates_every_bin
     assert len(table) == 70 and table.t_eval_s.iloc[0] == 51.0 and table.t_eval_s.iloc[-1] == 120
     assert table.n_detections.tolist()[:3] == [2, 2, 2] and table.n_detections.iloc[-1] == 6
     assert table.mass.between(0, 1).all() and table.declared.dtype == bool
+
+
+def test_the_posterior_maps_are_the_replays_own_at_each_evaluation():
+    m = mission([50.0, 50.1, 61.3, 70.0, 80.2, 90.0])
+    params = replace(PARAMS, min_hits=2, margin_m=10.0)
+    streams = Streams.of(m)
+    table = METHOD.replay(streams, params).table
+    maps = dict(posterior_maps(streams, params, [0, 9, 30, len(table) - 1]))
+    assert sorted(maps) == [0, 9, 30, len(table) - 1]
+    sx, sy = centres(with_track_bounds(params, streams.x_m, streams.y_m))
+    for row, p in maps.items():
+        assert p.sum() == pytest.approx(1.0)
+        mode = np.unravel_index(np.argmax(p), p.shape)  # the evaluation's mode and mass
+        assert (sx[mode], sy[mode]) == (table.mode_x_m[row], table.mode_y_m[row])
+        disc = np.hypot(sx - sx[mode], sy - sy[mode]) <= params.radius_m
+        assert p[disc].sum() == pytest.approx(table.mass[row], rel=1e-9)
+    log_map = replay_state(streams, params).grid  # the map after the last evaluation
+    want = np.exp(log_map - log_map.max())
+    want[log_map <= log_map.max() - 40] = 0.0  # left out of the normalisation, as evaluate does
+    assert maps[len(table) - 1] == pytest.approx(want / want.sum(), rel=1e-12, abs=1e-300)
+    assert len(dict(posterior_maps(streams, params, [len(table)]))) == 0  # none that late
 
 
 @pytest.mark.parametrize(("change", "match"), [

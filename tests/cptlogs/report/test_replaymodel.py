@@ -1,6 +1,7 @@
 """The replay's data model: the replay's own LCDPs and evaluations, every one, against the
 hand-worked mission of conftest.py; what is decimated stays within its tolerance."""
 
+import importlib
 import itertools
 import json
 import logging
@@ -9,6 +10,7 @@ import re
 import numpy as np
 import pytest
 
+from cptlogs import imports
 from cptlogs.dataset import Mission
 from cptlogs.errors import MissingExtraError
 from cptlogs.replay.declare import declare
@@ -125,17 +127,34 @@ def test_the_fluorometer_envelope_keeps_every_excursion(fig_mission):
     assert sorted(env["value"].nlargest(3)) == [2.0, 3.0, 9.0]
 
 
-def test_without_bokeh_the_report_is_static_and_a_log_line_says_how(fig_mission, monkeypatch,
-                                                                      caplog):
-    def missing():
-        raise MissingExtraError("bokeh", "report", "the report's interactive replay")
+def without_bokeh(monkeypatch) -> None:
+    """Make the lazy import of Bokeh (``cptlogs.imports.optional_module``) fail as it does
+    when ``cptlogs[report]`` is not installed."""
+    real = importlib.import_module
 
-    monkeypatch.setattr(replayview, "bokeh_version", missing)
+    def import_module(name, *args):
+        if name.partition(".")[0] == "bokeh":
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        return real(name, *args)
+
+    monkeypatch.setattr(imports.importlib, "import_module", import_module)
+
+
+def test_without_bokeh_the_report_is_static_and_one_line_says_how(fig_mission, monkeypatch,
+                                                                   caplog):
+    without_bokeh(monkeypatch)
+    with pytest.raises(MissingExtraError, match=r"pip install 'cptlogs\[report\]'"):
+        replayview.bokeh_version()
     mission = fig_mission()
     with caplog.at_level(logging.INFO, logger="cptlogs"):
         text = report_html(mission, declare(mission), dpi=30)
     assert "pip install 'cptlogs[report]'" in caplog.text
-    assert "cptlogs-replay" not in text and "<h2>Map</h2>" in text
+    assert "cptlogs-replay" not in text and "<script" not in text
+    assert text.count("<img ") == 3  # map, flow, LCDPs: the static report whole
+    notes = re.findall(r'<p class="note">([^<]*)</p>', text)
+    assert [n for n in notes if "replay" in n] == [
+        "No interactive replay: the report&#x27;s interactive replay needs the optional "
+        "package &#x27;bokeh&#x27;: install it with: pip install &#x27;cptlogs[report]&#x27;"]
 
 
 def test_a_mission_without_behaviour_source_or_declaration_gets_its_section(fig_mission):
