@@ -10,7 +10,8 @@ from pathlib import Path
 import click
 
 from cli.siz_options import replay, siz_options
-from cptlogs.export import FORMATS, export_format
+from cli.writers import WriterChoice, summaries
+from cptlogs.export.registry import EXPORT, lookup
 
 EXAMPLES = """\b
 Examples:
@@ -18,16 +19,14 @@ Examples:
   cptlogs export out/duck --to geojson -o out/duck.geojson --eps 3
   cptlogs export out/duck --to kml -o out/duck.kml
   cptlogs export out/sci --to csv -o out/sci-csv
-  cptlogs export out/duck --to mcap -o out/duck-foxglove.mcap"""
-
-FORMAT_HELP = "; ".join(f"{name}: {f.summary}" for name, f in sorted(FORMATS.items()))
+  cptlogs export out/duck --to foxglove -o out/duck-foxglove.mcap"""
 
 
 @siz_options
 @click.command("export", epilog=EXAMPLES)
 @click.argument("mission", type=click.Path(file_okay=False, path_type=Path))
-@click.option("--to", "to", required=True, type=click.Choice(sorted(FORMATS)),
-              help=f"Output format ({FORMAT_HELP}).")
+@click.option("--to", "to", required=True, type=WriterChoice(EXPORT),
+              help=f"Output format ({summaries(EXPORT)}).")
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
               help="Output file (a folder for csv).")
 @click.option("--force", is_flag=True, help="Replace an existing output cptlogs wrote.")
@@ -37,7 +36,7 @@ def export_cmd(mission: Path, to: str, output: Path, force: bool, **siz) -> None
     from cptlogs.export import export
     from cptlogs.files.outputs import check_output
 
-    check_output(output, export_format(to).output_kind(), force, inputs=(mission,))
+    check_output(output, lookup(to, EXPORT).output_kind(), force, inputs=(mission,))
     m = Mission.open(mission)
     export(m, to, output, declaration=replay(m, **siz), force=force)
     click.echo(f"wrote {output}")

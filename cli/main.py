@@ -31,7 +31,8 @@ COMMANDS = {
     "plot": ("cli.plot:plot", "One figure: map, flow, lcdp, sweep, montecarlo, compare, plume."),
     "report": ("cli.report:report", "Write a one-file HTML report of a mission."),
     "sim": ("cli.sim:sim", "Simulate missions: one run, or a Monte Carlo campaign."),
-    "export": ("cli.export:export_cmd", "Export a mission: NetCDF-CF, GeoJSON, KML, CSV, MCAP."),
+    "export": ("cli.export:export_cmd",
+               "Export a mission: NetCDF-CF, GeoJSON, KML, CSV, Foxglove."),
 }
 
 

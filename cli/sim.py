@@ -11,23 +11,16 @@ from cli.declarer_options import sim_declarer_options, sim_params
 from cli.hints import HintGroup
 from cli.montecarlo import montecarlo
 from cli.spelling import SpellingCommand, parse_origin
-from cptlogs.imports import attribute
+from cli.writers import WriterChoice, summaries
+from cptlogs.export.registry import RAW_LOG, lookup
 
 PATH = click.Path(path_type=Path)
-EXPORT_KINDS = {"mcap": "cptlogs.files.outputs:MCAP",
-                "csv": "cptlogs.export.rawlog:CSV_OUTPUT",
-                "alog": "cptlogs.export.alogwrite:ALOG_OUTPUT",
-                "bag": "cptlogs.export.bagwrite:BAG",
-                "rosbag2": "cptlogs.export.bagwrite:ROSBAG2"}
-"""Each ``--export`` format and its output kind (``"module:attribute"``, imported when
-the command runs)."""
-
 SNAPSHOTS_FLAG = "--snapshots"
 """The flag that writes filament and flow-grid snapshots (what ``plot plume`` draws)."""
 
 RUN_EXAMPLES = """\b
 Examples:
-  cptlogs sim run --seed 7 -o out/sim7 --export mcap out/sim7.mcap
+  cptlogs sim run --seed 7 -o out/sim7 --export mcap-log out/sim7.mcap
   cptlogs sim run --seed 3 --origin 36.18,-75.75 --mission-id duck-sim -o out/sim3
   cptlogs sim run --seed 7 --method upflow_cluster --param k=4 -o out/sim7-cluster"""
 
@@ -47,10 +40,10 @@ def sim() -> None:
 @click.option(SNAPSHOTS_FLAG, "snapshots", type=float, metavar="EVERY_S",
               help="Also write filament and flow-grid snapshots every EVERY_S s  "
                    "[default: none].")
-@click.option("--export", "exports", type=(click.Choice(list(EXPORT_KINDS)), PATH),
+@click.option("--export", "exports", type=(WriterChoice(RAW_LOG), PATH),
               multiple=True, metavar="FORMAT PATH",
-              help="Also write the raw logs: mcap, csv, alog (MOOS), bag (ROS 1) or rosbag2 "
-                   "(ROS 2 bag folder); repeatable.")
+              help=f"Also write the run as a raw log that cptlogs ingest reads "
+                   f"({summaries(RAW_LOG)}); repeatable.")
 @click.option("--origin", metavar="LAT,LON",
               help="Origin of the local frame in degrees, e.g. 36.18,-75.75; adds lat/lon  "
                    "[default: none, local x/y only].")
@@ -67,20 +60,21 @@ def run_cmd(seed: int, params_file: Path | None, t_max: float | None, observe: b
     The vehicle declares online with the parameters' declarer (siz_m) unless --method
     names another; the mission records it, and cptlogs declare replays it."""
     from cptlogs.dataset.mission import MISSION_OUTPUT
+    from cptlogs.export import write_log
     from cptlogs.files.outputs import check_output
-    from sim.mission import export_logs, write_mission
+    from sim.mission import write_mission
     from sim.run import run
 
     params = sim_params(params_file, t_max, method, param)
     check_output(output, MISSION_OUTPUT, force, inputs=[params_file] if params_file else [])
     for i, (fmt, path) in enumerate(exports):
         others = [output, *(p for j, (_, p) in enumerate(exports) if j != i)]
-        check_output(path, attribute(EXPORT_KINDS[fmt]), force, inputs=others)
+        check_output(path, lookup(fmt, RAW_LOG).output_kind(), force, inputs=others)
     anchor = parse_origin(origin)
     result = run(params, seed, observe=observe, snapshot_every_s=snapshots)
     mission = write_mission(result, output, force=force, mission_id=mission_id, origin=anchor)
     for fmt, path in exports:
-        export_logs(mission, fmt, path, force=force)
+        write_log(mission, fmt, path, force=force)
     click.echo(result.summary())
     click.echo(f"wrote {output}" + "".join(f", {path} ({fmt})" for fmt, path in exports))
 

@@ -17,23 +17,24 @@ import json
 from pathlib import Path
 
 from cptlogs.dataset import Origin
+from cptlogs.export import write_log
 from cptlogs.files.atomic import atomic_file
-from sim.mission import export_logs, to_mission
+from sim.mission import to_mission
 from sim.params import SimParams
 from sim.run import run
 
 HERE = Path(__file__).resolve().parent
 DUCK_ORIGIN = Origin(36.1833, -75.75)
 SAMPLES = (
-    ("duck-sample", 16, DUCK_ORIGIN, "mcap", "duck_mission.mcap"),
-    ("sci-sample", 11, None, "csv", "sci_mission"),
+    ("duck-sample", 16, DUCK_ORIGIN, "mcap-log", "duck_mission.mcap"),
+    ("sci-sample", 11, None, "csv-log", "sci_mission"),
 )
 
 
 def make_sample(mission_id: str, seed: int, origin: Origin | None, fmt: str, name: str) -> None:
     """Simulate one sample, export its raw logs and record the online declaration."""
     mission = to_mission(run(SimParams(), seed), mission_id=mission_id, origin=origin)
-    export_logs(mission, fmt, HERE / name, force=True)
+    write_log(mission, fmt, HERE / name, force=True)
     online = mission.meta.attributes["simulator"]["online"]
     with atomic_file(HERE / f"{name.split('.')[0]}.online.json", force=True) as tmp:
         tmp.write_text(json.dumps({"mission_id": mission_id, "seed": seed, **online},

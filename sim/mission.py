@@ -41,7 +41,6 @@ from cptlogs.geo import LocalFrame
 from cptlogs.replay.declare import RECORDED_KEY
 from cptlogs.timefmt import NS_PER_S, parse_iso_ns, to_utc_series
 from sim.behaviours import MODE_NAMES
-from sim.errors import SimError
 from sim.run import SimResult
 
 T0_UTC = "2026-01-01T00:00:00Z"
@@ -148,17 +147,3 @@ def write_mission(result: SimResult, path: Path | str, force: bool = False,
                                tmp / name, compression="zstd")
     return replace(mission, path=path)
 
-
-def export_logs(mission: Mission, fmt: str, path: Path | str, force: bool = False) -> Path:
-    """Write ``mission`` as raw logs: ``mcap`` or ``csv`` folder in the default ingest layout,
-    ``alog`` (a MOOS-IvP alog in the ``moos-nav`` profile's variables), or ``bag`` (ROS 1)
-    or ``rosbag2`` (ROS 2 bag folder) in the topics of the ``ros2-*`` profiles."""
-    from cptlogs.export import write_csv, write_mcap
-    from cptlogs.export.alogwrite import write_alog
-    from cptlogs.export.bagwrite import write_bag, write_rosbag2
-
-    writers = {"mcap": write_mcap, "csv": write_csv, "alog": write_alog, "bag": write_bag,
-               "rosbag2": write_rosbag2}
-    if fmt not in writers:
-        raise SimError(f"export format {fmt!r}: expected one of {sorted(writers)}")
-    return writers[fmt](mission, path, force=force)

@@ -1,38 +1,49 @@
-"""Get a mission out: ``export(mission, to, path)`` writes it for the tools the field uses.
+"""Get a mission out: ``export(mission, to, path)`` writes it for the tools the field uses,
+``write_log(mission, name, path)`` as the raw log a vehicle would record.
 
-One module per format, each a ``write_*(mission, path, declaration=None, force=False)``
-function (``docs/export.md``):
+One module per format.  The dataset exports, each a ``write_*(mission, path,
+declaration=None, force=False)`` function (``docs/export.md``):
 
 - ``netcdf`` (:mod:`cptlogs.export.netcdf`): a CF-1.10 trajectory file, through xarray;
 - ``geojson`` (:mod:`cptlogs.export.geojson`) and ``kml`` (:mod:`cptlogs.export.kml`):
   the track, LCDPs, SIZ box and sources on a map (:mod:`cptlogs.export.features`);
 - ``csv`` (:mod:`cptlogs.export.tables`): one file per stream, the dataset's columns;
-- ``mcap`` (:mod:`cptlogs.export.foxglove`): Foxglove's LocationFix and GeoJSON map layers and
-  plot topics in the default ingest layout, so ``cptlogs ingest`` reads it back.
+- ``foxglove`` (:mod:`cptlogs.export.foxglove`): Foxglove's LocationFix and GeoJSON map
+  layers and plot topics in the default ingest layout, so ``cptlogs ingest`` reads it back.
 
-:data:`FORMATS` is the one table of them: a format is one entry, its writer and its
-output kind imported only when they are used, so the package itself is light (the
-command line lists the formats in its help without loading pandas).  The raw-log
-writers of the default ingest layouts (:mod:`cptlogs.export.rawlog`: ``write_mcap``,
-``write_csv``) are re-exported here, imported on first use.
+The raw logs, each a ``write_*(mission, path, force=False)`` function that ingest reads
+back: ``mcap-log`` and ``csv-log`` (:mod:`cptlogs.export.rawlog`, the default ingest
+layouts), ``alog`` (:mod:`cptlogs.export.alogwrite`), ``bag`` and ``rosbag2``
+(:mod:`cptlogs.export.bagwrite`).
+
+:mod:`cptlogs.export.registry` is the one table of them all (:data:`WRITERS`;
+:data:`FORMATS` the dataset exports, :data:`RAW_LOGS` the raw logs): a writer is one
+entry, imported only when it is used, so the package itself is light (the command line
+lists the formats in its help without loading pandas).  The names of
+:mod:`cptlogs.export.rawlog` (``write_mcap``, ``write_csv``) are re-exported here,
+imported on first use.
 """
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from cptlogs.errors import ExportError
+from cptlogs.export.registry import EXPORT, RAW_LOG, WRITERS, Writer, lookup, writers
 from cptlogs.imports import attribute
 
 if TYPE_CHECKING:
     from cptlogs.dataset.mission import Mission
-    from cptlogs.files.outputs import DirOutput, FileOutput
     from cptlogs.replay.declare import Declaration
 
 RAWLOG_NAMES = ("CSV_OUTPUT", "FIELDS", "layout_metadata", "write_csv", "write_mcap")
 """The names of :mod:`cptlogs.export.rawlog` re-exported here."""
 
-__all__ = ["FORMATS", "ExportFormat", "export", "export_format", *RAWLOG_NAMES]
+__all__ = ["FORMATS", "RAW_LOGS", "WRITERS", "Writer", "export", "write_log", *RAWLOG_NAMES]
+
+FORMATS = writers(EXPORT)
+"""Every dataset export by name (``cptlogs export --to NAME``)."""
+
+RAW_LOGS = writers(RAW_LOG)
+"""Every raw-log writer by name (``cptlogs sim run --export NAME``)."""
 
 
 def __getattr__(name: str) -> Any:
@@ -42,47 +53,10 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-@dataclass(frozen=True)
-class ExportFormat:
-    """One export format: its writer (``"module:function"``), its output kind
-    (``"module:attribute"``, a :class:`~cptlogs.files.outputs.FileOutput` or
-    :class:`~cptlogs.files.outputs.DirOutput`) and one line describing it."""
-
-    writer: str
-    output: str
-    summary: str
-
-    def output_kind(self) -> "FileOutput | DirOutput":
-        """What the output is (for :func:`cptlogs.files.outputs.check_output`), imported."""
-        return attribute(self.output)
-
-
-FORMATS: dict[str, ExportFormat] = {
-    "csv": ExportFormat("cptlogs.export.tables:write_tables", "cptlogs.export.rawlog:CSV_OUTPUT",
-                        "a folder of one CSV file per stream, the dataset's columns"),
-    "geojson": ExportFormat("cptlogs.export.geojson:write_geojson", "cptlogs.files.outputs:JSON",
-                            "RFC 7946 GeoJSON: track, LCDPs, SIZ box, sources"),
-    "kml": ExportFormat("cptlogs.export.kml:write_kml", "cptlogs.files.outputs:KML",
-                        "KML 2.2: track, LCDPs, SIZ box, sources"),
-    "mcap": ExportFormat("cptlogs.export.foxglove:write_foxglove", "cptlogs.files.outputs:MCAP",
-                         "Foxglove MCAP: map layers and plot topics, ingestible again"),
-    "netcdf": ExportFormat("cptlogs.export.netcdf:write_netcdf", "cptlogs.export.netcdf:NETCDF",
-                           "NetCDF-4, CF-1.10 trajectory"),
-}
-"""Every export format by name (``cptlogs export --to NAME``)."""
-
-
-def export_format(to: str) -> ExportFormat:
-    """The format named ``to``; raises :class:`ExportError` for an unknown name."""
-    if to not in FORMATS:
-        raise ExportError(f"unknown export format {to!r}: expected one of "
-                          f"{', '.join(sorted(FORMATS))}")
-    return FORMATS[to]
-
-
 def export(mission: "Mission", to: str, path: Path | str, declaration: "Declaration | None" = None,
            force: bool = False) -> Path:
-    """Write ``mission`` in the format ``to`` (a key of :data:`FORMATS`) to ``path``.
+    """Write ``mission`` as the dataset export ``to`` (a key of :data:`FORMATS`; the
+    deprecated ``"mcap"`` is ``"foxglove"``) to ``path``.
 
     ``declaration`` (from :func:`cptlogs.replay.declare.declare`, of this mission) gives
     the LCDPs, the SIZ box and the declared source; ``None``: the mission's default SIZ_M
@@ -94,9 +68,17 @@ def export(mission: "Mission", to: str, path: Path | str, declaration: "Declarat
     from cptlogs.export.sources import check_not_source
     from cptlogs.files.outputs import check_output
 
-    kind = export_format(to)
+    kind = lookup(to, EXPORT)
     if force:  # a path cptlogs may replace: not if it is a log the mission came from
         check_output(path, kind.output_kind(), force)
         check_not_source(mission, path)
-    writer = attribute(kind.writer)
-    return writer(mission, path, declaration=declaration, force=force)
+    return kind.function()(mission, path, declaration=declaration, force=force)
+
+
+def write_log(mission: "Mission", name: str, path: Path | str, force: bool = False) -> Path:
+    """Write ``mission`` as the raw log ``name`` (a key of :data:`RAW_LOGS`; the deprecated
+    ``"mcap"`` and ``"csv"`` are ``"mcap-log"`` and ``"csv-log"``) to ``path``, which
+    ``cptlogs ingest`` reads back with the entry's ``profiles``.  Atomic; an existing
+    ``path`` is replaced only with ``force``, and only when cptlogs wrote it.  Returns
+    ``path``."""
+    return lookup(name, RAW_LOG).function()(mission, path, force=force)

@@ -75,13 +75,13 @@ def test_refusals(mission_dir, tmp_path):
 
 
 def test_the_python_api_names_the_formats(tmp_path):
-    with pytest.raises(ExportError, match=r"unknown export format 'mcap2': expected one of "
-                                          r"csv, geojson, kml"):
+    with pytest.raises(ExportError, match=r"unknown dataset export format 'mcap2': expected one of "
+                                          r"csv, foxglove, geojson, kml"):
         export(small_mission(), "mcap2", tmp_path / "x")
     assert not (tmp_path / "x").exists()
 
 
-@pytest.mark.parametrize(("to", "writer"), [("mcap", write_mcap), ("csv", write_csv)])
+@pytest.mark.parametrize(("to", "writer"), [("foxglove", write_mcap), ("csv", write_csv)])
 def test_force_never_replaces_the_log_the_mission_came_from(tmp_path, to, writer):
     # before: the log (cptlogs' own MCAP or CSV, so stamped: the samples, a simulated
     # mission's logs) was replaced by the export, the mission's raw data lost

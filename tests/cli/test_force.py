@@ -126,9 +126,9 @@ def test_no_output_inside_the_mission_read(tmp_path, mission, command):
 
 def test_sim_outputs_may_not_overlap(tmp_path):
     out = tmp_path / "m"
-    refused(run("sim", "run", "--t-max", "5", "-o", out, "--export", "mcap", out / "log.mcap"),
+    refused(run("sim", "run", "--t-max", "5", "-o", out, "--export", "mcap-log", out / "log.mcap"),
             "lies inside")
-    refused(run("sim", "run", "--t-max", "5", "-o", out, "--export", "csv", out), "m")
+    refused(run("sim", "run", "--t-max", "5", "-o", out, "--export", "csv-log", out), "m")
     assert list(tmp_path.iterdir()) == []
 
 

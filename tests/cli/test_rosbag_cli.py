@@ -14,9 +14,9 @@ from click.testing import CliRunner
 from cli.main import cli
 from cptlogs import Mission
 from cptlogs.errors import MissingExtraError, OutputError
+from cptlogs.export import write_log
 from cptlogs.export.bagwrite import write_bag, write_rosbag2
 from cptlogs.ingest import ingest
-from sim.mission import export_logs
 from tests.conftest import assert_declares_as_online
 
 SAMPLES = Path(__file__).resolve().parents[2] / "data_samples"
@@ -35,7 +35,7 @@ def duck(tmp_path_factory):
 @pytest.mark.parametrize("fmt, name", [("bag", "duck.bag"), ("rosbag2", "duck_ros2")])
 def test_bag_export_replays_the_vehicle_declaration(tmp_path, duck, fmt, name):
     online = json.loads((SAMPLES / "duck_mission.online.json").read_text())
-    path = export_logs(duck, fmt, tmp_path / name)
+    path = write_log(duck, fmt, tmp_path / name)
     runner = CliRunner()
     res = runner.invoke(cli, ["ingest", str(path), *PROFILES, "-o", str(tmp_path / "m")])
     assert res.exit_code == 0, res.output

@@ -9,10 +9,7 @@ from click.testing import CliRunner
 
 import sim
 from cli.main import cli
-from cli.sim import EXPORT_KINDS
 from cptlogs.dataset import Mission
-from cptlogs.files.outputs import DirOutput, FileOutput
-from cptlogs.imports import attribute
 from cptlogs.jit.cache import announce_compiling
 from tests.conftest import assert_declares_as_online
 
@@ -41,8 +38,8 @@ def test_run_writes_a_mission_with_its_parameters(tmp_path):
 def test_exports_and_snapshots(tmp_path):
     out = tmp_path / "m"
     res = CliRunner().invoke(cli, ["sim", "run", "--params", _params(tmp_path), "-o", str(out),
-                                   "--export", "mcap", str(tmp_path / "m.mcap"),
-                                   "--export", "csv", str(tmp_path / "csv"),
+                                   "--export", "mcap-log", str(tmp_path / "m.mcap"),
+                                   "--export", "csv-log", str(tmp_path / "csv"),
                                    "--snapshots", "5"])
     assert res.exit_code == 0, res.output
     assert (tmp_path / "m.mcap").stat().st_size > 0
@@ -70,7 +67,7 @@ def test_existing_export_target_is_checked_before_simulating(tmp_path):
     (tmp_path / "m.mcap").write_bytes(b"old")
     res = CliRunner().invoke(cli, ["sim", "run", "--params", _params(tmp_path),
                                    "-o", str(tmp_path / "m"),
-                                   "--export", "mcap", str(tmp_path / "m.mcap")])
+                                   "--export", "mcap-log", str(tmp_path / "m.mcap")])
     assert res.exit_code == 2 and "m.mcap already exists" in res.output
     assert not (tmp_path / "m").exists()
     assert (tmp_path / "m.mcap").read_bytes() == b"old"
@@ -204,8 +201,3 @@ def test_bad_declarer_is_one_line(tmp_path, args, message):
     assert re.fullmatch(rf"cptlogs: error: .*{message}\n", res.stderr), res.stderr
     assert not (tmp_path / "m").exists()
 
-
-@pytest.mark.parametrize("fmt", sorted(EXPORT_KINDS))
-def test_every_export_format_names_an_output_kind(fmt):
-    # the kinds are imported only when sim run runs: a misspelt name would fail only then
-    assert isinstance(attribute(EXPORT_KINDS[fmt]), FileOutput | DirOutput)

@@ -8,12 +8,12 @@ import pandas as pd
 import pytest
 
 from cptlogs.dataset import Mission, Origin
-from cptlogs.errors import OutputExistsError
+from cptlogs.errors import ExportError, OutputExistsError
+from cptlogs.export import write_log
 from cptlogs.geo import LocalFrame
 from cptlogs.ingest import ingest
 from cptlogs.replay.declare import declare
-from sim.errors import SimError
-from sim.mission import FLOWFIELD_FILE, SNAPSHOT_FILE, export_logs, to_mission, write_mission
+from sim.mission import FLOWFIELD_FILE, SNAPSHOT_FILE, to_mission, write_mission
 from sim.params import SimParams
 from sim.run import run
 
@@ -76,8 +76,9 @@ def test_existing_output_needs_force(tmp_path):
 
 
 def test_unknown_export_format(tmp_path):
-    with pytest.raises(SimError, match="export format 'netcdf'"):
-        export_logs(to_mission(run(SHORT, 1)), "netcdf", tmp_path / "x")
+    with pytest.raises(ExportError, match="unknown raw log format 'netcdf': expected one of "
+                                          "alog, bag, csv-log, mcap-log, rosbag2"):
+        write_log(to_mission(run(SHORT, 1)), "netcdf", tmp_path / "x")
 
 
 def _same_declaration(offline, online):
@@ -98,10 +99,10 @@ def test_offline_replay_of_the_dataset_declares_as_the_vehicle_did(declared_run,
     _same_declaration(declare(mission, *p.declarer_spec()), declared_run)
 
 
-@pytest.mark.parametrize("fmt", ["mcap", "csv"])
+@pytest.mark.parametrize("fmt", ["mcap-log", "csv-log"])
 def test_export_ingest_declare_round_trip(declared_run, tmp_path, fmt):
     p = declared_run.params
-    raw = export_logs(to_mission(declared_run), fmt, tmp_path / f"raw.{fmt}")
+    raw = write_log(to_mission(declared_run), fmt, tmp_path / f"raw.{fmt}")
     mission = ingest([raw], None).mission
     assert (mission.meta.source.x_m, mission.meta.source.y_m) == (20.0, 0.0)
     _same_declaration(declare(mission, *p.declarer_spec()), declared_run)
@@ -126,7 +127,7 @@ def test_origin_adds_lat_lon(declared_run, tmp_path):
     assert LocalFrame(origin.lat, origin.lon).to_xy(source.lat, source.lon) == pytest.approx(
         (20.0, 0.0), abs=1e-6)
     # exported with lat/lon only, ingested and projected back: the same declaration
-    mission = ingest([export_logs(m, "mcap", tmp_path / "raw.mcap")], None).mission
+    mission = ingest([write_log(m, "mcap-log", tmp_path / "raw.mcap")], None).mission
     offline = declare(mission, *declared_run.params.declarer_spec())
     assert offline.declared and offline.n_lcdps_seen == declared_run.decl_n_lcdps
     assert (offline.x_m, offline.y_m) == pytest.approx(

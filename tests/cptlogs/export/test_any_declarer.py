@@ -65,7 +65,7 @@ def test_netcdf_names_the_method_and_has_no_lcdp_dimension(likely, tmp_path):
 
 def test_mcap_has_no_lcdp_topics(likely, tmp_path):
     duck, result = likely
-    with open(export(duck, "mcap", tmp_path / "d.mcap", result), "rb") as f:
+    with open(export(duck, "foxglove", tmp_path / "d.mcap", result), "rb") as f:
         topics = {c.topic for c in make_reader(f).get_summary().channels.values()}
     assert "/map/track" in topics and "/map/lcdps" not in topics and "/siz" not in topics
 
@@ -76,7 +76,7 @@ def test_upflow_cluster_lcdps_without_siz_boxes(clustered, tmp_path):
     lcdps = [f for f in doc["features"] if f["properties"]["kind"] == "lcdp"]
     assert len(lcdps) == result.n_lcdps and all("r_m" not in f["properties"] for f in lcdps)
     assert "siz_box" not in [f["properties"]["kind"] for f in doc["features"]]
-    with open(export(duck, "mcap", tmp_path / "d.mcap", result), "rb") as f:
+    with open(export(duck, "foxglove", tmp_path / "d.mcap", result), "rb") as f:
         reader = make_reader(f)
         topics = {c.topic for c in reader.get_summary().channels.values()}
         points = [json.loads(m.data) for _, c, m in reader.iter_messages()

@@ -26,7 +26,7 @@ def test_the_input_found_by_its_recorded_path_is_refused(logged):
     mission, log = logged
     with pytest.raises(OutputError, match=r"log.mcap holds the log 'logs/log.mcap' that "
                                           r"mission 'm1' was ingested from"):
-        export(mission, "mcap", log, force=True)
+        export(mission, "foxglove", log, force=True)
 
 
 def test_from_another_directory_the_same_content_is_refused(logged, tmp_path, monkeypatch):
@@ -34,11 +34,11 @@ def test_from_another_directory_the_same_content_is_refused(logged, tmp_path, mo
     monkeypatch.chdir(tmp_path / "logs")  # 'logs/log.mcap' is not found from here
     before = log.read_bytes()
     with pytest.raises(OutputError, match="cptlogs never replaces a mission's input"):
-        export(mission, "mcap", log, force=True)
+        export(mission, "foxglove", log, force=True)
     assert log.read_bytes() == before
 
 
 def test_a_copy_beside_the_recorded_input_may_be_replaced(logged, tmp_path):
     mission, log = logged
     copy = shutil.copy(log, tmp_path / "copy.mcap")
-    assert export(mission, "mcap", copy, force=True).read_bytes() != log.read_bytes()
+    assert export(mission, "foxglove", copy, force=True).read_bytes() != log.read_bytes()
