@@ -36,9 +36,9 @@ def timed(fn) -> tuple[float, float]:
 
 def main() -> None:
     sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != HERE]  # benchmarks/sim.py
-    from sim.mission import to_mission
-    from sim.params import SimParams
-    from sim.run import run
+    from cptlogs.sim.mission import to_mission
+    from cptlogs.sim.params import SimParams
+    from cptlogs.sim.run import run
 
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"load average {' '.join(f'{v:.2f}' for v in os.getloadavg())}")

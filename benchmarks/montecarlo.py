@@ -38,8 +38,8 @@ def _cpu_s() -> float:
 def main() -> None:
     # benchmarks/sim.py would shadow the sim package (spawned workers inherit sys.path)
     sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != HERE]
-    from sim.montecarlo import DaskExecutor, LocalExecutor, default_workers, run_campaign
-    from sim.params import SimParams
+    from cptlogs.sim.montecarlo import DaskExecutor, LocalExecutor, default_workers, run_campaign
+    from cptlogs.sim.params import SimParams
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=100)

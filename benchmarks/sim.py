@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from resultrow import print_row
 
-WARM = ("from sim.params import SimParams; from sim.run import run; "
+WARM = ("from cptlogs.sim.params import SimParams; from cptlogs.sim.run import run; "
         "run(SimParams(t_max_s=1.0, spinup_s=1.0), 0)")
 HERE = Path(__file__).resolve().parent
 
@@ -27,8 +27,8 @@ HERE = Path(__file__).resolve().parent
 def _sim():
     """The ``sim`` package (this script's own name would shadow it on ``sys.path``)."""
     sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != HERE]
-    return (importlib.import_module("sim.params").SimParams,
-            importlib.import_module("sim.run").run)
+    return (importlib.import_module("cptlogs.sim.params").SimParams,
+            importlib.import_module("cptlogs.sim.run").run)
 
 
 def _child_s(env: dict[str, str] | None = None) -> float:

@@ -32,7 +32,7 @@ from resultrow import print_row
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "data_samples" / "duck_mission.mcap"
-CLI = ("-c", "from cli.main import main; main()")
+CLI = ("-c", "from cptlogs.cli.main import main; main()")
 
 
 def measure(argv: list[str]) -> tuple[float, float, float]:
@@ -64,8 +64,8 @@ t = [time.thread_time()]
 def mark(what):
     t.append(time.thread_time())
     print(f"STAGE {what}={t[-1] - t[-2]:.4f}")
-import os, click, cli.main; mark("click, cli.main")
-os.environ.setdefault(cli.main.BLAS_THREADS, "1")  # as cli.main.main, before numpy
+import os, click, cptlogs.cli.main; mark("click, cptlogs.cli.main")
+os.environ.setdefault(cptlogs.cli.main.BLAS_THREADS, "1")  # as cptlogs.cli.main.main, before numpy
 import numpy; mark("numpy")
 import pyarrow.parquet; mark("pyarrow.parquet")
 import numba; mark("numba (import)")
@@ -88,7 +88,7 @@ import gc; gc.freeze()
 a compiled one was loaded), then the CPU the other threads used meanwhile (the OpenBLAS
 libraries of numpy and scipy each start a thread pool when loaded, whose threads spin a
 while before they sleep, unless asked for one thread as ``cptlogs`` does:
-:data:`cli.main.BLAS_THREADS`)."""
+:data:`cptlogs.cli.main.BLAS_THREADS`)."""
 
 
 def breakdown(mission: str, repeats: int) -> None:

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import click
 
-from cli.hints import name_flags
+from cptlogs.cli.hints import name_flags
 from cptlogs.replay.methods import method_names
 
 if TYPE_CHECKING:

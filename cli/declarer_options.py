@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from cli.hints import name_flags
+from cptlogs.cli.hints import name_flags
 from cptlogs.errors import CptlogsError
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method, method_names
 
@@ -57,7 +57,7 @@ def param_option(help_text: str = "A parameter of the method, NAME=VALUE; repeat
 
 
 def sim_declarer_options(command: click.Command) -> click.Command:
-    """``--method NAME`` (``--declarer`` before: :mod:`cli.spelling`) and ``--param
+    """``--method NAME`` (``--declarer`` before: :mod:`cptlogs.cli.spelling`) and ``--param
     NAME=VALUE`` of ``sim run`` and ``sim montecarlo``."""
     command = param_option("A parameter of the declarer, NAME=VALUE; repeatable "
                            "(see docs/declarers.md)  [default: the parameters'].")(command)
@@ -66,11 +66,11 @@ def sim_declarer_options(command: click.Command) -> click.Command:
 
 def sim_params(params_file: Any, t_max: float | None, method: str | None,
                param: tuple[str, ...]) -> Any:
-    """The :class:`sim.params.SimParams` of ``sim run`` and ``sim montecarlo``: those of
+    """The :class:`cptlogs.sim.params.SimParams` of ``sim run`` and ``sim montecarlo``: those of
     ``--params`` (default docs/simulator.md's), ``--t-max`` over them, flying the
     declarer of :func:`with_declarer`.  Errors about a ``siz_m`` parameter (the
     ``[siz]`` table) hint ``--param NAME``."""
-    from sim.params import SimParams, load_params
+    from cptlogs.sim.params import SimParams, load_params
 
     name_flags(param_flags(get_method(DEFAULT_METHOD), {}))
     params = load_params(params_file) if params_file else SimParams()
@@ -80,7 +80,7 @@ def sim_params(params_file: Any, t_max: float | None, method: str | None,
 
 
 def with_declarer(params: Any, method: str | None, param: tuple[str, ...]) -> Any:
-    """``params`` (:class:`sim.params.SimParams`) flying ``method`` (default: its own)
+    """``params`` (:class:`cptlogs.sim.params.SimParams`) flying ``method`` (default: its own)
     with the ``--param`` values over its ``declarer_params`` (those of the same method
     only); checked by :meth:`SimParams.declarer_spec`."""
     if method is None and not param:

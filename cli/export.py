@@ -9,8 +9,8 @@ from pathlib import Path
 
 import click
 
-from cli.siz_options import replay, siz_options
-from cli.writers import WriterChoice, summaries
+from cptlogs.cli.siz_options import replay, siz_options
+from cptlogs.cli.writers import WriterChoice, summaries
 from cptlogs.export.registry import EXPORT, lookup
 
 EXAMPLES = """\b

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import click
 
-from cli.spelling import SpellingCommand, parse_origin
+from cptlogs.cli.spelling import SpellingCommand, parse_origin
 from cptlogs.errors import IngestError
 from cptlogs.flowref import MODES
 from cptlogs.rosdistro import DEFAULT_ROS2_DISTRO, ROS2_DISTROS

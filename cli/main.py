@@ -3,7 +3,7 @@
 Every sub-command is a few lines in its own module calling a library function.
 A :class:`~cptlogs.errors.CptlogsError` becomes a one-line message on stderr
 and exit status 2, followed by the flag of the error's ``option`` when it names one
-(``--force``; :mod:`cli.hints`); anything else is a bug and shows its traceback.
+(``--force``; :mod:`cptlogs.cli.hints`); anything else is a bug and shows its traceback.
 """
 
 import gc
@@ -13,25 +13,30 @@ import sys
 
 import click
 
-from cli.hints import HintGroup, flag_hint
 from cptlogs import __version__
+from cptlogs.cli.hints import HintGroup, flag_hint
 from cptlogs.errors import CptlogsError
 from cptlogs.imports import attribute
 
 # name -> ("module:attribute", the one line ``cptlogs --help`` shows); each module is
 # imported only when its command runs, so listing the commands imports none of them.
 COMMANDS = {
-    "ingest": ("cli.ingest:ingest", "Ingest logs of any supported format into a mission dataset."),
-    "validate": ("cli.dataset:validate", "Check a mission dataset against the format."),
-    "info": ("cli.dataset:info", "Summarise a mission: duration, rates, extents, hits."),
-    "formats": ("cli.formats:formats", "List the input formats and shipped profiles."),
-    "declare": ("cli.replay:declare", "Replay a declarer over a mission; report the declaration."),
-    "sweep": ("cli.replay:sweep_cmd", "Replay a declarer, many parameter sets, many missions."),
-    "compare": ("cli.compare:compare", "Compare declarers on the same missions: Table II each."),
-    "plot": ("cli.plot:plot", "One figure: map, flow, lcdp, sweep, montecarlo, compare, plume."),
-    "report": ("cli.report:report", "Write a one-file HTML report of a mission."),
-    "sim": ("cli.sim:sim", "Simulate missions: one run, or a Monte Carlo campaign."),
-    "export": ("cli.export:export_cmd",
+    "ingest": ("cptlogs.cli.ingest:ingest",
+              "Ingest logs of any supported format into a mission dataset."),
+    "validate": ("cptlogs.cli.dataset:validate", "Check a mission dataset against the format."),
+    "info": ("cptlogs.cli.dataset:info", "Summarise a mission: duration, rates, extents, hits."),
+    "formats": ("cptlogs.cli.formats:formats", "List the input formats and shipped profiles."),
+    "declare": ("cptlogs.cli.replay:declare",
+               "Replay a declarer over a mission; report the declaration."),
+    "sweep": ("cptlogs.cli.replay:sweep_cmd",
+             "Replay a declarer, many parameter sets, many missions."),
+    "compare": ("cptlogs.cli.compare:compare",
+               "Compare declarers on the same missions: Table II each."),
+    "plot": ("cptlogs.cli.plot:plot",
+            "One figure: map, flow, lcdp, sweep, montecarlo, compare, plume."),
+    "report": ("cptlogs.cli.report:report", "Write a one-file HTML report of a mission."),
+    "sim": ("cptlogs.cli.sim:sim", "Simulate missions: one run, or a Monte Carlo campaign."),
+    "export": ("cptlogs.cli.export:export_cmd",
                "Export a mission: NetCDF-CF, GeoJSON, KML, CSV, Foxglove."),
 }
 
@@ -85,11 +90,10 @@ class _StderrFormatter(logging.Formatter):
 def _setup_logging(verbose: bool) -> None:
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(_StderrFormatter())
-    for name in ("cptlogs", "sim"):
-        logger = logging.getLogger(name)
-        logger.handlers[:] = [handler]
-        logger.setLevel(logging.DEBUG if verbose else logging.INFO)
-        logger.propagate = False
+    logger = logging.getLogger("cptlogs")  # the library's, the simulator's and the CLI's
+    logger.handlers[:] = [handler]
+    logger.setLevel(logging.DEBUG if verbose else logging.INFO)
+    logger.propagate = False
 
 
 @click.group(cls=LazyGroup, lazy=COMMANDS, epilog=EXAMPLES,

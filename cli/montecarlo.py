@@ -1,12 +1,13 @@
-"""``cptlogs sim montecarlo``: resumable Monte Carlo campaign and its Table II (sim.montecarlo)."""
+"""``cptlogs sim montecarlo``: resumable Monte Carlo campaign and its Table II
+(cptlogs.sim.montecarlo)."""
 
 import sys
 from pathlib import Path
 
 import click
 
-from cli.declarer_options import sim_declarer_options, sim_params
-from cli.spelling import SpellingCommand
+from cptlogs.cli.declarer_options import sim_declarer_options, sim_params
+from cptlogs.cli.spelling import SpellingCommand
 
 PATH = click.Path(path_type=Path)
 
@@ -48,7 +49,7 @@ def montecarlo(ctx: click.Context, runs: int, seed0: int, params_file: Path | No
     Rerunning the same command resumes an interrupted campaign.
     """
     from cptlogs.evaluation.summary import to_markdown
-    from sim.montecarlo import DaskExecutor, LocalExecutor, open_campaign
+    from cptlogs.sim.montecarlo import DaskExecutor, LocalExecutor, open_campaign
 
     if scheduler and local_dask:
         raise click.UsageError("use either --scheduler ADDRESS or --dask, not both")

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import click
 
-from cli.hints import HintGroup, name_flags
-from cli.sim import SNAPSHOTS_FLAG
-from cli.siz_options import replay, siz_options
+from cptlogs.cli.hints import HintGroup, name_flags
+from cptlogs.cli.sim import SNAPSHOTS_FLAG
+from cptlogs.cli.siz_options import replay, siz_options
 from cptlogs.report.choices import AGGREGATES, DEFAULT_DPI, METRICS, TIME_AXES
 from cptlogs.report.errors import ReportError
 
@@ -148,7 +148,7 @@ def sweep_cmd(sweep: Path, x: str, y: str, metric: str, fix: tuple[str, ...], ag
 def montecarlo_cmd(results: Path, output: Path, dpi: float, force: bool) -> None:
     """Error, identification time and outcomes of a Monte Carlo campaign beside Table II."""
     from cptlogs.report.montecarlo import montecarlo_figure
-    from sim.report import campaign_section
+    from cptlogs.sim.report import campaign_section
 
     _check_output(output, dpi, force, results)
     section = campaign_section(results)
@@ -212,8 +212,8 @@ def plume_cmd(mission: Path, t_s: float | None, animate: Path | None, start_s: f
         read_flowfield,
         read_snapshots,
     )
-    from sim.mission import FLOWFIELD_FILE, SNAPSHOT_FILE
-    from sim.report import ANIMATION_CELLS, FIELD_CELLS, field_maker
+    from cptlogs.sim.mission import FLOWFIELD_FILE, SNAPSHOT_FILE
+    from cptlogs.sim.report import ANIMATION_CELLS, FIELD_CELLS, field_maker
 
     name_flags({SNAPSHOT_OPTION: f"cptlogs sim run {SNAPSHOTS_FLAG} EVERY_S"})
     if (t_s is None) == (animate is None):

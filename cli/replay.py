@@ -9,8 +9,8 @@ from pathlib import Path
 
 import click
 
-from cli.declarer_options import method_option, param_option
-from cli.siz_options import declarer_options, option_values, resolve
+from cptlogs.cli.declarer_options import method_option, param_option
+from cptlogs.cli.siz_options import declarer_options, option_values, resolve
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
 from cptlogs.replay.sizparams import SizParams
 

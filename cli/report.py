@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from cli.siz_options import replay, siz_options
+from cptlogs.cli.siz_options import replay, siz_options
 
 PATH = click.Path(path_type=Path)
 
@@ -39,7 +39,7 @@ def report(mission: Path, output: Path, sweep_file: Path | None, results: Path |
     from cptlogs.replay.compare import read_compare
     from cptlogs.report.html import CompareSection, SweepSection, report_html, write_report
     from cptlogs.report.sweepplot import read_sweep
-    from sim.report import campaign_section
+    from cptlogs.sim.report import campaign_section
 
     inputs = [p for p in (mission, sweep_file, results, comparison) if p is not None]
     check_output(output, HTML, force, inputs)

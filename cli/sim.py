@@ -7,11 +7,11 @@ from pathlib import Path
 
 import click
 
-from cli.declarer_options import sim_declarer_options, sim_params
-from cli.hints import HintGroup
-from cli.montecarlo import montecarlo
-from cli.spelling import SpellingCommand, parse_origin
-from cli.writers import WriterChoice, summaries
+from cptlogs.cli.declarer_options import sim_declarer_options, sim_params
+from cptlogs.cli.hints import HintGroup
+from cptlogs.cli.montecarlo import montecarlo
+from cptlogs.cli.spelling import SpellingCommand, parse_origin
+from cptlogs.cli.writers import WriterChoice, summaries
 from cptlogs.export.registry import RAW_LOG, lookup
 
 PATH = click.Path(path_type=Path)
@@ -62,8 +62,8 @@ def run_cmd(seed: int, params_file: Path | None, t_max: float | None, observe: b
     from cptlogs.dataset.mission import MISSION_OUTPUT
     from cptlogs.export import write_log
     from cptlogs.files.outputs import check_output
-    from sim.mission import write_mission
-    from sim.run import run
+    from cptlogs.sim.mission import write_mission
+    from cptlogs.sim.run import run
 
     params = sim_params(params_file, t_max, method, param)
     check_output(output, MISSION_OUTPUT, force, inputs=[params_file] if params_file else [])

@@ -8,14 +8,14 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from cli.declarer_options import (
+from cptlogs.cli.declarer_options import (
     DeclarerOptionError,
     method_option,
     param_flags,
     param_option,
     parse_params,
 )
-from cli.hints import name_flags, option_flag
+from cptlogs.cli.hints import name_flags, option_flag
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
 from cptlogs.replay.sizparams import ESTIMATES, SizParams
 
@@ -65,7 +65,7 @@ def declarer_options(command: click.Command) -> click.Command:
 
 def siz_options(command: click.Command) -> click.Command:
     """Add the declare command's declarer options to ``command`` (use above ``@...command``)."""
-    from cli.replay import declare
+    from cptlogs.cli.replay import declare
 
     command.params.extend(p for p in declare.params if p.name in NAMES)
     return command
@@ -80,7 +80,7 @@ def option_values(method: "Method", param: tuple[str, ...], **options: Any) -> d
     """The parameter values the options give ``method`` (texts from ``--param``; all
     texts for a sweep), by parameter name; a SIZ_M option for another method, an option
     ``method`` lacks or one parameter given twice is a :class:`DeclarerOptionError`.
-    Errors about a parameter then hint at its option (:func:`cli.hints.name_flags`):
+    Errors about a parameter then hint at its option (:func:`cptlogs.cli.hints.name_flags`):
     ``--param NAME`` when given so, else the option of its own the command has."""
     values: dict[str, Any] = dict(parse_params(param))
     fields = method.field_defaults()

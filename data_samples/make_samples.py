@@ -1,6 +1,6 @@
 """Make the sample missions of data_samples/ with the bundled simulator.
 
-Two simulated CPT runs with the paper's parameters (``sim.params.SimParams``),
+Two simulated CPT runs with the paper's parameters (``cptlogs.sim.params.SimParams``),
 exported as raw logs in the two default ingest layouts, plus what the vehicle
 declared online in each (``*.online.json``), so that a test can check that
 ingesting the log and replaying SIZ_M offline gives the vehicle's own answer:
@@ -19,9 +19,9 @@ from pathlib import Path
 from cptlogs.dataset import Origin
 from cptlogs.export import write_log
 from cptlogs.files.atomic import atomic_file
-from sim.mission import to_mission
-from sim.params import SimParams
-from sim.run import run
+from cptlogs.sim.mission import to_mission
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.run import run
 
 HERE = Path(__file__).resolve().parent
 DUCK_ORIGIN = Origin(36.1833, -75.75)

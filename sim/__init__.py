@@ -2,8 +2,8 @@
 and the moth-inspired plume-tracing behaviours, writing synthetic mission datasets.
 
 ``docs/simulator.md`` documents every equation and constant.  Entry points:
-:func:`sim.run.run` (one run, a pure function of parameters and seed) and
-:func:`sim.mission.to_mission` (a run as a mission dataset).  Importing the package
+:func:`cptlogs.sim.run.run` (one run, a pure function of parameters and seed) and
+:func:`cptlogs.sim.mission.to_mission` (a run as a mission dataset).  Importing the package
 makes sure no compiled kernel is stale (:mod:`cptlogs.jit.cache`).
 """
 
@@ -19,5 +19,5 @@ declarers) and every kernel module of this package."""
 
 KERNELS_STALE = _refresh(KERNEL_MODULES)
 """True when this process found no up-to-date compiled kernels in numba's cache (a fresh
-install, or a changed source): the first run compiles them (:func:`sim.run.simulate`
+install, or a changed source): the first run compiles them (:func:`cptlogs.sim.run.simulate`
 says so through logging)."""

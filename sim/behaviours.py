@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 from cptlogs.replay.lcdp import contact_lost
-from sim.vehicle import wrap_pi
+from cptlogs.sim.vehicle import wrap_pi
 
 
 class Mode(IntEnum):
@@ -79,7 +79,7 @@ done flag."""
 
 
 def control_params(params, observe: bool) -> ControlParams:
-    """The controller's parameters from ``params`` (:class:`sim.params.SimParams`)."""
+    """The controller's parameters from ``params`` (:class:`cptlogs.sim.params.SimParams`)."""
     p = params
     values = {
         "find_speed_mps": p.find_speed_mps, "maintain_speed_mps": p.maintain_speed_mps,
@@ -185,7 +185,7 @@ def control(state, q, k, hit, x, y, fe, fn, psi, declared):
     """One controller step at step ``k``; returns ``(direction_cmd_rad, speed_cmd_mps)``.
 
     The command is a course and speed over the ground when ``speed_over_ground``, else
-    a heading and speed through the water (:func:`sim.vehicle.guidance` realises it).
+    a heading and speed through the water (:func:`cptlogs.sim.vehicle.guidance` realises it).
     ``hit``: this step's fluorometer sample is above the threshold; ``x``, ``y``:
     measured position; ``fe``, ``fn``: measured flow; ``psi``: own body heading (math
     rad; it lies on the same side of up-flow as the course, see ``docs/simulator.md``);

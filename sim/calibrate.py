@@ -1,9 +1,9 @@
 """Calibration of the simulator to the paper, on training seeds only; rerun it to check.
 
-``python -m sim.calibrate [--stages flow,plume,behaviour] [--workers N] [--runs N]``
+``python -m cptlogs.sim.calibrate [--stages flow,plume,behaviour] [--workers N] [--runs N]``
 prints, per stage, every candidate with its measurements and objective, then the chosen
 values.  The stages run in order, each starting from the values the previous stages
-chose (and from :class:`~sim.params.SimParams` defaults for the rest):
+chose (and from :class:`~cptlogs.sim.params.SimParams` defaults for the rest):
 
 1. ``flow``: the corner-noise gain ``noise_g_mps05``.  Measured: the flow speed the
    vehicle's ADCP reads in the paper's Fig. 5(a) window ``t`` in [26.69, 234.30] s; per
@@ -75,10 +75,10 @@ from cptlogs.evaluation.paper import (
     PAPER_OBSERVE_LCDPS,
 )
 from cptlogs.evaluation.table2 import PAPER, summarize
-from sim.montecarlo import default_workers, run_record
-from sim.params import SimParams
-from sim.run import run
-from sim.switchrule import BOOTSTRAP_RESAMPLES, incumbent_of, keep_or_switch, paired_bound
+from cptlogs.sim.montecarlo import default_workers, run_record
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.run import run
+from cptlogs.sim.switchrule import BOOTSTRAP_RESAMPLES, incumbent_of, keep_or_switch, paired_bound
 
 TRAINING_SEEDS = range(2000, 3000)
 HELD_OUT = (range(500000, 600300), range(90000, 90200), range(1000, 1100), range(7000, 7020),
@@ -99,12 +99,12 @@ OPTIONAL_STAGES = ("navigation",)
 """Stages a plain rerun skips (``--stages`` names them): the navigation error is off by
 default, a modelling choice left to whoever switches it on (``docs/simulator.md``)."""
 DEFAULT_STAGES = tuple(stage for stage in GRIDS if stage not in OPTIONAL_STAGES)
-"""The stages a plain ``python -m sim.calibrate`` runs, in order."""
+"""The stages a plain ``python -m cptlogs.sim.calibrate`` runs, in order."""
 
 
 def measure(params: SimParams, seed: int, observe: bool,
             held_out: bool = False) -> dict[str, Any]:
-    """One run's row of the per-run table (:func:`sim.montecarlo.run_record`: Table II,
+    """One run's row of the per-run table (:func:`cptlogs.sim.montecarlo.run_record`: Table II,
     hits, LCDPs, the flow-speed percentiles in Fig. 5(a)'s window, heading rates and
     water speed, measured as a campaign measures them).
 
@@ -257,7 +257,7 @@ def improvement_bound(stage: str, incumbent: Batch, candidate: Batch,
 
     Both batches ran on the same seeds, so the seeds are resampled in pairs (one draw
     of row positions serves both): what is left is the candidates' difference, not
-    the seeds' (:func:`sim.switchrule.paired_bound`; the observe runs of a watched
+    the seeds' (:func:`cptlogs.sim.switchrule.paired_bound`; the observe runs of a watched
     stage are resampled in pairs too).  A bound below zero says the candidate is better
     beyond the sampling noise of this batch size; a resample where neither objective is
     finite counts as no improvement.
@@ -293,7 +293,7 @@ def calibrate_stage(pool: ProcessPoolExecutor, workers: int, stage: str, base: S
 
     The incumbent (``base``'s own values, which every grid holds) stays unless the
     candidate with the smallest objective beats it beyond the sampling noise
-    (:func:`improvement_bound`): the rule of :mod:`sim.switchrule`.
+    (:func:`improvement_bound`): the rule of :mod:`cptlogs.sim.switchrule`.
     """
     grid = GRIDS[stage]
     incumbent = incumbent_of(grid, base, stage)
@@ -345,7 +345,7 @@ def _fmt(value: float) -> str:
 
 def main(argv: Sequence[str] | None = None) -> dict[str, float]:
     """The command line: run the stages, print every candidate and the chosen values."""
-    parser = argparse.ArgumentParser(prog="python -m sim.calibrate", description=__doc__
+    parser = argparse.ArgumentParser(prog="python -m cptlogs.sim.calibrate", description=__doc__
                                      .split("\n\n")[0])
     parser.add_argument("--stages", default=",".join(DEFAULT_STAGES))
     parser.add_argument("--workers", type=int, default=default_workers())

@@ -1,6 +1,6 @@
 """Calibration of the ``likelihood`` declarer's free parameters on simulated training missions.
 
-``python -m sim.calibrate_likelihood --missions DIR [--stage coarse|fine] [--seeds
+``python -m cptlogs.sim.calibrate_likelihood --missions DIR [--stage coarse|fine] [--seeds
 2800:2880] [--workers N]`` simulates the training seeds in observe mode (the vehicle
 never stops on a declaration, so every candidate sees the whole run) into ``DIR``
 (missions already there are reused), replays every candidate of the stage's grid
@@ -12,8 +12,8 @@ values.  Objective (:func:`objective`, higher is better): the valid rate minus
 :data:`TIME_WEIGHT` x the mean identification time (s) above 1.1 x SIZ_M's.  The
 incumbent, the current :class:`~cptlogs.replay.likelihood.LikelihoodParams` defaults
 (every grid holds them), stays unless the best candidate beats it beyond the sampling
-noise of these missions (:func:`choose`, the rule of :mod:`sim.switchrule`).  Seeds:
-:data:`sim.calibrate.TRAINING_SEEDS` only; the held-out ranges are refused.
+noise of these missions (:func:`choose`, the rule of :mod:`cptlogs.sim.switchrule`).  Seeds:
+:data:`cptlogs.sim.calibrate.TRAINING_SEEDS` only; the held-out ranges are refused.
 ``docs/declarers.md`` records the result.
 """
 
@@ -34,11 +34,11 @@ from cptlogs.dataset import Mission
 from cptlogs.evaluation.table2 import VALID_RADIUS_M
 from cptlogs.replay.likelihood import METHOD, LikelihoodParams
 from cptlogs.replay.method import Streams
-from sim.calibrate import HELD_OUT, TRAINING_SEEDS
-from sim.mission import write_mission
-from sim.params import SimParams
-from sim.run import run
-from sim.switchrule import BOOTSTRAP_RESAMPLES, incumbent_of, keep_or_switch, paired_bound
+from cptlogs.sim.calibrate import HELD_OUT, TRAINING_SEEDS
+from cptlogs.sim.mission import write_mission
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.run import run
+from cptlogs.sim.switchrule import BOOTSTRAP_RESAMPLES, incumbent_of, keep_or_switch, paired_bound
 
 DEFAULT_SEEDS = range(2800, 2880)
 GRIDS: dict[str, dict[str, Sequence[Any]]] = {
@@ -165,7 +165,7 @@ def improvement_bound(incumbent: pd.DataFrame, candidate: pd.DataFrame, siz: pd.
     minus the candidate's (their outcome tables, :func:`likelihood_rows`).
 
     Every candidate was replayed on the same missions, so the missions are resampled in
-    pairs (:func:`sim.switchrule.paired_bound`): one draw of missions serves the
+    pairs (:func:`cptlogs.sim.switchrule.paired_bound`): one draw of missions serves the
     incumbent, the candidate and SIZ_M (whose identification time the objective
     refers to).  A bound below zero says the candidate is better beyond the sampling
     noise of these missions.
@@ -185,7 +185,7 @@ def improvement_bound(incumbent: pd.DataFrame, candidate: pd.DataFrame, siz: pd.
 def choose(outcomes: Mapping[tuple[Any, ...], pd.DataFrame], siz: pd.DataFrame,
            incumbent: tuple[Any, ...], names: Sequence[str], rng: np.random.Generator,
            resamples: int = BOOTSTRAP_RESAMPLES) -> tuple[tuple[Any, ...], str]:
-    """The candidate the rule of :mod:`sim.switchrule` keeps or switches to, and the line
+    """The candidate the rule of :mod:`cptlogs.sim.switchrule` keeps or switches to, and the line
     saying why: ``outcomes`` maps each candidate's values of ``names`` to its outcome
     table on the missions of ``siz`` (SIZ_M's outcomes there), ``incumbent`` among them."""
     siz_s = stats(siz)
@@ -233,7 +233,7 @@ def _fmt(s: dict[str, float]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> None:
     """The command line: simulate, replay every candidate, print the table and the choice."""
-    ap = argparse.ArgumentParser(prog="python -m sim.calibrate_likelihood",
+    ap = argparse.ArgumentParser(prog="python -m cptlogs.sim.calibrate_likelihood",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--missions", type=Path, required=True, help="directory of the missions")
     ap.add_argument("--seeds", default=f"{DEFAULT_SEEDS.start}:{DEFAULT_SEEDS.stop}",

@@ -2,7 +2,7 @@
 
 The velocity ``(u, v)`` (m/s, east and north) lives on ``n x n`` nodes covering the
 operating area; node ``[i, j]`` is at ``x_min + i dx``, ``y_min + j dy``.  Each step:
-the corner deviations advance (:mod:`sim.noise`), the boundary is set to the mean
+the corner deviations advance (:mod:`cptlogs.sim.noise`), the boundary is set to the mean
 flow plus the corner deviations interpolated linearly along each edge, and the
 interior advances by the explicit, central-difference form of
 ``du/dt = -(u d/dx + v d/dy) u + K/2 (d2/dx2 + d2/dy2) u`` (the same for ``v``).
@@ -15,8 +15,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from sim.noise import noise_init, noise_step
-from sim.rng import kernel_state
+from cptlogs.sim.noise import noise_init, noise_step
+from cptlogs.sim.rng import kernel_state
 
 # Corner order of the noise state rows: (x_min, y_min), (x_max, y_min), (x_min, y_max),
 # (x_max, y_max); rows 2c and 2c + 1 are corner c's u and v deviations.
@@ -41,7 +41,7 @@ class FlowParams(NamedTuple):
 
 
 def flow_params(params) -> FlowParams:
-    """The :class:`FlowParams` of ``params`` (:class:`sim.params.SimParams`)."""
+    """The :class:`FlowParams` of ``params`` (:class:`cptlogs.sim.params.SimParams`)."""
     p = params
     return FlowParams(float(p.mean_u_mps), float(p.mean_v_mps), float(p.noise_g_mps05),
                       float(p.noise_zeta), float(p.noise_omega_radps), 0.5 * p.k_m2ps,

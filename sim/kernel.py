@@ -5,7 +5,7 @@ step ``k`` (time ``k dt`` since the vehicle started): samples the sensors at the
 vehicle, runs the declarer on the sample (:func:`cptlogs.replay.dispatch.online_step`),
 runs the controller, records the step, and advances vehicle, plume and flow by
 ``dt``.  Every random draw comes from the xoshiro256++ state ``s``
-(:mod:`sim.rng`), in a fixed order, so the output is a function of the inputs.
+(:mod:`cptlogs.sim.rng`), in a fixed order, so the output is a function of the inputs.
 
 Numba caches each function with its own file only; :mod:`cptlogs.jit.cache` (run on
 ``import sim``) flushes the caches when any source of this kernel changes.
@@ -19,10 +19,10 @@ import numpy as np
 
 from cptlogs.replay.dispatch import online_step
 from cptlogs.replay.method import OnlineState
-from sim.behaviours import control, control_init
-from sim.flowfield import FlowParams, flow_advance, flow_init, flow_params, velocity_at
-from sim.plume import AdvectParams, advect, advect_params, concentration, release
-from sim.sensors import (
+from cptlogs.sim.behaviours import control, control_init
+from cptlogs.sim.flowfield import FlowParams, flow_advance, flow_init, flow_params, velocity_at
+from cptlogs.sim.plume import AdvectParams, advect, advect_params, concentration, release
+from cptlogs.sim.sensors import (
     adcp,
     fluorometer_v,
     nav_drift_decay,
@@ -32,7 +32,7 @@ from sim.sensors import (
     response_blend,
     sensor_response,
 )
-from sim.vehicle import VehicleParams, guidance, vehicle_init, vehicle_step
+from cptlogs.sim.vehicle import VehicleParams, guidance, vehicle_init, vehicle_step
 
 
 class KernelParams(NamedTuple):
@@ -74,7 +74,7 @@ class KernelOutput(NamedTuple):
     (:class:`~cptlogs.replay.method.OnlineState`, its evaluations in its rows); the
     filament rows ``(k, x, y, r)`` in ``snapshots[:n_snapshot_rows]`` and the flow grids
     in ``flow_grids[:n_flow_grids]`` (``[m, 0]`` u, ``[m, 1]`` v, m/s, node ``[i, j]`` as
-    in :mod:`sim.flowfield`); ``filament_steps``: filament advections (for benchmarks).
+    in :mod:`cptlogs.sim.flowfield`); ``filament_steps``: filament advections (for benchmarks).
     """
 
     rec: np.ndarray
@@ -98,7 +98,7 @@ fluorometer (V)."""
 
 
 def kernel_params(params) -> KernelParams:
-    """The kernel's physical parameters from ``params`` (:class:`sim.params.SimParams`)."""
+    """The kernel's physical parameters from ``params`` (:class:`cptlogs.sim.params.SimParams`)."""
     p = params
     values = {
         "dt_s": p.dt_s, "grid_n": p.grid_n,
@@ -172,7 +172,7 @@ def _flow_snapshot(flow, n_flow, u, v):
 def run_kernel(kp, q, s, n_spin, n_max, snap_every, method_id, dstate, dq, d_threshold):
     """Simulate ``n_spin`` spin-up steps and at most ``n_max`` mission steps.
 
-    ``kp``: :func:`kernel_params`; ``q``: :func:`sim.behaviours.control_params`;
+    ``kp``: :func:`kernel_params`; ``q``: :func:`cptlogs.sim.behaviours.control_params`;
     ``s``: rng state; ``snap_every``: steps between snapshots (0 = none).  The
     declarer: ``method_id``, its state ``dstate`` and parameters ``dq``
     (:class:`~cptlogs.replay.method.Method`), fed every sample at time ``k`` steps

@@ -39,9 +39,9 @@ from cptlogs.dataset.mission import MISSION_OUTPUT
 from cptlogs.files.atomic import atomic_dir
 from cptlogs.geo import LocalFrame
 from cptlogs.replay.declare import RECORDED_KEY
+from cptlogs.sim.behaviours import MODE_NAMES
+from cptlogs.sim.run import SimResult
 from cptlogs.timefmt import NS_PER_S, parse_iso_ns, to_utc_series
-from sim.behaviours import MODE_NAMES
-from sim.run import SimResult
 
 T0_UTC = "2026-01-01T00:00:00Z"
 SNAPSHOT_FILE = "filaments.parquet"

@@ -1,8 +1,8 @@
 """Monte Carlo campaigns: many simulated runs in parallel, resumable, summarised as Table II.
 
 A campaign is ``runs`` consecutive seeds from ``seed0`` simulated with one
-:class:`~sim.params.SimParams`; each run is a pure function of ``(params, seed)``
-(:func:`sim.run.run`), so the per-run table does not depend on where or in which
+:class:`~cptlogs.sim.params.SimParams`; each run is a pure function of ``(params, seed)``
+(:func:`cptlogs.sim.run.run`), so the per-run table does not depend on where or in which
 order the runs were made.  Runs go in batches of consecutive seeds to an
 :class:`Executor`: :class:`LocalExecutor` (processes on this machine) or
 :class:`DaskExecutor` (a Dask distributed cluster, the ``cptlogs[dask]`` extra).
@@ -62,11 +62,11 @@ from cptlogs.evaluation.table2 import (
 from cptlogs.files.atomic import atomic_file
 from cptlogs.files.textfiles import loads
 from cptlogs.imports import optional_module
-from sim.errors import SimError
-from sim.mission import sample_mask, to_mission
-from sim.observe import observe_run
-from sim.params import SimParams
-from sim.run import MAX_SEED, SimResult, run
+from cptlogs.sim.errors import SimError
+from cptlogs.sim.mission import sample_mask, to_mission
+from cptlogs.sim.observe import observe_run
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.run import MAX_SEED, SimResult, run
 
 MANIFEST = "campaign.json"
 PARTS = "parts"
@@ -204,7 +204,7 @@ class WorkerLost(Exception):
 
     An executor raises it after yielding every result that did finish;
     :meth:`Campaign.run` retries the lost runs.  Not a user error: it never
-    leaves :mod:`sim.montecarlo`.
+    leaves :mod:`cptlogs.sim.montecarlo`.
     """
 
 
@@ -374,7 +374,7 @@ class CampaignResult:
 class Campaign:
     """An opened results directory ``path`` for ``seeds`` run with ``params``.
 
-    ``observe``: runs never end on a declaration (:func:`sim.run.run`); it implies
+    ``observe``: runs never end on a declaration (:func:`cptlogs.sim.run.run`); it implies
     ``keep_missions``, which writes every run's mission dataset.
     """
 
@@ -616,7 +616,7 @@ def open_campaign(path: Path | str, params: SimParams, runs: int = 1000, seed0: 
                   force: bool = False) -> Campaign:
     """Create or reopen the results directory ``path`` for seeds ``seed0 .. seed0 + runs - 1``.
 
-    At most :data:`MAX_RUNS` runs, seeds at most :data:`sim.run.MAX_SEED`.  A
+    At most :data:`MAX_RUNS` runs, seeds at most :data:`cptlogs.sim.run.MAX_SEED`.  A
     directory holding a campaign with other parameters or mode raises
     :class:`SimError` unless ``force``, which deletes what the campaign wrote there
     (:data:`OWNED`; other files stay) and starts again.  A non-empty directory that

@@ -13,7 +13,7 @@ import math
 
 import numba
 
-from sim.rng import normal
+from cptlogs.sim.rng import normal
 
 
 def stationary_std_mps(g_mps05: float, zeta: float, omega_radps: float) -> float:

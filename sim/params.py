@@ -2,11 +2,11 @@
 
 Defaults are the paper's section III values where the paper gives them
 (the SIZ_M paper, ``docs/simulator.md``), else Farrell 2002's and Li 2006's as summarised,
-our own choice, or calibrated on training seeds by :mod:`sim.calibrate`; the comment on
+our own choice, or calibrated on training seeds by :mod:`cptlogs.sim.calibrate`; the comment on
 each field and ``docs/simulator.md`` give the origin.  A TOML file holds any subset of
 the fields at top level, the SIZ_M parameters in a ``[siz]`` table and the
 parameters of another declarer in ``[declarer_params]``; an unknown key is a
-:class:`~sim.errors.SimError`.
+:class:`~cptlogs.sim.errors.SimError`.
 """
 
 import math
@@ -19,7 +19,7 @@ from cptlogs.files.textfiles import read_toml
 from cptlogs.replay.method import Method
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
 from cptlogs.replay.siz import SizParams
-from sim.errors import SimError
+from cptlogs.sim.errors import SimError
 
 MAX_STEPS = 2_000_000
 """Most steps of one run, spin-up included (``(spinup_s + t_max_s) / dt_s``): the record
@@ -59,7 +59,7 @@ class SimParams:
     guidance's ``max_turn_rate_dps`` and never above the vehicle's
     ``hard_turn_rate_dps``; ``speed_over_ground`` makes the behaviours' commands
     courses and speeds over the ground, which the guidance realises by crabbing
-    into the measured current (:mod:`sim.vehicle`).  Behaviours: speeds
+    into the measured current (:mod:`cptlogs.sim.vehicle`).  Behaviours: speeds
     ``find/maintain/reacquire/return_speed_mps``;
     Find-Plume lawn-mower legs between ``find_y_min_m`` and ``find_y_max_m`` stepping
     ``find_step_m`` up-flow; Track-In/Out offsets ``track_in_offset_deg``,
@@ -90,7 +90,7 @@ class SimParams:
     k_m2ps: float = 10.0  # Farrell 2002 facts (range 1-30; PomPy's 10)
     noise_zeta: float = 0.1  # Farrell 2002 facts (large meander)
     noise_omega_radps: float = 0.2  # Farrell 2002 facts (large meander)
-    noise_g_mps05: float = 0.6  # calibrated, sim.calibrate flow stage; kept on 2000-2059
+    noise_g_mps05: float = 0.6  # calibrated, cptlogs.sim.calibrate flow stage; kept on 2000-2059
     source_x_m: float = 20.0  # paper §III
     source_y_m: float = 0.0  # paper §III
     release_rate_hz: float = 5.0  # paper §III

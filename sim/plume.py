@@ -19,8 +19,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from sim.flowfield import velocity_at
-from sim.rng import normal_pair
+from cptlogs.sim.flowfield import velocity_at
+from cptlogs.sim.rng import normal_pair
 
 _GAUSS_3D = 1.0 / (2.0 * math.pi) ** 1.5
 
@@ -42,7 +42,7 @@ class AdvectParams(NamedTuple):
 
 
 def advect_params(params) -> AdvectParams:
-    """The :class:`AdvectParams` of ``params`` (:class:`sim.params.SimParams`)."""
+    """The :class:`AdvectParams` of ``params`` (:class:`cptlogs.sim.params.SimParams`)."""
     p = params
     return AdvectParams(float(p.dt_s), p.sigma_mps05 * math.sqrt(p.dt_s), float(p.x_min_m),
                         float(p.x_max_m), float(p.y_min_m), float(p.y_max_m),

@@ -14,9 +14,9 @@ from cptlogs.report.errors import ReportError
 from cptlogs.report.html import MonteCarloSection
 from cptlogs.report.montecarlo import read_runs
 from cptlogs.report.plume import ConcentrationField, FieldMaker
-from sim.montecarlo import RUNS_FILE
-from sim.params import SimParams, params_from_dict
-from sim.plume import concentration_grid
+from cptlogs.sim.montecarlo import RUNS_FILE
+from cptlogs.sim.params import SimParams, params_from_dict
+from cptlogs.sim.plume import concentration_grid
 
 FIELD_CELLS = 300
 """Grid cells across the longer side of the concentration field (one figure)."""
@@ -45,7 +45,7 @@ def sim_params(mission: Mission) -> SimParams:
 def field_maker(mission: Mission, extent: tuple[float, float, float, float],
                 cells: int = FIELD_CELLS) -> FieldMaker:
     """A :data:`~cptlogs.report.plume.FieldMaker` sampling the simulator's concentration
-    (``sim.plume.concentration``) at cell centres over ``extent`` (m).  A snapshot holds
+    (``cptlogs.sim.plume.concentration``) at cell centres over ``extent`` (m).  A snapshot holds
     each filament's radius; its release time is recovered from ``r² = r0² + γ age``."""
     p = sim_params(mission)
     x0, x1, y0, y1 = extent

@@ -2,8 +2,8 @@
 
 :func:`run` is what a Monte Carlo worker calls: it builds the run's
 :class:`numpy.random.Generator` from the seed, draws the kernel's RNG state from
-it (:mod:`sim.rng`) and steps the whole mission in :func:`sim.kernel.run_kernel`.
-:func:`simulate` takes the Generator itself.  :func:`sim.mission.to_mission`
+it (:mod:`cptlogs.sim.rng`) and steps the whole mission in :func:`cptlogs.sim.kernel.run_kernel`.
+:func:`simulate` takes the Generator itself.  :func:`cptlogs.sim.mission.to_mission`
 turns a :class:`SimResult` into a mission dataset.
 """
 
@@ -13,14 +13,14 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-import sim
+from cptlogs import sim
 from cptlogs.angles import compass_from_math_deg
 from cptlogs.jit.cache import announce_compiling
-from sim import kernel
-from sim.behaviours import MODE_NAMES, control_params
-from sim.errors import SimError
-from sim.params import SimParams
-from sim.rng import kernel_state
+from cptlogs.sim import kernel
+from cptlogs.sim.behaviours import MODE_NAMES, control_params
+from cptlogs.sim.errors import SimError
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.rng import kernel_state
 
 MAX_SNAPSHOT_ROWS = 10_000_000
 """Most filament rows in the snapshots of one run (about 32 bytes each, 320 MB at the limit)."""
@@ -28,7 +28,7 @@ MAX_SEED = 2**63 - 1
 """The largest seed: seeds are stored as int64 (the Monte Carlo per-run table, ``mission.json``)."""
 FLOW_COLUMNS = ("t_s", "x_m", "y_m", "east_mps", "north_mps")
 """Columns of :attr:`SimResult.flow_snapshots`: snapshot time (s), node position (m), velocity
-(m/s); per snapshot the nodes ``[i, j]`` of :mod:`sim.flowfield` with ``j`` (y) fastest."""
+(m/s); per snapshot the nodes ``[i, j]`` of :mod:`cptlogs.sim.flowfield` with ``j`` (y) fastest."""
 
 
 @dataclass(frozen=True)
@@ -38,7 +38,7 @@ class SimResult:
     Per step: true position ``x_m``, ``y_m``; measured (nav) position ``nav_x_m``,
     ``nav_y_m``; compass ``heading_deg``; ``speed_mps`` through the water; measured
     flow ``flow_east_mps``, ``flow_north_mps``; fluorometer ``chem_v``; controller
-    ``mode`` (index into :data:`sim.behaviours.MODE_NAMES`).  ``lcdps``: the online
+    ``mode`` (index into :data:`cptlogs.sim.behaviours.MODE_NAMES`).  ``lcdps``: the online
     declarer's evaluations (``params.declarer``; for an LCDP method one row per LCDP),
     the columns of its :meth:`~cptlogs.replay.method.Method.online_table`: ``t_eval_s``,
     ``declared``, ``est_x_m``, ``est_y_m`` and the method's (``siz_m``: the LCDP's

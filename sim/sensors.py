@@ -15,7 +15,7 @@ import math
 
 import numba
 
-from sim.rng import normal, normal_pair
+from cptlogs.sim.rng import normal, normal_pair
 
 
 def response_blend(tau_s: float, dt_s: float) -> float:

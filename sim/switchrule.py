@@ -1,8 +1,8 @@
 """The calibrations' switch rule: a stage keeps its incumbent unless a candidate beats it
 beyond the sampling noise.
 
-Both calibrations (:mod:`sim.calibrate`, the simulator's, and
-:mod:`sim.calibrate_likelihood`, the likelihood declarer's) measure every candidate of a
+Both calibrations (:mod:`cptlogs.sim.calibrate`, the simulator's, and
+:mod:`cptlogs.sim.calibrate_likelihood`, the likelihood declarer's) measure every candidate of a
 grid on the same seeds or missions, and every grid holds the incumbent (the current
 default).  The incumbent stays unless the candidate with the best objective beats it
 beyond a paired bootstrap bound (:func:`paired_bound`: one draw of row positions serves

@@ -213,7 +213,7 @@ def tampered(request, tmp_path) -> tuple[Path, str]:
 def assert_declares_as_online(runner, mission_dir: Path, online: dict) -> None:
     """``cptlogs declare`` of ``mission_dir`` gives the vehicle's own online declaration
     (``online``: a sample's ``*.online.json``): same time, place, LCDPs and hits."""
-    from cli.main import cli
+    from cptlogs.cli.main import cli
 
     result = runner.invoke(cli, ["declare", str(mission_dir), "--json"])
     assert result.exit_code == 0, result.output

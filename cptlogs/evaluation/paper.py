@@ -5,7 +5,7 @@ figures (its Fig. 5(a) flow range and window, the hits and LCDPs of its Fig. 6(a
 REMUS's turn-rate and speed limits, the run time its 130 hours imply) and
 :data:`TARGETS`, the band a simulated campaign must fall in for each row of the fidelity
 table (:mod:`cptlogs.evaluation.fidelity`), with the reason for its width.  The simulator's
-calibration (``sim.calibrate``) aims at the same figures and reports the same rows.
+calibration (``cptlogs.sim.calibrate``) aims at the same figures and reports the same rows.
 """
 
 import math

@@ -1,7 +1,7 @@
 """The paper's Table II from a per-run table: outcomes, error and time statistics.
 
 Pure functions on a per-run DataFrame (one row per run, columns
-:data:`RUN_COLUMNS`), such as the one a Monte Carlo campaign (:mod:`sim.montecarlo`)
+:data:`RUN_COLUMNS`), such as the one a Monte Carlo campaign (:mod:`cptlogs.sim.montecarlo`)
 writes; the report figures read the same records.  Definitions (``docs/montecarlo.md``):
 
 - a run is ``valid`` if it declared within ``radius_m`` (10 m, inclusive) of the

@@ -47,7 +47,7 @@ def contact_lost(gap, lam):
     (its hit is an LCDP) when ``gap >= lam`` (same units; scalars or arrays).
 
     The one statement of the rule: :func:`find_lcdps` applies it offline, the simulated
-    vehicle (:mod:`sim.behaviours`) online at every step.
+    vehicle (:mod:`cptlogs.sim.behaviours`) online at every step.
     """
     return gap >= lam
 

@@ -95,7 +95,7 @@ def dispatch_source() -> str:
 _DISPATCH_TEMPLATE = '''"""The online dispatch: one compiled step for every online method.
 
 Generated from the registry by ``python -m cptlogs.replay.methods``; do not edit.
-A vehicle kernel (``sim.kernel``) and :func:`cptlogs.replay.online.replay_online` call
+A vehicle kernel (``cptlogs.sim.kernel``) and :func:`cptlogs.replay.online.replay_online` call
 :func:`online_step` at every chem sample with the method's id
 (:attr:`~cptlogs.replay.method.Method.online_id`).
 """

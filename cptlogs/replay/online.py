@@ -1,6 +1,6 @@
 """Online replay: a mission's samples fed one by one through a method's online step.
 
-A vehicle kernel (``sim.kernel``) calls :func:`cptlogs.replay.dispatch.online_step` at
+A vehicle kernel (``cptlogs.sim.kernel``) calls :func:`cptlogs.replay.dispatch.online_step` at
 every chem sample with the method's integer id (:attr:`Method.online_id`), its state
 record (:class:`~cptlogs.replay.method.OnlineState`, from :attr:`Method.online_init`) and
 its parameter vector (:attr:`Method.online_vector`).  Numba cannot cache kernels that take

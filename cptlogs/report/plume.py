@@ -35,7 +35,7 @@ from cptlogs.report.tables import read_table
 SNAPSHOT_COLUMNS = ("t_s", "x_m", "y_m", "r_m")
 FLOW_COLUMNS = ("t_s", "x_m", "y_m", "east_mps", "north_mps")
 SNAPSHOT_OPTION = "snapshot_every_s"
-"""The parameter of a simulated run that writes the snapshots (``sim.run.run``'s): the
+"""The parameter of a simulated run that writes the snapshots (``cptlogs.sim.run.run``'s): the
 ``option`` of the error for a mission without them."""
 MAX_FRAMES = 600
 MAX_ARROWS_ACROSS = 12

@@ -7,8 +7,8 @@ import pytest
 from click.testing import CliRunner
 from fuzzkit.ad2cpfile import dual_profile
 
-from cli.main import cli
 from cptlogs import Mission
+from cptlogs.cli.main import cli
 
 ADCP = Path(__file__).parents[1] / "data" / "adcp"
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
 from cptlogs import Mission
+from cptlogs.cli.main import cli
 from cptlogs.errors import OutputError
 from cptlogs.export.alogwrite import write_alog
 from cptlogs.ingest import ingest

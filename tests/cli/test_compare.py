@@ -10,14 +10,14 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
+from cptlogs.cli.main import cli
 from cptlogs.dataset import Source
 from cptlogs.replay.compare import read_compare
 from cptlogs.replay.methods import get_method, method_names
 from cptlogs.replay.siz import SizParams
 from cptlogs.replay.verdict import verdict
-from sim.montecarlo import MISSIONS, run_batch
-from sim.params import SimParams
+from cptlogs.sim.montecarlo import MISSIONS, run_batch
+from cptlogs.sim.params import SimParams
 from tests.cptlogs.replay.conftest import EAST, HITS, NAV, TURNING, build
 
 

@@ -8,7 +8,7 @@ import pytest
 import xarray as xr
 from click.testing import CliRunner
 
-from cli.main import cli
+from cptlogs.cli.main import cli
 from cptlogs.errors import ExportError
 from cptlogs.export import FORMATS, export, write_csv, write_mcap
 from cptlogs.ingest import ingest

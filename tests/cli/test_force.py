@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
+from cptlogs.cli.main import cli
 from cptlogs.export import write_csv, write_mcap
 from tests.conftest import small_mission
 from tests.midreplace import replacing

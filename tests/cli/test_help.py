@@ -8,9 +8,9 @@ import click
 import pytest
 from click.testing import CliRunner
 
-from cli.main import COMMANDS, cli
-from cli.spelling import respell
 from cptlogs import Mission
+from cptlogs.cli.main import COMMANDS, cli
+from cptlogs.cli.spelling import respell
 from cptlogs.export import write_mcap
 from cptlogs.replay.sweep import SweepGrid
 from tests.conftest import small_mission

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
+from cptlogs.cli.main import cli
 
 SCI = Path(__file__).resolve().parents[2] / "data_samples" / "sci_mission"
 

@@ -4,8 +4,8 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
 from cptlogs import Mission
+from cptlogs.cli.main import cli
 from cptlogs.export import write_csv, write_mcap
 
 
@@ -118,7 +118,7 @@ def test_several_profiles_combine_per_stream(runner, tmp_path, json_mcap):
 
 
 def test_progress_bar_on_large_inputs(runner, mission, tmp_path, monkeypatch):
-    import cli.ingest as command
+    import cptlogs.cli.ingest as command
 
     monkeypatch.setattr(command, "PROGRESS_BYTES", 0)
     log = write_mcap(mission, tmp_path / "log.mcap")

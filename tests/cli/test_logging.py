@@ -4,7 +4,7 @@ import logging
 
 from click.testing import CliRunner
 
-from cli.main import cli
+from cptlogs.cli.main import cli
 
 RELAYED = ("DOLfYN: The variable x is expected to be uniform, but it is not.\n"
            "Values found: [10.105, 10.106]\nUsing the most common value: 10.105")

@@ -4,7 +4,7 @@ import click
 import pytest
 from click.testing import CliRunner
 
-from cli.main import LazyGroup, cli
+from cptlogs.cli.main import LazyGroup, cli
 from cptlogs.errors import CptlogsError, IngestError, OutputExistsError
 from tests.conftest import write_json_mcap
 

@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
 from cptlogs import Mission
+from cptlogs.cli.main import cli
 from cptlogs.export import write_csv, write_mcap
 
 WINRIVER = Path(__file__).parents[1] / "data" / "adcp" / "winriver01.PD0"  # see its README.md

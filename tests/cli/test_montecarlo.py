@@ -12,10 +12,13 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
 from cptlogs import Mission
-from sim.montecarlo import LocalExecutor, run_campaign
-from sim.params import load_params
+from cptlogs.cli.main import cli
+from cptlogs.sim.montecarlo import LocalExecutor, run_campaign
+from cptlogs.sim.params import load_params
+
+CLI_MAIN = "from cptlogs.cli.main import main; main()"
+"""The command line in a fresh process, as a user runs it."""
 
 PARAMS_TOML = """\
 t_max_s = 150.0
@@ -127,7 +130,7 @@ def test_ctrl_c_keeps_finished_runs_and_the_same_command_resumes(tmp_path, param
     args = ["sim", "montecarlo", "--runs", "12", "--params", str(params_file), "--workers", "2",
             "--t-max", "100", "--keep-missions", "-o", str(out)]
     # a session of its own: SIGINT to its process group is a terminal's Ctrl-C
-    proc = subprocess.Popen([sys.executable, "-c", "from cli.main import main; main()", *args],
+    proc = subprocess.Popen([sys.executable, "-c", CLI_MAIN, *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:

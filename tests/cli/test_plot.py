@@ -16,10 +16,10 @@ import pytest
 from click.testing import CliRunner
 from PIL import Image
 
-from cli.main import cli
+from cptlogs.cli.main import cli
 from cptlogs.dataset import Mission, Origin, Source
 from cptlogs.replay.sweep import SweepGrid, sweep, write_sweep
-from sim.params import SimParams
+from cptlogs.sim.params import SimParams
 
 T0 = pd.Timestamp("2026-01-01T00:00:00Z")
 HITS = [2, 3, 4, 10, 11, 20, 30, 33, 45]

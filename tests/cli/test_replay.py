@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
+from cptlogs.cli.main import cli
 from cptlogs.dataset import Mission, Origin, Source
 
 T0 = pd.Timestamp("2026-01-01T00:00:00Z")

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
 from cptlogs import Mission
+from cptlogs.cli.main import cli
 from cptlogs.errors import MissingExtraError, OutputError
 from cptlogs.export import write_log
 from cptlogs.export.bagwrite import write_bag, write_rosbag2

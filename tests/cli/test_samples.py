@@ -6,8 +6,8 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
 from cptlogs import Mission
+from cptlogs.cli.main import cli
 from tests.conftest import assert_declares_as_online
 
 SAMPLES = Path(__file__).resolve().parents[2] / "data_samples"

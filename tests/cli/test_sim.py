@@ -7,8 +7,8 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-import sim
-from cli.main import cli
+from cptlogs import sim
+from cptlogs.cli.main import cli
 from cptlogs.dataset import Mission
 from cptlogs.jit.cache import announce_compiling
 from tests.conftest import assert_declares_as_online

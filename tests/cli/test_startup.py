@@ -12,14 +12,14 @@ from pathlib import Path
 import click
 import pytest
 
-from cli.main import cli
+from cptlogs.cli.main import cli
 from tests.conftest import small_mission
 
 HEAVY = ("pandas", "pyarrow", "numba", "matplotlib", "scipy", "xarray", "pyproj")
 
 PROBE = """
 import sys
-from cli.main import main
+from cptlogs.cli.main import main
 sys.argv = ["cptlogs", *sys.argv[1:]]
 try:
     main()

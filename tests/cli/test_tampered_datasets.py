@@ -10,7 +10,7 @@ import re
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
+from cptlogs.cli.main import cli
 
 READERS = {
     "info": ["info", "{m}"],

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from cptlogs.replay.dispatch import online_step
-from sim import behaviours as b
-from sim.kernel import step_ns
-from sim.params import SimParams
-from sim.vehicle import wrap_pi
+from cptlogs.sim import behaviours as b
+from cptlogs.sim.kernel import step_ns
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.vehicle import wrap_pi
 
 UP = math.pi  # flow toward +x (east): up-flow is west
 NORTH = math.pi / 2

@@ -7,8 +7,8 @@ import pandas as pd
 import pytest
 
 from cptlogs.evaluation.fidelity import ObserveRun
-from sim import calibrate as cal
-from sim.params import SimParams
+from cptlogs.sim import calibrate as cal
+from cptlogs.sim.params import SimParams
 
 
 def _runs(errors, idents, outcomes=None, **extra):

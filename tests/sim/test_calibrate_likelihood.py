@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from cptlogs.replay.likelihood import LikelihoodParams
-from sim.calibrate_likelihood import (
+from cptlogs.sim.calibrate_likelihood import (
     GRIDS,
     calibrate,
     check_training,

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from sim.flowfield import flow_at_point, interior_step, set_boundary, velocity_at
-from sim.params import SimParams
+from cptlogs.sim.flowfield import flow_at_point, interior_step, set_boundary, velocity_at
+from cptlogs.sim.params import SimParams
 
 
 def test_boundary_is_mean_plus_corners_linear_along_edges():

@@ -2,9 +2,9 @@
 
 from click.testing import CliRunner
 
-from sim.mission import write_mission
-from sim.params import SimParams
-from sim.run import run
+from cptlogs.sim.mission import write_mission
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.run import run
 from tests.conftest import assert_declares_as_online
 
 

@@ -13,9 +13,9 @@ from cptlogs.export import write_log
 from cptlogs.geo import LocalFrame
 from cptlogs.ingest import ingest
 from cptlogs.replay.declare import declare
-from sim.mission import FLOWFIELD_FILE, SNAPSHOT_FILE, to_mission, write_mission
-from sim.params import SimParams
-from sim.run import run
+from cptlogs.sim.mission import FLOWFIELD_FILE, SNAPSHOT_FILE, to_mission, write_mission
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.run import run
 
 SHORT = SimParams(t_max_s=30.0, spinup_s=20.0)
 

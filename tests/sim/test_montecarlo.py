@@ -23,8 +23,8 @@ from cptlogs.evaluation.table2 import RUN_COLUMNS, summarize
 from cptlogs.files.outputs import MARKDOWN_STAMP
 from cptlogs.replay.declare import declare
 from cptlogs.replay.siz import SizParams
-from sim.errors import SimError
-from sim.montecarlo import (
+from cptlogs.sim.errors import SimError
+from cptlogs.sim.montecarlo import (
     DaskExecutor,
     LocalExecutor,
     _batches,
@@ -33,8 +33,8 @@ from sim.montecarlo import (
     run_campaign,
     run_record,
 )
-from sim.params import SimParams
-from sim.run import run
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.run import run
 
 PARAMS = replace(SimParams(), t_max_s=150.0, spinup_s=40.0, start_x_m=45.0, start_y_m=-10.0)
 RUNS = 20

@@ -22,10 +22,10 @@ import pyarrow.parquet as pq
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
-from sim import montecarlo
-from sim.errors import SimError
-from sim.montecarlo import (
+from cptlogs.cli.main import cli
+from cptlogs.sim import montecarlo
+from cptlogs.sim.errors import SimError
+from cptlogs.sim.montecarlo import (
     CHECKSUM_KEY,
     MAX_RUNS,
     LocalExecutor,
@@ -35,8 +35,8 @@ from sim.montecarlo import (
     run_campaign,
     warm_up,
 )
-from sim.params import SimParams
-from sim.run import MAX_SEED
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.run import MAX_SEED
 
 PARAMS = replace(SimParams(), t_max_s=10.0, spinup_s=10.0, start_x_m=45.0, start_y_m=-10.0)
 RUNS = 6
@@ -98,7 +98,7 @@ def test_edited_and_damaged_parts_are_simulated_again(tmp_path, expected, caplog
         path / "parts" / "seeds-000000-000001.parquet").column("error_m"))  # old checksum
     pq.write_table(kept_checksum, path / "parts" / "seeds-000002-000003.parquet")
     (path / "parts" / "seeds-000004-000005.parquet").write_bytes(b"PAR1 cut short")
-    caplog.set_level(logging.WARNING, logger="sim.montecarlo")
+    caplog.set_level(logging.WARNING, logger="cptlogs.sim.montecarlo")
     again = run_campaign(path, PARAMS, runs=RUNS, executor=InProcess())
     assert again.seeds_simulated == tuple(range(RUNS))
     pd.testing.assert_frame_equal(again.table, expected)
@@ -121,7 +121,7 @@ def test_digest_is_of_the_records():
 
 def test_a_killed_worker_costs_only_its_runs(tmp_path, expected, monkeypatch, caplog):
     doom(monkeypatch, tmp_path, seed=2, deaths=1)  # the first attempt dies, the next succeeds
-    caplog.set_level(logging.WARNING, logger="sim.montecarlo")
+    caplog.set_level(logging.WARNING, logger="cptlogs.sim.montecarlo")
     result = run_campaign(tmp_path / "mc", PARAMS, runs=RUNS, executor=LocalExecutor(1))
     pd.testing.assert_frame_equal(result.table, expected)
     assert [p.name for p in tmp_path.glob("death-*")] == ["death-0"]

@@ -4,8 +4,8 @@ import numba
 import numpy as np
 import pytest
 
-from sim.noise import noise_init, noise_step, stationary_std_mps
-from sim.rng import kernel_state
+from cptlogs.sim.noise import noise_init, noise_step, stationary_std_mps
+from cptlogs.sim.rng import kernel_state
 
 
 @numba.njit

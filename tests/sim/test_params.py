@@ -5,8 +5,8 @@ import dataclasses
 import pytest
 
 from cptlogs.replay.siz import SizParams
-from sim.errors import SimError
-from sim.params import (
+from cptlogs.sim.errors import SimError
+from cptlogs.sim.params import (
     MAX_FILAMENT_STEPS,
     MAX_FILAMENTS,
     MAX_STEPS,
@@ -14,7 +14,7 @@ from sim.params import (
     load_params,
     params_from_dict,
 )
-from sim.run import run
+from cptlogs.sim.run import run
 
 
 def test_defaults_are_the_papers_section_iii():

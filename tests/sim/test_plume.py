@@ -6,8 +6,8 @@ import numba
 import numpy as np
 import pytest
 
-from sim.plume import AdvectParams, advect, concentration, release
-from sim.rng import kernel_state
+from cptlogs.sim.plume import AdvectParams, advect, concentration, release
+from cptlogs.sim.rng import kernel_state
 
 
 def _one(x, y, t_release):

@@ -8,8 +8,8 @@ import pytest
 
 from cptlogs.dataset import Mission
 from cptlogs.report.errors import ReportError
-from sim.params import SimParams
-from sim.report import campaign_section, field_maker, sim_params
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.report import campaign_section, field_maker, sim_params
 
 T0 = pd.Timestamp("2026-01-01T00:00:00Z")
 

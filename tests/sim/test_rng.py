@@ -3,7 +3,7 @@
 import numba
 import numpy as np
 
-from sim.rng import kernel_state, normal_pair, uniform
+from cptlogs.sim.rng import kernel_state, normal_pair, uniform
 
 
 @numba.njit

@@ -6,10 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sim.errors import SimError
-from sim.flowfield import interior_step, set_boundary, velocity_at
-from sim.params import SimParams
-from sim.run import FLOW_COLUMNS, run, simulate
+from cptlogs.sim.errors import SimError
+from cptlogs.sim.flowfield import interior_step, set_boundary, velocity_at
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.run import FLOW_COLUMNS, run, simulate
 
 SHORT = SimParams(t_max_s=40.0, spinup_s=20.0)
 
@@ -86,7 +86,7 @@ def test_flow_snapshots_of_a_uniform_mean_flow_are_the_mean_at_every_node():
 def test_flow_snapshots_are_the_field_step_by_step_and_what_the_vehicle_sampled():
     """Snapshots every step of a short run (no spin-up, exact ADCP): the first is the
     initial field (uniform mean interior, noisy boundary); each next one is the explicit
-    update of the one before (sim.flowfield) with the boundary linear between its corners;
+    update of the one before (cptlogs.sim.flowfield) with the boundary linear between its corners;
     and at each step the bilinear flow at the vehicle is what its ADCP measured."""
     r = run(SimParams(t_max_s=0.3, spinup_s=0.0, flow_dir_sigma_deg=0.0), 2,
             snapshot_every_s=0.01)

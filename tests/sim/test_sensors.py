@@ -7,8 +7,8 @@ import numba
 import numpy as np
 import pytest
 
-from sim.rng import kernel_state, normal_pair
-from sim.sensors import (
+from cptlogs.sim.rng import kernel_state, normal_pair
+from cptlogs.sim.sensors import (
     adcp,
     fluorometer_v,
     nav_drift_decay,

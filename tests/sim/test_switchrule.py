@@ -7,8 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sim import calibrate as cal
-from sim.switchrule import SWITCH_LEVEL, incumbent_of, keep_or_switch, paired_bound
+from cptlogs.sim import calibrate as cal
+from cptlogs.sim.switchrule import SWITCH_LEVEL, incumbent_of, keep_or_switch, paired_bound
 
 
 def test_paired_bound_draws_one_set_of_rows_per_table_and_resample():

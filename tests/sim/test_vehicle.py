@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.vehicle import VehicleParams, guidance, vehicle_init, vehicle_step, wrap_pi
+from cptlogs.sim.vehicle import VehicleParams, guidance, vehicle_init, vehicle_step, wrap_pi
 
 RATE = math.radians(10.0)
 OVER_GROUND = VehicleParams(max_speed_mps=2.6, speed_tau_s=1.0, max_turn_rate_radps=RATE,

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from cptlogs.dataset import Mission
-from sim.mission import write_mission
-from sim.params import SimParams
-from sim.run import run
+from cptlogs.sim.mission import write_mission
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.run import run
 
 SEEDS = range(7000, 7020)
 NAV_STEP_NS = 100_000_000  # the 10 Hz nav rows

@@ -10,7 +10,7 @@ import shutil
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
+from cptlogs.cli.main import cli
 from cptlogs.dataset.mission import read_table
 from cptlogs.dataset.schema import table_file
 from cptlogs.errors import DatasetError

@@ -13,9 +13,9 @@ import xarray as xr
 from click.testing import CliRunner
 from mcap.reader import make_reader
 
-from cli.export import export_cmd
-from cli.main import cli
-from cli.sim import run_cmd
+from cptlogs.cli.export import export_cmd
+from cptlogs.cli.main import cli
+from cptlogs.cli.sim import run_cmd
 from cptlogs.errors import ExportError
 from cptlogs.export import FORMATS, RAW_LOGS, WRITERS, export, write_log
 from cptlogs.export.registry import EXPORT, OLD_NAMES, RAW_LOG, lookup

@@ -221,8 +221,8 @@ def test_a_parent_that_cannot_be_created_even_as_root(mission):
 
 NOBODY = 65534
 """The unprivileged user the read-only test runs as when the suite runs as root (CI does)."""
-LOAD_CLI = ("import difflib, os, sys; import cli.ingest, cptlogs.ingest; "
-            "from cli.main import main; sys.argv[0] = 'cptlogs'; ")
+LOAD_CLI = ("import difflib, os, sys; import cptlogs.cli.ingest, cptlogs.ingest; "
+            "from cptlogs.cli.main import main; sys.argv[0] = 'cptlogs'; ")
 DROP_PRIVILEGES = f"os.setgid({NOBODY}); os.setuid({NOBODY}); "
 """After the imports: the interpreter's own files may be unreadable to that user."""
 DUCK = Path(__file__).resolve().parents[3] / "data_samples" / "duck_mission.mcap"

@@ -23,8 +23,8 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Message
 from mcap.stream_reader import StreamReader, breakup_chunk
 
-from cli.main import cli
 from cptlogs import Mission
+from cptlogs.cli.main import cli
 from cptlogs.errors import IngestError
 from cptlogs.ingest import ingest
 from cptlogs.ingest.jsondepth import MAX_JSON_DEPTH

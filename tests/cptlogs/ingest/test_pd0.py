@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
+from cptlogs.cli.main import cli
 from cptlogs.dataset.mission import Mission
 from cptlogs.dataset.validate import validate
 from cptlogs.errors import IngestError, MissingExtraError, ProfileError
@@ -29,6 +29,9 @@ from cptlogs.ingest.adcp import (
 from cptlogs.ingest.pd0 import Pd0Reader, good_cells
 from cptlogs.ingest.profile import FlowSpec, Profile
 from cptlogs.ingest.source import InputData
+
+CLI_MAIN = "from cptlogs.cli.main import main; main()"
+"""The command line in a fresh process, as a user runs it."""
 
 ADCP = Path(__file__).parents[2] / "data" / "adcp"  # real files, see its README.md
 BEAM = ADCP / "RDI_test01.000"  # beam coordinates, no bottom track
@@ -548,7 +551,7 @@ def test_dolfyn_log_lines_go_through_our_logger(tmp_path, caplog):
 def test_dolfyn_log_lines_do_not_reach_stderr(tmp_path):
     """In a fresh process, as a user runs it: the root logger has no handler there."""
     path = patched(BEAM, tmp_path / "unknown_id.000", unknown_id)
-    done = subprocess.run([sys.executable, "-c", "from cli.main import main; main()", "ingest",
+    done = subprocess.run([sys.executable, "-c", CLI_MAIN, "ingest",
                            str(path), "-o", str(tmp_path / "m")],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr

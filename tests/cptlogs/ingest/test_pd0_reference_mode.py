@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
 from cptlogs.angles import rotate_clockwise
+from cptlogs.cli.main import cli
 from cptlogs.dataset.mission import Mission
 from cptlogs.errors import IngestError, ProfileError
 from cptlogs.geo import LocalFrame

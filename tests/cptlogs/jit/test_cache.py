@@ -14,8 +14,7 @@ from numba.core.dispatcher import Dispatcher
 from packaging.version import Version
 
 import cptlogs
-import sim
-from cptlogs import replay
+from cptlogs import replay, sim
 from cptlogs.jit.cache import refresh
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -94,13 +93,13 @@ def test_every_kernel_that_calls_another_file_is_in_a_refreshed_group():
     unless both are in one group that jitcache.refresh hashes: the groups are complete."""
     kernels = _kernel_modules()
     groups = [set(replay.kernel_modules()), set(sim.KERNEL_MODULES)]
-    assert {"cptlogs.replay.siz", "sim.kernel"} <= set(kernels)  # the walk finds kernels
+    assert {"cptlogs.replay.siz", "cptlogs.sim.kernel"} <= set(kernels)  # the walk finds kernels
     for name, module in kernels.items():
         callees = _kernel_imports(module, kernels)
         if callees:
             assert any({name, *callees} <= group for group in groups), (name, callees)
     for group in groups:
-        assert group <= set(kernels) | {"sim.rng"}, group - set(kernels)
+        assert group <= set(kernels) | {"cptlogs.sim.rng"}, group - set(kernels)
     assert set(kernels) - groups[1] <= {m for m in kernels if not _kernel_imports(
         kernels[m], kernels)}  # a kernel outside every group calls no other file's
 

@@ -108,7 +108,7 @@ def test_read_snapshots_errors(tmp_path):
     with pytest.raises(ReportError, match=r"has no filament snapshots .* simulated with "
                        r"snapshots$") as err:
         read_snapshots(tmp_path / "m" / "filaments.parquet")
-    assert err.value.option == "snapshot_every_s"  # sim.run.run's parameter
+    assert err.value.option == "snapshot_every_s"  # cptlogs.sim.run.run's parameter
     SNAPS.drop(columns=["r_m"]).to_parquet(tmp_path / "bad.parquet")
     with pytest.raises(ReportError, match="not filament snapshots"):
         read_snapshots(tmp_path / "bad.parquet")

@@ -36,7 +36,7 @@ class Outcome:
 def _invoke(args: tuple[str, ...], cwd: str) -> Outcome:
     from click.testing import CliRunner
 
-    from cli.main import cli
+    from cptlogs.cli.main import cli
 
     os.chdir(cwd)
     with tempfile.TemporaryFile() as fd2:
