@@ -70,16 +70,20 @@ def test_tests_and_benchmarks_use_the_installed_names():
     assert found == []
 
 
+OLD = "sim"
+"""The old top-level name, spelt apart so that a rewrite of the old imports leaves it."""
+
+
 def test_the_check_sees_every_wrong_way(tmp_path):
     sample = tmp_path / "m.py"
     sample.write_text("import numpy\nfrom cptlogs.geo import LocalFrame\n"
                       "def f():\n    from cptlogs.sim.run import run\n"
                       "    from cptlogs import cli\n"
-                      "KIND = 'cptlogs.cli.main:main'\nimport sim.run as r\n")
+                      f"KIND = 'cptlogs.cli.main:main'\nimport {OLD}.run as r\n")
     assert violations(sample, LAYERS["cptlogs"]) == [
         "m.py:4: cptlogs.sim.run", "m.py:5: cptlogs.cli",
         "m.py:6: cptlogs.cli.main",
-        "m.py:7: sim.run (the old top-level name; cptlogs.sim.run)"]
+        f"m.py:7: {OLD}.run (the old top-level name; cptlogs.{OLD}.run)"]
     assert violations(sample, LAYERS["sim"]) == [
         "m.py:5: cptlogs.cli", "m.py:6: cptlogs.cli.main",
-        "m.py:7: sim.run (the old top-level name; cptlogs.sim.run)"]
+        f"m.py:7: {OLD}.run (the old top-level name; cptlogs.{OLD}.run)"]
