@@ -81,7 +81,8 @@ def test_the_readme_python_example_runs(tmp_path, monkeypatch):
 
 def markdown_files() -> list[Path]:
     skip = {".venv", "out", ".git", "node_modules"}
-    return sorted(p for p in ROOT.rglob("*.md") if not skip & set(p.relative_to(ROOT).parts))
+    return sorted(p for p in ROOT.rglob("*.md") if not skip & set(p.relative_to(ROOT).parts)
+                  and not p.relative_to(ROOT).parts[0].startswith(".venv"))  # .venv-*: others
 
 
 def anchors(path: Path) -> set[str]:
