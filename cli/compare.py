@@ -9,8 +9,8 @@ from typing import TYPE_CHECKING
 
 import click
 
-from cli.declarer_options import parse_method
-from cli.hints import name_flags
+from cptlogs.cli.declarer_options import parse_method
+from cptlogs.cli.hints import name_flags
 from cptlogs.replay.methods import method_names
 
 if TYPE_CHECKING:

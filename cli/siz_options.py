@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from cli.declarer_options import (
+from cptlogs.cli.declarer_options import (
     DeclarerOptionError,
     method_option,
     param_flags,
@@ -18,7 +18,7 @@ from cli.declarer_options import (
     parse_method,
     parse_params,
 )
-from cli.hints import name_flags, option_flag
+from cptlogs.cli.hints import name_flags, option_flag
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
 from cptlogs.replay.sizparams import ESTIMATES, SizParams
 
@@ -68,7 +68,7 @@ def declarer_options(command: click.Command) -> click.Command:
 
 def siz_options(command: click.Command) -> click.Command:
     """Add the declare command's declarer options to ``command`` (use above ``@...command``)."""
-    from cli.replay import declare
+    from cptlogs.cli.replay import declare
 
     command.params.extend(p for p in declare.params if p.name in NAMES)
     return command
@@ -77,7 +77,7 @@ def siz_options(command: click.Command) -> click.Command:
 def report_options(command: click.Command) -> click.Command:
     """The declare command's declarer options with ``--method`` repeatable, each
     ``NAME[:KEY=VALUE,...]`` as for ``compare`` (use above ``@...command``)."""
-    from cli.replay import declare
+    from cptlogs.cli.replay import declare
 
     command.params.extend(p for p in declare.params if p.name in NAMES and p.name != "method")
     command.params.append(click.Option(
@@ -124,7 +124,7 @@ def option_values(method: "Method", param: tuple[str, ...], **options: Any) -> d
     """The parameter values the options give ``method`` (texts from ``--param``; all
     texts for a sweep), by parameter name; a SIZ_M option for another method, an option
     ``method`` lacks or one parameter given twice is a :class:`DeclarerOptionError`.
-    Errors about a parameter then hint at its option (:func:`cli.hints.name_flags`):
+    Errors about a parameter then hint at its option (:func:`cptlogs.cli.hints.name_flags`):
     ``--param NAME`` when given so, else the option of its own the command has."""
     values: dict[str, Any] = dict(parse_params(param))
     fields = method.field_defaults()

@@ -11,11 +11,11 @@ from typing import Any
 
 import click
 
-from cli.hints import name_flags
-from cli.ingest import ingest as ingest_command
-from cli.ingest import parse_time_offsets
-from cli.siz_options import declarer_options, option_values, resolve
-from cli.spelling import SpellingCommand, parse_origin
+from cptlogs.cli.hints import name_flags
+from cptlogs.cli.ingest import ingest as ingest_command
+from cptlogs.cli.ingest import parse_time_offsets
+from cptlogs.cli.siz_options import declarer_options, option_values, resolve
+from cptlogs.cli.spelling import SpellingCommand, parse_origin
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
 
 INGEST_OPTIONS = ("profiles", "origin", "mission_id", "time_offsets", "declination",

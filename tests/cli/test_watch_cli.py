@@ -7,7 +7,7 @@ from pathlib import Path
 
 from click.testing import CliRunner
 
-from cli.main import cli
+from cptlogs.cli.main import cli
 
 DUCK = Path(__file__).parents[2] / "data_samples" / "duck_mission.mcap"
 

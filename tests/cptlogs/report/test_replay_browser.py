@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
+from cptlogs.cli.main import cli
 from cptlogs.dataset import Mission
 from cptlogs.export import write_csv, write_mcap
 from cptlogs.geo import LocalFrame
@@ -29,9 +29,9 @@ from cptlogs.replay.likelihood import replay_state, with_track_bounds
 from cptlogs.replay.method import Streams
 from cptlogs.report.html import report_html, write_report
 from cptlogs.report.replaymodel import replay_model
-from sim.mission import write_mission
-from sim.params import SimParams
-from sim.run import run
+from cptlogs.sim.mission import write_mission
+from cptlogs.sim.params import SimParams
+from cptlogs.sim.run import run
 
 CHROMIUM = Path("/usr/bin/chromium")
 SAMPLE = Path(__file__).parents[3] / "data_samples" / "duck_mission.mcap"

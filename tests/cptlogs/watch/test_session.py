@@ -158,9 +158,9 @@ def test_an_unchunked_mcap_written_in_chunks(tmp_path):
 @pytest.fixture(scope="module")
 def simulated(tmp_path_factory):
     """A short simulated mission exported as alog, MCAP and CSV (``sim run --export``)."""
-    from sim.mission import export_logs, to_mission
-    from sim.params import SimParams
-    from sim.run import run
+    from cptlogs.sim.mission import export_logs, to_mission
+    from cptlogs.sim.params import SimParams
+    from cptlogs.sim.run import run
 
     folder = tmp_path_factory.mktemp("sim")
     mission = to_mission(run(SimParams(t_max_s=300.0), 16), mission_id="sim16",
