@@ -114,22 +114,55 @@ def flow_advance(u, v, u_next, v_next, noise, fp, s):
 
 
 @numba.njit(cache=True, inline="always")
-def velocity_at(u, v, x, y, x0, y0, dx, dy):
-    """Bilinear velocity ``(east, north)`` (m/s) at ``(x, y)``; clamped to the grid."""
-    n = u.shape[0]
-    fx = min(max((x - x0) / dx, 0.0), n - 1.0)
-    fy = min(max((y - y0) / dy, 0.0), n - 1.0)
-    i = min(int(fx), n - 2)
-    j = min(int(fy), n - 2)
-    a = fx - i
-    b = fy - j
+def _cell(x, x0, dx, n):
+    """The grid line below ``x`` along one axis, as int32 (clamped to ``0 .. n - 2``), and
+    ``x``'s fraction of the way to the next line (clamped to the grid)."""
+    f = min(max((x - x0) / dx, 0.0), n - 1.0)
+    i = min(np.int32(f), np.int32(n - 2))
+    return i, f - i
+
+
+@numba.njit(cache=True, inline="always")
+def _bilinear(uf, vf, k, n, a, b):
+    """Bilinear ``(u, v)`` in the cell whose lower corner is flat node ``k`` of the ``n x n``
+    fields ``uf``, ``vf`` (raveled), at fractions ``a`` along x and ``b`` along y."""
     w00 = (1.0 - a) * (1.0 - b)
     w10 = a * (1.0 - b)
     w01 = (1.0 - a) * b
     w11 = a * b
-    ue = w00 * u[i, j] + w10 * u[i + 1, j] + w01 * u[i, j + 1] + w11 * u[i + 1, j + 1]
-    vn = w00 * v[i, j] + w10 * v[i + 1, j] + w01 * v[i, j + 1] + w11 * v[i + 1, j + 1]
+    one = np.uint32(1)
+    ue = w00 * uf[k] + w10 * uf[k + n] + w01 * uf[k + one] + w11 * uf[k + n + one]
+    vn = w00 * vf[k] + w10 * vf[k + n] + w01 * vf[k + one] + w11 * vf[k + n + one]
     return ue, vn
+
+
+@numba.njit(cache=True, inline="always")
+def velocity_at(u, v, x, y, x0, y0, dx, dy):
+    """Bilinear velocity ``(east, north)`` (m/s) at ``(x, y)``; clamped to the grid."""
+    n = u.shape[0]
+    i, a = _cell(x, x0, dx, n)
+    j, b = _cell(y, y0, dy, n)
+    return _bilinear(u.reshape(-1), v.reshape(-1), np.uint32(i * n + j), np.uint32(n), a, b)
+
+
+@numba.njit(cache=True)
+def velocities(u, v, xs, ys, n, x0, y0, dx, dy, ue, vn, work, cells):
+    """:func:`velocity_at` of the points ``(xs[i], ys[i])``, ``i < n``, into ``ue``, ``vn``, bit
+    for bit; ``work`` (2 rows) and ``cells`` (int32) are scratch at least ``n`` long.
+
+    The cells and fractions are found in one loop (it vectorises: no 64-bit
+    conversions, no gathers), the corners read in a second.
+    """
+    g = u.shape[0]
+    for i in range(n):
+        ci, work[0, i] = _cell(xs[i], x0, dx, g)
+        cj, work[1, i] = _cell(ys[i], y0, dy, g)
+        cells[i] = ci * np.int32(g) + cj
+    uf = u.reshape(-1)
+    vf = v.reshape(-1)
+    gu = np.uint32(g)
+    for i in range(n):
+        ue[i], vn[i] = _bilinear(uf, vf, np.uint32(cells[i]), gu, work[0, i], work[1, i])
 
 
 @numba.njit(cache=True)

@@ -21,7 +21,14 @@ from cptlogs.replay.dispatch import online_step
 from cptlogs.replay.method import OnlineState
 from sim.behaviours import control, control_init
 from sim.flowfield import FlowParams, flow_advance, flow_init, flow_params, velocity_at
-from sim.plume import AdvectParams, advect, advect_params, concentration, release
+from sim.plume import (
+    AdvectParams,
+    advect,
+    advect_params,
+    advect_work,
+    concentration,
+    release,
+)
 from sim.sensors import (
     adcp,
     fluorometer_v,
@@ -130,14 +137,15 @@ def step_ns(params) -> int:
 
 
 @numba.njit(cache=True)
-def _plume_step(kp, fx, fy, ft, nf, u, v, t, released, s):
-    """Release due filaments at the source, then advect all; returns the new state."""
+def _plume_step(kp, fx, fy, ft, nf, u, v, t, released, s, work, cells):
+    """Release due filaments at the source, then advect all (``work``, ``cells``: the
+    advection's scratch); returns the new state and scratch."""
     released += kp.release_rate_hz * kp.dt_s
     while released >= 1.0:
         fx, fy, ft, nf = release(fx, fy, ft, nf, kp.source_x_m, kp.source_y_m, t)
         released -= 1.0
-    nf = advect(fx, fy, ft, nf, u, v, kp.advect, s)
-    return fx, fy, ft, nf, released
+    nf, work, cells = advect(fx, fy, ft, nf, u, v, kp.advect, s, work, cells)
+    return fx, fy, ft, nf, released, work, cells
 
 
 @numba.njit(cache=True)
@@ -186,11 +194,13 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every, method_id, dstate, dq, d_thr
     fx = np.empty(1024)
     fy = np.empty(1024)
     ft = np.empty(1024)
+    scratch, cells = advect_work(1024)
     nf = 0
     work = 0  # filament-steps advected
     released = 1.0 - 1e-12  # the first filament leaves the source at the first step
     for k in range(n_spin):
-        fx, fy, ft, nf, released = _plume_step(kp, fx, fy, ft, nf, u, v, k * dt, released, s)
+        fx, fy, ft, nf, released, scratch, cells = _plume_step(
+            kp, fx, fy, ft, nf, u, v, k * dt, released, s, scratch, cells)
         work += nf
         u, v, un, vn = flow_advance(u, v, un, vn, noise, kp.flow, s)
     vehicle = vehicle_init(kp.start_x_m, kp.start_y_m, kp.start_psi_rad)
@@ -242,7 +252,8 @@ def run_kernel(kp, q, s, n_spin, n_max, snap_every, method_id, dstate, dq, d_thr
         vehicle_step(veh, h_cmd, w_cmd, ce, cn, dt, kp.vehicle)
         drift_x, drift_y = nav_drift_step(drift_x, drift_y, kp.nav_drift_sigma_m,
                                           kp.nav_drift_decay, s)
-        fx, fy, ft, nf, released = _plume_step(kp, fx, fy, ft, nf, u, v, t, released, s)
+        fx, fy, ft, nf, released, scratch, cells = _plume_step(
+            kp, fx, fy, ft, nf, u, v, t, released, s, scratch, cells)
         work += nf
         u, v, un, vn = flow_advance(u, v, un, vn, noise, kp.flow, s)
     return KernelOutput(rec, mode, n_steps, state[0].done > 0.5, dstate, snap, n_snap, grids,

@@ -19,8 +19,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from sim.flowfield import velocity_at
-from sim.rng import normal_pair
+from sim.flowfield import velocities
+from sim.rng import normal_pairs
 
 _GAUSS_3D = 1.0 / (2.0 * math.pi) ** 1.5
 
@@ -69,21 +69,83 @@ def _grown(a, n):
     return out
 
 
+ADVECT_WORK_ROWS = 8
+"""Rows of :func:`advect`'s float scratch (:func:`advect_work`)."""
+
+
 @numba.njit(cache=True)
-def advect(fx, fy, ft, n, u, v, ap, s):
+def advect_work(capacity):
+    """Scratch for :func:`advect` of up to ``capacity`` filaments: a float64 array of
+    :data:`ADVECT_WORK_ROWS` rows and an int32 array (both grown by :func:`advect`)."""
+    return np.empty((ADVECT_WORK_ROWS, capacity)), np.empty(capacity, dtype=np.int32)
+
+
+@numba.njit(cache=True)
+def advect(fx, fy, ft, n, u, v, ap, s, work, cells):
     """Move the live filaments one step in the flow ``u``, ``v`` and drop those outside the
-    area; ``ap``: :class:`AdvectParams`; ``s``: rng state.  Returns the new n."""
-    i = 0
+    area; ``ap``: :class:`AdvectParams`; ``s``: rng state; ``work``, ``cells``: scratch
+    (:func:`advect_work`).  Returns the new n and the scratch (grown if it was short).
+
+    The step is that of filaments taken one at a time in slot order, each moved with its
+    bilinear velocity and the next :func:`~sim.rng.normal_pair`, a filament outside
+    dropped by moving the last live one into its slot (taken next) — bit for bit, in
+    passes that vectorise: every velocity, then every normal pair (each filament takes
+    exactly one), then every move as if none left; from the first that leaves, the rest
+    go one at a time with the pairs already drawn.
+    """
+    if work.shape[1] < n:
+        work, cells = advect_work(fx.shape[0])
+    ue, vn, ex, ey, nx, ny = work[0], work[1], work[2], work[3], work[4], work[5]
+    velocities(u, v, fx, fy, n, ap.x_min_m, ap.y_min_m, ap.dx_m, ap.dy_m, ue, vn, work[6:],
+               cells)
+    normal_pairs(s, ex, ey, work[6:], n)
+    first = _moved(fx, fy, ue, vn, ex, ey, nx, ny, n, ap)
+    fx[:first] = nx[:first]
+    fy[:first] = ny[:first]
+    return _drop_from(fx, fy, ft, ue, vn, ex, ey, first, n, ap), work, cells
+
+
+@numba.njit(cache=True, inline="always")
+def _outside(x, y, ap):
+    """``(x, y)`` is outside the area (without branches, so that loops of it vectorise)."""
+    return (x < ap.x_min_m) | (x > ap.x_max_m) | (y < ap.y_min_m) | (y > ap.y_max_m)
+
+
+@numba.njit(cache=True)
+def _moved(fx, fy, ue, vn, ex, ey, nx, ny, n, ap):
+    """Every filament moved with the pair of its own slot into ``nx``, ``ny``; returns the
+    first slot whose filament leaves the area (``n`` when none does)."""
+    out = 0
+    for i in range(n):
+        x = fx[i] + ue[i] * ap.dt_s + ap.step_sd_m * ex[i]
+        y = fy[i] + vn[i] * ap.dt_s + ap.step_sd_m * ey[i]
+        nx[i] = x
+        ny[i] = y
+        out += _outside(x, y, ap)
+    if out == 0:
+        return n
+    first = 0
+    while not _outside(nx[first], ny[first], ap):
+        first += 1
+    return first
+
+
+@numba.njit(cache=True)
+def _drop_from(fx, fy, ft, ue, vn, ex, ey, i, n, ap):
+    """The step from slot ``i`` on, one filament at a time (slot ``i`` takes pair ``i``);
+    returns the new n."""
+    c = i
     while i < n:
-        ue, vn = velocity_at(u, v, fx[i], fy[i], ap.x_min_m, ap.y_min_m, ap.dx_m, ap.dy_m)
-        ex, ey = normal_pair(s)
-        x = fx[i] + ue * ap.dt_s + ap.step_sd_m * ex
-        y = fy[i] + vn * ap.dt_s + ap.step_sd_m * ey
-        if x < ap.x_min_m or x > ap.x_max_m or y < ap.y_min_m or y > ap.y_max_m:
+        x = fx[i] + ue[i] * ap.dt_s + ap.step_sd_m * ex[c]
+        y = fy[i] + vn[i] * ap.dt_s + ap.step_sd_m * ey[c]
+        c += 1
+        if _outside(x, y, ap):
             n -= 1
             fx[i] = fx[n]
             fy[i] = fy[n]
             ft[i] = ft[n]
+            ue[i] = ue[n]
+            vn[i] = vn[n]
             continue
         fx[i] = x
         fy[i] = y

@@ -32,16 +32,24 @@ def _rotl(x, k):
 
 
 @numba.njit(cache=True, inline="always")
+def _xoshiro(s0, s1, s2, s3):
+    """One xoshiro256++ step (Blackman & Vigna 2018) on the state words: ``(output, s0, s1,
+    s2, s3)``, the state advanced."""
+    result = _rotl(s0 + s3, 23) + s0
+    t = s1 << uint64(17)
+    s2 ^= s0
+    s3 ^= s1
+    s1 ^= s2
+    s0 ^= s3
+    s2 ^= t
+    s3 = _rotl(s3, 45)
+    return result, s0, s1, s2, s3
+
+
+@numba.njit(cache=True, inline="always")
 def next_u64(s):
-    """The next 64-bit output of xoshiro256++ (Blackman & Vigna 2018); advances ``s``."""
-    result = _rotl(s[0] + s[3], 23) + s[0]
-    t = s[1] << uint64(17)
-    s[2] ^= s[0]
-    s[3] ^= s[1]
-    s[1] ^= s[2]
-    s[0] ^= s[3]
-    s[2] ^= t
-    s[3] = _rotl(s[3], 45)
+    """The next 64-bit output of xoshiro256++; advances ``s``."""
+    result, s[0], s[1], s[2], s[3] = _xoshiro(s[0], s[1], s[2], s[3])
     return result
 
 
@@ -49,6 +57,27 @@ def next_u64(s):
 def uniform(s):
     """A uniform double in [0, 1) from the top 53 bits of one output."""
     return (next_u64(s) >> uint64(11)) * _TWO_POW_M53
+
+
+@numba.njit(cache=True, inline="always")
+def _square_point(bits):
+    """The polar method's candidate: the two 32-bit halves of ``bits`` as a point ``(a, b)``
+    uniform in the square ``[-1, 1)^2``, and ``a^2 + b^2``."""
+    a = (bits >> uint64(32)) * _TWO_POW_M31 - 1.0
+    b = (bits & _LOW32) * _TWO_POW_M31 - 1.0
+    return a, b, a * a + b * b
+
+
+@numba.njit(cache=True, inline="always")
+def _polar_factor(r2):
+    """The polar method's scale ``sqrt(-2 ln r2 / r2)`` of an accepted point."""
+    return _polar_factor_of(r2, math.log(r2))
+
+
+@numba.njit(cache=True, inline="always")
+def _polar_factor_of(r2, log_r2):
+    """:func:`_polar_factor` given ``log_r2 = ln r2``."""
+    return math.sqrt(-2.0 * log_r2 / r2)
 
 
 @numba.njit(cache=True, inline="always")
@@ -60,12 +89,9 @@ def normal_pair(s):
     independent N(0, 1).  About twice as fast as Box-Muller here (no sine, cosine).
     """
     while True:
-        bits = next_u64(s)
-        a = (bits >> uint64(32)) * _TWO_POW_M31 - 1.0
-        b = (bits & _LOW32) * _TWO_POW_M31 - 1.0
-        r2 = a * a + b * b
+        a, b, r2 = _square_point(next_u64(s))
         if 0.0 < r2 < 1.0:
-            f = math.sqrt(-2.0 * math.log(r2) / r2)
+            f = _polar_factor(r2)
             return a * f, b * f
 
 
@@ -73,3 +99,40 @@ def normal_pair(s):
 def normal(s):
     """One standard normal number (the first of a polar-method pair)."""
     return normal_pair(s)[0]
+
+
+
+@numba.njit(cache=True)
+def normal_pairs(s, ex, ey, scratch, n):
+    """``ex[:n]``, ``ey[:n]`` = ``n`` successive :func:`normal_pair` draws, bit for bit, with
+    ``s`` advanced as far; ``scratch`` (2 rows, at least ``n`` long) is work space.
+
+    The candidates are drawn first, with the state in registers and the accepted points
+    kept without a branch; the logarithms, then the square roots and divisions, run over
+    the accepted points in loops of their own (:func:`_scale_points`).
+    """
+    r2 = scratch[0]
+    s0, s1, s2, s3 = s[0], s[1], s[2], s[3]
+    m = 0
+    while m < n:
+        bits, s0, s1, s2, s3 = _xoshiro(s0, s1, s2, s3)
+        a, b, q = _square_point(bits)
+        ex[m] = a
+        ey[m] = b
+        r2[m] = q
+        m += (q > 0.0) & (q < 1.0)
+    s[0], s[1], s[2], s[3] = s0, s1, s2, s3
+    _scale_points(ex, ey, r2, scratch[1], n)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _scale_points(ex, ey, r2, log_r2, n):
+    """Scale the accepted points ``(ex, ey)`` by :func:`_polar_factor`.  Every ``r2`` is in
+    (0, 1), so the division needs no zero check: numpy's error model drops it, and the
+    second loop vectorises (the logarithms are scalar libm calls)."""
+    for j in range(n):
+        log_r2[j] = math.log(r2[j])
+    for j in range(n):
+        f = _polar_factor_of(r2[j], log_r2[j])
+        ex[j] = ex[j] * f
+        ey[j] = ey[j] * f

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sim.flowfield import flow_at_point, interior_step, set_boundary, velocity_at
+from sim.flowfield import flow_at_point, interior_step, set_boundary, velocities, velocity_at
 from sim.params import SimParams
 
 
@@ -65,6 +65,37 @@ def test_bilinear_velocity_is_exact_on_bilinear_fields_and_clamps():
     e, nn = velocity_at(u, v, 7.5, 12.0, 0.0, 0.0, h, h)
     assert e == pytest.approx(7.5 + 24.0 + 0.01 * 90.0) and nn == pytest.approx(-e)
     assert velocity_at(u, v, -3.0, 50.0, 0.0, 0.0, h, h)[0] == pytest.approx(u[0, -1])
+
+
+def _bilinear(u, v, x, y, x0, y0, h):
+    """The bilinear velocity, written out in plain Python (floats are IEEE doubles here too)."""
+    n = u.shape[0]
+    fx = min(max((x - x0) / h, 0.0), n - 1.0)
+    fy = min(max((y - y0) / h, 0.0), n - 1.0)
+    i, j = min(int(fx), n - 2), min(int(fy), n - 2)
+    a, b = fx - i, fy - j
+    w00, w10, w01, w11 = (1.0 - a) * (1.0 - b), a * (1.0 - b), (1.0 - a) * b, a * b
+    return (w00 * u[i, j] + w10 * u[i + 1, j] + w01 * u[i, j + 1] + w11 * u[i + 1, j + 1],
+            w00 * v[i, j] + w10 * v[i + 1, j] + w01 * v[i, j + 1] + w11 * v[i + 1, j + 1])
+
+
+def test_batched_and_single_velocities_are_the_plain_formula_bit_for_bit():
+    """Inside, on grid lines, on and beyond every edge and corner: the same bits."""
+    rng = np.random.default_rng(3)
+    n, h = 21, 5.0
+    u, v = rng.normal(1.0, 0.5, (n, n)), rng.normal(0.0, 0.5, (n, n))
+    xs = np.concatenate([rng.uniform(-10, 110, 500), np.arange(-5.0, 106.0, 2.5), [100.0, 0.0]])
+    ys = np.concatenate([rng.uniform(-60, 60, 500), np.arange(-55.0, 56.0, 2.5), [50.0, -50.0]])
+    k = len(xs)
+    ue, vn = np.empty(k), np.empty(k)
+    velocities(u, v, xs, ys, k, 0.0, -50.0, h, h, ue, vn, np.empty((2, k)),
+               np.empty(k, dtype=np.int32))
+    want = np.array([_bilinear(u, v, x, y, 0.0, -50.0, h) for x, y in zip(xs, ys, strict=True)])
+    assert np.array_equal(ue, want[:, 0]) and np.array_equal(vn, want[:, 1])
+    one = [velocity_at(u, v, x, y, 0.0, -50.0, h, h) for x, y in zip(xs, ys, strict=True)]
+    assert np.array_equal(np.array(one), want)
+    i, j = 3, 17  # a node: its own value
+    assert velocity_at(u, v, i * h, -50.0 + j * h, 0.0, -50.0, h, h) == (u[i, j], v[i, j])
 
 
 def test_flow_speed_span_at_a_fixed_point_matches_fig_5a():

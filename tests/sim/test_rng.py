@@ -2,8 +2,9 @@
 
 import numba
 import numpy as np
+import pytest
 
-from sim.rng import kernel_state, normal_pair, uniform
+from sim.rng import kernel_state, normal_pair, normal_pairs, uniform
 
 
 @numba.njit
@@ -35,3 +36,15 @@ def test_moments():
 
 def test_state_is_never_all_zero():
     assert kernel_state(np.random.default_rng(0)).any()
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 7, 1000])
+def test_batched_pairs_are_successive_pairs_bit_for_bit(n):
+    s = kernel_state(np.random.default_rng(n))
+    one = s.copy()
+    want = np.array([normal_pair(one) for _ in range(n)]).reshape(n, 2)
+    ex, ey = np.full(n + 3, 9.0), np.full(n + 3, 9.0)
+    normal_pairs(s, ex, ey, np.empty((2, n)), n)
+    assert np.array_equal(ex[:n], want[:, 0]) and np.array_equal(ey[:n], want[:, 1])
+    assert np.array_equal(s, one)  # the state advanced exactly as far
+    assert (ex[n:] == 9.0).all() and (ey[n:] == 9.0).all()
