@@ -22,8 +22,6 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from resultrow import print_row
-
 SEED0 = 500_000  # away from the seeds of the reported campaign (0-999)
 HERE = Path(__file__).resolve().parent
 
@@ -36,6 +34,8 @@ def _cpu_s() -> float:
 
 
 def main() -> None:
+    from resultrow import print_row  # here: spawned workers import this file without it
+
     # benchmarks/sim.py would shadow the sim package (spawned workers inherit sys.path)
     sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != HERE]
     from sim.montecarlo import DaskExecutor, LocalExecutor, default_workers, run_campaign

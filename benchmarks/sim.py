@@ -1,9 +1,14 @@
-"""Simulator speed: compile time, filament-steps per second, wall time of a 500 s run.
+"""Simulator speed: compile time, filament-steps per CPU second beside the baseline kernel.
 
-Prints figures for docs/results.md (targets: >= 20 M filament-steps/s per core,
+Prints figures for docs/results.md (targets: >= 60 M filament-steps per CPU second,
 one 500 s simulated run in < 1.5 s).  The cold compile is measured in a child
 process with an empty numba cache directory; the rest in this process after a
-warm-up.  Usage: ``.venv/bin/python benchmarks/sim.py [--runs 5]``.
+warm-up.  Each seed's kernel runs twice, in turn with the baseline kernel of
+``benchmarks/simref.py`` (the filament step one at a time) on the same inputs: their
+CPU times, the ratio and whether their step records are identical are printed (a
+shared machine's load moves both alike).  ``--phases`` adds the cost of each phase of
+a step, measured alone on a plume in its steady state (``phases.py``).
+Usage: ``.venv/bin/python benchmarks/sim.py [--runs 5] [--phases]``.
 """
 
 import argparse
@@ -14,6 +19,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -25,10 +31,32 @@ HERE = Path(__file__).resolve().parent
 
 
 def _sim():
-    """The ``sim`` package (this script's own name would shadow it on ``sys.path``)."""
-    sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != HERE]
+    """The ``sim`` package (this script's own name would shadow it on ``sys.path``: this
+    folder goes to the end, where ``simref`` and ``phases`` are still found)."""
+    sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != HERE] + [str(HERE)]
     return (importlib.import_module("sim.params").SimParams,
             importlib.import_module("sim.run").run)
+
+
+def _kernels(params, seeds) -> tuple[list[float], list[float], list[int], bool]:
+    """CPU seconds of the library's kernel and of the baseline on each seed's inputs (in
+    turn), the filament-steps of each, and whether every step record is identical."""
+    kernel = importlib.import_module("sim.kernel")
+    args_of = importlib.import_module("sim.run").kernel_args
+    reference = importlib.import_module("simref").reference_kernel
+    new_cpu, ref_cpu, work, same = [], [], [], True
+    for seed in seeds:
+        cpu = time.process_time()
+        out = kernel.run_kernel(*args_of(params, np.random.default_rng(seed), observe=True))
+        new_cpu.append(time.process_time() - cpu)
+        cpu = time.process_time()
+        rec, n_steps, ref_work = reference(*args_of(params, np.random.default_rng(seed),
+                                                    observe=True))
+        ref_cpu.append(time.process_time() - cpu)
+        work.append(out.filament_steps)
+        same &= (n_steps == out.n_steps and ref_work == out.filament_steps
+                 and rec[:n_steps].tobytes() == out.rec[:n_steps].tobytes())
+    return new_cpu, ref_cpu, work, same
 
 
 def _child_s(env: dict[str, str] | None = None) -> float:
@@ -62,6 +90,7 @@ def _cpu() -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5, help="timed 500 s runs (seeds 0..)")
+    parser.add_argument("--phases", action="store_true", help="also the cost of each phase")
     args = parser.parse_args()
     SimParams, run = _sim()
     print(f"machine: {_cpu()}, {os.cpu_count()} cores, python {platform.python_version()}, "
@@ -71,26 +100,37 @@ def main() -> None:
     print(f"start-up with cached kernels (child process, first call): {cached:.1f} s")
     run(SimParams(t_max_s=1.0, spinup_s=1.0), 0)
     params = SimParams(t_max_s=500.0)
-    walls, cpus, rates = [], [], []
+    _kernels(replace(params, t_max_s=1.0, spinup_s=1.0), [0])  # compiles the baseline
+    walls, cpus = [], []
     for seed in range(args.runs):
         start, cpu = time.perf_counter(), time.process_time()
-        result = run(params, seed, observe=True)
+        run(params, seed, observe=True)
         walls.append(time.perf_counter() - start)
         cpus.append(time.process_time() - cpu)
-        rates.append(result.filament_steps / cpus[-1])
+    new_cpu, ref_cpu, work, same = _kernels(params, range(args.runs))
+    rate = np.median(np.divide(work, new_cpu))
+    ref_rate = np.median(np.divide(work, ref_cpu))
+    ratio = np.median(np.divide(ref_cpu, new_cpu))
     steps = round((params.spinup_s + params.t_max_s) / params.dt_s)
     print(f"500 s run (+{params.spinup_s:g} s spin-up, {steps} steps of {params.dt_s} s, "
           f"observe mode, {args.runs} seeds): median {np.median(walls):.2f} s wall, "
           f"{np.median(cpus):.2f} s CPU (target < 1.5 s)")
     print(f"filament-steps per CPU second (whole kernel: flow, plume, sensors, vehicle, "
-          f"controller): median {np.median(rates) / 1e6:.1f} M/s (target >= 20 M/s per core)")
+          f"controller): median {rate / 1e6:.1f} M/s (target >= 60 M/s); the baseline kernel "
+          f"(benchmarks/simref.py) on the same inputs, in turn: {ref_rate / 1e6:.1f} M/s; "
+          f"CPU time ratio baseline / kernel: median {ratio:.2f} (per seed "
+          f"{', '.join(f'{r:.2f}' for r in np.divide(ref_cpu, new_cpu))}); step records "
+          f"{'identical' if same else 'DIFFERENT'}")
     print(f"simulated seconds per wall second: {params.t_max_s / np.median(walls):.0f}")
+    if args.phases:
+        importlib.import_module("phases").print_phases(params)
     print_row(f"`sim.py`: one simulated run of {params.t_max_s:g} s (+{params.spinup_s:g} s "
               f"spin-up, {steps:,} steps of {params.dt_s * 1000:g} ms)",
               f"**{np.median(walls):.2f} s** wall, {np.median(cpus):.2f} s CPU; "
-              f"**{np.median(rates) / 1e6:.1f} M filament-steps per CPU s**; first compile "
-              f"{cold:.0f} s, then cached ({cached:.1f} s start-up)", "< 1.5 s; >= 20 M/s")
-
+              f"**{rate / 1e6:.1f} M filament-steps per CPU s**, {ratio:.2f} x the baseline "
+              f"kernel in the same run ({ref_rate / 1e6:.1f} M/s; records "
+              f"{'identical' if same else 'DIFFERENT'}); first compile {cold:.0f} s, then "
+              f"cached ({cached:.1f} s start-up)", "< 1.5 s; >= 60 M/s")
 
 if __name__ == "__main__":
     main()

@@ -157,18 +157,31 @@ def _drop_from(fx, fy, ft, ue, vn, ex, ey, i, n, ap):
 def concentration(fx, fy, ft, n, t, x, y, r0_sq, gamma, q, cutoff_radii):
     """Concentration (units/m^3) at ``(x, y)`` at time ``t``: the sum over live filaments.
 
-    Filaments farther than ``cutoff_radii`` of their radii are skipped.
+    Filaments farther than ``cutoff_radii`` of their radii are skipped.  A first loop
+    (it vectorises) counts the filaments within the cutoff; only when there are some does
+    a second add them up, in slot order.
     """
     cut2 = cutoff_radii * cutoff_radii
-    total = 0.0
+    near = 0
     for i in range(n):
-        ddx = fx[i] - x
-        ddy = fy[i] - y
-        d2 = ddx * ddx + ddy * ddy
-        r2 = r0_sq + gamma * (t - ft[i])
+        d2, r2 = _distance_and_radius_sq(fx[i], fy[i], ft[i], t, x, y, r0_sq, gamma)
+        near += d2 < cut2 * r2
+    total = 0.0
+    if near == 0:
+        return total
+    for i in range(n):
+        d2, r2 = _distance_and_radius_sq(fx[i], fy[i], ft[i], t, x, y, r0_sq, gamma)
         if d2 < cut2 * r2:
             total += q * _GAUSS_3D / (r2 * math.sqrt(r2)) * math.exp(-0.5 * d2 / r2)
     return total
+
+
+@numba.njit(cache=True, inline="always")
+def _distance_and_radius_sq(fx, fy, ft, t, x, y, r0_sq, gamma):
+    """A filament's squared distance from ``(x, y)`` and squared radius at ``t``."""
+    ddx = fx - x
+    ddy = fy - y
+    return ddx * ddx + ddy * ddy, r0_sq + gamma * (t - ft)
 
 
 @numba.njit(cache=True)

@@ -149,14 +149,8 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
     snap_every = _snapshot_steps(params, snapshot_every_s)
     if sim.KERNELS_STALE:
         announce_compiling("simulator")
-    n_spin = round(params.spinup_s / params.dt_s)
-    n_max = round(params.t_max_s / params.dt_s) + 1
-    method, dparams = params.declarer_spec()
-    out = kernel.run_kernel(kernel.kernel_params(params), control_params(params, observe),
-                            kernel_state(rng), n_spin, n_max, snap_every, method.online_id,
-                            method.online_init(dparams, n_max, kernel.step_ns(params)),
-                            method.online_vector(dparams),
-                            float(getattr(dparams, "threshold", params.threshold_v)))
+    out = kernel.run_kernel(*kernel_args(params, rng, observe, snap_every))
+    method = params.declarer_spec()[0]
     n_steps = out.n_steps
     rec = out.rec[:n_steps]
     dt = params.dt_s
@@ -183,6 +177,20 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
         if snap_every else None,
         filament_steps=int(out.filament_steps),
     )
+
+
+def kernel_args(params: SimParams, rng: np.random.Generator, observe: bool = False,
+                snap_every: int = 0) -> tuple:
+    """The arguments of :func:`sim.kernel.run_kernel` for one run of ``params`` drawing from
+    ``rng`` (``snap_every``: steps between snapshots, 0 for none)."""
+    n_spin = round(params.spinup_s / params.dt_s)
+    n_max = round(params.t_max_s / params.dt_s) + 1
+    method, dparams = params.declarer_spec()
+    return (kernel.kernel_params(params), control_params(params, observe), kernel_state(rng),
+            n_spin, n_max, snap_every, method.online_id,
+            method.online_init(dparams, n_max, kernel.step_ns(params)),
+            method.online_vector(dparams),
+            float(getattr(dparams, "threshold", params.threshold_v)))
 
 
 def _snapshot_steps(params: SimParams, every_s: float | None) -> int:
