@@ -101,7 +101,6 @@ def normal(s):
     return normal_pair(s)[0]
 
 
-
 @numba.njit(cache=True)
 def normal_pairs(s, ex, ey, scratch, n):
     """``ex[:n]``, ``ey[:n]`` = ``n`` successive :func:`normal_pair` draws, bit for bit, with
