@@ -79,7 +79,7 @@ def replay_html(model: ReplayModel) -> str:
     resources = _bokeh("bokeh.resources")
     plot, groups = _map(model)
     layout = _bokeh("bokeh.layouts").column(plot, *_series(model))
-    item = embed.json_item(layout, "cptlogs-replay-plot")
+    item = _stable_ids(embed.json_item(layout, "cptlogs-replay-plot"))
     bokeh_js = resources.Resources(mode="inline", components=["bokeh"]).js_raw[0]
     packed = base64.b64encode(gzip.compress(bokeh_js.encode("utf-8"), 9, mtime=0))
     speeds = "".join(f'<option value="{s}">x{s}</option>' for s in SPEEDS)
@@ -106,6 +106,25 @@ def _layers(model: ReplayModel, groups: list[list[str]]) -> str:
             for k, (names, color, label) in enumerate(zip(groups, colors, labels, strict=True))]
     return (f'<div id="replay-layers" style="height: {1.4 * len(rows):.1f}em">'
             + "".join(rows) + "</div>")
+
+
+def _stable_ids(item: dict[str, Any]) -> dict[str, Any]:
+    """``item`` with Bokeh's model ids renumbered in order of appearance, so the same
+    mission gives the same bytes in any process (Bokeh counts ids per process)."""
+    ids: dict[str, str] = {}
+
+    def new(old: str) -> str:
+        return ids.setdefault(old, f"m{len(ids) + 1}")
+
+    def walk(node: Any) -> Any:
+        if isinstance(node, dict):
+            return {k: new(v) if k in ("id", "root_id") and isinstance(v, str) else walk(v)
+                    for k, v in node.items()}
+        if isinstance(node, list | tuple):
+            return [walk(v) for v in node]
+        return node
+
+    return walk(item)
 
 
 def _json_script(element_id: str, doc: Any) -> str:
