@@ -33,8 +33,12 @@ browser:
 	    >/dev/null 2>&1 || echo "browser tests will not run: apt-get could not install chromium"; \
 	else echo "browser tests will not run: $(BROWSER) is missing and only root can apt-get install chromium"; fi
 
+# The packages mypy checks (config in pyproject.toml [tool.mypy]; CONTRIBUTING.md, *Checked types*).
+MYPY_TARGETS := cptlogs sim cli
+
 test: $(STAMP) browser
 	$(VENV)/bin/ruff check .
+	$(PY) -m mypy $(MYPY_TARGETS)
 	$(PY) -m pytest
 
 # The long fuzz profile: thousands of generated and mutated inputs (docs/reliability.md).
