@@ -8,6 +8,8 @@ the package for its version or its errors does not load pandas and pyarrow (the
 command line's ``--help`` and ``--version`` stay instant).
 """
 
+from typing import TYPE_CHECKING
+
 __version__ = "0.2.0"
 
 from cptlogs.errors import (
@@ -30,8 +32,11 @@ __all__ = [
     "__version__",
 ]
 
+if TYPE_CHECKING:
+    from cptlogs.dataset.mission import Mission
 
-def __getattr__(name: str):
+
+def __getattr__(name: str) -> "type[Mission]":
     if name == "Mission":
         from cptlogs.dataset.mission import Mission
 

@@ -153,7 +153,7 @@ def _check_nav(table: pa.Table, frame: LocalFrame | None) -> list[str]:
             & np.isfinite(nav["y_m"]))
     if both.any() and frame is None:
         problems.append("nav has lat/lon but mission.json has no valid origin")
-    elif both.any():
+    elif frame is not None and both.any():
         x, y = frame.to_xy(nav["lat"][both], nav["lon"][both])
         worst = float(np.max(np.hypot(x - nav["x_m"][both], y - nav["y_m"][both])))
         if not worst <= POSITION_TOLERANCE_M:
@@ -185,7 +185,8 @@ def _check_source(mission: "Mission", frame: LocalFrame | None) -> list[str]:
         return [f"source: lon {source.lon} outside [-180, 180]"]
     if (source.x_m is None or source.y_m is None) and (source.lat is None or source.lon is None):
         return ["source: neither x_m/y_m nor lat/lon given"]
-    if None in (source.x_m, source.y_m, source.lat, source.lon) or frame is None:
+    if (source.x_m is None or source.y_m is None or source.lat is None or source.lon is None
+            or frame is None):
         return []
     x, y = frame.to_xy(source.lat, source.lon)
     if not np.hypot(x - source.x_m, y - source.y_m) <= POSITION_TOLERANCE_M:

@@ -7,7 +7,7 @@ text) and raises :class:`DatasetError` naming the key.
 
 import types
 from dataclasses import asdict, dataclass, field, fields
-from typing import Any, get_args, get_origin
+from typing import TYPE_CHECKING, Any, get_args, get_origin
 
 import numpy as np
 
@@ -15,6 +15,9 @@ from cptlogs.dataset.schema import FORMAT, PROFILE, READABLE_FORMATS, STREAMS
 from cptlogs.errors import DatasetError, OriginError
 from cptlogs.geo import check_degrees
 from cptlogs.timefmt import NS_PER_S, iso_utc, parse_iso_ns
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
 
 KIND_NAMES = {float: "number", int: "whole number", str: "text", bool: "true or false",
               dict: "JSON object", list: "JSON array"}
@@ -42,6 +45,7 @@ def as_origin(value: OriginLike | None, name: str = "origin") -> Origin | None:
     """
     if value is None:
         return None
+    pair: tuple[object, ...]
     if isinstance(value, Origin):
         pair = (value.lat, value.lon)
     elif isinstance(value, str):
@@ -58,7 +62,7 @@ def as_origin(value: OriginLike | None, name: str = "origin") -> Origin | None:
     return Origin(lat, lon)
 
 
-def _degrees(value: object) -> float:
+def _degrees(value: Any) -> float:
     if isinstance(value, bool):
         raise TypeError("a bool is not a number of degrees")
     return float(value)
@@ -308,7 +312,7 @@ def _optional_object(obj: dict[str, Any], key: str) -> dict[str, Any] | None:
 
 
 def _fields(
-    doc: Any, where: str, record: type, optional: tuple[str, ...] = ()
+    doc: Any, where: str, record: "type[DataclassInstance]", optional: tuple[str, ...] = ()
 ) -> dict[str, Any]:
     obj = _object(doc, where)
     names = set(record.__dataclass_fields__)

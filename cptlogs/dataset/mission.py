@@ -3,7 +3,7 @@
 import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import pyarrow as pa
@@ -277,7 +277,7 @@ class Mission:
 
     def t_s(self, stream: str) -> np.ndarray:
         """Sample times of ``stream`` in seconds since the mission's ``t0``."""
-        return (self.column(stream, "time") - self.meta.t0_ns) / NS_PER_S
+        return cast(np.ndarray, (self.column(stream, "time") - self.meta.t0_ns) / NS_PER_S)
 
     def position_at(self, t_s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """Vehicle x, y (m) at times ``t_s`` (s since t0), linear in x and y.
@@ -293,13 +293,14 @@ class Mission:
         """
         return self._interp(t_s, "flow", "east_mps", "north_mps")
 
-    def _interp(self, t: Any, stream: str, *names: str) -> tuple[np.ndarray, ...]:
+    def _interp(self, t: Any, stream: str, *names: str) -> tuple[np.ndarray, np.ndarray]:
         ts = self.t_s(stream)
         if len(ts) == 0:
             raise DatasetError("cannot interpolate an empty stream")
         t = np.asarray(t, dtype=float)
-        return tuple(np.interp(t, ts, np.asarray(self.column(stream, name), dtype=float))
-                     for name in names)
+        first, second = (np.interp(t, ts, np.asarray(self.column(stream, name), dtype=float))
+                         for name in names)
+        return first, second
 
     def flow_polar(self) -> "pd.DataFrame":
         """The flow as ``time``, ``direction_deg`` (toward, clockwise from north), ``speed_mps``."""

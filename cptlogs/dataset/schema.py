@@ -5,6 +5,7 @@ together, and only with the format version.
 """
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import pyarrow as pa
@@ -125,7 +126,7 @@ def column_array(table: pa.Table, name: str) -> np.ndarray:
     array = table.column(name).combine_chunks()
     kind = NUMPY_TYPES.get(array.type)
     if kind is None:
-        return array.to_numpy(zero_copy_only=False)
+        return cast(np.ndarray, array.to_numpy(zero_copy_only=False))
     n, offset = len(array), array.offset
     if n == 0:
         return np.empty(0, dtype=kind)

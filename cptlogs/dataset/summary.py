@@ -6,6 +6,7 @@ import html
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from cptlogs.dataset.meta import IngestRecord, InputRecord
 from cptlogs.dataset.mission import Mission
@@ -197,7 +198,7 @@ def _stream(mission: Mission, name: str) -> StreamSummary:
     )
 
 
-def _range(values) -> tuple[float, float] | None:
+def _range(values: npt.ArrayLike) -> tuple[float, float] | None:
     finite = np.asarray(values, dtype=float)
     finite = finite[np.isfinite(finite)]
     return (float(finite.min()), float(finite.max())) if len(finite) else None

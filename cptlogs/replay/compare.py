@@ -109,7 +109,7 @@ def compare(missions: Iterable[Mission], methods: Sequence[MethodSpec]) -> pd.Da
     given twice, two missions with one id, no mission with a known source, or a mission
     a method cannot replay.
     """
-    methods = prepare_methods(methods)
+    prepared = prepare_methods(methods)
     rows: list[dict[str, Any]] = []
     skipped: list[str] = []
     seen: dict[str, str] = {}
@@ -125,7 +125,7 @@ def compare(missions: Iterable[Mission], methods: Sequence[MethodSpec]) -> pd.Da
             skipped.append(mission_id)
             continue
         first_s = first_approach_s(mission)
-        rows.extend(_row(mission, m, first_s) for m in methods)
+        rows.extend(_row(mission, m, first_s) for m in prepared)
     if not rows:
         raise ReplayError(f"none of the {len(seen)} missions given has a known source: "
                           "nothing to compare")
@@ -160,6 +160,8 @@ def has_known_source(mission: Mission) -> bool:
 def first_approach_s(mission: Mission, radius_m: float = VALID_RADIUS_M) -> float:
     """The first nav time (s since t0) within ``radius_m`` of the true source, NaN if none."""
     source = mission.meta.source
+    if source is None or source.x_m is None or source.y_m is None:
+        raise ReplayError(f"mission {mission.meta.mission_id!r} has no known source")
     nav = mission.table("nav")
     d = np.hypot(nav["x_m"].to_numpy(float) - source.x_m, nav["y_m"].to_numpy(float) - source.y_m)
     inside = np.flatnonzero(d <= radius_m)
@@ -168,7 +170,7 @@ def first_approach_s(mission: Mission, radius_m: float = VALID_RADIUS_M) -> floa
 
 def _row(mission: Mission, method: PreparedMethod, first_s: float) -> dict[str, Any]:
     result = method.replay(mission)
-    outcome = classify(result.declared, result.error_m if result.declared else math.nan)
+    outcome = classify(result.declared, _nan(result.error_m) if result.declared else math.nan)
     return {
         "mission": mission.meta.mission_id, "method": method.spec.name, "params": method.params,
         "declared": result.declared, "t_s": _nan(result.t_s), "x_m": _nan(result.x_m),

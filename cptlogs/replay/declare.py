@@ -93,7 +93,8 @@ class Declaration:
     @property
     def threshold(self) -> float:
         """The hit threshold used."""
-        return self.params.threshold
+        threshold: float = self.params.threshold
+        return threshold
 
     def params_json(self) -> dict[str, Any]:
         """Every parameter used, as JSON values."""
@@ -104,7 +105,7 @@ class Declaration:
 
         ``n_lcdps_seen`` and ``n_lcdps`` for an LCDP method, ``n_evaluations_seen`` and
         ``n_evaluations`` for every method."""
-        doc = {
+        doc: dict[str, Any] = {
             "declared": self.declared, "t_s": self.t_s, "time_utc": self.time_utc,
             "x_m": self.x_m, "y_m": self.y_m, "lat": self.lat, "lon": self.lon,
         }

@@ -42,7 +42,8 @@ def lam_ns(lam_s: float) -> int:
 
 
 @numba.njit(cache=True)
-def contact_lost(gap, lam):
+def contact_lost(gap: np.ndarray | np.integer | float,
+                 lam: np.ndarray | np.integer | float) -> np.ndarray | np.bool_ | bool:
     """The LCDP rule: a hit followed by ``gap`` without another hit ends the contact
     (its hit is an LCDP) when ``gap >= lam`` (same units; scalars or arrays).
 

@@ -260,7 +260,7 @@ class Method:
 
     def field_defaults(self) -> dict[str, Any]:
         """Each parameter's default value, by name."""
-        return {f.name: (f.default if f.default is not MISSING else f.default_factory())
+        return {f.name: (f.default if f.default_factory is MISSING else f.default_factory())
                 for f in fields(self.params)}
 
 

@@ -42,7 +42,7 @@ def get_method(name: str) -> "Method":
     if name not in METHOD_MODULES:
         raise ReplayError(f"unknown declaration method {name!r}; known methods: "
                           f"{', '.join(METHOD_MODULES)}", option="method")
-    method = importlib.import_module(METHOD_MODULES[name]).METHOD
+    method: Method = importlib.import_module(METHOD_MODULES[name]).METHOD
     if method.name != name:
         raise ValueError(f"{METHOD_MODULES[name]} defines method {method.name!r}, "
                          f"registered as {name!r}")

@@ -149,11 +149,14 @@ def evaluate_all(x, y, flow_east, flow_north, eps_m, n_dec, n_m, n_ini, upflow):
     return declared, values, members
 
 
-def lcdp_arrays(lcdps: Mapping[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+def lcdp_arrays(
+    lcdps: Mapping[str, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The kernels' inputs: contiguous float64 ``x, y, eval_east, eval_north`` arrays of
     the LCDP columns (``lcdp.lcdp_columns``)."""
-    cols = ("x_m", "y_m", "eval_east_mps", "eval_north_mps")
-    return tuple(np.ascontiguousarray(lcdps[c], dtype=float) for c in cols)
+    x, y, east, north = (np.ascontiguousarray(lcdps[c], dtype=float)
+                         for c in ("x_m", "y_m", "eval_east_mps", "eval_north_mps"))
+    return x, y, east, north
 
 
 INTERPRETED_BUDGET_US = 250_000.0

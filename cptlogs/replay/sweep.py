@@ -54,7 +54,7 @@ MAX_ROWS = 2_000_000
 """The most rows (missions x combinations) one sweep may hold in memory (about 250 MB)."""
 
 
-def parse_values(text: str, name: str, kind: type = float) -> tuple:
+def parse_values(text: str, name: str, kind: type[float] = float) -> tuple[float, ...]:
     """Values of parameter ``name``: ``a:b:step`` or ``a:b`` (inclusive, step 1) or
     ``v1,v2,...``.
 
@@ -184,7 +184,7 @@ class SweepGrid:
         check_grid_size({name: len(_estimates(text)) if name == "estimate"
                          else value_count(text, name)
                          for name, text in texts.items()})
-        values = {}
+        values: dict[str, tuple[typing.Any, ...]] = {}
         for name, text in texts.items():
             if name == "estimate":
                 values[name] = _estimates(text)
@@ -222,7 +222,7 @@ class MethodGrid:
     :class:`ReplayError`."""
 
     method: Method
-    values: dict[str, tuple]
+    values: dict[str, tuple[typing.Any, ...]]
 
     def __post_init__(self) -> None:
         names = swept_names(self.method)
@@ -253,12 +253,12 @@ class MethodGrid:
         check_grid_size({name: value_count(text, name)
                          if kinds[name] in (int, float) else len(text.split(","))
                          for name, text in texts.items()})
-        values = {}
+        values: dict[str, tuple[typing.Any, ...]] = {}
         for name, text in texts.items():
             if method is SIZ_M and name == "estimate":
                 values[name] = _estimates(text)
             elif kinds[name] in (int, float):
-                values[name] = parse_values(text, name, kinds[name])
+                values[name] = parse_values(text, name, int if kinds[name] is int else float)
             else:
                 values[name] = tuple(dict.fromkeys(
                     convert_value(f"{method.name} parameter {name}", v, hints[name], name)
@@ -291,7 +291,9 @@ class MethodGrid:
         columns = [self.values.get(n, (getattr(defaults, n),)) for n in names]
         if self.method is SIZ_M:
             return SweepGrid(**dict(zip(names, columns, strict=True))).combinations()
-        rows, errors, accepted = [], {}, set()
+        rows: list[tuple[typing.Any, ...]] = []
+        errors: dict[tuple[str, typing.Any], ReplayError] = {}
+        accepted: set[tuple[str, typing.Any]] = set()
         for combo in itertools.product(*columns):
             try:
                 self.method.params(**dict(zip(names, combo, strict=True)))
@@ -303,9 +305,9 @@ class MethodGrid:
             accepted.update(zip(names, combo, strict=True))
         unfit = [(item, err) for item, err in errors.items() if item not in accepted]
         if unfit:  # blame a value of the parameter the error is about, if there is one
-            item, err = next(((i, e) for i, e in unfit if i[0] in _option_names(e)), unfit[0])
+            item, cause = next(((i, e) for i, e in unfit if i[0] in _option_names(e)), unfit[0])
             raise ReplayError(f"sweep: {item[0]} = {item[1]!r} fits no combination: "
-                              f"{err}", option=item[0]) from err
+                              f"{cause}", option=item[0]) from cause
         if not rows:
             raise ReplayError(f"sweep: no combination of the {self.method.name} values is valid")
         return pd.DataFrame(rows, columns=list(names))
@@ -330,7 +332,11 @@ def _base_kind(kind: object) -> object:
 
 
 @numba.njit(cache=True)
-def first_declarations(x, y, flow_east, flow_north, eps_m, n_dec, n_m, n_ini, upflow):
+def first_declarations(
+    x: np.ndarray, y: np.ndarray, flow_east: np.ndarray, flow_north: np.ndarray,
+    eps_m: np.ndarray, n_dec: np.ndarray, n_m: np.ndarray, n_ini: np.ndarray,
+    upflow: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """For each combination ``c`` (parallel parameter arrays), the index of the first
     declaring LCDP (-1 if none) and the estimate there (NaN if none)."""
     m = len(eps_m)
@@ -423,9 +429,9 @@ def _rows(mission: Mission, combos: pd.DataFrame, threshold: float | None,
           declared: np.ndarray, t_s: np.ndarray, est: np.ndarray,
           n_seen: np.ndarray) -> pd.DataFrame:
     source = mission.meta.source
-    known = source is not None and source.x_m is not None and source.y_m is not None
-    error = np.hypot(est[:, 0] - source.x_m, est[:, 1] - source.y_m) if known \
-        else np.full(len(declared), np.nan)
+    known, error = False, np.full(len(declared), np.nan)
+    if source is not None and source.x_m is not None and source.y_m is not None:
+        known, error = True, np.hypot(est[:, 0] - source.x_m, est[:, 1] - source.y_m)
     rows = combos.reset_index(drop=True).assign(
         threshold=mission.meta.chem.threshold if threshold is None else float(threshold),
         declared=declared, t_s=t_s, x_m=est[:, 0], y_m=est[:, 1], error_m=error,

@@ -12,6 +12,7 @@ both have one.  Definitions are Table II's (:mod:`cptlogs.evaluation.table2`, vi
 
 import math
 from dataclasses import asdict, dataclass
+from typing import overload
 
 import numpy as np
 import pandas as pd
@@ -189,11 +190,11 @@ def bootstrap_ratio(t_c: np.ndarray, t_b: np.ndarray, rng: np.random.Generator,
     if min(np.isfinite(t_c).sum(), np.isfinite(t_b).sum()) < MIN_TIMED_MISSIONS:
         return math.nan, math.nan
     per_chunk = max(1, CHUNK_DRAWS // n)
-    ratios = []
+    chunks = []
     for start in range(0, resamples, per_chunk):
         k = rng.integers(0, n, (min(per_chunk, resamples - start), n))
-        ratios.append(_ratio(t_c[k], t_b[k], axis=1))
-    ratios = np.concatenate(ratios)
+        chunks.append(_ratio(t_c[k], t_b[k], axis=1))
+    ratios = np.concatenate(chunks)
     ratios = ratios[np.isfinite(ratios)]
     if not len(ratios):
         return math.nan, math.nan
@@ -202,6 +203,10 @@ def bootstrap_ratio(t_c: np.ndarray, t_b: np.ndarray, rng: np.random.Generator,
     return float(low), float(high)
 
 
+@overload
+def _ratio(t_c: np.ndarray, t_b: np.ndarray, axis: None = None) -> float: ...
+@overload
+def _ratio(t_c: np.ndarray, t_b: np.ndarray, axis: int) -> np.ndarray: ...
 def _ratio(t_c: np.ndarray, t_b: np.ndarray, axis: int | None = None) -> np.ndarray | float:
     """Mean of ``t_c`` over mean of ``t_b``, NaN ignored; NaN where a mean is undefined or
     the ratio infinite (a baseline mean of 0 s)."""
