@@ -85,7 +85,7 @@ def _body(mission: Mission) -> list[tuple[int, str]]:
     return [lines[i] for i in order]
 
 
-def _value(value: object) -> str:
+def _value(value: str | float) -> str:
     if isinstance(value, str):
         return " ".join(value.splitlines())
     return repr(float(value))

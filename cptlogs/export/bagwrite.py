@@ -123,7 +123,7 @@ def write_rosbag2(mission: Mission, folder: Path | str, force: bool = False,
 
 def _kinds(mission: Mission) -> list[str]:
     kinds = ["odom"] if "nav" in mission.streams else []
-    if "nav" in mission.streams and mission.nav["lat"].notna().any():
+    if "nav" in mission.streams and mission.table("nav")["lat"].notna().any():
         kinds.append("fix")
     return kinds + [k for k in ("flow", "chem") if k in mission.streams]
 

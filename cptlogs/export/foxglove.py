@@ -136,7 +136,7 @@ def _known(value: Any) -> bool:
 
 
 def _evaluations(result: Declaration, lcdp_ns: np.ndarray) -> Iterator[fmap.Message]:
-    lam = lam_ns(result.lam_s)
+    lam = lam_ns(result.params.lam_s)
     table = result.lcdps
     rows = zip(lcdp_ns.tolist(), table["r_m"].tolist(), table["declared"].tolist(), strict=True)
     for k, (t_last, r_m, declared) in enumerate(rows):
@@ -157,8 +157,8 @@ def _map_channels(mission: Mission, result: Declaration | None,
         return []
     frame = LocalFrame(origin.lat, origin.lon)
     channels: list[Channel] = [(TRACK_TOPIC, LOCATION_FIX, fmap.track(mission, frame))]
-    if lcdp_ns is not None:
-        lam = lam_ns(result.lam_s)
+    if lcdp_ns is not None and result is not None:
+        lam = lam_ns(result.params.lam_s)
         channels += [(topic, GEOJSON, layer(result, frame, lcdp_ns, lam))
                      for topic, layer in MAP_LAYERS.items()]
     channels.append((SOURCE_TOPIC, GEOJSON, fmap.true_source(mission, frame)))

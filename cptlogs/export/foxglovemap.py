@@ -103,7 +103,7 @@ def siz_box(result: Declaration, frame: LocalFrame, lcdp_ns: np.ndarray,
 def declared_source(result: Declaration, frame: LocalFrame, lcdp_ns: np.ndarray,
                     lam_ns: int) -> Iterator[Message]:
     """The declared source as a point at the declaration time; nothing without one."""
-    if not result.declared:
+    if not result.declared or result.x_m is None or result.y_m is None:
         return
     k = result.n_lcdps_seen - 1
     lat, lon = frame.to_latlon(result.x_m, result.y_m)
@@ -119,6 +119,8 @@ def true_source(mission: Mission, frame: LocalFrame) -> Iterator[Message]:
     source = mission.meta.source
     if source is None:
         return
+    lat: float | np.ndarray
+    lon: float | np.ndarray
     if source.lat is not None and source.lon is not None:
         lat, lon = source.lat, source.lon
     elif source.x_m is not None and source.y_m is not None:
@@ -129,7 +131,7 @@ def true_source(mission: Mission, frame: LocalFrame) -> Iterator[Message]:
     yield mission.meta.t0_ns, _geojson(_point(lon, lat), props, "source")
 
 
-def _point(lon: float, lat: float) -> dict[str, Any]:
+def _point(lon: float | np.ndarray, lat: float | np.ndarray) -> dict[str, Any]:
     return {"type": "Point", "coordinates": [float(lon), float(lat)]}
 
 

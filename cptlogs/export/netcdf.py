@@ -103,7 +103,7 @@ def _flag(values: Any, name: str) -> tuple[np.ndarray, dict]:
 
 
 def _nav(mission: Mission) -> tuple[dict, dict]:
-    nav = mission.nav
+    nav = mission.table("nav")
     variables, encoding = _time("time", series_ns(nav["time"]), "the nav fix")
     coords = "time lat lon" if nav["lat"].notna().any() else "time"
     for column, (name, attrs) in NAV.items():
@@ -114,7 +114,7 @@ def _nav(mission: Mission) -> tuple[dict, dict]:
 
 
 def _flow(mission: Mission) -> tuple[dict, dict]:
-    flow = mission.flow
+    flow = mission.table("flow")
     variables, encoding = _time("flow_time", series_ns(flow["time"]), "the current sample")
     for column, name in (("east_mps", "current_east"), ("north_mps", "current_north")):
         standard, long_name = VELOCITY[column]
@@ -132,7 +132,7 @@ def _flow(mission: Mission) -> tuple[dict, dict]:
 
 
 def _chem(mission: Mission) -> tuple[dict, dict]:
-    chem, info = mission.chem, mission.meta.chem
+    chem, info = mission.table("chem"), mission.meta.chem
     variables, encoding = _time("chem_time", series_ns(chem["time"]), "the chemical sample")
     variables["chem"] = (("chem_time",), chem["value"].to_numpy(float), {
         "units": info.units, "long_name": "chemical sensor (fluorometer) output",
@@ -142,7 +142,7 @@ def _chem(mission: Mission) -> tuple[dict, dict]:
 
 
 def _behavior(mission: Mission) -> tuple[dict, dict]:
-    behavior = mission.behavior
+    behavior = mission.table("behavior")
     variables, encoding = _time("behavior_time", series_ns(behavior["time"]),
                                 "the behaviour change")
     variables["behavior"] = (("behavior_time",), behavior["mode"].to_numpy(dtype=str).astype(
@@ -151,8 +151,7 @@ def _behavior(mission: Mission) -> tuple[dict, dict]:
     return variables, encoding
 
 
-def _profile(mission: Mission) -> tuple[dict, dict]:
-    table = mission.flow_profile
+def _profile(table: pd.DataFrame) -> tuple[dict, dict]:
     t_ns, row = np.unique(series_ns(table["time"]), return_inverse=True)
     cells = np.arange(1, int(table["cell"].max()) + 1, dtype=np.int32)
     col = table["cell"].to_numpy(int) - 1
@@ -209,7 +208,8 @@ def _lcdp_table(mission: Mission, declaration: "Declaration") -> tuple[dict, dic
     """The ``lcdp`` dimension: one entry per LCDP with its evaluation (times exact, from
     the table's int64 ns columns; ``box_members`` as a (lcdp, member) grid)."""
     table = declaration.lcdps
-    variables, encoding = {}, {}
+    variables: dict[str, Any] = {}
+    encoding: dict[str, Any] = {}
     for column, what in (("t_last", "the last hit (LCDP)"), ("t_eval", "the evaluation")):
         offset = table[f"{column}_ns"].to_numpy(np.int64)
         name = f"lcdp_{column}"
@@ -307,13 +307,14 @@ def netcdf_dataset(mission: Mission):
     """The root ``xarray.Dataset`` of ``mission`` (its streams) and its encoding."""
     xr = _xarray()
     parts = {"nav": _nav, "flow": _flow, "chem": _chem, "behavior": _behavior}
-    variables, encoding = {}, {}
+    variables: dict[str, Any] = {}
+    encoding: dict[str, Any] = {}
     for stream in mission.streams:
         var, enc = parts[stream](mission)
         variables |= var
         encoding |= enc
     if mission.flow_profile is not None and len(mission.flow_profile):
-        var, enc = _profile(mission)
+        var, enc = _profile(mission.flow_profile)
         variables |= var
         encoding |= enc
     variables["trajectory"] = ((), mission.meta.mission_id, {

@@ -3,7 +3,7 @@
 options).  Every export format (NetCDF, GeoJSON, KML, tables, Foxglove MCAP) takes it
 from :func:`declaration_for`."""
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeGuard
 
 import numpy as np
 
@@ -15,14 +15,14 @@ if TYPE_CHECKING:
     from cptlogs.replay.declare import Declaration
 
 
-def has_lcdps(declaration: "Declaration | None") -> bool:
+def has_lcdps(declaration: "Declaration | None") -> "TypeGuard[Declaration]":
     """Whether ``declaration`` evaluates at LCDPs (``siz_m``, ``upflow_cluster``), so that
     its table holds LCDPs (and, for ``siz_m``, a SIZ box) to export; a method evaluated at
     every sample (``likelihood``) exports its declared source alone."""
     return declaration is not None and declaration.method.per_lcdp
 
 
-def has_siz_boxes(declaration: "Declaration | None") -> bool:
+def has_siz_boxes(declaration: "Declaration | None") -> "TypeGuard[Declaration]":
     """Whether ``declaration``'s evaluations are SIZ_M's, with a box diagonal ``r_m`` and
     a SIZ box each (``siz_m``); another LCDP method (``upflow_cluster``) exports its LCDPs
     and declared source without them."""
@@ -63,7 +63,7 @@ def check_replay_of(mission: Mission, declaration: "Declaration") -> None:
     if not has_lcdps(declaration):
         return
     own = np.empty(0, np.int64) if "chem" not in mission.streams else lcdp_times(
-        mission, declaration.threshold, lam_ns(declaration.lam_s))[1]
+        mission, declaration.threshold, lam_ns(declaration.params.lam_s))[1]
     given = declaration.lcdps["t_last_ns"].to_numpy(np.int64)
     if not np.array_equal(own, given):
         raise ExportError(

@@ -88,12 +88,12 @@ _RECORD, _DAMAGED, _CUT = 0, 1, 2
 
 
 @numba.njit(cache=True)
-def _u16(data: np.ndarray, at: int) -> int:
+def _u16(data: np.ndarray, at: int | np.integer) -> np.int64:
     return np.int64(data[at]) | (np.int64(data[at + 1]) << 8)
 
 
 @numba.njit(cache=True)
-def _checksum(data: np.ndarray, start: int, end: int) -> int:
+def _checksum(data: np.ndarray, start: int | np.integer, end: int | np.integer) -> np.int64:
     total = np.int64(CHECKSUM_START)
     i = start
     while i + 1 < end:
@@ -105,7 +105,7 @@ def _checksum(data: np.ndarray, start: int, end: int) -> int:
 
 
 @numba.njit(cache=True)
-def _record_end(data: np.ndarray, pos: int) -> int:
+def _record_end(data: np.ndarray, pos: int | np.integer) -> int | np.int64:
     """The end of the intact record at ``pos``; -1 if none starts there, -2 if cut short."""
     n = len(data)
     if pos + 10 > n or data[pos] != SYNC or data[pos + 3] != FAMILY:
@@ -134,8 +134,8 @@ def _walk(data: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     spans = np.empty((n // 10 + 2, 2), dtype=np.int64)
     kinds = np.empty(n // 10 + 2, dtype=np.int64)
     count = 0
-    pos = 0
-    bad_from = -1
+    pos: int | np.integer = 0
+    bad_from: int | np.integer = -1
     while pos < n:
         end = _record_end(data, pos)
         if end == -1:

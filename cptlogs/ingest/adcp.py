@@ -66,6 +66,8 @@ class BinSelection:
         if self.first_cell is not None and self.last_cell is not None:
             number = np.arange(1, len(range_m) + 1)
             return (number >= self.first_cell) & (number <= self.last_cell)
+        if self.min_range_m is None or self.max_range_m is None:
+            raise ValueError(f"bin selection {self.text!r} has neither cells nor distances")
         return (range_m >= self.min_range_m - 1e-6) & (range_m <= self.max_range_m + 1e-6)
 
 
@@ -195,7 +197,7 @@ def water_flow(prof: EarthProfile, path: Path, spec: FlowSpec,
     rotated = prof.recorded & np.isfinite(vel[0]) & np.isfinite(vel[1])
     good = _screen(prof, rotated, notes)
     chosen = None if selection is None else selection.mask(range_m)
-    if chosen is not None and not chosen.any():
+    if selection is not None and chosen is not None and not chosen.any():
         raise IngestError(f"{path}: [flow] bins = {selection.text!r} selects no cell; the file "
                           f"has cells 1-{len(range_m)} at {range_m[0]:.2f}-{range_m[-1]:.2f} m")
     use = cells_to_use(good, chosen)
@@ -245,7 +247,7 @@ def references(prof: EarthProfile, mode: str, path: Path) -> tuple[np.ndarray, n
             raise IngestError(f"{path}: [flow] reference = {mode!r} but the file has no "
                               f"{'bottom-track' if name == BOTTOM_TRACK else 'GPS'} "
                               "velocity; use 'auto' or 'none'", option="reference")
-        if mode not in (name, AUTO) or not has:
+        if mode not in (name, AUTO) or not has or given is None:
             continue
         valid = (reference == "") & np.isfinite(given[:2]).all(axis=0)
         reference[valid] = name
@@ -398,7 +400,7 @@ def _no_cell_note(recorded: np.ndarray, rotated: np.ndarray, use: np.ndarray,
         recorded, rotated = recorded & chosen[:, None], rotated & chosen[:, None]
     had_recorded, had_rotated = recorded.any(axis=0), rotated.any(axis=0)
     no_cell = ~use.any(axis=0)
-    return (f"{int(no_cell.sum())} of {len(no_cell)} ensembles dropped: no good cell "
+    return (f"{int(no_cell.sum())} of {no_cell.size} ensembles dropped: no good cell "
             f"({int((~had_recorded).sum())} with no valid cell as recorded, "
             f"{int((had_recorded & ~had_rotated).sum())} with no earth velocity after the "
             f"rotation, {int((had_rotated & no_cell).sum())} with every cell screened out)")

@@ -183,9 +183,9 @@ def damage_notes(path: Path, result: ScanResult) -> list[str]:
 def _stream(spec: StreamSpec, found: dict[str, Variable], path: Path, notes: list[str]
             ) -> pd.DataFrame | None:
     """The raw stream of ``spec`` (None, with a note, when none of its variables is there)."""
-    chosen = {v: _one_source(v, found[v], spec, path, notes)
-              for v in _variables(spec) if v in found}
-    chosen = {v: var for v, var in chosen.items() if var is not None}
+    sources = {v: _one_source(v, found[v], spec, path, notes)
+               for v in _variables(spec) if v in found}
+    chosen = {v: var for v, var in sources.items() if var is not None}
     fields = {role: v for role, v in spec.fields.items() if v in chosen}
     if spec.stream == "nav" and {"x", "y"} <= set(fields) and {"lat", "lon"} & set(fields):
         geographic = [fields.pop(r) for r in ("lat", "lon") if r in fields]
@@ -208,7 +208,8 @@ def _stream(spec: StreamSpec, found: dict[str, Variable], path: Path, notes: lis
         if not as_text and np.isnan(var.number).all():
             raise IngestError(f"{path}: variable {v} holds no number in its {len(var.number)} "
                               f"line(s); map a numeric variable to [{spec.stream}]")
-        columns[v] = _as_of(var.time_ns, var.text if as_text else var.number, times)
+        text = var.text if as_text else None
+        columns[v] = _as_of(var.time_ns, var.number if text is None else text, times)
     table = pa.table(columns)
     narrowed = replace(spec, fields=fields, required=frozenset())
     return extract_stream(narrowed, table, str(path), {"log_time": times})

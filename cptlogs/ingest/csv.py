@@ -109,5 +109,5 @@ def _is_utf8(value: bytes) -> bool:
 
 def read_mission_toml(file: Path) -> dict[str, object]:
     """The ``[mission]`` keys of a CSV folder's ``mission.toml``."""
-    return mission_values(read_toml(file, "mission metadata", IngestError), str(file),
-                          IngestError)
+    return dict(mission_values(read_toml(file, "mission metadata", IngestError), str(file),
+                               IngestError))

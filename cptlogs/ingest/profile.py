@@ -13,7 +13,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Self
 
 from cptlogs.errors import IngestError, ProfileError
 from cptlogs.files.textfiles import read_toml
@@ -121,7 +121,7 @@ class StreamSpec:
     from_profile: bool = False
 
     @classmethod
-    def default(cls) -> "StreamSpec":
+    def default(cls) -> Self:
         """The default layout of this stream: every role under its own name, none required."""
         return cls(fields={role: role for role in cls.ROLES})
 
@@ -321,7 +321,7 @@ def combine(profiles: list[Profile]) -> Profile:
         return Profile()
     merged = profiles[0]
     for later in profiles[1:]:
-        named = {s.stream: s for s in later.specs() if s.from_profile}
+        named: dict[str, Any] = {s.stream: s for s in later.specs() if s.from_profile}
         merged = replace(merged, **named, mission={**merged.mission, **later.mission},
                          name=f"{merged.name}+{later.name}")
     return merged
@@ -342,7 +342,7 @@ def parse_profile(doc: dict[str, Any], name: str, base_dir: Path | None = None) 
             f"profile {name}: unknown table(s) {sorted(unknown)}; "
             f"expected {sorted({*SPECS, 'mission'})}"
         )
-    specs = {
+    specs: dict[str, Any] = {
         stream: _parse_stream(SPECS[stream], doc[stream], name, base_dir)
         for stream in SPECS
         if stream in doc

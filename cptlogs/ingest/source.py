@@ -86,8 +86,11 @@ class Reader(Protocol):
 
     name: str
     description: str
-    suffixes: tuple[str, ...]
 
+    @property
+    def suffixes(self) -> tuple[str, ...]:
+        """The suffixes of this format's files (read-only, so a reader's own tuple fits)."""
+        ...
     def sniff(self, path: Path, head: bytes) -> bool:
         """Whether the content says ``path`` is this format (``head``: its first bytes).
 

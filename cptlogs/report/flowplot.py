@@ -32,7 +32,7 @@ def flow_figure(mission: Mission, size_in: tuple[float, float] = (9.0, 5.5),
     polar = mission.flow_polar()
     speed = polar["speed_mps"].to_numpy(float)
     direction = polar["direction_deg"].to_numpy(float)
-    x = t if time == "s" else mission.flow["time"].dt.tz_localize(None).to_numpy()
+    x = t if time == "s" else mission.table("flow")["time"].dt.tz_localize(None).to_numpy()
     fig = style.new_figure(*size_in)
     ax_speed, ax_dir = fig.subplots(2, 1, sharex=True)
     breaks = gap_breaks(t)
@@ -44,7 +44,7 @@ def flow_figure(mission: Mission, size_in: tuple[float, float] = (9.0, 5.5),
     ax_speed.set_ylabel("speed (m/s)")
     gaps = f", {count(len(breaks), 'gap')} not joined" if len(breaks) else ""
     span = f"t in [{t[0]:.2f}, {t[-1]:.2f}] s" if time == "s" else \
-        utc_span(*series_ns(mission.flow["time"].iloc[[0, -1]]))
+        utc_span(*series_ns(mission.table("flow")["time"].iloc[[0, -1]]))
     ax_speed.set_title(f"mission {mission.meta.mission_id}: flow speed in "
                        f"[{lo:.2f}, {hi:.2f}] m/s for {span} "
                        f"({count(len(t), 'sample')}{gaps})", fontsize=9, loc="left")

@@ -56,7 +56,7 @@ def map_figure(mission: Mission, result: Declaration | None = None, *,
     fig = style.new_figure(*size_in)
     grid = fig.add_gridspec(2, 2, width_ratios=(2.3, 1))
     ax = fig.add_subplot(grid[:, 0])
-    x, y = (mission.nav[c].to_numpy(float) for c in ("x_m", "y_m"))
+    x, y = (mission.table("nav")[c].to_numpy(float) for c in ("x_m", "y_m"))
     notes = draw_layers(ax, mission, result, max_hits)
     notes += draw_flow_arrows(ax, mission, n_arrows)
     _finish(ax, mission, max(np.ptp(x), np.ptp(y)))
@@ -112,7 +112,7 @@ def zoom_region(mission: Mission, result: Declaration | None) -> tuple[float, ..
     xy = np.vstack(points)
     half = max(np.ptp(xy[:, 0]), np.ptp(xy[:, 1]), 4.0) / 2 + 1.5
     cx, cy = (xy.max(axis=0) + xy.min(axis=0)) / 2
-    span = max(np.ptp(mission.nav["x_m"]), np.ptp(mission.nav["y_m"]))
+    span = max(np.ptp(mission.table("nav")["x_m"]), np.ptp(mission.table("nav")["y_m"]))
     if 2 * half >= span / 3:
         return None
     return cx - half, cx + half, cy - half, cy + half
@@ -165,7 +165,7 @@ def draw_track(ax: Axes, mission: Mission) -> list[str]:
     """The track as one :class:`LineCollection` (gid ``track``), one polyline per run of
     the same behaviour mode (runs under :data:`MIN_RUN_S` drawn in the mode before them),
     with start and end markers; returns notes for the title."""
-    x, y = (mission.nav[c].to_numpy(float) for c in ("x_m", "y_m"))
+    x, y = (mission.table("nav")[c].to_numpy(float) for c in ("x_m", "y_m"))
     modes = modes_at_nav(mission)
     styles = style.mode_styles(modes) if modes is not None else {}
     keys = modes if modes is not None else np.zeros(len(x), dtype=object)
@@ -196,7 +196,7 @@ def modes_at_nav(mission: Mission) -> np.ndarray | None:
     if mission.table_or_none("behavior") is None:
         return None
     index = np.searchsorted(mission.t_s("behavior"), mission.t_s("nav"), side="right") - 1
-    names = mission.behavior["mode"].to_numpy(dtype=object)
+    names = mission.table("behavior")["mode"].to_numpy(dtype=object)
     return np.where(index >= 0, names[np.maximum(index, 0)], UNKNOWN_MODE)
 
 
@@ -242,7 +242,7 @@ def draw_flow_arrows(ax: Axes, mission: Mission, n_arrows: int = N_ARROWS) -> li
     px, py = mission.position_at(t)
     east, north = mission.flow_at(t)
     median = float(np.median(np.hypot(east, north)))
-    span = max(np.ptp(mission.nav["x_m"]), np.ptp(mission.nav["y_m"]), 1.0)
+    span = max(np.ptp(mission.table("nav")["x_m"]), np.ptp(mission.table("nav")["y_m"]), 1.0)
     ref = style.nice_length(5 * median * (1 + 1e-6)) if median > 0 else 1.0
     scale = (median or 1.0) / (ARROW_SHARE * span)
     arrows = ax.quiver(px, py, east, north, angles="xy", scale_units="xy", scale=scale,
@@ -282,7 +282,8 @@ def _draw_declaration(ax: Axes, result: Declaration) -> None:
 
 def _finish(ax: Axes, mission: Mission, span_m: float) -> None:
     if span_m < 1.0:  # a track of one spot: show 10 m around it
-        x, y = float(mission.nav["x_m"].iloc[0]), float(mission.nav["y_m"].iloc[0])
+        nav = mission.table("nav")
+        x, y = float(nav["x_m"].iloc[0]), float(nav["y_m"].iloc[0])
         ax.update_datalim([(x - 5, y - 5), (x + 5, y + 5)])
         span_m = 10.0
     ax.set_aspect("equal", adjustable="datalim")

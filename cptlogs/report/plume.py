@@ -103,8 +103,8 @@ def plume_extent(mission: Mission, filaments: pd.DataFrame, pad_m: float = 3.0
     xs = [filaments["x_m"].to_numpy(float)]
     ys = [filaments["y_m"].to_numpy(float)]
     if mission.table_or_none("nav") is not None:
-        xs.append(mission.nav["x_m"].to_numpy(float))
-        ys.append(mission.nav["y_m"].to_numpy(float))
+        xs.append(mission.table("nav")["x_m"].to_numpy(float))
+        ys.append(mission.table("nav")["y_m"].to_numpy(float))
     source = layers.source_xy(mission)
     if source is not None:
         xs.append(np.array([source[0]]))
@@ -252,7 +252,8 @@ def _draw_vehicle(ax: Axes, mission: Mission, t_s: float, layout: ArrowLayout | 
         return ["no nav stream: no vehicle"]
     t_nav = mission.t_s("nav")
     before = t_nav <= t_s
-    ax.plot(mission.nav["x_m"][before], mission.nav["y_m"][before], color="0.4", lw=0.8,
+    nav = mission.table("nav")
+    ax.plot(nav["x_m"][before], nav["y_m"][before], color="0.4", lw=0.8,
             label="track so far", gid="track-so-far", zorder=2)
     x, y = (float(v) for v in mission.position_at(t_s))
     ax.plot(x, y, marker="o", ms=8, color=style.OKABE_ITO["vermillion"], mec="black",

@@ -100,7 +100,7 @@ def replay_model(mission: Mission, result: Declaration) -> ReplayModel:
 
 
 def _meta(mission: Mission, result: Declaration, modes: np.ndarray | None) -> dict[str, Any]:
-    x, y = (mission.nav[c].to_numpy(float) for c in ("x_m", "y_m"))
+    x, y = (mission.table("nav")[c].to_numpy(float) for c in ("x_m", "y_m"))
     t = mission.t_s("nav")
     source = layers.source_xy(mission)
     speed = np.hypot(*mission.flow_at(mission.t_s("flow")))
@@ -151,7 +151,7 @@ def track_lines(mission: Mission, modes: np.ndarray | None) -> dict[str, TimedLi
     fix, :func:`~cptlogs.report.mapplot.modes_at_nav`, short runs in the mode before them:
     :func:`~cptlogs.report.mapplot.drawn_runs`), simplified, by mode (``"track"`` without
     a behaviour log)."""
-    x, y = (mission.nav[c].to_numpy(float) for c in ("x_m", "y_m"))
+    x, y = (mission.table("nav")[c].to_numpy(float) for c in ("x_m", "y_m"))
     t = mission.t_s("nav")
     keys = modes if modes is not None else np.full(len(x), "track", dtype=object)
     runs, _ = drawn_runs(keys, t)
@@ -266,9 +266,10 @@ def chem_envelope(mission: Mission) -> pd.DataFrame:
 def flow_rows(mission: Mission) -> pd.DataFrame:
     """The measured flow: time, east, north (m/s), speed and the direction it flows toward
     (deg), thinned beyond :data:`MAX_SERIES` samples."""
-    step = layers.thinning_step(len(mission.flow), MAX_SERIES)
+    flow = mission.table("flow")
+    step = layers.thinning_step(len(flow), MAX_SERIES)
     t = mission.t_s("flow")[::step]
-    east, north = (mission.flow[c].to_numpy(float)[::step] for c in ("east_mps", "north_mps"))
+    east, north = (flow[c].to_numpy(float)[::step] for c in ("east_mps", "north_mps"))
     direction, speed = flow_direction_speed(east, north)
     return pd.DataFrame({"t_s": t, "east_mps": east, "north_mps": north, "speed_mps": speed,
                          "dir_deg": direction})
