@@ -5,7 +5,7 @@ The library is imported when the command runs, so ``cptlogs ingest --help`` is i
 
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -74,6 +74,7 @@ def ingest(inputs: tuple[Path, ...], output: Path | None, profiles: tuple[str, .
 
     if output is None and not dry_run:
         raise IngestError("give the mission directory to write with -o/--output")
+    kwargs: dict[str, Any]
     kwargs = dict(profile=profiles, origin=parse_origin(origin), mission_id=mission_id,
                   time_offsets=parse_time_offsets(time_offsets), declination_deg=declination,
                   ros_distro=ros_distro, reference=reference, allow_disjoint=allow_disjoint,

@@ -6,6 +6,7 @@ or pyarrow, and ``declare`` loads only the method it replays."""
 
 import json
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -39,7 +40,7 @@ Examples:
               help="Write every evaluation (Parquet)  [default: print only].")
 @click.option("--force", is_flag=True, help="Replace an existing output cptlogs wrote.")
 def declare(mission: Path, all_: bool, as_json: bool, output: Path | None, force: bool,
-            **options: object) -> None:
+            **options: Any) -> None:
     """Replay a declaration method over MISSION and report the first source declaration.
 
     The method is siz_m (SIZ_M, the paper's rule) unless --method names another; a

@@ -278,7 +278,7 @@ def _measure_candidate(pool: ProcessPoolExecutor, workers: int, stage: str,
                        params: SimParams, seeds: Sequence[int]) -> Batch:
     limit = RUN_LIMITS_S[stage]
     observe = limit is not None
-    runs = evaluate(pool, workers, replace(params, **({"t_max_s": limit} if observe else {})),
+    runs = evaluate(pool, workers, params if limit is None else replace(params, t_max_s=limit),
                     seeds, observe)
     if stage not in WATCHED_STAGES:
         return Batch(runs)
@@ -288,7 +288,7 @@ def _measure_candidate(pool: ProcessPoolExecutor, workers: int, stage: str,
 
 
 def calibrate_stage(pool: ProcessPoolExecutor, workers: int, stage: str, base: SimParams,
-                    runs: int, rng: np.random.Generator, echo: Any = print) -> dict[str, float]:
+                    runs: int, rng: np.random.Generator, echo: Any = print) -> dict[str, Any]:
     """Try every candidate of ``GRIDS[stage]`` on ``base``; print them; return the chosen.
 
     The incumbent (``base``'s own values, which every grid holds) stays unless the
@@ -301,7 +301,7 @@ def calibrate_stage(pool: ProcessPoolExecutor, workers: int, stage: str, base: S
     echo(f"\n== {stage}: seeds {seeds[0]}-{seeds[-1]}, {len(seeds)} runs per candidate")
     tried: dict[tuple[float, ...], tuple[float, Batch]] = {}
     for values in itertools.product(*grid.values()):
-        chosen = dict(zip(grid, values, strict=True))
+        chosen: dict[str, Any] = dict(zip(grid, values, strict=True))
         start = time.perf_counter()
         batch = _measure_candidate(pool, workers, stage, replace(base, **chosen), seeds)
         j, shown = stage_objective(stage, batch)
@@ -382,7 +382,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, float]:
     return chosen
 
 
-def parse_start(text: str) -> dict[str, float]:
+def parse_start(text: str) -> dict[str, Any]:
     """``"a=1,b=2"`` as ``{"a": 1.0, "b": 2.0}``: values of the stages' grids only."""
     grids = {name: values for grid in GRIDS.values() for name, values in grid.items()}
     start = {}

@@ -12,7 +12,7 @@ Numba caches each function with its own file only; :mod:`cptlogs.jit.cache` (run
 """
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
@@ -120,8 +120,9 @@ def kernel_params(params) -> KernelParams:
         max_turn_rate_radps=math.radians(min(p.max_turn_rate_dps, p.hard_turn_rate_dps)),
         heading_gain_ps=float(p.heading_gain_ps), over_ground=float(p.speed_over_ground))
     records = {"flow": flow_params(p), "advect": advect_params(p), "vehicle": vehicle}
-    return KernelParams(**{name: records[name] if name in records else float(values[name])
-                           for name in KernelParams._fields})
+    fields: dict[str, Any] = {name: records[name] if name in records else float(values[name])
+                              for name in KernelParams._fields}
+    return KernelParams(**fields)
 
 
 def step_ns(params) -> int:

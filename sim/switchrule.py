@@ -13,10 +13,13 @@ calibration has a fixed point.
 """
 
 import math
-from collections.abc import Callable, Hashable, Mapping, Sequence
-from typing import Any
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, TypeVar
 
 import numpy as np
+
+Key = TypeVar("Key", bound=tuple[Any, ...])
+"""A candidate's key: its values of the names swept (a tuple)."""
 
 SWITCH_LEVEL = 0.05
 """One-sided level at which a stage leaves its incumbent for a better candidate."""
@@ -57,9 +60,9 @@ def paired_bound(sizes: Sequence[int], difference: Callable[..., float],
     return math.inf if math.isnan(bound) else bound
 
 
-def keep_or_switch(objectives: Mapping[Hashable, float], incumbent: Hashable,
-                   names: Sequence[str], bound: Callable[[Hashable, float], float],
-                   higher_is_better: bool = False) -> tuple[Hashable, str]:
+def keep_or_switch(objectives: Mapping[Key, float], incumbent: Key,
+                   names: Sequence[str], bound: Callable[[Key, float], float],
+                   higher_is_better: bool = False) -> tuple[Key, str]:
     """The rule over the candidates' ``objectives``, each keyed by its values of
     ``names`` (a tuple), the ``incumbent`` among them.
 

@@ -13,6 +13,7 @@ equations and where every default comes from.
 import math
 from dataclasses import dataclass, replace
 from numbers import Real
+from typing import Any, cast
 
 import numba
 import numpy as np
@@ -35,16 +36,18 @@ BOUNDS = ("x_min_m", "x_max_m", "y_min_m", "y_max_m")
 
 
 def _number(name: str, value: object, low: float, strict: bool) -> None:
-    ok = (not isinstance(value, bool) and isinstance(value, Real) and math.isfinite(value)
-          and (value > low if strict else value >= low))
+    real = cast(float, value)  # compared once a Real (numbers.Real's stub has no operators)
+    ok = (not isinstance(value, bool) and isinstance(value, Real) and math.isfinite(real)
+          and (real > low if strict else real >= low))
     if not ok:
         bound = "" if low == -math.inf else f" {'>' if strict else '>='} {low:g}"
         raise ReplayError(f"{name} must be a finite number{bound}, got {value!r}", option=name)
 
 
 def _probability(name: str, value: object, closed_top: bool) -> None:
-    ok = (not isinstance(value, bool) and isinstance(value, Real) and value > 0
-          and (value <= 1 if closed_top else value < 1))
+    real = cast(float, value)  # compared once a Real (numbers.Real's stub has no operators)
+    ok = (not isinstance(value, bool) and isinstance(value, Real) and real > 0
+          and (real <= 1 if closed_top else real < 1))
     if not ok:
         top = "1]" if closed_top else "1)"
         raise ReplayError(f"{name} must be a probability in (0, {top}, got {value!r}",
@@ -151,18 +154,20 @@ def with_track_bounds(params: LikelihoodParams, x_m: np.ndarray,
     m = params.margin_m
     track = {"x_min_m": x_m[ok].min() - m, "x_max_m": x_m[ok].max() + m,
              "y_min_m": y_m[ok].min() - m, "y_max_m": y_m[ok].max() + m}
-    return replace(params, **{name: float(track[name]) for name in BOUNDS
-                              if getattr(params, name) is None})
+    bounds: dict[str, Any] = {name: float(track[name]) for name in BOUNDS
+                              if getattr(params, name) is None}
+    return replace(params, **bounds)
 
 
 def grid_shape(params: LikelihoodParams) -> tuple[int, int]:
     """Cells ``(nx, ny)`` of the grid of ``params`` (bounds given); :class:`ReplayError`
     above :data:`MAX_CELLS`."""
+    x_min, x_max, y_min, y_max = (getattr(params, name) for name in BOUNDS)
     if not params.bounded:
         raise ReplayError(f"the likelihood grid needs its bounds {', '.join(BOUNDS)} "
                           "(offline they default to the track plus margin_m)")
-    nx = (params.x_max_m - params.x_min_m) / params.cell_m
-    ny = (params.y_max_m - params.y_min_m) / params.cell_m
+    nx = (x_max - x_min) / params.cell_m
+    ny = (y_max - y_min) / params.cell_m
     if not nx * ny <= MAX_CELLS:  # also an infinite span (huge bounds or margin_m)
         raise ReplayError(f"the likelihood grid would have {nx:.3g} x {ny:.3g} cells, more "
                           f"than the limit of {MAX_CELLS}: use a larger cell_m or tighter "

@@ -37,7 +37,7 @@ def check_count(name: str, value: object) -> None:
     (a count of LCDPs)."""
     if isinstance(value, bool) or not isinstance(value, Integral) or value < 1:
         raise ReplayError(f"{name} must be a positive integer, got {value!r}", option=name)
-    if value > MAX_COUNT:
+    if int(value) > MAX_COUNT:
         raise ReplayError(f"{name} = {value} is more than the limit of {MAX_COUNT} LCDPs",
                           option=name)
 
