@@ -247,7 +247,8 @@ def _plans(decoded: Any, path: Path) -> dict[str, Any]:
 
 def _plan_profile(ds: Any, plan: str, path: Path, intact: int) -> PlanProfile:
     """One plan of the file in earth coordinates (IngestError when it cannot be rotated)."""
-    suffix, notes = SUFFIXES[plan], []
+    suffix = SUFFIXES[plan]
+    notes: list[str] = []
     ds = _earth(_own_matrix(ds, plan, notes), path, suffix, notes)
     decoded = ds.sizes[_dim("time", suffix)]
     ds, filled = _recorded_ensembles(ds, suffix)

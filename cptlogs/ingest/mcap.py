@@ -126,7 +126,7 @@ class McapScan:
     def notes(self) -> tuple[list[str], str | None]:
         """The notes on what was damaged, cut off or dropped (none: the file is complete),
         and why the log's origin is surely lost, if it is (see ``mcaploss``)."""
-        notes = losses(self.path, self.scanner, self.summary, self.counts,
+        notes = losses(self.path, self._scanned, self.summary, self.counts,
                        {"bad_times": self.bad_times, "not_json": self.not_json})
         lost_notes, frame_lost = metadata_loss(self.path, self.incomplete, self.summary,
                                                self.cpt_read, METADATA_NAME)
@@ -136,12 +136,19 @@ class McapScan:
     def damaged(self) -> bool:
         """Whether the scan found damage: a record that does not read, or a data section
         whose CRC does not match."""
-        return bool(self.scanner.damage) or self.scanner.data_crc_mismatch
+        return bool(self._scanned.damage) or self._scanned.data_crc_mismatch
 
     @property
     def incomplete(self) -> bool:
         """Whether part of the file could not be read: damaged, or cut short."""
-        return self.damaged or not self.scanner.ends_with_footer
+        return self.damaged or not self._scanned.ends_with_footer
+
+    @property
+    def _scanned(self) -> RecordScanner:
+        """The scanner of :meth:`run` (asking before it is a bug)."""
+        if self.scanner is None:
+            raise RuntimeError(f"{self.path}: not scanned yet")
+        return self.scanner
 
     def run(self, progress: Progress | None) -> None:
         """Read every record that can be read; what could not is in ``self.scanner.damage``."""
@@ -191,7 +198,7 @@ class McapScan:
         if self.cpt_read or self.summary is None:
             return
         for offset, length in self.summary.metadata_index.get(METADATA_NAME, ()):
-            record = self.scanner.find_metadata(METADATA_NAME, offset, length)
+            record = self._scanned.find_metadata(METADATA_NAME, offset, length)
             if record is not None:
                 self.metadata.update(record.metadata)
                 self.cpt_read = True

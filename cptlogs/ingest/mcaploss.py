@@ -14,6 +14,8 @@ part of a file without summary could have held.  Any note at all means
 
 from pathlib import Path
 
+from mcap.records import Channel, Statistics
+
 from cptlogs.ingest.mcapscan import Damage, RecordScanner, Summary
 
 DROPPED = {
@@ -39,17 +41,18 @@ def losses(path: Path, scanner: RecordScanner, summary: Summary | None,
         notes.append(f"{path}: records at bytes {_list(sorted(scanner.recovered))} have a "
                      "damaged opcode; their bodies are chunks whose CRC matches and were read")
     stats = summary.statistics if summary else None
+    channels = summary.channels if summary else {}
     if scanner.damage:
         where = f"{path}: damaged or cut short at {_ranges(scanner.damage)}"
         if stats is None:
             notes.append(f"{where}; {kept} messages kept (no readable summary to count "
                          "what was lost)")
         else:
-            notes.append(f"{where}; {_lost(stats.message_count, kept, summary, counts)}")
+            notes.append(f"{where}; {_lost(stats, kept, channels, counts)}")
     elif stats is not None and stats.message_count != kept + sum(
             n for per_topic in dropped.values() for n in per_topic.values()):
         notes.append(f"{path}: the summary's statistics disagree with the records read: "
-                     f"{_lost(stats.message_count, kept, summary, counts)}")
+                     f"{_lost(stats, kept, channels, counts)}")
     if scanner.data_crc_mismatch:
         notes.append(f"{path}: the data section's CRC (in its DataEnd record) does not match "
                      "its bytes: a record that no other check covers is damaged, so messages "
@@ -89,11 +92,13 @@ def metadata_loss(path: Path, incomplete: bool, summary: Summary | None, cpt_rea
     return [], None
 
 
-def _lost(expected: int, kept: int, summary: Summary, counts: dict[str, int]) -> str:
+def _lost(stats: Statistics, kept: int, channels: dict[int, Channel],
+          counts: dict[str, int]) -> str:
+    expected = stats.message_count
     text = f"{expected - kept} of {expected} messages lost, {kept} kept"
-    per_topic = {}
-    for cid, n in summary.statistics.channel_message_counts.items():
-        channel = summary.channels.get(cid)
+    per_topic: dict[str, int] = {}
+    for cid, n in stats.channel_message_counts.items():
+        channel = channels.get(cid)
         if channel is not None:
             per_topic[channel.topic] = per_topic.get(channel.topic, 0) + n
     short = {t: n - counts.get(t, 0) for t, n in sorted(per_topic.items())

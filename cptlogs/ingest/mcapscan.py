@@ -32,6 +32,7 @@ import struct
 import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from typing import Any
 
 import lz4.frame
 import numpy as np
@@ -257,7 +258,8 @@ def chunk_records(data: bytes) -> Iterator[Record]:
         if op == MESSAGE:
             if length < _MESSAGE.size:
                 raise Damaged("message record shorter than its header")
-            yield (*message(data, pos + 9), data[pos + 9 + _MESSAGE.size:end])
+            channel_id, sequence, log_time, publish_time = message(data, pos + 9)
+            yield channel_id, sequence, log_time, publish_time, data[pos + 9 + _MESSAGE.size:end]
         elif op in (SCHEMA, CHANNEL):
             c = _Cursor(data, pos + 9, end)
             record = _PARSERS[op](c)
@@ -392,7 +394,7 @@ class RecordScanner:
         channels: dict[int, Channel] = {}
         schemas: set[int] = set()
         for record in self.records():
-            if type(record) is tuple:
+            if isinstance(record, tuple):
                 channel = channels.get(record[0])
                 if channel is None:
                     yield from self._summary_channel(record[0], channels, schemas)
@@ -411,7 +413,9 @@ class RecordScanner:
     def _summary_channel(self, channel_id: int, channels: dict[int, Channel], schemas: set[int]
                          ) -> Iterator[Schema | Channel]:
         """The summary's channel ``channel_id`` (after its schema, if not read), if it has one."""
-        channel = self.summary.channels.get(channel_id) if self.summary else None
+        if self.summary is None:
+            return
+        channel = self.summary.channels.get(channel_id)
         if channel is None:
             return
         schema = self.summary.schemas.get(channel.schema_id)
@@ -466,7 +470,7 @@ class RecordScanner:
         except Damaged as err:
             self.damage.append(Damage(pos, nxt, f"inside the chunk: {err}"))
 
-    def _read(self, pos: int) -> tuple[int, object, int]:
+    def _read(self, pos: int) -> tuple[int, Any, int]:
         """The record at ``pos``: opcode, parsed body (a chunk's data), next position."""
         if self.f.tell() != pos:
             self.f.seek(pos)
@@ -486,9 +490,10 @@ class RecordScanner:
         if op == MESSAGE:
             if length < _MESSAGE.size:
                 raise Damaged("message record shorter than its header")
-            record = (*_MESSAGE.unpack_from(body), body[_MESSAGE.size:])
-            if self._known_channels and record[0] not in self._known_channels:
-                raise Damaged(f"message on unknown channel {record[0]}")
+            channel_id, sequence, log_time, publish_time = _MESSAGE.unpack_from(body)
+            record = (channel_id, sequence, log_time, publish_time, body[_MESSAGE.size:])
+            if self._known_channels and channel_id not in self._known_channels:
+                raise Damaged(f"message on unknown channel {channel_id}")
         elif op == CHUNK:
             return op, decompress_chunk(body), nxt
         elif op in _OPAQUE:

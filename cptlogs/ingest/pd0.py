@@ -232,9 +232,9 @@ def _intact_copy(path: Path, data: np.ndarray, found: Pd0Layout, copy: bool = Fa
         yield path
         return
     with tempfile.TemporaryDirectory(prefix="cptlogs-pd0-") as tmp:
-        copy = Path(tmp) / path.name
-        copy.write_bytes(intact_bytes(data, found) + END_BLOCK)
-        yield copy
+        copied = Path(tmp) / path.name
+        copied.write_bytes(intact_bytes(data, found) + END_BLOCK)
+        yield copied
 
 
 def _load(source: Path, path: Path) -> Any:

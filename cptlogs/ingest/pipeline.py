@@ -312,7 +312,7 @@ def _frame(meta: dict, origin: Origin | None, nav: pd.DataFrame | None,
     if lost and lat is None and origin is None:
         raise IngestError(f"{lost}; give the origin explicitly (the ingest origin, or "
                           "origin_lat and origin_lon in the profile's [mission] table)")
-    if lat is not None:
+    if lat is not None and lon is not None:
         if origin and (origin.lat, origin.lon) != (lat, lon):
             notes.append(f"the given origin is ignored: the log's metadata defines origin "
                          f"{lat}, {lon}")

@@ -40,19 +40,20 @@ def decode_batch(schema: Schema | None, channel: Channel, payloads: list[bytes],
     ``where`` (e.g. the file name) prefixes error messages.
     """
     place = f"{where}: topic {channel.topic!r}" if where else f"topic {channel.topic!r}"
-    decoder = decoder_for(schema, place)
+    decoder = decoder_for(schema, place)  # refuses a missing schema
+    kind = schema.name if schema is not None else ""
     rows = []
     for i, payload in enumerate(payloads):
         try:
             message = decoder(payload)
         except Exception as err:  # the CDR reader's failure on these bytes is bad input
             raise IngestError(f"{place}: message {i} of this batch is not a valid "
-                              f"{schema.name} CDR payload ({type(err).__name__}: {err})") from err
+                              f"{kind} CDR payload ({type(err).__name__}: {err})") from err
         rows.append(to_record(message))
     try:
         return pa.Table.from_pylist(rows)
     except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
-        raise IngestError(f"{place}: {schema.name} messages disagree on a field's type: "
+        raise IngestError(f"{place}: {kind} messages disagree on a field's type: "
                           f"{err}") from err
 
 

@@ -146,9 +146,9 @@ def _scanned(path: Path, wanted: set[str], decoders: Decoders, why: str) -> BagC
     bag = BagContent()
     types = {cid: ConnectionType(c.topic, msg.normalize_msgtype(c.msgtype), c.msgdef)
              for cid, c in scan.connections.items()}
-    for conn in types.values():
-        bag.types.setdefault(conn.topic, conn.msgtype)
-        bag.counts.setdefault(conn.topic, 0)
+    for known in types.values():
+        bag.types.setdefault(known.topic, known.msgtype)
+        bag.counts.setdefault(known.topic, 0)
     for cid, time_ns, raw in scan.messages:
         conn = types.get(cid)
         if conn is None:
@@ -176,7 +176,7 @@ def _streams(path: Path, specs: list[StreamSpec], bag: BagContent) -> dict[str, 
     empty = [s for s in specs if s.from_profile and s.topic and s.topic not in bag.messages]
     if not routed and empty:
         raise IngestError(f"{path}: topic {empty[0].topic!r} for [{empty[0].stream}] holds no "
-                          f"message (the bag counts {bag.counts.get(empty[0].topic, 0)})")
+                          f"message (the bag counts {bag.counts.get(empty[0].topic_name(), 0)})")
     if not routed:
         raise IngestError(f"{path}: no message on a topic of the layout "
                           f"({sorted(s.topic_name() for s in specs)}); the bag has topics "
