@@ -152,6 +152,8 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
     n_spin = round(params.spinup_s / params.dt_s)
     n_max = round(params.t_max_s / params.dt_s) + 1
     method, dparams = params.declarer_spec()
+    if method.online_init is None or method.online_vector is None:
+        raise ValueError(f"method {method.name} has no online step")
     out = kernel.run_kernel(kernel.kernel_params(params), control_params(params, observe),
                             kernel_state(rng), n_spin, n_max, snap_every, method.online_id,
                             method.online_init(dparams, n_max, kernel.step_ns(params)),
@@ -172,10 +174,10 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
         speed_mps=rec["water_speed_mps"].copy(), flow_east_mps=rec["flow_east_mps"].copy(),
         flow_north_mps=rec["flow_north_mps"].copy(), chem_v=rec["chem_v"].copy(),
         mode=out.mode[:n_steps].copy(), lcdps=lcdps, declared=declared,
-        decl_t_s=float(row.t_eval_s) if declared else math.nan,
-        decl_x_m=float(row.est_x_m) if declared else math.nan,
-        decl_y_m=float(row.est_y_m) if declared else math.nan,
-        decl_r_m=float(row.r_m) if declared and "r_m" in lcdps else math.nan,
+        decl_t_s=float(row.t_eval_s) if row is not None else math.nan,
+        decl_x_m=float(row.est_x_m) if row is not None else math.nan,
+        decl_y_m=float(row.est_y_m) if row is not None else math.nan,
+        decl_r_m=float(row.r_m) if row is not None and "r_m" in lcdps else math.nan,
         decl_n_lcdps=int(first[0]) + 1 if declared else 0,
         end="returned" if out.returned else "t_max",
         snapshots=_snapshots(out.snapshots[:out.n_snapshot_rows], dt) if snap_every else None,

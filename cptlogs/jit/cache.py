@@ -45,7 +45,10 @@ def sources_digest(names: tuple[str, ...]) -> str:
     without importing them)."""
     digest = hashlib.sha256()
     for name in names:
-        digest.update(Path(importlib.util.find_spec(name).origin).read_bytes())
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.origin is None:
+            raise ValueError(f"no source file for module {name!r}")
+        digest.update(Path(spec.origin).read_bytes())
     return digest.hexdigest()
 
 
@@ -65,9 +68,10 @@ def _caches(module: ModuleType) -> list:
     """The numba caches of the compiled functions ``module`` defines."""
     from numba.core.dispatcher import Dispatcher
 
-    return [obj._cache for obj in vars(module).values()
+    return [obj._cache  # type: ignore[attr-defined]  # numba's stubs omit the private cache
+            for obj in vars(module).values()
             if isinstance(obj, Dispatcher) and obj.__module__ == module.__name__
-            and obj._cache.cache_path]
+            and obj._cache.cache_path]  # type: ignore[attr-defined]  # as above
 
 
 def _stamp_dir(names: tuple[str, ...]) -> Path | None:

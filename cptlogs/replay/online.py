@@ -29,7 +29,7 @@ def _replay_samples(method_id, s, q, t_ns, hit, value, x, y, fe, fn):
 def replay_online(method: Method, params, streams: Streams) -> pd.DataFrame:
     """``method``'s online evaluations over the samples of ``streams``, one step per chem
     sample with the position and flow interpolated there."""
-    if not method.online:
+    if not method.online or method.online_init is None or method.online_vector is None:
         raise ValueError(f"method {method.name} has no online step")
     replay.announce_if_stale()
     dt_ns = int(np.min(np.diff(streams.t_ns))) if len(streams.t_ns) > 1 else 1

@@ -80,14 +80,15 @@ class LcdpLabels(Artist):
         self.set_zorder(Z_LABELS)
 
     def draw(self, renderer) -> None:
-        if not self.get_visible() or not len(self.xy):
+        ax = self.axes
+        if not isinstance(ax, Axes) or not self.get_visible() or not len(self.xy):
             return
-        box = self.axes.bbox
-        points = self.axes.transData.transform(self.xy)
+        box = ax.bbox
+        points = ax.transData.transform(self.xy)
         scale = renderer.points_to_pixels(1.0)
-        firm = np.vstack([marker_boxes(self.axes, renderer),
-                          stroke_boxes(self.axes, renderer, tracks=False)])
-        track = stroke_boxes(self.axes, renderer, arrows=False, outlines=False)
+        firm = np.vstack([marker_boxes(ax, renderer),
+                          stroke_boxes(ax, renderer, tracks=False)])
+        track = stroke_boxes(ax, renderer, arrows=False, outlines=False)
         furthest = max(max(abs(dx), abs(dy)) for dx, dy, _, _ in self.OFFSETS_PT) * scale
         taken = np.empty((0, 4))
         self.placed = []
@@ -101,7 +102,7 @@ class LcdpLabels(Artist):
             near = [_near(b, px, py, reach) for b in (taken, firm, track)]
             tiers = (np.vstack(near), np.vstack(near[:2]))
             spot = next((s for blocked in tiers if (s := self._spot(
-                px, py, size, scale, blocked)) is not None), None)
+                ax, px, py, size, scale, blocked)) is not None), None)
             if spot is None:
                 continue
             (dx, dy, ha, va), e = spot
@@ -113,11 +114,11 @@ class LcdpLabels(Artist):
             self.placed.append(i)
         self.extents = taken
 
-    def _spot(self, px: float, py: float, size: Bbox, scale: float, blocked: np.ndarray
-              ) -> tuple[tuple, Bbox] | None:
+    def _spot(self, ax: Axes, px: float, py: float, size: Bbox, scale: float,
+              blocked: np.ndarray) -> tuple[tuple, Bbox] | None:
         """The first of :attr:`OFFSETS_PT` around ``(px, py)`` where a box of ``size`` stays
         inside the axes and overlaps none of ``blocked``, with that box; ``None`` if none."""
-        box = self.axes.bbox
+        box = ax.bbox
         for offset in self.OFFSETS_PT:
             dx, dy, ha, va = offset
             x0 = px + dx * scale - size.width * _SHARE[ha]

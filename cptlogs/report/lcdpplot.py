@@ -59,7 +59,7 @@ def draw_r(ax: Axes, result: Declaration, units: str = "") -> None:
     ax.scatter(table["t_eval_s"][declaring], table["r_m"][declaring], s=40, marker="D",
                color=style.OKABE_ITO["vermillion"], zorder=3, gid="declaring",
                label=f"R <= eps ({count(int(declaring.sum()), 'evaluation')})")
-    if result.declared:
+    if result.t_s is not None:  # declared
         ax.axvline(result.t_s, color="black", lw=0.8, ls=":",
                    label=f"first declaration, t {result.t_s:.1f} s")
     ax.set_yscale("log" if evaluated.any() and r.max() / max(r.min(), 1e-3) > 50 else "linear")

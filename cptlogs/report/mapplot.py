@@ -67,7 +67,7 @@ def map_figure(mission: Mission, result: Declaration | None = None, *,
     legend_ax.legend(*ax.get_legend_handles_labels(), loc="upper left", fontsize=8,
                      frameon=False, borderaxespad=0)
     ax.set_title(_title(mission, result, notes), fontsize=9, loc="left")
-    if region is not None:
+    if region is not None and result is not None:
         _draw_zoom(fig.add_subplot(grid[1, 1]), ax, mission, result, region, max_hits)
     return fig
 
@@ -145,8 +145,10 @@ def _draw_zoom(zax: Axes, ax: Axes, mission: Mission, result: Declaration,
     zax.grid(True, lw=0.4, alpha=0.4)
     zax.set_xlim(*region[:2])
     zax.set_ylim(*region[2:])
-    fig = zax.figure
-    fig.get_layout_engine().execute(fig)
+    fig, engine = zax.figure, zax.figure.get_layout_engine()
+    if not isinstance(fig, Figure) or engine is None:
+        raise ValueError("the zoom's axes are not on a laid-out figure of their own")
+    engine.execute(fig)
     position = zax.get_position()  # a square: the region is one, the aspect equal
     side_pt = 72 * min(position.width * fig.get_figwidth(),
                        position.height * fig.get_figheight())
@@ -274,7 +276,7 @@ def _draw_declaration(ax: Axes, result: Declaration) -> None:
         ax.add_patch(Polygon(siz_box_corners(row), closed=True, fill=False, lw=1.8,
                              ec=style.BOX_COLOR, ls="solid" if result.declared else "--",
                              label=label, gid="siz-box", zorder=layers.Z_BOX))
-    if result.declared:
+    if result.x_m is not None and result.y_m is not None:  # declared
         ax.plot(result.x_m, result.y_m, marker="*", ms=STAR_PT, color=style.DECLARED_COLOR,
                 mec="black", mew=0.6, ls="none", label="declared source", gid="declared",
                 zorder=layers.Z_DECLARED)

@@ -57,7 +57,7 @@ def mode_styles(modes: Iterable[str]) -> dict[str, tuple[str, object]]:
     ordered = list(dict.fromkeys(modes))
     taken = {KNOWN_MODES[m] for m in ordered if m in KNOWN_MODES}
     spare = iter([c for c in OKABE_ITO if c not in taken] + list(OKABE_ITO) * len(ordered))
-    styles = {}
+    styles: dict[str, tuple[str, object]] = {}
     for i, mode in enumerate(ordered):
         name = KNOWN_MODES.get(mode) or next(spare)
         styles[mode] = (OKABE_ITO[name], LINE_STYLES[i % len(LINE_STYLES)])
@@ -100,8 +100,11 @@ def legend_right_of(ax: Axes, x: float, **kwargs) -> Legend:
     layout)."""
     legend = ax.legend(loc="upper left", borderaxespad=0.3, **kwargs)
     legend.set_bbox_to_anchor((_fraction(ax, x) + LEGEND_GAP, 1.0), ax.transAxes)
+    figure = ax.get_figure()
+    if not isinstance(figure, Figure):
+        raise ValueError("the legend's axes are not on a figure of their own")
     for _ in range(LEGEND_FITS):
-        ax.get_figure().draw_without_rendering()
+        figure.draw_without_rendering()
         room = 1.0 - 2 * LEGEND_GAP - legend.get_window_extent().width / ax.bbox.width
         if _fraction(ax, x) <= room or room <= 0:
             break
