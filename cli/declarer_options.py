@@ -2,8 +2,9 @@
 method and its parameters on the command line (``declare``, ``sweep``, ``sim run``,
 ``sim montecarlo``; ``docs/declarers.md``)."""
 
+from collections.abc import Callable
 from dataclasses import replace
-from typing import Any
+from typing import Any, TypeVar
 
 import click
 
@@ -56,7 +57,11 @@ def param_option(help_text: str = "A parameter of the method, NAME=VALUE; repeat
     return click.option("--param", "param", multiple=True, metavar="NAME=VALUE", help=help_text)
 
 
-def sim_declarer_options(command: click.Command) -> click.Command:
+Decorated = TypeVar("Decorated", bound=Callable[..., Any] | click.Command)
+"""A command or the function a command is made of (what click's option decorators take)."""
+
+
+def sim_declarer_options(command: Decorated) -> Decorated:
     """``--method NAME`` (``--declarer`` before: :mod:`cli.spelling`) and ``--param
     NAME=VALUE`` of ``sim run`` and ``sim montecarlo``."""
     command = param_option("A parameter of the declarer, NAME=VALUE; repeatable "

@@ -46,8 +46,8 @@ def flag_hint(ctx: click.Context, option: str | tuple[str, ...] | None) -> str:
     flags = ctx.meta.get(FLAGS, {})
     command = ctx.meta.get(COMMAND)
     has = {o for p in getattr(command, "params", ()) for o in getattr(p, "opts", ())}
-    shown = dict.fromkeys(flags.get(n) or _own_flag(n, has) for n in names)
-    shown.pop(None, None)
+    shown = [f for f in dict.fromkeys(flags.get(n) or _own_flag(n, has) for n in names)
+             if f is not None]
     return f" ({', or '.join(shown)})" if shown else ""
 
 

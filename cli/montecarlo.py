@@ -48,11 +48,12 @@ def montecarlo(ctx: click.Context, runs: int, seed0: int, params_file: Path | No
     Rerunning the same command resumes an interrupted campaign.
     """
     from cptlogs.evaluation.summary import to_markdown
-    from sim.montecarlo import DaskExecutor, LocalExecutor, open_campaign
+    from sim.montecarlo import DaskExecutor, Executor, LocalExecutor, open_campaign
 
     if scheduler and local_dask:
         raise click.UsageError("use either --scheduler ADDRESS or --dask, not both")
     params = sim_params(params_file, t_max, method, param)
+    executor: Executor
     if scheduler or local_dask:
         executor = DaskExecutor(scheduler, workers)
     else:

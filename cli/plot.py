@@ -227,7 +227,8 @@ def plume_cmd(mission: Path, t_s: float | None, animate: Path | None, start_s: f
     cells = ANIMATION_CELLS if animate else FIELD_CELLS
     field = None if no_field else field_maker(m, plume_extent(m, filaments), cells)
     if animate is None:
-        _save(plume_figure(m, filaments, t_s, field, flow=flow), output, dpi, force)
+        if t_s is not None:  # one of the two is given (checked above)
+            _save(plume_figure(m, filaments, t_s, field, flow=flow), output, dpi, force)
         return
     times = frame_times(filaments, start_s, end_s, every_s)
     animate_plume(m, filaments, times, animate, field, fps=fps, dpi=dpi, force=force,

@@ -4,7 +4,7 @@
 with the same options gives, and how they become a method and its parameters.  The
 replay is imported when a command runs: the help needs only the defaults."""
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal, overload
 
 import click
 
@@ -54,12 +54,11 @@ def declarer_options(command: click.Command) -> click.Command:
                           f"the most up-flow of them.  [default: {d.estimate}]"),
     ]
 
-    def holder() -> None: ...
-
+    holder = click.Command("holder")
     for option in reversed(options):
         option(holder)
     first = sum(isinstance(p, click.Argument) for p in command.params)
-    command.params[first:first] = reversed(holder.__click_params__)
+    command.params[first:first] = reversed(holder.params)
     return command
 
 
@@ -117,6 +116,11 @@ def resolve(mission: "Mission", method: str | None, param: tuple[str, ...],
     return chosen, chosen.make_params(option_values(chosen, param, **options), base)
 
 
+@overload
+def replay(mission: "Mission", required: Literal[True], **options: Any) -> "Declaration": ...
+@overload
+def replay(mission: "Mission", required: bool = False,
+           **options: Any) -> "Declaration | None": ...
 def replay(mission: "Mission", required: bool = False,
            **options: Any) -> "Declaration | None":
     """The declarer the options ask for, replayed; ``None`` when the mission lacks a

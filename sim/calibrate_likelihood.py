@@ -32,6 +32,7 @@ import pandas as pd
 
 from cptlogs.dataset import Mission
 from cptlogs.evaluation.table2 import VALID_RADIUS_M
+from cptlogs.replay.compare import first_approach_s
 from cptlogs.replay.likelihood import METHOD, LikelihoodParams
 from cptlogs.replay.method import Streams
 from sim.calibrate import HELD_OUT, TRAINING_SEEDS
@@ -81,15 +82,6 @@ def simulate_training(seeds: Iterable[int], out_dir: Path, workers: int = 1) -> 
         return [Path(p) for p in pool.map(_simulate, seeds, [str(out_dir)] * len(seeds))]
 
 
-def first_within_s(mission: Mission, radius_m: float = VALID_RADIUS_M) -> float:
-    """First nav time (s) within ``radius_m`` of the true source (NaN if never)."""
-    nav = mission.table("nav")
-    src = mission.meta.source
-    d = np.hypot(nav["x_m"].to_numpy(float) - src.x_m, nav["y_m"].to_numpy(float) - src.y_m)
-    inside = np.flatnonzero(d <= radius_m)
-    return float(mission.t_s("nav")[inside[0]]) if len(inside) else math.nan
-
-
 def outcome_row(declared: bool, t_s: float, x_m: float, y_m: float, src: Any,
                 approach_s: float) -> dict[str, Any]:
     """Outcome, error (m) and identification time (s) of one declaration."""
@@ -114,7 +106,7 @@ def siz_rows(missions: Sequence[Mission]) -> pd.DataFrame:
         declared = bool(online["declared"])
         rows.append(_seed(m) | outcome_row(
             declared, online["t_s"] or math.nan, online["x_m"] or math.nan,
-            online["y_m"] or math.nan, m.meta.source, first_within_s(m)))
+            online["y_m"] or math.nan, m.meta.source, first_approach_s(m)))
     return pd.DataFrame(rows)
 
 
@@ -132,7 +124,7 @@ def likelihood_rows(streams: Sequence[Streams], params: LikelihoodParams) -> pd.
         ev = table.loc[declared[0]]
         rows.append(_seed(st.mission) | outcome_row(
             True, float(ev.t_eval_s), float(ev.est_x_m), float(ev.est_y_m),
-            st.mission.meta.source, first_within_s(st.mission)))
+            st.mission.meta.source, first_approach_s(st.mission)))
     return pd.DataFrame(rows)
 
 

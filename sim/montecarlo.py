@@ -34,7 +34,7 @@ import shutil
 import signal
 import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
@@ -184,13 +184,14 @@ class Executor(Protocol):
     once here first saves each of them the compilation.
     """
 
-    workers: int | None
+    @property
+    def workers(self) -> int | None: ...
 
     @property
     def shares_local_cache(self) -> bool: ...
 
     def imap_unordered(self, fn: Callable[..., Any], tasks: Sequence[tuple],
-                       stop: threading.Event | None = None) -> Iterator[Any]:
+                       stop: threading.Event | None = None) -> Generator[Any, None, None]:
         """Yield ``fn(*task)`` for every task as each finishes; closing the iterator cancels.
 
         Once ``stop`` is set no further task starts (a local executor still yields
@@ -215,16 +216,16 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
-def _check_count(name: str, value: int) -> None:
+def _check_count(name: str, value: object) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
         raise SimError(f"{name} must be a positive integer, got {value!r}")
 
 
-def _check_local_workers(workers: int) -> None:
+def _check_local_workers(workers: int | None) -> None:
     """Refuse more local processes than :data:`WORKERS_PER_CORE` per core."""
     _check_count("workers", workers)
     most = WORKERS_PER_CORE * default_workers()
-    if workers > most:
+    if workers is not None and workers > most:
         raise SimError(f"workers = {workers} is more than {WORKERS_PER_CORE} processes per core "
                        f"({most} on this machine): use a Dask cluster to run on more cores")
 
@@ -252,7 +253,7 @@ class LocalExecutor:
         _check_local_workers(self.workers)
 
     def imap_unordered(self, fn: Callable[..., Any], tasks: Sequence[tuple],
-                       stop: threading.Event | None = None) -> Iterator[Any]:
+                       stop: threading.Event | None = None) -> Generator[Any, None, None]:
         """See :class:`Executor`."""
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(self.workers, mp_context=context,
@@ -316,7 +317,7 @@ class DaskExecutor:
         return self.address is None
 
     def imap_unordered(self, fn: Callable[..., Any], tasks: Sequence[tuple],
-                       stop: threading.Event | None = None) -> Iterator[Any]:
+                       stop: threading.Event | None = None) -> Generator[Any, None, None]:
         """See :class:`Executor`; the scheduler reruns the tasks of a dead worker itself
         (:class:`WorkerLost` once it gives up on one), and on ``stop`` the runs still in
         progress when the next one finishes are abandoned (Dask cannot tell them from

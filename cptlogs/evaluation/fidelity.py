@@ -24,6 +24,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pandas as pd
 from scipy import stats
 
@@ -345,12 +346,12 @@ def poisson_rate_test(k: int, n: int, k_p: int, n_p: int) -> Test | None:
                 float(result.pvalue))
 
 
-def groups_test(counts: Sequence[int], shares: Sequence[float]) -> Test | None:
+def groups_test(counts: npt.ArrayLike, shares: npt.ArrayLike) -> Test | None:
     """Chi-square goodness of fit of ``counts`` to the expected ``shares`` (summing to 1)."""
-    counts = np.asarray(counts, dtype=float)
-    if counts.sum() == 0:
+    observed = np.asarray(counts, dtype=float)
+    if observed.sum() == 0:
         return None
-    result = stats.chisquare(counts, counts.sum() * np.asarray(shares, dtype=float))
+    result = stats.chisquare(observed, observed.sum() * np.asarray(shares, dtype=float))
     return Test("chi-square", float(result.statistic), float(result.pvalue))
 
 

@@ -10,6 +10,7 @@ import pandas as pd
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection, PathCollection
+from matplotlib.colors import to_rgba
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Polygon
 from matplotlib.quiver import Quiver
@@ -161,7 +162,7 @@ def marker_boxes(ax: Axes, renderer) -> np.ndarray:
         if not artist.get_visible():
             continue
         if isinstance(artist, Line2D) and artist.get_marker() not in ("None", "none", None, ""):
-            xy, size_pt = artist.get_xydata(), artist.get_markersize()
+            xy, size_pt = np.asarray(artist.get_xydata()), artist.get_markersize()
         elif isinstance(artist, PathCollection) and (artist.get_gid() or "").endswith("lcdps"):
             xy, size_pt = np.asarray(artist.get_offsets()), math.sqrt(artist.get_sizes()[0])
         else:
@@ -190,11 +191,14 @@ def stroke_boxes(ax: Axes, renderer, *, arrows: bool = True, tracks: bool = True
             tail = np.column_stack([artist.X, artist.Y])
             tip = tail + np.column_stack([artist.U, artist.V]) / artist.scale
             lines = list(np.stack([tail, tip], axis=1))
+            if artist.width is None:
+                raise ValueError("a quiver has no width before it is drawn")
             half = artist.width * ax.bbox.width * artist.headwidth / 2
         elif isinstance(artist, LineCollection) and tracks:
             lines = artist.get_segments()
-            half = renderer.points_to_pixels(max(artist.get_linewidths(), default=0) / 2)
-        elif isinstance(artist, Polygon) and outlines and artist.get_edgecolor()[3] > 0:
+            widths = artist.get_linewidths()  # type: ignore[attr-defined]  # not in mpl's stubs
+            half = renderer.points_to_pixels(max(widths, default=0) / 2)
+        elif isinstance(artist, Polygon) and outlines and to_rgba(artist.get_edgecolor())[3] > 0:
             xy = artist.get_xy()
             lines = [np.vstack([xy, xy[:1]])]
             half = renderer.points_to_pixels(artist.get_linewidth() / 2)

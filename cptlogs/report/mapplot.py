@@ -8,6 +8,7 @@ validity circle, measured flow arrows along the track, start and end, a scale ba
 """
 
 import math
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -203,7 +204,7 @@ def modes_at_nav(mission: Mission) -> np.ndarray | None:
 
 
 def drawn_runs(keys: np.ndarray, t_s: np.ndarray,
-               min_s: float = MIN_RUN_S) -> tuple[list[tuple[int, int, object]], int]:
+               min_s: float = MIN_RUN_S) -> tuple[list[tuple[int, int, Any]], int]:
     """``(first, last, key)`` of each run of equal ``keys`` as the track draws them
     (sample indices, sharing the boundary sample with the next run so the polylines
     join); a run lasting under ``min_s`` seconds (``t_s``) joins the run before it (the

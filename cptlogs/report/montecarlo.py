@@ -92,7 +92,7 @@ def draw_errors(ax: Axes, runs: pd.DataFrame, campaign: Table2, paper: Table2 | 
     error = runs["error_m"].to_numpy(float)[declared]
     upper = min(MAX_ERROR_SHOWN_M,
                 max(MIN_ERROR_SHOWN_M, math.ceil(np.nanmax(error, initial=0.0))))
-    bins = np.arange(0.0, upper + 0.5, 0.5)
+    bins = np.arange(0.0, upper + 0.5, 0.5).tolist()
     ax.hist(np.clip(error, 0, upper - 1e-9), bins=bins, color=style.OKABE_ITO["blue"],
             gid="error-hist", label=f"declared runs ({len(error)})")
     ax.axvline(VALID_RADIUS_M, color="black", lw=1, ls="--",

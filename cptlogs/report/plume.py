@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
@@ -299,7 +300,7 @@ def frame_times(filaments: pd.DataFrame, start_s: float | None = None,
     return chosen
 
 
-def animate_plume(mission: Mission, filaments: pd.DataFrame, times: Sequence[float],
+def animate_plume(mission: Mission, filaments: pd.DataFrame, times: Sequence[float] | np.ndarray,
                   path: Path | str, field: FieldMaker | None = None, fps: float = 5.0,
                   dpi: float = 60, force: bool = False,
                   flow: pd.DataFrame | None = None) -> Path:
@@ -314,9 +315,12 @@ def animate_plume(mission: Mission, filaments: pd.DataFrame, times: Sequence[flo
     for t in times:
         fig = plume_figure(mission, filaments, t, field, extent, flow=flow)
         fig.set_dpi(dpi)
-        fig.canvas.draw()
-        rgba = Image.frombuffer("RGBA", fig.canvas.get_width_height(),
-                                fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+        canvas = fig.canvas
+        if not isinstance(canvas, FigureCanvasAgg):
+            raise TypeError("a plume frame is drawn on the Agg canvas (style.new_figure)")
+        canvas.draw()
+        rgba = Image.frombuffer("RGBA", canvas.get_width_height(),
+                                canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
         frames.append(rgba.convert("RGB").quantize(colors=128))
     with atomic_file(path, force=force, kind=GIF) as tmp:
         frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],

@@ -7,6 +7,7 @@ The metric is computed per parameter combination over all missions by
 their mean time, s), then each cell aggregates the combinations left in it.
 """
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -46,7 +47,7 @@ def param_column(name: str) -> str:
 
 
 def metric_grid(rows: pd.DataFrame, x: str, y: str, metric: str = "success",
-                fixed: dict[str, object] | None = None, agg: str = "mean",
+                fixed: Mapping[str, str | float] | None = None, agg: str = "mean",
                 radius_m: float = 10.0) -> pd.DataFrame:
     """The heatmap values: index the values of ``y``, columns those of ``x``; each cell the
     ``agg`` (``mean`` or ``best``) of ``metric`` over the combinations in it, after keeping
@@ -54,7 +55,7 @@ def metric_grid(rows: pd.DataFrame, x: str, y: str, metric: str = "success",
     return _cells(rows, x, y, metric, fixed, agg, radius_m)[0]
 
 
-def _cells(rows: pd.DataFrame, x: str, y: str, metric: str, fixed: dict[str, object] | None,
+def _cells(rows: pd.DataFrame, x: str, y: str, metric: str, fixed: Mapping[str, str | float] | None,
            agg: str, radius_m: float) -> tuple[pd.DataFrame, pd.DataFrame]:
     """:func:`metric_grid` and, on the same grid, whether the sweep ran any combination in
     each cell (bool)."""
@@ -75,7 +76,7 @@ def _cells(rows: pd.DataFrame, x: str, y: str, metric: str, fixed: dict[str, obj
     return grid, ran
 
 
-def _keep(summary: pd.DataFrame, fixed: dict[str, object]) -> pd.DataFrame:
+def _keep(summary: pd.DataFrame, fixed: Mapping[str, str | float]) -> pd.DataFrame:
     for name, value in fixed.items():
         column = param_column(name)
         values = summary[column]
@@ -96,7 +97,7 @@ def _keep(summary: pd.DataFrame, fixed: dict[str, object]) -> pd.DataFrame:
 
 
 def sweep_figure(rows: pd.DataFrame, x: str = "eps", y: str = "n_dec",
-                 metric: str = "success", fixed: dict[str, object] | None = None,
+                 metric: str = "success", fixed: Mapping[str, str | float] | None = None,
                  agg: str = "mean", radius_m: float = 10.0,
                  size_in: tuple[float, float] = (9.0, 6.0)) -> Figure:
     """A heatmap of :func:`metric_grid` (gid ``heatmap``), cells annotated when there are at
@@ -155,7 +156,7 @@ def _annotate(ax, values: np.ma.MaskedArray, ran: np.ndarray, metric: Metric) ->
                                   "alpha": 0.55})
 
 
-def _title(rows: pd.DataFrame, grid: pd.DataFrame, fixed: dict[str, object], agg: str,
+def _title(rows: pd.DataFrame, grid: pd.DataFrame, fixed: Mapping[str, str | float], agg: str,
            metric: str, not_run: bool) -> str:
     shown = {grid.index.name, grid.columns.name, *(param_column(n) for n in fixed)}
     others = [f"{c} ({_span(rows[c])})" for c in PARAM_COLUMNS
