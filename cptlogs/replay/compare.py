@@ -161,7 +161,7 @@ def first_approach_s(mission: Mission, radius_m: float = VALID_RADIUS_M) -> floa
     """The first nav time (s since t0) within ``radius_m`` of the true source, NaN if none."""
     source = mission.meta.source
     if source is None or source.x_m is None or source.y_m is None:
-        raise ReplayError(f"mission {mission.meta.mission_id!r} has no known source")
+        raise ValueError(f"mission {mission.meta.mission_id!r} has no known source")
     nav = mission.table("nav")
     d = np.hypot(nav["x_m"].to_numpy(float) - source.x_m, nav["y_m"].to_numpy(float) - source.y_m)
     inside = np.flatnonzero(d <= radius_m)

@@ -162,8 +162,8 @@ def with_track_bounds(params: LikelihoodParams, x_m: np.ndarray,
 def grid_shape(params: LikelihoodParams) -> tuple[int, int]:
     """Cells ``(nx, ny)`` of the grid of ``params`` (bounds given); :class:`ReplayError`
     above :data:`MAX_CELLS`."""
-    x_min, x_max, y_min, y_max = (getattr(params, name) for name in BOUNDS)
-    if not params.bounded:
+    x_min, x_max, y_min, y_max = params.x_min_m, params.x_max_m, params.y_min_m, params.y_max_m
+    if x_min is None or x_max is None or y_min is None or y_max is None:  # not bounded
         raise ReplayError(f"the likelihood grid needs its bounds {', '.join(BOUNDS)} "
                           "(offline they default to the track plus margin_m)")
     nx = (x_max - x_min) / params.cell_m
