@@ -14,6 +14,7 @@ import math
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, replace
 from numbers import Real
+from typing import Any, cast
 
 import numba
 import numpy as np
@@ -36,16 +37,18 @@ BOUNDS = ("x_min_m", "x_max_m", "y_min_m", "y_max_m")
 
 
 def _number(name: str, value: object, low: float, strict: bool) -> None:
-    ok = (not isinstance(value, bool) and isinstance(value, Real) and math.isfinite(value)
-          and (value > low if strict else value >= low))
+    real = cast(float, value)  # compared once a Real (numbers.Real's stub has no operators)
+    ok = (not isinstance(value, bool) and isinstance(value, Real) and math.isfinite(real)
+          and (real > low if strict else real >= low))
     if not ok:
         bound = "" if low == -math.inf else f" {'>' if strict else '>='} {low:g}"
         raise ReplayError(f"{name} must be a finite number{bound}, got {value!r}", option=name)
 
 
 def _probability(name: str, value: object, closed_top: bool) -> None:
-    ok = (not isinstance(value, bool) and isinstance(value, Real) and value > 0
-          and (value <= 1 if closed_top else value < 1))
+    real = cast(float, value)  # compared once a Real (numbers.Real's stub has no operators)
+    ok = (not isinstance(value, bool) and isinstance(value, Real) and real > 0
+          and (real <= 1 if closed_top else real < 1))
     if not ok:
         top = "1]" if closed_top else "1)"
         raise ReplayError(f"{name} must be a probability in (0, {top}, got {value!r}",
@@ -152,18 +155,20 @@ def with_track_bounds(params: LikelihoodParams, x_m: np.ndarray,
     m = params.margin_m
     track = {"x_min_m": x_m[ok].min() - m, "x_max_m": x_m[ok].max() + m,
              "y_min_m": y_m[ok].min() - m, "y_max_m": y_m[ok].max() + m}
-    return replace(params, **{name: float(track[name]) for name in BOUNDS
-                              if getattr(params, name) is None})
+    bounds: dict[str, Any] = {name: float(track[name]) for name in BOUNDS
+                              if getattr(params, name) is None}
+    return replace(params, **bounds)
 
 
 def grid_shape(params: LikelihoodParams) -> tuple[int, int]:
     """Cells ``(nx, ny)`` of the grid of ``params`` (bounds given); :class:`ReplayError`
     above :data:`MAX_CELLS`."""
-    if not params.bounded:
+    x_min, x_max, y_min, y_max = params.x_min_m, params.x_max_m, params.y_min_m, params.y_max_m
+    if x_min is None or x_max is None or y_min is None or y_max is None:  # not bounded
         raise ReplayError(f"the likelihood grid needs its bounds {', '.join(BOUNDS)} "
                           "(offline they default to the track plus margin_m)")
-    nx = (params.x_max_m - params.x_min_m) / params.cell_m
-    ny = (params.y_max_m - params.y_min_m) / params.cell_m
+    nx = (x_max - x_min) / params.cell_m
+    ny = (y_max - y_min) / params.cell_m
     if not nx * ny <= MAX_CELLS:  # also an infinite span (huge bounds or margin_m)
         raise ReplayError(f"the likelihood grid would have {nx:.3g} x {ny:.3g} cells, more "
                           f"than the limit of {MAX_CELLS}: use a larger cell_m or tighter "
@@ -286,7 +291,10 @@ def grid_bounds(streams: Streams, params: LikelihoodParams) -> tuple[float, floa
     """The grid's origin ``(x_min_m, y_min_m)`` (its first cell's lower-left corner, m) and
     ``cell_m`` as the replay of ``params`` over ``streams`` uses them."""
     bounded = with_track_bounds(params, streams.x_m, streams.y_m)
-    return bounded.x_min_m, bounded.y_min_m, bounded.cell_m
+    x_min, y_min = bounded.x_min_m, bounded.y_min_m
+    if x_min is None or y_min is None:  # with_track_bounds sets every bound
+        raise ReplayError("the likelihood grid has no bounds")
+    return x_min, y_min, bounded.cell_m
 
 
 def replay(streams: Streams, params: LikelihoodParams) -> Evaluations:

@@ -10,6 +10,7 @@ import pandas as pd
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection, PathCollection
+from matplotlib.colors import to_rgba
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Polygon
 from matplotlib.quiver import Quiver
@@ -80,14 +81,15 @@ class LcdpLabels(Artist):
         self.set_zorder(Z_LABELS)
 
     def draw(self, renderer) -> None:
-        if not self.get_visible() or not len(self.xy):
+        ax = self.axes
+        if not isinstance(ax, Axes) or not self.get_visible() or not len(self.xy):
             return
-        box = self.axes.bbox
-        points = self.axes.transData.transform(self.xy)
+        box = ax.bbox
+        points = ax.transData.transform(self.xy)
         scale = renderer.points_to_pixels(1.0)
-        firm = np.vstack([marker_boxes(self.axes, renderer),
-                          stroke_boxes(self.axes, renderer, tracks=False)])
-        track = stroke_boxes(self.axes, renderer, arrows=False, outlines=False)
+        firm = np.vstack([marker_boxes(ax, renderer),
+                          stroke_boxes(ax, renderer, tracks=False)])
+        track = stroke_boxes(ax, renderer, arrows=False, outlines=False)
         furthest = max(max(abs(dx), abs(dy)) for dx, dy, _, _ in self.OFFSETS_PT) * scale
         taken = np.empty((0, 4))
         self.placed = []
@@ -101,7 +103,7 @@ class LcdpLabels(Artist):
             near = [_near(b, px, py, reach) for b in (taken, firm, track)]
             tiers = (np.vstack(near), np.vstack(near[:2]))
             spot = next((s for blocked in tiers if (s := self._spot(
-                px, py, size, scale, blocked)) is not None), None)
+                ax, px, py, size, scale, blocked)) is not None), None)
             if spot is None:
                 continue
             (dx, dy, ha, va), e = spot
@@ -113,11 +115,11 @@ class LcdpLabels(Artist):
             self.placed.append(i)
         self.extents = taken
 
-    def _spot(self, px: float, py: float, size: Bbox, scale: float, blocked: np.ndarray
-              ) -> tuple[tuple, Bbox] | None:
+    def _spot(self, ax: Axes, px: float, py: float, size: Bbox, scale: float,
+              blocked: np.ndarray) -> tuple[tuple, Bbox] | None:
         """The first of :attr:`OFFSETS_PT` around ``(px, py)`` where a box of ``size`` stays
         inside the axes and overlaps none of ``blocked``, with that box; ``None`` if none."""
-        box = self.axes.bbox
+        box = ax.bbox
         for offset in self.OFFSETS_PT:
             dx, dy, ha, va = offset
             x0 = px + dx * scale - size.width * _SHARE[ha]
@@ -160,7 +162,7 @@ def marker_boxes(ax: Axes, renderer) -> np.ndarray:
         if not artist.get_visible():
             continue
         if isinstance(artist, Line2D) and artist.get_marker() not in ("None", "none", None, ""):
-            xy, size_pt = artist.get_xydata(), artist.get_markersize()
+            xy, size_pt = np.asarray(artist.get_xydata()), artist.get_markersize()
         elif isinstance(artist, PathCollection) and (artist.get_gid() or "").endswith("lcdps"):
             xy, size_pt = np.asarray(artist.get_offsets()), math.sqrt(artist.get_sizes()[0])
         else:
@@ -189,11 +191,14 @@ def stroke_boxes(ax: Axes, renderer, *, arrows: bool = True, tracks: bool = True
             tail = np.column_stack([artist.X, artist.Y])
             tip = tail + np.column_stack([artist.U, artist.V]) / artist.scale
             lines = list(np.stack([tail, tip], axis=1))
+            if artist.width is None:
+                raise ValueError("a quiver has no width before it is drawn")
             half = artist.width * ax.bbox.width * artist.headwidth / 2
         elif isinstance(artist, LineCollection) and tracks:
             lines = artist.get_segments()
-            half = renderer.points_to_pixels(max(artist.get_linewidths(), default=0) / 2)
-        elif isinstance(artist, Polygon) and outlines and artist.get_edgecolor()[3] > 0:
+            widths = artist.get_linewidths()  # type: ignore[attr-defined]  # not in mpl's stubs
+            half = renderer.points_to_pixels(max(widths, default=0) / 2)
+        elif isinstance(artist, Polygon) and outlines and to_rgba(artist.get_edgecolor())[3] > 0:
             xy = artist.get_xy()
             lines = [np.vstack([xy, xy[:1]])]
             half = renderer.points_to_pixels(artist.get_linewidth() / 2)

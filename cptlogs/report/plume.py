@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
@@ -103,8 +104,8 @@ def plume_extent(mission: Mission, filaments: pd.DataFrame, pad_m: float = 3.0
     xs = [filaments["x_m"].to_numpy(float)]
     ys = [filaments["y_m"].to_numpy(float)]
     if mission.table_or_none("nav") is not None:
-        xs.append(mission.nav["x_m"].to_numpy(float))
-        ys.append(mission.nav["y_m"].to_numpy(float))
+        xs.append(mission.table("nav")["x_m"].to_numpy(float))
+        ys.append(mission.table("nav")["y_m"].to_numpy(float))
     source = layers.source_xy(mission)
     if source is not None:
         xs.append(np.array([source[0]]))
@@ -252,7 +253,8 @@ def _draw_vehicle(ax: Axes, mission: Mission, t_s: float, layout: ArrowLayout | 
         return ["no nav stream: no vehicle"]
     t_nav = mission.t_s("nav")
     before = t_nav <= t_s
-    ax.plot(mission.nav["x_m"][before], mission.nav["y_m"][before], color="0.4", lw=0.8,
+    nav = mission.table("nav")
+    ax.plot(nav["x_m"][before], nav["y_m"][before], color="0.4", lw=0.8,
             label="track so far", gid="track-so-far", zorder=2)
     x, y = (float(v) for v in mission.position_at(t_s))
     ax.plot(x, y, marker="o", ms=8, color=style.OKABE_ITO["vermillion"], mec="black",
@@ -298,7 +300,7 @@ def frame_times(filaments: pd.DataFrame, start_s: float | None = None,
     return chosen
 
 
-def animate_plume(mission: Mission, filaments: pd.DataFrame, times: Sequence[float],
+def animate_plume(mission: Mission, filaments: pd.DataFrame, times: Sequence[float] | np.ndarray,
                   path: Path | str, field: FieldMaker | None = None, fps: float = 5.0,
                   dpi: float = 60, force: bool = False,
                   flow: pd.DataFrame | None = None) -> Path:
@@ -313,9 +315,12 @@ def animate_plume(mission: Mission, filaments: pd.DataFrame, times: Sequence[flo
     for t in times:
         fig = plume_figure(mission, filaments, t, field, extent, flow=flow)
         fig.set_dpi(dpi)
-        fig.canvas.draw()
-        rgba = Image.frombuffer("RGBA", fig.canvas.get_width_height(),
-                                fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+        canvas = fig.canvas
+        if not isinstance(canvas, FigureCanvasAgg):
+            raise TypeError("a plume frame is drawn on the Agg canvas (style.new_figure)")
+        canvas.draw()
+        rgba = Image.frombuffer("RGBA", canvas.get_width_height(),
+                                canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
         frames.append(rgba.convert("RGB").quantize(colors=128))
     with atomic_file(path, force=force, kind=GIF) as tmp:
         frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],

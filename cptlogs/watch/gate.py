@@ -36,7 +36,7 @@ class LagGate:
                 if s in mission.streams and len(mission.table(s))}
         if len(last) < len(REQUIRED_STREAMS):
             return None, []
-        lead = max(last, key=last.get)
+        lead = max(last, key=lambda s: last[s])
         limit = SILENT_S if self.max_lag_s is None else self.max_lag_s
         notices = []
         for stream, t in last.items():

@@ -130,7 +130,9 @@ class Watch:
     def _silence(self, now: float) -> None:
         """Say once when an input that grew has not grown for ``silent_s`` while another
         has, and when it grows again."""
-        latest = max(self.grown.values(), default=None)
+        if not self.grown:
+            return
+        latest = max(self.grown.values())
         for path, t in self.grown.items():
             quiet = latest - t >= self.params.silent_s
             if quiet and path not in self.silent:
@@ -147,7 +149,8 @@ class Watch:
         try:
             while self.step():
                 sleep(self.params.poll_s)
-            reason = f"no growth for {duration(self.params.idle_s)}"
+            idle = self.params.idle_s
+            reason = "no growth" if idle is None else f"no growth for {duration(idle)}"
         except KeyboardInterrupt:
             reason = "interrupted"
         return self.finish(reason)
