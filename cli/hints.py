@@ -1,7 +1,8 @@
 """The flag hint after an error message: the option, spelled as the user types it, that
 changes the outcome.
 
-A library error names the parameter that does (:attr:`CptlogsError.option`: ``"force"``,
+A library error names the parameter that does
+(:attr:`~cptlogs.errors.CptlogsError.option`: ``"force"``,
 ``"eps_m"``, ``"radius_m"``), never a flag.  Its flag is the one the running command has
 said with :func:`name_flags` (``eps_m`` is ``--eps``, a declarer's ``radius_m`` is
 ``--param radius_m``), else the parameter's name with dashes (``--force``) when the

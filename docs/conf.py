@@ -32,6 +32,7 @@ autosummary_generate = True
 autodoc_default_options = {"members": True, "undoc-members": True, "show-inheritance": True,
                            "ignore-module-all": True}
 autodoc_member_order = "bysource"
+autodoc_inherit_docstrings = False
 
 nitpicky = True
 api_packages = PACKAGES

@@ -81,8 +81,10 @@ from sim.run import run
 from sim.switchrule import BOOTSTRAP_RESAMPLES, incumbent_of, keep_or_switch, paired_bound
 
 TRAINING_SEEDS = range(2000, 3000)
+"""The seeds calibration runs on."""
 HELD_OUT = (range(500000, 600300), range(90000, 90200), range(1000, 1100), range(7000, 7020),
             range(700000, 701000), range(710000, 711000))
+"""The seed ranges kept for measuring, never for calibration."""
 STAGE_SEED0 = {"flow": 2000, "plume": 2400, "behaviour": 2450, "approach": 2600,
                "intermittency": 2100, "navigation": 2900}
 GRIDS: dict[str, dict[str, Sequence[float]]] = {

@@ -41,6 +41,7 @@ from sim.run import run
 from sim.switchrule import BOOTSTRAP_RESAMPLES, incumbent_of, keep_or_switch, paired_bound
 
 DEFAULT_SEEDS = range(2800, 2880)
+"""The missions' seeds the likelihood calibration runs on."""
 GRIDS: dict[str, dict[str, Sequence[Any]]] = {
     "coarse": {"kappa_m2ps": (1.0, 1.5, 2.0), "p_false": (0.07, 0.1, 0.15),
                "obs_period_s": (2.0, 3.0)},

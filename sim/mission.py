@@ -54,7 +54,8 @@ def to_mission(result: SimResult, mission_id: str | None = None,
     """The mission dataset of ``result`` (see the module docstring for what is written).
 
     ``origin``: degrees WGS84 of the local frame's (0, 0), to add lat/lon: an
-    :class:`Origin`, ``(lat, lon)`` or ``"LAT,LON"`` (see :func:`cptlogs.dataset.meta.as_origin`).
+    :class:`~cptlogs.dataset.meta.Origin`, ``(lat, lon)`` or ``"LAT,LON"``
+    (see :func:`cptlogs.dataset.meta.as_origin`).
     """
     origin = as_origin(origin)
     p = result.params

@@ -75,6 +75,7 @@ RUNS_FILE = "runs.parquet"
 SUMMARY_MD = "summary.md"
 SUMMARY_JSON = "summary.json"
 OWNED = (MANIFEST, PARTS, MISSIONS, RUNS_FILE, SUMMARY_MD, SUMMARY_JSON)
+"""The files and folders of a campaign directory that the campaign writes."""
 FORMAT_NAME = "cptlogs-montecarlo/"
 FORMAT = f"{FORMAT_NAME}2"
 RUNS_PER_PART = 10
@@ -98,6 +99,7 @@ _TYPES = {"seed": pa.int64(), "outcome": pa.string(), "decl_x_m": pa.float64(),
           "n_heading_intervals": pa.int64(), "n_heading_over_10_dps": pa.int64(),
           "max_water_speed_mps": pa.float64(), "params_hash": pa.string()}
 RUN_SCHEMA = pa.schema([(name, _TYPES[name]) for name in RUN_COLUMNS])
+"""The Arrow schema of the per-run table (``runs.parquet``)."""
 
 log = logging.getLogger(__name__)
 

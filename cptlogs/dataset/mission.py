@@ -172,7 +172,8 @@ class Mission:
 
         Each table needs ``time`` and its required columns (see ``dataset.schema``).
         ``t0`` is the earliest sample of any stream (``flow_profile`` is not one).
-        ``origin``: an :class:`Origin`, ``(lat, lon)`` degrees or ``"LAT,LON"``.
+        ``origin``: an :class:`~cptlogs.dataset.meta.Origin`, ``(lat, lon)`` degrees or
+        ``"LAT,LON"``.
         """
         given = {"nav": nav, "flow": flow, "chem": chem, "behavior": behavior}
         tables = {k: normalise_table(k, v) for k, v in given.items() if v is not None}

@@ -4,16 +4,20 @@ One :class:`Quantity` per physical quantity a column (or a derived value) holds:
 its UDUNITS unit text, its CF standard name when CF has one, its angle
 convention when it is an angle, and the description ``docs/dataset.md`` gives.
 ``dataset.schema`` names the quantity of each column; the Parquet writer puts
-:func:`field_metadata` into each Arrow field (keys :data:`UNIT_KEY`,
+:meth:`Quantity.metadata` into each Arrow field (keys :data:`UNIT_KEY`,
 :data:`STANDARD_NAME_KEY`, :data:`CONVENTION_KEY`, :data:`DESCRIPTION_KEY`),
 and exporters (NetCDF-CF) take the same names from here.
 """
 
 from dataclasses import dataclass
 
+#: The Arrow field metadata key of the unit.
 UNIT_KEY = "unit"
+#: The Arrow field metadata key of the CF standard name.
 STANDARD_NAME_KEY = "standard_name"
+#: The Arrow field metadata key of the angle convention.
 CONVENTION_KEY = "angle_convention"
+#: The Arrow field metadata key of the description.
 DESCRIPTION_KEY = "description"
 CHEM_UNITS = "chem.units"
 """The unit text of the chemical value: the mission's own ``chem.units`` (mission.json)."""

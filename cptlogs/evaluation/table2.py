@@ -29,12 +29,14 @@ from cptlogs.errors import DatasetError
 from cptlogs.humanfmt import measured
 
 OUTCOMES = ("valid", "spurious", "overtime")
+"""The outcomes a run can have (:func:`classify`), in the table's order."""
 VALID_RADIUS_M = 10.0
 ERROR_EDGES_M = (2.0, 5.0, VALID_RADIUS_M)  # groups [0, 2], (2, 5], (5, 10] m
 RUN_COLUMNS = ("seed", "outcome", "decl_x_m", "decl_y_m", "error_m", "decl_t_s",
                "ident_time_s", "total_time_s", "n_hits", "n_lcdps", "returned",
                "flow_p05_mps", "flow_p95_mps", "max_heading_rate_dps", "n_heading_intervals",
                "n_heading_over_10_dps", "max_water_speed_mps", "params_hash")
+"""The columns of the per-run table, one row per run."""
 
 
 def classify(declared: bool, error_m: float, radius_m: float = VALID_RADIUS_M) -> str:
@@ -104,6 +106,7 @@ class Table2:
 PAPER = Table2(n_runs=1000, n_valid=968, n_spurious=31, n_overtime=1, error_mean_m=2.92,
                error_std_m=1.53, n_within_2_m=342, n_2_5_m=520, n_5_10_m=106,
                ident_mean_s=104.0, ident_std_s=40.6, n_ident=None)
+"""The SIZ_M paper's Table II (1000 runs)."""
 
 
 def summarize(runs: pd.DataFrame) -> Table2:

@@ -28,6 +28,7 @@ from cptlogs.ingest.profile import load_profile, shipped_profiles
 from cptlogs.timefmt import NS_PER_S, series_ns
 
 STAMP = f"%% WRITER:        {GENERATOR} export"
+"""The header line that marks an alog as written by cptlogs."""
 ALOG_OUTPUT = FileOutput("a MOOS alog", lambda path: STAMP.encode() in head_text(path))
 """An alog as an output: ours when its header holds :data:`STAMP`."""
 SOURCES = {"nav": "pNav", "flow": "iADCP", "chem": "iFluorometer", "behavior": "pHelmIvP"}

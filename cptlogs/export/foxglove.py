@@ -68,7 +68,7 @@ def write_foxglove(mission: Mission, path: Path | str, declaration: Declaration 
 
     ``declaration`` gives the LCDPs, SIZ box and declared source; by default the
     mission is replayed with the default SIZ_M parameters when it has chem, nav
-    and flow.  A declaration of another mission raises :class:`ExportError`;
+    and flow.  A declaration of another mission raises :class:`~cptlogs.errors.ExportError`;
     an existing ``path`` is replaced only with ``force``, and only when cptlogs
     wrote it.
     """

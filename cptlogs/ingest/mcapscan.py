@@ -23,7 +23,7 @@ publish_time, data)`` carrying its channel record (and so its topic): the record
 the MCAP reader ingests.
 
 A file is read *complete* only when it ends with its footer record and closing
-magic (:attr:`RecordScanner.ends_with_footer`): a file without them is cut
+magic (``ends_with_footer`` of :class:`RecordScanner`): a file without them is cut
 short, or still being written, even when it ends on a record boundary.
 """
 

@@ -108,7 +108,8 @@ def ingest(
     decode a bag that stores no definitions (``cptlogs.rosdistro``; default: the
     current LTS).  ``reference`` (``auto``, ``bottom-track``, ``gps``, ``none``) replaces
     the flow's velocity reference for ADCP files.  Inputs whose spans do not overlap are a
-    :class:`DisjointInputsError` unless ``allow_disjoint`` (``cptlogs.ingest.clock``).
+    :class:`~cptlogs.errors.DisjointInputsError` unless ``allow_disjoint``
+    (``cptlogs.ingest.clock``).
     ``mission.json`` keeps what was done (``cptlogs.ingest.provenance``).
     """
     paths = as_input_paths(inputs)

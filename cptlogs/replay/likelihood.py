@@ -171,7 +171,7 @@ def grid_shape(params: LikelihoodParams) -> tuple[int, int]:
 
 
 def online_vector(params: LikelihoodParams) -> np.ndarray:
-    """The step's ``q`` (:data:`likelihood_kernel.Q_X0` ...) for ``params`` (bounds given)."""
+    """The step's ``q`` (:data:`lk.Q_X0` ...) for ``params`` (bounds given)."""
     nx, ny = grid_shape(params)
     p = params
     q = np.empty(lk.N_Q)

@@ -55,7 +55,7 @@ N_HISTORY = 5
 ONLINE_COLUMNS = ("mass", "mode_x_m", "mode_y_m", "n_detections")
 R_T, R_DECLARED, R_EST_X, R_EST_Y, R_MASS, R_MODE_X, R_MODE_Y, R_N_DET = range(8)
 N_COLUMNS = 8
-# Indices of the parameter vector ``q``.
+#: Indices of the parameter vector ``q`` (:data:`N_Q` says what each holds).
 (Q_X0, Q_Y0, Q_CELL, Q_NX, Q_NY, Q_RADIUS, Q_P_DECLARE, Q_MIN_HITS, Q_OBS_NS, Q_FLOW_NS,
  Q_N_RELEASE, Q_RELEASE_STEP, Q_SIGMA0_SQ, Q_SIGMA_SQ, Q_KAPPA_DTAU, Q_P_FALSE) = range(16)
 N_Q = 16

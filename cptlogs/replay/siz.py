@@ -228,3 +228,4 @@ METHOD = Method(
     online_columns=ONLINE_COLUMNS, online_kernel=__name__, online_init=online_init,
     online_vector=online_vector, per_lcdp=True,
 )
+"""The ``siz_m`` declarer (registered in :data:`~cptlogs.replay.methods.METHOD_MODULES`)."""

@@ -39,6 +39,7 @@ from cptlogs.replay.sizparams import ESTIMATES, SizParams
 PARAM_COLUMNS = ("eps_m", "n_dec", "n_m", "n_ini", "estimate", "lam_s")
 """The ``siz_m`` parameters a sweep row holds (its threshold has a column of its own)."""
 RESULT_COLUMNS = ("declared", "t_s", "x_m", "y_m", "error_m", "n_lcdps_seen", "truth_known")
+"""The outcome columns of a sweep row: the declaration, its error and the LCDPs seen."""
 OPTION_NAMES = {"eps_m": "eps", "n_dec": "n-dec", "n_m": "n-m", "n_ini": "n-ini",
                 "lam_s": "lam"}
 """Short names a figure accepts for a ``siz_m`` parameter (``eps`` for ``eps_m``);

@@ -34,10 +34,12 @@ from cptlogs.report.tables import read_table
 
 SNAPSHOT_COLUMNS = ("t_s", "x_m", "y_m", "r_m")
 FLOW_COLUMNS = ("t_s", "x_m", "y_m", "east_mps", "north_mps")
+"""The columns of ``flowfield.parquet``: time (s), node position (m), velocity (m/s)."""
 SNAPSHOT_OPTION = "snapshot_every_s"
 """The parameter of a simulated run that writes the snapshots (``sim.run.run``'s): the
 ``option`` of the error for a mission without them."""
 MAX_FRAMES = 600
+"""The most frames an animation takes."""
 MAX_ARROWS_ACROSS = 12
 """Flow-field arrows along the frame's longer side at most: every k-th grid node is drawn."""
 ARROW_SHARE = 0.8

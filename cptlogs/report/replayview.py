@@ -55,7 +55,7 @@ STYLE = """
 
 
 def bokeh_version() -> str:
-    """The installed Bokeh's version (:class:`MissingExtraError` without it)."""
+    """The installed Bokeh's version (:class:`~cptlogs.errors.MissingExtraError` without it)."""
     return _bokeh("bokeh").__version__
 
 
