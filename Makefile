@@ -4,12 +4,12 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test browser fuzz lint clean
+.PHONY: demo test docs browser fuzz lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,adcp,ros,ros2,dask,export,report]'
+	$(PY) -m pip install --quiet -e '.[test,adcp,ros,ros2,dask,export,report,docs]'
 	touch $(STAMP)
 
 CPTLOGS := $(VENV)/bin/cptlogs
@@ -33,8 +33,15 @@ browser:
 	    >/dev/null 2>&1 || echo "browser tests will not run: apt-get could not install chromium"; \
 	else echo "browser tests will not run: $(BROWSER) is missing and only root can apt-get install chromium"; fi
 
+# The API reference, from the docstrings (docs/conf.py); every warning is an error.
+DOCS_BUILD := $(PY) -m sphinx -b html -E -n -W --keep-going -q docs build/docs
+
+docs: $(STAMP)
+	$(DOCS_BUILD)
+
 test: $(STAMP) browser
 	$(VENV)/bin/ruff check .
+	$(DOCS_BUILD)
 	$(PY) -m pytest
 
 # The long fuzz profile: thousands of generated and mutated inputs (docs/reliability.md).
@@ -42,4 +49,4 @@ fuzz: $(STAMP)
 	CPTLOGS_FUZZ=long $(PY) -m pytest tests/fuzz -p no:cacheprovider --tb=line
 
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) out build docs/api

@@ -14,12 +14,16 @@ inventory of other libraries is at hand offline, and private names are not docum
 A name that resolves to nothing, or to an undocumented public object of the packages,
 is left to Sphinx, which warns (``nitpicky``; ``-W`` makes it an error).
 
+Builtin type names (``str``, ``None``) are shown without a link before Sphinx looks them
+up: its own search for a name it does not hold scans every object, for each of them.
+
 A dataclass field with a ``default_factory`` has the default ``<factory>`` in the class
 signature, which Sphinx cannot parse (it then splits the signature at every comma): it
 is shown as the factory's call.
 """
 
 import ast
+import builtins
 import dataclasses
 import functools
 import importlib
@@ -28,7 +32,9 @@ import re
 from types import ModuleType
 
 from docutils import nodes
+from sphinx import addnodes
 from sphinx.ext.autosummary import autosummary_table
+from sphinx.transforms.post_transforms import SphinxPostTransform
 
 MISSING = object()
 
@@ -144,6 +150,17 @@ def resolve(app, env, node, contnode):
     return None
 
 
+class Builtins(SphinxPostTransform):
+    """References to builtin names replaced by their text, before Sphinx's resolver."""
+
+    default_priority = 5
+
+    def run(self) -> None:
+        for node in list(self.document.findall(addnodes.pending_xref)):
+            if node.get("refdomain") == "py" and hasattr(builtins, node["reftarget"]):
+                node.replace_self(node.children)
+
+
 def factory_defaults(app, what, name, obj, options, signature, return_annotation):
     """Sphinx's ``autodoc-process-signature`` handler: ``<factory>`` defaults of a
     dataclass shown as the factory's call (``dict()``, ``NavSpec.default()``)."""
@@ -159,6 +176,7 @@ def factory_defaults(app, what, name, obj, options, signature, return_annotation
 
 def setup(app):
     app.add_config_value("api_packages", (), "env")
+    app.add_post_transform(Builtins)
     app.connect("missing-reference", resolve)
     app.connect("autodoc-process-signature", factory_defaults)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
