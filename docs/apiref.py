@@ -129,6 +129,11 @@ def documented_alias(domain, obj: object, target: str) -> str | None:
     return None
 
 
+def documented_package(name: str, packages: tuple[str, ...]) -> bool:
+    """Whether ``name`` is in one of ``packages`` (dotted names, such as ``cptlogs``)."""
+    return any(name == p or name.startswith(f"{p}.") for p in packages)
+
+
 def resolve(app, env, node, contnode):
     """Sphinx's ``missing-reference`` handler for the Python domain."""
     if node.get("refdomain") != "py":
@@ -139,7 +144,7 @@ def resolve(app, env, node, contnode):
         if found is None:
             continue
         obj, target = found
-        if target.partition(".")[0] not in app.config.api_packages or "._" in target:
+        if not documented_package(target, app.config.api_packages) or "._" in target:
             return contnode
         if target not in domain.objects:
             target = documented_alias(domain, obj, target)

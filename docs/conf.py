@@ -23,10 +23,9 @@ API = DOCS / "api"
 project = "cptlogs"
 extensions = ["sphinx.ext.autodoc", "sphinx.ext.autosummary", "myst_parser", "apiref"]
 templates_path = ["_templates"]
-exclude_patterns = ["_build", "notes/*.txt"]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
-myst_enable_extensions = ["dollarmath"]
 myst_heading_anchors = 4
+"""The Markdown guide links to headings down to level 4 (``results.md#performance``)."""
 
 autosummary_generate = True
 autodoc_default_options = {"members": True, "undoc-members": True, "show-inheritance": True,
@@ -35,6 +34,7 @@ autodoc_member_order = "bysource"
 autodoc_inherit_docstrings = False
 
 nitpicky = True
+html_theme_options = {"sidebar_includehidden": False}
 api_packages = PACKAGES
 
 
