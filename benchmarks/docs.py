@@ -3,8 +3,8 @@
 Runs the Makefile's ``docs`` target with this interpreter (``-o`` keeps make from
 reinstalling the venv) into an empty ``build/docs`` and prints the wall time, the CPU
 time of the build (user + system of the child processes), the pages written and the
-machine's load.  Target: well under a minute of the 10-minute suite on the 2-core
-machine.  Run: ``.venv/bin/python benchmarks/docs.py``.
+machine's load.  Target: under a minute of CPU, a tenth of the suite's 10 minutes on
+the 2-core machine.  Run: ``.venv/bin/python benchmarks/docs.py``.
 """
 
 import os
@@ -35,7 +35,7 @@ def main() -> None:
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print_row("`docs.py`: `make docs` from scratch (every module imported, every "
               "cross-reference checked), wall and CPU (user + system of the build)",
-              f"**{wall:.0f} s wall, {cpu:.0f} s CPU**, {pages} pages", "< 60 s")
+              f"**{wall:.0f} s wall, {cpu:.0f} s CPU**, {pages} pages", "< 60 s CPU")
 
 
 if __name__ == "__main__":
