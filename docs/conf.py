@@ -35,6 +35,7 @@ autodoc_inherit_docstrings = False
 
 nitpicky = True
 html_theme_options = {"sidebar_includehidden": False}
+html_show_copyright = False
 api_packages = PACKAGES
 
 
