@@ -4,12 +4,12 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test browser fuzz lint clean
+.PHONY: demo test docs browser fuzz lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,adcp,ros,ros2,dask,export,report]'
+	$(PY) -m pip install --quiet -e '.[test,adcp,ros,ros2,dask,export,report,docs]'
 	touch $(STAMP)
 
 CPTLOGS := $(VENV)/bin/cptlogs
@@ -35,10 +35,16 @@ browser:
 
 # The packages mypy checks (config in pyproject.toml [tool.mypy]; CONTRIBUTING.md, *Checked types*).
 MYPY_TARGETS := cptlogs sim cli
+# The API reference, from the docstrings (docs/conf.py); every warning is an error.
+DOCS_BUILD := $(PY) -m sphinx -b html -E -n -W --keep-going -q docs build/docs
+
+docs: $(STAMP)
+	$(DOCS_BUILD)
 
 test: $(STAMP) browser
 	$(VENV)/bin/ruff check .
 	$(PY) -m mypy $(MYPY_TARGETS)
+	$(DOCS_BUILD)
 	$(PY) -m pytest
 
 # The long fuzz profile: thousands of generated and mutated inputs (docs/reliability.md).
@@ -46,4 +52,4 @@ fuzz: $(STAMP)
 	CPTLOGS_FUZZ=long $(PY) -m pytest tests/fuzz -p no:cacheprovider --tb=line
 
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) out build docs/api

@@ -177,7 +177,7 @@ def grid_shape(params: LikelihoodParams) -> tuple[int, int]:
 
 
 def online_vector(params: LikelihoodParams) -> np.ndarray:
-    """The step's ``q`` (:data:`likelihood_kernel.Q_X0` ...) for ``params`` (bounds given)."""
+    """The step's ``q`` (:data:`lk.Q_X0` ...) for ``params`` (bounds given)."""
     nx, ny = grid_shape(params)
     p = params
     q = np.empty(lk.N_Q)
@@ -258,8 +258,8 @@ def _replay_until(s, q, start, rows, t_ns, hit, x, y, fe, fn):
 
 def posterior(log_map: np.ndarray) -> np.ndarray:
     """The normalised posterior (probability per cell, summing to 1) of a log-posterior map,
-    as :func:`likelihood_kernel.evaluate` normalises it: cells more than
-    :data:`likelihood_kernel.NEGLIGIBLE_LOG` below the maximum count as 0."""
+    as :func:`~cptlogs.replay.likelihood_kernel.evaluate` normalises it: cells more than
+    :data:`~cptlogs.replay.likelihood_kernel.NEGLIGIBLE_LOG` below the maximum count as 0."""
     best = np.max(log_map)
     if not math.isfinite(best):  # every cell ruled out (an absurd kappa): no posterior
         return np.zeros_like(log_map)

@@ -21,6 +21,7 @@ MAX_RECORD_BYTES = 1 << 32
 """An MCAP record declaring more than this is damage: from it on the bytes are passed
 through as written (the reader's scanner reads through damage)."""
 SNIFF_BYTES = 16
+"""How many bytes at the start of a file say which format it is."""
 
 
 class Framer:
