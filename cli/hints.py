@@ -1,7 +1,8 @@
 """The flag hint after an error message: the option, spelled as the user types it, that
 changes the outcome.
 
-A library error names the parameter that does (:attr:`CptlogsError.option`: ``"force"``,
+A library error names the parameter that does
+(:attr:`~cptlogs.errors.CptlogsError.option`: ``"force"``,
 ``"eps_m"``, ``"radius_m"``), never a flag.  Its flag is the one the running command has
 said with :func:`name_flags` (``eps_m`` is ``--eps``, a declarer's ``radius_m`` is
 ``--param radius_m``), else the parameter's name with dashes (``--force``) when the
@@ -46,8 +47,8 @@ def flag_hint(ctx: click.Context, option: str | tuple[str, ...] | None) -> str:
     flags = ctx.meta.get(FLAGS, {})
     command = ctx.meta.get(COMMAND)
     has = {o for p in getattr(command, "params", ()) for o in getattr(p, "opts", ())}
-    shown = dict.fromkeys(flags.get(n) or _own_flag(n, has) for n in names)
-    shown.pop(None, None)
+    shown = [f for f in dict.fromkeys(flags.get(n) or _own_flag(n, has) for n in names)
+             if f is not None]
     return f" ({', or '.join(shown)})" if shown else ""
 
 

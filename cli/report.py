@@ -48,7 +48,8 @@ def report(mission: Path, output: Path, sweep_file: Path | None, results: Path |
     sweep = SweepSection(read_sweep(sweep_file), str(sweep_file)) if sweep_file else None
     campaign = campaign_section(results) if results else None
     compared = CompareSection(read_compare(comparison), str(comparison)) if comparison else None
-    results = replays(m, **siz) or [None]
-    write_report(report_html(m, results[0], sweep, campaign, compare=compared,
-                             others=results[1:]), output, force=force)
+    replayed = replays(m, **siz)
+    first, others = (replayed[0], replayed[1:]) if replayed else (None, [])
+    write_report(report_html(m, first, sweep, campaign, compare=compared, others=others),
+                 output, force=force)
     click.echo(f"wrote {output}")

@@ -9,6 +9,7 @@ turns a :class:`SimResult` into a mission dataset.
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -149,14 +150,8 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
     snap_every = _snapshot_steps(params, snapshot_every_s)
     if sim.KERNELS_STALE:
         announce_compiling("simulator")
-    n_spin = round(params.spinup_s / params.dt_s)
-    n_max = round(params.t_max_s / params.dt_s) + 1
-    method, dparams = params.declarer_spec()
-    out = kernel.run_kernel(kernel.kernel_params(params), control_params(params, observe),
-                            kernel_state(rng), n_spin, n_max, snap_every, method.online_id,
-                            method.online_init(dparams, n_max, kernel.step_ns(params)),
-                            method.online_vector(dparams),
-                            float(getattr(dparams, "threshold", params.threshold_v)))
+    out = kernel.run_kernel(*kernel_args(params, rng, observe, snap_every))
+    method = params.declarer_spec()[0]
     n_steps = out.n_steps
     rec = out.rec[:n_steps]
     dt = params.dt_s
@@ -172,10 +167,10 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
         speed_mps=rec["water_speed_mps"].copy(), flow_east_mps=rec["flow_east_mps"].copy(),
         flow_north_mps=rec["flow_north_mps"].copy(), chem_v=rec["chem_v"].copy(),
         mode=out.mode[:n_steps].copy(), lcdps=lcdps, declared=declared,
-        decl_t_s=float(row.t_eval_s) if declared else math.nan,
-        decl_x_m=float(row.est_x_m) if declared else math.nan,
-        decl_y_m=float(row.est_y_m) if declared else math.nan,
-        decl_r_m=float(row.r_m) if declared and "r_m" in lcdps else math.nan,
+        decl_t_s=float(row.t_eval_s) if row is not None else math.nan,
+        decl_x_m=float(row.est_x_m) if row is not None else math.nan,
+        decl_y_m=float(row.est_y_m) if row is not None else math.nan,
+        decl_r_m=float(row.r_m) if row is not None and "r_m" in lcdps else math.nan,
         decl_n_lcdps=int(first[0]) + 1 if declared else 0,
         end="returned" if out.returned else "t_max",
         snapshots=_snapshots(out.snapshots[:out.n_snapshot_rows], dt) if snap_every else None,
@@ -183,6 +178,22 @@ def simulate(params: SimParams, rng: np.random.Generator, observe: bool = False,
         if snap_every else None,
         filament_steps=int(out.filament_steps),
     )
+
+
+def kernel_args(params: SimParams, rng: np.random.Generator, observe: bool = False,
+                snap_every: int = 0) -> tuple[Any, ...]:
+    """The arguments of :func:`cptlogs.sim.kernel.run_kernel` for one run of ``params`` drawing from
+    ``rng`` (``snap_every``: steps between snapshots, 0 for none)."""
+    n_spin = round(params.spinup_s / params.dt_s)
+    n_max = round(params.t_max_s / params.dt_s) + 1
+    method, dparams = params.declarer_spec()
+    if method.online_init is None or method.online_vector is None:
+        raise ValueError(f"method {method.name} has no online step")
+    return (kernel.kernel_params(params), control_params(params, observe), kernel_state(rng),
+            n_spin, n_max, snap_every, method.online_id,
+            method.online_init(dparams, n_max, kernel.step_ns(params)),
+            method.online_vector(dparams),
+            float(getattr(dparams, "threshold", params.threshold_v)))
 
 
 def _snapshot_steps(params: SimParams, every_s: float | None) -> int:

@@ -30,7 +30,9 @@ log = logging.getLogger(__name__)
 
 Kind = Literal["dataset export", "raw log"]
 EXPORT: Kind = "dataset export"
+"""A writer of the mission dataset in another tool's format (``cptlogs export --to``)."""
 RAW_LOG: Kind = "raw log"
+"""A writer of a log in a format ingest reads back (``cptlogs sim run --export``)."""
 
 
 @dataclass(frozen=True)

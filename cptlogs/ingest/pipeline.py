@@ -108,7 +108,8 @@ def ingest(
     decode a bag that stores no definitions (``cptlogs.rosdistro``; default: the
     current LTS).  ``reference`` (``auto``, ``bottom-track``, ``gps``, ``none``) replaces
     the flow's velocity reference for ADCP files.  Inputs whose spans do not overlap are a
-    :class:`DisjointInputsError` unless ``allow_disjoint`` (``cptlogs.ingest.clock``).
+    :class:`~cptlogs.errors.DisjointInputsError` unless ``allow_disjoint``
+    (``cptlogs.ingest.clock``).
     ``mission.json`` keeps what was done (``cptlogs.ingest.provenance``).
     """
     paths = as_input_paths(inputs)
@@ -312,7 +313,7 @@ def _frame(meta: dict, origin: Origin | None, nav: pd.DataFrame | None,
     if lost and lat is None and origin is None:
         raise IngestError(f"{lost}; give the origin explicitly (the ingest origin, or "
                           "origin_lat and origin_lon in the profile's [mission] table)")
-    if lat is not None:
+    if lat is not None and lon is not None:
         if origin and (origin.lat, origin.lon) != (lat, lon):
             notes.append(f"the given origin is ignored: the log's metadata defines origin "
                          f"{lat}, {lon}")

@@ -20,6 +20,7 @@ from typing import Any
 
 from mcap.records import Channel, Schema
 
+from cptlogs.errors import IngestError
 from cptlogs.imports import optional_module
 from cptlogs.ingest.mcapscan import MAGIC, RecordScanner, read_summary
 from cptlogs.ingest.rosdecode import shown
@@ -80,7 +81,10 @@ class ScannedStorage:
         order (the file is scanned again)."""
         by_id = {c.id: c for c in connections}
         with open(self.path, "rb") as f:
-            for record in _scanner(f).messages():
+            scanner = _scanner(f)
+            if scanner is None:  # it scanned without damage when the storage was opened
+                raise IngestError(f"{self.path}: the file changed while it was read")
+            for record in scanner.messages():
                 if type(record) is tuple and record[0].id in by_id:
                     yield by_id[record[0].id], record[2], record[4]
 
@@ -93,7 +97,9 @@ def scanned_storage(path: Path) -> ScannedStorage | None:
         scanner = _scanner(f)
         if scanner is None:
             return None
-        channels, schemas, counts = {}, {}, {}
+        channels: dict[int, Channel] = {}
+        schemas: dict[int, Schema] = {}
+        counts: dict[int, int] = {}
         for record in scanner.messages():
             if type(record) is tuple:
                 counts[record[0].id] = counts.get(record[0].id, 0) + 1

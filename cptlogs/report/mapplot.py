@@ -8,6 +8,7 @@ validity circle, measured flow arrows along the track, start and end, a scale ba
 """
 
 import math
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -56,7 +57,7 @@ def map_figure(mission: Mission, result: Declaration | None = None, *,
     fig = style.new_figure(*size_in)
     grid = fig.add_gridspec(2, 2, width_ratios=(2.3, 1))
     ax = fig.add_subplot(grid[:, 0])
-    x, y = (mission.nav[c].to_numpy(float) for c in ("x_m", "y_m"))
+    x, y = (mission.table("nav")[c].to_numpy(float) for c in ("x_m", "y_m"))
     notes = draw_layers(ax, mission, result, max_hits)
     notes += draw_flow_arrows(ax, mission, n_arrows)
     _finish(ax, mission, max(np.ptp(x), np.ptp(y)))
@@ -67,7 +68,7 @@ def map_figure(mission: Mission, result: Declaration | None = None, *,
     legend_ax.legend(*ax.get_legend_handles_labels(), loc="upper left", fontsize=8,
                      frameon=False, borderaxespad=0)
     ax.set_title(_title(mission, result, notes), fontsize=9, loc="left")
-    if region is not None:
+    if region is not None and result is not None:
         _draw_zoom(fig.add_subplot(grid[1, 1]), ax, mission, result, region, max_hits)
     return fig
 
@@ -112,7 +113,7 @@ def zoom_region(mission: Mission, result: Declaration | None) -> tuple[float, ..
     xy = np.vstack(points)
     half = max(np.ptp(xy[:, 0]), np.ptp(xy[:, 1]), 4.0) / 2 + 1.5
     cx, cy = (xy.max(axis=0) + xy.min(axis=0)) / 2
-    span = max(np.ptp(mission.nav["x_m"]), np.ptp(mission.nav["y_m"]))
+    span = max(np.ptp(mission.table("nav")["x_m"]), np.ptp(mission.table("nav")["y_m"]))
     if 2 * half >= span / 3:
         return None
     return cx - half, cx + half, cy - half, cy + half
@@ -145,8 +146,10 @@ def _draw_zoom(zax: Axes, ax: Axes, mission: Mission, result: Declaration,
     zax.grid(True, lw=0.4, alpha=0.4)
     zax.set_xlim(*region[:2])
     zax.set_ylim(*region[2:])
-    fig = zax.figure
-    fig.get_layout_engine().execute(fig)
+    fig, engine = zax.figure, zax.figure.get_layout_engine()
+    if not isinstance(fig, Figure) or engine is None:
+        raise ValueError("the zoom's axes are not on a laid-out figure of their own")
+    engine.execute(fig)
     position = zax.get_position()  # a square: the region is one, the aspect equal
     side_pt = 72 * min(position.width * fig.get_figwidth(),
                        position.height * fig.get_figheight())
@@ -165,7 +168,7 @@ def draw_track(ax: Axes, mission: Mission) -> list[str]:
     """The track as one :class:`LineCollection` (gid ``track``), one polyline per run of
     the same behaviour mode (runs under :data:`MIN_RUN_S` drawn in the mode before them),
     with start and end markers; returns notes for the title."""
-    x, y = (mission.nav[c].to_numpy(float) for c in ("x_m", "y_m"))
+    x, y = (mission.table("nav")[c].to_numpy(float) for c in ("x_m", "y_m"))
     modes = modes_at_nav(mission)
     styles = style.mode_styles(modes) if modes is not None else {}
     keys = modes if modes is not None else np.zeros(len(x), dtype=object)
@@ -196,12 +199,12 @@ def modes_at_nav(mission: Mission) -> np.ndarray | None:
     if mission.table_or_none("behavior") is None:
         return None
     index = np.searchsorted(mission.t_s("behavior"), mission.t_s("nav"), side="right") - 1
-    names = mission.behavior["mode"].to_numpy(dtype=object)
+    names = mission.table("behavior")["mode"].to_numpy(dtype=object)
     return np.where(index >= 0, names[np.maximum(index, 0)], UNKNOWN_MODE)
 
 
 def drawn_runs(keys: np.ndarray, t_s: np.ndarray,
-               min_s: float = MIN_RUN_S) -> tuple[list[tuple[int, int, object]], int]:
+               min_s: float = MIN_RUN_S) -> tuple[list[tuple[int, int, Any]], int]:
     """``(first, last, key)`` of each run of equal ``keys`` as the track draws them
     (sample indices, sharing the boundary sample with the next run so the polylines
     join); a run lasting under ``min_s`` seconds (``t_s``) joins the run before it (the
@@ -242,7 +245,7 @@ def draw_flow_arrows(ax: Axes, mission: Mission, n_arrows: int = N_ARROWS) -> li
     px, py = mission.position_at(t)
     east, north = mission.flow_at(t)
     median = float(np.median(np.hypot(east, north)))
-    span = max(np.ptp(mission.nav["x_m"]), np.ptp(mission.nav["y_m"]), 1.0)
+    span = max(np.ptp(mission.table("nav")["x_m"]), np.ptp(mission.table("nav")["y_m"]), 1.0)
     ref = style.nice_length(5 * median * (1 + 1e-6)) if median > 0 else 1.0
     scale = (median or 1.0) / (ARROW_SHARE * span)
     arrows = ax.quiver(px, py, east, north, angles="xy", scale_units="xy", scale=scale,
@@ -275,7 +278,7 @@ def _draw_declaration(ax: Axes, result: Declaration) -> None:
         ax.add_patch(Polygon(siz_box_corners(row), closed=True, fill=False, lw=1.8,
                              ec=style.BOX_COLOR, ls="solid" if result.declared else "--",
                              label=label, gid="siz-box", zorder=layers.Z_BOX))
-    if result.declared:
+    if result.x_m is not None and result.y_m is not None:  # declared
         ax.plot(result.x_m, result.y_m, marker="*", ms=STAR_PT, color=style.DECLARED_COLOR,
                 mec="black", mew=0.6, ls="none", label="declared source", gid="declared",
                 zorder=layers.Z_DECLARED)
@@ -283,7 +286,8 @@ def _draw_declaration(ax: Axes, result: Declaration) -> None:
 
 def _finish(ax: Axes, mission: Mission, span_m: float) -> None:
     if span_m < 1.0:  # a track of one spot: show 10 m around it
-        x, y = float(mission.nav["x_m"].iloc[0]), float(mission.nav["y_m"].iloc[0])
+        nav = mission.table("nav")
+        x, y = float(nav["x_m"].iloc[0]), float(nav["y_m"].iloc[0])
         ax.update_datalim([(x - 5, y - 5), (x + 5, y + 5)])
         span_m = 10.0
     ax.set_aspect("equal", adjustable="datalim")
