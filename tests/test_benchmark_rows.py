@@ -40,7 +40,9 @@ def test_the_commit_is_the_checked_out_one():
 
 
 def test_every_benchmark_prints_its_row():
-    scripts = sorted(p for p in BENCHMARKS.glob("*.py") if p.name != "resultrow.py")
+    # A benchmark is a script; its helper modules (resultrow, the reference kernel) are not.
+    scripts = sorted(p for p in BENCHMARKS.glob("*.py")
+                     if 'if __name__ == "__main__":' in p.read_text(encoding="utf-8"))
     assert len(scripts) >= 8
     silent = [p.name for p in scripts if "print_row(" not in p.read_text(encoding="utf-8")]
     assert silent == []

@@ -158,16 +158,18 @@ def test_an_unchunked_mcap_written_in_chunks(tmp_path):
 @pytest.fixture(scope="module")
 def simulated(tmp_path_factory):
     """A short simulated mission exported as alog, MCAP and CSV (``sim run --export``)."""
-    from cptlogs.sim.mission import export_logs, to_mission
+    from cptlogs.export import write_log
+    from cptlogs.sim.mission import to_mission
     from cptlogs.sim.params import SimParams
     from cptlogs.sim.run import run
 
     folder = tmp_path_factory.mktemp("sim")
     mission = to_mission(run(SimParams(t_max_s=300.0), 16), mission_id="sim16",
                          origin=(36.1833, -75.75))
-    return {fmt: export_logs(mission, fmt, folder / name)
-            for fmt, name in (("alog", "sim16.alog"), ("mcap", "sim16.mcap"),
-                              ("csv", "sim16"))}
+    return {fmt: write_log(mission, log, folder / name)
+            for fmt, log, name in (("alog", "alog", "sim16.alog"),
+                                   ("mcap", "mcap-log", "sim16.mcap"),
+                                   ("csv", "csv-log", "sim16"))}
 
 
 @pytest.mark.parametrize("fmt", ["alog", "mcap", "csv"])
