@@ -53,7 +53,7 @@ test: $(STAMP) browser
 	$(VENV)/bin/ruff check .
 	$(MYPY)
 	$(DOCS_BUILD)
-	$(PY) -m pytest
+	$(PY) -m pytest -n auto
 
 # The long fuzz profile: thousands of generated and mutated inputs (docs/reliability.md).
 fuzz: $(STAMP)
