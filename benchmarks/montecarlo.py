@@ -6,7 +6,7 @@ second (mission time, and with the spin-up each run also simulates) and the
 projected 1000-run time ``fixed + 10 x (100-run wall - fixed)``; then the same from CPU
 time (this process and its worker processes, user + system), which a shared machine's
 load does not inflate: ``(fixed CPU + 10 x (100-run CPU - fixed CPU)) / workers``, the
-wall time on idle cores.  Target: 1000 runs in at most 8 minutes on the
+wall time on idle cores.  Target: 1000 runs in at most 2 minutes on the
 2-core machine, CPU-time based.
 
     .venv/bin/python benchmarks/montecarlo.py [--runs 100] [--workers N] [--dask]
@@ -76,12 +76,12 @@ def main() -> None:
     cpu_s = (fixed_cpu + (runs_cpu - fixed_cpu) * 1000 / args.runs) / args.workers
     print(f"CPU: fixed {fixed_cpu:.1f} s, {args.runs} runs {runs_cpu:.1f} s; projected "
           f"1000-run campaign on {args.workers} idle cores: {cpu_s:.0f} s = "
-          f"{cpu_s / 60:.1f} min (target <= 8 min); load average "
+          f"{cpu_s / 60:.1f} min (target <= 2 min); load average "
           f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}")
     print_row(f"`montecarlo.py --workers {args.workers}`: {args.runs} runs with the paper's "
               "parameters", f"{args.runs} runs {wall_s:.1f} s wall, {runs_cpu:.1f} s CPU: "
               f"**projected 1000 runs {cpu_s / 60:.1f} min CPU-time based** "
-              f"({projected_s / 60:.1f} min wall)", f"≤ 8 min on {args.workers} cores")
+              f"({projected_s / 60:.1f} min wall)", f"≤ 2 min on {args.workers} cores")
 
 
 if __name__ == "__main__":
