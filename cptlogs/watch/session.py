@@ -39,7 +39,8 @@ from cptlogs.watch.events import (
 )
 from cptlogs.watch.gate import LagGate
 from cptlogs.watch.live import IngestOptions, LiveInputs, Snapshot
-from cptlogs.watch.replay import check_online, live_replay
+from cptlogs.watch.replay import LiveReplay, check_online, live_replay
+from cptlogs.watch.sink import Sink
 
 Declarer = Callable[[Mission], tuple[Method, Any]]
 """The method and parameters to declare with on a mission (``cptlogs watch`` gives
@@ -77,12 +78,14 @@ def default_declarer(mission: Mission) -> tuple[Method, Any]:
 
 class Watch:
     """Follow ``inputs`` and report to ``emit``; ``output`` (with ``force``) is the mission
-    dataset written at the end (checked at once, as ``ingest`` checks it)."""
+    dataset written at the end (checked at once, as ``ingest`` checks it); ``sinks``
+    are live views (:mod:`cptlogs.watch.sink`) fed every declared snapshot, then the
+    finished files, and closed with the watch."""
 
     def __init__(self, inputs: Path | str | Sequence[Path | str], emit: Callable[[Event], None],
                  *, output: Path | str | None = None, force: bool = False,
                  ingest_options: IngestOptions | None = None, params: WatchParams | None = None,
-                 declarer: Declarer = default_declarer,
+                 declarer: Declarer = default_declarer, sinks: Sequence[Sink] = (),
                  clock: Callable[[], float] = time.monotonic) -> None:
         if output is not None:
             check_output(output, MISSION_OUTPUT, force, inputs=as_input_paths(inputs))
@@ -90,6 +93,7 @@ class Watch:
         self.emit, self.output, self.force = emit, output, force
         self.params = params or WatchParams()
         self.declarer, self.clock = declarer, clock
+        self.sinks = list(sinks)
         self.gate = LagGate(self.params.max_lag_s)
         self.reported: dict[str, list[Event]] = {"declarer": [], "behaviour": []}
         self.basis: dict[str, Any] | None = None
@@ -100,7 +104,9 @@ class Watch:
         self.status = "waiting for data"
 
     def close(self) -> None:
-        """Close the inputs and remove the copies."""
+        """Close the live views and the inputs, and remove the copies."""
+        for sink in self.sinks:
+            sink.close()
         self.live.close()
 
     def __enter__(self) -> "Watch":
@@ -163,6 +169,7 @@ class Watch:
         method, params = self.declarer(mission)
         live = live_replay(mission, method, params, None)
         self._publish(live_events(live, None, self.params.verbose), mission)
+        self._show(live, None)
         declaration = declaration_at(live)
         lines = [f"end ({reason})", declaration.summary()]
         if result.path is not None:
@@ -192,10 +199,17 @@ class Watch:
         check_online(method)
         live = live_replay(mission, method, params, horizon)
         self._publish(live_events(live, horizon, self.params.verbose), mission)
+        self._show(live, horizon)
         t_s = (horizon - mission.meta.t0_ns) / NS_PER_S
         behind = f", behind: {', '.join(sorted(self.gate.behind))}" if self.gate.behind else ""
         self.status = (f"evaluated to {t_s:.1f} s, "
                        f"{count(len(live.evaluations), 'evaluation')}{behind}")
+
+    def _show(self, live: LiveReplay, horizon_ns: int | None) -> None:
+        """Feed the live views."""
+        now = self.clock()
+        for sink in self.sinks:
+            sink.update(live, horizon_ns, now)
 
     def _wait(self, problem: str | None) -> None:
         if problem and problem != self.waiting:

@@ -374,3 +374,31 @@ def test_strict_refuses_a_damaged_log_at_the_end_only(tmp_path):
         assert any(e.kind == "lcdp" for e in events)  # declared live on the intact file
         with pytest.raises(IngestError, match="damaged or cut short, and strict reading"):
             watch.finish("test")
+
+
+class RecordingSink:
+    """A live view that keeps what it is shown."""
+
+    def __init__(self) -> None:
+        self.shown, self.closed = [], 0
+
+    def update(self, live, horizon_ns, now):
+        self.shown.append((len(live.evaluations), horizon_ns, now))
+
+    def close(self):
+        self.closed += 1
+
+
+def test_live_views_see_each_declared_snapshot_then_the_finished_files(tmp_path):
+    live = tmp_path / "live" / DUCK.name
+    pairs = sources(DUCK, live)
+    sink, events = RecordingSink(), []
+    with Watch([live], events.append, sinks=[sink], clock=FakeClock()) as watch:
+        write_in_chunks(pairs, np.random.default_rng(3), 12, watch.step)
+        watch.finish("test")
+    horizons = [h for _, h, _ in sink.shown]
+    assert horizons[-1] is None and len(horizons) >= 2
+    assert horizons[:-1] == sorted(horizons[:-1])
+    assert sink.shown[-1][0] == len(declare(ingest([live], None).mission).lcdps) > 3
+    assert [now for _, _, now in sink.shown] == sorted(now for _, _, now in sink.shown)
+    assert sink.closed == 1
