@@ -17,6 +17,7 @@ from cptlogs.cli.ingest import parse_time_offsets
 from cptlogs.cli.siz_options import declarer_options, option_values, resolve
 from cptlogs.cli.spelling import SpellingCommand, parse_origin
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
+from cptlogs.watch.choices import DEFAULT_EVERY_S
 
 INGEST_OPTIONS = ("profiles", "origin", "mission_id", "time_offsets", "declination",
                   "reference", "allow_disjoint", "strict", "force")
@@ -26,7 +27,8 @@ EXAMPLES = """\b
 Examples:
   cptlogs watch mission.alog --profile moos-nav --origin 36.18,-75.75 --idle 30
   cptlogs watch mission.alog adcp.PD0 --max-lag 20 -v -o out/m
-  cptlogs watch recording.mcap --json --eps 3"""
+  cptlogs watch recording.mcap --json --eps 3
+  cptlogs watch mission.alog --profile moos-nav --html out/live.html --every 30"""
 
 
 @declarer_options
@@ -41,14 +43,22 @@ Examples:
 @click.option("--max-lag", type=float, metavar="S",
               help="Stop waiting for a stream S log seconds behind the others  [default: "
                    "wait to the end].")
+@click.option("--html", type=click.Path(path_type=Path),
+              help="The HTML report (cptlogs report's) of the logs so far, rewritten as they "
+                   "grow and at the end, atomically  [default: none].")
+@click.option("--every", type=float, metavar="S",
+              help=f"Rewrite --html at most every S seconds  [default: {DEFAULT_EVERY_S:g}].")
 @click.option("-v", "--verbose", is_flag=True, help="Report hits and behaviour changes too.")
-def watch(logs: tuple[Path, ...], output: Path | None, as_json: bool, idle: float | None,
-          max_lag: float | None, verbose: bool, **options: Any) -> None:
+@click.pass_context
+def watch(ctx: click.Context, logs: tuple[Path, ...], output: Path | None, as_json: bool,
+          idle: float | None, max_lag: float | None, html: Path | None, every: float | None,
+          verbose: bool, **options: Any) -> None:
     """Follow LOGS (an alog, an MCAP file, a CSV folder, ...) while they are written and
     report each LCDP, evaluation and the declaration as they happen.
 
     Logs are read read-only, merged as ingest merges them, and declared with the
-    method's online step; at the end (--idle, or Ctrl-C) -o writes the mission dataset."""
+    method's online step; at the end (--idle, or Ctrl-C) -o writes the mission dataset.
+    A second Ctrl-C during the end stops it there (exit status 130)."""
     from cptlogs.watch.live import IngestOptions
     from cptlogs.watch.replay import check_online
     from cptlogs.watch.session import Watch, WatchParams
@@ -63,14 +73,42 @@ def watch(logs: tuple[Path, ...], output: Path | None, as_json: bool, idle: floa
         time_offsets=parse_time_offsets(options["time_offsets"]),
         declination_deg=options["declination"], reference=options["reference"],
         allow_disjoint=options["allow_disjoint"], strict=options["strict"])
-    name_flags({"idle_s": "--idle", "max_lag_s": "--max-lag"})
+    name_flags({"idle_s": "--idle", "max_lag_s": "--max-lag", "every_s": "--every"})
     params = WatchParams(idle_s=idle, max_lag_s=max_lag, verbose=verbose)
+    sinks = _html_view(html, every, options["force"], [*logs, *([output] if output else [])])
     emit = _json_line if as_json else _text_line
-    with Watch(logs, emit, output=output, force=options["force"],
-               ingest_options=ingest_options, params=params,
-               declarer=lambda mission: resolve(mission, **declarer)) as session:
-        session.run(sleep=_status_sleep(session))
+    session = Watch(logs, emit, output=output, force=options["force"],
+                    ingest_options=ingest_options, params=params,
+                    declarer=lambda mission: resolve(mission, **declarer), sinks=sinks)
+    try:
+        with session:
+            session.run(sleep=_status_sleep(session))
+    except KeyboardInterrupt:
+        _status("")
+        click.echo(_interrupted(session.result, output), err=True)
+        ctx.exit(130)
     _status("")
+
+
+def _html_view(html: Path | None, every: float | None, force: bool,
+               others: list[Path]) -> list[Any]:
+    """The live report of --html (checked now, as report -o checks its output)."""
+    if html is None:
+        if every is not None:
+            raise click.UsageError("--every says how often --html is rewritten: give --html")
+        return []
+    from cptlogs.watch.htmlview import HtmlView
+
+    return [HtmlView(html, DEFAULT_EVERY_S if every is None else every, force, others)]
+
+
+def _interrupted(result: Any, output: Path | None) -> str:
+    """What a Ctrl-C during the end left (outputs are atomic: whole or absent)."""
+    if result is None:
+        written = f"; {output} was not written" if output else ""
+        return f"interrupted: the finished files were not ingested{written}"
+    written = f"wrote {result.path}; " if result.path else ""
+    return f"interrupted: {written}the end was not reported"
 
 
 def _without_method(options: dict[str, Any]) -> dict[str, Any]:

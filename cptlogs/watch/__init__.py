@@ -5,5 +5,6 @@
 its complete part, :mod:`~cptlogs.watch.live` ingests those copies as ``ingest`` would,
 :mod:`~cptlogs.watch.gate` decides up to which time every stream has data,
 :mod:`~cptlogs.watch.events` turns the method's online evaluations into events, and
-:mod:`~cptlogs.watch.session` is the loop that ties them together.
+:mod:`~cptlogs.watch.session` is the loop that ties them together; it feeds live views
+(:mod:`~cptlogs.watch.sink`), such as the report :mod:`~cptlogs.watch.htmlview` rewrites.
 """

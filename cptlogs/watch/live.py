@@ -4,9 +4,10 @@
 folder holding, under the same file names, the complete records of each, and
 :meth:`LiveInputs.snapshot` runs the ingest pipeline over those copies: the same
 readers, profiles, units, cleaning, merge and checks as ``cptlogs ingest``, so what is
-declared live is what ``declare`` gives on an ingest of the same bytes.  A snapshot
-that does not ingest yet (a stream still missing, a file still empty) is not an error
-while the logs grow: its one-line reason, naming the real inputs, is kept.
+declared live is what ``declare`` gives on an ingest of the same bytes; the snapshot's
+mission names the real inputs, not the copies.  A snapshot that does not ingest yet (a
+stream still missing, a file still empty) is not an error while the logs grow: its
+one-line reason, naming the real inputs, is kept.
 :meth:`LiveInputs.final` ingests the real files themselves once the watch ends.
 """
 
@@ -15,7 +16,7 @@ import shutil
 import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -97,15 +98,29 @@ class LiveInputs:
         if missing:
             return Snapshot(None, f"{missing[0]}: waiting for the file")
         try:
-            with _quiet():
-                return Snapshot(ingest(self.copies, None,
-                                       **self.options.kwargs(self.offsets, live=True)))
+            with quiet():
+                return Snapshot(self._named(ingest(self.copies, None,
+                                                   **self.options.kwargs(self.offsets,
+                                                                         live=True))))
         except CptlogsError as err:
             return Snapshot(None, self._real_names(" ".join(str(err).split())))
 
     def final(self, output: Path | str | None, force: bool = False) -> IngestResult:
         """``ingest`` of the real files as they are now, written to ``output`` (if given)."""
         return ingest(self.paths, output, force=force, **self.options.kwargs())
+
+    def _named(self, result: IngestResult) -> IngestResult:
+        """``result`` with its mission's provenance and ingest record naming the real
+        inputs instead of their copies."""
+        meta, name = result.mission.meta, self._real_names
+        provenance = tuple(replace(p, file=name(p.file)) for p in meta.provenance)
+        record = meta.ingest
+        if record is not None:
+            inputs = tuple(replace(i, path=name(i.path), notes=tuple(map(name, i.notes)))
+                           for i in record.inputs)
+            record = replace(record, inputs=inputs, notes=tuple(map(name, record.notes)))
+        return replace(result, mission=result.mission.with_meta(provenance=provenance,
+                                                                ingest=record))
 
     def _real_names(self, text: str) -> str:
         for path, copy in zip(self.paths, self.copies, strict=True):
@@ -123,9 +138,9 @@ def _copy_key(key: str, paths: list[Path], copies: list[Path]) -> str:
 
 
 @contextmanager
-def _quiet() -> Iterator[None]:
-    """Warnings of a snapshot's ingest are not printed: the files are unfinished by
-    nature; the final ingest prints its own."""
+def quiet() -> Iterator[None]:
+    """Warnings about a snapshot are not printed (its ingest's, a live view's): the files
+    are unfinished by nature; the final ingest prints its own."""
     logging.disable(logging.WARNING)
     try:
         yield

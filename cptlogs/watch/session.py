@@ -15,7 +15,7 @@ ones follow.
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -102,6 +102,8 @@ class Watch:
         self.grown: dict[Path, float] = {}
         self.silent: set[Path] = set()
         self.status = "waiting for data"
+        self.result: IngestResult | None = None
+        """The final ingest, once :meth:`finish` has made it (``output`` then written)."""
 
     def close(self) -> None:
         """Close the live views and the inputs, and remove the copies."""
@@ -162,10 +164,14 @@ class Watch:
         return self.finish(reason)
 
     def finish(self, reason: str) -> IngestResult:
-        """Ingest the finished files (writing ``output``), report the events of every
-        sample and the end: ``declare``'s summary of the online evaluations."""
+        """Ingest the finished files (writing ``output``; :attr:`result` once done), report
+        the events of every sample and the end: ``declare``'s summary of the online
+        evaluations.  A Ctrl-C here is not caught: it stops the end where it is, and the
+        outputs, written atomically, are whole or absent."""
         result = self.live.final(self.output, self.force)
-        mission = result.mission
+        self.result = result
+        mission = result.mission if result.path is None else replace(result.mission,
+                                                                     path=result.path)
         method, params = self.declarer(mission)
         live = live_replay(mission, method, params, None)
         self._publish(live_events(live, None, self.params.verbose), mission)
