@@ -1,10 +1,19 @@
 """``cptlogs watch`` through the CLI: JSON lines, the end equal to ``declare``, the
-dataset equal to ``ingest``'s, one-line errors."""
+dataset equal to ``ingest``'s, one-line errors, the status line on a terminal (a
+pseudo-terminal) and a Ctrl-C during the end (in process, and a real SIGINT)."""
 
 import json
+import os
+import pty
+import re
 import shutil
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 
 from cptlogs.cli.main import cli
@@ -79,3 +88,111 @@ def test_json_lines_with_verbose_are_one_object_per_event(tmp_path):
     kinds = [json.loads(line)["event"] for line in result.output.splitlines()]
     assert {"hit", "behavior", "lcdp", "evaluation", "declaration"} <= set(kinds)
     assert kinds[-1] == "end" and kinds.count("declaration") == 1
+
+
+CLI_MAIN = "from cptlogs.cli.main import main; main()"
+PAUSED_WRITE = """
+import os, sys, time
+from pathlib import Path
+from cptlogs.dataset import Mission
+
+write_files = Mission.write_files
+
+
+def paused(self, folder, checked=False):
+    write_files(self, folder, checked)  # the whole dataset, in its temporary directory
+    Path(os.environ["WATCH_READY"]).touch()
+    time.sleep(600)  # until a Ctrl-C
+
+
+Mission.write_files = paused
+""" + CLI_MAIN
+
+
+def test_the_status_line_on_a_terminal_is_cleared_before_each_event_line(tmp_path):
+    """stdout and stderr on one pseudo-terminal, as in a shell: the status line is there
+    and every event line starts on a cleared line."""
+    log = shutil.copy(DUCK, tmp_path / "duck.mcap")
+    leader, follower = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-c", CLI_MAIN, "watch", str(log), "--idle", "1"],
+                            stdin=subprocess.DEVNULL, stdout=follower, stderr=follower)
+    os.close(follower)
+    received = []
+    try:
+        while True:
+            try:
+                data = os.read(leader, 65536)
+            except OSError:  # EIO: the process closed the terminal
+                break
+            if not data:
+                break
+            received.append(data)
+    finally:
+        os.close(leader)
+        proc.wait(timeout=120)
+    assert proc.returncode == 0
+    text = b"".join(received).decode().replace("\r\n", "\n")  # the terminal's line ends
+    clear = "\r\x1b[K"
+    segments = text.split(clear)
+    statuses = [s for s in segments if s.startswith("cptlogs watch: ")]
+    assert segments[0] == "" and text.endswith(clear)
+    assert any(re.fullmatch(r"cptlogs watch: evaluated to \d+\.\d s, 7 evaluations", s)
+               for s in statuses), statuses
+    assert all("\n" not in s for s in statuses)  # cleared before any line that follows
+    lines = [line for s in segments if not s.startswith("cptlogs watch: ")
+             for line in s.splitlines()]
+    assert "LCDP 7 at 178.2 s (21.0, -0.3) m" in lines
+    assert lines[-1] == "error to the true source: 1.19 m"
+
+
+@pytest.mark.parametrize("where, message", [
+    ("cptlogs.dataset.mission.Mission.write_files",
+     "interrupted: the finished files were not ingested; {out} was not written"),
+    ("cptlogs.watch.session.declaration_at", "interrupted: wrote {out}; the end was not reported"),
+])
+def test_a_ctrl_c_during_the_end_stops_it_with_one_line_and_status_130(tmp_path, monkeypatch,
+                                                                     where, message):
+    out = tmp_path / "m"
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(where, interrupted)
+    result = CliRunner().invoke(cli, ["watch", str(DUCK), "--idle", "0.1", "-o", str(out)])
+    assert result.exit_code == 130, result.output
+    assert result.stderr == message.format(out=out) + "\n"
+    assert "LCDP 7 at 178.2 s (21.0, -0.3) m" in result.stdout.splitlines()
+    assert sorted(os.listdir(tmp_path)) == ([] if "not written" in message else ["m"])
+
+
+def test_a_second_ctrl_c_stops_the_final_ingest_and_writes_nothing(tmp_path):
+    """A real SIGINT to end the watch, then one while the final ingest writes -o: its
+    temporary directory holds the whole dataset, paused there until the signal."""
+    log = shutil.copy(DUCK, tmp_path / "duck.mcap")
+    out, ready = tmp_path / "m", tmp_path / "ready"
+    proc = subprocess.Popen([sys.executable, "-c", PAUSED_WRITE, "watch", str(log),
+                             "-o", str(out)], stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "WATCH_READY": str(ready),
+                                 "PYTHONUNBUFFERED": "1"})
+    try:
+        first = proc.stdout.readline()  # an event: the watch is following the log
+        assert first, proc.communicate()
+        proc.send_signal(signal.SIGINT)  # the first Ctrl-C: the end begins
+        deadline = time.monotonic() + 120
+        while not ready.exists():
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.05)
+        assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".m.")]  # writing
+        proc.send_signal(signal.SIGINT)  # the second, during the final ingest
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, stderr
+    assert stderr.splitlines()[-1] == (f"interrupted: the finished files were not ingested; "
+                                       f"{out} was not written")
+    assert "Traceback" not in stderr
+    assert "\x1b[K" not in stderr and "cptlogs watch:" not in stderr  # stderr is no terminal
+    assert sorted(os.listdir(tmp_path)) == ["duck.mcap", "ready"]  # no m, no temporary
