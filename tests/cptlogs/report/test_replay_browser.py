@@ -1,7 +1,8 @@
 """The report's interactive replay in a real browser: Debian's chromium driven by Playwright
 opens reports as file:// pages (one browser for the module): the duck sample's, a mission
 merged from a PD0 file, a simulated mission replayed with ``likelihood`` (its posterior
-layer) and the duck sample with three declarers (their layers).
+layer), the duck sample with three declarers (their layers) and the report ``cptlogs
+watch --html`` rewrites while the duck sample is written.
 
 The expected values come from the replay itself (``declare``, as ``cptlogs declare --all``
 reports it) and from the page's Bokeh sources, never from the page's own state alone:
@@ -427,3 +428,34 @@ def test_each_declarers_layer_toggles_alone(three):
         boxes.nth(k).click()
         assert all(all(s["visible"]) for s in page.evaluate(LAYER_STATE))
     assert page.problems == []
+
+
+# The report ``cptlogs watch --html`` rewrites while the log grows.
+
+def test_the_report_watch_rewrites_opens_and_shows_the_declaration(duck, browser, tmp_path):
+    from cptlogs.watch.htmlview import HtmlView
+    from cptlogs.watch.session import Watch
+    from tests.cptlogs.watch.chunks import sources, write_in_chunks
+    from tests.cptlogs.watch.test_session import FakeClock
+
+    _, result, _ = duck
+    log, path = tmp_path / "duck.mcap", tmp_path / "live.html"
+    versions = []
+
+    def step():
+        watch.step()
+        versions.append(path.read_bytes() if path.exists() else None)
+
+    with Watch([log], lambda event: None, sinks=[HtmlView(path, every_s=1.0, dpi=30)],
+               clock=FakeClock()) as watch:
+        write_in_chunks(sources(SAMPLE, log), np.random.default_rng(13), 3, step)
+    assert len({v for v in versions if v is not None}) >= 2  # rewritten as the log grew
+    page = open_report(browser, path)
+    assert page.inner_text("h1") == "cptlogs report: mission duck-sample"
+    slide(page, result.t_s)
+    declared = page.evaluate("""() => {
+      const d = Bokeh.documents[0].get_model_by_name("declared").data;
+      return Array.from(d.x).concat(Array.from(d.y)); }""")
+    assert declared == [result.x_m, result.y_m]
+    assert page.requests == [path.as_uri()] and page.problems == []
+    page.close()
