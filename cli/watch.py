@@ -43,7 +43,7 @@ Examples:
 @click.option("--max-lag", type=float, metavar="S",
               help="Stop waiting for a stream S log seconds behind the others  [default: "
                    "wait to the end].")
-@click.option("--html", type=click.Path(path_type=Path),
+@click.option("--html", type=click.Path(path_type=Path), metavar="FILE",
               help="The HTML report (cptlogs report's) of the logs so far, rewritten as they "
                    "grow and at the end, atomically  [default: none].")
 @click.option("--every", type=float, metavar="S",
