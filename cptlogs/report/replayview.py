@@ -292,8 +292,13 @@ def _series(model: ReplayModel) -> list[Any]:
     plots.append(flow)
     modes = _series_plot("mode", t_range, "behaviour", (0.0, 1.0))
     colors = _track_colors(model)
-    modes.quad(left=model.modes["t0_s"], right=model.modes["t1_s"], bottom=0, top=1,
-               color=[colors.get(m, style.NO_MODE_COLOR) for m in model.modes["mode"]])
+    # one named colour column: ``color=[...]`` would give Bokeh several, in an order
+    # that changes from process to process, and the report must be the same bytes
+    bars = bm.ColumnDataSource({
+        "left": model.modes["t0_s"], "right": model.modes["t1_s"],
+        "color": [colors.get(m, style.NO_MODE_COLOR) for m in model.modes["mode"]]})
+    modes.quad(left="left", right="right", bottom=0, top=1, source=bars,
+               fill_color="color", line_color="color")
     modes.yaxis.visible = False
     plots.append(modes)
     if "r_m" in model.evaluations:

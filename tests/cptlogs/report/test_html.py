@@ -209,3 +209,25 @@ def test_tables_give_each_quantity_one_precision_and_yes_or_no(fig_mission):
     assert [re.findall(r"<td[^>]*>([^<]*)</td>", row)[-1] for _, row in lcdps] == \
         ["no", "no", "no", "yes", "yes"]
     assert "True" not in without_scripts(text) and "False" not in without_scripts(text)
+
+
+def test_the_report_is_the_same_bytes_in_every_process(tmp_path):
+    """Two processes with different hash seeds (set and dict orders differ) write the
+    duck sample's report, with its replay, byte for byte the same."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from cptlogs.ingest import ingest
+
+    duck = Path(__file__).parents[3] / "data_samples" / "duck_mission.mcap"
+    ingest([duck], tmp_path / "duck")
+    written = []
+    for seed in ("1", "2"):
+        out = tmp_path / f"report{seed}.html"
+        subprocess.run([sys.executable, "-c", "from cptlogs.cli.main import main; main()",
+                        "report", str(tmp_path / "duck"), "-o", str(out)], check=True,
+                       env={**os.environ, "PYTHONHASHSEED": seed}, capture_output=True)
+        written.append(out.read_bytes())
+    assert b"Bokeh" in written[0] and written[0] == written[1]
