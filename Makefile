@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,adcp,ros,ros2,dask,export,report,docs]'
+	$(PY) -m pip install --quiet -e '.[test,adcp,ros,ros2,dask,export,report,live,docs]'
 	touch $(STAMP)
 
 CPTLOGS := $(VENV)/bin/cptlogs

@@ -74,15 +74,16 @@ def write_foxglove(mission: Mission, path: Path | str, declaration: Declaration 
     """
     path = check_output(path, MCAP, force)  # before the replay: refuse early
     result = declaration_for(mission, declaration)
-    lcdp_ns = _lcdp_ns(mission, result) if has_lcdps(result) else None
-    channels = [*_plot_channels(mission, result, lcdp_ns),
-                *_map_channels(mission, result, lcdp_ns)]
+    missing = map_missing(mission)
+    if missing is not None:
+        log.warning("mission %r has no %s: the Foxglove MCAP has its plot topics but no map "
+                    "layers (the Map panel needs lat/lon)", mission.meta.mission_id, missing)
     with atomic_file(path, force=force, kind=MCAP) as tmp, open(tmp, "wb") as f:
         writer = Writer(f)
         writer.start(profile="", library=MCAP_LIBRARY)
         schemas: dict[str, int] = {}
         streams = []
-        for topic, name, messages in channels:
+        for topic, name, messages in channels(mission, result):
             first = next(messages, None)
             if first is None:
                 continue
@@ -95,6 +96,23 @@ def write_foxglove(mission: Mission, path: Path | str, declaration: Declaration 
         writer.add_metadata("cpt", layout_metadata(mission))
         writer.finish()
     return path
+
+
+def channels(mission: Mission, result: Declaration | None) -> list[Channel]:
+    """Every channel of the export of ``mission`` with the declaration ``result`` (checked
+    to be its replay, or ``None``): the plot topics, then the Map panel's layers (none
+    when :func:`map_missing` names what is missing).  The live Foxglove view of
+    ``cptlogs watch`` publishes the same (:mod:`cptlogs.watch.foxglove`)."""
+    lcdp_ns = _lcdp_ns(mission, result) if has_lcdps(result) else None
+    return [*_plot_channels(mission, result, lcdp_ns), *_map_channels(mission, result, lcdp_ns)]
+
+
+def map_missing(mission: Mission) -> str | None:
+    """What keeps ``mission`` off the Map panel (``"origin"``, ``"nav stream"``), or
+    ``None`` when it has its map layers."""
+    if mission.meta.origin is None:
+        return "origin"
+    return "nav stream" if mission.table_or_none("nav") is None else None
 
 
 def _tagged(channel: int, messages: Iterator[fmap.Message]) -> Iterator[tuple[int, bytes, int]]:
@@ -148,12 +166,9 @@ def _evaluations(result: Declaration, lcdp_ns: np.ndarray) -> Iterator[fmap.Mess
 
 def _map_channels(mission: Mission, result: Declaration | None,
                   lcdp_ns: np.ndarray | None) -> list[Channel]:
-    """The Map panel's layers; none (with a warning) without an origin or a nav stream."""
+    """The Map panel's layers; none without an origin or a nav stream."""
     origin = mission.meta.origin
-    if origin is None or mission.table_or_none("nav") is None:
-        log.warning("mission %r has no %s: the Foxglove MCAP has its plot topics but no map "
-                    "layers (the Map panel needs lat/lon)", mission.meta.mission_id,
-                    "origin" if origin is None else "nav stream")
+    if origin is None or map_missing(mission) is not None:
         return []
     frame = LocalFrame(origin.lat, origin.lon)
     channels: list[Channel] = [(TRACK_TOPIC, LOCATION_FIX, fmap.track(mission, frame))]

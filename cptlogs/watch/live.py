@@ -97,7 +97,7 @@ class LiveInputs:
         if missing:
             return Snapshot(None, f"{missing[0]}: waiting for the file")
         try:
-            with _quiet():
+            with quiet():
                 return Snapshot(ingest(self.copies, None,
                                        **self.options.kwargs(self.offsets, live=True)))
         except CptlogsError as err:
@@ -123,9 +123,9 @@ def _copy_key(key: str, paths: list[Path], copies: list[Path]) -> str:
 
 
 @contextmanager
-def _quiet() -> Iterator[None]:
-    """Warnings of a snapshot's ingest are not printed: the files are unfinished by
-    nature; the final ingest prints its own."""
+def quiet() -> Iterator[None]:
+    """Warnings of a snapshot's ingest (and of the live views' replays) are not printed:
+    the files are unfinished by nature; the final ingest prints its own."""
     logging.disable(logging.WARNING)
     try:
         yield

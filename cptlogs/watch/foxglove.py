@@ -1,0 +1,192 @@
+"""The live Foxglove view of the watch: a Foxglove WebSocket server that publishes, as
+the logs are written, what the Foxglove export writes of the finished files.
+
+:class:`FoxgloveSink` (a :class:`~cptlogs.watch.sink.Sink`) serves the Foxglove WebSocket
+protocol with the ``foxglove-sdk`` package (the ``live`` extra, imported when the sink
+starts).  Its channels are the export's (:func:`cptlogs.export.foxglove.channels`): the
+same topics, schemas and JSON messages, with the log times as message times.  At each
+update they are built from the snapshot's mission and the declaration of its settled
+samples (:func:`settled_declaration`), the stream rows up to the lag gate's horizon
+(all of them for the finished files), and each topic publishes the messages beyond those
+it has published.
+
+- **A revision.** When a topic's messages no longer start with those it published (the
+  log's origin arrived after the first data, a file was replaced, a smaller SIZ box
+  replaced the one drawn), the topic's channel is closed (unadvertised) and advertised
+  anew with its current messages: a client drops the old channel and subscribes to the
+  new one, which holds exactly what the export of these samples holds.
+- **A client that subscribes** to a channel is sent the channel's messages so far at
+  once (from the server's thread); the SDK sends a message to every subscriber of its
+  channel, so a client already subscribed gets them a second time.
+
+The finished files' update publishes the export of the finished mission with the watch's
+method and parameters: the messages received on each topic's last channel are then those
+of ``cptlogs export --to foxglove`` of the dataset the watch writes.
+"""
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from cptlogs.errors import WatchError
+from cptlogs.export.foxglove import channels
+from cptlogs.export.foxglovemap import Message
+from cptlogs.export.foxschema import ENCODING, schema_bytes
+from cptlogs.imports import optional_module
+from cptlogs.replay.declare import Declaration, declaration_of
+from cptlogs.replay.method import Evaluations, Streams
+from cptlogs.watch.live import quiet
+from cptlogs.watch.replay import LiveReplay
+
+DEFAULT_HOST = "127.0.0.1"
+"""The address served by default: this machine only (``0.0.0.0`` serves every network)."""
+DEFAULT_PORT = 8765
+"""The Foxglove app's default port for a WebSocket connection."""
+SERVER_NAME = "cptlogs watch"
+"""The server's name, shown by the Foxglove app."""
+BACKLOG_MESSAGES = 10_000_000
+"""How many messages the server queues for a client (the SDK's default, 1024, would drop
+the oldest of an update's or a new subscriber's burst; the queue takes memory only as it
+fills)."""
+
+@dataclass(frozen=True)
+class ServeAddress:
+    """Where the server listens: ``host`` (a name or an IP address) and ``port`` (0: any
+    free port, chosen when the server starts)."""
+
+    host: str = DEFAULT_HOST
+    port: int = DEFAULT_PORT
+
+    def __post_init__(self) -> None:
+        if not self.host or any(c.isspace() for c in self.host):
+            raise WatchError(f"the host to serve on must be a name or an IP address, got "
+                             f"{self.host!r}", option="address")
+        if isinstance(self.port, bool) or not isinstance(self.port, int) or not (
+                0 <= self.port <= 65535):
+            raise WatchError(f"the port to serve on must be a whole number from 0 to 65535 "
+                             f"(0: any free port), got {self.port!r}", option="address")
+
+    @classmethod
+    def parse(cls, text: str) -> "ServeAddress":
+        """``[HOST:]PORT`` (an IPv6 host in brackets, ``[::1]:8765``); the host defaults
+        to :data:`DEFAULT_HOST`."""
+        host, colon, port = text.strip().rpartition(":")
+        if host.startswith("[") and host.endswith("]"):
+            host = host[1:-1]
+        if not (port.isascii() and port.isdigit()) or (colon and not host):
+            raise WatchError(f"the address to serve on must be [HOST:]PORT (PORT from 0 to "
+                             f"65535, 0: any free port), got {text!r}", option="address")
+        return cls(host if colon else DEFAULT_HOST, int(port))
+
+    @property
+    def url(self) -> str:
+        """The WebSocket URL a Foxglove client opens."""
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"ws://{host}:{self.port}"
+
+def settled_declaration(live: LiveReplay) -> Declaration:
+    """The declaration the export draws for the samples ``live`` has settled: the
+    method's offline replay of the snapshot, kept to as many evaluations as the watch
+    has made (the offline and online evaluations are of the same LCDPs, in order;
+    docs/watch.md, *Live and offline*)."""
+    streams = Streams.of(live.mission, live.streams.threshold)
+    with quiet():  # LCDPs past a stream's end in an unfinished snapshot: left out below
+        replayed = live.method.replay(streams, live.params)
+    n = len(live.evaluations)
+    kept = Evaluations({name: values[:n] for name, values in replayed.columns.items()})
+    return declaration_of(live.mission, live.method, live.params,
+                          int(np.count_nonzero(live.streams.hit)), kept)
+
+class FoxgloveSink:
+    """A Foxglove WebSocket server at ``address`` fed by the watch (see the module
+    docstring); it listens from construction (a port in use raises
+    :class:`~cptlogs.errors.WatchError` at once) until :meth:`close`."""
+
+    def __init__(self, address: ServeAddress | None = None) -> None:
+        address = address or ServeAddress()
+        fox = optional_module("foxglove", "foxglove-sdk", "live",
+                              "the live Foxglove view (watch's Foxglove server)")
+        self._fox = fox
+        self.context = fox.Context()
+        self.published: dict[str, list[Message]] = {}
+        """The messages published on each topic's current channel, in order."""
+        self.channels: dict[str, Any] = {}
+        """Each topic's current channel (a ``foxglove.Channel``)."""
+        self.revisions = 0
+        """How many times a topic was advertised anew (a revision)."""
+        try:
+            self.server = fox.start_server(name=SERVER_NAME, host=address.host,
+                                           port=address.port, context=self.context,
+                                           server_listener=_Listener(self),
+                                           message_backlog_size=BACKLOG_MESSAGES)
+        except RuntimeError as err:
+            detail = str(err).removeprefix("FoxgloveError: ")
+            raise WatchError(f"cannot serve Foxglove on {address.host}:{address.port}: "
+                             f"{detail}; choose another port or host",
+                             option="address") from err
+        self.address = ServeAddress(address.host, int(self.server.port))
+        self._closed = False
+
+    def __enter__(self) -> "FoxgloveSink":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def update(self, live: LiveReplay, horizon_ns: int | None, now: float) -> None:
+        """Publish what is new in ``live`` up to ``horizon_ns`` (``None``: everything)."""
+        seen = set()
+        for topic, schema, messages in channels(live.mission, settled_declaration(live)):
+            kept = [m for m in messages if horizon_ns is None or m[0] <= horizon_ns]
+            self._publish(topic, schema, kept)
+            seen.add(topic)
+        for topic in list(self.channels):
+            if topic not in seen:
+                self._publish(topic, "", [])
+
+    def close(self) -> None:
+        """Stop the server (once)."""
+        if not self._closed:
+            self._closed = True
+            self.server.stop()
+
+    def _publish(self, topic: str, schema: str, messages: list[Message]) -> None:
+        published = self.published.get(topic, [])
+        if messages[:len(published)] != published:
+            self.channels.pop(topic).close()
+            self.revisions += 1
+            published = self.published[topic] = []
+        new = messages[len(published):]
+        if not new:
+            return
+        if topic not in self.channels:
+            self.published[topic] = published
+            self.channels[topic] = self._fox.Channel(
+                topic, schema=self._fox.Schema(name=schema, encoding=ENCODING,
+                                               data=schema_bytes(schema)),
+                message_encoding="json", context=self.context)
+        channel = self.channels[topic]
+        for t, data in new:
+            published.append((t, data))  # before sending: a subscriber meanwhile gets it
+            channel.log(data, log_time=t)
+
+    def _replay_to_subscriber(self, channel_id: int, topic: str) -> None:
+        """Send a new subscriber the messages published so far on ``topic``'s channel."""
+        channel = self.channels.get(topic)
+        if channel is None or channel.id() != channel_id:
+            return
+        for t, data in list(self.published.get(topic, ())):
+            channel.log(data, log_time=t)
+
+class _Listener:
+    """The server's callbacks (``foxglove.websocket.ServerListener``), on its thread."""
+
+    def __init__(self, sink: FoxgloveSink) -> None:
+        self.sink = sink
+
+    def on_subscribe(self, client: Any, channel: Any) -> None:
+        self.sink._replay_to_subscriber(channel.id, channel.topic)
+
+    def on_unsubscribe(self, client: Any, channel: Any) -> None:
+        return None
