@@ -6,6 +6,7 @@ The ingest options are ``cptlogs ingest``'s own and the declarer options ``decla
 
 import json
 import sys
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +27,8 @@ EXAMPLES = """\b
 Examples:
   cptlogs watch mission.alog --profile moos-nav --origin 36.18,-75.75 --idle 30
   cptlogs watch mission.alog adcp.PD0 --max-lag 20 -v -o out/m
-  cptlogs watch recording.mcap --json --eps 3"""
+  cptlogs watch recording.mcap --json --eps 3
+  cptlogs watch mission.alog --profile moos-nav --foxglove 8765"""
 
 
 @declarer_options
@@ -42,8 +44,12 @@ Examples:
               help="Stop waiting for a stream S log seconds behind the others  [default: "
                    "wait to the end].")
 @click.option("-v", "--verbose", is_flag=True, help="Report hits and behaviour changes too.")
+@click.option("--foxglove", metavar="[HOST:]PORT",
+              help="Serve the live track, LCDPs, SIZ box and declaration to Foxglove over "
+                   "WebSocket (HOST 127.0.0.1 unless given; PORT 0: any free port; needs "
+                   "cptlogs[live]).")
 def watch(logs: tuple[Path, ...], output: Path | None, as_json: bool, idle: float | None,
-          max_lag: float | None, verbose: bool, **options: Any) -> None:
+          max_lag: float | None, verbose: bool, foxglove: str | None, **options: Any) -> None:
     """Follow LOGS (an alog, an MCAP file, a CSV folder, ...) while they are written and
     report each LCDP, evaluation and the declaration as they happen.
 
@@ -63,14 +69,25 @@ def watch(logs: tuple[Path, ...], output: Path | None, as_json: bool, idle: floa
         time_offsets=parse_time_offsets(options["time_offsets"]),
         declination_deg=options["declination"], reference=options["reference"],
         allow_disjoint=options["allow_disjoint"], strict=options["strict"])
-    name_flags({"idle_s": "--idle", "max_lag_s": "--max-lag"})
+    name_flags({"idle_s": "--idle", "max_lag_s": "--max-lag", "address": "--foxglove"})
     params = WatchParams(idle_s=idle, max_lag_s=max_lag, verbose=verbose)
     emit = _json_line if as_json else _text_line
-    with Watch(logs, emit, output=output, force=options["force"],
-               ingest_options=ingest_options, params=params,
-               declarer=lambda mission: resolve(mission, **declarer)) as session:
-        session.run(sleep=_status_sleep(session))
+    with ExitStack() as stack:
+        sinks = [] if foxglove is None else [stack.enter_context(_foxglove_sink(foxglove))]
+        with Watch(logs, emit, output=output, force=options["force"],
+                   ingest_options=ingest_options, params=params, sinks=sinks,
+                   declarer=lambda mission: resolve(mission, **declarer)) as session:
+            session.run(sleep=_status_sleep(session))
     _status("")
+
+
+def _foxglove_sink(address: str) -> Any:
+    """The live Foxglove server at ``address`` (``[HOST:]PORT``), said once on stderr."""
+    from cptlogs.watch.foxglove import FoxgloveSink, ServeAddress
+
+    sink = FoxgloveSink(ServeAddress.parse(address))
+    click.echo(f"serving Foxglove on {sink.address.url}", err=True)
+    return sink
 
 
 def _without_method(options: dict[str, Any]) -> dict[str, Any]:

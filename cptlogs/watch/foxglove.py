@@ -16,14 +16,16 @@ it has published.
   anew with its current messages: a client drops the old channel and subscribes to the
   new one, which holds exactly what the export of these samples holds.
 - **A client that subscribes** to a channel is sent the channel's messages so far at
-  once (from the server's thread); the SDK sends a message to every subscriber of its
-  channel, so a client already subscribed gets them a second time.
+  once, to it alone (from the server's thread), then what the channel publishes: every
+  subscriber gets every message of the channel once, whenever it connects.
 
 The finished files' update publishes the export of the finished mission with the watch's
 method and parameters: the messages received on each topic's last channel are then those
 of ``cptlogs export --to foxglove`` of the dataset the watch writes.
 """
 
+import queue
+import threading
 from dataclasses import dataclass
 from typing import Any
 
@@ -101,7 +103,12 @@ def settled_declaration(live: LiveReplay) -> Declaration:
 class FoxgloveSink:
     """A Foxglove WebSocket server at ``address`` fed by the watch (see the module
     docstring); it listens from construction (a port in use raises
-    :class:`~cptlogs.errors.WatchError` at once) until :meth:`close`."""
+    :class:`~cptlogs.errors.WatchError` at once) until :meth:`close`.
+
+    :meth:`update` works out what is new on each topic and hands it to a sender thread,
+    which also answers the server's subscriptions (the server's callbacks only queue
+    them), so that every message reaches every subscriber once and in order; it
+    returns when the sender is done."""
 
     def __init__(self, address: ServeAddress | None = None) -> None:
         address = address or ServeAddress()
@@ -110,15 +117,20 @@ class FoxgloveSink:
         self._fox = fox
         self.context = fox.Context()
         self.published: dict[str, list[Message]] = {}
-        """The messages published on each topic's current channel, in order."""
+        """The messages published on each topic's current channel, in order (a topic
+        closed by a revision and left without messages has an empty list)."""
         self.channels: dict[str, Any] = {}
-        """Each topic's current channel (a ``foxglove.Channel``)."""
+        """Each topic's current channel (a ``foxglove.Channel``; the sender's)."""
         self.revisions = 0
-        """How many times a topic was advertised anew (a revision)."""
+        """How many times a topic's channel was closed by a revision."""
+        self._subscribers: dict[int, set[int]] = {}  # channel id -> client ids (the sender's)
+        self._sent: dict[str, list[Message]] = {}  # what the sender has published, by topic
+        self._queue: queue.Queue[tuple[Any, ...]] = queue.Queue()
+        self._error: BaseException | None = None
         try:
             self.server = fox.start_server(name=SERVER_NAME, host=address.host,
                                            port=address.port, context=self.context,
-                                           server_listener=_Listener(self),
+                                           server_listener=_Listener(self._queue),
                                            message_backlog_size=BACKLOG_MESSAGES)
         except RuntimeError as err:
             detail = str(err).removeprefix("FoxgloveError: ")
@@ -126,6 +138,9 @@ class FoxgloveSink:
                              f"{detail}; choose another port or host",
                              option="address") from err
         self.address = ServeAddress(address.host, int(self.server.port))
+        self._sender = threading.Thread(target=self._send_all, name="cptlogs-foxglove",
+                                        daemon=True)
+        self._sender.start()
         self._closed = False
 
     def __enter__(self) -> "FoxgloveSink":
@@ -141,52 +156,89 @@ class FoxgloveSink:
             kept = [m for m in messages if horizon_ns is None or m[0] <= horizon_ns]
             self._publish(topic, schema, kept)
             seen.add(topic)
-        for topic in list(self.channels):
+        for topic in list(self.published):
             if topic not in seen:
                 self._publish(topic, "", [])
+        self._queue.join()
+        if self._error is not None:
+            raise self._error
 
     def close(self) -> None:
-        """Stop the server (once)."""
+        """Stop the sender and the server (once)."""
         if not self._closed:
             self._closed = True
+            self._queue.put(("stop",))
+            self._sender.join()
             self.server.stop()
 
     def _publish(self, topic: str, schema: str, messages: list[Message]) -> None:
+        """Queue what ``topic`` gains; a revision first closes its channel."""
         published = self.published.get(topic, [])
         if messages[:len(published)] != published:
-            self.channels.pop(topic).close()
+            self._queue.put(("close", topic))
             self.revisions += 1
             published = self.published[topic] = []
-        new = messages[len(published):]
-        if not new:
-            return
+        if len(messages) > len(published):
+            self.published[topic] = messages  # never changed in place: the sender's too
+            self._queue.put(("publish_new", topic, schema, messages, len(published)))
+
+    def _send_all(self) -> None:
+        """The sender: carry out the queued work, one item at a time, until ``stop``."""
+        while True:
+            work = self._queue.get()
+            try:
+                if work[0] == "stop":
+                    return
+                getattr(self, f"_{work[0]}")(*work[1:])
+            except BaseException as err:  # re-raised by update, never lost in the thread
+                self._error = err
+            finally:
+                self._queue.task_done()
+
+    def _close(self, topic: str) -> None:
+        channel = self.channels.pop(topic)
+        self._subscribers.pop(channel.id(), None)
+        del self._sent[topic]
+        channel.close()
+
+    def _publish_new(self, topic: str, schema: str, messages: list[Message], start: int) -> None:
         if topic not in self.channels:
-            self.published[topic] = published
             self.channels[topic] = self._fox.Channel(
                 topic, schema=self._fox.Schema(name=schema, encoding=ENCODING,
                                                data=schema_bytes(schema)),
                 message_encoding="json", context=self.context)
         channel = self.channels[topic]
-        for t, data in new:
-            published.append((t, data))  # before sending: a subscriber meanwhile gets it
-            channel.log(data, log_time=t)
+        self._sent[topic] = messages
+        for client in sorted(self._subscribers.get(channel.id(), ())):
+            _send(channel, messages[start:], client)
 
-    def _replay_to_subscriber(self, channel_id: int, topic: str) -> None:
-        """Send a new subscriber the messages published so far on ``topic``'s channel."""
+    def _subscribe(self, client: int, channel_id: int, topic: str) -> None:
+        """A new subscriber gets the channel's messages so far, then what it publishes."""
         channel = self.channels.get(topic)
         if channel is None or channel.id() != channel_id:
-            return
-        for t, data in list(self.published.get(topic, ())):
-            channel.log(data, log_time=t)
+            return  # a channel closed since
+        _send(channel, self._sent[topic], client)
+        self._subscribers.setdefault(channel_id, set()).add(client)
+
+    def _unsubscribe(self, client: int, channel_id: int) -> None:
+        self._subscribers.get(channel_id, set()).discard(client)
+
+
+def _send(channel: Any, messages: list[Message], client: int) -> None:
+    """``messages`` to one client (the SDK's sink id of a client is its id)."""
+    for t, data in messages:
+        channel.log(data, log_time=t, sink_id=client)
+
 
 class _Listener:
-    """The server's callbacks (``foxglove.websocket.ServerListener``), on its thread."""
+    """The server's callbacks (``foxglove.websocket.ServerListener``), on its thread:
+    they queue the subscription for the sender."""
 
-    def __init__(self, sink: FoxgloveSink) -> None:
-        self.sink = sink
+    def __init__(self, work: "queue.Queue[tuple[Any, ...]]") -> None:
+        self.work = work
 
     def on_subscribe(self, client: Any, channel: Any) -> None:
-        self.sink._replay_to_subscriber(channel.id, channel.topic)
+        self.work.put(("subscribe", client.id, channel.id, channel.topic))
 
     def on_unsubscribe(self, client: Any, channel: Any) -> None:
-        return None
+        self.work.put(("unsubscribe", client.id, channel.id))
