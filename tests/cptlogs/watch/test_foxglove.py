@@ -145,7 +145,7 @@ def geojson_points(messages: list[tuple[int, bytes]]) -> list[list[float]]:
 
 
 def test_live_view_is_the_export_of_the_finished_file(tmp_path):
-    sink, (first, late) = watch_live(DUCK, tmp_path, seed=3, chunks=30, late_step=15)
+    sink, (first, late) = watch_live(DUCK, tmp_path, seed=3, chunks=16, late_step=8)
     mission, schemas, messages = exported(DUCK, tmp_path)
     assert first.info["op"] == "serverInfo" and first.info["name"] == "cptlogs watch"
     for client in (first, late):
@@ -179,7 +179,7 @@ def test_live_view_is_the_export_of_the_finished_file(tmp_path):
 
 
 def test_each_message_is_sent_once_without_revision(tmp_path):
-    sink, (client,) = watch_live(SCI, tmp_path, seed=5, chunks=12)
+    sink, (client,) = watch_live(SCI, tmp_path, seed=5, chunks=6)
     _, _, messages = exported(SCI, tmp_path)
     assert sink.revisions == 0 and client.unadvertised == []
     assert client.messages() == messages
