@@ -15,6 +15,7 @@ import json
 import math
 import socket
 import struct
+import sys
 from contextlib import ExitStack
 from pathlib import Path
 
@@ -24,7 +25,7 @@ import pytest
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import ClientConnection, connect
 
-from cptlogs.errors import WatchError
+from cptlogs.errors import MissingExtraError, WatchError
 from cptlogs.export.foxglove import write_foxglove
 from cptlogs.ingest import ingest
 from cptlogs.replay.declare import declare
@@ -223,3 +224,9 @@ def test_close_stops_the_server_and_may_be_repeated():
         client.drain()  # the server closed the connection
     with pytest.raises(OSError), connect(sink.address.url, subprotocols=[SUBPROTOCOL]):
         pass
+
+
+def test_without_the_sdk_the_error_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "foxglove", None)  # import foxglove: ImportError
+    with pytest.raises(MissingExtraError, match=r"'foxglove-sdk'.*cptlogs\[live\]"):
+        FoxgloveSink(ServeAddress(port=0))
