@@ -47,7 +47,7 @@ Examples:
 @click.option("--foxglove", metavar="[HOST:]PORT",
               help="Serve the live track, LCDPs, SIZ box and declaration to Foxglove over "
                    "WebSocket (HOST 127.0.0.1 unless given; PORT 0: any free port; needs "
-                   "cptlogs[live]).")
+                   "cptlogs[live])  [default: no server].")
 def watch(logs: tuple[Path, ...], output: Path | None, as_json: bool, idle: float | None,
           max_lag: float | None, verbose: bool, foxglove: str | None, **options: Any) -> None:
     """Follow LOGS (an alog, an MCAP file, a CSV folder, ...) while they are written and
