@@ -6,6 +6,7 @@ The ingest options are ``cptlogs ingest``'s own and the declarer options ``decla
 
 import json
 import sys
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +29,8 @@ Examples:
   cptlogs watch mission.alog --profile moos-nav --origin 36.18,-75.75 --idle 30
   cptlogs watch mission.alog adcp.PD0 --max-lag 20 -v -o out/m
   cptlogs watch recording.mcap --json --eps 3
-  cptlogs watch mission.alog --profile moos-nav --html out/live.html --every 30"""
+  cptlogs watch mission.alog --profile moos-nav --html out/live.html --every 30
+  cptlogs watch mission.alog --profile moos-nav --foxglove 8765"""
 
 
 @declarer_options
@@ -49,10 +51,14 @@ Examples:
 @click.option("--every", type=float, metavar="S",
               help=f"Rewrite --html at most every S seconds  [default: {DEFAULT_EVERY_S:g}].")
 @click.option("-v", "--verbose", is_flag=True, help="Report hits and behaviour changes too.")
+@click.option("--foxglove", metavar="[HOST:]PORT",
+              help="Serve the live track, LCDPs, SIZ box and declaration to Foxglove over "
+                   "WebSocket (HOST 127.0.0.1 unless given; PORT 0: any free port; needs "
+                   "cptlogs[live])  [default: no server].")
 @click.pass_context
 def watch(ctx: click.Context, logs: tuple[Path, ...], output: Path | None, as_json: bool,
           idle: float | None, max_lag: float | None, html: Path | None, every: float | None,
-          verbose: bool, **options: Any) -> None:
+          verbose: bool, foxglove: str | None, **options: Any) -> None:
     """Follow LOGS (an alog, an MCAP file, a CSV folder, ...) while they are written and
     report each LCDP, evaluation and the declaration as they happen.
 
@@ -73,20 +79,24 @@ def watch(ctx: click.Context, logs: tuple[Path, ...], output: Path | None, as_js
         time_offsets=parse_time_offsets(options["time_offsets"]),
         declination_deg=options["declination"], reference=options["reference"],
         allow_disjoint=options["allow_disjoint"], strict=options["strict"])
-    name_flags({"idle_s": "--idle", "max_lag_s": "--max-lag", "every_s": "--every"})
+    name_flags({"idle_s": "--idle", "max_lag_s": "--max-lag", "every_s": "--every",
+                "address": "--foxglove"})
     params = WatchParams(idle_s=idle, max_lag_s=max_lag, verbose=verbose)
     sinks = _html_view(html, every, options["force"], [*logs, *([output] if output else [])])
     emit = _json_line if as_json else _text_line
-    session = Watch(logs, emit, output=output, force=options["force"],
-                    ingest_options=ingest_options, params=params,
-                    declarer=lambda mission: resolve(mission, **declarer), sinks=sinks)
-    try:
-        with session:
-            session.run(sleep=_status_sleep(session))
-    except KeyboardInterrupt:
-        _status("")
-        click.echo(_interrupted(session.result, output), err=True)
-        ctx.exit(130)
+    with ExitStack() as stack:
+        if foxglove is not None:
+            sinks.append(stack.enter_context(_foxglove_sink(foxglove)))
+        session = Watch(logs, emit, output=output, force=options["force"],
+                        ingest_options=ingest_options, params=params,
+                        declarer=lambda mission: resolve(mission, **declarer), sinks=sinks)
+        try:
+            with session:
+                session.run(sleep=_status_sleep(session))
+        except KeyboardInterrupt:
+            _status("")
+            click.echo(_interrupted(session.result, output), err=True)
+            ctx.exit(130)
     _status("")
 
 
@@ -109,6 +119,15 @@ def _interrupted(result: Any, output: Path | None) -> str:
         return f"interrupted: the finished files were not ingested{written}"
     written = f"wrote {result.path}; " if result.path else ""
     return f"interrupted: {written}the end was not reported"
+
+
+def _foxglove_sink(address: str) -> Any:
+    """The live Foxglove server at ``address`` (``[HOST:]PORT``), said once on stderr."""
+    from cptlogs.watch.foxglove import FoxgloveSink, ServeAddress
+
+    sink = FoxgloveSink(ServeAddress.parse(address))
+    click.echo(f"serving Foxglove on {sink.address.url}", err=True)
+    return sink
 
 
 def _without_method(options: dict[str, Any]) -> dict[str, Any]:
