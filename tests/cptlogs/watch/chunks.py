@@ -21,11 +21,13 @@ def sources(path: Path, target: Path) -> list[tuple[Path, Path]]:
 
 
 def write_in_chunks(pairs: list[tuple[Path, Path]], rng: np.random.Generator, chunks: int,
-                    step: Callable[[], object]) -> None:
+                    step: Callable[[], object]) -> list[tuple[Path, int]]:
     """Append each source to its target in about ``chunks`` pieces in all, in a random
-    order of files, ``step()`` after each; every target ends equal to its source."""
+    order of files, ``step()`` after each; every target ends equal to its source.
+    Returns where each piece ended: its target and the target's length then."""
     data = [src.read_bytes() for src, _ in pairs]
     done = [0] * len(pairs)
+    cuts = []
     total = sum(len(d) for d in data)
     for _, target in pairs:
         target.parent.mkdir(parents=True, exist_ok=True)
@@ -37,4 +39,6 @@ def write_in_chunks(pairs: list[tuple[Path, Path]], rng: np.random.Generator, ch
         with open(pairs[i][1], "ab") as out:
             out.write(piece)
         done[i] += len(piece)
+        cuts.append((pairs[i][1], done[i]))
         step()
+    return cuts

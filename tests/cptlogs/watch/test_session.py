@@ -6,7 +6,6 @@ exported as alog, MCAP and CSV, an unchunked MCAP, an alog beside a real PD0 fil
 their files in random pieces (:mod:`chunks`, seeded generators) and polls the watch's
 loop after every piece, with a fake clock: no sleeping, no timing."""
 
-import math
 import os
 import shutil
 from pathlib import Path
@@ -23,6 +22,17 @@ from cptlogs.ingest import ingest
 from cptlogs.replay.declare import declare
 from cptlogs.watch.live import IngestOptions
 from cptlogs.watch.session import Watch, WatchParams
+from tests.cptlogs.watch.cases import (
+    DECLARATION_KEYS,
+    FORMATS,
+    SIM_OPTIONS,
+    FakeClock,
+    assert_declare_equal,
+    assert_same_dataset,
+    check_case,
+    simulated_log,
+    watch_in_chunks,
+)
 from tests.cptlogs.watch.chunks import sources, write_in_chunks
 
 ROOT = Path(__file__).parents[3]
@@ -30,94 +40,10 @@ DUCK = ROOT / "data_samples" / "duck_mission.mcap"
 SCI = ROOT / "data_samples" / "sci_mission"
 WINRIVER = ROOT / "tests" / "data" / "adcp" / "winriver01.PD0"
 WINRIVER_START_NS = 1_491_394_184_640_000_000  # its first ensemble (tests/cli/test_mixed_inputs.py)
-DECLARATION_KEYS = ("declared", "t_s", "time_utc", "x_m", "y_m", "lat", "lon", "n_lcdps_seen",
-                    "error_m", "method", "params", "mission")
-
-
-PLAIN = IngestOptions()
-"""No profile, no origin: what ``ingest LOG`` does."""
-
-
-class FakeClock:
-    """A clock that advances one second per reading."""
-
-    def __init__(self) -> None:
-        self.now = 0.0
-
-    def __call__(self) -> float:
-        self.now += 1.0
-        return self.now
-
-
-def watch_in_chunks(logs: list[Path], tmp: Path, seed: int, chunks: int,
-                    options: IngestOptions = PLAIN):
-    """Write ``logs`` under ``tmp/live`` in chunks, polling a watch after each; the
-    watch's events, its final reported events and the paths written."""
-    targets = [tmp / "live" / log.name for log in logs]
-    pairs = [pair for log, target in zip(logs, targets, strict=True)
-             for pair in sources(log, target)]
-    events = []
-    with Watch(targets, events.append, output=tmp / "watched", ingest_options=options,
-               params=WatchParams(verbose=True), clock=FakeClock()) as watch:
-        write_in_chunks(pairs, np.random.default_rng(seed), chunks, watch.step)
-        watch.finish("test")
-        return events, [*watch.reported["declarer"], *watch.reported["behaviour"]], targets
-
-
-def _nan(value):
-    return math.nan if value is None else value
-
-
-def assert_declare_equal(reported, mission: Mission) -> None:
-    """The reported LCDPs, evaluations and declaration are ``declare``'s on ``mission``."""
-    result = declare(mission)
-    table = result.lcdps
-    lcdps = [e.doc for e in reported if e.kind == "lcdp"]
-    evaluations = [e.doc for e in reported if e.kind == "evaluation"]
-    assert len(lcdps) == len(evaluations) == len(table) > 3
-    for name in ("t_last_s", "x_m", "y_m", "t_eval_s"):
-        assert [d[name] for d in lcdps] == table[name].tolist(), name
-    assert [d["t_eval"] for d in evaluations] == table["t_eval_s"].tolist()
-    for name in ("est_x_m", "est_y_m", "r_m", "xf_min_m", "xf_max_m", "yf_min_m", "yf_max_m"):
-        np.testing.assert_array_equal([_nan(d[name]) for d in evaluations], table[name],
-                                      err_msg=name)
-    assert [d["declared"] for d in evaluations] == table["declared"].tolist()
-    declarations = [e.doc for e in reported if e.kind == "declaration"]
-    assert result.declared and len(declarations) == 1
-    expected = result.to_json()
-    assert {k: declarations[0][k] for k in DECLARATION_KEYS} == {
-        k: expected[k] for k in DECLARATION_KEYS}
-
-
-def assert_same_dataset(watched: Path, ingested: Path) -> None:
-    names = sorted(p.name for p in ingested.iterdir())
-    assert sorted(p.name for p in watched.iterdir()) == names
-    for name in names:
-        assert (watched / name).read_bytes() == (ingested / name).read_bytes(), name
-
-
-def assert_no_data_revised(events) -> None:
-    """Revisions only ever come from the log's metadata arriving, never from data read
-    before it was complete."""
-    for event in events:
-        if event.kind == "revised":
-            assert event.doc["reason"].startswith("the mission's "), event.text
-
-
-def check_case(logs, tmp_path, seed, chunks, options=PLAIN, revisable=False):
-    """``revisable``: a log whose reader makes earlier rows from later ones."""
-    events, reported, targets = watch_in_chunks(logs, tmp_path, seed, chunks, options)
-    reference = ingest(targets, tmp_path / "ingested", **options.kwargs())
-    assert_same_dataset(tmp_path / "watched", tmp_path / "ingested")
-    assert_declare_equal(reported, reference.mission)
-    if not revisable:
-        assert_no_data_revised(events)
-    assert events[-1].kind == "end" and events[-1].doc["declared"]
-    return events, reported
 
 
 def test_the_duck_mcap_written_in_chunks(tmp_path):
-    events, _ = check_case([DUCK], tmp_path, seed=1, chunks=10)
+    events = check_case([DUCK], tmp_path, seed=1, chunks=10).events
     assert any(e.kind == "lcdp" for e in events[:-10])  # reported before the end
 
 
@@ -158,25 +84,14 @@ def test_an_unchunked_mcap_written_in_chunks(tmp_path):
 @pytest.fixture(scope="module")
 def simulated(tmp_path_factory):
     """A short simulated mission exported as alog, MCAP and CSV (``sim run --export``)."""
-    from cptlogs.export import write_log
-    from cptlogs.sim.mission import to_mission
-    from cptlogs.sim.params import SimParams
-    from cptlogs.sim.run import run
-
     folder = tmp_path_factory.mktemp("sim")
-    mission = to_mission(run(SimParams(t_max_s=300.0), 16), mission_id="sim16",
-                         origin=(36.1833, -75.75))
-    return {fmt: write_log(mission, log, folder / name)
-            for fmt, log, name in (("alog", "alog", "sim16.alog"),
-                                   ("mcap", "mcap-log", "sim16.mcap"),
-                                   ("csv", "csv-log", "sim16"))}
+    return {fmt: simulated_log(folder, 16, fmt, t_max_s=300.0)[0] for fmt in FORMATS}
 
 
 @pytest.mark.parametrize("fmt", ["alog", "mcap", "csv"])
 def test_a_simulated_mission_exported_and_written_in_chunks(simulated, tmp_path, fmt):
-    options = (IngestOptions(profile="moos-nav", origin="36.1833,-75.75") if fmt == "alog"
-               else IngestOptions())
-    events, _ = check_case([simulated[fmt]], tmp_path, seed=4, chunks=10, options=options)
+    events = check_case([simulated[fmt]], tmp_path, seed=4, chunks=10,
+                        options=SIM_OPTIONS[fmt]).events
     if fmt == "alog":  # no metadata to wait for: nothing is ever revised
         assert not any(e.kind == "revised" for e in events)
 
@@ -185,12 +100,12 @@ def test_the_events_do_not_depend_on_the_chunks(simulated, tmp_path):
     options = IngestOptions(profile="moos-nav", origin="36.1833,-75.75")
     runs = [watch_in_chunks([simulated["alog"]], tmp_path / str(seed), seed, chunks, options)
             for seed, chunks in ((5, 9), (6, 15), (7, 1))]
-    reported = [r for _, r, _ in runs]
+    reported = [r.reported for r in runs]
     contacts = sum(e.kind == "hit" for e in reported[0])  # each ends in one LCDP
     assert contacts - sum(e.kind == "lcdp" for e in reported[0]) in (0, 1)
     assert any(e.kind == "behavior" for e in reported[0])
     assert reported[0] == reported[1] == reported[2]
-    live = [[e for e in events if e.kind not in ("end", "behavior")] for events, _, _ in runs]
+    live = [[e for e in r.events if e.kind not in ("end", "behavior")] for r in runs]
     assert live[0] == live[1] == live[2]  # the very same lines, in the same order
 
 
@@ -215,8 +130,8 @@ def test_an_alog_and_a_pd0_written_side_by_side(tmp_path):
     ``declare``'s."""
     alog = _vehicle_and_fluorometer(tmp_path / "vehicle.alog")
     options = IngestOptions(profile="moos-nav", origin="44.92,-66.99")
-    events, _ = check_case([alog, WINRIVER], tmp_path, seed=8, chunks=5, options=options,
-                           revisable=True)
+    events = check_case([alog, WINRIVER], tmp_path, seed=8, chunks=5, options=options,
+                        revisable=True).events
     assert any(e.kind == "lag" for e in events) or any(e.kind == "lcdp" for e in events)
 
 
@@ -312,8 +227,9 @@ def test_a_damaged_mcap_being_written_ends_as_ingest_reads_it(tmp_path, offset):
     damaged[offset] ^= 0x40
     log = tmp_path / "damaged.mcap"
     log.write_bytes(bytes(damaged))
-    events, reported, targets = watch_in_chunks([log], tmp_path, seed=9, chunks=8)
-    reference = ingest(targets, tmp_path / "ingested")
+    watched = watch_in_chunks([log], tmp_path, seed=9, chunks=8)
+    events, reported = watched.events, watched.reported
+    reference = ingest(watched.targets, tmp_path / "ingested")
     assert_same_dataset(tmp_path / "watched", tmp_path / "ingested")
     assert not all(p.complete for p in reference.mission.meta.provenance)
     result = declare(reference.mission)
@@ -352,7 +268,7 @@ def test_a_writer_killed_in_the_middle_of_a_line(simulated, tmp_path):
     cut = tmp_path / "cut.alog"
     cut.write_bytes(whole[:whole.rindex(b"\n", 0, len(whole) - 1) + 9])
     options = IngestOptions(profile="moos-nav", origin="36.1833,-75.75")
-    events, _ = check_case([cut], tmp_path, seed=10, chunks=6, options=options)
+    events = check_case([cut], tmp_path, seed=10, chunks=6, options=options).events
     assert not any(e.kind == "revised" for e in events)
     reference = ingest(tmp_path / "live" / "cut.alog", None, **options.kwargs())
     assert not reference.mission.meta.provenance[0].complete
