@@ -17,6 +17,8 @@ from cptlogs.geo import LocalFrame
 from cptlogs.jit.cache import COMPILE_TIMES, announce_compiling
 
 T0_NS = 1_700_000_000_000_000_000
+CLI_MAIN = "from cptlogs.cli.main import main; main()"
+"""The command line in a fresh process, as a user runs it (``python -c CLI_MAIN ARGS``)."""
 
 
 @pytest.fixture(autouse=True)

@@ -16,9 +16,7 @@ from cptlogs import Mission
 from cptlogs.cli.main import cli
 from cptlogs.sim.montecarlo import LocalExecutor, run_campaign
 from cptlogs.sim.params import load_params
-
-CLI_MAIN = "from cptlogs.cli.main import main; main()"
-"""The command line in a fresh process, as a user runs it."""
+from tests.conftest import CLI_MAIN
 
 PARAMS_TOML = """\
 t_max_s = 150.0

@@ -29,9 +29,7 @@ from cptlogs.ingest.adcp import (
 from cptlogs.ingest.pd0 import Pd0Reader, good_cells
 from cptlogs.ingest.profile import FlowSpec, Profile
 from cptlogs.ingest.source import InputData
-
-CLI_MAIN = "from cptlogs.cli.main import main; main()"
-"""The command line in a fresh process, as a user runs it."""
+from tests.conftest import CLI_MAIN
 
 ADCP = Path(__file__).parents[2] / "data" / "adcp"  # real files, see its README.md
 BEAM = ADCP / "RDI_test01.000"  # beam coordinates, no bottom track
