@@ -34,6 +34,11 @@ SPEED = 20.0
 WAIT_S = 120.0
 """How long a line is waited for before the test gives up (a hung process)."""
 WATCH = ["--profile", "moos-nav", "--origin", "36.1833,-75.75", "--json"]
+IDLE = "8"
+"""The watch's ``--idle``: far longer than any pause of the writer, or its start."""
+PART = 0.55
+"""The share of the alog the interrupted writer has to write: its fourth LCDP is
+evaluated at 85.5 s of the 268 s."""
 
 
 @pytest.fixture(scope="module")
@@ -119,7 +124,7 @@ def test_watch_follows_an_alog_written_in_real_time(mission, tmp_path):
     source, duration_s = mission
     live, out = tmp_path / "live" / source.name, tmp_path / "watched"
     begun(source, live)
-    proc, lines = start_watch(live, out, "--idle", "4")
+    proc, lines = start_watch(live, out, "--idle", IDLE)
     writer = None
     try:
         first = lines.next()
@@ -133,7 +138,7 @@ def test_watch_follows_an_alog_written_in_real_time(mission, tmp_path):
     assert live.read_bytes() == source.read_bytes()
     assert not any(e["event"] == "revised" for e in events)  # an alog: nothing to revise
     end = events[-1]
-    assert end["event"] == "end" and end["reason"] == "no growth for 4 s"
+    assert end["event"] == "end" and end["reason"] == f"no growth for {IDLE} s"
     reference = ingest(live, tmp_path / "ingested", **SIM_OPTIONS["alog"].kwargs())
     assert_same_dataset(out, tmp_path / "ingested")
     result = assert_declare_equal(as_reported(events[:-1]), reference.mission)
@@ -141,14 +146,17 @@ def test_watch_follows_an_alog_written_in_real_time(mission, tmp_path):
 
 
 def test_ctrl_c_in_the_middle_leaves_the_dataset_of_what_was_written(mission, tmp_path):
-    source, duration_s = mission
+    whole, duration_s = mission
+    data = whole.read_bytes()
+    source = tmp_path / whole.name  # where the writer stops at the latest, inside a line
+    source.write_bytes(data[:round(PART * len(data))])
     live, out = tmp_path / "live" / source.name, tmp_path / "watched"
     begun(source, live)
     proc, lines = start_watch(live, out)
     writer = None
     try:
         assert lines.next()["event"] == "waiting"
-        writer = start_writer(source, live, duration_s / SPEED)
+        writer = start_writer(source, live, PART * duration_s / SPEED)
         events = []
         while sum(e["event"] == "lcdp" for e in events) < 4:  # the writer is mid-way
             event = lines.next()
@@ -159,8 +167,7 @@ def test_ctrl_c_in_the_middle_leaves_the_dataset_of_what_was_written(mission, tm
         events += finish(proc, lines)
     finally:
         stop(proc, *([writer] if writer else []))
-    written = live.read_bytes()
-    assert len(written) < len(source.read_bytes())
+    assert len(live.read_bytes()) < len(data)
     end = events[-1]
     assert end["event"] == "end" and end["reason"] == "interrupted"
     validated = CliRunner().invoke(cli, ["validate", str(out)])
