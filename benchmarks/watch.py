@@ -25,7 +25,9 @@ Measured:
 Targets: latency p95 at most 0.5 s; CPU at most 5 % of one core while following in real
 time; memory flat over a 4-hour mission (``--minutes 240``).  At ``--speed`` above 1 the
 watch has that many times more data to follow per second, so CPU and latency are upper
-bounds of the real-time figures.  Linux only (``/proc``).
+bounds of the real-time figures.  The watch runs at the script's priority: run it
+without ``nice``, on a quiet machine (a loaded one gives the watch less CPU than it asks
+for, and its latency grows).  Linux only (``/proc``).
 
 Run: ``.venv/bin/python benchmarks/watch.py [--minutes 10] [--speed 1] [--seed 21]``
 """
@@ -57,11 +59,12 @@ IDLE_S = 3.0
 @dataclass
 class Log:
     """The alog to write: its header, its cycles (absolute time ns, bytes) in order, the
-    stream of each cycle's lines, and the mission's ``t0`` (ns)."""
+    streams of each cycle's lines (bit ``STREAMS.index(stream)`` set for each of
+    :data:`STREAMS`), and the mission's ``t0`` (ns)."""
 
     header: bytes
     cycles: list[tuple[int, bytes]]
-    streams: list[set[str]]
+    streams: list[int]
     t0_ns: int
 
 
@@ -76,20 +79,21 @@ def simulated_log(minutes: float, seed: int, folder: Path) -> Log:
     result = run(SimParams(t_max_s=minutes * 60.0), seed, observe=True)
     mission = to_mission(result, mission_id=f"sim{seed}", origin=ORIGIN)
     path = write_log(mission, "alog", folder / "mission.alog")
-    stream_of = {source: stream for stream, source in SOURCES.items()}
+    bit_of = {source: 1 << STREAMS.index(stream) if stream in STREAMS else 0
+              for stream, source in SOURCES.items()}
     lines = path.read_bytes().splitlines(keepends=True)
     body = next(i for i, line in enumerate(lines) if not line.startswith(b"%"))
     start_ns = _logstart_ns(lines[:body])
     cycles: list[tuple[int, bytes]] = []
-    streams: list[set[str]] = []
+    streams: list[int] = []
     for line in lines[body:]:
         stamp, _, source = line.split(maxsplit=3)[:3]
         t_ns = start_ns + round(float(stamp) * 1e9)
         if not cycles or cycles[-1][0] != t_ns:
             cycles.append((t_ns, b""))
-            streams.append(set())
+            streams.append(0)
         cycles[-1] = (t_ns, cycles[-1][1] + line)
-        streams[-1].add(stream_of[source.decode()])
+        streams[-1] |= bit_of[source.decode()]
     return Log(b"".join(lines[:body]), cycles, streams, mission.meta.t0_ns)
 
 
@@ -130,15 +134,15 @@ class Completion:
     def __init__(self, log: Log, written: list[float]) -> None:
         self.times = np.array([t for t, _ in log.cycles], dtype=np.int64)
         self.written = written
-        self.holding = {s: np.array([i for i, held in enumerate(log.streams) if s in held],
-                                    dtype=np.int64) for s in STREAMS}
+        held = np.array(log.streams, dtype=np.int64)
+        self.holding = [np.flatnonzero(held & (1 << k)) for k in range(len(STREAMS))]
 
     def at(self, t_ns: int) -> float | None:
         """The wall time, or None when a stream has no sample from ``t_ns`` on (the
         event waited for the end)."""
         first = int(np.searchsorted(self.times, t_ns, side="left"))
         walls = []
-        for cycles in self.holding.values():
+        for cycles in self.holding:
             j = int(np.searchsorted(cycles, first, side="left"))
             if j == len(cycles):
                 return None
