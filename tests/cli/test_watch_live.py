@@ -22,6 +22,7 @@ from cptlogs.ingest import ingest
 from tests.conftest import CLI_MAIN
 from tests.cptlogs.watch.cases import (
     SIM_OPTIONS,
+    SIM_ORIGIN,
     assert_declare_equal,
     assert_same_dataset,
     simulated_log,
@@ -33,9 +34,13 @@ SEED = 21
 SPEED = 20.0
 WAIT_S = 120.0
 """How long a line is waited for before the test gives up (a hung process)."""
-WATCH = ["--profile", "moos-nav", "--origin", "36.1833,-75.75", "--json"]
+WATCH = ["--profile", "moos-nav", "--origin", SIM_ORIGIN, "--json"]
 IDLE = "8"
 """The watch's ``--idle``: far longer than any pause of the writer, or its start."""
+QUIET_S = 2.0
+"""Ctrl-C is sent once the watch has printed nothing for this long (it polls, and
+reports nothing new): a Ctrl-C while it reports is tested in-process
+(tests/cptlogs/watch/test_ctrl_c_while_reporting.py)."""
 PART = 0.55
 """The share of the alog the interrupted writer has to write: its fourth LCDP is
 evaluated at 85.5 s of the 268 s."""
@@ -65,6 +70,19 @@ class Lines:
         """The next event, or None at the end of the output."""
         line = self.queue.get(timeout=WAIT_S)
         return None if line is None else json.loads(line)
+
+    def until_quiet(self, seconds: float) -> list[dict]:
+        """The events printed until none comes for ``seconds``."""
+        events = []
+        while True:
+            try:
+                line = self.queue.get(timeout=seconds)
+            except queue.Empty:
+                return events
+            if line is None:
+                self.queue.put(None)
+                return events
+            events.append(json.loads(line))
 
     def rest(self) -> list[dict]:
         events = []
@@ -163,6 +181,7 @@ def test_ctrl_c_in_the_middle_leaves_the_dataset_of_what_was_written(mission, tm
             assert event is not None, proc.stderr.read()
             events.append(event)
         writer.send_signal(signal.SIGSTOP)  # the file stays as it is, maybe mid-line
+        events += lines.until_quiet(QUIET_S)  # between polls: not while reporting
         os.kill(proc.pid, signal.SIGINT)
         events += finish(proc, lines)
     finally:

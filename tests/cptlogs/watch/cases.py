@@ -28,13 +28,13 @@ DECLARATION_KEYS = ("declared", "t_s", "time_utc", "x_m", "y_m", "lat", "lon", "
 PLAIN = IngestOptions()
 """No profile, no origin: what ``ingest LOG`` does."""
 
-SIM_ORIGIN = (36.1833, -75.75)
+SIM_ORIGIN = "36.1833,-75.75"
 """The origin of the simulated missions' local frame (the alog records none)."""
 FORMATS = ("alog", "mcap", "csv")
 """The formats ``sim run --export`` writes a simulated mission in, by short name."""
 SIM_WRITERS = {"alog": ("alog", ".alog"), "mcap": ("mcap-log", ".mcap"), "csv": ("csv-log", "")}
 """Each format's raw-log writer (``cptlogs.export.registry``) and file suffix."""
-SIM_OPTIONS = {"alog": IngestOptions(profile="moos-nav", origin="36.1833,-75.75"),
+SIM_OPTIONS = {"alog": IngestOptions(profile="moos-nav", origin=SIM_ORIGIN),
                "mcap": PLAIN, "csv": PLAIN}
 """How ``ingest`` reads each format back (an alog with its profile and origin)."""
 
@@ -102,7 +102,7 @@ def watch_in_chunks(logs: list[Path], tmp: Path, seed: int, chunks: int,
 
 def simulated_log(folder: Path, seed: int, fmt: str, t_max_s: float) -> tuple[Path, Any]:
     """The simulated mission of ``seed`` exported as ``fmt`` in ``folder``, as ``cptlogs
-    sim run --seed SEED --t-max T --origin 36.1833,-75.75 --export FMT PATH`` writes it
+    sim run --seed SEED --t-max T --origin SIM_ORIGIN --export FMT PATH`` writes it
     (the same functions), and the simulator's result (the vehicle's own declaration)."""
     from cptlogs.export import write_log
     from cptlogs.sim.mission import to_mission
