@@ -227,18 +227,21 @@ class Watch:
         """Report ``events`` beyond those reported; a ``revised`` event first when the
         reported ones are not where they start.  Behaviour changes are a list of their
         own: the behaviour log is not waited for (it records changes, not samples), so a
-        change may arrive after later events and is reported when it does."""
+        change may arrive after later events and is reported when it does.  An event
+        counts as reported as it is emitted, not before, so a Ctrl-C between two lines
+        loses none (the end reports the rest)."""
         basis = _basis(mission)
         new = [e for group, reported in self.reported.items()
-               for e in self._extend(reported, [e for e in events if _group(e) == group],
+               for e in self._beyond(reported, [e for e in events if _group(e) == group],
                                      basis)]
         self.basis = basis
         for event in sorted(new, key=lambda e: (e.t_s, ORDER.index(e.kind))):
+            self.reported[_group(event)].append(event)
             self._say(event)
 
-    def _extend(self, reported: list[Event], events: list[Event], basis: dict) -> list[Event]:
-        """The events of ``events`` beyond ``reported`` (added to it), after saying which
-        reported ones no longer hold."""
+    def _beyond(self, reported: list[Event], events: list[Event], basis: dict) -> list[Event]:
+        """The events of ``events`` beyond ``reported``, after saying which reported ones
+        no longer hold (and dropping them)."""
         same = 0
         for old, new in zip(reported, events, strict=False):
             if old != new:
@@ -247,7 +250,6 @@ class Watch:
         if same < len(reported):
             self._say(revised(reported[same], len(reported) - same, _why(self.basis, basis)))
             del reported[same:]
-        reported.extend(events[same:])
         return events[same:]
 
 

@@ -8,8 +8,6 @@ poll, which has all seven LCDPs, their evaluations and the declaration to print)
 import shutil
 from pathlib import Path
 
-import pytest
-
 from cptlogs.ingest import ingest
 from cptlogs.watch.session import Watch
 from tests.cptlogs.watch.cases import FakeClock, assert_declare_equal
@@ -17,8 +15,6 @@ from tests.cptlogs.watch.cases import FakeClock, assert_declare_equal
 DUCK = Path(__file__).parents[3] / "data_samples" / "duck_mission.mcap"
 
 
-@pytest.mark.xfail(strict=True, reason="Watch marks a poll's events reported before "
-                   "printing them: those after the interrupt are never printed")
 def test_a_ctrl_c_between_two_event_lines_loses_no_event(tmp_path):
     live = tmp_path / DUCK.name
     shutil.copy(DUCK, live)
