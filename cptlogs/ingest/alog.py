@@ -21,7 +21,7 @@ from cptlogs.errors import IngestError
 from cptlogs.ingest.alogscan import ScanResult, head_text, is_alog, logstart_ns, numbers, scan
 from cptlogs.ingest.extract import extract_stream
 from cptlogs.ingest.profile import Profile, StreamSpec, load_profile, shipped_profiles
-from cptlogs.ingest.source import InputData, Progress, file_provenance
+from cptlogs.ingest.source import InputData, Progress, RecordOrder, file_provenance
 
 DEFAULT_PROFILE = "moos-nav"
 """The shipped profile whose mapping applies to the streams a profile does not name."""
@@ -69,7 +69,7 @@ class AlogReader:
         names = sorted({v for s in specs for v in _variables(s)})
         texts = sorted({s.fields[r] for s in specs for r in TEXT_ROLES if r in s.fields})
         result = scan(path, names, progress)
-        found = _variables_found(result, names, texts, start_ns)
+        found, line_ns = _variables_found(result, names, texts, start_ns)
         damage = damage_notes(path, result)
         for note in damage:
             log.warning("%s", note)
@@ -88,7 +88,7 @@ class AlogReader:
         notes += _frame_notes(path, _nav_spec(specs), nav)
         return InputData(
             provenance=[file_provenance(path, self.name, not damage, result.lines)],
-            streams=streams, notes=notes)
+            streams=streams, notes=notes, order=_order(line_ns, found))
 
 
 def _nav_spec(specs: list[StreamSpec]) -> StreamSpec | None:
@@ -112,10 +112,11 @@ def _variables(spec: StreamSpec) -> list[str]:
 
 
 def _variables_found(result: ScanResult, names: list[str], texts: list[str],
-                     start_ns: int) -> dict[str, Variable]:
-    """Each variable of ``names`` that the scan found, its lines sorted by time (stable)."""
+                     start_ns: int) -> tuple[dict[str, Variable], np.ndarray]:
+    """Each variable of ``names`` that the scan found, its lines sorted by time (stable),
+    and the times of those lines in file order."""
     if not result.blocks:
-        return {}
+        return {}, np.zeros(0, dtype=np.int64)
     var = np.concatenate([b.var for b in result.blocks])
     seconds = np.concatenate([numbers(b.time) for b in result.blocks])
     _drop_wild_times(result, var, seconds)
@@ -137,7 +138,21 @@ def _variables_found(result: ScanResult, names: list[str], texts: list[str],
         if names[k] in texts:
             text = _decoded(values.take(pa.array(rows)).combine_chunks())
         found[names[k]] = Variable(time_ns[rows], apps, source[rows], number[rows], text)
-    return found
+    return found, time_ns[var >= 0]
+
+
+def _order(line_ns: np.ndarray, found: dict[str, Variable]) -> RecordOrder | None:
+    """How the lines read lie in the file: a row takes a variable's last value at most
+    :data:`MAX_AGE_NS` old, and a variable with several sources has one chosen from the
+    whole file."""
+    if not len(line_ns):
+        return None
+    apps = {name: np.unique(v.apps[v.source]) for name, v in found.items()}
+    return RecordOrder(first_ns=int(line_ns[0]), last_ns=int(line_ns.max()),
+                       ordered=bool(np.all(np.diff(line_ns) >= 0)), reach_ns=MAX_AGE_NS,
+                       local=all(len(a) == 1 for a in apps.values()),
+                       sources=tuple(sorted((name, str(a[0])) for name, a in apps.items()
+                                            if len(a) == 1)))
 
 
 def _drop_wild_times(result: ScanResult, var: np.ndarray, seconds: np.ndarray) -> None:

@@ -69,6 +69,18 @@ def is_alog(head: bytes) -> bool:
                for line in head.split(b"\n"))
 
 
+def header_bytes(head: bytes) -> int:
+    """The length of the ``%%`` header lines (and blank lines) that open ``head``: what a
+    part of the log read alone needs before its lines."""
+    end = 0
+    while (stop := head.find(b"\n", end)) >= 0:
+        line = head[end:stop].strip()
+        if line and not line.startswith(b"%%"):
+            break
+        end = stop + 1
+    return end
+
+
 def logstart_ns(head: bytes, path: Path) -> int:
     """LOGSTART of the header, in integer ns since the epoch (exact in the decimal digits)."""
     for line in head.split(b"\n"):

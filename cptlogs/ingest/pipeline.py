@@ -41,7 +41,7 @@ from cptlogs.ingest.profile import (
     with_reference,
 )
 from cptlogs.ingest.provenance import captured_warnings, input_record, new_notes, used_inputs
-from cptlogs.ingest.source import InputData, Progress, Reader
+from cptlogs.ingest.source import InputData, Progress, Reader, RecordOrder
 from cptlogs.rosdistro import check_ros_distro
 from cptlogs.timefmt import NS_PER_S, iso_utc, to_utc_series
 
@@ -55,7 +55,8 @@ class InputReport:
     """What was read from one input: its format and, per stream, rows and time span (ns).
 
     ``columns`` are the dataset columns each stream got from this input; ``fields``
-    the field mapping of the streams a profile named.
+    the field mapping of the streams a profile named; ``order`` how its records lie in
+    the file, when its reader says (:class:`~cptlogs.ingest.source.RecordOrder`).
     """
 
     path: Path
@@ -63,6 +64,7 @@ class InputReport:
     streams: dict[str, tuple[int, int, int]]
     columns: dict[str, tuple[str, ...]]
     fields: dict[str, dict[str, str]]
+    order: RecordOrder | None = None
 
 
 @dataclass
@@ -233,7 +235,8 @@ def _input_report(path: Path, fmt: str, data: InputData, profile: Profile) -> In
                for name, t in data.streams.items() if name in spans}
     fields = {s.stream: dict(s.fields) for s in profile.specs()
               if s.stream in spans and s.from_profile}
-    return InputReport(path=path, format=fmt, streams=spans, columns=columns, fields=fields)
+    return InputReport(path=path, format=fmt, streams=spans, columns=columns, fields=fields,
+                       order=data.order)
 
 
 def _true_north(raw: pd.DataFrame, declination_deg: float) -> pd.DataFrame:

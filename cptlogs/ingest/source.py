@@ -48,6 +48,25 @@ Progress = Callable[[int], None]
 """Called with the number of input bytes consumed since the last call."""
 
 
+@dataclass(frozen=True)
+class RecordOrder:
+    """How an input's records lie in its file, which says whether a log being written can
+    be read from a point on (``cptlogs.watch.window``).  Times are int64 ns since the
+    epoch, before any time offset: ``first_ns``, the first record read; ``last_ns``, the
+    latest; ``ordered``: no record is earlier than one before it in the file; ``reach_ns``:
+    a row takes values from records at most this long before it; ``local``: nothing is
+    chosen from the whole file (each alog variable published by one app only);
+    ``sources``: what the records were taken from (an alog's ``(variable, app)`` pairs),
+    which a part of the file read alone must take alike."""
+
+    first_ns: int
+    last_ns: int
+    ordered: bool
+    reach_ns: int
+    local: bool
+    sources: tuple[tuple[str, str], ...] = ()
+
+
 @dataclass
 class InputData:
     """What one input yields: raw streams, its ``cpt`` metadata, provenance and notes.
@@ -70,6 +89,7 @@ class InputData:
     ``used`` (the ``flow_profile`` table of ``docs/dataset.md`` before cleaning).
     ``frame_lost`` says why the input's own origin is unknown although it had one
     (a damaged metadata record): ingest then needs the origin given explicitly.
+    ``order`` says how the records lie in the file (None: the reader does not say).
     """
 
     provenance: list[Provenance]
@@ -79,6 +99,7 @@ class InputData:
     fallback: frozenset[str] = frozenset()
     frame_lost: str | None = None
     flow_profile: pd.DataFrame | None = None
+    order: RecordOrder | None = None
 
 
 class Reader(Protocol):

@@ -17,7 +17,7 @@ import pandas as pd
 
 from cptlogs import replay
 from cptlogs.replay.dispatch import online_step
-from cptlogs.replay.method import Method, Streams
+from cptlogs.replay.method import Method, OnlineState, Streams
 
 
 @numba.njit(cache=True)
@@ -29,12 +29,48 @@ def _replay_samples(method_id, s, q, t_ns, hit, value, x, y, fe, fn):
 def replay_online(method: Method, params, streams: Streams) -> pd.DataFrame:
     """``method``'s online evaluations over the samples of ``streams``, one step per chem
     sample with the position and flow interpolated there."""
+    return method.online_table(continue_online(method, params, start_online(method, params,
+                                                                            streams), streams))
+
+
+def start_online(method: Method, params, streams: Streams) -> OnlineState:
+    """The empty online state of ``method`` sized for the samples of ``streams``."""
     if not method.online or method.online_init is None or method.online_vector is None:
         raise ValueError(f"method {method.name} has no online step")
-    replay.announce_if_stale()
     dt_ns = int(np.min(np.diff(streams.t_ns))) if len(streams.t_ns) > 1 else 1
-    state = method.online_init(params, len(streams.t_ns), max(dt_ns, 1))
-    _replay_samples(method.online_id, state, method.online_vector(params), streams.t_ns,
-                    streams.hit, streams.value, streams.x_m, streams.y_m, streams.east_mps,
-                    streams.north_mps)
-    return method.online_table(state)
+    return method.online_init(params, len(streams.t_ns), max(dt_ns, 1))
+
+
+def continue_online(method: Method, params, state: OnlineState, streams: Streams
+                    ) -> OnlineState:
+    """``state`` stepped on through the samples of ``streams`` (which follow those it has
+    seen): what stepping all of them from the start would give.  Its evaluation rows grow
+    when the samples could fill them (a step records at most one row), so a state can be
+    carried from one part of a log to the next (``cptlogs watch``)."""
+    if method.online_vector is None:
+        raise ValueError(f"method {method.name} has no online step")
+    replay.announce_if_stale()
+    q = method.online_vector(params)
+    arrays = (streams.t_ns, streams.hit, streams.value, streams.x_m, streams.y_m,
+              streams.east_mps, streams.north_mps)
+    done = 0
+    while done < len(streams.t_ns):
+        free = state.rows.shape[0] - int(state.n[0])
+        if free < MIN_FREE_ROWS:
+            state = _grown(state)
+            continue
+        end = min(len(streams.t_ns), done + free - 1)
+        _replay_samples(method.online_id, state, q, *(a[done:end] for a in arrays))
+        done = end
+    return state
+
+
+MIN_FREE_ROWS = 64
+"""Evaluation rows kept free before stepping on (a step records at most one row)."""
+
+
+def _grown(state: OnlineState) -> OnlineState:
+    """``state`` with twice the evaluation rows (and :data:`MIN_FREE_ROWS` more)."""
+    rows = np.full((2 * state.rows.shape[0] + MIN_FREE_ROWS, state.rows.shape[1]), np.nan)
+    rows[:state.rows.shape[0]] = state.rows
+    return state._replace(rows=rows)

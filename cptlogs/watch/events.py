@@ -60,7 +60,8 @@ def revised(first: Event, n: int, reason: str) -> Event:
 
 def live_events(live: LiveReplay, horizon_ns: int | None, verbose: bool = False) -> list[Event]:
     """Every event of ``live`` up to ``horizon_ns`` (ns since the epoch; ``None``: all),
-    in the order they happened."""
+    in the order they happened: for a replay continued from a past
+    (:func:`~cptlogs.watch.replay.continue_replay`), those after the past's."""
     events = _evaluation_events(live)
     if verbose:
         events += _hit_events(live) + _behaviour_events(live, horizon_ns)
@@ -71,7 +72,7 @@ def _evaluation_events(live: LiveReplay) -> list[Event]:
     columns = live.evaluations.columns
     frame = _frame(live)
     events, first = [], live.evaluations.first
-    for i in range(len(live.evaluations)):
+    for i in range(live.past.n_evaluations, len(live.evaluations)):
         row = {name: _value(columns[name][i]) for name in columns}
         if live.method.per_lcdp:
             events.append(_lcdp_event(i, row, frame))
@@ -158,7 +159,7 @@ def declaration_at(live: LiveReplay, i: int | None = None) -> Declaration:
     t_ns = live.streams.t_ns
     end = len(t_ns) if i is None else int(
         np.searchsorted(t_ns, round(float(columns["t_eval_s"][-1]) * NS_PER_S), side="right"))
-    n_hits = int(np.count_nonzero(live.streams.hit[:end]))
+    n_hits = live.past.n_hits + int(np.count_nonzero(live.streams.hit[:end]))
     return declaration_of(live.mission, live.method, live.params, n_hits, Evaluations(columns))
 
 
@@ -170,9 +171,12 @@ def _hit_events(live: LiveReplay) -> list[Event]:
     hits = np.flatnonzero(s.hit)
     lam_s = getattr(live.params, "lam_s", None)
     if lam_s is None:
-        starts = hits[np.diff(np.concatenate(([-2], hits))) > 1]
+        before = -1 if live.past.hit_at_end else -2
+        starts = hits[np.diff(np.concatenate(([before], hits))) > 1]
     else:
-        gaps = np.diff(np.concatenate(([np.iinfo(np.int64).min // 2], s.t_ns[hits])))
+        last = live.past.last_hit_ns
+        gaps = np.diff(np.concatenate(([np.iinfo(np.int64).min // 2 if last is None else last],
+                                       s.t_ns[hits])))
         starts = hits[contact_lost.py_func(gaps, lam_ns(lam_s))]
     units = live.mission.meta.chem.units
     events = []
@@ -192,10 +196,13 @@ def _behaviour_events(live: LiveReplay, horizon_ns: int | None) -> list[Event]:
         return []
     t_ns = mission.column("behavior", "time")
     modes = mission.column("behavior", "mode")
-    events, last = [], None
+    past = live.past
+    events, last = [], past.mode
     for t, mode in zip(t_ns, modes, strict=True):
         if horizon_ns is not None and t > horizon_ns:
             break
+        if past.horizon_ns is not None and t <= past.horizon_ns:
+            continue
         if mode != last:
             t_s = (int(t) - mission.meta.t0_ns) / NS_PER_S
             events.append(Event("behavior", t_s, f"behaviour {mode} at {t_s:.1f} s",

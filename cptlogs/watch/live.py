@@ -4,9 +4,12 @@
 folder holding, under the same file names, the complete records of each, and
 :meth:`LiveInputs.snapshot` runs the ingest pipeline over those copies: the same
 readers, profiles, units, cleaning, merge and checks as ``cptlogs ingest``, so what is
-declared live is what ``declare`` gives on an ingest of the same bytes.  A snapshot
-that does not ingest yet (a stream still missing, a file still empty) is not an error
-while the logs grow: its one-line reason, naming the real inputs, is kept.
+declared live is what ``declare`` gives on an ingest of the same bytes.  Given the
+settled past (:class:`Settled`), a snapshot ingests only a window of the copies
+(:mod:`cptlogs.watch.window`) with the past's basis pinned (origin, mission id, ``t0``),
+and falls back to the whole copies when the window does not read as they would.  A
+snapshot that does not ingest yet (a stream still missing, a file still empty) is not
+an error while the logs grow: its one-line reason, naming the real inputs, is kept.
 :meth:`LiveInputs.final` ingests the real files themselves once the watch ends.
 """
 
@@ -15,15 +18,18 @@ import shutil
 import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from cptlogs.dataset import Mission
+from cptlogs.dataset.meta import MissionMeta
 from cptlogs.errors import CptlogsError
 from cptlogs.ingest import IngestResult, ingest
 from cptlogs.ingest.clock import check_distinct
 from cptlogs.ingest.pipeline import as_input_paths
 from cptlogs.watch.tail import Poll, TailedPath
+from cptlogs.watch.window import Windows
 
 
 @dataclass(frozen=True)
@@ -55,10 +61,22 @@ class IngestOptions:
 
 @dataclass(frozen=True)
 class Snapshot:
-    """One ingest of the inputs' complete records: its result, or why there is none yet."""
+    """One ingest of the inputs' complete records: its result, or why there is none yet;
+    ``window``: the result is of a window (its mission holds the rows from the settled
+    past's first needed one on, with the past's ``t0``)."""
 
     result: IngestResult | None
     problem: str | None = None
+    window: bool = False
+
+
+@dataclass(frozen=True)
+class Settled:
+    """The past a snapshot may leave out: its first row still needed (ns since the epoch)
+    and the metadata its events rest on (a window must give the same)."""
+
+    first_needed_ns: int
+    meta: MissionMeta
 
 
 class LiveInputs:
@@ -74,6 +92,9 @@ class LiveInputs:
         self.tailed = [TailedPath(p, c) for p, c in zip(self.paths, self.copies, strict=True)]
         self.offsets = {_copy_key(key, self.paths, self.copies): s
                         for key, s in options.time_offsets.items()}
+        self.windows = Windows(self.copies, self.folder / "window")
+        self.whole_ingests = 0
+        """How many snapshots ingested the whole copies."""
 
     def __enter__(self) -> "LiveInputs":
         return self
@@ -89,19 +110,57 @@ class LiveInputs:
 
     def poll(self) -> list[Poll]:
         """Read what every input gained: one :class:`Poll` per input."""
-        return [t.poll() for t in self.tailed]
+        polls = [t.poll() for t in self.tailed]
+        if any(p.restarts for p in polls):
+            self.windows.reset()
+        return polls
 
-    def snapshot(self) -> Snapshot:
-        """The ingest of the complete records read so far (nothing written)."""
+    def snapshot(self, settled: Settled | None = None) -> Snapshot:
+        """The ingest of the complete records read so far (nothing written): of a window
+        when ``settled`` is given and the window reads as the whole copies would."""
         missing = [p for p, t in zip(self.paths, self.tailed, strict=True) if not t.exists]
         if missing:
             return Snapshot(None, f"{missing[0]}: waiting for the file")
+        if settled is not None:
+            window = self._window(settled)
+            if window is not None:
+                return window
         try:
             with _quiet():
-                return Snapshot(ingest(self.copies, None,
-                                       **self.options.kwargs(self.offsets, live=True)))
+                self.whole_ingests += 1
+                result = ingest(self.copies, None, **self.options.kwargs(self.offsets, live=True))
         except CptlogsError as err:
+            self.windows.reset()
             return Snapshot(None, self._real_names(" ".join(str(err).split())))
+        self.windows.settled(result, whole=True)
+        return Snapshot(result)
+
+    def whole(self) -> Mission:
+        """The mission of the whole copies as they stand (an ingest of all they hold)."""
+        with _quiet():
+            return ingest(self.copies, None,
+                          **self.options.kwargs(self.offsets, live=True)).mission
+
+    def _window(self, settled: Settled) -> Snapshot | None:
+        """The snapshot of a window over ``settled`` (None: take the whole copies)."""
+        paths = self.windows.frame(settled.first_needed_ns)
+        if paths is None:
+            return None
+        meta = settled.meta
+        kwargs = self.options.kwargs(self.offsets, live=True)
+        kwargs.update(origin=meta.origin, mission_id=meta.mission_id)
+        try:
+            with _quiet():
+                result = ingest(paths, None, **kwargs)
+        except CptlogsError:
+            return None
+        own = result.mission.meta
+        if not self.windows.holds(result) or (own.origin, own.chem, own.source) != (
+                meta.origin, meta.chem, meta.source) or own.t0_ns < meta.t0_ns:
+            return None
+        self.windows.settled(result, whole=False)
+        return Snapshot(replace(result, mission=result.mission.with_meta(t0_ns=meta.t0_ns)),
+                        window=True)
 
     def final(self, output: Path | str | None, force: bool = False) -> IngestResult:
         """``ingest`` of the real files as they are now, written to ``output`` (if given)."""

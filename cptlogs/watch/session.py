@@ -19,6 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from cptlogs.dataset import Mission
 from cptlogs.dataset.mission import MISSION_OUTPUT
 from cptlogs.errors import WatchError
@@ -38,8 +40,8 @@ from cptlogs.watch.events import (
     revised,
 )
 from cptlogs.watch.gate import LagGate
-from cptlogs.watch.live import IngestOptions, LiveInputs, Snapshot
-from cptlogs.watch.replay import LiveReplay, check_online, live_replay
+from cptlogs.watch.live import IngestOptions, LiveInputs, Settled, Snapshot
+from cptlogs.watch.replay import Carried, LiveReplay, check_online, continue_replay, live_replay
 from cptlogs.watch.sink import Sink
 
 Declarer = Callable[[Mission], tuple[Method, Any]]
@@ -97,6 +99,8 @@ class Watch:
         self.gate = LagGate(self.params.max_lag_s)
         self.reported: dict[str, list[Event]] = {"declarer": [], "behaviour": []}
         self.basis: dict[str, Any] | None = None
+        self.carried: Carried | None = None
+        self.settled: Settled | None = None
         self.waiting: str | None = None
         self.last_growth = clock()
         self.grown: dict[Path, float] = {}
@@ -129,7 +133,9 @@ class Watch:
         if any(p.read or p.restarts for p in polls):
             self.last_growth = now
         if any(p.added or p.restarts for p in polls):
-            self._update(self.live.snapshot())
+            windowed = not any(p.restarts for p in polls) and (
+                self.params.max_lag_s is None or not self.gate.behind)
+            self._update(self.live.snapshot(self.settled if windowed else None))
         idle = self.params.idle_s
         return idle is None or now - self.last_growth < idle
 
@@ -183,6 +189,7 @@ class Watch:
         self.emit(event)
 
     def _update(self, snapshot: Snapshot) -> None:
+        carried, self.carried, self.settled = self.carried, None, None
         if snapshot.result is None:
             self._wait(snapshot.problem)
             return
@@ -195,11 +202,17 @@ class Watch:
             self._wait(f"no {' and no '.join(missing)} stream yet")
             return
         self.waiting = None
-        method, params = self.declarer(mission)
-        check_online(method)
-        live = live_replay(mission, method, params, horizon)
-        self._publish(live_events(live, horizon, self.params.verbose), mission)
+        if snapshot.window and carried is not None:
+            live = continue_replay(carried, mission, horizon, self.live.whole)
+        else:
+            method, params = self.declarer(mission)
+            check_online(method)
+            live = live_replay(mission, method, params, horizon)
+        self._publish(live_events(live, horizon, self.params.verbose), mission,
+                      continued=snapshot.window)
         self._show(live, horizon)
+        self.carried = Carried.of(live)
+        self.settled = Settled(_first_needed(mission, horizon), mission.meta)
         t_s = (horizon - mission.meta.t0_ns) / NS_PER_S
         behind = f", behind: {', '.join(sorted(self.gate.behind))}" if self.gate.behind else ""
         self.status = (f"evaluated to {t_s:.1f} s, "
@@ -217,15 +230,22 @@ class Watch:
         self.waiting = problem
         self.status = f"waiting: {problem}"
 
-    def _publish(self, events: list[Event], mission: Mission) -> None:
-        """Report ``events`` beyond those reported; a ``revised`` event first when the
-        reported ones are not where they start.  Behaviour changes are a list of their
-        own: the behaviour log is not waited for (it records changes, not samples), so a
-        change may arrive after later events and is reported when it does."""
+    def _publish(self, events: list[Event], mission: Mission, continued: bool = False) -> None:
+        """Report ``events`` beyond those reported (``continued``: they are the events
+        after those reported, from a replay continued over a window); a ``revised``
+        event first when the reported ones are not where they start.  Behaviour changes
+        are a list of their own: the behaviour log is not waited for (it records
+        changes, not samples), so a change may arrive after later events and is
+        reported when it does."""
         basis = _basis(mission)
-        new = [e for group, reported in self.reported.items()
-               for e in self._extend(reported, [e for e in events if _group(e) == group],
-                                     basis)]
+        if continued:
+            new = events
+            for event in events:
+                self.reported[_group(event)].append(event)
+        else:
+            new = [e for group, reported in self.reported.items()
+                   for e in self._extend(reported, [e for e in events if _group(e) == group],
+                                         basis)]
         self.basis = basis
         for event in sorted(new, key=lambda e: (e.t_s, ORDER.index(e.kind))):
             self._say(event)
@@ -243,6 +263,17 @@ class Watch:
             del reported[same:]
         reported.extend(events[same:])
         return events[same:]
+
+
+def _first_needed(mission: Mission, horizon_ns: int) -> int:
+    """The earliest of the last nav and flow rows at or before ``horizon_ns`` (a
+    stream's first row when none is): where the steps after the horizon start reading."""
+    firsts = []
+    for stream in ("nav", "flow"):
+        t_ns = mission.column(stream, "time")
+        i = int(np.searchsorted(t_ns, horizon_ns, side="right")) - 1
+        firsts.append(int(t_ns[max(i, 0)]))
+    return min(firsts)
 
 
 def _group(event: Event) -> str:
