@@ -214,3 +214,29 @@ def test_time_from_a_variable_and_publish_time_refused(tmp_path):
     profile = parse_profile({"chem": {"value": "FLUOR_V", "time": "publish_time"}}, "p")
     with pytest.raises(IngestError, match="'publish_time' exists only in MCAP files"):
         read(path, profile)
+
+
+def test_the_record_order_says_whether_the_end_can_be_read_alone(tmp_path):
+    """What a watch needs to read only the end of an alog being written: the first and
+    latest line times, whether the lines are in time order, the apps each variable
+    comes from (one each, or the choice depends on the whole file)."""
+    body = nav_lines([0.5, 1.0, 1.5]) + "2.000  FLUOR_V  iFluorometer  0.3\n"
+    order = read(alog(tmp_path, body)).inputs[0].order
+    assert (order.first_ns, order.last_ns) == (START_NS + 500_000_000, START_NS + 2 * 10**9)
+    assert order.ordered and order.local and order.reach_ns == 10**9
+    assert order.sources == (("FLUOR_V", "iFluorometer"), ("NAV_X", "uSimMarine"),
+                             ("NAV_Y", "uSimMarine"))
+    late = body + "1.200  FLUOR_V  iFluorometer  0.1\n"  # a line earlier than one before it
+    order = read(alog(tmp_path, late, "late.alog")).inputs[0].order
+    assert not order.ordered and order.last_ns == START_NS + 2 * 10**9
+    twice = body + nav_lines([2.5], source="pNav")  # NAV_X and NAV_Y from a second app
+    order = read(alog(tmp_path, twice, "twice.alog")).inputs[0].order
+    assert order.ordered and not order.local and order.sources == (("FLUOR_V", "iFluorometer"),)
+
+
+def test_the_header_is_the_percent_lines_that_open_the_file():
+    body = b"0.500  NAV_X  pNav  1\n%% not a header line any more\n"
+    assert alogscan.header_bytes(HEADER.encode() + body) == len(HEADER)
+    assert alogscan.header_bytes(b"%% LOGSTART 1\n\n%% more\n" + body) == 14 + 1 + 8
+    assert alogscan.header_bytes(b"%% LOGSTART 1") == 0  # a line not yet whole
+    assert alogscan.header_bytes(body) == 0

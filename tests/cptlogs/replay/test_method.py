@@ -2,6 +2,7 @@
 step giving the offline declaration."""
 
 import dataclasses
+import itertools
 
 import numpy as np
 import pandas as pd
@@ -12,7 +13,7 @@ from cptlogs.errors import ReplayError
 from cptlogs.replay.declare import declare
 from cptlogs.replay.method import COMMON_COLUMNS, Evaluations, Streams
 from cptlogs.replay.methods import METHOD_MODULES, get_method, method_names, method_of, methods
-from cptlogs.replay.online import replay_online
+from cptlogs.replay.online import continue_online, replay_online, start_online
 from cptlogs.replay.siz import SizParams
 from cptlogs.replay.upflow_cluster import ClusterParams
 
@@ -107,3 +108,28 @@ def test_the_online_step_gives_the_offline_evaluations(name):
     for column in ("t_eval_s", "est_x_m", "est_y_m", "x_m", "y_m"):
         np.testing.assert_array_equal(online[column], offline.lcdps[column], err_msg=column)
     np.testing.assert_array_equal(online["declared"], offline.lcdps["declared"])
+
+
+@pytest.mark.parametrize("name", ["siz_m", "upflow_cluster", "likelihood"])
+def test_the_online_step_continued_piece_by_piece_gives_the_whole_replay(name):
+    """A state carried from piece to piece (``cptlogs watch``), started too small for the
+    samples to come, records every evaluation of one replay over all of them."""
+    mission = per_step_mission(7)
+    method = get_method(name)
+    params = method.defaults()
+    if name == "likelihood":
+        params = method.make_params({"x_min_m": -10, "x_max_m": 100, "y_min_m": -20,
+                                     "y_max_m": 20})
+    streams = Streams.of(mission)
+    whole = replay_online(method, params, streams)
+    cuts = [0, 1, 2, 517, 518, 4000, len(streams.t_ns)]
+    state = start_online(method, params, Streams(mission, streams.threshold,
+                                                 streams.t_ns[:2], streams.value[:2],
+                                                 streams.hit[:2]))
+    for a, b in itertools.pairwise(cuts):
+        piece = Streams(mission, streams.threshold, streams.t_ns[a:b], streams.value[a:b],
+                        streams.hit[a:b])
+        state = continue_online(method, params, state, piece)
+    pieces = method.online_table(state)
+    assert len(whole) > 3 and state.rows.shape[0] > 2
+    pd.testing.assert_frame_equal(pieces, whole)

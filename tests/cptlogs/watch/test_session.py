@@ -155,23 +155,6 @@ def test_an_unchunked_mcap_written_in_chunks(tmp_path):
     check_case([log], tmp_path, seed=3, chunks=12)
 
 
-@pytest.fixture(scope="module")
-def simulated(tmp_path_factory):
-    """A short simulated mission exported as alog, MCAP and CSV (``sim run --export``)."""
-    from cptlogs.export import write_log
-    from cptlogs.sim.mission import to_mission
-    from cptlogs.sim.params import SimParams
-    from cptlogs.sim.run import run
-
-    folder = tmp_path_factory.mktemp("sim")
-    mission = to_mission(run(SimParams(t_max_s=300.0), 16), mission_id="sim16",
-                         origin=(36.1833, -75.75))
-    return {fmt: write_log(mission, log, folder / name)
-            for fmt, log, name in (("alog", "alog", "sim16.alog"),
-                                   ("mcap", "mcap-log", "sim16.mcap"),
-                                   ("csv", "csv-log", "sim16"))}
-
-
 @pytest.mark.parametrize("fmt", ["alog", "mcap", "csv"])
 def test_a_simulated_mission_exported_and_written_in_chunks(simulated, tmp_path, fmt):
     options = (IngestOptions(profile="moos-nav", origin="36.1833,-75.75") if fmt == "alog"
