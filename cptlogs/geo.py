@@ -5,8 +5,9 @@ The projection is azimuthal equidistant on WGS84 centred on the origin (pyproj,
 lat/lon -> x/y -> lat/lon is exact to well under a millimetre over kilometres.
 """
 
+import threading
 from dataclasses import dataclass
-from functools import cached_property
+from functools import lru_cache
 
 import numpy as np
 import numpy.typing as npt
@@ -34,12 +35,9 @@ class LocalFrame:
     def __post_init__(self) -> None:
         check_degrees(self.lat0, self.lon0)
 
-    @cached_property
+    @property
     def _transformer(self) -> pyproj.Transformer:
-        local = pyproj.CRS.from_proj4(
-            f"+proj=aeqd +lat_0={self.lat0!r} +lon_0={self.lon0!r} +datum=WGS84 +units=m"
-        )
-        return pyproj.Transformer.from_crs("EPSG:4326", local, always_xy=True)
+        return _transformer(self.lat0, self.lon0, threading.get_ident())
 
     def to_xy(self, lat: npt.ArrayLike, lon: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Metres east (x) and north (y) of the origin for positions in degrees."""
@@ -54,3 +52,14 @@ class LocalFrame:
             np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float), direction="INVERSE"
         )
         return np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)
+
+
+@lru_cache(maxsize=32)
+def _transformer(lat0: float, lon0: float, thread: int) -> pyproj.Transformer:
+    """The projection of the frame centred on (``lat0``, ``lon0``), one per thread (a
+    Transformer is not shared between threads); building one takes milliseconds, so a
+    frame made again (every poll of ``cptlogs watch``) reuses it."""
+    local = pyproj.CRS.from_proj4(
+        f"+proj=aeqd +lat_0={lat0!r} +lon_0={lon0!r} +datum=WGS84 +units=m"
+    )
+    return pyproj.Transformer.from_crs("EPSG:4326", local, always_xy=True)

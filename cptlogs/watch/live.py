@@ -28,6 +28,7 @@ from cptlogs.errors import CptlogsError
 from cptlogs.ingest import IngestResult, ingest
 from cptlogs.ingest.clock import check_distinct
 from cptlogs.ingest.pipeline import as_input_paths
+from cptlogs.replay.lcdp import REQUIRED_STREAMS
 from cptlogs.watch.tail import Poll, TailedPath
 from cptlogs.watch.window import Windows
 
@@ -156,7 +157,8 @@ class LiveInputs:
             return None
         own = result.mission.meta
         if not self.windows.holds(result) or (own.origin, own.chem, own.source) != (
-                meta.origin, meta.chem, meta.source) or own.t0_ns < meta.t0_ns:
+                meta.origin, meta.chem, meta.source) or own.t0_ns < meta.t0_ns \
+                or not set(REQUIRED_STREAMS) <= set(result.mission.streams):
             return None
         self.windows.settled(result, whole=False)
         return Snapshot(replace(result, mission=result.mission.with_meta(t0_ns=meta.t0_ns)),

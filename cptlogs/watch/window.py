@@ -34,10 +34,10 @@ COPY_BYTES = 1 << 20
 @dataclass(frozen=True)
 class Checkpoint:
     """Where the copies stood at one snapshot: each copy's length (bytes) and the latest
-    record time in all of them (ns since the epoch)."""
+    record time in it (ns since the epoch)."""
 
     sizes: tuple[int, ...]
-    last_ns: int
+    last_ns: tuple[int, ...]
 
 
 class Windows:
@@ -67,8 +67,8 @@ class Windows:
         if self.pinned is None:
             return
         sizes = tuple(c.stat().st_size for c in self.copies)
-        last = [o.last_ns for o in (self.pinned if whole else orders) if o is not None]
-        self.checkpoints.append(Checkpoint(sizes, max(last)))
+        last = [o.last_ns if o is not None else -1 for o in (self.pinned if whole else orders)]
+        self.checkpoints.append(Checkpoint(sizes, tuple(last)))
 
     def frame(self, first_needed_ns: int) -> list[Path] | None:
         """Write the windows holding every row from ``first_needed_ns`` (ns since the
@@ -76,7 +76,7 @@ class Windows:
         if self.pinned is None:
             return None
         reach = max(o.reach_ns for o in self.pinned)
-        early = [c for c in self.checkpoints if c.last_ns + reach < first_needed_ns]
+        early = [c for c in self.checkpoints if max(c.last_ns) + reach < first_needed_ns]
         if not early:
             return None
         self.start = early[-1]
@@ -92,9 +92,9 @@ class Windows:
             return False
         orders = [r.order for r in result.inputs]
         return len(orders) == len(self.pinned) and all(
-            o is not None and o.ordered and o.local and o.first_ns >= self.start.last_ns
+            o is not None and o.ordered and o.local and o.first_ns >= last
             and set(o.sources) <= set(p.sources)
-            for o, p in zip(orders, self.pinned, strict=True))
+            for o, p, last in zip(orders, self.pinned, self.start.last_ns, strict=True))
 
 
 def _windowable(result: IngestResult, copies: list[Path]) -> bool:
