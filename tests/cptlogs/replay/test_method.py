@@ -133,3 +133,17 @@ def test_the_online_step_continued_piece_by_piece_gives_the_whole_replay(name):
     pieces = method.online_table(state)
     assert len(whole) > 3 and state.rows.shape[0] > 2
     pd.testing.assert_frame_equal(pieces, whole)
+
+
+def test_the_online_replay_keeps_every_lcdp_of_irregular_samples():
+    """Chem sampled in pairs 1 ms apart every 10 s, each pair a contact: one LCDP per pair
+    but the last, far more than the rows sized from the 1 ms step (2)."""
+    t_ns = np.sort(np.concatenate([np.arange(30) * 10**10, np.arange(30) * 10**10 + 10**6]))
+    times = pd.Series(pd.Timestamp("2026-01-01T00:00:00Z") + pd.to_timedelta(t_ns, unit="ns"))
+    mission = Mission.build(
+        "pairs", chem=pd.DataFrame({"time": times, "value": np.ones(len(t_ns))}),
+        nav=pd.DataFrame({"time": times, "x_m": t_ns / 1e9, "y_m": np.zeros(len(t_ns))}),
+        flow=pd.DataFrame({"time": times, "east_mps": np.ones(len(t_ns)),
+                           "north_mps": np.zeros(len(t_ns))}))
+    online = replay_online(get_method("siz_m"), SizParams(), Streams.of(mission))
+    assert online["t_last_s"].tolist() == [10.0 * k + 0.001 for k in range(29)]
