@@ -99,6 +99,11 @@ def series_ns(times: "pd.Series") -> np.ndarray:
     """int64 nanoseconds of a datetime series (any unit; naive taken as UTC)."""
     import pandas as pd
 
+    dtype = getattr(times, "dtype", None)
+    if isinstance(dtype, pd.DatetimeTZDtype) and dtype.unit == "ns" and str(dtype.tz) == "UTC":
+        ns = np.asarray(times.array.asi8)  # what the conversion below makes, without NaT
+        if not (ns == np.iinfo(np.int64).min).any():
+            return ns
     values = pd.to_datetime(times, utc=True)
     return values.dt.as_unit("ns").astype("int64").to_numpy()
 
