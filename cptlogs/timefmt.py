@@ -99,13 +99,20 @@ def series_ns(times: "pd.Series") -> np.ndarray:
     """int64 nanoseconds of a datetime series (any unit; naive taken as UTC)."""
     import pandas as pd
 
-    dtype = getattr(times, "dtype", None)
-    if isinstance(dtype, pd.DatetimeTZDtype) and dtype.unit == "ns" and str(dtype.tz) == "UTC":
+    if is_utc_ns(times):
         ns = np.asarray(times.array.asi8)  # what the conversion below makes, without NaT
         if not (ns == np.iinfo(np.int64).min).any():
             return ns
     values = pd.to_datetime(times, utc=True)
     return values.dt.as_unit("ns").astype("int64").to_numpy()
+
+
+def is_utc_ns(times: "pd.Series") -> bool:
+    """Whether ``times`` is already a datetime64[ns, UTC] series (nothing to convert)."""
+    import pandas as pd
+
+    dtype = getattr(times, "dtype", None)
+    return isinstance(dtype, pd.DatetimeTZDtype) and dtype.unit == "ns" and str(dtype.tz) == "UTC"
 
 
 def plausible(t_ns: int) -> bool:

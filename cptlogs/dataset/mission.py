@@ -36,7 +36,7 @@ from cptlogs.errors import DatasetError
 from cptlogs.files.atomic import atomic_dir, recover
 from cptlogs.files.outputs import DirOutput
 from cptlogs.files.textfiles import loads
-from cptlogs.timefmt import NS_PER_S, series_ns
+from cptlogs.timefmt import NS_PER_S, is_utc_ns, series_ns
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -334,7 +334,8 @@ def normalise_table(stream: str, df: "pd.DataFrame") -> "pd.DataFrame":
     out = {}
     for spec in specs:
         if spec.name == "time":
-            out["time"] = pd.to_datetime(df["time"], utc=True).dt.as_unit("ns")
+            out["time"] = df["time"] if is_utc_ns(df["time"]) else pd.to_datetime(
+                df["time"], utc=True).dt.as_unit("ns")
         elif spec.type == pa.string() and spec.nullable:
             values = df[spec.name] if spec.name in df.columns else None
             out[spec.name] = pd.Series(values, index=df.index, dtype="str")
