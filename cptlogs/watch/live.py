@@ -127,9 +127,8 @@ class LiveInputs:
             if window is not None:
                 return window
         try:
-            with _quiet():
-                self.whole_ingests += 1
-                result = ingest(self.copies, None, **self.options.kwargs(self.offsets, live=True))
+            self.whole_ingests += 1
+            result = self._ingest(self.copies)
         except CptlogsError as err:
             self.windows.reset()
             return Snapshot(None, self._real_names(" ".join(str(err).split())))
@@ -138,9 +137,14 @@ class LiveInputs:
 
     def whole(self) -> Mission:
         """The mission of the whole copies as they stand (an ingest of all they hold)."""
+        return self._ingest(self.copies).mission
+
+    def _ingest(self, paths: list[Path], **pinned: Any) -> IngestResult:
+        """``ingest`` of ``paths`` (the copies, or their windows), quietly, the options
+        replaced by ``pinned``."""
         with _quiet():
-            return ingest(self.copies, None,
-                          **self.options.kwargs(self.offsets, live=True)).mission
+            return ingest(paths, None, **{**self.options.kwargs(self.offsets, live=True),
+                                          **pinned})
 
     def _window(self, settled: Settled) -> Snapshot | None:
         """The snapshot of a window over ``settled`` (None: take the whole copies)."""
@@ -148,11 +152,8 @@ class LiveInputs:
         if paths is None:
             return None
         meta = settled.meta
-        kwargs = self.options.kwargs(self.offsets, live=True)
-        kwargs.update(origin=meta.origin, mission_id=meta.mission_id)
         try:
-            with _quiet():
-                result = ingest(paths, None, **kwargs)
+            result = self._ingest(paths, origin=meta.origin, mission_id=meta.mission_id)
         except CptlogsError:
             return None
         own = result.mission.meta

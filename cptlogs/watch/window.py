@@ -104,14 +104,19 @@ def _windowable(result: IngestResult, copies: list[Path]) -> bool:
     return (len(result.inputs) == len(copies)
             and all(r.format == "alog" and r.order is not None and r.order.local
                     for r in result.inputs)
-            and all(c.is_file() and _preamble(c)[:2] != GZIP_MAGIC for c in copies)
+            and all(c.is_file() and _head(c, len(GZIP_MAGIC)) != GZIP_MAGIC
+                    for c in copies)
             and all(s.time_offset_s == 0 for record in inputs
                     for s in record.streams.values()))
 
 
-def _preamble(copy: Path) -> bytes:
+def _head(copy: Path, size: int) -> bytes:
     with open(copy, "rb") as f:
-        head = f.read(PREAMBLE_BYTES)
+        return f.read(size)
+
+
+def _preamble(copy: Path) -> bytes:
+    head = _head(copy, PREAMBLE_BYTES)
     return head[:header_bytes(head)]
 
 

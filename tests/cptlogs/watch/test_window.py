@@ -3,6 +3,7 @@ copies and carries the declarer on, and anything the end alone cannot tell (a li
 of time order, a variable from a second app, a file read again) takes the whole copies
 again; the events stay ``declare``'s on the finished file either way."""
 
+import gzip
 import os
 from pathlib import Path
 
@@ -114,3 +115,17 @@ def test_what_a_window_cannot_tell_takes_the_whole_copies(simulated, tmp_path, d
         assert not all(after)
     if disrupt is _late_hit:
         assert any(e.kind == "revised" for e in events)
+
+
+def test_a_gzip_alog_is_ingested_whole_at_every_poll(simulated, tmp_path):
+    """A gzip stream cannot be read from the middle: no window, the same events."""
+    source = tmp_path / "sim16.alog.gz"
+    source.write_bytes(gzip.compress(simulated["alog"].read_bytes(), mtime=0))
+    live = tmp_path / "live" / source.name
+    with Watch([live], lambda event: None, ingest_options=ALOG, clock=FakeClock()) as watch:
+        polls = Polls(watch)
+        write_in_chunks([(source, live)], np.random.default_rng(13), 8, polls)
+        watch.finish("test")
+        reported = watch.reported["declarer"]
+    assert len(polls.whole) > 3 and all(polls.whole[1:])  # the first may see no whole record
+    assert_declare_equal(reported, ingest(live, None, **ALOG.kwargs()).mission)
