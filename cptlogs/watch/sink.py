@@ -3,7 +3,13 @@
 A :class:`Sink` (the live Foxglove server, the report rewritten every few seconds) gets
 the :class:`~cptlogs.watch.replay.LiveReplay` of each snapshot the watch declared on,
 the lag gate's horizon (``None`` for the finished files at the end) and the watch's
-clock; :meth:`Sink.close` is called once when the watch ends.
+clock; :meth:`Sink.close` is called once when the watch ends.  A snapshot read over a
+window (:mod:`cptlogs.watch.window`) holds only the log's end: its ``mission`` has the
+rows from a little before the previous horizon (``live.past.horizon_ns``) on and its
+``streams`` the chem samples after it, while ``evaluations`` are all of them.  A view
+that draws the whole log keeps what each snapshot adds after ``live.past.horizon_ns``,
+or calls :meth:`~cptlogs.watch.replay.LiveReplay.whole_mission` (an ingest of the whole
+log: as costly as a poll without windows).
 """
 
 from typing import Protocol
