@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from cptlogs.dataset import Mission
 from cptlogs.errors import WatchError
 from cptlogs.export.foxglove import channels
 from cptlogs.export.foxglovemap import Message
@@ -87,18 +88,19 @@ class ServeAddress:
         host = f"[{self.host}]" if ":" in self.host else self.host
         return f"ws://{host}:{self.port}"
 
-def settled_declaration(live: LiveReplay) -> Declaration:
+def settled_declaration(live: LiveReplay, mission: Mission) -> Declaration:
     """The declaration the export draws for the samples ``live`` has settled: the
     method's offline replay of the snapshot, kept to as many evaluations as the watch
     has made (the offline and online evaluations are of the same LCDPs, in order;
-    docs/watch.md, *Live and offline*)."""
-    streams = Streams.of(live.mission, live.streams.threshold)
+    docs/watch.md, *Live and offline*); ``mission`` is the whole log so far
+    (``live.whole_mission()``)."""
+    streams = Streams.of(mission, live.streams.threshold)
     with quiet():  # LCDPs past a stream's end in an unfinished snapshot: left out below
         replayed = live.method.replay(streams, live.params)
     n = len(live.evaluations)
     kept = Evaluations({name: values[:n] for name, values in replayed.columns.items()})
-    return declaration_of(live.mission, live.method, live.params,
-                          int(np.count_nonzero(live.streams.hit)), kept)
+    return declaration_of(mission, live.method, live.params,
+                          live.past.n_hits + int(np.count_nonzero(live.streams.hit)), kept)
 
 class FoxgloveSink:
     """A Foxglove WebSocket server at ``address`` fed by the watch (see the module
@@ -152,7 +154,8 @@ class FoxgloveSink:
     def update(self, live: LiveReplay, horizon_ns: int | None, now: float) -> None:
         """Publish what is new in ``live`` up to ``horizon_ns`` (``None``: everything)."""
         seen = set()
-        for topic, schema, messages in channels(live.mission, settled_declaration(live)):
+        mission = live.whole_mission()
+        for topic, schema, messages in channels(mission, settled_declaration(live, mission)):
             kept = [m for m in messages if horizon_ns is None or m[0] <= horizon_ns]
             self._publish(topic, schema, kept)
             seen.add(topic)

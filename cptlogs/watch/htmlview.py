@@ -42,7 +42,7 @@ class HtmlView:
         """The watch's clock at the last rewrite (``None``: not written yet)."""
 
     def update(self, live: LiveReplay, horizon_ns: int | None, now: float) -> None:
-        """Rewrite the report of ``live.mission`` if ``every_s`` have passed since the last
+        """Rewrite the report of the whole log so far if ``every_s`` have passed since the last
         rewrite, or if it is the first, or the finished files' (``horizon_ns`` ``None``)."""
         if (horizon_ns is not None and self.written_at is not None
                 and now - self.written_at < self.every_s):
@@ -56,8 +56,9 @@ class HtmlView:
 
     def _write(self, live: LiveReplay) -> None:
         """The report, replacing the one this view wrote before (``force`` for the first)."""
-        result = declare(live.mission, live.method, live.params)
-        write_report(report_html(live.mission, result, dpi=self.dpi), self.path,
+        mission = live.whole_mission()
+        result = declare(mission, live.method, live.params)
+        write_report(report_html(mission, result, dpi=self.dpi), self.path,
                      force=self.force or self.written_at is not None)
 
     def close(self) -> None:

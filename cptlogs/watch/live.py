@@ -5,9 +5,12 @@ folder holding, under the same file names, the complete records of each, and
 :meth:`LiveInputs.snapshot` runs the ingest pipeline over those copies: the same
 readers, profiles, units, cleaning, merge and checks as ``cptlogs ingest``, so what is
 declared live is what ``declare`` gives on an ingest of the same bytes; the snapshot's
-mission names the real inputs, not the copies.  A snapshot that does not ingest yet (a
-stream still missing, a file still empty) is not an error while the logs grow: its
-one-line reason, naming the real inputs, is kept.
+mission names the real inputs, not the copies.  Given the settled past
+(:class:`Settled`), a snapshot ingests only a window of the copies
+(:mod:`cptlogs.watch.window`) with the past's basis pinned (origin, mission id, ``t0``),
+and falls back to the whole copies when the window does not read as they would.  A
+snapshot that does not ingest yet (a stream still missing, a file still empty) is not
+an error while the logs grow: its one-line reason, naming the real inputs, is kept.
 :meth:`LiveInputs.final` ingests the real files themselves once the watch ends.
 """
 
@@ -20,11 +23,15 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from cptlogs.dataset import Mission
+from cptlogs.dataset.meta import MissionMeta
 from cptlogs.errors import CptlogsError
 from cptlogs.ingest import IngestResult, ingest
 from cptlogs.ingest.clock import check_distinct
 from cptlogs.ingest.pipeline import as_input_paths
+from cptlogs.replay.lcdp import REQUIRED_STREAMS
 from cptlogs.watch.tail import Poll, TailedPath
+from cptlogs.watch.window import Windows
 
 
 @dataclass(frozen=True)
@@ -56,10 +63,22 @@ class IngestOptions:
 
 @dataclass(frozen=True)
 class Snapshot:
-    """One ingest of the inputs' complete records: its result, or why there is none yet."""
+    """One ingest of the inputs' complete records: its result, or why there is none yet;
+    ``window``: the result is of a window (its mission holds the rows from the settled
+    past's first needed one on, with the past's ``t0``)."""
 
     result: IngestResult | None
     problem: str | None = None
+    window: bool = False
+
+
+@dataclass(frozen=True)
+class Settled:
+    """The past a snapshot may leave out: its first row still needed (ns since the epoch)
+    and the metadata its events rest on (a window must give the same)."""
+
+    first_needed_ns: int
+    meta: MissionMeta
 
 
 class LiveInputs:
@@ -75,6 +94,9 @@ class LiveInputs:
         self.tailed = [TailedPath(p, c) for p, c in zip(self.paths, self.copies, strict=True)]
         self.offsets = {_copy_key(key, self.paths, self.copies): s
                         for key, s in options.time_offsets.items()}
+        self.windows = Windows(self.copies, self.folder / "window")
+        self.whole_ingests = 0
+        """How many snapshots ingested the whole copies."""
 
     def __enter__(self) -> "LiveInputs":
         return self
@@ -90,20 +112,59 @@ class LiveInputs:
 
     def poll(self) -> list[Poll]:
         """Read what every input gained: one :class:`Poll` per input."""
-        return [t.poll() for t in self.tailed]
+        polls = [t.poll() for t in self.tailed]
+        if any(p.restarts for p in polls):
+            self.windows.reset()
+        return polls
 
-    def snapshot(self) -> Snapshot:
-        """The ingest of the complete records read so far (nothing written)."""
+    def snapshot(self, settled: Settled | None = None) -> Snapshot:
+        """The ingest of the complete records read so far (nothing written): of a window
+        when ``settled`` is given and the window reads as the whole copies would."""
         missing = [p for p, t in zip(self.paths, self.tailed, strict=True) if not t.exists]
         if missing:
             return Snapshot(None, f"{missing[0]}: waiting for the file")
+        if settled is not None:
+            window = self._window(settled)
+            if window is not None:
+                return window
         try:
-            with quiet():
-                return Snapshot(self._named(ingest(self.copies, None,
-                                                   **self.options.kwargs(self.offsets,
-                                                                         live=True))))
+            self.whole_ingests += 1
+            result = self._ingest(self.copies)
         except CptlogsError as err:
+            self.windows.reset()
             return Snapshot(None, self._real_names(" ".join(str(err).split())))
+        self.windows.settled(result, whole=True)
+        return Snapshot(result)
+
+    def whole(self) -> Mission:
+        """The mission of the whole copies as they stand (an ingest of all they hold)."""
+        return self._ingest(self.copies).mission
+
+    def _ingest(self, paths: list[Path], **pinned: Any) -> IngestResult:
+        """``ingest`` of ``paths`` (the copies, or their windows), quietly, the options
+        replaced by ``pinned``, its mission naming the real inputs."""
+        with quiet():
+            return self._named(ingest(paths, None, **{
+                **self.options.kwargs(self.offsets, live=True), **pinned}))
+
+    def _window(self, settled: Settled) -> Snapshot | None:
+        """The snapshot of a window over ``settled`` (None: take the whole copies)."""
+        paths = self.windows.frame(settled.first_needed_ns)
+        if paths is None:
+            return None
+        meta = settled.meta
+        try:
+            result = self._ingest(paths, origin=meta.origin, mission_id=meta.mission_id)
+        except CptlogsError:
+            return None
+        own = result.mission.meta
+        if not self.windows.holds(result) or (own.origin, own.chem, own.source) != (
+                meta.origin, meta.chem, meta.source) or own.t0_ns < meta.t0_ns \
+                or not set(REQUIRED_STREAMS) <= set(result.mission.streams):
+            return None
+        self.windows.settled(result, whole=False)
+        return Snapshot(replace(result, mission=result.mission.with_meta(t0_ns=meta.t0_ns)),
+                        window=True)
 
     def final(self, output: Path | str | None, force: bool = False) -> IngestResult:
         """``ingest`` of the real files as they are now, written to ``output`` (if given)."""

@@ -2,6 +2,7 @@
 step giving the offline declaration."""
 
 import dataclasses
+import itertools
 
 import numpy as np
 import pandas as pd
@@ -12,7 +13,7 @@ from cptlogs.errors import ReplayError
 from cptlogs.replay.declare import declare
 from cptlogs.replay.method import COMMON_COLUMNS, Evaluations, Streams
 from cptlogs.replay.methods import METHOD_MODULES, get_method, method_names, method_of, methods
-from cptlogs.replay.online import replay_online
+from cptlogs.replay.online import continue_online, replay_online, start_online
 from cptlogs.replay.siz import SizParams
 from cptlogs.replay.upflow_cluster import ClusterParams
 
@@ -107,3 +108,42 @@ def test_the_online_step_gives_the_offline_evaluations(name):
     for column in ("t_eval_s", "est_x_m", "est_y_m", "x_m", "y_m"):
         np.testing.assert_array_equal(online[column], offline.lcdps[column], err_msg=column)
     np.testing.assert_array_equal(online["declared"], offline.lcdps["declared"])
+
+
+@pytest.mark.parametrize("name", ["siz_m", "upflow_cluster", "likelihood"])
+def test_the_online_step_continued_piece_by_piece_gives_the_whole_replay(name):
+    """A state carried from piece to piece (``cptlogs watch``), started too small for the
+    samples to come, records every evaluation of one replay over all of them."""
+    mission = per_step_mission(7)
+    method = get_method(name)
+    params = method.defaults()
+    if name == "likelihood":
+        params = method.make_params({"x_min_m": -10, "x_max_m": 100, "y_min_m": -20,
+                                     "y_max_m": 20})
+    streams = Streams.of(mission)
+    whole = replay_online(method, params, streams)
+    cuts = [0, 1, 2, 517, 518, 4000, len(streams.t_ns)]
+    state = start_online(method, params, Streams(mission, streams.threshold,
+                                                 streams.t_ns[:2], streams.value[:2],
+                                                 streams.hit[:2]))
+    for a, b in itertools.pairwise(cuts):
+        piece = Streams(mission, streams.threshold, streams.t_ns[a:b], streams.value[a:b],
+                        streams.hit[a:b])
+        state = continue_online(method, params, state, piece)
+    pieces = method.online_table(state)
+    assert len(whole) > 3 and state.rows.shape[0] > 2
+    pd.testing.assert_frame_equal(pieces, whole)
+
+
+def test_the_online_replay_keeps_every_lcdp_of_irregular_samples():
+    """Chem sampled in pairs 1 ms apart every 10 s, each pair a contact: one LCDP per pair
+    but the last, far more than the rows sized from the 1 ms step (2)."""
+    t_ns = np.sort(np.concatenate([np.arange(30) * 10**10, np.arange(30) * 10**10 + 10**6]))
+    times = pd.Series(pd.Timestamp("2026-01-01T00:00:00Z") + pd.to_timedelta(t_ns, unit="ns"))
+    mission = Mission.build(
+        "pairs", chem=pd.DataFrame({"time": times, "value": np.ones(len(t_ns))}),
+        nav=pd.DataFrame({"time": times, "x_m": t_ns / 1e9, "y_m": np.zeros(len(t_ns))}),
+        flow=pd.DataFrame({"time": times, "east_mps": np.ones(len(t_ns)),
+                           "north_mps": np.zeros(len(t_ns))}))
+    online = replay_online(get_method("siz_m"), SizParams(), Streams.of(mission))
+    assert online["t_last_s"].tolist() == [10.0 * k + 0.001 for k in range(29)]

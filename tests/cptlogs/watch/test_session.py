@@ -24,13 +24,11 @@ from cptlogs.watch.live import IngestOptions
 from cptlogs.watch.session import Watch, WatchParams
 from tests.cptlogs.watch.cases import (
     DECLARATION_KEYS,
-    FORMATS,
     SIM_OPTIONS,
     FakeClock,
     assert_declare_equal,
     assert_same_dataset,
     check_case,
-    simulated_log,
     watch_in_chunks,
 )
 from tests.cptlogs.watch.chunks import sources, write_in_chunks
@@ -79,13 +77,6 @@ def _unchunked(source: Path, target: Path) -> Path:
 def test_an_unchunked_mcap_written_in_chunks(tmp_path):
     log = _unchunked(DUCK, tmp_path / "unchunked.mcap")
     check_case([log], tmp_path, seed=3, chunks=12)
-
-
-@pytest.fixture(scope="module")
-def simulated(tmp_path_factory):
-    """A short simulated mission exported as alog, MCAP and CSV (``sim run --export``)."""
-    folder = tmp_path_factory.mktemp("sim")
-    return {fmt: simulated_log(folder, 16, fmt, t_max_s=300.0)[0] for fmt in FORMATS}
 
 
 @pytest.mark.parametrize("fmt", ["alog", "mcap", "csv"])
