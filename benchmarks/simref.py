@@ -4,9 +4,13 @@
 on the same inputs, in the same process, and prints their CPU times, their ratio and
 whether their step records are identical.  This file keeps, as they were at commit
 ``81a8dee``, the one-filament-at-a-time advection (:func:`advect_one_at_a_time`, with
-the bilinear velocity read from the 2-D grids) and the one-loop concentration sum; the
-rest of each step (flow field, sensors, declarer, controller, vehicle) is the library's
-own, so the ratio measures what the batching changed.  Snapshots are left out (the
+the bilinear velocity read from the 2-D grids and the normal pairs of
+:func:`normal_pair_libm`, whose logarithm is libm's) and the one-loop concentration sum;
+the rest of each step (flow field, sensors, declarer, controller, vehicle) is the
+library's own, so the ratio measures what the batching and the vectorised logarithm
+changed.  Its step records differ from the library's: its filaments' normal pairs take
+libm's logarithm, which differs from :func:`cptlogs.sim.logarithm.ln` in the last bit of
+about 2 % of its results.  Snapshots are left out (the
 benchmark takes none).  Compiled on each run (``cache=False``): numba's cache would not
 see a change in the library functions it calls.
 """
@@ -21,7 +25,7 @@ from cptlogs.sim.behaviours import control, control_init
 from cptlogs.sim.flowfield import flow_advance, flow_init
 from cptlogs.sim.kernel import STEP_RECORD
 from cptlogs.sim.plume import release
-from cptlogs.sim.rng import normal_pair
+from cptlogs.sim.rng import next_u64
 from cptlogs.sim.sensors import (
     adcp,
     fluorometer_v,
@@ -33,6 +37,21 @@ from cptlogs.sim.sensors import (
 from cptlogs.sim.vehicle import guidance, vehicle_init, vehicle_step
 
 _GAUSS_3D = 1.0 / (2.0 * math.pi) ** 1.5
+_TWO_POW_M31 = 1.0 / 2147483648.0
+
+
+@numba.njit(inline="always")
+def normal_pair_libm(s):
+    """Marsaglia's polar method as :func:`cptlogs.sim.rng.normal_pair` draws it, with libm's
+    scalar ``log``."""
+    while True:
+        bits = next_u64(s)
+        a = (bits >> np.uint64(32)) * _TWO_POW_M31 - 1.0
+        b = (bits & np.uint64(0xFFFFFFFF)) * _TWO_POW_M31 - 1.0
+        r2 = a * a + b * b
+        if 0.0 < r2 < 1.0:
+            f = math.sqrt(-2.0 * math.log(r2) / r2)
+            return a * f, b * f
 
 
 @numba.njit(inline="always")
@@ -60,7 +79,7 @@ def advect_one_at_a_time(fx, fy, ft, n, u, v, ap, s):
     i = 0
     while i < n:
         ue, vn = velocity_at_2d(u, v, fx[i], fy[i], ap.x_min_m, ap.y_min_m, ap.dx_m, ap.dy_m)
-        ex, ey = normal_pair(s)
+        ex, ey = normal_pair_libm(s)
         x = fx[i] + ue * ap.dt_s + ap.step_sd_m * ex
         y = fy[i] + vn * ap.dt_s + ap.step_sd_m * ey
         if x < ap.x_min_m or x > ap.x_max_m or y < ap.y_min_m or y > ap.y_max_m:

@@ -4,7 +4,9 @@ A run's :class:`numpy.random.Generator` draws the four 64-bit words of the state
 once (:func:`kernel_state`); every draw inside the kernels then comes from that
 state, in a fixed order, so a run is determined by its seed.  The state is a
 plain array owned by the run (no global RNG state), so runs in threads or
-processes never interfere.  Normals come in pairs from Marsaglia's polar method.
+processes never interfere.  Normals come in pairs from Marsaglia's polar method, with
+the logarithm of :func:`cptlogs.sim.logarithm.ln` (the same bits in a vector loop and alone,
+on every x86-64 processor).
 """
 
 import math
@@ -12,6 +14,8 @@ import math
 import numba
 import numpy as np
 from numba import uint64
+
+from cptlogs.sim.logarithm import ln
 
 _TWO_POW_M53 = 1.0 / 9007199254740992.0
 _TWO_POW_M31 = 1.0 / 2147483648.0
@@ -71,13 +75,7 @@ def _square_point(bits):
 @numba.njit(cache=True, inline="always")
 def _polar_factor(r2):
     """The polar method's scale ``sqrt(-2 ln r2 / r2)`` of an accepted point."""
-    return _polar_factor_of(r2, math.log(r2))
-
-
-@numba.njit(cache=True, inline="always")
-def _polar_factor_of(r2, log_r2):
-    """:func:`_polar_factor` given ``log_r2 = ln r2``."""
-    return math.sqrt(-2.0 * log_r2 / r2)
+    return math.sqrt(-2.0 * ln(r2) / r2)
 
 
 @numba.njit(cache=True, inline="always")
@@ -104,11 +102,11 @@ def normal(s):
 @numba.njit(cache=True)
 def normal_pairs(s, ex, ey, scratch, n):
     """``ex[:n]``, ``ey[:n]`` = ``n`` successive :func:`normal_pair` draws, bit for bit, with
-    ``s`` advanced as far; ``scratch`` (2 rows, at least ``n`` long) is work space.
+    ``s`` advanced as far; ``scratch`` (a row at least ``n`` long) is work space.
 
     The candidates are drawn first, with the state in registers and the accepted points
-    kept without a branch; the logarithms, then the square roots and divisions, run over
-    the accepted points in loops of their own (:func:`_scale_points`).
+    kept without a branch; the scaling runs over the accepted points in a loop of its own
+    (:func:`_scale_points`).
     """
     r2 = scratch[0]
     s0, s1, s2, s3 = s[0], s[1], s[2], s[3]
@@ -121,17 +119,15 @@ def normal_pairs(s, ex, ey, scratch, n):
         r2[m] = q
         m += (q > 0.0) & (q < 1.0)
     s[0], s[1], s[2], s[3] = s0, s1, s2, s3
-    _scale_points(ex, ey, r2, scratch[1], n)
+    _scale_points(ex, ey, r2, n)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _scale_points(ex, ey, r2, log_r2, n):
+def _scale_points(ex, ey, r2, n):
     """Scale the accepted points ``(ex, ey)`` by :func:`_polar_factor`.  Every ``r2`` is in
-    (0, 1), so the division needs no zero check: numpy's error model drops it, and the
-    second loop vectorises (the logarithms are scalar libm calls)."""
+    (0, 1), so the divisions need no zero check: numpy's error model drops it, and the
+    loop vectorises (logarithm, division and square root included)."""
     for j in range(n):
-        log_r2[j] = math.log(r2[j])
-    for j in range(n):
-        f = _polar_factor_of(r2[j], log_r2[j])
+        f = _polar_factor(r2[j])
         ex[j] = ex[j] * f
         ey[j] = ey[j] * f

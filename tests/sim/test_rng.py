@@ -1,8 +1,10 @@
-"""The kernels' random numbers: seeded from a Generator, reproducible, right moments."""
+"""The kernels' random numbers: seeded from a Generator, reproducible, right moments and
+distribution."""
 
 import numba
 import numpy as np
 import pytest
+from scipy import stats
 
 from cptlogs.sim.rng import kernel_state, normal_pair, normal_pairs, uniform
 
@@ -48,3 +50,15 @@ def test_batched_pairs_are_successive_pairs_bit_for_bit(n):
     assert np.array_equal(ex[:n], want[:, 0]) and np.array_equal(ey[:n], want[:, 1])
     assert np.array_equal(s, one)  # the state advanced exactly as far
     assert (ex[n:] == 9.0).all() and (ey[n:] == 9.0).all()
+
+
+def test_batched_pairs_follow_the_standard_normal_distribution():
+    n = 100_000
+    ex, ey = np.empty(n), np.empty(n)
+    normal_pairs(kernel_state(np.random.default_rng(11)), ex, ey, np.empty((1, n)), n)
+    for z in (ex, ey, np.concatenate([ex, ey])):
+        assert stats.kstest(z, stats.norm.cdf).pvalue > 1e-3
+    assert stats.pearsonr(ex, ey).pvalue > 1e-3  # the two of a pair are uncorrelated
+    # the tails: the share beyond 3 sd within 5 standard errors of the normal's
+    p3 = 2 * stats.norm.sf(3.0)
+    assert abs(np.mean(np.abs(ex) > 3.0) - p3) < 5 * np.sqrt(p3 * (1 - p3) / n)
