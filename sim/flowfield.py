@@ -83,24 +83,36 @@ def _edges(field, mean, c00, c10, c01, c11):
 
 @numba.njit(cache=True)
 def interior_step(u, v, u_next, v_next, dt, half_k, dx, dy):
-    """One explicit step of the interior into ``u_next``, ``v_next`` (boundary untouched)."""
+    """One explicit step of the interior into ``u_next``, ``v_next``.
+
+    One flat loop over the raveled fields from node ``[1, 1]`` to ``[n - 2, n - 2]``, with
+    unsigned indices (no negative-index checks), vectorises; it also writes the west and
+    east boundary nodes between them (``[i, 0]``, ``[i, n - 1]`` for ``1 < i < n - 1`` and
+    ``1 <= i < n - 2``), which :func:`set_boundary` sets next.  Every interior node gets the
+    same bits as from the update written node by node.
+    """
     n = u.shape[0]
     ax = 1.0 / (2.0 * dx)
     ay = 1.0 / (2.0 * dy)
     lx = half_k / (dx * dx)
     ly = half_k / (dy * dy)
-    for i in range(1, n - 1):
-        for j in range(1, n - 1):
-            uc = u[i, j]
-            vc = v[i, j]
-            du = -(uc * (u[i + 1, j] - u[i - 1, j]) * ax + vc * (u[i, j + 1] - u[i, j - 1]) * ay)
-            du += lx * (u[i + 1, j] - 2.0 * uc + u[i - 1, j])
-            du += ly * (u[i, j + 1] - 2.0 * uc + u[i, j - 1])
-            dv = -(uc * (v[i + 1, j] - v[i - 1, j]) * ax + vc * (v[i, j + 1] - v[i, j - 1]) * ay)
-            dv += lx * (v[i + 1, j] - 2.0 * vc + v[i - 1, j])
-            dv += ly * (v[i, j + 1] - 2.0 * vc + v[i, j - 1])
-            u_next[i, j] = uc + dt * du
-            v_next[i, j] = vc + dt * dv
+    uf, vf = u.reshape(-1), v.reshape(-1)
+    unf, vnf = u_next.reshape(-1), v_next.reshape(-1)
+    g = np.uint64(n)
+    one = np.uint64(1)
+    for k in range(g + one, g * g - g - one):
+        uc = uf[k]
+        vc = vf[k]
+        east, west, north, south = uf[k + g], uf[k - g], uf[k + one], uf[k - one]
+        du = -(uc * (east - west) * ax + vc * (north - south) * ay)
+        du += lx * (east - 2.0 * uc + west)
+        du += ly * (north - 2.0 * uc + south)
+        east, west, north, south = vf[k + g], vf[k - g], vf[k + one], vf[k - one]
+        dv = -(uc * (east - west) * ax + vc * (north - south) * ay)
+        dv += lx * (east - 2.0 * vc + west)
+        dv += ly * (north - 2.0 * vc + south)
+        unf[k] = uc + dt * du
+        vnf[k] = vc + dt * dv
 
 
 @numba.njit(cache=True)

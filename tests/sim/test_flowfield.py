@@ -63,6 +63,27 @@ def test_diffusion_term():
     assert un[2, 2] == pytest.approx(u[2, 2] + dt * (-50.0 * 10.0 + half_k * 1.0))
 
 
+def test_interior_step_is_the_node_by_node_update_bit_for_bit():
+    """The flat loop gives every interior node the bits of the update written out in plain
+    Python, node by node; the south and north edges (rows 0 and n - 1) stay untouched."""
+    rng = np.random.default_rng(4)
+    n, dt, half_k, dx, dy = 7, 0.01, 5.0, 5.0, 4.0
+    u, v = rng.normal(1.0, 0.5, (n, n)), rng.normal(0.0, 0.5, (n, n))
+    un, vn = np.full((n, n), 9.0), np.full((n, n), 9.0)
+    interior_step(u, v, un, vn, dt, half_k, dx, dy)
+    ax, ay, lx, ly = 1.0 / (2.0 * dx), 1.0 / (2.0 * dy), half_k / dx**2, half_k / dy**2
+    for i in range(1, n - 1):
+        for j in range(1, n - 1):
+            uc, vc = u[i, j], v[i, j]
+            for f, got in ((u, un), (v, vn)):
+                e, w, no, so, c = f[i + 1, j], f[i - 1, j], f[i, j + 1], f[i, j - 1], f[i, j]
+                d = -(uc * (e - w) * ax + vc * (no - so) * ay)
+                d += lx * (e - 2.0 * c + w)
+                d += ly * (no - 2.0 * c + so)
+                assert got[i, j] == c + dt * d
+    assert (un[[0, -1], :] == 9.0).all() and (vn[[0, -1], :] == 9.0).all()
+
+
 def test_bilinear_velocity_is_exact_on_bilinear_fields_and_clamps():
     n, h = 5, 5.0
     xs = np.arange(n) * h
