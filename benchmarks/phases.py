@@ -2,7 +2,8 @@
 
 A plume is spun up (seed 0) to its steady state; then each phase runs alone, many
 times, in CPU time: the flow field's update, the filament step (release and advection)
-and its passes (velocities, normal pairs), and the concentration at a point; a whole
+and its passes (velocities, normal pairs: their candidates, and by difference their
+scaling), and the concentration at a point; a whole
 observe run is split by these costs, the rest being sensors, declarer, controller,
 vehicle and the step record.
 """
@@ -18,7 +19,7 @@ def _kernels():
     from cptlogs.sim.flowfield import flow_advance, flow_init, velocities
     from cptlogs.sim.kernel import _plume_step
     from cptlogs.sim.plume import advect_work, concentration
-    from cptlogs.sim.rng import normal_pairs
+    from cptlogs.sim.rng import candidates, normal_pairs
 
     @numba.njit
     def spin(kp, s, n_spin):
@@ -56,8 +57,10 @@ def _kernels():
             if which == 0:
                 velocities(u, v, fx, fy, nf, ap.x_min_m, ap.y_min_m, ap.dx_m, ap.dy_m,
                            work[0], work[1], work[6:], cells)
-            else:
+            elif which == 1:
                 normal_pairs(s, work[2], work[3], work[6:], nf)
+            else:
+                candidates(s, work[2], work[3], work[6], nf)
 
     @numba.njit
     def conc(kp, fx, fy, ft, nf, t, xs, ys):
@@ -100,6 +103,7 @@ def print_phases(params) -> None:
                                              ft.copy(), nf, released, params.spinup_s, m))
     vel_s, _ = _cpu(passes, kp, s.copy(), u, v, fx, fy, nf, m, 0)
     rng_s, _ = _cpu(passes, kp, s.copy(), u, v, fx, fy, nf, m, 1)
+    cand_s, _ = _cpu(passes, kp, s.copy(), u, v, fx, fy, nf, m, 2)
     rng = np.random.default_rng(1)
     xs, ys = rng.uniform(15.0, 45.0, 20_000), rng.uniform(-5.0, 5.0, 20_000)
     conc_s, _ = _cpu(conc, kp, fx, fy, ft, nf, params.spinup_s, xs, ys)
@@ -109,7 +113,9 @@ def print_phases(params) -> None:
     print(f"  flow field update: {flow_s / (10 * m) * 1e6:.2f} us per step")
     print(f"  filament step (release, advection): {per_filament * 1e9:.1f} ns per "
           f"filament-step, of which velocities {vel_s / (m * nf) * 1e9:.1f} ns and normal "
-          f"pairs {rng_s / (m * nf) * 1e9:.1f} ns")
+          f"pairs {rng_s / (m * nf) * 1e9:.1f} ns (candidates {cand_s / (m * nf) * 1e9:.1f} ns, "
+          f"their scaling: logarithm, division, square root "
+          f"{(rng_s - cand_s) / (m * nf) * 1e9:.1f} ns)")
     print(f"  concentration at a point 15-45 m down-flow: {conc_s / len(xs) * 1e6:.2f} us "
           f"per step ({conc_s / (len(xs) * nf) * 1e9:.2f} ns per filament)")
     start = time.process_time()

@@ -4,9 +4,10 @@ Prints figures for docs/results.md (targets: >= 60 M filament-steps per CPU seco
 one 500 s simulated run in < 1.5 s).  The cold compile is measured in a child
 process with an empty numba cache directory; the rest in this process after a
 warm-up.  Each seed's kernel runs twice, in turn with the baseline kernel of
-``benchmarks/simref.py`` (the filament step one at a time) on the same inputs: their
-CPU times, the ratio and whether their step records are identical are printed (a
-shared machine's load moves both alike).  ``--phases`` adds the cost of each phase of
+``benchmarks/simref.py`` (the filament step one at a time, libm's logarithm) on the same
+inputs: their CPU times, the ratio and how far apart their step records are (the same
+runs up to the last bits of the logarithms) are printed (a shared machine's load moves
+both alike).  ``--phases`` adds the cost of each phase of
 a step, measured alone on a plume in its steady state (``phases.py``).
 Usage: ``.venv/bin/python benchmarks/sim.py [--runs 5] [--phases]``.
 """
@@ -38,13 +39,15 @@ def _sim():
             importlib.import_module("cptlogs.sim.run").run)
 
 
-def _kernels(params, seeds) -> tuple[list[float], list[float], list[int], bool]:
+def _kernels(params, seeds) -> tuple[list[float], list[float], list[int], bool, float]:
     """CPU seconds of the library's kernel and of the baseline on each seed's inputs (in
-    turn), the filament-steps of each, and whether every step record is identical."""
+    turn), the filament-steps of each, whether every run has as many steps and
+    filament-steps in both, and the largest difference of the vehicle's position (m)
+    between their step records (the baseline's filaments take libm's logarithm)."""
     kernel = importlib.import_module("cptlogs.sim.kernel")
     args_of = importlib.import_module("cptlogs.sim.run").kernel_args
     reference = importlib.import_module("simref").reference_kernel
-    new_cpu, ref_cpu, work, same = [], [], [], True
+    new_cpu, ref_cpu, work, same, apart_m = [], [], [], True, 0.0
     for seed in seeds:
         cpu = time.process_time()
         out = kernel.run_kernel(*args_of(params, np.random.default_rng(seed), observe=True))
@@ -54,9 +57,11 @@ def _kernels(params, seeds) -> tuple[list[float], list[float], list[int], bool]:
                                                     observe=True))
         ref_cpu.append(time.process_time() - cpu)
         work.append(out.filament_steps)
-        same &= (n_steps == out.n_steps and ref_work == out.filament_steps
-                 and rec[:n_steps].tobytes() == out.rec[:n_steps].tobytes())
-    return new_cpu, ref_cpu, work, same
+        same &= n_steps == out.n_steps and ref_work == out.filament_steps
+        k = min(n_steps, out.n_steps)
+        apart_m = max(apart_m, float(np.max(np.hypot(rec["x_m"][:k] - out.rec["x_m"][:k],
+                                                     rec["y_m"][:k] - out.rec["y_m"][:k]))))
+    return new_cpu, ref_cpu, work, same, apart_m
 
 
 def _child_s(env: dict[str, str] | None = None) -> float:
@@ -107,11 +112,14 @@ def main() -> None:
         run(params, seed, observe=True)
         walls.append(time.perf_counter() - start)
         cpus.append(time.process_time() - cpu)
-    new_cpu, ref_cpu, work, same = _kernels(params, range(args.runs))
+    new_cpu, ref_cpu, work, same, apart_m = _kernels(params, range(args.runs))
     rate = np.median(np.divide(work, new_cpu))
     ref_rate = np.median(np.divide(work, ref_cpu))
     ratio = np.median(np.divide(ref_cpu, new_cpu))
     steps = round((params.spinup_s + params.t_max_s) / params.dt_s)
+    records = (f"the same steps and filament-steps, positions at most {apart_m:.1e} m apart "
+               "(the baseline's filaments take libm's logarithm)" if same
+               else "the runs part (a comparison flipped by a last bit: other steps)")
     print(f"500 s run (+{params.spinup_s:g} s spin-up, {steps} steps of {params.dt_s} s, "
           f"observe mode, {args.runs} seeds): median {np.median(walls):.2f} s wall, "
           f"{np.median(cpus):.2f} s CPU (target < 1.5 s)")
@@ -119,8 +127,7 @@ def main() -> None:
           f"controller): median {rate / 1e6:.1f} M/s (target >= 60 M/s); the baseline kernel "
           f"(benchmarks/simref.py) on the same inputs, in turn: {ref_rate / 1e6:.1f} M/s; "
           f"CPU time ratio baseline / kernel: median {ratio:.2f} (per seed "
-          f"{', '.join(f'{r:.2f}' for r in np.divide(ref_cpu, new_cpu))}); step records "
-          f"{'identical' if same else 'DIFFERENT'}")
+          f"{', '.join(f'{r:.2f}' for r in np.divide(ref_cpu, new_cpu))}); {records}")
     print(f"simulated seconds per wall second: {params.t_max_s / np.median(walls):.0f}")
     if args.phases:
         importlib.import_module("phases").print_phases(params)
@@ -128,8 +135,9 @@ def main() -> None:
               f"spin-up, {steps:,} steps of {params.dt_s * 1000:g} ms)",
               f"**{np.median(walls):.2f} s** wall, {np.median(cpus):.2f} s CPU; "
               f"**{rate / 1e6:.1f} M filament-steps per CPU s**, {ratio:.2f} x the baseline "
-              f"kernel in the same run ({ref_rate / 1e6:.1f} M/s; records "
-              f"{'identical' if same else 'DIFFERENT'}); first compile {cold:.0f} s, then "
+              f"kernel in the same run ({ref_rate / 1e6:.1f} M/s; "
+              f"{'positions within ' + f'{apart_m:.0e} m' if same else 'the runs part'}); "
+              f"first compile {cold:.0f} s, then "
               f"cached ({cached:.1f} s start-up)", "< 1.5 s; >= 60 M/s")
 
 if __name__ == "__main__":

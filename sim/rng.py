@@ -104,11 +104,18 @@ def normal_pairs(s, ex, ey, scratch, n):
     """``ex[:n]``, ``ey[:n]`` = ``n`` successive :func:`normal_pair` draws, bit for bit, with
     ``s`` advanced as far; ``scratch`` (a row at least ``n`` long) is work space.
 
-    The candidates are drawn first, with the state in registers and the accepted points
-    kept without a branch; the scaling runs over the accepted points in a loop of its own
-    (:func:`_scale_points`).
+    The accepted points are drawn first (:func:`candidates`), then scaled in a loop of
+    their own (:func:`scale_points`).
     """
-    r2 = scratch[0]
+    candidates(s, ex, ey, scratch[0], n)
+    scale_points(ex, ey, scratch[0], n)
+
+
+@numba.njit(cache=True)
+def candidates(s, ex, ey, r2, n):
+    """The first ``n`` points the polar method accepts into ``ex``, ``ey``, their ``a^2 +
+    b^2`` into ``r2``, with ``s`` advanced as far: the state in registers, every candidate
+    stored and the accepted ones kept without a branch."""
     s0, s1, s2, s3 = s[0], s[1], s[2], s[3]
     m = 0
     while m < n:
@@ -119,11 +126,10 @@ def normal_pairs(s, ex, ey, scratch, n):
         r2[m] = q
         m += (q > 0.0) & (q < 1.0)
     s[0], s[1], s[2], s[3] = s0, s1, s2, s3
-    _scale_points(ex, ey, r2, n)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _scale_points(ex, ey, r2, n):
+def scale_points(ex, ey, r2, n):
     """Scale the accepted points ``(ex, ey)`` by :func:`_polar_factor`.  Every ``r2`` is in
     (0, 1), so the divisions need no zero check: numpy's error model drops it, and the
     loop vectorises (logarithm, division and square root included)."""
