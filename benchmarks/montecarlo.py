@@ -23,6 +23,9 @@ from dataclasses import replace
 from pathlib import Path
 
 SEED0 = 500_000  # away from the seeds of the reported campaign (0-999)
+BASELINE = ("3.6 min", "02eb738")
+"""The projection before the kernels' own logarithm and the flat flow loop, on a quiet
+machine (docs/results.md), and its commit: printed beside this run's."""
 HERE = Path(__file__).resolve().parent
 
 
@@ -76,7 +79,8 @@ def main() -> None:
     cpu_s = (fixed_cpu + (runs_cpu - fixed_cpu) * 1000 / args.runs) / args.workers
     print(f"CPU: fixed {fixed_cpu:.1f} s, {args.runs} runs {runs_cpu:.1f} s; projected "
           f"1000-run campaign on {args.workers} idle cores: {cpu_s:.0f} s = "
-          f"{cpu_s / 60:.1f} min (target <= 2 min); load average "
+          f"{cpu_s / 60:.1f} min (target <= 2 min; baseline {BASELINE[0]} at {BASELINE[1]} on "
+          "a quiet machine); load average "
           f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}")
     print_row(f"`montecarlo.py --workers {args.workers}`: {args.runs} runs with the paper's "
               "parameters", f"{args.runs} runs {wall_s:.1f} s wall, {runs_cpu:.1f} s CPU: "

@@ -5,8 +5,8 @@ one 500 s simulated run in < 1.5 s).  The cold compile is measured in a child
 process with an empty numba cache directory; the rest in this process after a
 warm-up.  Each seed's kernel runs twice, in turn with the baseline kernel of
 ``benchmarks/simref.py`` (the filament step one at a time, libm's logarithm) on the same
-inputs: their CPU times, the ratio and how far apart their step records are (the same
-runs up to the last bits of the logarithms) are printed (a shared machine's load moves
+inputs: their CPU times, the ratio and how far apart their fluorometer records are (the
+same runs up to the last bits of the logarithms) are printed (a shared machine's load moves
 both alike).  ``--phases`` adds the cost of each phase of
 a step, measured alone on a plume in its steady state (``phases.py``).
 Usage: ``.venv/bin/python benchmarks/sim.py [--runs 5] [--phases]``.
@@ -42,12 +42,12 @@ def _sim():
 def _kernels(params, seeds) -> tuple[list[float], list[float], list[int], bool, float]:
     """CPU seconds of the library's kernel and of the baseline on each seed's inputs (in
     turn), the filament-steps of each, whether every run has as many steps and
-    filament-steps in both, and the largest difference of the vehicle's position (m)
-    between their step records (the baseline's filaments take libm's logarithm)."""
+    filament-steps in both, and the largest difference of the fluorometer (V) between
+    their step records (the baseline's filaments take libm's logarithm)."""
     kernel = importlib.import_module("cptlogs.sim.kernel")
     args_of = importlib.import_module("cptlogs.sim.run").kernel_args
     reference = importlib.import_module("simref").reference_kernel
-    new_cpu, ref_cpu, work, same, apart_m = [], [], [], True, 0.0
+    new_cpu, ref_cpu, work, same, apart_v = [], [], [], True, 0.0
     for seed in seeds:
         cpu = time.process_time()
         out = kernel.run_kernel(*args_of(params, np.random.default_rng(seed), observe=True))
@@ -59,9 +59,8 @@ def _kernels(params, seeds) -> tuple[list[float], list[float], list[int], bool, 
         work.append(out.filament_steps)
         same &= n_steps == out.n_steps and ref_work == out.filament_steps
         k = min(n_steps, out.n_steps)
-        apart_m = max(apart_m, float(np.max(np.hypot(rec["x_m"][:k] - out.rec["x_m"][:k],
-                                                     rec["y_m"][:k] - out.rec["y_m"][:k]))))
-    return new_cpu, ref_cpu, work, same, apart_m
+        apart_v = max(apart_v, float(np.max(np.abs(rec["chem_v"][:k] - out.rec["chem_v"][:k]))))
+    return new_cpu, ref_cpu, work, same, apart_v
 
 
 def _child_s(env: dict[str, str] | None = None) -> float:
@@ -112,13 +111,13 @@ def main() -> None:
         run(params, seed, observe=True)
         walls.append(time.perf_counter() - start)
         cpus.append(time.process_time() - cpu)
-    new_cpu, ref_cpu, work, same, apart_m = _kernels(params, range(args.runs))
+    new_cpu, ref_cpu, work, same, apart_v = _kernels(params, range(args.runs))
     rate = np.median(np.divide(work, new_cpu))
     ref_rate = np.median(np.divide(work, ref_cpu))
     ratio = np.median(np.divide(ref_cpu, new_cpu))
     steps = round((params.spinup_s + params.t_max_s) / params.dt_s)
-    records = (f"the same steps and filament-steps, positions at most {apart_m:.1e} m apart "
-               "(the baseline's filaments take libm's logarithm)" if same
+    records = (f"the same steps and filament-steps, the fluorometer at most {apart_v:.1e} V "
+               "apart (the baseline's filaments take libm's logarithm)" if same
                else "the runs part (a comparison flipped by a last bit: other steps)")
     print(f"500 s run (+{params.spinup_s:g} s spin-up, {steps} steps of {params.dt_s} s, "
           f"observe mode, {args.runs} seeds): median {np.median(walls):.2f} s wall, "
@@ -136,7 +135,7 @@ def main() -> None:
               f"**{np.median(walls):.2f} s** wall, {np.median(cpus):.2f} s CPU; "
               f"**{rate / 1e6:.1f} M filament-steps per CPU s**, {ratio:.2f} x the baseline "
               f"kernel in the same run ({ref_rate / 1e6:.1f} M/s; "
-              f"{'positions within ' + f'{apart_m:.0e} m' if same else 'the runs part'}); "
+              f"{'fluorometer within ' + f'{apart_v:.0e} V' if same else 'the runs part'}); "
               f"first compile {cold:.0f} s, then "
               f"cached ({cached:.1f} s start-up)", "< 1.5 s; >= 60 M/s")
 
