@@ -2,6 +2,10 @@
 
 import json
 import logging
+import subprocess
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +23,27 @@ from cptlogs.jit.cache import COMPILE_TIMES, announce_compiling
 T0_NS = 1_700_000_000_000_000_000
 CLI_MAIN = "from cptlogs.cli.main import main; main()"
 """The command line in a fresh process, as a user runs it (``python -c CLI_MAIN ARGS``)."""
+
+
+def wait_while_running(proc: subprocess.Popen, done: Callable[[], bool],
+                       timeout_s: float = 120.0) -> None:
+    """Poll ``done()`` until it holds; fail if ``proc`` ends or ``timeout_s`` passes first
+    (a hung or dead process), with what it printed."""
+    deadline = time.monotonic() + timeout_s
+    while not done():
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+        time.sleep(0.05)
+
+
+@contextmanager
+def reaped(proc: subprocess.Popen) -> Iterator[subprocess.Popen]:
+    """``proc``, killed and reaped at the end if it is still running (a failed test)."""
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
 
 
 @pytest.fixture(autouse=True)

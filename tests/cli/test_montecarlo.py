@@ -5,7 +5,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from dataclasses import replace
 
 import pandas as pd
@@ -16,7 +15,7 @@ from cptlogs import Mission
 from cptlogs.cli.main import cli
 from cptlogs.sim.montecarlo import LocalExecutor, run_campaign
 from cptlogs.sim.params import load_params
-from tests.conftest import CLI_MAIN
+from tests.conftest import CLI_MAIN, reaped, wait_while_running
 
 PARAMS_TOML = """\
 t_max_s = 150.0
@@ -131,18 +130,11 @@ def test_ctrl_c_keeps_finished_runs_and_the_same_command_resumes(tmp_path, param
     proc = subprocess.Popen([sys.executable, "-c", CLI_MAIN, *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
-    try:
-        deadline = time.monotonic() + 120
-        while len(finished_runs(out)) < 2:
-            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
-            time.sleep(0.05)
+    with reaped(proc):
+        wait_while_running(proc, lambda: len(finished_runs(out)) >= 2)
         finished_at_signal = finished_runs(out)
         os.killpg(proc.pid, signal.SIGINT)
         _, stderr = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
     assert proc.returncode == 130, stderr
     assert "rerun the same command to resume" in stderr
     kept = set(pd.read_parquet(out / "parts")["seed"])

@@ -10,13 +10,13 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 
 from cptlogs.cli.main import cli
+from tests.conftest import CLI_MAIN, reaped, wait_while_running
 
 DUCK = Path(__file__).parents[2] / "data_samples" / "duck_mission.mcap"
 
@@ -90,7 +90,6 @@ def test_json_lines_with_verbose_are_one_object_per_event(tmp_path):
     assert kinds[-1] == "end" and kinds.count("declaration") == 1
 
 
-CLI_MAIN = "from cptlogs.cli.main import main; main()"
 PAUSED_WRITE = """
 import os, sys, time
 from pathlib import Path
@@ -175,21 +174,14 @@ def test_a_second_ctrl_c_stops_the_final_ingest_and_writes_nothing(tmp_path):
                             stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "WATCH_READY": str(ready),
                                  "PYTHONUNBUFFERED": "1"})
-    try:
+    with reaped(proc):
         first = proc.stdout.readline()  # an event: the watch is following the log
         assert first, proc.communicate()
         proc.send_signal(signal.SIGINT)  # the first Ctrl-C: the end begins
-        deadline = time.monotonic() + 120
-        while not ready.exists():
-            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
-            time.sleep(0.05)
+        wait_while_running(proc, ready.exists)
         assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".m.")]  # writing
         proc.send_signal(signal.SIGINT)  # the second, during the final ingest
         _, stderr = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
     assert proc.returncode == 130, stderr
     assert stderr.splitlines()[-1] == (f"interrupted: the finished files were not ingested; "
                                        f"{out} was not written")
