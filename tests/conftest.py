@@ -2,6 +2,7 @@
 
 import json
 import logging
+import signal
 import subprocess
 import time
 from collections.abc import Callable, Iterator
@@ -31,8 +32,17 @@ def wait_while_running(proc: subprocess.Popen, done: Callable[[], bool],
     (a hung or dead process), with what it printed."""
     deadline = time.monotonic() + timeout_s
     while not done():
-        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            raise AssertionError(proc.communicate())
         time.sleep(0.05)
+
+
+def ctrl_c_default() -> None:
+    """``preexec_fn`` of a process a test sends SIGINT to: SIGINT's default action, which
+    Python turns into KeyboardInterrupt (a non-interactive shell starts its background
+    jobs, and so whatever they start, with SIGINT ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 @contextmanager

@@ -15,7 +15,7 @@ from cptlogs import Mission
 from cptlogs.cli.main import cli
 from cptlogs.sim.montecarlo import LocalExecutor, run_campaign
 from cptlogs.sim.params import load_params
-from tests.conftest import CLI_MAIN, reaped, wait_while_running
+from tests.conftest import CLI_MAIN, ctrl_c_default, reaped, wait_while_running
 
 PARAMS_TOML = """\
 t_max_s = 150.0
@@ -129,7 +129,8 @@ def test_ctrl_c_keeps_finished_runs_and_the_same_command_resumes(tmp_path, param
     # a session of its own: SIGINT to its process group is a terminal's Ctrl-C
     proc = subprocess.Popen([sys.executable, "-c", CLI_MAIN, *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True,
+                            preexec_fn=ctrl_c_default)
     with reaped(proc):
         wait_while_running(proc, lambda: len(finished_runs(out)) >= 2)
         finished_at_signal = finished_runs(out)

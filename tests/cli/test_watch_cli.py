@@ -16,7 +16,7 @@ import pytest
 from click.testing import CliRunner
 
 from cptlogs.cli.main import cli
-from tests.conftest import CLI_MAIN, reaped, wait_while_running
+from tests.conftest import CLI_MAIN, ctrl_c_default, reaped, wait_while_running
 
 DUCK = Path(__file__).parents[2] / "data_samples" / "duck_mission.mcap"
 
@@ -171,7 +171,7 @@ def test_a_second_ctrl_c_stops_the_final_ingest_and_writes_nothing(tmp_path):
     out, ready = tmp_path / "m", tmp_path / "ready"
     proc = subprocess.Popen([sys.executable, "-c", PAUSED_WRITE, "watch", str(log),
                              "-o", str(out)], stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True,
+                            stderr=subprocess.PIPE, text=True, preexec_fn=ctrl_c_default,
                             env={**os.environ, "WATCH_READY": str(ready),
                                  "PYTHONUNBUFFERED": "1"})
     with reaped(proc):

@@ -19,7 +19,7 @@ from click.testing import CliRunner
 
 from cptlogs.cli.main import cli
 from cptlogs.ingest import ingest
-from tests.conftest import CLI_MAIN
+from tests.conftest import CLI_MAIN, ctrl_c_default
 from tests.cptlogs.watch.cases import (
     SIM_OPTIONS,
     SIM_ORIGIN,
@@ -94,7 +94,8 @@ class Lines:
 def start_watch(log: Path, output: Path, *args: str) -> tuple[subprocess.Popen, Lines]:
     proc = subprocess.Popen([sys.executable, "-c", CLI_MAIN, "watch", str(log), *WATCH, *args,
                              "-o", str(output)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, cwd=ROOT)
+                            stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                            preexec_fn=ctrl_c_default)
     return proc, Lines(proc.stdout)
 
 
