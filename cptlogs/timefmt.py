@@ -92,7 +92,8 @@ def to_utc_series(t_ns: np.ndarray) -> "pd.Series":
     """A pandas datetime64[ns, UTC] series of int64 nanosecond times."""
     import pandas as pd
 
-    return pd.Series(pd.to_datetime(np.asarray(t_ns, dtype=np.int64), unit="ns", utc=True))
+    ns = np.asarray(t_ns, dtype=np.int64).view("datetime64[ns]")
+    return pd.Series(pd.DatetimeIndex(ns).tz_localize("UTC"))
 
 
 def series_ns(times: "pd.Series") -> np.ndarray:

@@ -331,31 +331,48 @@ def normalise_table(stream: str, df: "pd.DataFrame") -> "pd.DataFrame":
     unknown = sorted(set(df.columns) - {c.name for c in specs})
     if unknown:
         raise DatasetError(f"{stream} table has unknown columns {unknown}")
-    out = {}
-    for spec in specs:
-        if spec.name == "time":
-            out["time"] = df["time"] if is_utc_ns(df["time"]) else pd.to_datetime(
-                df["time"], utc=True).dt.as_unit("ns")
-        elif spec.type == pa.string() and spec.nullable:
-            values = df[spec.name] if spec.name in df.columns else None
-            out[spec.name] = pd.Series(values, index=df.index, dtype="str")
-        elif spec.type == pa.string():
-            out[spec.name] = df[spec.name].astype("str")
-        elif not spec.nullable and not pa.types.is_floating(spec.type):
-            out[spec.name] = df[spec.name].to_numpy().astype(spec.type.to_pandas_dtype())
-        else:
-            values = df[spec.name] if spec.name in df.columns else np.nan
-            out[spec.name] = pd.Series(values, index=df.index, dtype="float64")
-    table = pd.DataFrame(out)
-    return table.sort_values("time", kind="stable").reset_index(drop=True)
+    out = {spec.name: _column(spec, df) for spec in specs}
+    table = pd.DataFrame(out, index=pd.RangeIndex(len(df)))
+    ns = np.asarray(out["time"].asi8)
+    if len(ns) and (ns[0] == np.iinfo(np.int64).min or np.any(np.diff(ns) < 0)):
+        table = table.sort_values("time", kind="stable").reset_index(drop=True)
+    return table
+
+
+def _column(spec: Any, df: "pd.DataFrame") -> Any:
+    """One column of :func:`normalise_table` as an array of the column's type (``df``'s
+    own values when they have it already; NaN or null when an optional one is absent)."""
+    import pandas as pd
+
+    if spec.name == "time":
+        times = df["time"] if is_utc_ns(df["time"]) else pd.to_datetime(
+            df["time"], utc=True).dt.as_unit("ns")
+        return times.array
+    if spec.type == pa.string() and spec.nullable:
+        values = df[spec.name] if spec.name in df.columns else None
+        return pd.Series(values, index=df.index, dtype="str").array
+    if spec.type == pa.string():
+        return df[spec.name].astype("str").array
+    if not spec.nullable and not pa.types.is_floating(spec.type):
+        return df[spec.name].to_numpy().astype(spec.type.to_pandas_dtype())
+    if spec.name in df.columns and df[spec.name].dtype == np.float64:
+        return df[spec.name].to_numpy()
+    values = df[spec.name] if spec.name in df.columns else np.nan
+    return pd.Series(values, index=df.index, dtype="float64").to_numpy()
 
 
 def to_arrow(stream: str, df: "pd.DataFrame", chem_units: str | None = None) -> pa.Table:
     """The Arrow table of a normalised stream DataFrame, with the documented schema
     (field metadata: units, CF names; ``chem_units`` is the chem value's unit)."""
     schema = arrow_schema(stream, chem_units)
-    arrays = [pa.array(df[f.name], type=f.type, from_pandas=True) for f in schema]
+    arrays = [pa.array(_plain(df[f.name]), type=f.type, from_pandas=True) for f in schema]
     return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def _plain(column: "pd.Series") -> Any:
+    """A float64 column's NumPy values (what Arrow reads fastest, NaN null alike), else
+    the column itself."""
+    return column.to_numpy() if column.dtype == np.float64 else column
 
 
 def read_table(path: Path, stream: str, format_version: str = FORMAT) -> pa.Table:

@@ -11,6 +11,7 @@ The byte layout is ``cptlogs.ingest.alogscan``'s.
 
 import logging
 from dataclasses import dataclass, replace
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -98,10 +99,16 @@ def _nav_spec(specs: list[StreamSpec]) -> StreamSpec | None:
 
 def alog_specs(profile: Profile) -> list[StreamSpec]:
     """The stream specs for an alog: the profile's, ``moos-nav``'s for streams it does not name."""
-    default = load_profile(shipped_profiles()[DEFAULT_PROFILE])
     return [spec if spec.from_profile else fallback
-            for spec, fallback in zip(profile.specs(), default.specs(), strict=True)
+            for spec, fallback in zip(profile.specs(), _default_specs(), strict=True)
             if not (spec.from_profile and spec.file and not spec.topic)]
+
+
+@cache
+def _default_specs() -> tuple[StreamSpec, ...]:
+    """The stream specs of the shipped ``moos-nav`` profile (a file of the package, read
+    once: every poll of ``cptlogs watch`` reads an alog)."""
+    return tuple(load_profile(shipped_profiles()[DEFAULT_PROFILE]).specs())
 
 
 def _variables(spec: StreamSpec) -> list[str]:

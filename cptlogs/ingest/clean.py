@@ -44,14 +44,19 @@ def clean_stream(stream: str, raw: pd.DataFrame, offset_s: float = 0.0,
         wanted = " or ".join("/".join(group) for group in CORE[stream])
         raise IngestError(f"{stream}: none of the {len(raw)} rows read has a finite {wanted}; "
                           f"check the field mapping and the profile's [{stream}] keys")
-    df = df[keep].reset_index(drop=True)
-    df["time_ns"] = shifted_times(df["time_ns"].to_numpy(), offset_s, stream, time_from)
-    nulled = _null_non_finite(df)
+    if not keep.all():
+        df = df[keep].reset_index(drop=True)
     t = df["time_ns"].to_numpy()
+    shifted = shifted_times(t, offset_s, stream, time_from)
+    if shifted is not t:
+        df["time_ns"] = t = shifted
+    nulled = _null_non_finite(df)
     out_of_order = int(np.count_nonzero(np.diff(t) < 0))
-    df = df.sort_values("time_ns", kind="stable").reset_index(drop=True)
+    if out_of_order:
+        df = df.sort_values("time_ns", kind="stable").reset_index(drop=True)
     dup = _exact_duplicates(df)
-    df = df[~dup].reset_index(drop=True)
+    if dup.any():
+        df = df[~dup].reset_index(drop=True)
     report = CleanReport(stream, len(raw), len(df), out_of_order, int(dup.sum()),
                          int((~keep).sum()), nulled)
     return df, report

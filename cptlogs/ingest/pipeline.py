@@ -229,8 +229,8 @@ def _clean_streams(datas: list[InputData], profile: Profile
 
 
 def _input_report(path: Path, fmt: str, data: InputData, profile: Profile) -> InputReport:
-    spans = {name: (len(t), int(t["time_ns"].min()), int(t["time_ns"].max()))
-             for name, t in data.streams.items() if len(t)}
+    times = {name: t["time_ns"].to_numpy() for name, t in data.streams.items() if len(t)}
+    spans = {name: (len(t), int(t.min()), int(t.max())) for name, t in times.items()}
     columns = {name: tuple(c for c in t.columns if c != "time_ns")
                for name, t in data.streams.items() if name in spans}
     fields = {s.stream: dict(s.fields) for s in profile.specs()
@@ -366,20 +366,23 @@ def _fill(nav: pd.DataFrame, targets: tuple[str, str], sources: tuple[str, str],
     """Set ``targets`` from ``transform(*sources)`` in the rows where they are missing."""
     if not set(sources) <= set(nav.columns):
         return
-    for name in targets:
-        if name not in nav:
-            nav[name] = np.nan
-    rows = (nav[list(targets)].isna().any(axis=1) & nav[list(sources)].notna().all(axis=1))
+    filled = [nav[name].to_numpy(dtype=float, copy=True) if name in nav
+              else np.full(len(nav), np.nan) for name in targets]
+    given = [nav[name].to_numpy() for name in sources]
+    rows = (np.isnan(filled[0]) | np.isnan(filled[1])) & pd.notna(given[0]) & pd.notna(given[1])
     if rows.any():
-        values = transform(nav.loc[rows, sources[0]], nav.loc[rows, sources[1]])
-        for name, value in zip(targets, values, strict=True):
-            nav.loc[rows, name] = value
+        values = transform(given[0][rows], given[1][rows])
+        for column, value in zip(filled, values, strict=True):
+            column[rows] = value
+    for name, column in zip(targets, filled, strict=True):
+        nav[name] = column
 
 
 def _dataset_table(raw: pd.DataFrame) -> pd.DataFrame:
-    table = raw.drop(columns="time_ns")
-    table.insert(0, "time", to_utc_series(raw["time_ns"].to_numpy()))
-    return table
+    """``raw`` with ``time`` (UTC) first in place of ``time_ns``."""
+    times = to_utc_series(raw["time_ns"].to_numpy()).array
+    return pd.DataFrame({"time": times, **{c: raw[c].array for c in raw.columns
+                                           if c != "time_ns"}}, index=raw.index)
 
 
 def _chem_info(meta: dict, profile: Profile) -> ChemInfo:

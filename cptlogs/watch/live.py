@@ -29,6 +29,7 @@ from cptlogs.errors import CptlogsError
 from cptlogs.ingest import IngestResult, ingest
 from cptlogs.ingest.clock import check_distinct
 from cptlogs.ingest.pipeline import as_input_paths
+from cptlogs.ingest.profile import Profile, as_profile
 from cptlogs.replay.lcdp import REQUIRED_STREAMS
 from cptlogs.watch.tail import Poll, TailedPath
 from cptlogs.watch.window import Windows
@@ -97,6 +98,8 @@ class LiveInputs:
         self.windows = Windows(self.copies, self.folder / "window")
         self.whole_ingests = 0
         """How many snapshots ingested the whole copies."""
+        self.profile: Profile | None = None
+        """The profile option resolved (read once, on the first snapshot that ingests)."""
 
     def __enter__(self) -> "LiveInputs":
         return self
@@ -143,9 +146,12 @@ class LiveInputs:
     def _ingest(self, paths: list[Path], **pinned: Any) -> IngestResult:
         """``ingest`` of ``paths`` (the copies, or their windows), quietly, the options
         replaced by ``pinned``, its mission naming the real inputs."""
+        if self.profile is None:
+            self.profile = as_profile(self.options.profile)
         with quiet():
             return self._named(ingest(paths, None, **{
-                **self.options.kwargs(self.offsets, live=True), **pinned}))
+                **self.options.kwargs(self.offsets, live=True), "profile": self.profile,
+                **pinned}))
 
     def _window(self, settled: Settled) -> Snapshot | None:
         """The snapshot of a window over ``settled`` (None: take the whole copies)."""
