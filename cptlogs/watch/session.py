@@ -12,6 +12,7 @@ the horizon changed (the log's origin or threshold arrived, a file was replaced)
 ones follow.
 """
 
+import functools
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -209,7 +210,8 @@ class Watch:
             return
         self.waiting = None
         if snapshot.window and carried is not None:
-            live = continue_replay(carried, mission, horizon, self.live.whole)
+            # one whole ingest per snapshot, however many live views ask for it
+            live = continue_replay(carried, mission, horizon, functools.cache(self.live.whole))
         else:
             method, params = self.declarer(mission)
             check_online(method)
