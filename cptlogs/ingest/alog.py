@@ -92,6 +92,16 @@ class AlogReader:
             streams=streams, notes=notes, order=_order(line_ns, found))
 
 
+def variable_streams(profile: Profile) -> dict[str, frozenset[str]]:
+    """The streams each MOOS variable read from an alog feeds, under ``profile``: a
+    variable not named here changes no row."""
+    streams: dict[str, set[str]] = {}
+    for spec in alog_specs(profile):
+        for name in _variables(spec):
+            streams.setdefault(name, set()).add(spec.stream)
+    return {name: frozenset(s) for name, s in streams.items()}
+
+
 def _nav_spec(specs: list[StreamSpec]) -> StreamSpec | None:
     """The nav spec among ``specs`` (None when a profile gave nav a CSV file)."""
     return next((s for s in specs if s.stream == "nav"), None)

@@ -8,8 +8,11 @@ the furthest one is no longer waited for (the step then holds its last value, as
 ``Mission.position_at`` does past a stream's end); without ``max_lag_s`` the gate waits
 for it until the watch ends.  Either way a stream that far behind (or
 :data:`SILENT_S` without ``max_lag_s``) is reported once, and again when it catches up.
+:meth:`LagGate.still` tells, from new records' times and streams alone, that they leave
+the horizon and the notices where they are.
 """
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from cptlogs.dataset import Mission
@@ -23,10 +26,14 @@ SILENT_S = 60.0
 
 @dataclass
 class LagGate:
-    """The gate's state between snapshots: the streams reported behind."""
+    """The gate's state between snapshots: the streams reported behind, and what the
+    last :meth:`horizon` saw: each stream's last time and the horizon (ns since the
+    epoch)."""
 
     max_lag_s: float | None = None
     behind: set[str] = field(default_factory=set)
+    last_ns: dict[str, int] = field(default_factory=dict)
+    horizon_ns: int | None = None
 
     def horizon(self, mission: Mission) -> tuple[int | None, list[str]]:
         """The last time (int64 ns since the epoch) up to which every stream waited for
@@ -34,10 +41,11 @@ class LagGate:
         of streams falling behind or catching up."""
         last = {s: int(mission.column(s, "time")[-1]) for s in REQUIRED_STREAMS
                 if s in mission.streams and len(mission.table(s))}
+        self.last_ns, self.horizon_ns = last, None
         if len(last) < len(REQUIRED_STREAMS):
             return None, []
         lead = max(last, key=lambda s: last[s])
-        limit = SILENT_S if self.max_lag_s is None else self.max_lag_s
+        limit = self._limit_s()
         notices = []
         for stream, t in last.items():
             lag_s = (last[lead] - t) / NS_PER_S
@@ -53,4 +61,24 @@ class LagGate:
                 notices.append(f"{stream} caught up")
         waited = [t for s, t in last.items()
                   if self.max_lag_s is None or s not in self.behind]
-        return min(waited), notices
+        self.horizon_ns = min(waited)
+        return self.horizon_ns, notices
+
+    def still(self, records: Iterable[tuple[int, frozenset[str]]]) -> bool:
+        """Whether records at these times (int64 ns since the epoch), each feeding these
+        streams, appended after those the last :meth:`horizon` saw, leave its horizon
+        and notices as they are: each feeds only streams whose last time is past the
+        horizon and that are not behind (so not the behaviour log, whose changes are
+        reported as they arrive), and none lies so far ahead that a stream would fall
+        behind."""
+        if self.horizon_ns is None:
+            return False
+        horizon, limit = self.horizon_ns, self._limit_s()
+        free = {s for s, t in self.last_ns.items() if t > horizon and s not in self.behind}
+        slowest = min(t for s, t in self.last_ns.items() if s not in self.behind)
+        return all(streams <= free and (t_ns - slowest) / NS_PER_S <= limit
+                   for t_ns, streams in records)
+
+    def _limit_s(self) -> float:
+        """How far behind (s, log time) a stream is reported."""
+        return SILENT_S if self.max_lag_s is None else self.max_lag_s

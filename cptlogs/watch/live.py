@@ -8,13 +8,16 @@ declared live is what ``declare`` gives on an ingest of the same bytes; the snap
 mission names the real inputs, not the copies.  Given the settled past
 (:class:`Settled`), a snapshot ingests only a window of the copies
 (:mod:`cptlogs.watch.window`) with the past's basis pinned (origin, mission id, ``t0``),
-and falls back to the whole copies when the window does not read as they would.  A
+and falls back to the whole copies when the window does not read as they would;
+:meth:`LiveInputs.news` tells, without an ingest, what the copies' lines gained since
+the last snapshot feed (the streams of each line, by the reader's mapping).  A
 snapshot that does not ingest yet (a stream still missing, a file still empty) is not
 an error while the logs grow: its one-line reason, naming the real inputs, is kept.
 :meth:`LiveInputs.final` ingests the real files themselves once the watch ends.
 """
 
 import logging
+import math
 import shutil
 import tempfile
 from collections.abc import Iterator, Mapping, Sequence
@@ -27,6 +30,8 @@ from cptlogs.dataset import Mission
 from cptlogs.dataset.meta import MissionMeta
 from cptlogs.errors import CptlogsError
 from cptlogs.ingest import IngestResult, ingest
+from cptlogs.ingest.alog import MAX_OFFSET_S, variable_streams
+from cptlogs.ingest.alogscan import head_text, logstart_ns
 from cptlogs.ingest.clock import check_distinct
 from cptlogs.ingest.pipeline import as_input_paths
 from cptlogs.ingest.profile import Profile, as_profile
@@ -139,6 +144,26 @@ class LiveInputs:
         self.windows.settled(result, whole=True)
         return Snapshot(result)
 
+    def news(self) -> list[tuple[int, frozenset[str]]] | None:
+        """Each line the copies gained since the last snapshot that the reader reads: its
+        time (int64 ns since the epoch) and the streams its variable feeds.  ``None``
+        when that cannot be told: the last snapshot was not of plain alogs that a window
+        follows, or a line is not a plain ``TIME VARIABLE SOURCE`` line in time order
+        from a source the snapshot pinned (its ingest may then differ)."""
+        windows = self.windows
+        if windows.pinned is None or not windows.checkpoints or self.profile is None:
+            return None
+        streams = variable_streams(self.profile)
+        last = windows.checkpoints[-1]
+        news: list[tuple[int, frozenset[str]]] = []
+        for copy, size, last_ns, order in zip(self.copies, last.sizes, last.last_ns,
+                                              windows.pinned, strict=True):
+            gained = _lines(copy, size, last_ns, set(order.sources), streams)
+            if gained is None:
+                return None
+            news += gained
+        return news
+
     def whole(self) -> Mission:
         """The mission of the whole copies as they stand (an ingest of all they hold)."""
         return self._ingest(self.copies).mission
@@ -193,6 +218,37 @@ class LiveInputs:
         for path, copy in zip(self.paths, self.copies, strict=True):
             text = text.replace(str(copy), str(path))
         return text
+
+
+def _lines(copy: Path, size: int, last_ns: int, sources: set[tuple[str, str]],
+           streams: dict[str, frozenset[str]]) -> list[tuple[int, frozenset[str]]] | None:
+    """The lines of the alog ``copy`` after its first ``size`` bytes whose variable
+    feeds ``streams``, as (time, streams); ``None`` unless every line is a plain line
+    at or after the one before it (``last_ns`` before the first) and each variable read
+    comes from its pinned source (``sources``: its (variable, app) pairs)."""
+    start_ns = logstart_ns(head_text(copy), copy)
+    with open(copy, "rb") as f:
+        f.seek(size)
+        data = f.read()
+    out = []
+    for line in data.splitlines():
+        words = line.split(None, 3)
+        try:
+            seconds = float(words[0]) if len(words) >= 3 else math.nan
+        except ValueError:
+            return None
+        if not abs(seconds) < MAX_OFFSET_S:
+            return None
+        t_ns = start_ns + round(seconds * 1e9)
+        if t_ns < last_ns:
+            return None
+        last_ns = t_ns
+        name = words[1].decode("utf-8", "replace")
+        if name in streams:
+            if (name, words[2].decode("utf-8", "replace")) not in sources:
+                return None
+            out.append((t_ns, streams[name]))
+    return out
 
 
 def _copy_key(key: str, paths: list[Path], copies: list[Path]) -> str:

@@ -61,7 +61,7 @@ class WatchParams:
 
     idle_s: float | None = None
     max_lag_s: float | None = None
-    poll_s: float = 0.5
+    poll_s: float = 0.25
     silent_s: float = 30.0
     verbose: bool = False
 
@@ -138,9 +138,22 @@ class Watch:
         if any(p.added or p.restarts for p in polls):
             windowed = not any(p.restarts for p in polls) and (
                 self.params.max_lag_s is None or not self.gate.behind)
-            self._update(self.live.snapshot(self.settled if windowed else None))
+            if not (windowed and self._still()):
+                self._update(self.live.snapshot(self.settled if windowed else None))
         idle = self.params.idle_s
         return idle is None or now - self.last_growth < idle
+
+    def _still(self) -> bool:
+        """Whether the lines read since the last snapshot leave what is reported as it
+        is, so that this poll ingests nothing (they are ingested with the first poll
+        that can change it): after a declared snapshot, the lines the copies gained are
+        known (:meth:`LiveInputs.news`) and cannot move the lag gate's horizon or its
+        notices (:meth:`LagGate.still`).  Never with live views: they show the log as
+        it stands."""
+        if self.sinks or self.carried is None:
+            return False
+        news = self.live.news()
+        return news is not None and self.gate.still(news)
 
     def _silence(self, now: float) -> None:
         """Say once when an input that grew has not grown for ``silent_s`` while another

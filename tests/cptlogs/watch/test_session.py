@@ -185,7 +185,7 @@ def test_ctrl_c_ends_the_watch_with_the_dataset(tmp_path):
 
     with Watch([live], events.append, output=tmp_path / "m", clock=FakeClock()) as watch:
         result = watch.run(sleep=sleep)
-    assert naps == [0.5, 0.5, 0.5]
+    assert naps == [0.25, 0.25, 0.25]  # the default poll (docs/watch.md)
     assert events[-1].kind == "end" and events[-1].doc["reason"] == "interrupted"
     assert result.path == tmp_path / "m" and Mission.open(tmp_path / "m").streams
 

@@ -1,0 +1,158 @@
+"""A poll whose new lines cannot move the horizon ingests nothing, and reports nothing
+less: the lag gate's :meth:`~cptlogs.watch.gate.LagGate.still` checked against the
+horizon it then gives, and a watch that skips such polls checked poll by poll against
+one that ingests at every poll."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cptlogs.dataset import Mission
+from cptlogs.watch.gate import REQUIRED_STREAMS, LagGate
+from cptlogs.watch.live import IngestOptions
+from cptlogs.watch.session import Watch, WatchParams
+from tests.cptlogs.watch.cases import SIM_ORIGIN, FakeClock
+from tests.cptlogs.watch.chunks import write_in_chunks
+
+T0 = pd.Timestamp("2026-01-01T00:00:00Z")
+COLUMNS = {"nav": {"x_m": 0.0, "y_m": 0.0}, "flow": {"east_mps": 1.0, "north_mps": 0.0},
+           "chem": {"value": 0.0}}
+
+
+def _mission(times_s: dict[str, list[float]]) -> Mission:
+    tables = {s: pd.DataFrame({"time": [T0 + pd.Timedelta(seconds=t) for t in ts],
+                               **{c: [v] * len(ts) for c, v in COLUMNS[s].items()}})
+              for s, ts in times_s.items()}
+    return Mission.build("still", **tables)
+
+
+def _ns(seconds: float) -> int:
+    return T0.value + round(seconds * 1e9)
+
+
+@pytest.mark.parametrize("max_lag_s", [None, 8.0])
+def test_records_the_gate_calls_still_leave_its_horizon_and_notices(max_lag_s):
+    """Random streams' ends and random records appended after them: whenever ``still``
+    says yes, the horizon of the extended mission is the same and no notice comes; it
+    says yes for records of streams past the horizon, no for one at it."""
+    rng = np.random.default_rng(11)
+    said = {True: 0, False: 0}
+    for _ in range(40):
+        ends = {s: float(rng.integers(30, 42)) for s in REQUIRED_STREAMS}
+        times = {s: [0.0, end] for s, end in ends.items()}
+        gate = LagGate(max_lag_s)
+        horizon, _ = gate.horizon(_mission(times))
+        records = []
+        for _ in range(int(rng.integers(1, 4))):
+            stream = str(rng.choice(REQUIRED_STREAMS))
+            t_s = times[stream][-1] + float(rng.integers(0, 7))
+            times[stream].append(t_s)
+            records.append((_ns(t_s), frozenset({stream})))
+        still = gate.still(records)
+        said[still] += 1
+        after = LagGate(max_lag_s, set(gate.behind))
+        if still:
+            assert after.horizon(_mission(times)) == (horizon, [])
+        bounding = [s for s in REQUIRED_STREAMS if _ns(ends[s]) == horizon
+                    and s not in gate.behind]
+        if any(stream & set(bounding) for _, stream in records):
+            assert not still
+    assert said[True] > 5 and said[False] > 5
+
+
+def test_a_record_of_the_behaviour_log_or_an_unknown_horizon_is_never_still():
+    gate = LagGate()
+    assert not gate.still([(_ns(1), frozenset({"chem"}))])  # no horizon yet
+    gate.horizon(_mission({"nav": [0, 20], "flow": [0, 10], "chem": [0, 20]}))
+    assert gate.still([(_ns(21), frozenset({"chem"}))])
+    assert not gate.still([(_ns(21), frozenset({"behavior"}))])
+    assert not gate.still([(_ns(71), frozenset({"chem"}))])  # flow would fall 60 s behind
+
+
+class EveryPoll(Watch):
+    """A watch that ingests at every poll where a copy grew."""
+
+    def _still(self) -> bool:
+        return False
+
+
+def _polls(kind, log, tmp_path, seed, params):
+    """The events of each poll of a watch of ``log`` written in 60 pieces, and how many
+    polls ingested."""
+    polls, ingested = [[]], []
+    target = tmp_path / kind.__name__ / log.name
+    options = IngestOptions(profile="moos-nav", origin=SIM_ORIGIN)
+    with kind(target, polls[-1].append, ingest_options=options, params=params,
+              clock=FakeClock()) as watch:
+        snapshot = watch.live.snapshot
+
+        def counted(*args):
+            ingested.append(1)
+            return snapshot(*args)
+
+        watch.live.snapshot = counted
+
+        def step():
+            watch.emit = polls[-1].append
+            watch.step()
+            polls.append([])
+
+        write_in_chunks([(log, target)], np.random.default_rng(seed), 60, step)
+    return polls, len(ingested)
+
+
+@pytest.mark.parametrize("flow_until_s", [None, 12.0])
+def test_skipping_still_polls_reports_the_same_at_every_poll(simulated, tmp_path, flow_until_s):
+    """The first 25 s of a simulated alog (an LCDP and its evaluation; with
+    ``flow_until_s``, no flow after it and ``max_lag_s`` 5 s) written in pieces of
+    about 0.4 s of log: every poll reports exactly what a watch ingesting at every poll
+    reports, and fewer polls ingest."""
+    lines = simulated["alog"].read_bytes().splitlines(keepends=True)
+    kept = [line for line in lines if line.startswith(b"%") or (
+        float(line.split()[0]) <= 25.0 and not (
+            flow_until_s is not None and line.split()[1].startswith(b"CURRENT_")
+            and float(line.split()[0]) > flow_until_s))]
+    log = tmp_path / "first25.alog"
+    log.write_bytes(b"".join(kept))
+    params = WatchParams(verbose=True, max_lag_s=None if flow_until_s is None else 5.0)
+    skipping, n_skipping = _polls(Watch, log, tmp_path, 3, params)
+    every, n_every = _polls(EveryPoll, log, tmp_path, 3, params)
+    assert skipping == every
+    kinds = {e.kind for poll in every for e in poll}
+    assert {"lcdp", "evaluation", "hit"} <= kinds
+    assert ("lag" in kinds) is (flow_until_s is not None)
+    assert n_skipping < 0.8 * n_every
+
+
+HEADER = b"%% LOGSTART 1767225600.000\n"
+
+
+def _cycle(t_s: float, app: bytes = b"pNav") -> bytes:
+    return (f"{t_s:.3f} NAV_X ".encode() + app + b" 1.0\n" + f"{t_s:.3f} NAV_Y ".encode() + app
+            + f" 2.0\n{t_s:.3f} CURRENT_E iADCP 0.5\n{t_s:.3f} CURRENT_N iADCP 0.0\n"
+              f"{t_s:.3f} FLUOR_V iFluor 0.0\n".encode())
+
+
+@pytest.mark.parametrize(("gained", "expected"), [
+    (b"10.010 FLUOR_V iFluor 0.1\n10.020 DEPLOY pHelm true\n10.100 NAV_X pNav 1.5\n",
+     [(10.01, {"chem"}), (10.1, {"nav"})]),  # DEPLOY is read by no stream
+    (b"9.500 FLUOR_V iFluor 0.1\n", None),  # before the last line read
+    (b"10.010 NAV_X uSimMarine 1.5\n", None),  # not the app the snapshot took NAV_X from
+    (b"10.010 FLUOR_V\n", None),  # not TIME VARIABLE SOURCE
+    (b"ten FLUOR_V iFluor 0.1\n", None),
+    (b"nan FLUOR_V iFluor 0.1\n", None),
+])
+def test_the_lines_a_copy_gained_are_told_by_the_streams_they_feed(tmp_path, gained, expected):
+    log = tmp_path / "live.alog"
+    log.write_bytes(HEADER + b"".join(_cycle(t) for t in range(11)))
+    options = IngestOptions(profile="moos-nav", origin=SIM_ORIGIN)
+    with Watch(log, [].append, ingest_options=options, clock=FakeClock()) as watch:
+        watch.step()
+        with open(log, "ab") as f:
+            f.write(gained)
+        watch.live.poll()
+        news = watch.live.news()
+    if expected is None:
+        assert news is None
+    else:
+        assert news == [(_ns(t), frozenset(s)) for t, s in expected]
