@@ -80,11 +80,14 @@ class Snapshot:
 
 @dataclass(frozen=True)
 class Settled:
-    """The past a snapshot may leave out: its first row still needed (ns since the epoch)
-    and the metadata its events rest on (a window must give the same)."""
+    """The past a snapshot may leave out: its first row still needed (ns since the epoch),
+    the metadata its events rest on (a window must give the same) and, per stream, the
+    time of the latest row the steps up to the horizon read (ns since the epoch): a
+    record at or before it may change them, one after it cannot."""
 
     first_needed_ns: int
     meta: MissionMeta
+    read_to_ns: Mapping[str, int] = field(default_factory=dict)
 
 
 class LiveInputs:
@@ -144,21 +147,22 @@ class LiveInputs:
         self.windows.settled(result, whole=True)
         return Snapshot(result)
 
-    def news(self) -> list[tuple[int, frozenset[str]]] | None:
+    def news(self, settled: Settled | None) -> list[tuple[int, frozenset[str]]] | None:
         """Each line the copies gained since the last snapshot that the reader reads: its
         time (int64 ns since the epoch) and the streams its variable feeds.  ``None``
-        when that cannot be told: the last snapshot was not of plain alogs that a window
-        follows, or a line is not a plain ``TIME VARIABLE SOURCE`` line in time order
-        from a source the snapshot pinned (its ingest may then differ)."""
+        when that cannot be told or the line may change what the settled past rests on:
+        the last snapshot was not of plain alogs that a window follows, or a line is not
+        a plain ``TIME VARIABLE SOURCE`` line from a source the snapshot pinned, or it
+        is not after ``settled.read_to_ns`` of every stream it feeds (a line written late)."""
         windows = self.windows
-        if windows.pinned is None or not windows.checkpoints or self.profile is None:
+        if (settled is None or windows.pinned is None or not windows.checkpoints
+                or self.profile is None):
             return None
         streams = variable_streams(self.profile)
         last = windows.checkpoints[-1]
         news: list[tuple[int, frozenset[str]]] = []
-        for copy, size, last_ns, order in zip(self.copies, last.sizes, last.last_ns,
-                                              windows.pinned, strict=True):
-            gained = _lines(copy, size, last_ns, set(order.sources), streams)
+        for copy, size, order in zip(self.copies, last.sizes, windows.pinned, strict=True):
+            gained = _lines(copy, size, set(order.sources), streams, settled.read_to_ns)
             if gained is None:
                 return None
             news += gained
@@ -180,6 +184,8 @@ class LiveInputs:
 
     def _window(self, settled: Settled) -> Snapshot | None:
         """The snapshot of a window over ``settled`` (None: take the whole copies)."""
+        if self.news(settled) is None:
+            return None
         paths = self.windows.frame(settled.first_needed_ns)
         if paths is None:
             return None
@@ -220,12 +226,13 @@ class LiveInputs:
         return text
 
 
-def _lines(copy: Path, size: int, last_ns: int, sources: set[tuple[str, str]],
-           streams: dict[str, frozenset[str]]) -> list[tuple[int, frozenset[str]]] | None:
+def _lines(copy: Path, size: int, sources: set[tuple[str, str]],
+           streams: dict[str, frozenset[str]],
+           read_to_ns: Mapping[str, int]) -> list[tuple[int, frozenset[str]]] | None:
     """The lines of the alog ``copy`` after its first ``size`` bytes whose variable
     feeds ``streams``, as (time, streams); ``None`` unless every line is a plain line
-    at or after the one before it (``last_ns`` before the first) and each variable read
-    comes from its pinned source (``sources``: its (variable, app) pairs)."""
+    and each line read comes from its variable's pinned source (``sources``: the
+    (variable, app) pairs) and lies after ``read_to_ns`` of every stream it feeds."""
     start_ns = logstart_ns(head_text(copy), copy)
     with open(copy, "rb") as f:
         f.seek(size)
@@ -239,15 +246,14 @@ def _lines(copy: Path, size: int, last_ns: int, sources: set[tuple[str, str]],
             return None
         if not abs(seconds) < MAX_OFFSET_S:
             return None
-        t_ns = start_ns + round(seconds * 1e9)
-        if t_ns < last_ns:
-            return None
-        last_ns = t_ns
         name = words[1].decode("utf-8", "replace")
-        if name in streams:
-            if (name, words[2].decode("utf-8", "replace")) not in sources:
-                return None
-            out.append((t_ns, streams[name]))
+        if name not in streams:
+            continue
+        t_ns, fed = start_ns + round(seconds * 1e9), streams[name]
+        if (name, words[2].decode("utf-8", "replace")) not in sources or not all(
+                s in read_to_ns and t_ns > read_to_ns[s] for s in fed):
+            return None
+        out.append((t_ns, fed))
     return out
 
 

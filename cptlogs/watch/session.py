@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from cptlogs.dataset import Mission
+from cptlogs.dataset import STREAMS, Mission
 from cptlogs.dataset.mission import MISSION_OUTPUT
 from cptlogs.errors import WatchError
 from cptlogs.files.outputs import check_output
@@ -152,7 +152,7 @@ class Watch:
         it stands."""
         if self.sinks or self.carried is None:
             return False
-        news = self.live.news()
+        news = self.live.news(self.settled)
         return news is not None and self.gate.still(news)
 
     def _silence(self, now: float) -> None:
@@ -233,7 +233,8 @@ class Watch:
                       continued=snapshot.window)
         self._show(live, horizon)
         self.carried = Carried.of(live)
-        self.settled = Settled(_first_needed(mission, horizon), mission.meta)
+        self.settled = Settled(_first_needed(mission, horizon), mission.meta,
+                               _read_to(mission, horizon))
         t_s = (horizon - mission.meta.t0_ns) / NS_PER_S
         behind = f", behind: {', '.join(sorted(self.gate.behind))}" if self.gate.behind else ""
         self.status = (f"evaluated to {t_s:.1f} s, "
@@ -294,6 +295,18 @@ def _first_needed(mission: Mission, horizon_ns: int) -> int:
         i = int(np.searchsorted(t_ns, horizon_ns, side="right")) - 1
         firsts.append(int(t_ns[max(i, 0)]))
     return min(firsts)
+
+
+def _read_to(mission: Mission, horizon_ns: int) -> dict[str, int]:
+    """Per stream, the latest row the steps up to ``horizon_ns`` read: the stream's first
+    row after the horizon (the far side of what a step there interpolates), or the
+    horizon when it has none."""
+    after = {}
+    for stream in STREAMS:
+        t_ns = mission.column(stream, "time") if stream in mission.streams else np.zeros(0)
+        i = int(np.searchsorted(t_ns, horizon_ns, side="right"))
+        after[stream] = int(t_ns[i]) if i < len(t_ns) else horizon_ns
+    return after
 
 
 def _group(event: Event) -> str:

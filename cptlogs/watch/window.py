@@ -11,11 +11,14 @@ from the latest checkpoint whose records all lie more than the reader's reach
 steps need (the last nav and flow rows at or before the horizon).  Every row after that
 is then the very row an ingest of the whole copies makes.
 
-A window holds for what its reader says of it (:class:`~cptlogs.ingest.source.RecordOrder`):
-records in time order, none earlier than the checkpoint's latest, nothing chosen from
-the whole file, the same sources as the snapshot pinned.  Only plain alogs say so;
-other formats, time offsets and files read again always take a whole snapshot
-(:mod:`cptlogs.watch.live`).
+A window holds when the records gained since the last checkpoint leave the settled past
+as it was (each in time order, or written late but after what the steps up to the
+horizon read: :meth:`cptlogs.watch.live.LiveInputs.news`) and its reader says
+(:class:`~cptlogs.ingest.source.RecordOrder`) that nothing was chosen from the whole
+file and that the sources are those the snapshot pinned.  A record written late leaves
+every checkpoint's latest time the latest of all the records before it.  Only plain
+alogs are read by windows; other formats, time offsets and files read again always take
+a whole snapshot (:mod:`cptlogs.watch.live`).
 """
 
 from dataclasses import dataclass
@@ -68,6 +71,9 @@ class Windows:
             return
         sizes = tuple(c.stat().st_size for c in self.copies)
         last = [o.last_ns if o is not None else -1 for o in (self.pinned if whole else orders)]
+        if not whole and self.checkpoints:  # a window's records after a late one may all be earlier
+            last = [max(t, before) for t, before in zip(last, self.checkpoints[-1].last_ns,
+                                                        strict=True)]
         self.checkpoints.append(Checkpoint(sizes, tuple(last)))
 
     def frame(self, first_needed_ns: int) -> list[Path] | None:
@@ -86,15 +92,16 @@ class Windows:
         return self.paths
 
     def holds(self, result: IngestResult) -> bool:
-        """Whether the window just framed reads as the whole copies would: every input's
-        records in time order from the checkpoint's latest on, from the pinned sources."""
+        """Whether the window just framed reads as the whole copies would, once the
+        records gained since the last checkpoint are known to leave the settled past as
+        it is (:meth:`cptlogs.watch.live.LiveInputs.news`): every input's records are
+        from the pinned sources, nothing chosen from the whole file."""
         if self.start is None or self.pinned is None:
             return False
         orders = [r.order for r in result.inputs]
         return len(orders) == len(self.pinned) and all(
-            o is not None and o.ordered and o.local and o.first_ns >= last
-            and set(o.sources) <= set(p.sources)
-            for o, p, last in zip(orders, self.pinned, self.start.last_ns, strict=True))
+            o is not None and o.local and set(o.sources) <= set(p.sources)
+            for o, p in zip(orders, self.pinned, strict=True))
 
 
 def _windowable(result: IngestResult, copies: list[Path]) -> bool:

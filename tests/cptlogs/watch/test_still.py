@@ -136,22 +136,46 @@ def _cycle(t_s: float, app: bytes = b"pNav") -> bytes:
 @pytest.mark.parametrize(("gained", "expected"), [
     (b"10.010 FLUOR_V iFluor 0.1\n10.020 DEPLOY pHelm true\n10.100 NAV_X pNav 1.5\n",
      [(10.01, {"chem"}), (10.1, {"nav"})]),  # DEPLOY is read by no stream
-    (b"9.500 FLUOR_V iFluor 0.1\n", None),  # before the last line read
+    (b"9.500 FLUOR_V iFluor 0.1\n", None),  # before the last line read and the horizon
+    (b"10.500 NAV_X pNav 1.5\n10.300 FLUOR_V iFluor 0.1\n",  # late, but after the horizon
+     [(10.5, {"nav"}), (10.3, {"chem"})]),
+    (b"10.500 NAV_X pNav 1.5\n10.000 FLUOR_V iFluor 0.1\n", None),  # late, at the horizon
+    (b"10.500 NAV_X pNav 1.5\n5.000 DEPLOY pHelm true\n", [(10.5, {"nav"})]),  # read by none
     (b"10.010 NAV_X uSimMarine 1.5\n", None),  # not the app the snapshot took NAV_X from
     (b"10.010 FLUOR_V\n", None),  # not TIME VARIABLE SOURCE
     (b"ten FLUOR_V iFluor 0.1\n", None),
     (b"nan FLUOR_V iFluor 0.1\n", None),
 ])
 def test_the_lines_a_copy_gained_are_told_by_the_streams_they_feed(tmp_path, gained, expected):
+    _check_news(tmp_path, b"", gained, expected)
+
+
+AHEAD = b"10.500 NAV_X pNav 1.2\n10.500 NAV_Y pNav 2.0\n"
+"""Nav half a second past the horizon (10 s): the far side of the steps' nav there."""
+
+
+@pytest.mark.parametrize(("gained", "expected"), [
+    (b"10.200 NAV_X pNav 1.1\n", None),  # between the horizon and the nav after it
+    (b"10.500 NAV_X pNav 1.1\n", None),  # at the nav after the horizon
+    (b"10.700 FLUOR_V iFluor 0.1\n10.600 NAV_X pNav 1.3\n",
+     [(10.7, {"chem"}), (10.6, {"nav"})]),
+    (b"10.200 FLUOR_V iFluor 0.1\n", [(10.2, {"chem"})]),  # late for nav, not for chem
+])
+def test_a_line_written_late_is_told_only_past_what_the_steps_read(tmp_path, gained,
+                                                                   expected):
+    _check_news(tmp_path, AHEAD, gained, expected)
+
+
+def _check_news(tmp_path, ahead: bytes, gained: bytes, expected) -> None:
     log = tmp_path / "live.alog"
-    log.write_bytes(HEADER + b"".join(_cycle(t) for t in range(11)))
+    log.write_bytes(HEADER + b"".join(_cycle(t) for t in range(11)) + ahead)
     options = IngestOptions(profile="moos-nav", origin=SIM_ORIGIN)
     with Watch(log, [].append, ingest_options=options, clock=FakeClock()) as watch:
         watch.step()
         with open(log, "ab") as f:
             f.write(gained)
         watch.live.poll()
-        news = watch.live.news()
+        news = watch.live.news(watch.settled)
     if expected is None:
         assert news is None
     else:

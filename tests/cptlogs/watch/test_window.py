@@ -75,6 +75,31 @@ def test_a_long_alog_written_in_many_pieces_is_read_by_windows(simulated, tmp_pa
     assert sum(polls.whole) <= 5 < len(polls.whole) - sum(polls.whole)
 
 
+def _jostled(source: Path, target: Path, delay_s: float) -> Path:
+    """``source`` with its lines in the order a logger receives them when each arrives
+    up to ``delay_s`` after its time (drawn per line): a little out of time order."""
+    data = source.read_bytes()
+    end = data.index(b"\n", data.rindex(b"\n%%") + 1) + 1 if b"\n%%" in data else 0
+    lines = data[end:].splitlines(keepends=True)
+    arrival = [_line_time(line) for line in lines] + np.random.default_rng(14).uniform(
+        0.0, delay_s, len(lines))
+    target.write_bytes(data[:end] + b"".join(lines[i] for i in np.argsort(arrival,
+                                                                          kind="stable")))
+    return target
+
+
+def test_an_alog_a_little_out_of_time_order_is_read_by_windows(simulated, tmp_path):
+    """Lines up to 50 ms late (a logger's mail from several apps) change nothing settled:
+    the polls read windows, with ``declare``'s events and ``ingest``'s dataset."""
+    source = _jostled(simulated["alog"], tmp_path / "jostled.alog", 0.05)
+    times = [_line_time(line) for line in source.read_bytes().splitlines()
+             if line[:1].isdigit()]
+    assert np.sum(np.diff(times) < 0) > 1000  # out of order throughout
+    events, polls, _ = follow(source, tmp_path, chunks=30)
+    assert not any(e.kind == "revised" for e in events)
+    assert sum(polls.whole) <= 6 < len(polls.whole) - sum(polls.whole)
+
+
 def _append(live: Path, text: str) -> None:
     with open(live, "a") as f:
         f.write(text)
