@@ -56,7 +56,8 @@ class InputReport:
 
     ``columns`` are the dataset columns each stream got from this input; ``fields``
     the field mapping of the streams a profile named; ``order`` how its records lie in
-    the file, when its reader says (:class:`~cptlogs.ingest.source.RecordOrder`).
+    the file, when its reader says (:class:`~cptlogs.ingest.source.RecordOrder`);
+    ``times`` the time of every row read, per stream (int64 ns, as in ``streams``).
     """
 
     path: Path
@@ -65,6 +66,7 @@ class InputReport:
     columns: dict[str, tuple[str, ...]]
     fields: dict[str, dict[str, str]]
     order: RecordOrder | None = None
+    times: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 @dataclass
@@ -189,7 +191,8 @@ def assemble(datas: list[InputData], profile: Profile, *, origin: Origin | None,
         frame = _frame(meta, origin, tables.get("nav"), merge_notes, lost)
         if "nav" in tables:
             tables["nav"] = _project_nav(tables["nav"], frame)
-        merge_notes.extend(_span_warnings(tables))
+        merge_notes.extend(span_notes({k: (int(t["time_ns"].iloc[0]), int(t["time_ns"].iloc[-1]))
+                                       for k, t in tables.items()}))
     cells = _merged_profile(datas, profile.flow)
     mission = Mission.build(
         mission_id or str(meta.get("mission_id", default_id)),
@@ -236,7 +239,7 @@ def _input_report(path: Path, fmt: str, data: InputData, profile: Profile) -> In
     fields = {s.stream: dict(s.fields) for s in profile.specs()
               if s.stream in spans and s.from_profile}
     return InputReport(path=path, format=fmt, streams=spans, columns=columns, fields=fields,
-                       order=data.order)
+                       order=data.order, times={name: times[name] for name in spans})
 
 
 def _true_north(raw: pd.DataFrame, declination_deg: float) -> pd.DataFrame:
@@ -429,14 +432,14 @@ def _source(meta: dict, frame: LocalFrame | None) -> Source | None:
     return None
 
 
-def _span_warnings(tables: dict[str, pd.DataFrame]) -> list[str]:
-    """The overlap of the sampled streams, and warnings for one far from the others.
+def span_notes(streams: Mapping[str, tuple[int, int]]) -> list[str]:
+    """The overlap of the sampled streams, and warnings (logged) for one far from the
+    others, given each stream's first and last time (ns since the epoch).
 
     The behaviour log is left out: it records changes, not samples, so its span
     says nothing about when the instruments were logging.
     """
-    spans = {k: (int(t["time_ns"].iloc[0]), int(t["time_ns"].iloc[-1]))
-             for k, t in tables.items() if k in SAMPLED}
+    spans = {k: span for k, span in streams.items() if k in SAMPLED}
     if len(spans) < 2:
         return []
     start = max(s for s, _ in spans.values())

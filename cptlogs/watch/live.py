@@ -13,14 +13,17 @@ and falls back to the whole copies when the window does not read as they would;
 the last snapshot feed (the streams of each line, by the reader's mapping).  A
 snapshot that does not ingest yet (a stream still missing, a file still empty) is not
 an error while the logs grow: its one-line reason, naming the real inputs, is kept.
-:meth:`LiveInputs.final` ingests the real files themselves once the watch ends.
+:meth:`LiveInputs.so_far` gives the live views the mission of the whole copies at the last
+snapshot, kept across windows without ingesting them again (:mod:`cptlogs.watch.stitch`)
+when asked to keep it.  :meth:`LiveInputs.final` ingests the real files themselves once
+the watch ends.
 """
 
 import logging
 import math
 import shutil
 import tempfile
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -36,6 +39,7 @@ from cptlogs.ingest.clock import check_distinct
 from cptlogs.ingest.pipeline import as_input_paths
 from cptlogs.ingest.profile import Profile, as_profile
 from cptlogs.replay.lcdp import REQUIRED_STREAMS
+from cptlogs.watch.stitch import SoFar
 from cptlogs.watch.tail import Poll, TailedPath
 from cptlogs.watch.window import Windows
 
@@ -92,9 +96,11 @@ class Settled:
 
 class LiveInputs:
     """Every input followed, and ingested on demand (close it, or use it as a context
-    manager, to close the files and remove the copies)."""
+    manager, to close the files and remove the copies); ``keep_whole``: keep the whole
+    mission so far for :meth:`so_far` (a watch with live views)."""
 
-    def __init__(self, inputs: Path | str | Sequence[Path | str], options: IngestOptions) -> None:
+    def __init__(self, inputs: Path | str | Sequence[Path | str], options: IngestOptions,
+                 keep_whole: bool = False) -> None:
         self.paths = as_input_paths(inputs)
         check_distinct(self.paths)
         self.options = options
@@ -104,6 +110,7 @@ class LiveInputs:
         self.offsets = {_copy_key(key, self.paths, self.copies): s
                         for key, s in options.time_offsets.items()}
         self.windows = Windows(self.copies, self.folder / "window")
+        self.kept = SoFar(self.copies) if keep_whole else None
         self.whole_ingests = 0
         """How many snapshots ingested the whole copies."""
         self.profile: Profile | None = None
@@ -133,6 +140,7 @@ class LiveInputs:
         when ``settled`` is given and the window reads as the whole copies would."""
         missing = [p for p, t in zip(self.paths, self.tailed, strict=True) if not t.exists]
         if missing:
+            self._keep(SoFar.reset)
             return Snapshot(None, f"{missing[0]}: waiting for the file")
         if settled is not None:
             window = self._window(settled)
@@ -143,8 +151,10 @@ class LiveInputs:
             result = self._ingest(self.copies)
         except CptlogsError as err:
             self.windows.reset()
+            self._keep(SoFar.reset)
             return Snapshot(None, self._real_names(" ".join(str(err).split())))
         self.windows.settled(result, whole=True)
+        self._keep(SoFar.restart, result)
         return Snapshot(result)
 
     def news(self, settled: Settled | None) -> list[tuple[int, frozenset[str]]] | None:
@@ -171,6 +181,22 @@ class LiveInputs:
     def whole(self) -> Mission:
         """The mission of the whole copies as they stand (an ingest of all they hold)."""
         return self._ingest(self.copies).mission
+
+    def so_far(self) -> Mission:
+        """The mission of the whole copies at the last snapshot: :meth:`whole`'s, kept
+        from the snapshots when it can be (``keep_whole``), else that ingest."""
+        if self.kept is not None:
+            with quiet():
+                mission = self.kept.mission()
+            if mission is not None:
+                return mission
+        return self.whole()
+
+    def _keep(self, action: Callable[..., None], *args: Any) -> None:
+        """Tell the kept mission so far of a snapshot (when one is kept)."""
+        if self.kept is not None:
+            with quiet():
+                action(self.kept, *args)
 
     def _ingest(self, paths: list[Path], **pinned: Any) -> IngestResult:
         """``ingest`` of ``paths`` (the copies, or their windows), quietly, the options
@@ -200,6 +226,7 @@ class LiveInputs:
                 or not set(REQUIRED_STREAMS) <= set(result.mission.streams):
             return None
         self.windows.settled(result, whole=False)
+        self._keep(SoFar.extend, result, settled.first_needed_ns)
         return Snapshot(replace(result, mission=result.mission.with_meta(t0_ns=meta.t0_ns)),
                         window=True)
 

@@ -92,7 +92,7 @@ class Watch:
                  clock: Callable[[], float] = time.monotonic) -> None:
         if output is not None:
             check_output(output, MISSION_OUTPUT, force, inputs=as_input_paths(inputs))
-        self.live = LiveInputs(inputs, ingest_options or IngestOptions())
+        self.live = LiveInputs(inputs, ingest_options or IngestOptions(), keep_whole=bool(sinks))
         self.emit, self.output, self.force = emit, output, force
         self.params = params or WatchParams()
         self.declarer, self.clock = declarer, clock
@@ -223,8 +223,9 @@ class Watch:
             return
         self.waiting = None
         if snapshot.window and carried is not None:
-            # one whole ingest per snapshot, however many live views ask for it
-            live = continue_replay(carried, mission, horizon, functools.cache(self.live.whole))
+            # the whole log so far made once per snapshot, however many live views ask for it
+            live = continue_replay(carried, mission, horizon,
+                                   functools.cache(self.live.so_far))
         else:
             method, params = self.declarer(mission)
             check_online(method)
