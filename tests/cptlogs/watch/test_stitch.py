@@ -1,0 +1,166 @@
+"""The whole mission so far that the live views get: at every update of a watch over
+alogs written in pieces, the mission kept across window snapshots is the mission an
+ingest of the whole copies makes (``LiveInputs.whole``, run beside it as the
+reference): every table row for row and bit for bit, and every field of its metadata
+(``mission.json`` as written, key order included); and it is kept, not ingested, at
+most updates.  What the kept mission cannot follow (a malformed line, a line out of
+time order) takes that ingest instead, and the views still get its mission."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from cptlogs.dataset import Mission
+from cptlogs.dataset.schema import PROFILE, STREAMS
+from cptlogs.ingest import ingest
+from cptlogs.watch.session import Watch, WatchParams
+from tests.cptlogs.watch.cases import FakeClock
+from tests.cptlogs.watch.chunks import sources, write_in_chunks
+from tests.cptlogs.watch.test_window import ALOG
+
+
+def assert_same_mission(kept: Mission, whole: Mission) -> None:
+    """Every table equal row for row (values, types, order) and the metadata alike."""
+    assert kept.streams == whole.streams
+    for name in (*STREAMS, PROFILE):
+        ours, theirs = (m.flow_profile if name == PROFILE else m.table_or_none(name)
+                        for m in (kept, whole))
+        if theirs is None:
+            assert ours is None, name
+        else:
+            pd.testing.assert_frame_equal(ours, theirs, check_exact=True, obj=name)
+    assert json.dumps(kept.meta.to_json()) == json.dumps(whole.meta.to_json())
+    assert kept.meta == whole.meta
+
+
+class Compare:
+    """A live view that checks, at every update over a window, the whole mission it gets
+    against an ingest of the whole copies, and counts the updates it got kept."""
+
+    def __init__(self) -> None:
+        self.watch: Watch | None = None
+        self.kept = self.ingested = 0
+
+    def update(self, live, horizon_ns, now) -> None:
+        if live.whole is None:  # a whole snapshot: its own mission is the whole log
+            return
+        before = self.watch.live.whole_ingests
+        if self.watch.live.kept.pieces:
+            self.kept += 1
+        else:
+            self.ingested += 1
+        assert_same_mission(live.whole_mission(), self.watch.live.whole())
+        assert self.watch.live.whole_ingests == before  # whole() is not a snapshot
+
+    def close(self) -> None:
+        pass
+
+
+def watch_compared(pairs: list[tuple[Path, Path]], tmp_path: Path, chunks: int, seed: int,
+                   disrupt=None) -> Compare:
+    """Write ``pairs`` (source, live path) in ``chunks`` pieces, polling a watch with a
+    :class:`Compare` view after each; ``disrupt(live paths)`` half-way."""
+    compare = Compare()
+    rng = np.random.default_rng(seed)
+    targets = list(dict.fromkeys(target for _, target in pairs))
+    with Watch(targets, lambda event: None, ingest_options=ALOG,
+               params=WatchParams(verbose=True), clock=FakeClock(), sinks=[compare]) as watch:
+        compare.watch = watch
+        if disrupt is None:
+            write_in_chunks(pairs, rng, chunks, watch.step)
+        else:
+            halves = _halves(pairs, tmp_path)
+            write_in_chunks([(first, target) for first, _, target in halves], rng,
+                            chunks // 2, watch.step)
+            disrupt(targets)
+            watch.step()
+            write_in_chunks([(rest, target) for _, rest, target in halves], rng,
+                            chunks // 2, watch.step)
+        watch.finish("test")
+    return compare
+
+
+def _halves(pairs: list[tuple[Path, Path]], tmp_path: Path) -> list[tuple[Path, Path, Path]]:
+    """Each source cut after the line that ends past its middle: (first, rest, target)."""
+    out = []
+    for k, (source, target) in enumerate(pairs):
+        data = source.read_bytes()
+        half = data.index(b"\n", len(data) // 2) + 1
+        first, rest = tmp_path / f"first{k}", tmp_path / f"rest{k}"
+        first.write_bytes(data[:half])
+        rest.write_bytes(data[half:])
+        out.append((first, rest, target))
+    return out
+
+
+def _with_unreadable_values(source: Path, folder: Path, every: int) -> Path:
+    """The alog with every ``every``-th fluorometer value not a number: rows read that
+    cleaning drops, which the ingest record counts (its rows as read)."""
+    out, n = [], 0
+    for line in source.read_bytes().splitlines(keepends=True):
+        words = line.split()
+        if len(words) == 4 and words[1] == b"FLUOR_V":
+            n += 1
+            if n % every == 0:
+                line = b" ".join([*words[:3], b"n/a"]) + b"\n"
+        out.append(line)
+    path = folder / source.name
+    path.write_bytes(b"".join(out))
+    return path
+
+
+def test_the_kept_mission_is_the_whole_ingest_at_every_update(simulated, tmp_path):
+    source = _with_unreadable_values(simulated["alog"], tmp_path, every=97)
+    compare = watch_compared(sources(source, tmp_path / "live" / source.name), tmp_path,
+                             chunks=20, seed=5)
+    assert compare.ingested == 0 and compare.kept > 8
+    reference = ingest(tmp_path / "live" / source.name, None, **ALOG.kwargs()).mission
+    chem = reference.meta.ingest.inputs[0].streams["chem"]
+    assert chem.rows > reference.meta.streams["chem"].rows  # rows read, some dropped
+
+
+def _split(source: Path, folder: Path) -> list[Path]:
+    """The alog as two logs with its header each: the fluorometer's lines, the rest."""
+    lines = source.read_bytes().splitlines(keepends=True)
+    body = next(i for i, line in enumerate(lines) if not line.startswith(b"%%"))
+    chem = [line for line in lines[body:] if line.split()[1] == b"FLUOR_V"]
+    rest = [line for line in lines[body:] if line.split()[1] != b"FLUOR_V"]
+    paths = [folder / "vehicle.alog", folder / "fluorometer.alog"]
+    for path, part in zip(paths, (rest, chem), strict=True):
+        path.write_bytes(b"".join(lines[:body] + part))
+    return paths
+
+
+def test_two_logs_are_kept_input_by_input(simulated, tmp_path):
+    """Two alogs (the fluorometer's apart): each input's rows as read are its own."""
+    logs = _split(simulated["alog"], tmp_path)
+    pairs = [(log, tmp_path / "live" / log.name) for log in logs]
+    compare = watch_compared(pairs, tmp_path, chunks=20, seed=6)
+    assert compare.ingested == 0 and compare.kept > 8
+
+
+def _append(line: bytes):
+    def disrupt(targets: list[Path]) -> None:
+        with open(targets[0], "ab") as out:
+            out.write(line)
+    return disrupt
+
+
+def test_a_malformed_line_takes_the_whole_ingest_from_then_on(simulated, tmp_path):
+    """A malformed line is counted and numbered over the whole file: not kept."""
+    source = simulated["alog"]
+    compare = watch_compared(sources(source, tmp_path / "live" / source.name), tmp_path,
+                             chunks=16, seed=7, disrupt=_append(b"not-a-time NAV_X pNav 1\n"))
+    assert compare.kept > 3 and compare.ingested > 3
+
+
+def test_a_line_out_of_order_starts_the_kept_mission_over(simulated, tmp_path):
+    """A fluorometer line from the first second, written late: the next snapshot is
+    whole, and the mission is kept again from it."""
+    source = simulated["alog"]
+    compare = watch_compared(sources(source, tmp_path / "live" / source.name), tmp_path,
+                             chunks=16, seed=8,
+                             disrupt=_append(b"0.500 FLUOR_V iFluorometer 5.0\n"))
+    assert compare.ingested == 0 and compare.kept > 5
