@@ -37,25 +37,35 @@ def assert_same_mission(kept: Mission, whole: Mission) -> None:
 
 class Compare:
     """A live view that checks, at every update over a window, the whole mission it gets
-    against an ingest of the whole copies, and counts the updates it got kept."""
+    against an ingest of the whole copies, and notes each update: ``"kept"`` (the
+    mission kept), ``"ingested"`` (the kept mission given up: the ingest instead) or
+    ``"whole"`` (a replay of a whole snapshot, whose own mission is the whole log)."""
 
     def __init__(self) -> None:
         self.watch: Watch | None = None
-        self.kept = self.ingested = 0
+        self.updates: list[str] = []
+        self.disrupted_at: int | None = None
+        """How many updates came before the disruption (``None``: none)."""
 
     def update(self, live, horizon_ns, now) -> None:
-        if live.whole is None:  # a whole snapshot: its own mission is the whole log
+        if live.whole is None:
+            self.updates.append("whole")
             return
         before = self.watch.live.whole_ingests
-        if self.watch.live.kept.pieces:
-            self.kept += 1
-        else:
-            self.ingested += 1
+        self.updates.append("kept" if self.watch.live.kept.pieces else "ingested")
         assert_same_mission(live.whole_mission(), self.watch.live.whole())
         assert self.watch.live.whole_ingests == before  # whole() is not a snapshot
 
     def close(self) -> None:
         pass
+
+    def before(self) -> list[str]:
+        """The updates before the disruption (all of them without one)."""
+        return self.updates[:self.disrupted_at]
+
+    def after(self) -> list[str]:
+        """The updates from the disruption's on."""
+        return [] if self.disrupted_at is None else self.updates[self.disrupted_at:]
 
 
 def watch_compared(pairs: list[tuple[Path, Path]], tmp_path: Path, chunks: int, seed: int,
@@ -74,6 +84,7 @@ def watch_compared(pairs: list[tuple[Path, Path]], tmp_path: Path, chunks: int, 
             halves = _halves(pairs, tmp_path)
             write_in_chunks([(first, target) for first, _, target in halves], rng,
                             chunks // 2, watch.step)
+            compare.disrupted_at = len(compare.updates)
             disrupt(targets)
             watch.step()
             write_in_chunks([(rest, target) for _, rest, target in halves], rng,
@@ -115,7 +126,7 @@ def test_the_kept_mission_is_the_whole_ingest_at_every_update(simulated, tmp_pat
     source = _with_unreadable_values(simulated["alog"], tmp_path, every=97)
     compare = watch_compared(sources(source, tmp_path / "live" / source.name), tmp_path,
                              chunks=20, seed=5)
-    assert compare.ingested == 0 and compare.kept > 8
+    assert "ingested" not in compare.updates and compare.updates.count("kept") > 8
     reference = ingest(tmp_path / "live" / source.name, None, **ALOG.kwargs()).mission
     chem = reference.meta.ingest.inputs[0].streams["chem"]
     assert chem.rows > reference.meta.streams["chem"].rows  # rows read, some dropped
@@ -138,7 +149,7 @@ def test_two_logs_are_kept_input_by_input(simulated, tmp_path):
     logs = _split(simulated["alog"], tmp_path)
     pairs = [(log, tmp_path / "live" / log.name) for log in logs]
     compare = watch_compared(pairs, tmp_path, chunks=20, seed=6)
-    assert compare.ingested == 0 and compare.kept > 8
+    assert "ingested" not in compare.updates and compare.updates.count("kept") > 8
 
 
 def _append(line: bytes):
@@ -149,18 +160,21 @@ def _append(line: bytes):
 
 
 def test_a_malformed_line_takes_the_whole_ingest_from_then_on(simulated, tmp_path):
-    """A malformed line is counted and numbered over the whole file: not kept."""
+    """A malformed line is counted and numbered over the whole file: the views get the
+    ingest of the whole copies at every update after it, none before."""
     source = simulated["alog"]
     compare = watch_compared(sources(source, tmp_path / "live" / source.name), tmp_path,
                              chunks=16, seed=7, disrupt=_append(b"not-a-time NAV_X pNav 1\n"))
-    assert compare.kept > 3 and compare.ingested > 3
+    assert "ingested" not in compare.before() and compare.before().count("kept") > 3
+    assert "kept" not in compare.after() and compare.after().count("ingested") > 3
 
 
 def test_a_line_out_of_order_starts_the_kept_mission_over(simulated, tmp_path):
-    """A fluorometer line from the first second, written late: the next snapshot is
-    whole, and the mission is kept again from it."""
+    """A fluorometer line from the first second, written late: the snapshot that reads
+    it is whole, and the mission is kept again from it."""
     source = simulated["alog"]
     compare = watch_compared(sources(source, tmp_path / "live" / source.name), tmp_path,
                              chunks=16, seed=8,
                              disrupt=_append(b"0.500 FLUOR_V iFluorometer 5.0\n"))
-    assert compare.ingested == 0 and compare.kept > 5
+    assert compare.after()[0] == "whole" and compare.after().count("kept") > 5
+    assert "ingested" not in compare.updates
