@@ -36,7 +36,11 @@ HALF_S_NS = 500_000_000
 
 
 class Timed:
-    """A live view that times ``sink``'s updates and, first, the whole mission."""
+    """A live view that times ``sink``'s updates and, first, the whole mission; updated
+    at every poll that read something (a watch whose only view is the sink skips the
+    polls that cannot change what it shows)."""
+
+    settled_only = False
 
     def __init__(self, sink: FoxgloveSink) -> None:
         self.sink, self.whole_s, self.update_s = sink, [], []

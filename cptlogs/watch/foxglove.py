@@ -110,7 +110,10 @@ class FoxgloveSink:
     :meth:`update` works out what is new on each topic and hands it to a sender thread,
     which also answers the server's subscriptions (the server's callbacks only queue
     them), so that every message reaches every subscriber once and in order; it
-    returns when the sender is done."""
+    returns when the sender is done.  It publishes nothing past the horizon
+    (:attr:`~cptlogs.watch.sink.Sink.settled_only`)."""
+
+    settled_only = True
 
     def __init__(self, address: ServeAddress | None = None) -> None:
         address = address or ServeAddress()

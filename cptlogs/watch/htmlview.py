@@ -29,7 +29,11 @@ class HtmlView:
     """The report of the mission so far at ``path``, rewritten at most every ``every_s``
     seconds (``force``: an existing report cptlogs wrote may be replaced; ``inputs``: the
     paths the watch reads or writes besides, which the report may not be, hold or lie
-    in; ``dpi``: the figures' resolution, ``cptlogs report``'s by default)."""
+    in; ``dpi``: the figures' resolution, ``cptlogs report``'s by default).  The report
+    draws every row read, past the horizon too
+    (:attr:`~cptlogs.watch.sink.Sink.settled_only`)."""
+
+    settled_only = False
 
     def __init__(self, path: Path | str, every_s: float = DEFAULT_EVERY_S, force: bool = False,
                  inputs: Iterable[Path | str] = (), dpi: float = REPORT_DPI) -> None:

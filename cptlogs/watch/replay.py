@@ -46,7 +46,7 @@ class LiveReplay:
     every settled sample of ``mission``, or, for a replay continued over a window, those
     after the ``past``'s horizon, ``mission`` then holding only the log's end (the
     rows from a little before that horizon on).  :meth:`whole_mission` gives the whole
-    log so far either way (an ingest of all of it for a window: costly).
+    log so far either way (for a window, :func:`continue_replay`'s ``whole``).
     ``evaluations`` are all of them, from the first sample; ``state`` the declarer's
     state after the last sample stepped."""
 

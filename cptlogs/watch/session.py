@@ -148,9 +148,9 @@ class Watch:
         is, so that this poll ingests nothing (they are ingested with the first poll
         that can change it): after a declared snapshot, the lines the copies gained are
         known (:meth:`LiveInputs.news`) and cannot move the lag gate's horizon or its
-        notices (:meth:`LagGate.still`).  Never with live views: they show the log as
-        it stands."""
-        if self.sinks or self.carried is None:
+        notices (:meth:`LagGate.still`).  Never with a live view that shows the log past
+        the horizon (:attr:`~cptlogs.watch.sink.Sink.settled_only`)."""
+        if self.carried is None or not all(sink.settled_only for sink in self.sinks):
             return False
         news = self.live.news(self.settled)
         return news is not None and self.gate.still(news)

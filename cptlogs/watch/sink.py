@@ -7,9 +7,13 @@ clock; :meth:`Sink.close` is called once when the watch ends.  A snapshot read o
 window (:mod:`cptlogs.watch.window`) holds only the log's end: its ``mission`` has the
 rows from a little before the previous horizon (``live.past.horizon_ns``) on and its
 ``streams`` the chem samples after it, while ``evaluations`` are all of them.  A view
-that draws the whole log keeps what each snapshot adds after ``live.past.horizon_ns``,
-or calls :meth:`~cptlogs.watch.replay.LiveReplay.whole_mission` (an ingest of the whole
-log: as costly as a poll without windows).
+that draws the whole log calls :meth:`~cptlogs.watch.replay.LiveReplay.whole_mission`:
+the whole mission so far, kept across the windows (:mod:`cptlogs.watch.stitch`).
+
+A view whose :attr:`Sink.settled_only` is true shows only what the lag gate settled: the
+rows up to the horizon and the evaluations made.  A poll whose lines can move neither
+(:meth:`~cptlogs.watch.gate.LagGate.still`) changes nothing such a view shows, so when
+every view is one, the watch skips it as it does without views.
 """
 
 from typing import Protocol
@@ -19,6 +23,9 @@ from cptlogs.watch.replay import LiveReplay
 
 class Sink(Protocol):
     """A live view fed by :class:`cptlogs.watch.session.Watch`."""
+
+    settled_only: bool
+    """Whether the view shows nothing past the horizon (see the module docstring)."""
 
     def update(self, live: LiveReplay, horizon_ns: int | None, now: float) -> None:
         """Show ``live``: the evaluations up to ``horizon_ns`` (ns since the epoch;

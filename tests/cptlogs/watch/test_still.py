@@ -1,13 +1,15 @@
 """A poll whose new lines cannot move the horizon ingests nothing, and reports nothing
 less: the lag gate's :meth:`~cptlogs.watch.gate.LagGate.still` checked against the
 horizon it then gives, and a watch that skips such polls checked poll by poll against
-one that ingests at every poll."""
+one that ingests at every poll, with and without a live view that shows only what
+is settled (the Foxglove view)."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from cptlogs.dataset import Mission
+from cptlogs.watch.foxglove import FoxgloveSink, ServeAddress
 from cptlogs.watch.gate import REQUIRED_STREAMS, LagGate
 from cptlogs.watch.live import IngestOptions
 from cptlogs.watch.session import Watch, WatchParams
@@ -76,14 +78,15 @@ class EveryPoll(Watch):
         return False
 
 
-def _polls(kind, log, tmp_path, seed, params):
-    """The events of each poll of a watch of ``log`` written in 60 pieces, and how many
-    polls ingested."""
+def _polls(kind, log, tmp_path, seed, params, sinks=(), look=None):
+    """The events of each poll of a watch of ``log`` written in 60 pieces (with ``look``:
+    each poll's events, then what ``look()`` gives after it), and how many polls
+    ingested."""
     polls, ingested = [[]], []
-    target = tmp_path / kind.__name__ / log.name
+    target = tmp_path / f"{kind.__name__}{len(sinks)}" / log.name
     options = IngestOptions(profile="moos-nav", origin=SIM_ORIGIN)
     with kind(target, polls[-1].append, ingest_options=options, params=params,
-              clock=FakeClock()) as watch:
+              clock=FakeClock(), sinks=sinks) as watch:
         snapshot = watch.live.snapshot
 
         def counted(*args):
@@ -95,10 +98,24 @@ def _polls(kind, log, tmp_path, seed, params):
         def step():
             watch.emit = polls[-1].append
             watch.step()
+            if look is not None:
+                polls[-1].append(look())
             polls.append([])
 
         write_in_chunks([(log, target)], np.random.default_rng(seed), 60, step)
     return polls, len(ingested)
+
+
+def _first_25_s(simulated, tmp_path, flow_until_s):
+    """The first 25 s of the simulated alog (with ``flow_until_s``: no flow after it)."""
+    lines = simulated["alog"].read_bytes().splitlines(keepends=True)
+    kept = [line for line in lines if line.startswith(b"%") or (
+        float(line.split()[0]) <= 25.0 and not (
+            flow_until_s is not None and line.split()[1].startswith(b"CURRENT_")
+            and float(line.split()[0]) > flow_until_s))]
+    log = tmp_path / "first25.alog"
+    log.write_bytes(b"".join(kept))
+    return log
 
 
 @pytest.mark.parametrize("flow_until_s", [None, 12.0])
@@ -107,13 +124,7 @@ def test_skipping_still_polls_reports_the_same_at_every_poll(simulated, tmp_path
     ``flow_until_s``, no flow after it and ``max_lag_s`` 5 s) written in pieces of
     about 0.4 s of log: every poll reports exactly what a watch ingesting at every poll
     reports, and fewer polls ingest."""
-    lines = simulated["alog"].read_bytes().splitlines(keepends=True)
-    kept = [line for line in lines if line.startswith(b"%") or (
-        float(line.split()[0]) <= 25.0 and not (
-            flow_until_s is not None and line.split()[1].startswith(b"CURRENT_")
-            and float(line.split()[0]) > flow_until_s))]
-    log = tmp_path / "first25.alog"
-    log.write_bytes(b"".join(kept))
+    log = _first_25_s(simulated, tmp_path, flow_until_s)
     params = WatchParams(verbose=True, max_lag_s=None if flow_until_s is None else 5.0)
     skipping, n_skipping = _polls(Watch, log, tmp_path, 3, params)
     every, n_every = _polls(EveryPoll, log, tmp_path, 3, params)
@@ -122,6 +133,49 @@ def test_skipping_still_polls_reports_the_same_at_every_poll(simulated, tmp_path
     assert {"lcdp", "evaluation", "hit"} <= kinds
     assert ("lag" in kinds) is (flow_until_s is not None)
     assert n_skipping < 0.8 * n_every
+
+
+class Shown:
+    """A live view that keeps nothing (what it shows is looked at elsewhere)."""
+
+    def __init__(self, settled_only: bool) -> None:
+        self.settled_only = settled_only
+
+    def update(self, live, horizon_ns, now) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+@pytest.mark.parametrize("flow_until_s", [None, 12.0])
+def test_a_foxglove_view_shows_at_every_poll_what_it_shows_when_every_poll_ingests(
+        simulated, tmp_path, flow_until_s):
+    """The live Foxglove view publishes nothing past the horizon, so a watch whose only
+    view it is skips the polls that cannot move it: after every poll each topic has
+    published exactly the messages it has beside a watch ingesting at every poll, and
+    fewer polls ingest."""
+    log = _first_25_s(simulated, tmp_path, flow_until_s)
+    params = WatchParams(verbose=True, max_lag_s=None if flow_until_s is None else 5.0)
+    shown = {}
+    for kind in (Watch, EveryPoll):
+        sink = FoxgloveSink(ServeAddress("127.0.0.1", 0))
+        shown[kind] = _polls(kind, log, tmp_path, 4, params, [sink],
+                             lambda sink=sink: {t: list(m) for t, m in sink.published.items()})
+    (skipping, n_skipping), (every, n_every) = shown[Watch], shown[EveryPoll]
+    assert skipping == every
+    assert n_skipping < 0.8 * n_every
+    assert every[-2][-1]["/siz"] and every[-2][-1]["/map/lcdps"]  # evaluations were drawn
+
+
+def test_one_view_that_shows_past_the_horizon_takes_every_poll(simulated, tmp_path):
+    """Beside views that show only what is settled, one that shows more (``--html``)
+    makes every poll that read something ingest."""
+    log = _first_25_s(simulated, tmp_path, None)
+    params = WatchParams(verbose=True)
+    n_every = _polls(EveryPoll, log, tmp_path, 4, params)[1]
+    assert _polls(Watch, log, tmp_path, 4, params, [Shown(True)])[1] < 0.8 * n_every
+    assert _polls(Watch, log, tmp_path, 4, params, [Shown(True), Shown(False)])[1] == n_every
 
 
 HEADER = b"%% LOGSTART 1767225600.000\n"

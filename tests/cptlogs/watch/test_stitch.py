@@ -41,6 +41,8 @@ class Compare:
     mission kept), ``"ingested"`` (the kept mission given up: the ingest instead) or
     ``"whole"`` (a replay of a whole snapshot, whose own mission is the whole log)."""
 
+    settled_only = False  # updated at every poll that read something
+
     def __init__(self) -> None:
         self.watch: Watch | None = None
         self.updates: list[str] = []
