@@ -18,7 +18,7 @@ from cptlogs.ingest import ingest
 from cptlogs.watch.session import Watch, WatchParams
 from tests.cptlogs.watch.cases import FakeClock
 from tests.cptlogs.watch.chunks import sources, write_in_chunks
-from tests.cptlogs.watch.test_window import ALOG
+from tests.cptlogs.watch.test_window import ALOG, _jostled
 
 
 def assert_same_mission(kept: Mission, whole: Mission) -> None:
@@ -180,3 +180,12 @@ def test_a_line_out_of_order_starts_the_kept_mission_over(simulated, tmp_path):
                              disrupt=_append(b"0.500 FLUOR_V iFluorometer 5.0\n"))
     assert compare.after()[0] == "whole" and compare.after().count("kept") > 5
     assert "ingested" not in compare.updates
+
+
+def test_lines_a_little_out_of_time_order_are_kept(simulated, tmp_path):
+    """Lines up to 50 ms late, as a logger writes the mail of several apps: the windows
+    read them, and the kept mission is still the whole ingest's."""
+    source = _jostled(simulated["alog"], tmp_path / "jostled.alog", 0.05)
+    compare = watch_compared(sources(source, tmp_path / "live" / source.name), tmp_path,
+                             chunks=20, seed=9)
+    assert "ingested" not in compare.updates and compare.updates.count("kept") > 8
