@@ -8,9 +8,10 @@ that snapshot's ingest made; after a window snapshot whose rows from ``from_ns``
 settled past's first needed row) on are those an ingest of the whole copies makes, it is
 the previous mission's rows before ``from_ns`` and the window's rows from it on, per
 table (every stream and ``flow_profile``).  The rows before ``from_ns`` stay the whole
-copies' own: the lines a poll adds all lie in the window after the lines of the row at
-``from_ns``, in time order, so no row before it gains or loses a line, and the window
-holds the same variables from the same apps, which are what an alog's rows are made of.
+copies' own: every line a window admits lies after the horizon, past ``from_ns``
+(:meth:`~cptlogs.watch.live.LiveInputs.news`), so no row before it gains or loses a
+line, and the window holds the same variables from the same apps, which are what an
+alog's rows are made of.
 The stitching is lazy: windows are only noted until a view asks for the mission.
 
 The metadata is what ``ingest`` of the whole copies gives, made as follows:
