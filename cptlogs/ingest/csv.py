@@ -3,11 +3,15 @@
 The default folder holds ``nav.csv``, ``adcp.csv``, ``fluorometer.csv`` and
 optionally ``behavior.csv`` (first column ``time``: ISO 8601 UTC or Unix
 seconds) and ``mission.toml`` (the ``[mission]`` keys at top level).
-Files are parsed with Arrow's multi-threaded CSV reader.
+Files are parsed with Arrow's multi-threaded CSV reader.  Every row is one record and
+takes nothing from another (reach 0), but each column's type is inferred from the whole
+file: the reader's :class:`~cptlogs.ingest.source.RecordOrder` names every file's
+columns with their types, which a part of the file read alone must infer alike.
 """
 
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.csv as pacsv
 
@@ -15,7 +19,7 @@ from cptlogs.errors import IngestError
 from cptlogs.files.textfiles import read_toml
 from cptlogs.ingest.extract import extract_stream
 from cptlogs.ingest.profile import Profile, StreamSpec, mission_values
-from cptlogs.ingest.source import InputData, Progress, file_provenance
+from cptlogs.ingest.source import InputData, Progress, RecordOrder, file_provenance
 
 MISSION_FILE = "mission.toml"
 
@@ -33,6 +37,7 @@ class CsvReader:
     def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
         data = InputData(provenance=[])
         tables: dict[Path, pa.Table] = {}
+        times: dict[Path, list[np.ndarray]] = {}
         for spec in profile.specs():
             file = spec_file(spec, path)
             if file is None:
@@ -45,13 +50,41 @@ class CsvReader:
                     progress(file.stat().st_size)
             data.streams[spec.stream] = extract_stream(
                 spec, tables[file], str(file), default_time="time")
+            times.setdefault(file, []).append(data.streams[spec.stream]["time_ns"].to_numpy())
         if path.is_dir() and (path / MISSION_FILE).is_file():
             data.metadata = read_mission_toml(path / MISSION_FILE)
         if not data.streams:
             expected = [s.file_name() for s in profile.specs()]
             raise IngestError(f"{path}: no CSV file of the layout found (looked for {expected}); "
                               "name the files in a profile ([nav] file = ...)")
+        data.order = rows_order(tables, times)
         return data
+
+
+def rows_order(tables: dict[Path, pa.Table], times: dict[Path, list[np.ndarray]]
+               ) -> RecordOrder | None:
+    """How the rows lie in each file read (``times``: each stream's row times, in file
+    order), its columns and their inferred types as its sources; None when a file has
+    no row."""
+    files = []
+    for file, table in tables.items():
+        stamps = times[file]
+        if not all(len(t) for t in stamps):
+            return None
+        sources = tuple((file.name, f"{name}:{kind}")
+                        for name, kind in zip(table.column_names, table.schema.types,
+                                              strict=True))
+        files.append((file.name, RecordOrder(
+            first_ns=min(int(t[0]) for t in stamps), last_ns=max(int(t.max()) for t in stamps),
+            ordered=all(bool(np.all(np.diff(t) >= 0)) for t in stamps), reach_ns=0,
+            local=True, sources=sources)))
+    if not files:
+        return None
+    parts = [order for _, order in files]
+    return RecordOrder(first_ns=min(o.first_ns for o in parts),
+                       last_ns=max(o.last_ns for o in parts),
+                       ordered=all(o.ordered for o in parts), reach_ns=0, local=True,
+                       sources=tuple(s for o in parts for s in o.sources), files=tuple(files))
 
 
 def spec_file(spec: StreamSpec, path: Path) -> Path | None:
@@ -72,10 +105,11 @@ def spec_file(spec: StreamSpec, path: Path) -> Path | None:
     return None
 
 
-def read_csv(file: Path) -> pa.Table:
-    """Parse one CSV file; IngestError naming the file when it is malformed or not UTF-8."""
+def read_csv(file: Path, text: bytes | None = None) -> pa.Table:
+    """Parse one CSV file (``text``: these bytes of it instead, its header first);
+    IngestError naming the file when it is malformed or not UTF-8."""
     try:
-        table = pacsv.read_csv(file)
+        table = pacsv.read_csv(file if text is None else pa.BufferReader(text))
         names = table.column_names
     except OSError as err:
         raise IngestError(f"cannot read {file}: {err}") from err

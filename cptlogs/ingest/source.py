@@ -56,8 +56,11 @@ class RecordOrder:
     latest; ``ordered``: no record is earlier than one before it in the file; ``reach_ns``:
     a row takes values from records at most this long before it; ``local``: nothing is
     chosen from the whole file (each alog variable published by one app only);
-    ``sources``: what the records were taken from (an alog's ``(variable, app)`` pairs),
-    which a part of the file read alone must take alike."""
+    ``sources``: what the records were taken from (an alog's ``(variable, app)`` pairs, a
+    CSV file's ``(file name, "column:type")`` pairs), which a part of the file read alone
+    must take alike.  ``files``: for an input of several files (a CSV folder), each
+    file's name and its own order; the fields above then sum them up (the earliest
+    first, the latest last, all ordered and local, every source)."""
 
     first_ns: int
     last_ns: int
@@ -65,6 +68,7 @@ class RecordOrder:
     reach_ns: int
     local: bool
     sources: tuple[tuple[str, str], ...] = ()
+    files: tuple[tuple[str, "RecordOrder"], ...] = ()
 
 
 @dataclass

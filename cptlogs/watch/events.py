@@ -201,7 +201,7 @@ def _behaviour_events(live: LiveReplay, horizon_ns: int | None) -> list[Event]:
     for t, mode in zip(t_ns, modes, strict=True):
         if horizon_ns is not None and t > horizon_ns:
             break
-        if past.horizon_ns is not None and t <= past.horizon_ns:
+        if past.mode_ns is not None and t <= past.mode_ns:
             continue
         if mode != last:
             t_s = (int(t) - mission.meta.t0_ns) / NS_PER_S

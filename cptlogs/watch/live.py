@@ -39,6 +39,7 @@ from cptlogs.ingest.clock import check_distinct
 from cptlogs.ingest.pipeline import as_input_paths
 from cptlogs.ingest.profile import Profile, as_profile
 from cptlogs.replay.lcdp import REQUIRED_STREAMS
+from cptlogs.watch import csvwindow
 from cptlogs.watch.stitch import SoFar
 from cptlogs.watch.tail import Poll, TailedPath
 from cptlogs.watch.window import Windows
@@ -111,6 +112,8 @@ class LiveInputs:
                         for key, s in options.time_offsets.items()}
         self.windows = Windows(self.copies, self.folder / "window")
         self.kept = SoFar(self.copies) if keep_whole else None
+        self.snapshots = 0
+        """How many snapshots were taken."""
         self.whole_ingests = 0
         """How many snapshots ingested the whole copies."""
         self.profile: Profile | None = None
@@ -138,6 +141,7 @@ class LiveInputs:
     def snapshot(self, settled: Settled | None = None) -> Snapshot:
         """The ingest of the complete records read so far (nothing written): of a window
         when ``settled`` is given and the window reads as the whole copies would."""
+        self.snapshots += 1
         missing = [p for p, t in zip(self.paths, self.tailed, strict=True) if not t.exists]
         if missing:
             self._keep(SoFar.reset)
@@ -161,18 +165,23 @@ class LiveInputs:
         """Each line the copies gained since the last snapshot that the reader reads: its
         time (int64 ns since the epoch) and the streams its variable feeds.  ``None``
         when that cannot be told or the line may change what the settled past rests on:
-        the last snapshot was not of plain alogs that a window follows, or a line is not
-        a plain ``TIME VARIABLE SOURCE`` line from a source the snapshot pinned, or it
-        is not after ``settled.read_to_ns`` of every stream it feeds (a line written late)."""
+        the last snapshot was not of plain alogs or CSV folders that a window follows, or
+        a line is not a plain ``TIME VARIABLE SOURCE`` line from a source the snapshot
+        pinned, or it is not after ``settled.read_to_ns`` of every stream it feeds (a
+        line written late), or a CSV file's rows do not read in time order from its last
+        one (:func:`cptlogs.watch.csvwindow.gained`)."""
         windows = self.windows
         if (settled is None or windows.pinned is None or not windows.checkpoints
                 or self.profile is None):
             return None
-        streams = variable_streams(self.profile)
         last = windows.checkpoints[-1]
+        streams = variable_streams(self.profile)
         news: list[tuple[int, frozenset[str]]] = []
-        for copy, size, order in zip(self.copies, last.sizes, windows.pinned, strict=True):
-            gained = _lines(copy, size, set(order.sources), streams, settled.read_to_ns)
+        for copy, size, order, files in zip(self.copies, last.sizes, windows.pinned,
+                                            last.files, strict=True):
+            gained = _lines(copy, size, set(order.sources), streams, settled.read_to_ns) \
+                if files is None else csvwindow.gained(copy, files, self.profile,
+                                                       settled.read_to_ns)
             if gained is None:
                 return None
             news += gained

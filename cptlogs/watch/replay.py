@@ -28,7 +28,10 @@ class Past:
     """What the samples before a replay's own left for its events: ``n_hits``, the hits;
     ``last_hit_ns``, the last one (ns since ``t0``; ``None``: none); ``hit_at_end``:
     the last sample was a hit; ``mode``, the
-    behaviour's mode at ``horizon_ns`` (ns since the epoch; ``None``: the start);
+    behaviour's mode at ``horizon_ns`` (ns since the epoch; ``None``: the start), from
+    its row at ``mode_ns`` (ns since the epoch; ``None``: none yet): the behaviour log
+    is not waited for, so a row written late (a CSV folder's ``behavior.csv`` behind the
+    other files) is told by its time after that row's, not after the horizon;
     ``n_evaluations``, the evaluations already made."""
 
     n_hits: int = 0
@@ -36,6 +39,7 @@ class Past:
     hit_at_end: bool = False
     mode: str | None = None
     horizon_ns: int | None = None
+    mode_ns: int | None = None
     n_evaluations: int = 0
 
 
@@ -68,17 +72,19 @@ class LiveReplay:
         """What this replay leaves for the one continued from it."""
         s = self.streams
         hits = np.flatnonzero(s.hit)
-        mode = self.past.mode
+        mode, mode_ns = self.past.mode, self.past.mode_ns
         if "behavior" in self.mission.streams:
             t_ns = self.mission.column("behavior", "time")
             n = len(t_ns) if self.horizon_ns is None else int(
                 np.searchsorted(t_ns, self.horizon_ns, side="right"))
-            if n and (self.past.horizon_ns is None or t_ns[n - 1] > self.past.horizon_ns):
+            if n and (mode_ns is None or t_ns[n - 1] > mode_ns):
                 mode = str(self.mission.column("behavior", "mode")[n - 1])
+                mode_ns = int(t_ns[n - 1])
         return Past(n_hits=self.past.n_hits + len(hits),
                     last_hit_ns=int(s.t_ns[hits[-1]]) if len(hits) else self.past.last_hit_ns,
                     hit_at_end=bool(s.hit[-1]) if len(s.hit) else self.past.hit_at_end,
-                    mode=mode, horizon_ns=self.horizon_ns, n_evaluations=len(self.evaluations))
+                    mode=mode, horizon_ns=self.horizon_ns, mode_ns=mode_ns,
+                    n_evaluations=len(self.evaluations))
 
 
 def check_online(method: Method) -> None:

@@ -4,9 +4,10 @@
 no lock taken, the writer never disturbed), keeps the complete records
 (:mod:`cptlogs.watch.framing`) in its copy and holds back a record still being
 written.  It follows the name, as ``tail -F`` does: a file replaced by another (a new
-inode: rotation, an editor's save), cut shorter than what was read (truncation) or
-whose first bytes changed (rewritten in place) is read again from its start, and
-:meth:`TailedFile.poll` says which.  :class:`TailedFolder` does the same for every file
+inode: rotation, an editor's save), cut shorter than what was read (truncation),
+whose first bytes changed (rewritten in place) or, a text file, whose last bytes read
+changed (cut and written again past them between two polls) is read again from its
+start, and :meth:`TailedFile.poll` says which.  :class:`TailedFolder` does the same for every file
 of a folder (a CSV folder), and :class:`TailedPath` waits for an input that does not exist
 yet.  The copies are what :mod:`cptlogs.watch.live` ingests.
 """
@@ -15,12 +16,13 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from cptlogs.watch.framing import SNIFF_BYTES, Framer, framer_for
+from cptlogs.watch.framing import SNIFF_BYTES, Framer, LineFramer, framer_for
 
 READ_BYTES = 1 << 20
 """Bytes read from a file at a time."""
 HEAD_BYTES = 64
-"""The first bytes of a file kept to notice it rewritten in place."""
+"""The first bytes of a file kept to notice it rewritten in place, and the last bytes
+read of a text file (cut and written again past them between two polls)."""
 
 
 @dataclass
@@ -52,6 +54,7 @@ class TailedFile:
         self.offset = 0
         self.pending = b""
         self.head = b""
+        self.end = b""
         self.framer: Framer | None = None
         self.copy.parent.mkdir(parents=True, exist_ok=True)
         self.copy.unlink(missing_ok=True)  # a copy exists once it holds a whole record
@@ -87,6 +90,7 @@ class TailedFile:
             self.offset += len(block)
             result.read += len(block)
             self.pending += block
+            self.end = (self.end + block)[-HEAD_BYTES:]
         if len(self.head) < HEAD_BYTES:
             self.head = os.pread(self.fd, HEAD_BYTES, 0)
         result.added = self._frame()
@@ -107,6 +111,9 @@ class TailedFile:
             return f"truncated to {opened.st_size} bytes (after {self.offset} read)"
         if self.head and os.pread(self.fd, len(self.head), 0) != self.head:
             return "rewritten (its first bytes changed)"
+        if isinstance(self.framer, LineFramer) and os.pread(
+                self.fd, len(self.end), self.offset - len(self.end)) != self.end:
+            return "rewritten (the last bytes read changed)"
         return None
 
     def _frame(self) -> int:

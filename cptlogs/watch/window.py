@@ -17,30 +17,34 @@ horizon read: :meth:`cptlogs.watch.live.LiveInputs.news`) and its reader says
 (:class:`~cptlogs.ingest.source.RecordOrder`) that nothing was chosen from the whole
 file and that the sources are those the snapshot pinned.  A record written late leaves
 every checkpoint's latest time the latest of all the records before it.  Only plain
-alogs are read by windows; other formats, time offsets and files read again always take
-a whole snapshot (:mod:`cptlogs.watch.live`).
+alogs and CSV folders are read by windows (a folder's files each have a checkpoint of
+their own, and their rows must lie in time order: :mod:`cptlogs.watch.csvwindow`);
+other formats, time offsets and files read again always take a whole snapshot
+(:mod:`cptlogs.watch.live`).
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from cptlogs.ingest import IngestResult
 from cptlogs.ingest.alogscan import GZIP_MAGIC, header_bytes
 from cptlogs.ingest.source import RecordOrder
+from cptlogs.watch import csvwindow
+from cptlogs.watch.csvwindow import FolderMark
 
 PREAMBLE_BYTES = 1 << 16
 """How much of a copy's start is searched for its preamble."""
-COPY_BYTES = 1 << 20
-"""Bytes copied into a window at a time."""
 
 
 @dataclass(frozen=True)
 class Checkpoint:
     """Where the copies stood at one snapshot: each copy's length (bytes) and the latest
-    record time in it (ns since the epoch)."""
+    record time in it (ns since the epoch); ``files``: each folder copy's own mark (None
+    for a file)."""
 
     sizes: tuple[int, ...]
     last_ns: tuple[int, ...]
+    files: tuple[FolderMark | None, ...] = ()
 
 
 class Windows:
@@ -70,11 +74,16 @@ class Windows:
         if self.pinned is None:
             return
         sizes = tuple(c.stat().st_size for c in self.copies)
-        last = [o.last_ns if o is not None else -1 for o in (self.pinned if whole else orders)]
+        read = self.pinned if whole else orders
+        before = [None] * len(self.copies) if whole or self.start is None else self.start.files
+        files = tuple(csvwindow.mark(c, o, b) if o is not None and o.files else None
+                      for c, o, b in zip(self.copies, read, before, strict=True))
+        last = [csvwindow.latest_ns(f) if f is not None else o.last_ns if o is not None else -1
+                for o, f in zip(read, files, strict=True)]
         if not whole and self.checkpoints:  # a window's records after a late one may all be earlier
-            last = [max(t, before) for t, before in zip(last, self.checkpoints[-1].last_ns,
-                                                        strict=True)]
-        self.checkpoints.append(Checkpoint(sizes, tuple(last)))
+            last = [max(t, prev) for t, prev in zip(last, self.checkpoints[-1].last_ns,
+                                                    strict=True)]
+        self.checkpoints.append(Checkpoint(sizes, tuple(last), files))
 
     def frame(self, first_needed_ns: int) -> list[Path] | None:
         """Write the windows holding every row from ``first_needed_ns`` (ns since the
@@ -82,13 +91,22 @@ class Windows:
         if self.pinned is None:
             return None
         reach = max(o.reach_ns for o in self.pinned)
-        early = [c for c in self.checkpoints if max(c.last_ns) + reach < first_needed_ns]
+        early = [c for c in self.checkpoints if _latest_file_ns(c) + reach < first_needed_ns]
         if not early:
             return None
-        self.start = early[-1]
-        self.checkpoints = self.checkpoints[self.checkpoints.index(self.start):]
-        for copy, path, offset in zip(self.copies, self.paths, self.start.sizes, strict=True):
-            _write_window(copy, path, offset)
+        first = self.checkpoints.index(early[-1])
+        folders = [csvwindow.start([c.files[i] for c in self.checkpoints],
+                                   first_needed_ns - reach) if f is not None else None
+                   for i, f in enumerate(early[-1].files)]
+        first = min([first, *(f[1] for f in folders if f is not None)])
+        self.start = replace(early[-1], files=tuple(f if f is None else f[0] for f in folders))
+        self.checkpoints = self.checkpoints[first:]
+        for copy, path, offset, files in zip(self.copies, self.paths, self.start.sizes,
+                                             self.start.files, strict=True):
+            if files is None:
+                _write_window(copy, path, offset)
+            elif not csvwindow.write_window(copy, path, files):
+                return None
         return self.paths
 
     def holds(self, result: IngestResult) -> bool:
@@ -100,19 +118,27 @@ class Windows:
             return False
         orders = [r.order for r in result.inputs]
         return len(orders) == len(self.pinned) and all(
+            csvwindow.holds(o, p, files) if files is not None else
             o is not None and o.local and set(o.sources) <= set(p.sources)
-            for o, p in zip(orders, self.pinned, strict=True))
+            for o, p, files in zip(orders, self.pinned, self.start.files, strict=True))
+
+
+def _latest_file_ns(checkpoint: Checkpoint) -> int:
+    """The latest record time in the copies that are files at ``checkpoint`` (a folder's
+    files each start at a checkpoint of their own)."""
+    return max((t for t, f in zip(checkpoint.last_ns, checkpoint.files, strict=True)
+                if f is None), default=csvwindow.BEFORE_ALL_NS)
 
 
 def _windowable(result: IngestResult, copies: list[Path]) -> bool:
     """Whether the whole snapshot ``result`` can be followed by windows: plain alogs
-    whose records lie in order from some point on, no time offset."""
+    whose records lie in order from some point on, or CSV folders; no time offset."""
     inputs = result.mission.meta.ingest.inputs if result.mission.meta.ingest else ()
     return (len(result.inputs) == len(copies)
-            and all(r.format == "alog" and r.order is not None and r.order.local
-                    for r in result.inputs)
-            and all(c.is_file() and _head(c, len(GZIP_MAGIC)) != GZIP_MAGIC
-                    for c in copies)
+            and all(r.order is not None and r.order.local and (
+                csvwindow.windowable(r, c) if r.format == "csv" else
+                r.format == "alog" and c.is_file() and _head(c, len(GZIP_MAGIC)) != GZIP_MAGIC)
+                    for r, c in zip(result.inputs, copies, strict=True))
             and all(s.time_offset_s == 0 for record in inputs
                     for s in record.streams.values()))
 
@@ -129,10 +155,4 @@ def _preamble(copy: Path) -> bytes:
 
 def _write_window(copy: Path, path: Path, offset: int) -> None:
     """``copy``'s preamble, then its bytes from ``offset`` (a record's start) on."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    preamble = _preamble(copy)
-    with open(copy, "rb") as src, open(path, "wb") as out:
-        out.write(preamble)
-        src.seek(max(offset, len(preamble)))
-        while block := src.read(COPY_BYTES):
-            out.write(block)
+    csvwindow.write_from(copy, path, _preamble(copy), offset)

@@ -71,14 +71,17 @@ def pausing(watch: Watch, clock: FakeClock, rng: np.random.Generator,
 @dataclass(frozen=True)
 class Watched:
     """What a watch of logs written in chunks gave: every event it emitted (``live``:
-    how many before the writing ended), its final reported events, the paths written
-    and where the pieces ended (:func:`write_in_chunks`)."""
+    how many before the writing ended), its final reported events, the paths written,
+    where the pieces ended (:func:`write_in_chunks`), and how many snapshots it took
+    while they were written, and of those how many ingested the whole copies."""
 
     events: list
     live: int
     reported: list
     targets: list[Path]
     cuts: list[tuple[Path, int]]
+    snapshots: int = 0
+    whole_ingests: int = 0
 
 
 def watch_in_chunks(logs: list[Path], tmp: Path, seed: int, chunks: int,
@@ -94,10 +97,10 @@ def watch_in_chunks(logs: list[Path], tmp: Path, seed: int, chunks: int,
                params=WatchParams(verbose=True), clock=clock) as watch:
         step = watch.step if mean_pause_s is None else pausing(watch, clock, rng, mean_pause_s)
         cuts = write_in_chunks(pairs, rng, chunks, step)
-        live = len(events)
+        live, snapshots, whole = len(events), watch.live.snapshots, watch.live.whole_ingests
         watch.finish("test")
         return Watched(events, live, [*watch.reported["declarer"], *watch.reported["behaviour"]],
-                       targets, cuts)
+                       targets, cuts, snapshots, whole)
 
 
 def simulated_log(folder: Path, seed: int, fmt: str, t_max_s: float) -> tuple[Path, Any]:

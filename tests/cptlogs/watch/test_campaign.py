@@ -2,7 +2,8 @@
 MCAP and CSV in turn) and appended to its file in random pieces cut anywhere, with random
 pauses of the writer: watch's events equal ``declare`` on the finished file, every LCDP
 and evaluation and the declaration, and its ``-o`` dataset equals ``ingest``'s byte for
-byte.
+byte.  A CSV folder is followed by windows (:mod:`cptlogs.watch.csvwindow`) once its
+files have their first rows: several of its snapshots read only the files' ends.
 
 The missions are short (400 s at most; the vehicle stops once it declares and is back)
 and written in 6 pieces each, so that every mission is one quick test of its own."""
@@ -32,3 +33,5 @@ def test_a_simulated_mission_written_in_chunks_is_declared_live_as_declare_does(
         assert (declarations[0]["x_m"], declarations[0]["y_m"]) == pytest.approx(
             (vehicle.decl_x_m, vehicle.decl_y_m), abs=1e-6)
     assert any(e.kind == "lcdp" for e in watched.events[:watched.live])  # live, not at the end
+    if fmt == "csv":
+        assert watched.snapshots - watched.whole_ingests >= 3

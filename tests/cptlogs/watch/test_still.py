@@ -4,6 +4,8 @@ horizon it then gives, and a watch that skips such polls checked poll by poll ag
 one that ingests at every poll, with and without a live view that shows only what
 is settled (the Foxglove view)."""
 
+import shutil
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -14,7 +16,7 @@ from cptlogs.watch.gate import REQUIRED_STREAMS, LagGate
 from cptlogs.watch.live import IngestOptions
 from cptlogs.watch.session import Watch, WatchParams
 from tests.cptlogs.watch.cases import SIM_ORIGIN, FakeClock
-from tests.cptlogs.watch.chunks import write_in_chunks
+from tests.cptlogs.watch.chunks import sources, write_in_chunks
 
 T0 = pd.Timestamp("2026-01-01T00:00:00Z")
 COLUMNS = {"nav": {"x_m": 0.0, "y_m": 0.0}, "flow": {"east_mps": 1.0, "north_mps": 0.0},
@@ -71,6 +73,9 @@ def test_a_record_of_the_behaviour_log_or_an_unknown_horizon_is_never_still():
     assert not gate.still([(_ns(71), frozenset({"chem"}))])  # flow would fall 60 s behind
 
 
+ALOG_OPTIONS = IngestOptions(profile="moos-nav", origin=SIM_ORIGIN)
+
+
 class EveryPoll(Watch):
     """A watch that ingests at every poll where a copy grew."""
 
@@ -78,13 +83,12 @@ class EveryPoll(Watch):
         return False
 
 
-def _polls(kind, log, tmp_path, seed, params, sinks=(), look=None):
-    """The events of each poll of a watch of ``log`` written in 60 pieces (with ``look``:
-    each poll's events, then what ``look()`` gives after it), and how many polls
-    ingested."""
+def _polls(kind, log, tmp_path, seed, params, sinks=(), look=None, options=ALOG_OPTIONS):
+    """The events of each poll of a watch of ``log`` (a file or a folder) written in 60
+    pieces (with ``look``: each poll's events, then what ``look()`` gives after it), and
+    how many polls ingested."""
     polls, ingested = [[]], []
     target = tmp_path / f"{kind.__name__}{len(sinks)}" / log.name
-    options = IngestOptions(profile="moos-nav", origin=SIM_ORIGIN)
     with kind(target, polls[-1].append, ingest_options=options, params=params,
               clock=FakeClock(), sinks=sinks) as watch:
         snapshot = watch.live.snapshot
@@ -102,7 +106,7 @@ def _polls(kind, log, tmp_path, seed, params, sinks=(), look=None):
                 polls[-1].append(look())
             polls.append([])
 
-        write_in_chunks([(log, target)], np.random.default_rng(seed), 60, step)
+        write_in_chunks(sources(log, target), np.random.default_rng(seed), 60, step)
     return polls, len(ingested)
 
 
@@ -176,6 +180,26 @@ def test_one_view_that_shows_past_the_horizon_takes_every_poll(simulated, tmp_pa
     n_every = _polls(EveryPoll, log, tmp_path, 4, params)[1]
     assert _polls(Watch, log, tmp_path, 4, params, [Shown(True)])[1] < 0.8 * n_every
     assert _polls(Watch, log, tmp_path, 4, params, [Shown(True), Shown(False)])[1] == n_every
+
+
+def test_skipping_still_polls_over_a_csv_folder_reports_the_same_at_every_poll(simulated,
+                                                                               tmp_path):
+    """The simulated CSV folder's first 25 s written in pieces: every poll reports what a
+    watch ingesting at every poll reports, and fewer polls ingest."""
+    folder = tmp_path / "first25"
+    shutil.copytree(simulated["csv"], folder)
+    for file in folder.glob("*.csv"):
+        lines = file.read_text().splitlines(keepends=True)
+        start = pd.Timestamp(lines[1].split(",")[0])
+        file.write_text(lines[0] + "".join(
+            line for line in lines[1:] if pd.Timestamp(line.split(",")[0]) - start
+            <= pd.Timedelta(seconds=25)))
+    params = WatchParams(verbose=True)
+    skipping, n_skipping = _polls(Watch, folder, tmp_path, 3, params, options=IngestOptions())
+    every, n_every = _polls(EveryPoll, folder, tmp_path, 3, params, options=IngestOptions())
+    assert skipping == every
+    assert {"lcdp", "evaluation", "hit"} <= {e.kind for poll in every for e in poll}
+    assert n_skipping < 0.9 * n_every  # the files grow in random turns
 
 
 HEADER = b"%% LOGSTART 1767225600.000\n"

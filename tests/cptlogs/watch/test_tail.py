@@ -90,6 +90,25 @@ def test_a_rewrite_in_place_is_noticed_by_its_first_bytes(tmp_path):
     assert copy.read_bytes() == log.read_bytes()
 
 
+def test_a_text_file_cut_and_written_again_past_what_was_read_is_noticed(tmp_path):
+    """Cut back between two polls and grown past the length read: the bytes before where
+    reading stopped are no longer the ones read."""
+    log, copy = tmp_path / "a.alog", tmp_path / "copy" / "a.alog"
+    lines = [b"%.1f NAV_X pNav %d\n" % (i / 10, i) for i in range(10)]
+    log.write_bytes(HEADER + b"".join(lines))
+    tail = TailedFile(log, copy)
+    tail.poll()
+    with open(log, "r+b") as f:  # past the first bytes kept
+        f.truncate(len(HEADER) + sum(map(len, lines[:5])))
+    _append(log, b"".join(line.replace(b"pNav", b"pNav2") for line in lines[5:]))
+    polled = tail.poll()
+    assert polled.restarts == [f"{log}: rewritten (the last bytes read changed); reading it "
+                               "again from the start"]
+    assert copy.read_bytes() == log.read_bytes()
+    _append(log, b"0.3 NAV_X pNav 9\n")
+    assert tail.poll().restarts == [] and copy.read_bytes() == log.read_bytes()
+
+
 def test_a_removed_file_keeps_what_was_read(tmp_path):
     log, copy = tmp_path / "a.alog", tmp_path / "copy" / "a.alog"
     log.write_bytes(HEADER)
