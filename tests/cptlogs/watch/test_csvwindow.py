@@ -19,8 +19,8 @@ T0_S = 1_767_225_600
 """The first row's time (Unix seconds: 2026-01-01T00:00:00Z)."""
 NS = 1_000_000_000
 READ_TO_S = 19
-"""The latest row the settled steps read, of every stream (s after :data:`T0_S`): the
-fixture's last."""
+"""The latest row the settled steps read, of every stream (s after :data:`T0_S`): at
+most the fixture's last."""
 MISSION = 'mission_id = "hand"\norigin_lat = 36.0\norigin_lon = -75.0\nthreshold = 0.5\n'
 
 
@@ -68,17 +68,17 @@ def live(tmp_path):
         yield inputs
 
 
-def _settled(inputs: LiveInputs, first_needed_s: int) -> Settled:
+def _settled(inputs: LiveInputs, first_needed_s: int, read_to_s: int = READ_TO_S) -> Settled:
     """The past settled up to ``first_needed_s`` (s after :data:`T0_S`), its steps having
-    read every stream to :data:`READ_TO_S`."""
+    read every stream to ``read_to_s``."""
     return Settled((T0_S + first_needed_s) * NS, inputs.first.result.mission.meta,
-                   dict.fromkeys(STREAMS, (T0_S + READ_TO_S) * NS))
+                   dict.fromkeys(STREAMS, (T0_S + read_to_s) * NS))
 
 
-def _next(inputs: LiveInputs, first_needed_s: int):
+def _next(inputs: LiveInputs, first_needed_s: int, read_to_s: int = READ_TO_S):
     """Poll, and snapshot with the past settled up to ``first_needed_s``."""
     inputs.poll()
-    return inputs.snapshot(_settled(inputs, first_needed_s))
+    return inputs.snapshot(_settled(inputs, first_needed_s, read_to_s))
 
 
 def test_appended_rows_are_read_from_the_checkpoint_as_the_whole_folder_reads_them(live):
@@ -274,7 +274,7 @@ def test_a_file_read_again_takes_the_whole_folder_then_windows_again(live, chang
                                                        40)))
     for kind in ("adcp", "fluorometer"):
         _append(live.folder_path, kind, _rows(kind, range(30, 40)))
-    snapshot = _next(live, 35)
+    snapshot = _next(live, 35, read_to_s=9)  # truncated, nav held rows to 9 s
     assert snapshot.window and live.whole_ingests == 2
     _same_rows_as_the_folder(snapshot, live.folder_path)
 
