@@ -56,6 +56,9 @@ MAP_LAYERS = {
 """The declaration's GeoJSON topics and the functions that make their messages."""
 TRACK_TOPIC = "/map/track"
 SOURCE_TOPIC = "/map/true_source"
+ROW_TOPICS = frozenset({*(SPECS[stream].DEFAULT_TOPIC for stream in FIELDS), TRACK_TOPIC})
+"""The topics whose messages are one per row of a stream, each made of its row alone
+(and of the mission's origin and chem threshold)."""
 
 Channel = tuple[str, str, Iterator[fmap.Message]]
 """A channel to write: topic, schema name, and its messages in time order (a channel
@@ -98,13 +101,16 @@ def write_foxglove(mission: Mission, path: Path | str, declaration: Declaration 
     return path
 
 
-def channels(mission: Mission, result: Declaration | None) -> list[Channel]:
+def channels(mission: Mission, result: Declaration | None,
+             from_ns: int | None = None) -> list[Channel]:
     """Every channel of the export of ``mission`` with the declaration ``result`` (checked
     to be its replay, or ``None``): the plot topics, then the Map panel's layers (none
-    when :func:`map_missing` names what is missing).  The live Foxglove view of
-    ``cptlogs watch`` publishes the same (:mod:`cptlogs.watch.foxglove`)."""
+    when :func:`map_missing` names what is missing); ``from_ns`` (ns since the epoch):
+    the :data:`ROW_TOPICS` with the messages of the rows at or after it alone.  The live
+    Foxglove view of ``cptlogs watch`` publishes the same (:mod:`cptlogs.watch.foxglove`)."""
     lcdp_ns = _lcdp_ns(mission, result) if has_lcdps(result) else None
-    return [*_plot_channels(mission, result, lcdp_ns), *_map_channels(mission, result, lcdp_ns)]
+    return [*_plot_channels(mission, result, lcdp_ns, from_ns),
+            *_map_channels(mission, result, lcdp_ns, from_ns)]
 
 
 def map_missing(mission: Mission) -> str | None:
@@ -121,11 +127,19 @@ def _tagged(channel: int, messages: Iterator[fmap.Message]) -> Iterator[tuple[in
         yield t, data, channel
 
 
+def _table_from(mission: Mission, stream: str, from_ns: int | None) -> Any:
+    """The table of ``stream``, its rows at or after ``from_ns`` (``None``: all)."""
+    table = mission.table(stream)
+    if from_ns is None:
+        return table
+    return table.iloc[int(np.searchsorted(mission.column(stream, "time"), from_ns)):]
+
+
 def _plot_channels(mission: Mission, result: Declaration | None,
-                   lcdp_ns: np.ndarray | None) -> list[Channel]:
+                   lcdp_ns: np.ndarray | None, from_ns: int | None) -> list[Channel]:
     channels = []
     for stream in mission.streams:
-        table = mission.table(stream)
+        table = _table_from(mission, stream, from_ns)
         fields = {f: table[c].to_numpy() for c, f in FIELDS[stream].items()}
         if stream == "flow":
             fields["direction"], fields["speed"] = flow_direction_speed(
@@ -165,13 +179,14 @@ def _evaluations(result: Declaration, lcdp_ns: np.ndarray) -> Iterator[fmap.Mess
 
 
 def _map_channels(mission: Mission, result: Declaration | None,
-                  lcdp_ns: np.ndarray | None) -> list[Channel]:
+                  lcdp_ns: np.ndarray | None, from_ns: int | None) -> list[Channel]:
     """The Map panel's layers; none without an origin or a nav stream."""
     origin = mission.meta.origin
     if origin is None or map_missing(mission) is not None:
         return []
     frame = LocalFrame(origin.lat, origin.lon)
-    channels: list[Channel] = [(TRACK_TOPIC, LOCATION_FIX, fmap.track(mission, frame))]
+    channels: list[Channel] = [
+        (TRACK_TOPIC, LOCATION_FIX, fmap.track(_table_from(mission, "nav", from_ns), frame))]
     if lcdp_ns is not None and result is not None:
         lam = lam_ns(result.params.lam_s)
         channels += [(topic, GEOJSON, layer(result, frame, lcdp_ns, lam))

@@ -33,13 +33,13 @@ Message = tuple[int, bytes]
 """A message: its time (ns since the epoch) and JSON payload."""
 
 
-def track(mission: Mission, frame: LocalFrame) -> Iterator[Message]:
-    """One LocationFix per nav row with a finite position (lat/lon, else x/y projected).
+def track(nav: Any, frame: LocalFrame) -> Iterator[Message]:
+    """One LocationFix per row of the nav table ``nav`` with a finite position (lat/lon,
+    else x/y projected).
 
     ``altitude`` is minus the depth (m above the surface; 0 without a depth);
     ``heading`` (radians clockwise from north) is left out where unknown.
     """
-    nav = mission.table("nav")
     lat, lon = positions(nav, frame)
     depth = nav["depth_m"].to_numpy(float)
     heading = np.radians(nav["heading_deg"].to_numpy(float))

@@ -24,8 +24,10 @@ method and parameters: the messages received on each topic's last channel are th
 of ``cptlogs export --to foxglove`` of the dataset the watch writes.
 """
 
+import bisect
 import queue
 import threading
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,7 +35,7 @@ import numpy as np
 
 from cptlogs.dataset import Mission
 from cptlogs.errors import WatchError
-from cptlogs.export.foxglove import channels
+from cptlogs.export.foxglove import ROW_TOPICS, channels
 from cptlogs.export.foxglovemap import Message
 from cptlogs.export.foxschema import ENCODING, schema_bytes
 from cptlogs.imports import optional_module
@@ -128,6 +130,8 @@ class FoxgloveSink:
         """Each topic's current channel (a ``foxglove.Channel``; the sender's)."""
         self.revisions = 0
         """How many times a topic's channel was closed by a revision."""
+        self._mission: Mission | None = None  # the whole mission of the last update
+        self._messages: dict[str, list[Message]] = {}  # every message it made, by topic
         self._subscribers: dict[int, set[int]] = {}  # channel id -> client ids (the sender's)
         self._sent: dict[str, list[Message]] = {}  # what the sender has published, by topic
         self._queue: queue.Queue[tuple[Any, ...]] = queue.Queue()
@@ -156,18 +160,33 @@ class FoxgloveSink:
 
     def update(self, live: LiveReplay, horizon_ns: int | None, now: float) -> None:
         """Publish what is new in ``live`` up to ``horizon_ns`` (``None``: everything)."""
-        seen = set()
         mission = live.whole_mission()
-        for topic, schema, messages in channels(mission, settled_declaration(live, mission)):
-            kept = [m for m in messages if horizon_ns is None or m[0] <= horizon_ns]
-            self._publish(topic, schema, kept)
-            seen.add(topic)
+        from_ns = None if self._mission is None else live.kept_before(self._mission)
+        made: dict[str, list[Message]] = {}
+        declaration = settled_declaration(live, mission)
+        for topic, schema, messages in channels(mission, declaration, from_ns):
+            made[topic], same = self._built(topic, messages, from_ns)
+            self._publish(topic, schema, made[topic][:_upto(made[topic], horizon_ns)], same)
         for topic in list(self.published):
-            if topic not in seen:
-                self._publish(topic, "", [])
+            if topic not in made:
+                self._publish(topic, "", [], 0)
+        self._mission, self._messages = mission, made
         self._queue.join()
         if self._error is not None:
             raise self._error
+
+    def _built(self, topic: str, messages: Iterator[Message],
+               from_ns: int | None) -> tuple[list[Message], int]:
+        """Every message of ``topic`` (past the horizon too) and how many of the first
+        are those built at the last update: the messages of the rows before ``from_ns``
+        of a topic of rows (``None``: none), the rows the mission kept (its rows before
+        ``from_ns`` are the last update's), followed by ``messages``, those of its rows
+        from ``from_ns`` on; else ``messages`` alone."""
+        if from_ns is None or topic not in ROW_TOPICS:
+            return list(messages), 0
+        kept = self._messages.get(topic, [])
+        same = bisect.bisect_left(kept, from_ns, key=_time)
+        return kept[:same] + list(messages), same
 
     def close(self) -> None:
         """Stop the sender and the server (once)."""
@@ -177,10 +196,12 @@ class FoxgloveSink:
             self._sender.join()
             self.server.stop()
 
-    def _publish(self, topic: str, schema: str, messages: list[Message]) -> None:
-        """Queue what ``topic`` gains; a revision first closes its channel."""
+    def _publish(self, topic: str, schema: str, messages: list[Message], same: int) -> None:
+        """Queue what ``topic`` gains; a revision first closes its channel.  Its first
+        ``same`` messages are known to be those built at the last update, so they are not
+        compared with those published."""
         published = self.published.get(topic, [])
-        if messages[:len(published)] != published:
+        if messages[same:len(published)] != published[same:]:
             self._queue.put(("close", topic))
             self.revisions += 1
             published = self.published[topic] = []
@@ -228,6 +249,17 @@ class FoxgloveSink:
 
     def _unsubscribe(self, client: int, channel_id: int) -> None:
         self._subscribers.get(channel_id, set()).discard(client)
+
+
+def _time(message: Message) -> int:
+    return message[0]
+
+
+def _upto(messages: list[Message], horizon_ns: int | None) -> int:
+    """How many of ``messages`` (in time order) are at or before ``horizon_ns``
+    (``None``: all)."""
+    return len(messages) if horizon_ns is None else bisect.bisect_right(
+        messages, horizon_ns, key=_time)
 
 
 def _send(channel: Any, messages: list[Message], client: int) -> None:

@@ -201,6 +201,12 @@ class LiveInputs:
                 return mission
         return self.whole()
 
+    def kept_before(self, earlier: Mission, mission: Mission) -> int | None:
+        """The time (ns since the epoch) before which the rows of ``mission``, given by
+        :meth:`so_far`, are those of ``earlier``, given before (``None``: not known;
+        :meth:`cptlogs.watch.stitch.SoFar.kept_before`)."""
+        return None if self.kept is None else self.kept.kept_before(earlier, mission)
+
     def _keep(self, action: Callable[..., None], *args: Any) -> None:
         """Tell the kept mission so far of a snapshot (when one is kept)."""
         if self.kept is not None:

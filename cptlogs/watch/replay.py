@@ -50,7 +50,8 @@ class LiveReplay:
     every settled sample of ``mission``, or, for a replay continued over a window, those
     after the ``past``'s horizon, ``mission`` then holding only the log's end (the
     rows from a little before that horizon on).  :meth:`whole_mission` gives the whole
-    log so far either way (for a window, :func:`continue_replay`'s ``whole``).
+    log so far either way (for a window, :func:`continue_replay`'s ``whole``), and
+    :meth:`kept_before` which of its rows a view was given before (``kept``).
     ``evaluations`` are all of them, from the first sample; ``state`` the declarer's
     state after the last sample stepped."""
 
@@ -63,10 +64,17 @@ class LiveReplay:
     horizon_ns: int | None = None
     past: Past = Past()
     whole: Callable[[], Mission] | None = None
+    kept: Callable[[Mission, Mission], int | None] | None = None
 
     def whole_mission(self) -> Mission:
         """The mission of the whole log so far (``mission`` itself unless a window)."""
         return self.mission if self.whole is None else self.whole()
+
+    def kept_before(self, earlier: Mission) -> int | None:
+        """The time (ns since the epoch) before which the rows of :meth:`whole_mission`
+        are those of ``earlier``, the whole mission of an earlier replay (``None``: not
+        known; :meth:`cptlogs.watch.stitch.SoFar.kept_before`)."""
+        return None if self.kept is None else self.kept(earlier, self.whole_mission())
 
     def after(self) -> Past:
         """What this replay leaves for the one continued from it."""
@@ -131,17 +139,19 @@ class Carried:
 
 
 def continue_replay(carried: Carried, window: Mission, horizon_ns: int,
-                    whole: Callable[[], Mission]) -> LiveReplay:
+                    whole: Callable[[], Mission],
+                    kept: Callable[[Mission, Mission], int | None] | None = None) -> LiveReplay:
     """The replay ``carried`` on through the chem samples of ``window`` after its
     horizon, up to ``horizon_ns``: the replay :func:`live_replay` gives on the whole log,
     when ``window`` holds the log's rows from before that horizon on (with its ``t0``);
-    ``whole`` gives the whole log's mission."""
+    ``whole`` gives the whole log's mission, ``kept`` what :meth:`LiveReplay.kept_before`
+    tells of it."""
     method, params = carried.method, carried.params
     horizon_ns = max(horizon_ns, carried.horizon_ns)
     streams = _settled(Streams.of(window, carried.threshold), carried.horizon_ns, horizon_ns)
     state = continue_online(method, params, carried.state, streams)
     return LiveReplay(window, method, params, streams, method.online_evaluations(state),
-                      state, horizon_ns, carried.past, whole)
+                      state, horizon_ns, carried.past, whole, kept)
 
 
 def _settled(full: Streams, after_ns: int | None, until_ns: int | None) -> Streams:

@@ -225,7 +225,7 @@ class Watch:
         if snapshot.window and carried is not None:
             # the whole log so far made once per snapshot, however many live views ask for it
             live = continue_replay(carried, mission, horizon,
-                                   functools.cache(self.live.so_far))
+                                   functools.cache(self.live.so_far), self.live.kept_before)
         else:
             method, params = self.declarer(mission)
             check_online(method)

@@ -13,6 +13,9 @@ copies' own: every line a window admits lies after the horizon, past ``from_ns``
 line, and the window holds the same variables from the same apps, which are what an
 alog's rows are made of.
 The stitching is lazy: windows are only noted until a view asks for the mission.
+:meth:`SoFar.kept_before` tells a view which rows of the mission it is given are those
+of the one it was given before (the rows before the first window's ``from_ns``, the
+same rows), so that it need not compare them.
 
 The metadata is what ``ingest`` of the whole copies gives, made as follows:
 
@@ -57,6 +60,8 @@ READ_BYTES = 1 << 20
 """Bytes of a copy hashed at a time."""
 FIRST_NS = int(np.iinfo(np.int64).min)
 """Where a whole snapshot's rows start (ns since the epoch): before any."""
+LAST_NS = int(np.iinfo(np.int64).max)
+"""After every row (ns since the epoch)."""
 TABLES = (*STREAMS, PROFILE)
 """The mission's tables, in the documented order."""
 
@@ -104,6 +109,9 @@ class SoFar:
         self.copies = copies
         self.pieces: list[Piece] = []
         self.digests: list[CopyDigest] = []
+        self.stitch: tuple[Mission, Mission, int] | None = None
+        """The last stitch: the mission it made, the mission whose rows it kept and the
+        time (ns since the epoch) before which it kept them."""
 
     def reset(self) -> None:
         """Forget the mission (a snapshot that did not ingest)."""
@@ -134,8 +142,22 @@ class SoFar:
         if not self.pieces:
             return None
         if len(self.pieces) > 1:
+            earlier, from_ns = self.pieces[0].mission, self.pieces[1].from_ns
             self.pieces = [self._stitched()]
+            self.stitch = (self.pieces[0].mission, earlier, from_ns)
         return self.pieces[0].mission
+
+    def kept_before(self, earlier: Mission, mission: Mission) -> int | None:
+        """The time (ns since the epoch) before which the rows of every table of
+        ``mission`` are those of ``earlier`` (both given by :meth:`mission`; the same
+        mission: ``LAST_NS``), or ``None`` when that is not known (``mission`` not
+        stitched onto ``earlier``)."""
+        if mission is earlier:
+            return LAST_NS
+        if self.stitch is None:
+            return None
+        made, base, from_ns = self.stitch
+        return from_ns if made is mission and base is earlier else None
 
     def _sizes(self) -> tuple[int, ...]:
         return tuple(c.stat().st_size for c in self.copies)
