@@ -132,6 +132,7 @@ class FoxgloveSink:
         """How many times a topic's channel was closed by a revision."""
         self._mission: Mission | None = None  # the whole mission of the last update
         self._messages: dict[str, list[Message]] = {}  # every message it made, by topic
+        self._declared: tuple[int, Declaration] | None = None  # its evaluations, declaration
         self._subscribers: dict[int, set[int]] = {}  # channel id -> client ids (the sender's)
         self._sent: dict[str, list[Message]] = {}  # what the sender has published, by topic
         self._queue: queue.Queue[tuple[Any, ...]] = queue.Queue()
@@ -162,31 +163,47 @@ class FoxgloveSink:
         """Publish what is new in ``live`` up to ``horizon_ns`` (``None``: everything)."""
         mission = live.whole_mission()
         from_ns = None if self._mission is None else live.kept_before(self._mission)
+        declaration = self._declaration(live, mission, from_ns)
         made: dict[str, list[Message]] = {}
-        declaration = settled_declaration(live, mission)
         for topic, schema, messages in channels(mission, declaration, from_ns):
-            made[topic], same = self._built(topic, messages, from_ns)
+            made[topic], same = self._built(topic, messages, from_ns, declaration)
             self._publish(topic, schema, made[topic][:_upto(made[topic], horizon_ns)], same)
         for topic in list(self.published):
             if topic not in made:
                 self._publish(topic, "", [], 0)
         self._mission, self._messages = mission, made
+        self._declared = (len(live.evaluations), declaration)
         self._queue.join()
         if self._error is not None:
             raise self._error
 
-    def _built(self, topic: str, messages: Iterator[Message],
-               from_ns: int | None) -> tuple[list[Message], int]:
+    def _declaration(self, live: LiveReplay, mission: Mission,
+                     from_ns: int | None) -> Declaration:
+        """:func:`settled_declaration`, or the last update's when the mission kept its
+        rows (``from_ns``: :meth:`_built`) and the watch made no evaluation since: the
+        evaluations made before a window are carried on as they are."""
+        if from_ns is not None and self._declared is not None and \
+                self._declared[0] == len(live.evaluations):
+            return self._declared[1]
+        return settled_declaration(live, mission)
+
+    def _built(self, topic: str, messages: Iterator[Message], from_ns: int | None,
+               declaration: Declaration) -> tuple[list[Message], int]:
         """Every message of ``topic`` (past the horizon too) and how many of the first
-        are those built at the last update: the messages of the rows before ``from_ns``
-        of a topic of rows (``None``: none), the rows the mission kept (its rows before
-        ``from_ns`` are the last update's), followed by ``messages``, those of its rows
-        from ``from_ns`` on; else ``messages`` alone."""
-        if from_ns is None or topic not in ROW_TOPICS:
+        are those built at the last update.  When the mission kept the last update's
+        rows before ``from_ns`` (``None``: not known), a topic of rows has the messages
+        built of those rows followed by ``messages``, those of its rows from ``from_ns``
+        on, and another topic, of the declaration and the mission's metadata, the last
+        update's messages if the declaration is the last update's; else ``messages``."""
+        kept = self._messages.get(topic)
+        if from_ns is None or kept is None:
             return list(messages), 0
-        kept = self._messages.get(topic, [])
-        same = bisect.bisect_left(kept, from_ns, key=_time)
-        return kept[:same] + list(messages), same
+        if topic in ROW_TOPICS:
+            same = bisect.bisect_left(kept, from_ns, key=_time)
+            return kept[:same] + list(messages), same
+        if self._declared is not None and declaration is self._declared[1]:
+            return kept, len(kept)
+        return list(messages), 0
 
     def close(self) -> None:
         """Stop the sender and the server (once)."""
