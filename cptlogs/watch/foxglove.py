@@ -8,7 +8,11 @@ same topics, schemas and JSON messages, with the log times as message times.  At
 update they are built from the snapshot's mission and the declaration of its settled
 samples (:func:`settled_declaration`), the stream rows up to the lag gate's horizon
 (all of them for the finished files), and each topic publishes the messages beyond those
-it has published.
+it has published.  When the mission kept the last update's rows before a time
+(:meth:`~cptlogs.watch.replay.LiveReplay.kept_before`: a poll over windows), the topics
+of rows (:data:`~cptlogs.export.foxglove.ROW_TOPICS`) keep the messages of those rows
+and build those of the rows after, and the other topics keep theirs unless the watch
+made an evaluation: an update costs what the poll brought.
 
 - **A revision.** When a topic's messages no longer start with those it published (the
   log's origin arrived after the first data, a file was replaced, a smaller SIZ box

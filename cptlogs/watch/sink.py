@@ -8,7 +8,9 @@ window (:mod:`cptlogs.watch.window`) holds only the log's end: its ``mission`` h
 rows from a little before the previous horizon (``live.past.horizon_ns``) on and its
 ``streams`` the chem samples after it, while ``evaluations`` are all of them.  A view
 that draws the whole log calls :meth:`~cptlogs.watch.replay.LiveReplay.whole_mission`:
-the whole mission so far, kept across the windows (:mod:`cptlogs.watch.stitch`).
+the whole mission so far, kept across the windows (:mod:`cptlogs.watch.stitch`), and
+:meth:`~cptlogs.watch.replay.LiveReplay.kept_before` which of its rows are those of the
+whole mission it gave at an earlier update.
 
 A view whose :attr:`Sink.settled_only` is true shows only what the lag gate settled: the
 rows up to the horizon and the evaluations made.  A poll whose lines can move neither
