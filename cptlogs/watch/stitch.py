@@ -42,6 +42,7 @@ origin the logs override), which an alog does not give.
 """
 
 import hashlib
+import weakref
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -60,8 +61,6 @@ READ_BYTES = 1 << 20
 """Bytes of a copy hashed at a time."""
 FIRST_NS = int(np.iinfo(np.int64).min)
 """Where a whole snapshot's rows start (ns since the epoch): before any."""
-LAST_NS = int(np.iinfo(np.int64).max)
-"""After every row (ns since the epoch)."""
 TABLES = (*STREAMS, PROFILE)
 """The mission's tables, in the documented order."""
 
@@ -109,9 +108,9 @@ class SoFar:
         self.copies = copies
         self.pieces: list[Piece] = []
         self.digests: list[CopyDigest] = []
-        self.stitch: tuple[Mission, Mission, int] | None = None
-        """The last stitch: the mission it made, the mission whose rows it kept and the
-        time (ns since the epoch) before which it kept them."""
+        self.stitch: tuple[Mission, weakref.ref[Mission], int] | None = None
+        """The last stitch: the mission it made, the mission whose rows it kept (not kept
+        alive for it) and the time (ns since the epoch) before which it kept them."""
 
     def reset(self) -> None:
         """Forget the mission (a snapshot that did not ingest)."""
@@ -144,20 +143,17 @@ class SoFar:
         if len(self.pieces) > 1:
             earlier, from_ns = self.pieces[0].mission, self.pieces[1].from_ns
             self.pieces = [self._stitched()]
-            self.stitch = (self.pieces[0].mission, earlier, from_ns)
+            self.stitch = (self.pieces[0].mission, weakref.ref(earlier), from_ns)
         return self.pieces[0].mission
 
     def kept_before(self, earlier: Mission, mission: Mission) -> int | None:
         """The time (ns since the epoch) before which the rows of every table of
-        ``mission`` are those of ``earlier`` (both given by :meth:`mission`; the same
-        mission: ``LAST_NS``), or ``None`` when that is not known (``mission`` not
-        stitched onto ``earlier``)."""
-        if mission is earlier:
-            return LAST_NS
+        ``mission`` are those of ``earlier`` (both given by :meth:`mission`), or ``None``
+        when that is not known (``mission`` is not the last stitch onto ``earlier``)."""
         if self.stitch is None:
             return None
         made, base, from_ns = self.stitch
-        return from_ns if made is mission and base is earlier else None
+        return from_ns if made is mission and base() is earlier else None
 
     def _sizes(self) -> tuple[int, ...]:
         return tuple(c.stat().st_size for c in self.copies)
