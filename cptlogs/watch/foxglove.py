@@ -204,7 +204,9 @@ class FoxgloveSink:
             return list(messages), 0
         if topic in ROW_TOPICS:
             same = bisect.bisect_left(kept, from_ns, key=_time)
-            return kept[:same] + list(messages), same
+            built = kept[:same]
+            built.extend(messages)
+            return built, same
         if self._declared is not None and declaration is self._declared[1]:
             return kept, len(kept)
         return list(messages), 0
