@@ -129,7 +129,9 @@ class FoxgloveSink:
         self.context = fox.Context()
         self.published: dict[str, list[Message]] = {}
         """The messages published on each topic's current channel, in order (a topic
-        closed by a revision and left without messages has an empty list)."""
+        closed by a revision and left without messages has an empty list); a channel's
+        list is only extended (the sender reads as many as it was told), a new channel
+        gets a new one."""
         self.channels: dict[str, Any] = {}
         """Each topic's current channel (a ``foxglove.Channel``; the sender's)."""
         self.revisions = 0
@@ -138,7 +140,8 @@ class FoxgloveSink:
         self._messages: dict[str, list[Message]] = {}  # every message it made, by topic
         self._declared: tuple[int, Declaration] | None = None  # its evaluations, declaration
         self._subscribers: dict[int, set[int]] = {}  # channel id -> client ids (the sender's)
-        self._sent: dict[str, list[Message]] = {}  # what the sender has published, by topic
+        # what the sender has published, by topic: the first of a list (``published``'s)
+        self._sent: dict[str, tuple[list[Message], int]] = {}
         self._queue: queue.Queue[tuple[Any, ...]] = queue.Queue()
         self._error: BaseException | None = None
         try:
@@ -171,10 +174,10 @@ class FoxgloveSink:
         made: dict[str, list[Message]] = {}
         for topic, schema, messages in channels(mission, declaration, from_ns):
             made[topic], same = self._built(topic, messages, from_ns, declaration)
-            self._publish(topic, schema, made[topic][:_upto(made[topic], horizon_ns)], same)
+            self._publish(topic, schema, made[topic], _upto(made[topic], horizon_ns), same)
         for topic in list(self.published):
             if topic not in made:
-                self._publish(topic, "", [], 0)
+                self._publish(topic, "", [], 0, 0)
         self._mission, self._messages = mission, made
         self._declared = (len(live.evaluations), declaration)
         self._queue.join()
@@ -198,15 +201,16 @@ class FoxgloveSink:
         rows before ``from_ns`` (``None``: not known), a topic of rows has the messages
         built of those rows followed by ``messages``, those of its rows from ``from_ns``
         on, and another topic, of the declaration and the mission's metadata, the last
-        update's messages if the declaration is the last update's; else ``messages``."""
+        update's messages if the declaration is the last update's; else ``messages``.
+        The lists are the sink's own (those of a topic of rows are changed in place)."""
         kept = self._messages.get(topic)
         if from_ns is None or kept is None:
             return list(messages), 0
         if topic in ROW_TOPICS:
             same = bisect.bisect_left(kept, from_ns, key=_time)
-            built = kept[:same]
-            built.extend(messages)
-            return built, same
+            del kept[same:]
+            kept.extend(messages)
+            return kept, same
         if self._declared is not None and declaration is self._declared[1]:
             return kept, len(kept)
         return list(messages), 0
@@ -219,18 +223,21 @@ class FoxgloveSink:
             self._sender.join()
             self.server.stop()
 
-    def _publish(self, topic: str, schema: str, messages: list[Message], same: int) -> None:
-        """Queue what ``topic`` gains; a revision first closes its channel.  Its first
-        ``same`` messages are known to be those built at the last update, so they are not
-        compared with those published."""
+    def _publish(self, topic: str, schema: str, messages: list[Message], upto: int,
+                 same: int) -> None:
+        """Queue what ``topic`` gains of its first ``upto`` ``messages``; a revision first
+        closes its channel.  The first ``same`` messages are known to be those built at
+        the last update, so they are not compared with those published."""
         published = self.published.get(topic, [])
-        if messages[same:len(published)] != published[same:]:
+        if upto < len(published) or messages[same:len(published)] != published[same:]:
             self._queue.put(("close", topic))
             self.revisions += 1
             published = self.published[topic] = []
-        if len(messages) > len(published):
-            self.published[topic] = messages  # never changed in place: the sender's too
-            self._queue.put(("publish_new", topic, schema, messages, len(published)))
+        if upto > len(published):
+            start = len(published)
+            published = self.published.setdefault(topic, published)
+            published.extend(messages[start:upto])  # the sender reads its first upto alone
+            self._queue.put(("publish_new", topic, schema, published, start, upto))
 
     def _send_all(self) -> None:
         """The sender: carry out the queued work, one item at a time, until ``stop``."""
@@ -251,23 +258,25 @@ class FoxgloveSink:
         del self._sent[topic]
         channel.close()
 
-    def _publish_new(self, topic: str, schema: str, messages: list[Message], start: int) -> None:
+    def _publish_new(self, topic: str, schema: str, messages: list[Message], start: int,
+                     end: int) -> None:
         if topic not in self.channels:
             self.channels[topic] = self._fox.Channel(
                 topic, schema=self._fox.Schema(name=schema, encoding=ENCODING,
                                                data=schema_bytes(schema)),
                 message_encoding="json", context=self.context)
         channel = self.channels[topic]
-        self._sent[topic] = messages
+        self._sent[topic] = (messages, end)
         for client in sorted(self._subscribers.get(channel.id(), ())):
-            _send(channel, messages[start:], client)
+            _send(channel, messages[start:end], client)
 
     def _subscribe(self, client: int, channel_id: int, topic: str) -> None:
         """A new subscriber gets the channel's messages so far, then what it publishes."""
         channel = self.channels.get(topic)
         if channel is None or channel.id() != channel_id:
             return  # a channel closed since
-        _send(channel, self._sent[topic], client)
+        messages, end = self._sent[topic]
+        _send(channel, messages[:end], client)
         self._subscribers.setdefault(channel_id, set()).add(client)
 
     def _unsubscribe(self, client: int, channel_id: int) -> None:
