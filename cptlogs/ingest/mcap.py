@@ -10,6 +10,12 @@ Statistics when there is one) and marks the file incomplete.  A file that does
 not end with its footer record and closing magic is cut short (or still being
 written) and incomplete too, even when it ends on a record boundary.  Channel
 and schema records lost with a damaged chunk are taken from the summary.
+
+Each row is one message alone, so the reader's :class:`~cptlogs.ingest.source.RecordOrder`
+has no reach: its times are the rows' own (each stream's clock: ``log_time`` by
+default, or a field such as ``header.stamp``) in file order, its sources the mapped
+channels' ``(topic, schema name)`` pairs, and it is local while the file is being
+recorded (no footer, so no summary) and nothing was read through damage.
 """
 
 import io
@@ -33,7 +39,7 @@ from cptlogs.ingest.jsondepth import MAX_JSON_DEPTH, first_too_deep
 from cptlogs.ingest.mcaploss import losses, metadata_loss
 from cptlogs.ingest.mcapscan import MAGIC, RecordScanner, Summary, read_summary
 from cptlogs.ingest.profile import Profile, StreamSpec
-from cptlogs.ingest.source import InputData, Progress, file_provenance
+from cptlogs.ingest.source import InputData, Progress, RecordOrder, file_provenance
 
 BATCH_MESSAGES = 65536
 METADATA_NAME = "cpt"
@@ -50,6 +56,8 @@ class _Route:
     payloads: list[bytes] = field(default_factory=list)
     log_time: array = field(default_factory=lambda: array("q"))
     publish_time: array = field(default_factory=lambda: array("q"))
+    seq: array = field(default_factory=lambda: array("q"))
+    """Each waiting message's place among the mapped messages of the file."""
 
 
 class McapReader:
@@ -78,6 +86,7 @@ class McapReader:
             metadata=scan.metadata,
             notes=notes,
             frame_lost=frame_lost,
+            order=scan.order(),
         )
 
 
@@ -122,6 +131,9 @@ class McapScan:
         self.not_json: dict[str, int] = {}
         """Per topic, the JSON messages set aside for not being JSON objects."""
         self.not_json_error: NotJsonObject | None = None
+        self.row_times: list[tuple[np.ndarray, np.ndarray]] = []
+        """Per stream part, its rows' places among the mapped messages and their times."""
+        self.mapped = 0
 
     def notes(self) -> tuple[list[str], str | None]:
         """The notes on what was damaged, cut off or dropped (none: the file is complete),
@@ -131,6 +143,22 @@ class McapScan:
         lost_notes, frame_lost = metadata_loss(self.path, self.incomplete, self.summary,
                                                self.cpt_read, METADATA_NAME)
         return notes + lost_notes, frame_lost
+
+    def order(self) -> RecordOrder | None:
+        """How the rows' times lie in file order (None: no row); see the module docstring."""
+        if not self.row_times:
+            return None
+        seq = np.concatenate([s for s, _ in self.row_times])
+        times = np.concatenate([t for _, t in self.row_times])
+        line = times[np.lexsort((times, seq))]
+        scanned = self._scanned
+        local = (not scanned.ends_with_footer and not self.damaged and not scanned.recovered
+                 and not scanned.orphans)
+        sources = sorted({(r.channel.topic, r.schema.name if r.schema else "")
+                          for r in self.routes.values()})
+        return RecordOrder(first_ns=int(line[0]), last_ns=int(line.max()),
+                           ordered=bool(np.all(np.diff(line) >= 0)), reach_ns=0,
+                           local=local, sources=tuple(sources))
 
     @property
     def damaged(self) -> bool:
@@ -227,6 +255,8 @@ class McapScan:
         route.payloads.append(data)
         route.log_time.append(log_time)
         route.publish_time.append(publish_time)
+        route.seq.append(self.mapped)
+        self.mapped += 1
         if len(route.payloads) >= BATCH_MESSAGES:
             self._flush(route)
 
@@ -236,6 +266,7 @@ class McapScan:
         where = f"{self.path}: topic {route.channel.topic}"
         table = self._decode(route)
         clocks = {"log_time": _ns(route.log_time), "publish_time": _ns(route.publish_time)}
+        seq = _ns(route.seq)
         for spec in route.specs:
             try:
                 part = extract_stream(spec, table, where, clocks)
@@ -244,9 +275,11 @@ class McapScan:
                     raise
                 raise IngestError(f"{err}; {ros2.profile_hint(route.schema)}") from err
             self.parts.setdefault(spec.stream, []).append(part)
+            self.row_times.append((seq, part["time_ns"].to_numpy(dtype=np.int64)))
         route.payloads.clear()
         route.log_time = array("q")
         route.publish_time = array("q")
+        route.seq = array("q")
 
     def _decode(self, route: _Route) -> pa.Table:
         """The batch as a table.  JSON messages that are not JSON objects, among others
@@ -267,6 +300,7 @@ class McapScan:
             route.payloads = [route.payloads[i] for i in keep]
             route.log_time = array("q", [route.log_time[i] for i in keep])
             route.publish_time = array("q", [route.publish_time[i] for i in keep])
+            route.seq = array("q", [route.seq[i] for i in keep])
         return decode(route.channel, route.schema, route.payloads, str(self.path))
 
 

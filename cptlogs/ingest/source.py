@@ -55,10 +55,11 @@ class RecordOrder:
     epoch, before any time offset: ``first_ns``, the first record read; ``last_ns``, the
     latest; ``ordered``: no record is earlier than one before it in the file; ``reach_ns``:
     a row takes values from records at most this long before it; ``local``: nothing is
-    chosen from the whole file (each alog variable published by one app only);
-    ``sources``: what the records were taken from (an alog's ``(variable, app)`` pairs, a
-    CSV file's ``(file name, "column:type")`` pairs), which a part of the file read alone
-    must take alike.  ``files``: for an input of several files (a CSV folder), each
+    chosen from the whole file (each alog variable published by one app only; an MCAP
+    file being recorded, read without damage); ``sources``: what the records were taken
+    from (an alog's ``(variable, app)`` pairs, a CSV file's ``(file name, "column:type")``
+    pairs, an MCAP file's ``(topic, schema name)`` pairs), which a part of the file read
+    alone must take alike.  ``files``: for an input of several files (a CSV folder), each
     file's name and its own order; the fields above then sum them up (the earliest
     first, the latest last, all ordered and local, every source)."""
 

@@ -92,7 +92,8 @@ def write_window(copy: Path, path: Path, at: FolderMark) -> bool:
         if file.name not in read:
             write_from(file, path / file.name, b"", 0)
         elif file.stat().st_size > sizes[file.name]:
-            write_from(file, path / file.name, _header(file), sizes[file.name])
+            header = _header(file)
+            write_from(file, path / file.name, header, max(sizes[file.name], len(header)))
     return True
 
 
@@ -150,12 +151,12 @@ def latest_ns(at: FolderMark) -> int:
 
 
 def write_from(copy: Path, path: Path, preamble: bytes, offset: int) -> None:
-    """Write ``preamble``, then ``copy``'s bytes from ``offset`` (a record's start, past
-    the preamble) on, into ``path``."""
+    """Write ``preamble``, then ``copy``'s bytes from ``offset`` (a record's start) on,
+    into ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(copy, "rb") as src, open(path, "wb") as out:
         out.write(preamble)
-        src.seek(max(offset, len(preamble)))
+        src.seek(offset)
         while block := src.read(COPY_BYTES):
             out.write(block)
 

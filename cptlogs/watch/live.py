@@ -42,7 +42,7 @@ from cptlogs.replay.lcdp import REQUIRED_STREAMS
 from cptlogs.watch import csvwindow
 from cptlogs.watch.stitch import SoFar
 from cptlogs.watch.tail import Poll, TailedPath
-from cptlogs.watch.window import Windows
+from cptlogs.watch.window import NEWS_READ, Windows
 
 
 @dataclass(frozen=True)
@@ -165,27 +165,42 @@ class LiveInputs:
         """Each line the copies gained since the last snapshot that the reader reads: its
         time (int64 ns since the epoch) and the streams its variable feeds.  ``None``
         when that cannot be told or the line may change what the settled past rests on:
-        the last snapshot was not of plain alogs or CSV folders that a window follows, or
-        a line is not a plain ``TIME VARIABLE SOURCE`` line from a source the snapshot
-        pinned, or it is not after ``settled.read_to_ns`` of every stream it feeds (a
-        line written late), or a CSV file's rows do not read in time order from its last
-        one (:func:`cptlogs.watch.csvwindow.gained`)."""
+        the last snapshot was not of plain alogs or CSV folders that a window follows (an
+        MCAP file's records are not read here), or a line is not a plain ``TIME VARIABLE
+        SOURCE`` line from a source the snapshot pinned, or it is not after
+        ``settled.read_to_ns`` of every stream it feeds (a line written late), or a CSV
+        file's rows do not read in time order from its last one
+        (:func:`cptlogs.watch.csvwindow.gained`)."""
+        gained = self._gained(settled)
+        if gained is None or None in gained:
+            return None
+        return [line for lines in gained if lines is not None for line in lines]
+
+    def _gained(self, settled: Settled | None
+                ) -> list[list[tuple[int, frozenset[str]]] | None] | None:
+        """Per copy, :meth:`news` of its own, or ``None`` for a copy whose format that
+        does not read (an MCAP file: its window checks its records' order,
+        :meth:`~cptlogs.watch.window.Windows.holds`); ``None`` in all when an alog's or
+        a CSV folder's records cannot be told or may change the settled past."""
         windows = self.windows
         if (settled is None or windows.pinned is None or not windows.checkpoints
                 or self.profile is None):
             return None
         last = windows.checkpoints[-1]
         streams = variable_streams(self.profile)
-        news: list[tuple[int, frozenset[str]]] = []
-        for copy, size, order, files in zip(self.copies, last.sizes, windows.pinned,
-                                            last.files, strict=True):
+        out: list[list[tuple[int, frozenset[str]]] | None] = []
+        for copy, size, order, files, fmt in zip(self.copies, last.sizes, windows.pinned,
+                                                 last.files, windows.formats, strict=True):
+            if fmt not in NEWS_READ:
+                out.append(None)
+                continue
             gained = _lines(copy, size, set(order.sources), streams, settled.read_to_ns) \
                 if files is None else csvwindow.gained(copy, files, self.profile,
                                                        settled.read_to_ns)
             if gained is None:
                 return None
-            news += gained
-        return news
+            out.append(gained)
+        return out
 
     def whole(self) -> Mission:
         """The mission of the whole copies as they stand (an ingest of all they hold)."""
@@ -225,7 +240,7 @@ class LiveInputs:
 
     def _window(self, settled: Settled) -> Snapshot | None:
         """The snapshot of a window over ``settled`` (None: take the whole copies)."""
-        if self.news(settled) is None:
+        if self._gained(settled) is None:
             return None
         paths = self.windows.frame(settled.first_needed_ns)
         if paths is None:

@@ -5,8 +5,9 @@ horizon is settled: the declarer's state there is carried on
 (:func:`cptlogs.replay.online.continue_online`), so a later snapshot needs only the rows
 from a little before that horizon.  :class:`Windows` keeps, after every snapshot, a
 :class:`Checkpoint` (each copy's length and the latest record time in it) and writes a
-window of each copy: its preamble (an alog's ``%%`` header) and its complete records
-from the latest checkpoint whose records all lie more than the reader's reach
+window of each copy: its preamble (an alog's ``%%`` header; an MCAP file's header and
+definitions, :mod:`cptlogs.watch.mcapwindow`) and its complete records from the latest
+checkpoint whose records all lie more than the reader's reach
 (:attr:`~cptlogs.ingest.source.RecordOrder.reach_ns`) before the first row the next
 steps need (the last nav and flow rows at or before the horizon).  Every row after that
 is then the very row an ingest of the whole copies makes.
@@ -15,12 +16,14 @@ A window holds when the records gained since the last checkpoint leave the settl
 as it was (each in time order, or written late but after what the steps up to the
 horizon read: :meth:`cptlogs.watch.live.LiveInputs.news`) and its reader says
 (:class:`~cptlogs.ingest.source.RecordOrder`) that nothing was chosen from the whole
-file and that the sources are those the snapshot pinned.  A record written late leaves
-every checkpoint's latest time the latest of all the records before it.  Only plain
-alogs and CSV folders are read by windows (a folder's files each have a checkpoint of
-their own, and their rows must lie in time order: :mod:`cptlogs.watch.csvwindow`);
-other formats, time offsets and files read again always take a whole snapshot
-(:mod:`cptlogs.watch.live`).
+file and that the sources are those the snapshot pinned; an MCAP file's records are
+not read before its window is ingested, but checked on the window itself: all in time
+order, none earlier than the checkpoint's latest.  A record written late leaves every
+checkpoint's latest time the latest of all the records before it.  Only plain alogs,
+CSV folders (a folder's files each have a checkpoint of their own, and their rows must
+lie in time order: :mod:`cptlogs.watch.csvwindow`) and MCAP files being recorded are
+read by windows; other formats, time offsets and files read again always take a whole
+snapshot (:mod:`cptlogs.watch.live`).
 """
 
 from dataclasses import dataclass, replace
@@ -31,9 +34,15 @@ from cptlogs.ingest.alogscan import GZIP_MAGIC, header_bytes
 from cptlogs.ingest.source import RecordOrder
 from cptlogs.watch import csvwindow
 from cptlogs.watch.csvwindow import FolderMark
+from cptlogs.watch.mcapwindow import McapPreambles
 
 PREAMBLE_BYTES = 1 << 16
 """How much of a copy's start is searched for its preamble."""
+WINDOWED_FILES = ("alog", "mcap")
+"""The formats of single files whose readers can say a window reads as the whole file."""
+NEWS_READ = ("alog", "csv")
+"""The formats whose gained records :meth:`cptlogs.watch.live.LiveInputs.news` reads;
+the others' are checked on the window (:meth:`Windows.holds`)."""
 
 
 @dataclass(frozen=True)
@@ -55,11 +64,15 @@ class Windows:
         self.paths = [folder / str(i) / c.name for i, c in enumerate(copies)]
         self.checkpoints: list[Checkpoint] = []
         self.pinned: list[RecordOrder] | None = None
+        self.formats: list[str] = []
+        """The format of each input of the snapshot that pinned its sources."""
         self.start: Checkpoint | None = None
+        self.mcap = McapPreambles()
 
     def reset(self) -> None:
         """Forget every checkpoint (a file read again, or a snapshot that cannot window)."""
-        self.checkpoints, self.pinned, self.start = [], None, None
+        self.checkpoints, self.pinned, self.formats, self.start = [], None, [], None
+        self.mcap.reset()
 
     def settled(self, result: IngestResult, whole: bool) -> None:
         """Record the checkpoint of the snapshot ``result`` (``whole``: of the whole
@@ -71,6 +84,7 @@ class Windows:
                 self.reset()
                 return
             self.pinned = [o for o in orders if o is not None]
+            self.formats = [r.format for r in result.inputs]
         if self.pinned is None:
             return
         sizes = tuple(c.stat().st_size for c in self.copies)
@@ -101,26 +115,40 @@ class Windows:
         first = min([first, *(f[1] for f in folders if f is not None)])
         self.start = replace(early[-1], files=tuple(f if f is None else f[0] for f in folders))
         self.checkpoints = self.checkpoints[first:]
-        for copy, path, offset, files in zip(self.copies, self.paths, self.start.sizes,
-                                             self.start.files, strict=True):
-            if files is None:
-                _write_window(copy, path, offset)
-            elif not csvwindow.write_window(copy, path, files):
+        for copy, path, offset, files, fmt in zip(self.copies, self.paths, self.start.sizes,
+                                                  self.start.files, self.formats, strict=True):
+            if not self._write(copy, path, offset, files, fmt):
                 return None
         return self.paths
+
+    def _write(self, copy: Path, path: Path, offset: int, files: FolderMark | None,
+               fmt: str) -> bool:
+        """Write the window of ``copy`` (format ``fmt``) from ``offset``, or from
+        ``files`` for a folder (False: it has none)."""
+        if files is not None:
+            return csvwindow.write_window(copy, path, files)
+        if fmt == "mcap":
+            return self.mcap.write(copy, path, offset)
+        _write_window(copy, path, offset)
+        return True
 
     def holds(self, result: IngestResult) -> bool:
         """Whether the window just framed reads as the whole copies would, once the
         records gained since the last checkpoint are known to leave the settled past as
         it is (:meth:`cptlogs.watch.live.LiveInputs.news`): every input's records are
-        from the pinned sources, nothing chosen from the whole file."""
-        if self.start is None or self.pinned is None:
+        from the pinned sources, nothing chosen from the whole file, and those of a
+        format whose records that does not read in time order from the checkpoint's
+        latest on."""
+        start, pinned = self.start, self.pinned
+        if start is None or pinned is None:
             return False
         orders = [r.order for r in result.inputs]
-        return len(orders) == len(self.pinned) and all(
+        return len(orders) == len(pinned) and all(
             csvwindow.holds(o, p, files) if files is not None else
             o is not None and o.local and set(o.sources) <= set(p.sources)
-            for o, p, files in zip(orders, self.pinned, self.start.files, strict=True))
+            and (fmt in NEWS_READ or (o.ordered and o.first_ns >= last))
+            for o, p, files, fmt, last in zip(orders, pinned, start.files, self.formats,
+                                              start.last_ns, strict=True))
 
 
 def _latest_file_ns(checkpoint: Checkpoint) -> int:
@@ -132,12 +160,14 @@ def _latest_file_ns(checkpoint: Checkpoint) -> int:
 
 def _windowable(result: IngestResult, copies: list[Path]) -> bool:
     """Whether the whole snapshot ``result`` can be followed by windows: plain alogs
-    whose records lie in order from some point on, or CSV folders; no time offset."""
+    whose records lie in order from some point on, MCAP files being recorded, or CSV
+    folders; no time offset."""
     inputs = result.mission.meta.ingest.inputs if result.mission.meta.ingest else ()
     return (len(result.inputs) == len(copies)
             and all(r.order is not None and r.order.local and (
                 csvwindow.windowable(r, c) if r.format == "csv" else
-                r.format == "alog" and c.is_file() and _head(c, len(GZIP_MAGIC)) != GZIP_MAGIC)
+                r.format in WINDOWED_FILES and c.is_file()
+                and _head(c, len(GZIP_MAGIC)) != GZIP_MAGIC)
                     for r, c in zip(result.inputs, copies, strict=True))
             and all(s.time_offset_s == 0 for record in inputs
                     for s in record.streams.values()))
@@ -155,4 +185,5 @@ def _preamble(copy: Path) -> bytes:
 
 def _write_window(copy: Path, path: Path, offset: int) -> None:
     """``copy``'s preamble, then its bytes from ``offset`` (a record's start) on."""
-    csvwindow.write_from(copy, path, _preamble(copy), offset)
+    preamble = _preamble(copy)
+    csvwindow.write_from(copy, path, preamble, max(offset, len(preamble)))
