@@ -136,9 +136,9 @@ class Windows:
         """Whether the window just framed reads as the whole copies would, once the
         records gained since the last checkpoint are known to leave the settled past as
         it is (:meth:`cptlogs.watch.live.LiveInputs.news`): every input's records are
-        from the pinned sources, nothing chosen from the whole file, and those of a
-        format whose records that does not read in time order from the checkpoint's
-        latest on."""
+        from the pinned sources, nothing chosen from the whole file, and those of an
+        input whose gained records ``news`` does not read (an MCAP file) in time order
+        from the checkpoint's latest on."""
         start, pinned = self.start, self.pinned
         if start is None or pinned is None:
             return False
