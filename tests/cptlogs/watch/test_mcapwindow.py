@@ -5,7 +5,8 @@ unchunked MCAP written in pieces reads most polls from windows, each window's ro
 those of an ingest of the whole copies and the events and the dataset ``declare``'s
 and ``ingest``'s; a message written late or a channel of a new schema makes the poll
 that reads it take the whole copies, a damaged record every poll from then on, and
-the finished file (its footer) the last."""
+the finished file (its footer) the last; a live Foxglove view publishes what one
+rebuilding every message does."""
 
 import io
 from collections.abc import Callable
@@ -25,6 +26,7 @@ from cptlogs.ingest import ingest
 from cptlogs.ingest.mcap import McapReader
 from cptlogs.ingest.mcapscan import MAGIC
 from cptlogs.ingest.profile import Profile
+from cptlogs.watch.foxglove import FoxgloveSink, ServeAddress
 from cptlogs.watch.live import Settled, Snapshot
 from cptlogs.watch.mcapwindow import McapPreambles
 from cptlogs.watch.session import Watch, WatchParams
@@ -35,6 +37,7 @@ from tests.cptlogs.watch.cases import (
     assert_same_dataset,
 )
 from tests.cptlogs.watch.chunks import write_in_chunks
+from tests.cptlogs.watch.test_foxglove_updates import Rebuilding
 from tests.cptlogs.watch.test_window import Polls
 
 CHUNK_BYTES = 8192
@@ -300,3 +303,25 @@ def test_a_schema_id_defined_again_is_taken_as_the_reader_takes_it(tmp_path):
     assert McapPreambles().write(log, window, offset)
     orders = [McapReader().read(path, Profile(), None).order for path in (log, window)]
     assert orders[0].sources == orders[1].sources == ((CHEM, "chem.a"), (CHEM, "chem.b"))
+
+
+def test_a_live_foxglove_view_over_windows_publishes_what_a_rebuilding_one_does(
+        simulated, tmp_path):
+    """The mission kept for the live views over an MCAP read by windows (the ingest of
+    the whole copies): the Foxglove view publishes, poll by poll, what a view rebuilding
+    every message publishes."""
+    log = rewritten(simulated["mcap"], tmp_path / "log.mcap")
+    target = tmp_path / "live" / log.name
+    sink, full = FoxgloveSink(ServeAddress("127.0.0.1", 0)), Rebuilding()
+    with Watch(target, lambda event: None, ingest_options=PLAIN, params=WatchParams(),
+               sinks=[sink, full], clock=FakeClock()) as watch:
+        polls = Polls(watch)
+
+        def step() -> None:
+            polls()
+            assert sink.published == full.sink.published
+
+        write_in_chunks([(log, target)], np.random.default_rng(7), 10, step)
+        watch.finish("test")
+        assert sink.published == full.sink.published
+    assert sum(polls.whole) <= 3 < len(polls.whole) - sum(polls.whole)
