@@ -28,6 +28,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from resultrow import print_row
 
 from cptlogs.watch.session import Watch, WatchParams
 
@@ -116,10 +117,19 @@ def main() -> None:
             print(f"{label}: {len(part)} polls, median {np.median(part):.1f} ms, "
                   f"p95 {np.percentile(part, 95):.1f} ms")
     later = ms[kind != "W"]
-    if len(later):
-        share = later.mean() / (args.step * 1e3) * 100
-        print(f"after the whole-folder polls, one poll a {args.step:g} s: {share:.1f} % of "
-              "one core (target <= 5 %)")
+    if not len(later):
+        return
+    share = later.mean() / (args.step * 1e3) * 100
+    print(f"after the whole-folder polls, one poll a {args.step:g} s: {share:.1f} % of "
+          "one core (target <= 5 %)")
+    windows = ms[kind == "w"]
+    window = f"window polls median {np.median(windows):.1f} ms" if len(windows) else "no window"
+    print_row(f"`watchcsv.py --minutes {args.minutes:g}`: a watch following a simulated CSV "
+              f"folder ({size:.1f} MB) gaining {args.step:g} s of rows per poll, "
+              f"{args.polls} polls",
+              f"{window}, {int((kind == '-').sum())} polls ingesting nothing; "
+              f"**{share:.1f} %** of one core after the whole-folder polls",
+              "window poll flat with the log's length; <= 5 % of a core")
 
 
 if __name__ == "__main__":

@@ -67,17 +67,21 @@ class LagGate:
     def still(self, records: Iterable[tuple[int, frozenset[str]]]) -> bool:
         """Whether records at these times (int64 ns since the epoch), each feeding these
         streams, appended after those the last :meth:`horizon` saw, leave its horizon
-        and notices as they are: each feeds only streams whose last time is past the
-        horizon and that are not behind (so not the behaviour log, whose changes are
-        reported as they arrive), and none lies so far ahead that a stream would fall
-        behind."""
+        and notices as they are: each feeds only streams that are not behind (so not the
+        behaviour log, whose changes are reported as they arrive), a stream waited for
+        whose last time is the horizon gets none (it holds the horizon where it is), and
+        none lies so far ahead that a stream would fall behind."""
         if self.horizon_ns is None:
             return False
-        horizon, limit = self.horizon_ns, self._limit_s()
-        free = {s for s, t in self.last_ns.items() if t > horizon and s not in self.behind}
+        records = list(records)
+        fed = set().union(*(streams for _, streams in records))
+        if not fed <= {s for s in self.last_ns if s not in self.behind}:
+            return False
+        holding = [s for s, t in self.last_ns.items() if t == self.horizon_ns
+                   and (self.max_lag_s is None or s not in self.behind)]
         slowest = min(t for s, t in self.last_ns.items() if s not in self.behind)
-        return all(streams <= free and (t_ns - slowest) / NS_PER_S <= limit
-                   for t_ns, streams in records)
+        return not set(holding) <= fed and all(
+            (t_ns - slowest) / NS_PER_S <= self._limit_s() for t_ns, _ in records)
 
     def _limit_s(self) -> float:
         """How far behind (s, log time) a stream is reported."""

@@ -38,7 +38,8 @@ def _ns(seconds: float) -> int:
 def test_records_the_gate_calls_still_leave_its_horizon_and_notices(max_lag_s):
     """Random streams' ends and random records appended after them: whenever ``still``
     says yes, the horizon of the extended mission is the same and no notice comes; it
-    says yes for records of streams past the horizon, no for one at it."""
+    says no once every stream holding the horizon has a record, and yes when one of them
+    has none and the records neither feed a stream behind nor put one behind."""
     rng = np.random.default_rng(11)
     said = {True: 0, False: 0}
     for _ in range(40):
@@ -57,10 +58,16 @@ def test_records_the_gate_calls_still_leave_its_horizon_and_notices(max_lag_s):
         after = LagGate(max_lag_s, set(gate.behind))
         if still:
             assert after.horizon(_mission(times)) == (horizon, [])
-        bounding = [s for s in REQUIRED_STREAMS if _ns(ends[s]) == horizon
-                    and s not in gate.behind]
-        if any(stream & set(bounding) for _, stream in records):
+        holding = {s for s in REQUIRED_STREAMS if _ns(ends[s]) == horizon
+                   and (max_lag_s is None or s not in gate.behind)}
+        fed = {s for _, streams in records for s in streams}
+        if holding <= {s for s in fed if times[s][-1] > ends[s]}:
             assert not still
+        slowest = min(ends[s] for s in REQUIRED_STREAMS if s not in gate.behind)
+        limit = 60.0 if max_lag_s is None else max_lag_s
+        if not holding <= fed and not fed & gate.behind and all(
+                times[s][-1] - slowest <= limit for s in fed):
+            assert still
     assert said[True] > 5 and said[False] > 5
 
 
@@ -69,6 +76,8 @@ def test_a_record_of_the_behaviour_log_or_an_unknown_horizon_is_never_still():
     assert not gate.still([(_ns(1), frozenset({"chem"}))])  # no horizon yet
     gate.horizon(_mission({"nav": [0, 20], "flow": [0, 10], "chem": [0, 20]}))
     assert gate.still([(_ns(21), frozenset({"chem"}))])
+    assert gate.still([(_ns(11), frozenset({"chem"})), (_ns(11), frozenset({"nav"}))])
+    assert not gate.still([(_ns(11), frozenset({"flow"}))])  # flow held the horizon
     assert not gate.still([(_ns(21), frozenset({"behavior"}))])
     assert not gate.still([(_ns(71), frozenset({"chem"}))])  # flow would fall 60 s behind
 
