@@ -26,9 +26,8 @@ from cptlogs.ingest.extract import extract_stream
 from cptlogs.ingest.pipeline import InputReport
 from cptlogs.ingest.profile import Profile, StreamSpec
 from cptlogs.ingest.source import RecordOrder
+from cptlogs.watch.windowfile import write_from
 
-COPY_BYTES = 1 << 20
-"""Bytes copied into a window at a time."""
 BEFORE_ALL_NS = -(1 << 63)
 """A time before every row (ns since the epoch): the latest row of a file read from its
 start."""
@@ -148,17 +147,6 @@ def _new_times(file: Path, offset: int, spec: StreamSpec) -> np.ndarray | None:
 def latest_ns(at: FolderMark) -> int:
     """The latest row time of the folder at ``at`` (ns since the epoch)."""
     return max(t for _, t in at.last_ns)
-
-
-def write_from(copy: Path, path: Path, preamble: bytes, offset: int) -> None:
-    """Write ``preamble``, then ``copy``'s bytes from ``offset`` (a record's start) on,
-    into ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(copy, "rb") as src, open(path, "wb") as out:
-        out.write(preamble)
-        src.seek(offset)
-        while block := src.read(COPY_BYTES):
-            out.write(block)
 
 
 def _as_marked(files: list[Path], at: FolderMark) -> bool:

@@ -31,7 +31,7 @@ from cptlogs.ingest.mcapscan import (
     Damaged,
     decompress_chunk,
 )
-from cptlogs.watch.csvwindow import write_from
+from cptlogs.watch.windowfile import write_from
 
 RECORD_HEAD = struct.Struct("<BQ")
 """An MCAP record's opcode (uint8) and body length (uint64 little-endian)."""

@@ -35,6 +35,7 @@ from cptlogs.ingest.source import RecordOrder
 from cptlogs.watch import csvwindow
 from cptlogs.watch.csvwindow import FolderMark
 from cptlogs.watch.mcapwindow import McapPreambles
+from cptlogs.watch.windowfile import write_from
 
 PREAMBLE_BYTES = 1 << 16
 """How much of a copy's start is searched for its preamble."""
@@ -186,4 +187,4 @@ def _preamble(copy: Path) -> bytes:
 def _write_window(copy: Path, path: Path, offset: int) -> None:
     """``copy``'s preamble, then its bytes from ``offset`` (a record's start) on."""
     preamble = _preamble(copy)
-    csvwindow.write_from(copy, path, preamble, max(offset, len(preamble)))
+    write_from(copy, path, preamble, max(offset, len(preamble)))
