@@ -38,11 +38,12 @@ from cptlogs.ingest.alogscan import head_text, logstart_ns
 from cptlogs.ingest.clock import check_distinct
 from cptlogs.ingest.pipeline import as_input_paths
 from cptlogs.ingest.profile import Profile, as_profile
+from cptlogs.ingest.source import RecordOrder
 from cptlogs.replay.lcdp import REQUIRED_STREAMS
 from cptlogs.watch import csvwindow
 from cptlogs.watch.stitch import SoFar
 from cptlogs.watch.tail import Poll, TailedPath
-from cptlogs.watch.window import NEWS_READ, Windows
+from cptlogs.watch.window import NEWS_READ, Checkpoint, Windows
 
 
 @dataclass(frozen=True)
@@ -95,6 +96,11 @@ class Settled:
     read_to_ns: Mapping[str, int] = field(default_factory=dict)
 
 
+Gained = list[list[tuple[int, frozenset[str]]] | None] | None
+"""Per copy, the records it gained (:meth:`LiveInputs.news`), ``None`` for a copy whose
+records are checked on its window; ``None`` in all when they cannot be told."""
+
+
 class LiveInputs:
     """Every input followed, and ingested on demand (close it, or use it as a context
     manager, to close the files and remove the copies); ``keep_whole``: keep the whole
@@ -118,6 +124,9 @@ class LiveInputs:
         """How many snapshots ingested the whole copies."""
         self.profile: Profile | None = None
         """The profile option resolved (read once, on the first snapshot that ingests)."""
+        self._told: tuple[Settled, Checkpoint, Gained] | None = None
+        """The last :meth:`_gained`, with the settled past and checkpoint it was told
+        against (read once per poll: a poll asks for it twice)."""
 
     def __enter__(self) -> "LiveInputs":
         return self
@@ -134,6 +143,7 @@ class LiveInputs:
     def poll(self) -> list[Poll]:
         """Read what every input gained: one :class:`Poll` per input."""
         polls = [t.poll() for t in self.tailed]
+        self._told = None
         if any(p.restarts for p in polls):
             self.windows.reset()
         return polls
@@ -176,8 +186,7 @@ class LiveInputs:
             return None
         return [line for lines in gained if lines is not None for line in lines]
 
-    def _gained(self, settled: Settled | None
-                ) -> list[list[tuple[int, frozenset[str]]] | None] | None:
+    def _gained(self, settled: Settled | None) -> Gained:
         """Per copy, :meth:`news` of its own, or ``None`` for a copy whose format that
         does not read (an MCAP file: its window checks its records' order,
         :meth:`~cptlogs.watch.window.Windows.holds`); ``None`` in all when an alog's or
@@ -187,16 +196,25 @@ class LiveInputs:
                 or self.profile is None):
             return None
         last = windows.checkpoints[-1]
-        streams = variable_streams(self.profile)
+        told = self._told
+        if told is not None and told[0] is settled and told[1] is last:
+            return told[2]
+        out = self._read_gained(settled, last, windows.pinned, self.profile)
+        self._told = (settled, last, out)
+        return out
+
+    def _read_gained(self, settled: Settled, last: Checkpoint, pinned: list[RecordOrder],
+                     profile: Profile) -> Gained:
+        """:meth:`_gained` read from the copies, since the checkpoint ``last``."""
+        streams = variable_streams(profile)
         out: list[list[tuple[int, frozenset[str]]] | None] = []
-        for copy, size, order, files, fmt in zip(self.copies, last.sizes, windows.pinned,
-                                                 last.files, windows.formats, strict=True):
+        for copy, size, order, files, fmt in zip(self.copies, last.sizes, pinned, last.files,
+                                                 self.windows.formats, strict=True):
             if fmt not in NEWS_READ:
                 out.append(None)
                 continue
             gained = _lines(copy, size, set(order.sources), streams, settled.read_to_ns) \
-                if files is None else csvwindow.gained(copy, files, self.profile,
-                                                       settled.read_to_ns)
+                if files is None else csvwindow.gained(copy, files, profile, settled.read_to_ns)
             if gained is None:
                 return None
             out.append(gained)
