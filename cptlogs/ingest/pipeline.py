@@ -239,7 +239,7 @@ def _input_report(path: Path, fmt: str, data: InputData, profile: Profile) -> In
     fields = {s.stream: dict(s.fields) for s in profile.specs()
               if s.stream in spans and s.from_profile}
     return InputReport(path=path, format=fmt, streams=spans, columns=columns, fields=fields,
-                       order=data.order, times={name: times[name] for name in spans})
+                       order=data.order, times=times)
 
 
 def _true_north(raw: pd.DataFrame, declination_deg: float) -> pd.DataFrame:
