@@ -22,6 +22,9 @@ from cptlogs.ingest.profile import Profile, StreamSpec, mission_values
 from cptlogs.ingest.source import InputData, Progress, RecordOrder, file_provenance
 
 MISSION_FILE = "mission.toml"
+ONE_BLOCK_BYTES = pacsv.ReadOptions().block_size
+"""A CSV shorter than Arrow's block is parsed on one thread: it is one block, and
+starting the thread pool costs more than parsing a few rows."""
 
 
 class CsvReader:
@@ -109,7 +112,10 @@ def read_csv(file: Path, text: bytes | None = None) -> pa.Table:
     """Parse one CSV file (``text``: these bytes of it instead, its header first);
     IngestError naming the file when it is malformed or not UTF-8."""
     try:
-        table = pacsv.read_csv(file if text is None else pa.BufferReader(text))
+        size = file.stat().st_size if text is None else len(text)
+        options = pacsv.ReadOptions(use_threads=size >= ONE_BLOCK_BYTES)
+        table = pacsv.read_csv(file if text is None else pa.BufferReader(text),
+                               read_options=options)
         names = table.column_names
     except OSError as err:
         raise IngestError(f"cannot read {file}: {err}") from err

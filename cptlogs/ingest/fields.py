@@ -90,7 +90,9 @@ def times_ns(table: pa.Table, path: str, scale_ns: float, where: str) -> np.ndar
         raw = array.to_numpy(zero_copy_only=False)
         _refuse_beyond(np.abs(raw) >= 2.0**63 / scale_ns, raw, path, where, scale_ns)
         values = float_times_ns(raw, scale_ns)
-    elif pa.types.is_string(kind) or pa.types.is_large_string(kind) or pa.types.is_timestamp(kind):
+    elif pa.types.is_timestamp(kind):
+        values = _timestamp_ns(array, path, where)
+    elif pa.types.is_string(kind) or pa.types.is_large_string(kind):
         values = _iso_ns(array, path, where)
     else:
         raise IngestError(f"{where}: time field {path!r} holds {kind}; expected Unix seconds, "
@@ -157,6 +159,20 @@ def _stamp_ns(array: pa.Array, path: str, where: str) -> np.ndarray:
             return np.where(bad, np.nan, out) if bad.any() else out
     raise IngestError(f"{where}: time field {path!r} is an object with keys {sorted(names)}; "
                       "expected {sec, nanosec}")
+
+
+def _timestamp_ns(array: pa.Array, path: str, where: str) -> np.ndarray:
+    """Arrow timestamps (what the CSV parser makes of ISO 8601 text) as ns since the epoch,
+    naive ones taken as UTC; nulls become NaN, a time beyond int64 ns an error."""
+    try:
+        stamps = pc.cast(array, pa.timestamp("ns", tz=array.type.tz))
+    except pa.ArrowInvalid:
+        per_unit = {"s": 10**9, "ms": 10**6, "us": 10**3, "ns": 1}[array.type.unit]
+        raw = array.cast(pa.int64()).fill_null(0).to_numpy(zero_copy_only=False)
+        row = int(np.argmax(np.abs(raw) > INT64_MAX // per_unit))
+        raise IngestError(f"{where}: time {array[row]} in field {path!r} at message {row} is "
+                          "beyond the years 1677-2262 that nanosecond times can hold") from None
+    return stamps.cast(pa.int64()).to_numpy(zero_copy_only=False)
 
 
 def _iso_ns(array: pa.Array, path: str, where: str) -> np.ndarray:

@@ -35,8 +35,9 @@ SPEED = 20.0
 WAIT_S = 120.0
 """How long a line is waited for before the test gives up (a hung process)."""
 WATCH = ["--profile", "moos-nav", "--origin", SIM_ORIGIN, "--json"]
-IDLE = "15"
-"""The watch's ``--idle``: far longer than any pause of the writer, or its start."""
+IDLE = "6"
+"""The watch's ``--idle``: far longer than any pause of the writer (exponential, 0.34 s on
+average) or its start."""
 QUIET_S = 2.0
 """Ctrl-C is sent once the watch has printed nothing for this long (it polls, and
 reports nothing new): a Ctrl-C while it reports is tested in-process

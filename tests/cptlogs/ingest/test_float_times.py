@@ -31,3 +31,21 @@ def test_a_float_seconds_field_keeps_its_10_ms_grid(tmp_path, json_mcap):
 ])
 def test_float_times_by_hand(raw, scale_ns, ns):
     assert float_times_ns(np.array([raw]), scale_ns)[0] == ns
+
+
+@pytest.mark.parametrize(("text", "ns"), [
+    ("2026-01-01T00:00:00Z", T0_S * 10**9),
+    ("2026-01-01 00:02:46.79", (T0_S + 166) * 10**9 + 790_000_000),  # naive: UTC
+    ("2026-01-01T02:00:00+02:00", T0_S * 10**9),
+    ("2026-01-01T00:00:00.123456789Z", T0_S * 10**9 + 123_456_789),
+])
+def test_iso_text_in_a_csv_column_by_hand(text, ns):
+    """Arrow's CSV parser turns ISO 8601 text into timestamps of several units and zones."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    from cptlogs.ingest.fields import times_ns
+
+    table = pacsv.read_csv(pa.BufferReader(f"time\n{text}\n".encode()))
+    assert pa.types.is_timestamp(table.schema.field("time").type)
+    assert times_ns(table, "time", 1e9, "t").tolist() == [ns]

@@ -205,6 +205,16 @@ def test_iso_time_before_1990(tmp_path):
         ingest([logs], tmp_path / "m")
 
 
+@pytest.mark.parametrize("stamp", ["3000-01-01T00:00:0{i}Z", "1500-01-01 00:00:0{i}"])
+def test_iso_time_beyond_nanosecond_times(tmp_path, stamp):
+    """Arrow parses these as second timestamps; in nanoseconds they would wrap int64."""
+    logs = csv_folder(tmp_path / "logs", times=[stamp.format(i=i) for i in range(10)])
+    shown = stamp.replace("T", " ").replace("Z", "+00:00").format(i=0)
+    expected = rf"nav.csv time: time {re.escape(shown)} in field 'time' at message 0 is beyond"
+    with pytest.raises(IngestError, match=expected + r" the years 1677-2262"):
+        ingest([logs], tmp_path / "m")
+
+
 def test_mcap_stamps_in_seconds_beyond_int64(tmp_path, json_mcap):
     msgs = [("/fluorometer", T_NS + i, {"stamp": {"sec": T_S * 10**6, "nanosec": 0},
                                         "value": 0.1}) for i in range(3)]
