@@ -87,6 +87,9 @@ def main() -> None:
     parser.add_argument("--step", type=float, default=WatchParams.poll_s,
                         help="s of rows before each poll")
     args = parser.parse_args()
+    if args.tail < args.polls * args.step:
+        parser.error(f"--tail {args.tail:g} s holds fewer rows than {args.polls} polls of "
+                     f"{args.step:g} s take: the last polls would gain nothing")
 
     print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     with tempfile.TemporaryDirectory() as tmp:

@@ -22,6 +22,8 @@ from cptlogs.ingest.profile import Profile, StreamSpec, mission_values
 from cptlogs.ingest.source import InputData, Progress, RecordOrder, file_provenance
 
 MISSION_FILE = "mission.toml"
+TIME_COLUMN = "time"
+"""The column of a row's time when the profile names none."""
 ONE_BLOCK_BYTES = pacsv.ReadOptions().block_size
 """A CSV shorter than Arrow's block is parsed on one thread: it is one block, and
 starting the thread pool costs more than parsing a few rows."""
@@ -52,7 +54,7 @@ class CsvReader:
                 if progress is not None:
                     progress(file.stat().st_size)
             data.streams[spec.stream] = extract_stream(
-                spec, tables[file], str(file), default_time="time")
+                spec, tables[file], str(file), default_time=TIME_COLUMN)
             times.setdefault(file, []).append(data.streams[spec.stream]["time_ns"].to_numpy())
         if path.is_dir() and (path / MISSION_FILE).is_file():
             data.metadata = read_mission_toml(path / MISSION_FILE)
@@ -108,14 +110,18 @@ def spec_file(spec: StreamSpec, path: Path) -> Path | None:
     return None
 
 
-def read_csv(file: Path, text: bytes | None = None) -> pa.Table:
-    """Parse one CSV file (``text``: these bytes of it instead, its header first);
-    IngestError naming the file when it is malformed or not UTF-8."""
+def read_csv(file: Path, text: bytes | None = None, columns: list[str] | None = None
+             ) -> pa.Table:
+    """Parse one CSV file (``text``: these bytes of it instead, its header first;
+    ``columns``: only these); IngestError naming the file when it is malformed or not
+    UTF-8, or lacks one of ``columns``."""
     try:
         size = file.stat().st_size if text is None else len(text)
-        options = pacsv.ReadOptions(use_threads=size >= ONE_BLOCK_BYTES)
         table = pacsv.read_csv(file if text is None else pa.BufferReader(text),
-                               read_options=options)
+                               read_options=pacsv.ReadOptions(
+                                   use_threads=size >= ONE_BLOCK_BYTES),
+                               convert_options=pacsv.ConvertOptions(
+                                   include_columns=columns or []))
         names = table.column_names
     except OSError as err:
         raise IngestError(f"cannot read {file}: {err}") from err

@@ -33,7 +33,7 @@ def extract_stream(
     ``clock_ns`` holds the reader's own per-record clocks (``log_time``,
     ``publish_time``); ``default_time`` is used when the spec names no time.
     """
-    out = {"time_ns": _time(spec, table, where, clock_ns or {}, default_time)}
+    out = {"time_ns": row_times_ns(spec, table, where, clock_ns, default_time)}
     if isinstance(spec, NavSpec):
         out.update(_nav(spec, table, where))
     elif isinstance(spec, FlowSpec):
@@ -45,9 +45,13 @@ def extract_stream(
     return pd.DataFrame(out)
 
 
-def _time(spec: StreamSpec, table: pa.Table, where: str, clock_ns: dict[str, np.ndarray],
-          default_time: str) -> np.ndarray:
+def row_times_ns(spec: StreamSpec, table: pa.Table, where: str,
+                 clock_ns: dict[str, np.ndarray] | None = None,
+                 default_time: str = "log_time") -> np.ndarray:
+    """The ``time_ns`` column :func:`extract_stream` gives (int64 ns since the epoch),
+    alone: only the time field of ``table`` is read."""
     name = spec.time or default_time
+    clock_ns = clock_ns or {}
     if name in ("log_time", "publish_time"):
         if name not in clock_ns:
             raise IngestError(f"{where}: time = {name!r} exists only in MCAP files; "

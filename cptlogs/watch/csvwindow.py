@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from cptlogs.errors import CptlogsError
-from cptlogs.ingest.csv import read_csv, spec_file
-from cptlogs.ingest.extract import extract_stream
+from cptlogs.ingest.csv import TIME_COLUMN, read_csv, spec_file
+from cptlogs.ingest.extract import row_times_ns
 from cptlogs.ingest.pipeline import InputReport
 from cptlogs.ingest.profile import Profile, StreamSpec
 from cptlogs.ingest.source import RecordOrder
@@ -113,8 +113,10 @@ def gained(copy: Path, at: FolderMark, profile: Profile, read_to_ns: Mapping[str
     """Each row the files of ``copy`` that the reader reads gained since ``at``: its time
     (ns since the epoch, as the reader gives it) and the stream its file feeds under
     ``profile``.  None unless no file appeared and every other file is as at the mark,
-    and each file's new rows parse, lie in time order from its latest at the mark on and
-    after ``read_to_ns`` of their stream (the latest row the settled steps read)."""
+    and the times of each file's new rows parse, lie in time order from its latest at the
+    mark on and after ``read_to_ns`` of their stream (the latest row the settled steps
+    read).  Only the time column is read: a bad value in another column is reported by
+    the ingest of the next poll that moves the horizon."""
     sizes, last = dict(at.sizes), dict(at.last_ns)
     if not _as_marked(_files(copy), at):
         return None
@@ -132,14 +134,14 @@ def gained(copy: Path, at: FolderMark, profile: Profile, read_to_ns: Mapping[str
 
 
 def _new_times(file: Path, offset: int, spec: StreamSpec) -> np.ndarray | None:
-    """The times of ``spec``'s rows of ``file`` after its first ``offset`` bytes (None
-    when they do not read)."""
+    """The times of ``spec``'s rows of ``file`` after its first ``offset`` bytes, from its
+    time column alone (None when they do not read)."""
     with open(file, "rb") as f:
         f.seek(offset)
         text = _header(file) + f.read()
     try:
-        table = read_csv(file, text)
-        return extract_stream(spec, table, str(file), default_time="time")["time_ns"].to_numpy()
+        table = read_csv(file, text, columns=[spec.time or TIME_COLUMN])
+        return row_times_ns(spec, table, str(file), default_time=TIME_COLUMN)
     except CptlogsError:
         return None
 
