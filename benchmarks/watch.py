@@ -2,11 +2,14 @@
 
 A simulated mission (``--seed``, ``--minutes`` long, traced on after its declaration so
 that LCDPs keep coming; chem at 100 Hz, nav at 10 Hz, flow at 1 Hz, as the simulator
-samples them) is written as a MOOS alog (``cptlogs sim run --export alog``).  A writer
-thread appends it to the followed file cycle by cycle, each cycle (the lines of one
-time stamp) when the wall clock reaches its log time divided by ``--speed`` (default
-1: real time), with one ``write`` per cycle, and records the wall time at which each
-cycle reached the file.  ``cptlogs watch LOG --json --idle S`` runs as a subprocess;
+samples them) is written as a MOOS alog (``cptlogs sim run --export alog``), or with
+``--format mcap`` as an MCAP file being recorded (``--export mcap``, rewritten without
+chunks and with its ``cpt`` metadata first, as a recorder that writes each message as
+it comes leaves it; it never gets its footer).  A writer thread appends it to the
+followed file cycle by cycle, each cycle (the lines or messages of one time stamp) when
+the wall clock reaches its log time divided by ``--speed`` (default 1: real time), with
+one ``write`` per cycle, and records the wall time at which each cycle reached the
+file.  ``cptlogs watch LOG --json --idle S`` runs as a subprocess;
 its JSON lines are read as they come, each stamped with its arrival time.
 
 Measured:
@@ -29,7 +32,8 @@ bounds of the real-time figures.  The watch runs at the script's priority: run i
 without ``nice``, on a quiet machine (a loaded one gives the watch less CPU than it asks
 for, and its latency grows).  Linux only (``/proc``).
 
-Run: ``.venv/bin/python benchmarks/watch.py [--minutes 10] [--speed 1] [--seed 21]``
+Run: ``.venv/bin/python benchmarks/watch.py [--minutes 10] [--speed 1] [--seed 21]
+[--format alog]``
 """
 
 import argparse
@@ -37,6 +41,7 @@ import json
 import os
 import queue
 import statistics
+import struct
 import subprocess
 import sys
 import tempfile
@@ -52,15 +57,25 @@ ORIGIN = "36.1833,-75.75"
 CLI_MAIN = "from cptlogs.cli.main import main; main()"
 STREAMS = ("nav", "flow", "chem")
 """The streams an event waits for (the behaviour log is not waited for)."""
+RECORD = struct.Struct("<BQ")
+"""An MCAP record's opcode and body length."""
+CHANNEL, MESSAGE, DATA_END = 0x04, 0x05, 0x0F
+"""The MCAP opcodes the cutting into cycles reads."""
 IDLE_S = 3.0
 """The watch's ``--idle``: it ends this long after the last cycle is written."""
 
 
+WATCH_ARGS = {"alog": ["--profile", "moos-nav", "--origin", ORIGIN], "mcap": []}
+"""How the watch reads each format (an alog names no origin; the MCAP's metadata does)."""
+LABELS = {"alog": "alog", "mcap": "MCAP being recorded (no chunks)"}
+
+
 @dataclass
 class Log:
-    """The alog to write: its header, its cycles (absolute time ns, bytes) in order, the
-    streams of each cycle's lines (bit ``STREAMS.index(stream)`` set for each of
-    :data:`STREAMS`), and the mission's ``t0`` (ns)."""
+    """The log to write: its header (an alog's ``%%`` lines; an MCAP's magic and records
+    before its first message), its cycles (absolute time ns, bytes) in order, the
+    streams of each cycle's lines or messages (bit ``STREAMS.index(stream)`` set for
+    each of :data:`STREAMS`), and the mission's ``t0`` (ns)."""
 
     header: bytes
     cycles: list[tuple[int, bytes]]
@@ -68,16 +83,25 @@ class Log:
     t0_ns: int
 
 
-def simulated_log(minutes: float, seed: int, folder: Path) -> Log:
-    """The simulated mission as an alog (written to ``folder``), cut into cycles."""
-    from cptlogs.export import write_log
-    from cptlogs.export.alogwrite import SOURCES
+def simulated_mission(minutes: float, seed: int):
+    """The simulated mission (a :class:`~cptlogs.dataset.Mission`)."""
     from cptlogs.sim.mission import to_mission
     from cptlogs.sim.params import SimParams
     from cptlogs.sim.run import run
 
     result = run(SimParams(t_max_s=minutes * 60.0), seed, observe=True)
-    mission = to_mission(result, mission_id=f"sim{seed}", origin=ORIGIN)
+    return to_mission(result, mission_id=f"sim{seed}", origin=ORIGIN)
+
+
+def simulated_log(minutes: float, seed: int, folder: Path, form: str = "alog") -> Log:
+    """The simulated mission as an alog or an MCAP file (written to ``folder``), cut
+    into cycles."""
+    mission = simulated_mission(minutes, seed)
+    if form == "mcap":
+        return _mcap_log(mission, folder)
+    from cptlogs.export import write_log
+    from cptlogs.export.alogwrite import SOURCES
+
     path = write_log(mission, "alog", folder / "mission.alog")
     bit_of = {source: 1 << STREAMS.index(stream) if stream in STREAMS else 0
               for stream, source in SOURCES.items()}
@@ -95,6 +119,60 @@ def simulated_log(minutes: float, seed: int, folder: Path) -> Log:
         cycles[-1] = (t_ns, cycles[-1][1] + line)
         streams[-1] |= bit_of[source.decode()]
     return Log(b"".join(lines[:body]), cycles, streams, mission.meta.t0_ns)
+
+
+def _mcap_log(mission, folder: Path) -> Log:
+    """The mission's MCAP export without chunks, its metadata first, cut into cycles of
+    the messages of one log time; the data end and summary left off."""
+    import mcap.reader
+    import mcap.writer
+
+    from cptlogs.export import write_log
+    from cptlogs.ingest.profile import SPECS
+
+    exported = write_log(mission, "mcap-log", folder / "exported.mcap")
+    path = folder / "mission.mcap"
+    with open(exported, "rb") as f, open(path, "wb") as out:
+        reader = mcap.reader.make_reader(f)
+        writer = mcap.writer.Writer(out, use_chunking=False)
+        writer.start()
+        for record in reader.iter_metadata():
+            writer.add_metadata(record.name, record.metadata)
+        messages = list(reader.iter_messages())
+        ids: dict[int, int] = {}
+        for schema, channel, _ in messages:  # every channel before the first message
+            if channel.id not in ids:
+                schema_id = writer.register_schema(schema.name, schema.encoding, schema.data)
+                ids[channel.id] = writer.register_channel(channel.topic,
+                                                          channel.message_encoding, schema_id)
+        for _, channel, message in messages:
+            writer.add_message(ids[channel.id], message.log_time, message.data,
+                               message.publish_time)
+        writer.finish()
+    bit_of = {SPECS[s].DEFAULT_TOPIC: 1 << STREAMS.index(s) if s in STREAMS else 0
+              for s in SPECS}
+    data = path.read_bytes()
+    pos, topics, header_end = 8, {}, None  # after the magic
+    cycles: list[tuple[int, bytes]] = []
+    streams: list[int] = []
+    while data[pos] != DATA_END:
+        opcode, length = RECORD.unpack_from(data, pos)
+        body, end = pos + RECORD.size, pos + RECORD.size + length
+        if opcode == CHANNEL:
+            channel_id, _, size = struct.unpack_from("<HHI", data, body)
+            topics[channel_id] = data[body + 8:body + 8 + size].decode()
+        elif opcode != MESSAGE and header_end is not None:
+            raise RuntimeError(f"MCAP record {opcode:#x} among the messages")
+        elif opcode == MESSAGE:
+            channel_id, _, t_ns = struct.unpack_from("<HIQ", data, body)
+            header_end = pos if header_end is None else header_end
+            if not cycles or cycles[-1][0] != t_ns:
+                cycles.append((t_ns, b""))
+                streams.append(0)
+            cycles[-1] = (t_ns, cycles[-1][1] + data[pos:end])
+            streams[-1] |= bit_of.get(topics[channel_id], 0)
+        pos = end
+    return Log(data[:header_end], cycles, streams, mission.meta.t0_ns)
 
 
 def _logstart_ns(header: list[bytes]) -> int:
@@ -178,11 +256,12 @@ class Run:
     wall_s: float
 
 
-def measure(log: Log, path: Path, speed: float) -> Run:
-    """Follow ``log`` written to ``path`` with ``cptlogs watch`` and measure it."""
+def measure(log: Log, path: Path, speed: float, form: str = "alog") -> Run:
+    """Follow ``log`` (a log of format ``form``) written to ``path`` with ``cptlogs
+    watch`` and measure it."""
     path.write_bytes(log.header)
-    proc = subprocess.Popen([sys.executable, "-c", CLI_MAIN, "watch", str(path), "--profile",
-                             "moos-nav", "--origin", ORIGIN, "--json", "--idle", str(IDLE_S)],
+    proc = subprocess.Popen([sys.executable, "-c", CLI_MAIN, "watch", str(path),
+                             *WATCH_ARGS[form], "--json", "--idle", str(IDLE_S)],
                             stdout=subprocess.PIPE, text=True)
     lines: queue.Queue = queue.Queue()
     threading.Thread(target=read_lines, args=(proc.stdout, lines), daemon=True).start()
@@ -241,12 +320,14 @@ def main() -> None:
     parser.add_argument("--minutes", type=float, default=10.0, help="mission length")
     parser.add_argument("--speed", type=float, default=1.0, help="times the real pace")
     parser.add_argument("--seed", type=int, default=21, help="the simulated mission's seed")
+    parser.add_argument("--format", choices=sorted(WATCH_ARGS), default="alog",
+                        help="the log written")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        log = simulated_log(args.minutes, args.seed, Path(tmp))
+        log = simulated_log(args.minutes, args.seed, Path(tmp), args.format)
         print(f"mission: {len(log.cycles):,} cycles over {args.minutes:g} min, written at "
               f"{args.speed:g} x real time; load average {os.getloadavg()[0]:.1f}")
-        run = measure(log, Path(tmp) / "live.alog", args.speed)
+        run = measure(log, Path(tmp) / f"live.{args.format}", args.speed, args.format)
     if not run.latencies_s:
         raise RuntimeError("no LCDP and no declaration: choose a longer mission")
     p50 = statistics.median(run.latencies_s)
@@ -261,7 +342,8 @@ def main() -> None:
     print(f"watch RSS: {start:.0f} MB at the start, {middle:.0f} MB mid-way, {end:.0f} MB at "
           "the end (target: flat over a 4-hour mission)")
     print_row(f"`watch.py`: `cptlogs watch --json` following a {args.minutes:g}-min simulated "
-              f"alog (chem 100 Hz, nav 10 Hz, flow 1 Hz) written at {args.speed:g} x real time",
+              f"{LABELS[args.format]} (chem 100 Hz, nav 10 Hz, flow 1 Hz) written at "
+              f"{args.speed:g} x real time",
               f"latency p50 {p50:.2f} s, **p95 {p95:.2f} s**, max {worst:.2f} s "
               f"({run.events} events); CPU **{run.cpu_percent:.1f} %** of a core; RSS "
               f"{start:.0f} / {middle:.0f} / {end:.0f} MB (start / middle / end)",

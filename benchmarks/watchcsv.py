@@ -11,7 +11,9 @@ Measured: the CPU (``time.process_time``) of each ``Watch.step`` (a poll, and it
 ingest and declaration), printed poll by poll with what it ingested: the whole folder
 (the first, before a past is settled), a window, or nothing (rows that cannot move the
 lag gate's horizon); the median and p95 of each kind; and the mean of the polls after
-the whole-folder ones as a share of one core at one poll per ``--step``.
+the whole-folder ones as a share of one core at one poll per ``--step``, with and
+without the first window (it reads every row since the whole folder's ingest, once:
+over hours of following, the later polls are what the watch costs).
 
 Targets: a window poll's median CPU flat with the log's length (``--minutes 240``
 within 20 % of ``--minutes 30``), while a whole-folder poll grows with it; and at most
@@ -123,17 +125,21 @@ def main() -> None:
     if not len(later):
         return
     share = later.mean() / (args.step * 1e3) * 100
+    first = int(np.argmax(kind == "w")) if (kind == "w").any() else len(kind)
+    steady = ms[first + 1:]
+    steady_share = steady.mean() / (args.step * 1e3) * 100 if len(steady) else share
     print(f"after the whole-folder polls, one poll a {args.step:g} s: {share:.1f} % of "
-          "one core (target <= 5 %)")
+          f"one core; after the first window ({ms[first] if first < len(ms) else 0:.0f} ms): "
+          f"{steady_share:.1f} % (target <= 5 %)")
     windows = ms[kind == "w"]
     window = f"window polls median {np.median(windows):.1f} ms" if len(windows) else "no window"
     print_row(f"`watchcsv.py --minutes {args.minutes:g}`: a watch following a simulated CSV "
               f"folder ({size:.1f} MB) gaining {args.step:g} s of rows per poll, "
               f"{args.polls} polls",
               f"{window}, {int((kind == '-').sum())} polls ingesting nothing; "
-              f"**{share:.1f} %** of one core after the whole-folder polls",
+              f"{share:.1f} % of one core after the whole-folder polls, **{steady_share:.1f} "
+              "%** after the first window",
               "window poll flat with the log's length; <= 5 % of a core")
-
 
 if __name__ == "__main__":
     main()
