@@ -71,7 +71,7 @@ class McapReader:
         return head.startswith(MAGIC)
 
     def read(self, path: Path, profile: Profile, progress: Progress | None) -> InputData:
-        specs = [s for s in profile.specs() if not (s.from_profile and s.file and not s.topic)]
+        specs = mapped_specs(profile)
         scan = McapScan(path, specs)
         scan.run(progress)
         notes, frame_lost = scan.notes()
@@ -88,6 +88,20 @@ class McapReader:
             frame_lost=frame_lost,
             order=scan.order(),
         )
+
+
+def mapped_specs(profile: Profile) -> list[StreamSpec]:
+    """The stream specs the reader maps topics to under ``profile``: all but those the
+    profile gives a CSV file of their own."""
+    return [s for s in profile.specs() if not (s.from_profile and s.file and not s.topic)]
+
+
+def by_topic(specs: list[StreamSpec]) -> dict[str, list[StreamSpec]]:
+    """The specs of each topic (``StreamSpec.topic_name``)."""
+    out: dict[str, list[StreamSpec]] = {}
+    for spec in specs:
+        out.setdefault(spec.topic_name(), []).append(spec)
+    return out
 
 
 def _check_topics(path: Path, specs: list[StreamSpec], scan: "McapScan", notes: list[str]
@@ -115,9 +129,7 @@ class McapScan:
 
     def __init__(self, path: Path, specs: list[StreamSpec]) -> None:
         self.path = path
-        self.by_topic: dict[str, list[StreamSpec]] = {}
-        for spec in specs:
-            self.by_topic.setdefault(spec.topic_name(), []).append(spec)
+        self.by_topic = by_topic(specs)
         self.schemas: dict[int, Schema] = {}
         self.routes: dict[int, _Route] = {}
         self.topics: dict[int, str] = {}

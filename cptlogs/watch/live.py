@@ -36,6 +36,7 @@ from cptlogs.ingest import IngestResult, ingest
 from cptlogs.ingest.alog import MAX_OFFSET_S, variable_streams
 from cptlogs.ingest.alogscan import head_text, logstart_ns
 from cptlogs.ingest.clock import check_distinct
+from cptlogs.ingest.mcap import by_topic, mapped_specs
 from cptlogs.ingest.pipeline import as_input_paths
 from cptlogs.ingest.profile import Profile, as_profile
 from cptlogs.ingest.source import RecordOrder
@@ -172,23 +173,24 @@ class LiveInputs:
         return Snapshot(result)
 
     def news(self, settled: Settled | None) -> list[tuple[int, frozenset[str]]] | None:
-        """Each line the copies gained since the last snapshot that the reader reads: its
-        time (int64 ns since the epoch) and the streams its variable feeds.  ``None``
-        when that cannot be told or the line may change what the settled past rests on:
-        the last snapshot was not of plain alogs or CSV folders that a window follows (an
-        MCAP file's records are not read here), or a line is not a plain ``TIME VARIABLE
+        """Each line (row, message) the copies gained since the last snapshot that the
+        reader reads: its time (int64 ns since the epoch) and the streams it feeds.
+        ``None`` when that cannot be told or the line may change what the settled past
+        rests on: the last snapshot was not of plain alogs, CSV folders or MCAP files
+        being recorded that a window follows, or a line is not a plain ``TIME VARIABLE
         SOURCE`` line from a source the snapshot pinned, or it is not after
         ``settled.read_to_ns`` of every stream it feeds (a line written late), or a CSV
         file's rows do not read in time order from its last one
-        (:func:`cptlogs.watch.csvwindow.gained`)."""
+        (:func:`cptlogs.watch.csvwindow.gained`), or an MCAP file gained more than
+        messages of the channels it had (:mod:`cptlogs.watch.mcapnews`)."""
         gained = self._gained(settled)
         if gained is None or None in gained:
             return None
         return [line for lines in gained if lines is not None for line in lines]
 
     def _gained(self, settled: Settled | None) -> Gained:
-        """Per copy, :meth:`news` of its own, or ``None`` for a copy whose format that
-        does not read (an MCAP file: its window checks its records' order,
+        """Per copy, :meth:`news` of its own, or ``None`` for a copy whose news cannot be
+        told and whose window checks its own records' order (an MCAP file,
         :meth:`~cptlogs.watch.window.Windows.holds`); ``None`` in all when an alog's or
         a CSV folder's records cannot be told or may change the settled past."""
         windows = self.windows
@@ -207,9 +209,14 @@ class LiveInputs:
                      profile: Profile) -> Gained:
         """:meth:`_gained` read from the copies, since the checkpoint ``last``."""
         streams = variable_streams(profile)
+        topics = by_topic(mapped_specs(profile))
         out: list[list[tuple[int, frozenset[str]]] | None] = []
         for copy, size, order, files, fmt in zip(self.copies, last.sizes, pinned, last.files,
                                                  self.windows.formats, strict=True):
+            if fmt == "mcap":
+                out.append(self.windows.mcap_news.gained(copy, size, set(order.sources),
+                                                         topics, settled.read_to_ns))
+                continue
             if fmt not in NEWS_READ:
                 out.append(None)
                 continue

@@ -80,6 +80,32 @@ class McapPreambles:
         write_from(copy, path, preamble, offset)
         return True
 
+    def channels(self, copy: Path, offset: int) -> dict[int, tuple[str, str]] | None:
+        """Each channel ``copy`` defines before ``offset``: its id's topic and schema name
+        (``""`` without a schema), as the MCAP reader pairs them in ``RecordOrder.sources``;
+        None when the records before ``offset`` do not read, or a schema id is given
+        two names."""
+        try:
+            self._upto(copy, offset)
+        except NoPreamble:
+            self.found.pop(copy, None)
+            return None
+        schemas: dict[int, str] = {}
+        channels: dict[int, tuple[str, str]] = {}
+        try:
+            for record in self.found[copy].records:
+                op, body = record[0], record[RECORD_HEAD.size:]
+                if op == SCHEMA:
+                    schema_id, name = struct.unpack_from("<H", body)[0], _text(body, 2)
+                    if schemas.setdefault(schema_id, name) != name:
+                        return None
+                elif op == CHANNEL:
+                    channel_id, schema_id = struct.unpack_from("<HH", body)
+                    channels[channel_id] = (_text(body, 4), schemas.get(schema_id, ""))
+        except struct.error:
+            return None
+        return channels
+
     def _upto(self, copy: Path, offset: int) -> bytes:
         """The magic and the preamble records of ``copy`` before ``offset``."""
         found = self.found.get(copy)
@@ -156,3 +182,9 @@ def _keep(record: bytes, op: int, found: _Preamble) -> None:
             return
         found.latest[key] = record
     found.records.append(record)
+
+
+def _text(body: bytes, at: int) -> str:
+    """The MCAP string (uint32 length, UTF-8 bytes) at ``at`` in a record's ``body``."""
+    (size,) = struct.unpack_from("<I", body, at)
+    return body[at + 4:at + 4 + size].decode("utf-8", "replace")

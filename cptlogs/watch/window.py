@@ -34,6 +34,7 @@ from cptlogs.ingest.alogscan import GZIP_MAGIC, header_bytes
 from cptlogs.ingest.source import RecordOrder
 from cptlogs.watch import csvwindow
 from cptlogs.watch.csvwindow import FolderMark
+from cptlogs.watch.mcapnews import McapNews
 from cptlogs.watch.mcapwindow import McapPreambles
 from cptlogs.watch.windowfile import write_from
 
@@ -42,8 +43,10 @@ PREAMBLE_BYTES = 1 << 16
 WINDOWED_FILES = ("alog", "mcap")
 """The formats of single files whose readers can say a window reads as the whole file."""
 NEWS_READ = ("alog", "csv")
-"""The formats whose gained records :meth:`cptlogs.watch.live.LiveInputs.news` reads;
-the others' are checked on the window (:meth:`Windows.holds`)."""
+"""The formats whose gained records :meth:`cptlogs.watch.live.LiveInputs.news` reads and
+vouches for: a window of them holds on its word.  An MCAP file's gained messages are
+told too (:mod:`cptlogs.watch.mcapnews`: for a poll that can change nothing), but its
+window is checked on its own records (:meth:`Windows.holds`)."""
 
 
 @dataclass(frozen=True)
@@ -69,11 +72,13 @@ class Windows:
         """The format of each input of the snapshot that pinned its sources."""
         self.start: Checkpoint | None = None
         self.mcap = McapPreambles()
+        self.mcap_news = McapNews()
 
     def reset(self) -> None:
         """Forget every checkpoint (a file read again, or a snapshot that cannot window)."""
         self.checkpoints, self.pinned, self.formats, self.start = [], None, [], None
         self.mcap.reset()
+        self.mcap_news.reset()
 
     def settled(self, result: IngestResult, whole: bool) -> None:
         """Record the checkpoint of the snapshot ``result`` (``whole``: of the whole

@@ -211,6 +211,38 @@ def test_skipping_still_polls_over_a_csv_folder_reports_the_same_at_every_poll(s
     assert n_skipping < 0.9 * n_every  # the files grow in random turns
 
 
+def test_skipping_still_polls_over_an_mcap_being_recorded_reports_the_same_at_every_poll(
+        simulated, tmp_path):
+    """The simulated MCAP's first 25 s, unchunked with its metadata first, written in
+    pieces: every poll reports what a watch ingesting at every poll reports, and fewer
+    polls ingest."""
+    import mcap.reader
+    import mcap.writer
+
+    log = tmp_path / "first25.mcap"
+    with open(simulated["mcap"], "rb") as f, open(log, "wb") as out:
+        reader = mcap.reader.make_reader(f)
+        messages = list(reader.iter_messages())
+        writer = mcap.writer.Writer(out, use_chunking=False)
+        writer.start()
+        for record in reader.iter_metadata():
+            writer.add_metadata(record.name, record.metadata)
+        schema = writer.register_schema("cptlogs.json", "jsonschema", b"{}")
+        ids = {topic: writer.register_channel(topic, "json", schema)
+               for topic in dict.fromkeys(c.topic for _, c, _ in messages)}
+        start = messages[0][2].log_time
+        for _, channel, message in messages:
+            if message.log_time - start <= 25 * 10**9:
+                writer.add_message(ids[channel.topic], message.log_time, message.data,
+                                   message.publish_time)
+    params = WatchParams(verbose=True)
+    skipping, n_skipping = _polls(Watch, log, tmp_path, 3, params, options=IngestOptions())
+    every, n_every = _polls(EveryPoll, log, tmp_path, 3, params, options=IngestOptions())
+    assert skipping == every
+    assert {"lcdp", "evaluation", "hit"} <= {e.kind for poll in every for e in poll}
+    assert n_skipping < 0.8 * n_every
+
+
 HEADER = b"%% LOGSTART 1767225600.000\n"
 
 
