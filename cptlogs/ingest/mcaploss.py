@@ -28,6 +28,14 @@ SHOWN_RANGES = 4
 """Damaged byte ranges named in a note; the rest are counted."""
 
 
+def unfinished(path: Path | str, size: int, kept: int) -> str:
+    """The note on a file of ``size`` bytes that ends without its footer record, ``kept``
+    messages read."""
+    return (f"{path}: ends at byte {size} without the footer record and closing magic of a "
+            "finished MCAP file: cut short, or still being written; "
+            f"{kept} messages read, whatever followed is missing")
+
+
 def losses(path: Path, scanner: RecordScanner, summary: Summary | None,
            counts: dict[str, int], dropped: dict[str, dict[str, int]]) -> list[str]:
     """One-line notes on everything of ``path`` that was damaged or dropped (empty: none).
@@ -58,9 +66,7 @@ def losses(path: Path, scanner: RecordScanner, summary: Summary | None,
                      "its bytes: a record that no other check covers is damaged, so messages "
                      f"may be altered or lost; {kept} messages read")
     if not scanner.ends_with_footer:
-        notes.append(f"{path}: ends at byte {scanner.size} without the footer record and "
-                     "closing magic of a finished MCAP file: cut short, or still being "
-                     f"written; {kept} messages read, whatever followed is missing")
+        notes.append(unfinished(path, scanner.size, kept))
     notes.extend(f"{path}: {n} messages on {topic} {DROPPED[reason]} and were dropped"
                  for reason, per_topic in dropped.items() for topic, n in sorted(per_topic.items()))
     if scanner.orphans:

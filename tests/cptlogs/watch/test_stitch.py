@@ -11,13 +11,15 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from cptlogs.dataset import Mission
 from cptlogs.dataset.schema import PROFILE, STREAMS
 from cptlogs.ingest import ingest
 from cptlogs.watch.session import Watch, WatchParams
-from tests.cptlogs.watch.cases import FakeClock
+from tests.cptlogs.watch.cases import PLAIN, FakeClock
 from tests.cptlogs.watch.chunks import sources, write_in_chunks
+from tests.cptlogs.watch.test_mcapwindow import rewritten
 from tests.cptlogs.watch.test_window import ALOG, _jostled
 
 
@@ -71,13 +73,13 @@ class Compare:
 
 
 def watch_compared(pairs: list[tuple[Path, Path]], tmp_path: Path, chunks: int, seed: int,
-                   disrupt=None) -> Compare:
+                   disrupt=None, options=ALOG) -> Compare:
     """Write ``pairs`` (source, live path) in ``chunks`` pieces, polling a watch with a
     :class:`Compare` view after each; ``disrupt(live paths)`` half-way."""
     compare = Compare()
     rng = np.random.default_rng(seed)
     targets = list(dict.fromkeys(target for _, target in pairs))
-    with Watch(targets, lambda event: None, ingest_options=ALOG,
+    with Watch(targets, lambda event: None, ingest_options=options,
                params=WatchParams(verbose=True), clock=FakeClock(), sinks=[compare]) as watch:
         compare.watch = watch
         if disrupt is None:
@@ -188,4 +190,15 @@ def test_lines_a_little_out_of_time_order_are_kept(simulated, tmp_path):
     source = _jostled(simulated["alog"], tmp_path / "jostled.alog", 0.05)
     compare = watch_compared(sources(source, tmp_path / "live" / source.name), tmp_path,
                              chunks=20, seed=9)
+    assert "ingested" not in compare.updates and compare.updates.count("kept") > 8
+
+
+@pytest.mark.parametrize("chunked", [False, True])
+def test_an_mcap_being_recorded_is_kept(simulated, tmp_path, chunked):
+    """The simulated MCAP rewritten with its metadata first (in small chunks, or none):
+    the messages read, the topics left unread and the note on the missing footer are
+    carried on with the rows."""
+    source = rewritten(simulated["mcap"], tmp_path / "log.mcap", chunked)
+    compare = watch_compared(sources(source, tmp_path / "live" / source.name), tmp_path,
+                             chunks=20, seed=5, options=PLAIN)
     assert "ingested" not in compare.updates and compare.updates.count("kept") > 8
