@@ -54,11 +54,12 @@ check is an ingest of them)."""
 
 
 def rewritten(source: Path, target: Path, chunked: bool = True, late: bool = False,
-              new_channel: bool = False) -> Path:
+              new_channel: bool = False, unread_topic: bool = False) -> Path:
     """``source`` (the simulator's MCAP) rewritten with small chunks (or none), its ``cpt``
     metadata first; ``late``: a hit half a second after the first chem message, written
     after half the messages; ``new_channel``: from half-way, the chem messages on a
-    second channel, of a new schema."""
+    second channel, of a new schema; ``unread_topic``: from half-way, a message of a
+    topic no stream reads after every tenth message."""
     with open(source, "rb") as f:
         reader = mcap.reader.make_reader(f)
         messages = list(reader.iter_messages())
@@ -88,6 +89,11 @@ def rewritten(source: Path, target: Path, chunked: bool = True, late: bool = Fal
                 else None
             writer.add_message(channel_id(schema, channel, name), message.log_time,
                                message.data, message.publish_time)
+            if unread_topic and i >= half and i % 10 == 0:
+                camera = Channel(id=0, topic="/camera", message_encoding="json",
+                                 metadata={}, schema_id=0)
+                writer.add_message(channel_id(schema, camera), message.log_time, b"{}",
+                                   message.log_time)
         writer.finish()
     return target
 

@@ -195,10 +195,12 @@ def test_lines_a_little_out_of_time_order_are_kept(simulated, tmp_path):
 
 @pytest.mark.parametrize("chunked", [False, True])
 def test_an_mcap_being_recorded_is_kept(simulated, tmp_path, chunked):
-    """The simulated MCAP rewritten with its metadata first (in small chunks, or none):
-    the messages read, the topics left unread and the note on the missing footer are
-    carried on with the rows."""
-    source = rewritten(simulated["mcap"], tmp_path / "log.mcap", chunked)
+    """The simulated MCAP rewritten with its metadata first (in small chunks, or none),
+    a topic no stream reads appearing half-way: the messages read, the topics left
+    unread and the note on the missing footer are carried on with the rows."""
+    source = rewritten(simulated["mcap"], tmp_path / "log.mcap", chunked, unread_topic=True)
     compare = watch_compared(sources(source, tmp_path / "live" / source.name), tmp_path,
                              chunks=20, seed=5, options=PLAIN)
     assert "ingested" not in compare.updates and compare.updates.count("kept") > 8
+    reference = ingest(tmp_path / "live" / source.name, None).mission
+    assert reference.meta.provenance[0].ignored == ("/camera",)
