@@ -212,22 +212,29 @@ def test_tables_give_each_quantity_one_precision_and_yes_or_no(fig_mission):
 
 
 def test_the_report_is_the_same_bytes_in_every_process(tmp_path):
-    """Two processes with different hash seeds (set and dict orders differ) write the
-    duck sample's report, with its replay, byte for byte the same."""
+    """This process and another with a different hash seed (set and dict orders differ)
+    write the duck sample's report, with its replay, byte for byte the same."""
     import os
     import subprocess
     import sys
     from pathlib import Path
 
+    from click.testing import CliRunner
+
+    from cptlogs.cli.main import cli
     from cptlogs.ingest import ingest
 
     duck = Path(__file__).parents[3] / "data_samples" / "duck_mission.mcap"
     ingest([duck], tmp_path / "duck")
-    written = []
-    for seed in ("1", "2"):
-        out = tmp_path / f"report{seed}.html"
-        subprocess.run([sys.executable, "-c", "from cptlogs.cli.main import main; main()",
-                        "report", str(tmp_path / "duck"), "-o", str(out)], check=True,
-                       env={**os.environ, "PYTHONHASHSEED": seed}, capture_output=True)
-        written.append(out.read_bytes())
+    here, there = tmp_path / "here.html", tmp_path / "there.html"
+    assert CliRunner().invoke(cli, ["report", str(tmp_path / "duck"), "-o", str(here)]
+                              ).exit_code == 0
+    seed = "1" if os.environ.get("PYTHONHASHSEED") == "2" else "2"
+    other = subprocess.run(
+        [sys.executable, "-c", "import sys; print(hash('cptlogs'));"
+         "from cptlogs.cli.main import main; main()",
+         "report", str(tmp_path / "duck"), "-o", str(there)],
+        check=True, env={**os.environ, "PYTHONHASHSEED": seed}, capture_output=True, text=True)
+    assert int(other.stdout.split()[0]) != hash("cptlogs")  # another hash seed indeed
+    written = [here.read_bytes(), there.read_bytes()]
     assert b"Bokeh" in written[0] and written[0] == written[1]

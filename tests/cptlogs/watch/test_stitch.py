@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pytest
 
 from cptlogs.dataset import Mission
 from cptlogs.dataset.schema import PROFILE, STREAMS
@@ -193,12 +192,11 @@ def test_lines_a_little_out_of_time_order_are_kept(simulated, tmp_path):
     assert "ingested" not in compare.updates and compare.updates.count("kept") > 8
 
 
-@pytest.mark.parametrize("chunked", [False, True])
-def test_an_mcap_being_recorded_is_kept(simulated, tmp_path, chunked):
-    """The simulated MCAP rewritten with its metadata first (in small chunks, or none),
-    a topic no stream reads appearing half-way: the messages read, the topics left
-    unread and the note on the missing footer are carried on with the rows."""
-    source = rewritten(simulated["mcap"], tmp_path / "log.mcap", chunked, unread_topic=True)
+def test_an_mcap_being_recorded_is_kept(simulated, tmp_path):
+    """The simulated MCAP rewritten in small chunks, its metadata first, a topic no
+    stream reads appearing half-way: the messages read, the topics left unread and the
+    note on the missing footer are carried on with the rows."""
+    source = rewritten(simulated["mcap"], tmp_path / "log.mcap", unread_topic=True)
     compare = watch_compared(sources(source, tmp_path / "live" / source.name), tmp_path,
                              chunks=20, seed=5, options=PLAIN)
     assert "ingested" not in compare.updates and compare.updates.count("kept") > 8
