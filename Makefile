@@ -49,10 +49,10 @@ DOCS_BUILD := $(PY) -m sphinx -b html -E -n -W --keep-going -q docs build/docs
 docs: $(STAMP)
 	$(DOCS_BUILD)
 
+# The type check and the docs build take one core each: they run side by side.
 test: $(STAMP) browser
 	$(VENV)/bin/ruff check .
-	$(MYPY)
-	$(DOCS_BUILD)
+	$(MAKE) --no-print-directory -j2 typecheck docs
 	$(PY) -m pytest -n auto
 
 # The long fuzz profile: thousands of generated and mutated inputs (docs/reliability.md).

@@ -281,9 +281,7 @@ class LiveInputs:
                 or not set(REQUIRED_STREAMS) <= set(result.mission.streams):
             return None
         self.windows.settled(result, whole=False)
-        start = self.windows.start
-        self._keep(SoFar.extend, result, settled.first_needed_ns,
-                   () if start is None else start.sizes)
+        self._keep(SoFar.extend, result, settled.first_needed_ns, self.windows.start)
         return Snapshot(replace(result, mission=result.mission.with_meta(t0_ns=meta.t0_ns)),
                         window=True)
 

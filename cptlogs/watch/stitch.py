@@ -11,7 +11,8 @@ table (every stream and ``flow_profile``).  The rows before ``from_ns`` stay the
 copies' own: every line a window admits lies after the horizon, past ``from_ns``
 (:meth:`~cptlogs.watch.live.LiveInputs.news`), so no row before it gains or loses a
 line, and the window holds the same variables from the same apps (an MCAP file: the same
-channels of the same schemas), which are what the rows are made of.
+channels of the same schemas; a CSV folder: the same columns of the same types), which
+are what the rows are made of.
 The stitching is lazy: windows are only noted until a view asks for the mission.
 :meth:`SoFar.kept_before` tells a view which rows of the mission it is given are those
 of the one it was given before (the rows before the first window's ``from_ns``, the
@@ -21,14 +22,15 @@ The metadata is what ``ingest`` of the whole copies gives, made as follows:
 
 - ``t0`` and each stream's rows, span and median rate (``streams``): of the stitched
   tables (:meth:`~cptlogs.dataset.mission.Mission.build`, as the ingest builds them).
-- ``provenance``: each copy's SHA-256, carried on over the bytes the copy gained (a copy
-  is only appended to while windows hold; a file read again takes a whole snapshot,
-  which starts over), and its ``messages``: an alog's newlines, counted likewise; an
-  MCAP file's messages, those before its window's start (noted at each snapshot's
-  length of the copy, where every later window starts) and the window's own; the topics
-  an MCAP file left unread, every piece's; the mission id, origin, chem, source and the
-  rest: the last whole snapshot's, which every window keeps (:mod:`cptlogs.watch.live`
-  checks them).
+- ``provenance``: each file's SHA-256 (a copy, or a file of a CSV folder's copy), carried
+  on over the bytes it gained (a copy is only appended to while windows hold; a file
+  read again takes a whole snapshot, which starts over), and its ``messages``: an
+  alog's newlines, counted likewise; an MCAP file's messages and a CSV file's rows,
+  those before its window's start (noted at each snapshot's length of the file, where
+  every later window starts) and the window's own (none for a CSV file the window left
+  out: it gained none); the topics an MCAP file left unread, every piece's; the mission
+  id, origin, chem, source and the rest: the last whole snapshot's, which every window
+  keeps (:mod:`cptlogs.watch.live` checks them).
 - ``ingest``: the profile and each input's notes as the last whole snapshot's (an alog's
   notes depend only on which variables it holds and from which app, and on damage,
   below; an MCAP file being recorded has one note, that it ends without its footer
@@ -40,11 +42,12 @@ The metadata is what ``ingest`` of the whole copies gives, made as follows:
 
 Cleaning's own counts (rows dropped, duplicates, values nulled) are in no mission, only
 in an ingest's result.  What cannot be reproduced falls back to the ingest of the whole
-copies (:meth:`SoFar.mission` gives ``None``): an input that is neither a plain alog nor
-an MCAP file being recorded; a damaged input (its malformed lines are counted, and the
-first one numbered, over the whole file; an MCAP file with any note but the missing
-footer); a time offset; merge notes other than the overlap (disagreeing metadata, an
-origin the logs override), which an alog does not give.
+copies (:meth:`SoFar.mission` gives ``None``): an input that is neither a plain alog, a
+CSV folder nor an MCAP file being recorded (a PD0 file, a single CSV file); a damaged
+input (its malformed lines are counted, and the first one numbered, over the whole
+file; an MCAP file with any note but the missing footer); a time offset; merge notes
+other than the overlap (disagreeing metadata, an origin the logs override), which these
+inputs do not give.
 """
 
 import hashlib
@@ -63,6 +66,7 @@ from cptlogs.ingest.mcaploss import unfinished
 from cptlogs.ingest.pipeline import span_notes
 from cptlogs.ingest.provenance import captured_warnings, new_notes
 from cptlogs.timefmt import iso_utc
+from cptlogs.watch.window import Checkpoint
 
 READ_BYTES = 1 << 20
 """Bytes of a copy hashed at a time."""
@@ -72,24 +76,30 @@ TABLES = (*STREAMS, PROFILE)
 """The mission's tables, in the documented order."""
 
 
+Key = tuple[int, str]
+"""A file the mission's provenance names: its input's index and, in a CSV folder, its
+name (``""`` for an input that is one file)."""
+
+
 @dataclass(frozen=True)
 class Piece:
     """One snapshot's share of the mission so far: its ``mission``'s rows from
     ``from_ns`` (ns since the epoch) on, its readers' row times per input and stream
-    (``raw_ns``, ns), each copy's length then (``sizes``, bytes) and, per MCAP copy, the
-    messages the whole copy held then (``read``; ``None`` for an alog)."""
+    (``raw_ns``, ns), and per file of the provenance its length then (``sizes``, bytes),
+    the records the whole file held then (``read``: an MCAP file's messages, a CSV
+    file's rows; ``None`` for an alog, whose lines are counted) and the topics its
+    reader left unread (``ignored``)."""
 
     mission: Mission
     raw_ns: tuple[dict[str, np.ndarray], ...]
     from_ns: int
-    sizes: tuple[int, ...]
-    read: tuple[int | None, ...]
-    ignored: tuple[tuple[str, ...], ...]
-    """Per copy, the topics its reader left unread (an MCAP file's; ``()`` for an alog)."""
+    sizes: dict[Key, int]
+    read: dict[Key, int | None]
+    ignored: dict[Key, tuple[str, ...]]
 
 
 class CopyDigest:
-    """The SHA-256 and the newline count of a copy's first bytes, carried on as it
+    """The SHA-256 and the newline count of a file's first bytes, carried on as it
     grows."""
 
     def __init__(self, path: Path) -> None:
@@ -97,7 +107,7 @@ class CopyDigest:
         self.sha = hashlib.sha256()
 
     def upto(self, size: int) -> tuple[str, int]:
-        """The SHA-256 (hex) and newline count of the copy's first ``size`` bytes (at
+        """The SHA-256 (hex) and newline count of the file's first ``size`` bytes (at
         least those already read)."""
         with open(self.path, "rb") as f:
             f.seek(self.size)
@@ -118,71 +128,89 @@ class SoFar:
     def __init__(self, copies: list[Path]) -> None:
         self.copies = copies
         self.pieces: list[Piece] = []
-        self.digests: list[CopyDigest] = []
+        self.keys: list[Key] = []
+        """The files of the last whole snapshot's provenance, in its order."""
+        self.formats: list[str] = []
+        """Their formats."""
+        self.digests: dict[Key, CopyDigest] = {}
         self.stitch: tuple[Mission, weakref.ref[Mission], int] | None = None
         """The last stitch: the mission it made, the mission whose rows it kept (not kept
         alive for it) and the time (ns since the epoch) before which it kept them."""
-        self.read_at: list[dict[int, int]] = []
-        """Per copy, the messages an MCAP copy held at each length a snapshot saw."""
+        self.read_at: dict[Key, dict[int, int]] = {}
+        """Per MCAP or CSV file, the records it held at each length a snapshot saw."""
 
     def reset(self) -> None:
         """Forget the mission (a snapshot that did not ingest)."""
-        self.pieces, self.read_at = [], []
+        self.pieces, self.read_at = [], {}
 
     def restart(self, result: IngestResult) -> None:
         """A snapshot of the whole copies: its mission is the mission so far."""
-        self.digests = [CopyDigest(c) for c in self.copies]
         self.pieces = []
-        sizes = self._sizes()
-        if not _kept(result, sizes):
-            self.read_at = []
+        keys = _keys(result)
+        sizes = self._sizes(keys or [])
+        if keys is None or not _kept(result, keys, sizes):
+            self.read_at = {}
             return
-        read = tuple(_messages(result, i) for i in range(len(self.copies)))
+        self.keys = keys
+        self.formats = [p.format for p in result.mission.meta.provenance]
+        self.digests = {k: CopyDigest(self._path(k)) for k in keys}
+        read = {k: _count(p) for k, p in zip(keys, result.mission.meta.provenance,
+                                             strict=True)}
         self._note_read(read, sizes)
         self.pieces = [Piece(result.mission, _raw(result), FIRST_NS, sizes, read,
-                             _ignored(result))]
+                             _ignored(result, keys))]
 
-    def _note_read(self, read: tuple[int | None, ...], sizes: tuple[int, ...]) -> None:
-        """Note the messages each MCAP copy held at its length ``sizes``: a later window
-        starts at one of them (the lengths of an earlier snapshot of the same copies,
-        kept until a snapshot is not kept)."""
-        if len(self.read_at) != len(sizes):
-            self.read_at = [{} for _ in sizes]
-        for at, n, size in zip(self.read_at, read, sizes, strict=True):
-            if n is not None:
-                at[size] = n
-
-    def extend(self, result: IngestResult, from_ns: int, offsets: tuple[int, ...]) -> None:
+    def extend(self, result: IngestResult, from_ns: int, start: Checkpoint | None) -> None:
         """A window snapshot whose rows from ``from_ns`` (ns since the epoch) on are the
-        whole copies' rows; ``offsets``: where each copy's window started (bytes)."""
+        whole copies' rows; ``start``: where each copy's window started."""
         base = self.pieces[0].mission.meta.ingest if self.pieces else None
         record = result.mission.meta.ingest
-        windows = tuple(Path(p.file).stat().st_size for p in result.mission.meta.provenance)
-        read = self._read(result, offsets)
-        if base is None or record is None or read is None or not _kept(result, windows) or (
-                record.profile_name, record.profile) != (base.profile_name, base.profile):
-            self.pieces, self.read_at = [], []
+        keys = _keys(result)
+        sizes = self._sizes(self.keys)
+        read = None if keys is None or start is None else self._read(result, keys, start,
+                                                                      sizes)
+        windows = {k: Path(p.file).stat().st_size
+                   for k, p in zip(keys or [], result.mission.meta.provenance, strict=True)}
+        if base is None or record is None or keys is None or read is None or not _kept(
+                result, keys, windows) or (record.profile_name, record.profile) != (
+                base.profile_name, base.profile):
+            self.pieces, self.read_at = [], {}
             return
-        sizes = self._sizes()
         self._note_read(read, sizes)
+        ignored = {**{k: () for k in self.keys}, **_ignored(result, keys)}
         self.pieces = [p for p in self.pieces if p.from_ns < from_ns]
-        self.pieces.append(Piece(result.mission, _raw(result), from_ns, sizes, read,
-                                 _ignored(result)))
+        self.pieces.append(Piece(result.mission, _raw(result), from_ns, sizes, read, ignored))
 
-    def _read(self, result: IngestResult, offsets: tuple[int, ...]
-              ) -> tuple[int | None, ...] | None:
-        """Per MCAP copy, the messages the whole copy holds: those before its window's
-        start (a length an earlier snapshot saw) and the window's own (``None`` when
-        that start is not known)."""
-        read = []
-        if len(self.read_at) != len(offsets):
+    def _read(self, result: IngestResult, keys: list[Key], start: Checkpoint,
+              sizes: dict[Key, int]) -> dict[Key, int | None] | None:
+        """Per file of the whole snapshot, the records the whole file holds: those before
+        its window's start (a length an earlier snapshot saw, or none from the file's
+        start) and the window's own, none for a CSV file the window left out (it gained
+        none since); ``None`` when a
+        window's start is not known, or the window names a file the snapshot did not."""
+        window = dict(zip(keys, result.mission.meta.provenance, strict=True))
+        if not set(window) <= set(self.keys):
             return None
-        for i, (at, offset) in enumerate(zip(self.read_at, offsets, strict=True)):
-            n = _messages(result, i)
-            if n is not None and offset not in at:
+        read: dict[Key, int | None] = {}
+        for key, fmt in zip(self.keys, self.formats, strict=True):
+            at, offset = self.read_at.get(key), _offset(start, key)
+            provenance = window.get(key)
+            if fmt == "alog":
+                read[key] = None
+                continue
+            before = 0 if offset == 0 else None if at is None else at.get(offset)
+            if before is None or (provenance is None and offset != sizes[key]):
                 return None
-            read.append(None if n is None else at[offset] + n)
-        return tuple(read)
+            read[key] = before + (0 if provenance is None else provenance.messages)
+        return read
+
+    def _note_read(self, read: dict[Key, int | None], sizes: dict[Key, int]) -> None:
+        """Note the records each MCAP or CSV file held at its length ``sizes``: a later
+        window starts at one of them (the lengths of an earlier snapshot of the same
+        copies, kept until a snapshot is not kept)."""
+        for key, n in read.items():
+            if n is not None:
+                self.read_at.setdefault(key, {})[sizes[key]] = n
 
     def mission(self) -> Mission | None:
         """The mission of the whole copies at the last snapshot (``None``: not kept;
@@ -204,8 +232,12 @@ class SoFar:
         made, base, from_ns = self.stitch
         return from_ns if made is mission and base() is earlier else None
 
-    def _sizes(self) -> tuple[int, ...]:
-        return tuple(c.stat().st_size for c in self.copies)
+    def _path(self, key: Key) -> Path:
+        copy = self.copies[key[0]]
+        return copy / key[1] if key[1] else copy
+
+    def _sizes(self, keys: list[Key]) -> dict[Key, int]:
+        return {k: self._path(k).stat().st_size for k in keys}
 
     def _stitched(self) -> Piece:
         """The pieces made one: the first one's metadata, every piece's rows up to the
@@ -216,52 +248,91 @@ class SoFar:
         raw = tuple({name: times for name in STREAMS
                      if len(times := _times(name, i, pieces, until))}
                     for i in range(len(self.copies)))
-        sizes, read = pieces[-1].sizes, pieces[-1].read
-        digests = [d.upto(size) for d, size in zip(self.digests, sizes, strict=True)]
-        ignored = [tuple(sorted({t for p in pieces for t in p.ignored[i]}))
-                   for i in range(len(self.copies))]
-        provenance = tuple(replace(p, sha256=sha, messages=lines if n is None else n,
-                                   ignored=topics)
-                           for p, (sha, lines), n, topics in zip(
-                               base.provenance, digests, read, ignored, strict=True))
+        last = pieces[-1]
+        ignored = {k: tuple(sorted({t for p in pieces for t in p.ignored.get(k, ())}))
+                   for k in self.keys}
+        provenance = []
+        for key, p in zip(self.keys, base.provenance, strict=True):
+            sha, lines = self.digests[key].upto(last.sizes[key])
+            n = last.read[key]
+            provenance.append(replace(p, sha256=sha, messages=lines if n is None else n,
+                                      ignored=ignored[key]))
         record = base.ingest
         if record is None:
             raise ValueError("a kept mission has its ingest record")
-        inputs = tuple(_input(i, r, p, size)
-                       for i, r, p, size in zip(raw, record.inputs, provenance, sizes,
-                                                strict=True))
+        inputs = tuple(_input(times, r, [(p, last.sizes[k]) for k, p in zip(
+                           self.keys, provenance, strict=True) if k[0] == index])
+                       for index, (times, r) in enumerate(zip(raw, record.inputs,
+                                                              strict=True)))
         mission = Mission.build(base.mission_id, **{s: tables[s] for s in STREAMS},
                                 flow_profile=tables[PROFILE], origin=base.origin,
-                                chem_info=base.chem, source=base.source, provenance=provenance,
-                                attributes=base.attributes, ingest=record)
+                                chem_info=base.chem, source=base.source,
+                                provenance=tuple(provenance), attributes=base.attributes,
+                                ingest=record)
         record = replace(record, inputs=inputs, notes=merge_notes(mission))
-        return Piece(mission.with_meta(ingest=record), raw, FIRST_NS, sizes, read,
-                     tuple(ignored))
+        return Piece(mission.with_meta(ingest=record), raw, FIRST_NS, last.sizes, last.read,
+                     ignored)
 
 
-def _kept(result: IngestResult, sizes: tuple[int, ...]) -> bool:
-    """Whether the mission of ``result``, read from files of ``sizes`` (bytes), can be
-    carried on (see the module docstring)."""
+def _keys(result: IngestResult) -> list[Key] | None:
+    """The file of each entry of ``result``'s provenance: the input that is that file, or
+    the CSV folder that holds it (``None``: an entry of neither, or one named twice)."""
+    record = result.mission.meta.ingest
+    if record is None:
+        return None
+    keys: list[Key] = []
+    for p in result.mission.meta.provenance:
+        file = Path(p.file)
+        found = [(i, "") for i, r in enumerate(record.inputs) if Path(r.path) == file] or [
+            (i, file.name) for i, r in enumerate(record.inputs)
+            if r.format == "csv" and Path(r.path) == file.parent]
+        if len(found) != 1 or found[0] in keys:
+            return None
+        keys.append(found[0])
+    return keys
+
+
+def _offset(start: Checkpoint, key: Key) -> int:
+    """Where the window of ``key``'s file started (bytes)."""
+    i, name = key
+    files = start.files[i] if start.files else None
+    return start.sizes[i] if files is None else dict(files.sizes).get(name, -1)
+
+
+def _kept(result: IngestResult, keys: list[Key], sizes: dict[Key, int]) -> bool:
+    """Whether the mission of ``result``, whose provenance names the files ``keys`` of
+    ``sizes`` (bytes), can be carried on (see the module docstring)."""
     meta = result.mission.meta
     record = meta.ingest
     return (record is not None and len(result.inputs) == len(record.inputs)
-            == len(meta.provenance) == len(sizes)
-            and all(_plain(r.format, p, i, size) for r, p, i, size in zip(
-                result.inputs, meta.provenance, record.inputs, sizes, strict=True))
+            and {k[0] for k in keys} == set(range(len(record.inputs)))
+            and all(_plain(r.format, [(p, sizes[k]) for k, p in zip(
+                keys, meta.provenance, strict=True) if k[0] == n], i)
+                    for n, (r, i) in enumerate(zip(result.inputs, record.inputs,
+                                                   strict=True)))
             and all(i.time_offset_s == 0 and PROFILE not in i.streams
                     and all(s.time_offset_s == 0 for s in i.streams.values())
                     for i in record.inputs)
             and record.notes == merge_notes(result.mission))
 
 
-def _plain(fmt: str, provenance: Provenance, record: InputRecord, size: int) -> bool:
-    """Whether an input read whole is one the kept mission follows: an alog read without
-    damage, or an MCAP file being recorded whose only note is that it has no footer yet
-    (``size``: its length)."""
-    if fmt == "alog":
-        return provenance.complete
-    return fmt == "mcap" and not provenance.complete and record.notes == (
-        unfinished(provenance.file, size, provenance.messages),)
+def _plain(fmt: str, files: list[tuple[Provenance, int]], record: InputRecord) -> bool:
+    """Whether an input read whole (its ``files``: each one's provenance and length) is
+    one the kept mission follows: an alog or a CSV folder read without damage, or an
+    MCAP file being recorded whose only note is that it has no footer yet."""
+    if fmt in ("alog", "csv"):
+        return all(p.complete for p, _ in files) and (fmt == "alog" or not record.notes)
+    return fmt == "mcap" and len(files) == 1 and not files[0][0].complete and (
+        record.notes == _notes_of(record, files))
+
+
+def _notes_of(record: InputRecord, files: list[tuple[Provenance, int]]) -> tuple[str, ...]:
+    """The notes of an input over the stitched rows: an MCAP file's note on its end (its
+    length and the messages read) made again; an alog's or a CSV folder's as they were."""
+    if record.format != "mcap":
+        return record.notes
+    (provenance, size), = files
+    return (unfinished(provenance.file, size, provenance.messages),)
 
 
 def merge_notes(mission: Mission) -> tuple[str, ...]:
@@ -314,25 +385,21 @@ def _times(name: str, i: int, pieces: list[Piece], until: list[int | None]) -> n
     return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
 
 
-def _input(raw: dict[str, np.ndarray], record: InputRecord, provenance: Provenance,
-           size: int) -> InputRecord:
+def _input(raw: dict[str, np.ndarray], record: InputRecord,
+           files: list[tuple[Provenance, int]]) -> InputRecord:
     """The ingest record of one input over the stitched rows: each stream's rows and span
-    as read (no time offset: :func:`_kept`), and an MCAP file's note on its end (its
-    length ``size`` and the messages read, ``provenance``)."""
+    as read (no time offset: :func:`_kept`), and its notes (:func:`_notes_of`)."""
     streams = {name: InputStream(rows=len(t_ns), start_utc=iso_utc(int(t_ns.min())),
                                  end_utc=iso_utc(int(t_ns.max())), time_offset_s=0.0)
                for name, t_ns in raw.items()}
-    notes = record.notes if record.format == "alog" else (
-        unfinished(provenance.file, size, provenance.messages),)
-    return replace(record, streams=streams, notes=notes)
+    return replace(record, streams=streams, notes=_notes_of(record, files))
 
 
-def _messages(result: IngestResult, i: int) -> int | None:
-    """The messages input ``i`` of ``result`` read (``None``: not an MCAP file)."""
-    if result.inputs[i].format != "mcap":
-        return None
-    return result.mission.meta.provenance[i].messages
+def _count(provenance: Provenance) -> int | None:
+    """The records a file of ``result`` held: an MCAP file's messages, a CSV file's rows
+    (``None``: an alog's, whose lines are counted)."""
+    return None if provenance.format == "alog" else provenance.messages
 
 
-def _ignored(result: IngestResult) -> tuple[tuple[str, ...], ...]:
-    return tuple(p.ignored for p in result.mission.meta.provenance)
+def _ignored(result: IngestResult, keys: list[Key]) -> dict[Key, tuple[str, ...]]:
+    return {k: p.ignored for k, p in zip(keys, result.mission.meta.provenance, strict=True)}

@@ -72,12 +72,13 @@ class Compare:
 
 
 def watch_compared(pairs: list[tuple[Path, Path]], tmp_path: Path, chunks: int, seed: int,
-                   disrupt=None, options=ALOG) -> Compare:
-    """Write ``pairs`` (source, live path) in ``chunks`` pieces, polling a watch with a
-    :class:`Compare` view after each; ``disrupt(live paths)`` half-way."""
+                   disrupt=None, options=ALOG, inputs=None) -> Compare:
+    """Write ``pairs`` (source, live path) in ``chunks`` pieces, polling a watch of
+    ``inputs`` (default: the live paths) with a :class:`Compare` view after each;
+    ``disrupt(live paths)`` half-way."""
     compare = Compare()
     rng = np.random.default_rng(seed)
-    targets = list(dict.fromkeys(target for _, target in pairs))
+    targets = inputs or list(dict.fromkeys(target for _, target in pairs))
     with Watch(targets, lambda event: None, ingest_options=options,
                params=WatchParams(verbose=True), clock=FakeClock(), sinks=[compare]) as watch:
         compare.watch = watch
@@ -202,3 +203,12 @@ def test_an_mcap_being_recorded_is_kept(simulated, tmp_path):
     assert "ingested" not in compare.updates and compare.updates.count("kept") > 8
     reference = ingest(tmp_path / "live" / source.name, None).mission
     assert reference.meta.provenance[0].ignored == ("/camera",)
+
+
+def test_a_csv_folder_is_kept_file_by_file(simulated, tmp_path):
+    """The simulated CSV folder, its files appended in random turns: each file's SHA-256
+    and rows are carried on with the rows, a file left out of a window included."""
+    folder, live = simulated["csv"], tmp_path / "live" / simulated["csv"].name
+    compare = watch_compared(sources(folder, live), tmp_path, chunks=30, seed=5,
+                             options=PLAIN, inputs=[live])
+    assert "ingested" not in compare.updates and compare.updates.count("kept") > 8
