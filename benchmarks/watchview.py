@@ -1,12 +1,13 @@
 """``cptlogs watch --foxglove``: the CPU of one update of the live view, by part.
 
 A simulated mission (``--seed``, ``--minutes`` long, as ``benchmarks/watch.py`` makes
-it: chem at 100 Hz, nav at 10 Hz, flow at 1 Hz) is written as a MOOS alog.  A watch
-(:class:`~cptlogs.watch.session.Watch`, ``--profile moos-nav --origin ...``, in this
-process) with a Foxglove server on a free local port first polls the log written but for
-its last ``--updates`` half-seconds, then half a second of log (its cycles) arrives
-before each poll, as a logger flushing in real time writes it.  Each poll ingests a
-window and updates the view.
+it: chem at 100 Hz, nav at 10 Hz, flow at 1 Hz) is written as a MOOS alog, or with
+``--format mcap`` as an MCAP file being recorded. A watch
+(:class:`~cptlogs.watch.session.Watch`, in this process, reading the log as
+``benchmarks/watch.py``'s does) with a Foxglove server on a free local port first polls
+the log written but for its last ``--updates`` half-seconds, then half a second of log
+(its cycles) arrives before each poll, as a logger flushing in real time writes it. Each
+poll ingests a window and updates the view.
 
 Printed, as medians over the polls that read a window (the first few after the first
 poll ingest the whole log: no checkpoint is early enough yet; ``time.process_time``,
@@ -15,7 +16,8 @@ of the whole mission so far (``LiveReplay.whole_mission``, timed first, so the v
 finds it made) and of the rest of the view's update (``FoxgloveSink.update``).  Run on a
 quiet machine: a loaded one inflates every figure.
 
-Run: ``.venv/bin/python benchmarks/watchview.py [--minutes 30] [--updates 20]``
+Run: ``.venv/bin/python benchmarks/watchview.py [--minutes 30] [--updates 20]
+[--format alog]``
 """
 
 import argparse
@@ -26,13 +28,15 @@ import time
 from pathlib import Path
 
 from resultrow import print_row
-from watch import ORIGIN, simulated_log
+from watch import LABELS, ORIGIN, simulated_log
 
 from cptlogs.watch.foxglove import FoxgloveSink, ServeAddress
 from cptlogs.watch.live import IngestOptions
 from cptlogs.watch.session import Watch, WatchParams
 
 HALF_S_NS = 500_000_000
+OPTIONS = {"alog": IngestOptions(profile="moos-nav", origin=ORIGIN), "mcap": IngestOptions()}
+"""How the watch reads each format (``benchmarks/watch.py``'s ``WATCH_ARGS``)."""
 
 
 class Timed:
@@ -62,15 +66,17 @@ def main() -> None:
     parser.add_argument("--minutes", type=float, default=30.0, help="mission length")
     parser.add_argument("--updates", type=int, default=20, help="updates measured")
     parser.add_argument("--seed", type=int, default=21, help="the simulated mission's seed")
+    parser.add_argument("--format", choices=sorted(LABELS), default="alog",
+                        help="the log written")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        log = simulated_log(args.minutes, args.seed, Path(tmp))
+        log = simulated_log(args.minutes, args.seed, Path(tmp), args.format)
         end_ns = log.cycles[-1][0] - args.updates * HALF_S_NS
         first = sum(1 for t, _ in log.cycles if t <= end_ns)
-        path = Path(tmp) / "live.alog"
+        path = Path(tmp) / f"live.{args.format}"
         path.write_bytes(log.header + b"".join(data for _, data in log.cycles[:first]))
         timed = Timed(FoxgloveSink(ServeAddress("127.0.0.1", 0)))
-        options = IngestOptions(profile="moos-nav", origin=ORIGIN)
+        options = OPTIONS[args.format]
         steps: list[float] = []
         windowed: list[bool] = []
         with Watch([path], lambda event: None, ingest_options=options, params=WatchParams(),
@@ -103,7 +109,7 @@ def main() -> None:
     print(f"median CPU: poll {1000 * step:.0f} ms, of which the whole mission so far "
           f"{1000 * whole:.0f} ms and the rest of the view's update {1000 * update:.0f} ms")
     print_row(f"`watchview.py`: a `watch --foxglove` poll of a {args.minutes:g}-min "
-              "simulated alog, half a second of log each",
+              f"simulated {LABELS[args.format]}, half a second of log each",
               f"CPU per poll **{1000 * step:.0f} ms** (whole mission {1000 * whole:.0f} ms, "
               f"view {1000 * update:.0f} ms)", "no whole ingest per update")
 
