@@ -17,8 +17,9 @@ as it was (each in time order, or written late but after what the steps up to th
 horizon read: :meth:`cptlogs.watch.live.LiveInputs.news`) and its reader says
 (:class:`~cptlogs.ingest.source.RecordOrder`) that nothing was chosen from the whole
 file and that the sources are those the snapshot pinned; an MCAP file's records are
-not read before its window is ingested, but checked on the window itself: all in time
-order, none earlier than the checkpoint's latest.  A record written late leaves every
+checked on the window itself (what :mod:`cptlogs.watch.mcapnews` tells of them only
+lets a poll that cannot change anything skip its ingest): all in time order, none
+earlier than the checkpoint's latest.  A record written late leaves every
 checkpoint's latest time the latest of all the records before it.  Only plain alogs,
 CSV folders (a folder's files each have a checkpoint of their own, and their rows must
 lie in time order: :mod:`cptlogs.watch.csvwindow`) and MCAP files being recorded are
