@@ -124,7 +124,7 @@ def finished_runs(out) -> set[int]:
 
 def test_ctrl_c_keeps_finished_runs_and_the_same_command_resumes(tmp_path, params_file):
     out = tmp_path / "mc"
-    args = ["sim", "montecarlo", "--runs", "8", "--params", str(params_file), "--workers", "2",
+    args = ["sim", "montecarlo", "--runs", "12", "--params", str(params_file), "--workers", "2",
             "--t-max", "100", "--keep-missions", "-o", str(out)]
     # a session of its own: SIGINT to its process group is a terminal's Ctrl-C
     proc = subprocess.Popen([sys.executable, "-c", CLI_MAIN, *args],
@@ -139,15 +139,15 @@ def test_ctrl_c_keeps_finished_runs_and_the_same_command_resumes(tmp_path, param
     assert proc.returncode == 130, stderr
     assert "rerun the same command to resume" in stderr
     kept = set(pd.read_parquet(out / "parts")["seed"])
-    assert 2 <= len(kept) < 8 and not (out / "runs.parquet").exists()
+    assert 2 <= len(kept) < 12 and not (out / "runs.parquet").exists()
     # every run that had finished is kept, and so is every run that was in progress
     assert kept >= finished_at_signal
     assert kept == finished_runs(out)
     resumed = CliRunner().invoke(cli, args)
     assert resumed.exit_code == 0, resumed.output
-    assert f"8 runs ({8 - len(kept)} simulated now)" in resumed.output
+    assert f"12 runs ({12 - len(kept)} simulated now)" in resumed.output
     whole = run_campaign(tmp_path / "whole", replace(load_params(params_file), t_max_s=100.0),
-                         runs=8, executor=LocalExecutor(2))
+                         runs=12, executor=LocalExecutor(2))
     pd.testing.assert_frame_equal(pd.read_parquet(out / "runs.parquet"), whole.table)
 
 
