@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test docs typecheck browser fuzz lint clean
+.PHONY: demo test docs typecheck kernels browser fuzz lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -49,10 +49,16 @@ DOCS_BUILD := $(PY) -m sphinx -b html -E -n -W --keep-going -q docs build/docs
 docs: $(STAMP)
 	$(DOCS_BUILD)
 
-# The type check and the docs build take one core each: they run side by side.
+# The simulator's kernels compiled into numba's cache once (tests/warmkernels.py), not
+# by every process of the suite on a fresh clone.
+kernels: $(STAMP)
+	$(PY) -m tests.warmkernels
+
+# The type check, the docs build and the kernels' compilation take one core each: they
+# run side by side.
 test: $(STAMP) browser
 	$(VENV)/bin/ruff check .
-	$(MAKE) --no-print-directory -j2 typecheck docs
+	$(MAKE) --no-print-directory -j3 typecheck docs kernels
 	$(PY) -m pytest -n auto
 
 # The long fuzz profile: thousands of generated and mutated inputs (docs/reliability.md).
