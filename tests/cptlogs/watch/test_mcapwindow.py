@@ -277,12 +277,12 @@ def test_a_channel_of_a_new_schema_takes_the_whole_copies(simulated, tmp_path):
 
 @pytest.mark.parametrize("chunked", [True, False])
 def test_a_damaged_record_takes_the_whole_copies_from_then_on(simulated, tmp_path, chunked):
-    """A record's opcode flipped half-way (read through as damage, or a chunk recovered
-    by its CRC): no window from the poll that reads it on."""
+    """A record's opcode flipped three quarters of the way (read through as damage, or a
+    chunk recovered by its CRC): no window from the poll that reads it on."""
     log = rewritten(simulated["mcap"], tmp_path / "log.mcap", chunked)
     data = bytearray(log.read_bytes())
     records = _data_records(bytes(data))
-    start = records[len(records) // 2][0]  # the end of one record: the next one's start
+    start = records[3 * len(records) // 4][0]  # the end of one record: the next one's start
     data[start] ^= 0x40
     log.write_bytes(data)
     _, polls = follow(log, tmp_path)
