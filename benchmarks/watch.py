@@ -41,7 +41,6 @@ import json
 import os
 import queue
 import statistics
-import struct
 import subprocess
 import sys
 import tempfile
@@ -57,10 +56,6 @@ ORIGIN = "36.1833,-75.75"
 CLI_MAIN = "from cptlogs.cli.main import main; main()"
 STREAMS = ("nav", "flow", "chem")
 """The streams an event waits for (the behaviour log is not waited for)."""
-RECORD = struct.Struct("<BQ")
-"""An MCAP record's opcode and body length."""
-CHANNEL, MESSAGE, DATA_END = 0x04, 0x05, 0x0F
-"""The MCAP opcodes the cutting into cycles reads."""
 IDLE_S = 3.0
 """The watch's ``--idle``: it ends this long after the last cycle is written."""
 
@@ -128,6 +123,14 @@ def _mcap_log(mission, folder: Path) -> Log:
     import mcap.writer
 
     from cptlogs.export import write_log
+    from cptlogs.ingest.mcapscan import (
+        CHANNEL,
+        DATA_END,
+        MESSAGE,
+        MESSAGE_HEAD,
+        RECORD_HEAD,
+        parse_body,
+    )
     from cptlogs.ingest.profile import SPECS
 
     exported = write_log(mission, "mcap-log", folder / "exported.mcap")
@@ -156,15 +159,15 @@ def _mcap_log(mission, folder: Path) -> Log:
     cycles: list[tuple[int, bytes]] = []
     streams: list[int] = []
     while data[pos] != DATA_END:
-        opcode, length = RECORD.unpack_from(data, pos)
-        body, end = pos + RECORD.size, pos + RECORD.size + length
+        opcode, length = RECORD_HEAD.unpack_from(data, pos)
+        body, end = pos + RECORD_HEAD.size, pos + RECORD_HEAD.size + length
         if opcode == CHANNEL:
-            channel_id, _, size = struct.unpack_from("<HHI", data, body)
-            topics[channel_id] = data[body + 8:body + 8 + size].decode()
+            channel = parse_body(CHANNEL, data[body:end])
+            topics[channel.id] = channel.topic
         elif opcode != MESSAGE and header_end is not None:
             raise RuntimeError(f"MCAP record {opcode:#x} among the messages")
         elif opcode == MESSAGE:
-            channel_id, _, t_ns = struct.unpack_from("<HIQ", data, body)
+            channel_id, _, t_ns, _ = MESSAGE_HEAD.unpack_from(data, body)
             header_end = pos if header_end is None else header_end
             if not cycles or cycles[-1][0] != t_ns:
                 cycles.append((t_ns, b""))

@@ -167,7 +167,7 @@ def _timestamp_ns(array: pa.Array, path: str, where: str) -> np.ndarray:
     try:
         stamps = pc.cast(array, pa.timestamp("ns", tz=array.type.tz))
     except pa.ArrowInvalid:
-        per_unit = {"s": 10**9, "ms": 10**6, "us": 10**3, "ns": 1}[array.type.unit]
+        per_unit = int(TIME_UNITS[array.type.unit])  # Arrow's units are the profile's
         raw = array.cast(pa.int64()).fill_null(0).to_numpy(zero_copy_only=False)
         row = int(np.argmax(np.abs(raw) > INT64_MAX // per_unit))
         raise IngestError(f"{where}: time {array[row]} in field {path!r} at message {row} is "

@@ -57,11 +57,14 @@ METADATA_SEARCH_BYTES = 16 * 2**20
 _KNOWN = np.zeros(256, dtype=bool)
 _KNOWN[HEADER:DATA_END + 1] = True
 
-_HEAD = struct.Struct("<BQ")
-_MESSAGE = struct.Struct("<HIQQ")
+RECORD_HEAD = struct.Struct("<BQ")
+"""A record's opcode (uint8) and body length (uint64 little-endian)."""
+MESSAGE_HEAD = struct.Struct("<HIQQ")
+"""A message record's channel id (uint16), sequence (uint32), log and publish times
+(uint64 ns), before its data."""
 _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 _FOOTER_BYTES = 9 + 20
-_DATA_END_HEAD = _HEAD.pack(DATA_END, 4)
+_DATA_END_HEAD = RECORD_HEAD.pack(DATA_END, 4)
 
 MessageTuple = tuple[int, int, int, int, bytes]
 """``(channel_id, sequence, log_time, publish_time, data)`` of a message record."""
@@ -204,9 +207,21 @@ _PARSERS = {
     DATA_END: _Cursor.u32,
 }
 _OPAQUE = {CHUNK_INDEX, ATTACHMENT, ATTACHMENT_INDEX}
+"""Records skipped by their length without a look inside."""
 _INDEXES = {MESSAGE_INDEX, CHUNK_INDEX, ATTACHMENT_INDEX, METADATA_INDEX, SUMMARY_OFFSET}
 """Records that only index others: nothing checks their bodies, no data is lost with them."""
-"""Records skipped by their length without a look inside."""
+
+
+def parse_body(op: int, body: bytes) -> Any:
+    """The body of a record of opcode ``op`` (one with fields of its own: not a message,
+    a chunk or one skipped by its length) parsed: a :class:`Schema`, :class:`Channel` or
+    :class:`Metadata`, ``None`` for the others; :class:`Damaged` when its fields do not
+    fill its length."""
+    c = _Cursor(body)
+    record = _PARSERS[op](c)
+    c.done()
+    return record
+
 
 _ZSTD = zstandard.ZstdDecompressor()
 
@@ -247,7 +262,7 @@ def chunk_records(data: bytes) -> Iterator[Record]:
     yielding the ones before it).
     """
     pos, n = 0, len(data)
-    head, message = _HEAD.unpack_from, _MESSAGE.unpack_from
+    head, message = RECORD_HEAD.unpack_from, MESSAGE_HEAD.unpack_from
     while pos < n:
         if n - pos < 9:
             raise Damaged("chunk ends inside a record header")
@@ -256,10 +271,11 @@ def chunk_records(data: bytes) -> Iterator[Record]:
         if end > n:
             raise Damaged(f"record of {length} bytes runs past the end of its chunk")
         if op == MESSAGE:
-            if length < _MESSAGE.size:
+            if length < MESSAGE_HEAD.size:
                 raise Damaged("message record shorter than its header")
             channel_id, sequence, log_time, publish_time = message(data, pos + 9)
-            yield channel_id, sequence, log_time, publish_time, data[pos + 9 + _MESSAGE.size:end]
+            yield (channel_id, sequence, log_time, publish_time,
+                   data[pos + 9 + MESSAGE_HEAD.size:end])
         elif op in (SCHEMA, CHANNEL):
             c = _Cursor(data, pos + 9, end)
             record = _PARSERS[op](c)
@@ -296,7 +312,7 @@ def _footer(f: io.BufferedReader, size: int) -> bytes | None:
         return None
     f.seek(footer_at)
     tail = f.read(_FOOTER_BYTES + len(MAGIC))
-    op, length = _HEAD.unpack_from(tail)
+    op, length = RECORD_HEAD.unpack_from(tail)
     if tail[-len(MAGIC):] != MAGIC or op != FOOTER or length != 20:
         return None
     return tail
@@ -331,7 +347,7 @@ def _summary(section: bytes, start: int) -> Summary:
     while pos < len(section):
         if len(section) - pos < 9:
             raise Damaged("summary ends inside a record header")
-        op, length = _HEAD.unpack_from(section, pos)
+        op, length = RECORD_HEAD.unpack_from(section, pos)
         c = _Cursor(section, pos + 9, pos + 9 + length)
         if c.end > len(section):
             raise Damaged("summary record runs past the footer")
@@ -477,7 +493,7 @@ class RecordScanner:
         head = self.f.read(9)
         if len(head) < 9:
             raise Damaged("file cut short inside a record header")
-        op, length = _HEAD.unpack(head)
+        op, length = RECORD_HEAD.unpack(head)
         if length > self.end - pos - 9:
             raise Damaged(f"record length {length} runs past the end of the data "
                           "(file cut short or length damaged)")
@@ -488,10 +504,10 @@ class RecordScanner:
         if not _KNOWN[op]:
             return self._as_chunk(pos, body, nxt, Damaged(f"unknown opcode 0x{op:02x}"))
         if op == MESSAGE:
-            if length < _MESSAGE.size:
+            if length < MESSAGE_HEAD.size:
                 raise Damaged("message record shorter than its header")
-            channel_id, sequence, log_time, publish_time = _MESSAGE.unpack_from(body)
-            record = (channel_id, sequence, log_time, publish_time, body[_MESSAGE.size:])
+            channel_id, sequence, log_time, publish_time = MESSAGE_HEAD.unpack_from(body)
+            record = (channel_id, sequence, log_time, publish_time, body[MESSAGE_HEAD.size:])
             if self._known_channels and channel_id not in self._known_channels:
                 raise Damaged(f"message on unknown channel {channel_id}")
         elif op == CHUNK:
@@ -499,10 +515,8 @@ class RecordScanner:
         elif op in _OPAQUE:
             record = None
         else:
-            c = _Cursor(body)
             try:
-                record = _PARSERS[op](c)
-                c.done()
+                record = parse_body(op, body)
             except Damaged as err:
                 return self._as_chunk(pos, body, nxt, err)
             if op == CHANNEL:
@@ -533,14 +547,15 @@ class RecordScanner:
         self.f.seek(pos)
         if len(head) < 9:
             return self.cut_short_at_end
-        op, length = _HEAD.unpack(head)
+        op, length = RECORD_HEAD.unpack(head)
         return bool(_KNOWN[op]) or length <= self.end - pos - 9
 
     def find_metadata(self, name: str, offset: int, length: int) -> Metadata | None:
         """The metadata record ``name`` that the summary indexes at ``offset`` (``length``
         bytes), searched within :data:`METADATA_SEARCH_BYTES` of it: damage before it
         (a span deleted or repeated) moves it, and resynchronising can step over it."""
-        head = _HEAD.pack(METADATA, length - 9) + _U32.pack(len(name.encode())) + name.encode()
+        head = (RECORD_HEAD.pack(METADATA, length - 9) + _U32.pack(len(name.encode()))
+                + name.encode())
         low = max(len(MAGIC), offset - METADATA_SEARCH_BYTES)
         self.f.seek(low)
         window = self.f.read(min(self.end, offset + METADATA_SEARCH_BYTES) - low)

@@ -12,17 +12,21 @@ pinned, on topics whose streams take one of those clocks (a time field in the me
 needs its decoding: not told), and no metadata, definition or end of the data.
 """
 
-import struct
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
-from cptlogs.ingest.mcapscan import CHUNK, MESSAGE, Damaged, decompress_chunk
+from cptlogs.ingest.mcapscan import (
+    CHUNK,
+    MESSAGE,
+    MESSAGE_HEAD,
+    RECORD_HEAD,
+    Damaged,
+    chunk_records,
+    decompress_chunk,
+)
 from cptlogs.ingest.profile import StreamSpec
-from cptlogs.watch.mcapwindow import RECORD_HEAD, STEPPED, USER_OPCODES, McapPreambles
+from cptlogs.watch.mcapwindow import STEPPED, USER_OPCODES, McapPreambles
 
-MESSAGE_HEAD = struct.Struct("<HIQQ")
-"""A message record's channel id (uint16), sequence (uint32), log and publish times
-(uint64 ns)."""
 CLOCKS = {None: 0, "log_time": 0, "publish_time": 1}
 """Each ``time`` of a stream spec that a message's header holds: its index among the
 header's two times."""
@@ -83,10 +87,11 @@ class Untold(Exception):
     """A record that may change more than the rows of its messages."""
 
 
-def _messages(data: bytes, inside: bool = False) -> Iterator[tuple[int, tuple[int, int]]]:
-    """Each message of the records ``data`` (top-level, or ``inside`` a chunk): its channel
-    id and its log and publish times.  Untold at any record that is not a message, a
-    chunk (top level only) or one stepped over, and at bytes that do not end a record."""
+def _messages(data: bytes) -> Iterator[tuple[int, tuple[int, int]]]:
+    """Each message of the top-level records ``data``, inside chunks too: its channel id
+    and its log and publish times.  Untold at any record that is not a message, a chunk
+    or one stepped over (a definition inside a chunk too), and at bytes that do not end a
+    record."""
     pos = 0
     while pos < len(data):
         if pos + RECORD_HEAD.size > len(data):
@@ -98,12 +103,19 @@ def _messages(data: bytes, inside: bool = False) -> Iterator[tuple[int, tuple[in
         if op == MESSAGE and length >= MESSAGE_HEAD.size:
             channel_id, _, log_time, publish_time = MESSAGE_HEAD.unpack_from(data, body)
             yield channel_id, (log_time, publish_time)
-        elif op == CHUNK and not inside:
-            try:
-                records = decompress_chunk(data[body:end])
-            except Damaged as err:
-                raise Untold(str(err)) from err
-            yield from _messages(records, inside=True)
+        elif op == CHUNK:
+            yield from _chunk_messages(data[body:end])
         elif op not in STEPPED and op < USER_OPCODES:
             raise Untold(f"record 0x{op:02x}")
         pos = end
+
+
+def _chunk_messages(body: bytes) -> Iterator[tuple[int, tuple[int, int]]]:
+    """The messages of a chunk record's ``body``, as :func:`_messages` gives them."""
+    try:
+        for record in chunk_records(decompress_chunk(body)):
+            if not isinstance(record, tuple):
+                raise Untold("a definition inside a chunk")
+            yield record[0], (record[2], record[3])
+    except Damaged as err:
+        raise Untold(str(err)) from err

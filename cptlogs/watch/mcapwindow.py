@@ -27,14 +27,14 @@ from cptlogs.ingest.mcapscan import (
     MESSAGE,
     MESSAGE_INDEX,
     METADATA,
+    RECORD_HEAD,
     SCHEMA,
     Damaged,
     decompress_chunk,
+    parse_body,
 )
 from cptlogs.watch.windowfile import write_from
 
-RECORD_HEAD = struct.Struct("<BQ")
-"""An MCAP record's opcode (uint8) and body length (uint64 little-endian)."""
 DEFINITIONS = frozenset({SCHEMA, CHANNEL})
 """The records that define what messages mean, each of an id."""
 PASSED = frozenset({HEADER, SCHEMA, CHANNEL, METADATA, CHUNK})
@@ -94,15 +94,15 @@ class McapPreambles:
         channels: dict[int, tuple[str, str]] = {}
         try:
             for record in self.found[copy].records:
-                op, body = record[0], record[RECORD_HEAD.size:]
-                if op == SCHEMA:
-                    schema_id, name = struct.unpack_from("<H", body)[0], _text(body, 2)
-                    if schemas.setdefault(schema_id, name) != name:
-                        return None
-                elif op == CHANNEL:
-                    channel_id, schema_id = struct.unpack_from("<HH", body)
-                    channels[channel_id] = (_text(body, 4), schemas.get(schema_id, ""))
-        except struct.error:
+                op = record[0]
+                if op not in DEFINITIONS:
+                    continue
+                parsed = parse_body(op, record[RECORD_HEAD.size:])
+                if op == SCHEMA and schemas.setdefault(parsed.id, parsed.name) != parsed.name:
+                    return None
+                if op == CHANNEL:
+                    channels[parsed.id] = (parsed.topic, schemas.get(parsed.schema_id, ""))
+        except Damaged:
             return None
         return channels
 
@@ -183,8 +183,3 @@ def _keep(record: bytes, op: int, found: _Preamble) -> None:
         found.latest[key] = record
     found.records.append(record)
 
-
-def _text(body: bytes, at: int) -> str:
-    """The MCAP string (uint32 length, UTF-8 bytes) at ``at`` in a record's ``body``."""
-    (size,) = struct.unpack_from("<I", body, at)
-    return body[at + 4:at + 4 + size].decode("utf-8", "replace")
