@@ -100,7 +100,9 @@ def _messages(data: bytes) -> Iterator[tuple[int, tuple[int, int]]]:
         body, end = pos + RECORD_HEAD.size, pos + RECORD_HEAD.size + length
         if end > len(data):
             raise Untold("a record runs past the end")
-        if op == MESSAGE and length >= MESSAGE_HEAD.size:
+        if op == MESSAGE:
+            if length < MESSAGE_HEAD.size:
+                raise Untold("a message shorter than its header")
             channel_id, _, log_time, publish_time = MESSAGE_HEAD.unpack_from(data, body)
             yield channel_id, (log_time, publish_time)
         elif op == CHUNK:

@@ -108,3 +108,11 @@ def test_the_clock_a_profile_names_and_one_no_header_holds(tmp_path):
     assert news.gained(path, offset, SOURCES, _topics(field), NONE_READ) is None
     unpinned = SOURCES - {("/fluorometer", "cptlogs.json")}
     assert news.gained(path, offset, unpinned, _topics(), NONE_READ) is None
+
+
+def test_a_message_shorter_than_its_header_is_not_told(tmp_path):
+    """The reader reads such a record as damage: the poll must ingest to say so."""
+    path, offset = _plain(tmp_path, _chem)
+    with open(path, "ab") as f:
+        f.write(bytes([0x05]) + (4).to_bytes(8, "little") + b"\x01\x00\x00\x00")
+    assert McapNews().gained(path, offset, SOURCES, _topics(), NONE_READ) is None
