@@ -255,35 +255,47 @@ def decompress_chunk(body: bytes) -> bytes:
     return data
 
 
+def chunk_spans(data: bytes) -> Iterator[tuple[int, int, int]]:
+    """Each record of a decompressed chunk: its opcode, and where it starts and ends
+    (its head included), in order.
+
+    Raises :class:`Damaged` at the first record that runs past the chunk's end
+    (after yielding the ones before it).
+    """
+    pos, n = 0, len(data)
+    head = RECORD_HEAD.unpack_from
+    while pos < n:
+        if n - pos < RECORD_HEAD.size:
+            raise Damaged("chunk ends inside a record header")
+        op, length = head(data, pos)
+        end = pos + RECORD_HEAD.size + length
+        if end > n:
+            raise Damaged(f"record of {length} bytes runs past the end of its chunk")
+        yield op, pos, end
+        pos = end
+
+
 def chunk_records(data: bytes) -> Iterator[Record]:
     """The schemas, channels and messages of a decompressed chunk, in order.
 
     Raises :class:`Damaged` at the first record that does not parse (after
     yielding the ones before it).
     """
-    pos, n = 0, len(data)
-    head, message = RECORD_HEAD.unpack_from, MESSAGE_HEAD.unpack_from
-    while pos < n:
-        if n - pos < 9:
-            raise Damaged("chunk ends inside a record header")
-        op, length = head(data, pos)
-        end = pos + 9 + length
-        if end > n:
-            raise Damaged(f"record of {length} bytes runs past the end of its chunk")
+    message, body = MESSAGE_HEAD.unpack_from, RECORD_HEAD.size
+    for op, pos, end in chunk_spans(data):
         if op == MESSAGE:
-            if length < MESSAGE_HEAD.size:
+            if end - pos - body < MESSAGE_HEAD.size:
                 raise Damaged("message record shorter than its header")
-            channel_id, sequence, log_time, publish_time = message(data, pos + 9)
+            channel_id, sequence, log_time, publish_time = message(data, pos + body)
             yield (channel_id, sequence, log_time, publish_time,
-                   data[pos + 9 + MESSAGE_HEAD.size:end])
+                   data[pos + body + MESSAGE_HEAD.size:end])
         elif op in (SCHEMA, CHANNEL):
-            c = _Cursor(data, pos + 9, end)
+            c = _Cursor(data, pos + body, end)
             record = _PARSERS[op](c)
             c.done()
             yield record
         elif op not in _PARSERS and op not in _OPAQUE and op < 0x80:
             raise Damaged(f"unknown opcode 0x{op:02x} inside a chunk")
-        pos = end
 
 
 def read_summary(f: io.BufferedReader, size: int) -> Summary | None:

@@ -30,6 +30,7 @@ from cptlogs.ingest.mcapscan import (
     RECORD_HEAD,
     SCHEMA,
     Damaged,
+    chunk_spans,
     decompress_chunk,
     parse_body,
 )
@@ -153,17 +154,12 @@ def _record(f: BinaryIO, found: _Preamble, offset: int) -> int:
 
 def _definitions(data: bytes, found: _Preamble) -> None:
     """Keep the schema and channel records of a decompressed chunk."""
-    pos = 0
-    while pos + RECORD_HEAD.size <= len(data):
-        op, length = RECORD_HEAD.unpack_from(data, pos)
-        end = pos + RECORD_HEAD.size + length
-        if end > len(data):
-            raise NoPreamble("a chunk's record runs past its end")
-        if op in DEFINITIONS:
-            _keep(data[pos:end], op, found)
-        pos = end
-    if pos != len(data):
-        raise NoPreamble("a chunk ends inside a record header")
+    try:
+        for op, start, end in chunk_spans(data):
+            if op in DEFINITIONS:
+                _keep(data[start:end], op, found)
+    except Damaged as err:
+        raise NoPreamble(str(err)) from err
 
 
 def _keep(record: bytes, op: int, found: _Preamble) -> None:
