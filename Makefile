@@ -59,7 +59,7 @@ kernels: $(STAMP)
 test: $(STAMP) browser
 	$(VENV)/bin/ruff check .
 	$(MAKE) --no-print-directory -j3 typecheck docs kernels
-	$(PY) -m pytest -n auto
+	$(PY) -m pytest -n auto --dist worksteal
 
 # The long fuzz profile: thousands of generated and mutated inputs (docs/reliability.md).
 fuzz: $(STAMP)
