@@ -40,13 +40,14 @@ from cptlogs.ingest.adcp import (
 )
 from cptlogs.ingest.pd0scan import (
     Pd0Layout,
+    cell_counts,
     dropping,
     intact_bytes,
     lone_data_types,
     read_layout,
 )
 from cptlogs.ingest.profile import FlowSpec, Profile
-from cptlogs.ingest.source import InputData, Progress, file_provenance
+from cptlogs.ingest.source import InputData, Progress, RecordOrder, file_provenance
 
 log = logging.getLogger(__name__)
 
@@ -114,6 +115,7 @@ class Pd0Reader:
             notes=[f"{path}: {note}" for note in found.notes],
             fallback=frozenset({"nav"}),
             flow_profile=found.flow.profile,
+            order=found.order,
         )
 
 
@@ -129,7 +131,8 @@ class Pd0Ensembles:
     them (``flow.kept``, ``flow.reference`` per ensemble); ``drops`` every
     ensemble of the file that gave no ``flow`` row, by reason (``drops.total``
     plus the kept ones is the number of ensembles in the file); ``nav`` the
-    GPS fixes (or None); ``notes`` what the reader noted.
+    GPS fixes (or None); ``notes`` what the reader noted; ``order`` how the
+    ensembles lie in the file (:func:`_order`).
     """
 
     layout: Pd0Layout
@@ -138,6 +141,7 @@ class Pd0Ensembles:
     drops: EnsembleDrops
     nav: pd.DataFrame | None
     notes: tuple[str, ...]
+    order: RecordOrder
 
 
 def read_ensembles(path: Path, spec: FlowSpec | None = None) -> Pd0Ensembles:
@@ -158,8 +162,9 @@ def read_ensembles(path: Path, spec: FlowSpec | None = None) -> Pd0Ensembles:
     ds, found = _decode(path, data, found)
     ds = _earth(ds, path)
     notes = _layout_notes(found)
-    offset_ns = _gps_clock_offset_ns(ds, notes)
-    prof = _profile(ds, offset_ns, spec.declination_deg, notes)
+    fixes = clock_fixes(ds)
+    offset_ns = _clock_offset(fixes, spec.gps_clock_offset_s, notes)
+    prof, differenced = _profile(ds, offset_ns, spec.declination_deg, notes)
     nav = _nav(ds, offset_ns, notes) if "latitude_gps" in ds else None
     flow = water_flow(prof, path, spec, selection, notes)
     n_read = len(prof.time_ns)
@@ -170,7 +175,35 @@ def read_ensembles(path: Path, spec: FlowSpec | None = None) -> Pd0Ensembles:
         flow.drops, damaged=found.damaged_ensembles, not_decoded=len(found.ensembles) - n_read,
         cut_short=int(found.cut_at is not None and not found.cut_block))
     notes.append(drops.text(int(flow.kept.sum())))
-    return Pd0Ensembles(found, prof, flow, drops, nav, tuple(notes))
+    order = _order(data, found, prof.time_ns, nav, differenced, fixes)
+    return Pd0Ensembles(found, prof, flow, drops, nav, tuple(notes), order)
+
+
+def _order(data: np.ndarray, found: Pd0Layout, time_ns: np.ndarray, nav: pd.DataFrame | None,
+           differenced: bool, fixes: np.ndarray | None) -> RecordOrder:
+    """How the ensembles lie in the file, for a watch reading it from a point on.
+
+    Local when nothing is damaged or skipped, DOLfYN decoded every intact ensemble and
+    every fixed leader has the same cell count (DOLfYN reads a file with the last
+    ensemble's configuration and sizes the cells by the ensembles it reads:
+    docs/notes/2026-12-25-pd0-decoding-locality.md).  A row's velocity from GGA
+    positions takes the fix before it (the reach: the longest span of three
+    consecutive fixes, so that a part of the file holding three fixes before a row
+    gives it the whole file's) and the fix after it (``final_ns``: the last fix's,
+    until the ensembles are more than twice ``GPS_GAP_S`` past it, when no fix to come
+    is differenced with it).
+    """
+    times = (nav["time_ns"].to_numpy() if nav is not None else np.empty(0, dtype=np.int64))
+    counts = cell_counts(data, found)
+    local = (not len(found.damaged) and not found.other_blocks and len(time_ns) == len(counts)
+             and counts[0] >= 0 and bool(np.all(counts == counts[0])))
+    return RecordOrder(
+        first_ns=int(time_ns[0]), last_ns=int(time_ns.max()),
+        ordered=bool(np.all(np.diff(time_ns) >= 0) and np.all(np.diff(times) >= 0)),
+        reach_ns=int(np.max(times[2:] - times[:-2])) if len(times) >= 3 else 0,
+        local=local, final_ns=int(times[-1]) if differenced and len(times) and (
+            time_ns.max() - times[-1] <= 2 * GPS_GAP_S * 1e9) else None,
+        clock=() if fixes is None else tuple(map(tuple, fixes.tolist())))
 
 
 def _layout_notes(found: Pd0Layout) -> list[str]:
@@ -283,27 +316,49 @@ def _has_heading(ds: Any) -> bool:
     return from_sensor or bool(np.any(heading[np.isfinite(heading)] != 0.0))
 
 
-def _gps_clock_offset_ns(ds: Any, notes: list[str]) -> int:
-    """GPS UTC minus the ADCP clock (ns, median over fixes); 0 when the file cannot tell."""
+def clock_fixes(ds: Any) -> np.ndarray | None:
+    """Per GPS fix with both times, its ADCP clock time and GPS UTC minus the ADCP clock
+    ((fixes, 2) int64 ns); None when the file has no such times."""
     if "time_gps" not in ds or "hdwtime_gps" not in ds:
+        return None
+    gps, hdw = ds["time_gps"].values, ds["hdwtime_gps"].values
+    valid = ~(np.isnat(gps) | np.isnat(hdw))
+    hdw_ns = hdw.astype("int64")[valid]
+    return np.stack([hdw_ns, gps.astype("int64")[valid] - hdw_ns], axis=1)
+
+
+def clock_offset_ns(diff_ns: np.ndarray) -> int:
+    """GPS UTC minus the ADCP clock (ns): the median over fixes, to the millisecond."""
+    return int(round_ms(np.median(diff_ns)))
+
+
+def _clock_offset(fixes: np.ndarray | None, given_s: float | None, notes: list[str]) -> int:
+    """GPS UTC minus the ADCP clock (ns): ``given_s`` when given, else the median over
+    ``fixes`` (:func:`clock_fixes`); 0 when the file cannot tell."""
+    if given_s is not None:
+        offset = int(round_ms(round(given_s * 1e9)))
+        notes.append(f"GPS UTC minus ADCP clock: {offset / 1e9:+.2f} s (gps_clock_offset_s "
+                     "given); ensemble times corrected to UTC")
+        return offset
+    if fixes is None:
         notes.append("ensemble times are the instrument clock, taken as UTC "
                      "(give time_offset_s if it ran on local time)")
         return 0
-    diff = (ds["time_gps"].values.astype("int64") - ds["hdwtime_gps"].values.astype("int64"))
-    valid = ~(np.isnat(ds["time_gps"].values) | np.isnat(ds["hdwtime_gps"].values))
-    if not valid.any():
+    if not len(fixes):
         notes.append("no GPS fix has both times: ensemble times are the instrument clock")
         return 0
-    offset = int(round_ms(np.median(diff[valid])))
-    notes.append(f"GPS UTC minus ADCP clock: {offset / 1e9:+.2f} s (median of {valid.sum()} "
+    offset = clock_offset_ns(fixes[:, 1])
+    notes.append(f"GPS UTC minus ADCP clock: {offset / 1e9:+.2f} s (median of {len(fixes)} "
                  "fixes); ensemble times corrected to UTC")
     return offset
 
 
 def _profile(ds: Any, offset_ns: int, declination_deg: float, notes: list[str]
-             ) -> EarthProfile:
-    """The earth-frame profile of ``ds`` (after :func:`_earth`), with its GPS velocity."""
+             ) -> tuple[EarthProfile, bool]:
+    """The earth-frame profile of ``ds`` (after :func:`_earth`), with its GPS velocity,
+    and whether an ensemble's GPS velocity is a difference of GGA positions."""
     has_bt = "vel_bt" in ds
+    vel_gps, differenced = _gps_velocity(ds, declination_deg, notes)
     return EarthProfile(
         time_ns=times_ns(ds["time"]) + offset_ns,
         range_m=ds["range"].values.astype(float),
@@ -313,8 +368,8 @@ def _profile(ds: Any, offset_ns: int, declination_deg: float, notes: list[str]
         dist_bt=ds["dist_bt"].values.astype(float) if has_bt and "dist_bt" in ds else None,
         beam_angle_deg=float(ds.attrs.get("beam_angle", 0.0)),
         cell_size_m=float(ds.attrs.get("cell_size", 0.0)),
-        vel_gps=_gps_velocity(ds, declination_deg, notes),
-    )
+        vel_gps=vel_gps,
+    ), differenced
 
 
 def _nav(ds: Any, offset_ns: int, notes: list[str]) -> pd.DataFrame:
@@ -332,10 +387,11 @@ def _nav(ds: Any, offset_ns: int, notes: list[str]) -> pd.DataFrame:
     return pd.DataFrame({"time_ns": time_ns[ok], "lat": lat[ok], "lon": lon[ok]})
 
 
-def _gps_velocity(ds: Any, declination_deg: float, notes: list[str]) -> np.ndarray | None:
+def _gps_velocity(ds: Any, declination_deg: float, notes: list[str]
+                  ) -> tuple[np.ndarray | None, bool]:
     """Per ensemble, the platform's velocity over ground from GPS (2, ensembles; m/s, NaN
     where none), turned into the compass frame of ``vel`` by ``-declination_deg``; None
-    without GPS.
+    without GPS.  Also whether an ensemble's is a difference of GGA positions.
 
     An ensemble has a GPS velocity when DOLfYN gives it a GPS record (WinRiver II:
     its last GGA of a new time; VMDAS: its navigation block), matched by the
@@ -346,11 +402,12 @@ def _gps_velocity(ds: Any, declination_deg: float, notes: list[str]) -> np.ndarr
     of the fixes before and after the record (``_gga_velocity``).
     """
     if "latitude_gps" not in ds or "hdwtime_gps" not in ds:
-        return None
+        return None, False
     rows = _gps_rows(ds["time"].values, ds["hdwtime_gps"].values)
     vtg = _track_velocity(ds, "speed_over_grnd_gps", "dir_over_grnd_gps")
     made_good = _track_velocity(ds, "speed_made_good_gps", "dir_made_good_gps")
-    gga = np.where(np.isfinite(made_good).all(axis=0), made_good, _gga_velocity(ds))
+    has_made_good = np.isfinite(made_good).all(axis=0)
+    gga = np.where(has_made_good, made_good, _gga_velocity(ds))
     from_vtg = np.isfinite(vtg).all(axis=0)
     chosen = np.where(from_vtg, vtg, gga)
     has = np.isfinite(chosen).all(axis=0) & (rows >= 0)
@@ -359,7 +416,7 @@ def _gps_velocity(ds: Any, declination_deg: float, notes: list[str]) -> np.ndarr
     notes.append(f"GPS velocity for {int(has.sum())} of {ds.sizes['time']} ensembles: "
                  f"{int((has & from_vtg).sum())} from VTG, {int((has & ~from_vtg).sum())} from "
                  f"differences of GGA positions ({_gga_method(ds)})")
-    return vel
+    return vel, bool(np.any(has & ~from_vtg & ~has_made_good))
 
 
 def _gga_method(ds: Any) -> str:

@@ -112,6 +112,12 @@ def dropping(found: Pd0Layout, drop: np.ndarray) -> Pd0Layout:
                                damaged=damaged[np.argsort(damaged[:, 0], kind="stable")])
 
 
+def cell_counts(data: np.ndarray, found: Pd0Layout) -> np.ndarray:
+    """Per intact ensemble, the cell count of its fixed leader (its first data type,
+    ID 0x0000: byte 9), or -1 when its first data type is not a fixed leader."""
+    return _cell_counts(data, found.ensembles)
+
+
 def intact_bytes(data: np.ndarray, found: Pd0Layout) -> bytes:
     """The intact ensembles of ``data`` back to back, nothing else."""
     return b"".join(data[start:end].tobytes() for start, end in found.ensembles)
@@ -132,6 +138,17 @@ def _data_type_ids(data, starts):
             rows[k], ids[k] = row, _u16(data, pos + _u16(data, pos + 6 + 2 * i))
             k += 1
     return rows, ids
+
+
+@numba.njit(cache=True)
+def _cell_counts(data, spans):
+    counts = np.full(len(spans), -1, dtype=np.int64)
+    for row in range(len(spans)):
+        start, end = spans[row, 0], spans[row, 1]
+        leader = start + _u16(data, start + 6)
+        if leader + 10 <= end and _u16(data, leader) == 0:
+            counts[row] = data[leader + 9]
+    return counts
 
 
 @numba.njit(cache=True)

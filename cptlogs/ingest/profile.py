@@ -50,6 +50,7 @@ NUMBERS: dict[str, tuple[Callable[[float], bool], str]] = {
     "offset": (_within(math.inf), "a finite number"),
     "time_offset_s": (_within(math.inf), "a finite number of seconds"),
     "declination_deg": (_within(180.0), "an angle in [-180, 180] degrees"),
+    "gps_clock_offset_s": (_within(math.inf), "a finite number of seconds"),
 }
 """Every numeric key of a profile, ``mission.toml`` or ``cpt`` metadata: its rule and its text."""
 TEXTS = ("mission_id", "units")
@@ -175,7 +176,9 @@ class FlowSpec(StreamSpec):
     ``auto``, ``bottom-track``, ``gps`` or ``none``) apply to ADCP profile files,
     ``plan`` (which of an AD2CP file's burst and averaged profiles feeds ``flow``)
     to AD2CP files (``docs/ingest.md``);
-    ``declination_deg`` (east positive) turns velocities from magnetic to true north.
+    ``declination_deg`` (east positive) turns velocities from magnetic to true north;
+    ``gps_clock_offset_s`` (GPS UTC minus the ADCP clock, s) replaces the one a PD0
+    reader takes from the file's GPS fixes.
     The optional role ``velocity_reference`` is a text field naming each row's
     reference as ``flow.reference`` stores it (what cptlogs' own logs carry).
     """
@@ -192,6 +195,7 @@ class FlowSpec(StreamSpec):
     reference: str = "auto"
     plan: str = "auto"
     declination_deg: float = 0.0
+    gps_clock_offset_s: float | None = None
 
 
 @dataclass(frozen=True)

@@ -61,7 +61,14 @@ class RecordOrder:
     pairs, an MCAP file's ``(topic, schema name)`` pairs), which a part of the file read
     alone must take alike.  ``files``: for an input of several files (a CSV folder), each
     file's name and its own order; the fields above then sum them up (the earliest
-    first, the latest last, all ordered and local, every source)."""
+    first, the latest last, all ordered and local, every source).  ``final_ns``: rows
+    at or after this time may still change when records are appended (a PD0 file's
+    velocity from GGA positions takes the next fix); ``None``: none.  ``clock``: for a
+    reader that corrects its clock from the file's GPS fixes (PD0), each fix's
+    instrument time and its GPS UTC minus the instrument clock (ns), in file order: the
+    correction is the median over all of them
+    (:func:`cptlogs.ingest.pd0.clock_offset_ns`), so a part of the file read alone
+    takes it pinned (``[flow] gps_clock_offset_s``)."""
 
     first_ns: int
     last_ns: int
@@ -70,6 +77,8 @@ class RecordOrder:
     local: bool
     sources: tuple[tuple[str, str], ...] = ()
     files: tuple[tuple[str, "RecordOrder"], ...] = ()
+    final_ns: int | None = None
+    clock: tuple[tuple[int, int], ...] = ()
 
 
 @dataclass

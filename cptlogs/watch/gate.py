@@ -6,14 +6,19 @@ on both sides, as on the finished log, so the evaluation does not depend on whic
 stream's file was written first.  A stream more than ``max_lag_s`` (log time) behind
 the furthest one is no longer waited for (the step then holds its last value, as
 ``Mission.position_at`` does past a stream's end); without ``max_lag_s`` the gate waits
-for it until the watch ends.  Either way a stream that far behind (or
+for it until the watch ends.  Rows a reader says may still change when records are
+appended (``RecordOrder.final_ns``: a PD0 velocity from GGA positions, which takes the
+next fix) do not count as data yet: the gate stops before the last row before them, so
+that no step reads them.  Either way a stream that far behind (or
 :data:`SILENT_S` without ``max_lag_s``) is reported once, and again when it catches up.
 :meth:`LagGate.still` tells, from new records' times and streams alone, that they leave
 the horizon and the notices where they are.
 """
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from cptlogs.dataset import Mission
 from cptlogs.humanfmt import duration
@@ -35,12 +40,15 @@ class LagGate:
     last_ns: dict[str, int] = field(default_factory=dict)
     horizon_ns: int | None = None
 
-    def horizon(self, mission: Mission) -> tuple[int | None, list[str]]:
+    def horizon(self, mission: Mission, final_ns: Mapping[str, int] | None = None
+                ) -> tuple[int | None, list[str]]:
         """The last time (int64 ns since the epoch) up to which every stream waited for
         has data (``None`` while a stream the declarers need has none), and the notices
-        of streams falling behind or catching up."""
-        last = {s: int(mission.column(s, "time")[-1]) for s in REQUIRED_STREAMS
-                if s in mission.streams and len(mission.table(s))}
+        of streams falling behind or catching up; ``final_ns``: per stream, the time
+        from which its rows may still change (:func:`settled_until`)."""
+        final_ns = final_ns or {}
+        last = {s: t for s in REQUIRED_STREAMS if s in mission.streams
+                and (t := settled_until(mission.column(s, "time"), final_ns.get(s))) is not None}
         self.last_ns, self.horizon_ns = last, None
         if len(last) < len(REQUIRED_STREAMS):
             return None, []
@@ -86,3 +94,14 @@ class LagGate:
     def _limit_s(self) -> float:
         """How far behind (s, log time) a stream is reported."""
         return SILENT_S if self.max_lag_s is None else self.max_lag_s
+
+
+def settled_until(t_ns: np.ndarray, final_ns: int | None) -> int | None:
+    """Up to when a stream with rows at ``t_ns`` (ns since the epoch, in order) has data
+    no step can see change: its last row, or, when rows from ``final_ns`` on may still
+    change, just before its last row before that (a step there reads the next row);
+    None without such a row."""
+    if final_ns is None:
+        return int(t_ns[-1]) if len(t_ns) else None
+    before = int(np.searchsorted(t_ns, final_ns, side="left"))
+    return int(t_ns[before - 1]) - 1 if before else None

@@ -265,14 +265,15 @@ class LiveInputs:
 
     def _window(self, settled: Settled) -> Snapshot | None:
         """The snapshot of a window over ``settled`` (None: take the whole copies)."""
-        if self._gained(settled) is None:
+        if self._gained(settled) is None or self.profile is None:
             return None
         paths = self.windows.frame(settled.first_needed_ns)
         if paths is None:
             return None
         meta = settled.meta
         try:
-            result = self._ingest(paths, origin=meta.origin, mission_id=meta.mission_id)
+            result = self._ingest(paths, origin=meta.origin, mission_id=meta.mission_id,
+                                  profile=self.windows.pd0.pin(self.profile))
         except CptlogsError:
             return None
         own = result.mission.meta

@@ -31,7 +31,7 @@ from cptlogs.ingest import IngestResult
 from cptlogs.ingest.pipeline import as_input_paths
 from cptlogs.replay.method import Method
 from cptlogs.replay.methods import DEFAULT_METHOD, get_method
-from cptlogs.timefmt import NS_PER_S
+from cptlogs.timefmt import NS_PER_S, seconds_ns
 from cptlogs.watch.events import (
     ORDER,
     Event,
@@ -214,7 +214,7 @@ class Watch:
             self._wait(snapshot.problem)
             return
         mission = snapshot.result.mission
-        horizon, notices = self.gate.horizon(mission)
+        horizon, notices = self.gate.horizon(mission, still_changing(snapshot.result))
         for line in notices:
             self._say(notice(line, "lag"))
         if horizon is None:
@@ -285,6 +285,21 @@ class Watch:
             self._say(revised(reported[same], len(reported) - same, _why(self.basis, basis)))
             del reported[same:]
         return events[same:]
+
+
+def still_changing(result: IngestResult) -> dict[str, int]:
+    """Per stream, the time (ns since the epoch, on the mission's clock) from which its
+    rows may still change when records are appended: the earliest
+    ``RecordOrder.final_ns`` of the inputs it took rows from."""
+    records = result.mission.meta.ingest.inputs if result.mission.meta.ingest else ()
+    final: dict[str, int] = {}
+    for report, record in zip(result.inputs, records, strict=True):
+        if report.order is None or report.order.final_ns is None:
+            continue
+        for stream, taken in record.streams.items():
+            t_ns = report.order.final_ns + seconds_ns(taken.time_offset_s)
+            final[stream] = min(final.get(stream, t_ns), t_ns)
+    return final
 
 
 def _first_needed(mission: Mission, horizon_ns: int) -> int:

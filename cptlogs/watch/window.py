@@ -37,11 +37,12 @@ from cptlogs.watch import csvwindow
 from cptlogs.watch.csvwindow import FolderMark
 from cptlogs.watch.mcapnews import McapNews
 from cptlogs.watch.mcapwindow import McapPreambles
+from cptlogs.watch.pd0window import Pd0Clock
 from cptlogs.watch.windowfile import write_from
 
 PREAMBLE_BYTES = 1 << 16
 """How much of a copy's start is searched for its preamble."""
-WINDOWED_FILES = ("alog", "mcap")
+WINDOWED_FILES = ("alog", "mcap", "pd0")
 """The formats of single files whose readers can say a window reads as the whole file."""
 NEWS_READ = ("alog", "csv")
 """The formats whose gained records :meth:`cptlogs.watch.live.LiveInputs.news` reads and
@@ -74,12 +75,16 @@ class Windows:
         self.start: Checkpoint | None = None
         self.mcap = McapPreambles()
         self.mcap_news = McapNews()
+        self.pd0 = Pd0Clock()
+        self.first_needed_ns = 0
+        """The first row the steps need, as the last window was framed for."""
 
     def reset(self) -> None:
         """Forget every checkpoint (a file read again, or a snapshot that cannot window)."""
         self.checkpoints, self.pinned, self.formats, self.start = [], None, [], None
         self.mcap.reset()
         self.mcap_news.reset()
+        self.pd0.reset()
 
     def settled(self, result: IngestResult, whole: bool) -> None:
         """Record the checkpoint of the snapshot ``result`` (``whole``: of the whole
@@ -94,6 +99,7 @@ class Windows:
             self.formats = [r.format for r in result.inputs]
         if self.pinned is None:
             return
+        self.pd0.settled(result, whole)
         sizes = tuple(c.stat().st_size for c in self.copies)
         read = self.pinned if whole else orders
         before = [None] * len(self.copies) if whole or self.start is None else self.start.files
@@ -116,6 +122,7 @@ class Windows:
         if not early:
             return None
         first = self.checkpoints.index(early[-1])
+        self.first_needed_ns = first_needed_ns
         folders = [csvwindow.start([c.files[i] for c in self.checkpoints],
                                    first_needed_ns - reach) if f is not None else None
                    for i, f in enumerate(early[-1].files)]
@@ -136,6 +143,9 @@ class Windows:
             return csvwindow.write_window(copy, path, files)
         if fmt == "mcap":
             return self.mcap.write(copy, path, offset)
+        if fmt == "pd0":  # every ensemble reads alone
+            write_from(copy, path, b"", offset)
+            return True
         _write_window(copy, path, offset)
         return True
 
@@ -150,7 +160,10 @@ class Windows:
         if start is None or pinned is None:
             return False
         orders = [r.order for r in result.inputs]
-        return len(orders) == len(pinned) and all(
+        pd0_reach = max((o.reach_ns for o, f in zip(pinned, self.formats, strict=True)
+                         if f == "pd0"), default=0)
+        return len(orders) == len(pinned) and self.pd0.holds(
+            result, self.first_needed_ns, pd0_reach) and all(
             csvwindow.holds(o, p, files) if files is not None else
             o is not None and o.local and set(o.sources) <= set(p.sources)
             and (fmt in NEWS_READ or (o.ordered and o.first_ns >= last))
@@ -177,7 +190,8 @@ def _windowable(result: IngestResult, copies: list[Path]) -> bool:
                 and _head(c, len(GZIP_MAGIC)) != GZIP_MAGIC)
                     for r, c in zip(result.inputs, copies, strict=True))
             and all(s.time_offset_s == 0 for record in inputs
-                    for s in record.streams.values()))
+                    for s in record.streams.values())
+            and sum(r.format == "pd0" for r in result.inputs) <= 1)
 
 
 def _head(copy: Path, size: int) -> bytes:

@@ -622,3 +622,38 @@ def test_a_cut_that_trips_dolfyn_keeps_the_intact_ensembles(tmp_path):
     assert len(flow) >= 640
     kept = whole[whole["time_ns"] <= flow["time_ns"].max()]
     pd.testing.assert_frame_equal(flow.reset_index(drop=True), kept.reset_index(drop=True))
+
+
+def test_a_given_gps_clock_offset_replaces_the_median_of_the_fixes():
+    data = read(WINRIVER)
+    given = Pd0Reader().read(WINRIVER, Profile(flow=FlowSpec(gps_clock_offset_s=14426.92)), None)
+    for stream in ("flow", "nav"):  # the median is +14425.92 s: one second later throughout
+        np.testing.assert_array_equal(given.streams[stream]["time_ns"],
+                                      data.streams[stream]["time_ns"] + 1_000_000_000)
+    assert "+14426.92 s (gps_clock_offset_s given)" in note(given, "GPS UTC minus ADCP clock")
+
+
+def test_the_order_says_what_a_part_of_the_file_read_alone_needs():
+    from mhkit import dolfyn
+
+    order = read(WINRIVER).order
+    fixes = read(WINRIVER).streams["nav"]["time_ns"].to_numpy()
+    flow = read(WINRIVER).streams["flow"]["time_ns"].to_numpy()
+    assert order.local and order.ordered
+    assert (order.first_ns, order.last_ns) == (flow[0], flow[-1])
+    assert order.reach_ns == max(fixes[2:] - fixes[:-2])  # three fixes: 21 s here
+    assert order.final_ns == fixes[-1]  # its last fix is 2.6 s before its last ensemble
+    ds = dolfyn.read(str(WINRIVER))
+    hdw = ds["hdwtime_gps"].values.astype("int64")
+    assert order.clock == tuple(zip(hdw, ds["time_gps"].values.astype("int64") - hdw,
+                                    strict=True))
+    # winriver02's GPS ends 201 s before its last ensemble: no fix to come is differenced
+    assert read(ADCP / "winriver02.PD0").order.final_ns is None
+    assert read(WITH_BT).order.final_ns is None and read(WITH_BT).order.clock == ()
+    # RiverPro's fixed leaders change their cell count (byte 9) from ensemble to ensemble
+    river = ADCP / "RiverPro_test01.PD0"
+    raw = river.read_bytes()
+    cells = {raw[s + struct.unpack_from("<H", raw, s + 6)[0] + 9]
+             for s in range(len(raw) - 8) if raw[s:s + 2] == b"\x7f\x7f"
+             and raw[s + struct.unpack_from("<H", raw, s + 6)[0]:][:2] == b"\x00\x00"}
+    assert len(cells) > 1 and not read(river).order.local

@@ -1,9 +1,11 @@
-"""The lag gate: the horizon is the earliest of the streams' last times, hand-built."""
+"""The lag gate: the horizon is the earliest of the streams' last times (before the rows that
+may still change), hand-built."""
 
+import numpy as np
 import pandas as pd
 
 from cptlogs.dataset import Mission
-from cptlogs.watch.gate import SILENT_S, LagGate
+from cptlogs.watch.gate import SILENT_S, LagGate, settled_until
 
 T0 = pd.Timestamp("2026-01-01T00:00:00Z")
 
@@ -52,3 +54,14 @@ def test_no_horizon_while_a_stream_is_missing():
     mission = Mission.build("gate", nav=pd.DataFrame({"time": _times(0, 1), "x_m": [0.0, 1.0],
                                                       "y_m": [0.0, 0.0]}))
     assert LagGate().horizon(mission) == (None, [])
+
+
+def test_rows_that_may_still_change_hold_the_horizon_before_the_last_row_before_them():
+    t = np.array([10, 20, 30, 40])
+    assert settled_until(t, None) == 40
+    assert settled_until(t, 30) == 19  # a step after 20 would read the row at 30
+    assert settled_until(t, 35) == 29
+    assert settled_until(t, 10) is None  # no row settled yet
+    gate = LagGate()
+    flow_end = _ns(12.5)
+    assert gate.horizon(_mission(30, 12.5, 40), {"flow": flow_end}) == (_ns(0) - 1, [])

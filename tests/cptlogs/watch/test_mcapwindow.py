@@ -157,10 +157,10 @@ def test_a_finished_file_has_no_window(simulated, tmp_path):
 
 class CheckedPolls(Polls):
     """:class:`Polls` that also note each poll's copy length and check windowed
-    snapshots (the first, and every :data:`CHECK_EVERY`-th) against an ingest of the
+    snapshots (the first, and every ``every``-th) against an ingest of the
     whole copies: each stream's rows from the first one still needed on are the same."""
 
-    def __init__(self, watch: Watch) -> None:
+    def __init__(self, watch: Watch, every: int = CHECK_EVERY) -> None:
         super().__init__(watch)
         self.sizes: list[int] = []
         self.window: list[bool] = []
@@ -172,7 +172,7 @@ class CheckedPolls(Polls):
             got = snapshot(settled)
             if got.window:
                 assert settled is not None and got.result is not None
-                if sum(self.window) % CHECK_EVERY == 0:
+                if sum(self.window) % every == 0:
                     _assert_same_rows(got.result.mission, live.whole(),
                                       settled.first_needed_ns)
                 self.window[-1] = True

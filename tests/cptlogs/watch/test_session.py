@@ -2,9 +2,9 @@
 ``declare`` gives on the finished files, and at the end the dataset ``ingest`` writes.
 
 Each case appends finished logs (the samples of data_samples/, a simulated mission
-exported as alog, MCAP and CSV, an unchunked MCAP, an alog beside a real PD0 file) to
-their files in random pieces (:mod:`chunks`, seeded generators) and polls the watch's
-loop after every piece, with a fake clock: no sleeping, no timing."""
+exported as alog, MCAP and CSV, an unchunked MCAP) to their files in random pieces
+(:mod:`chunks`, seeded generators) and polls the watch's loop after every piece, with a
+fake clock: no sleeping, no timing.  An alog beside a real PD0 file: test_pd0window.py."""
 
 import os
 import shutil
@@ -13,11 +13,9 @@ from pathlib import Path
 import mcap.reader
 import mcap.writer
 import numpy as np
-import pandas as pd
 import pytest
 
 from cptlogs import Mission
-from cptlogs.export.alogwrite import write_alog
 from cptlogs.ingest import ingest
 from cptlogs.replay.declare import declare
 from cptlogs.watch.live import IngestOptions
@@ -36,8 +34,6 @@ from tests.cptlogs.watch.chunks import sources, write_in_chunks
 ROOT = Path(__file__).parents[3]
 DUCK = ROOT / "data_samples" / "duck_mission.mcap"
 SCI = ROOT / "data_samples" / "sci_mission"
-WINRIVER = ROOT / "tests" / "data" / "adcp" / "winriver01.PD0"
-WINRIVER_START_NS = 1_491_394_184_640_000_000  # its first ensemble (tests/cli/test_mixed_inputs.py)
 
 
 def test_the_duck_mcap_written_in_chunks(tmp_path):
@@ -98,32 +94,6 @@ def test_the_events_do_not_depend_on_the_chunks(simulated, tmp_path):
     assert reported[0] == reported[1] == reported[2]
     live = [[e for e in r.events if e.kind not in ("end", "behavior")] for r in runs]
     assert live[0] == live[1] == live[2]  # the very same lines, in the same order
-
-
-def _vehicle_and_fluorometer(path: Path) -> Path:
-    """Nav and chem on the PD0's clock as one alog (the flow comes from the PD0)."""
-    t = np.arange(0.0, 330.0, 0.1)
-    times = pd.Series(pd.to_datetime(WINRIVER_START_NS + np.round(t * 1e9).astype(np.int64),
-                                     utc=True))
-    x = 40.0 - 0.1 * t + 3.0 * np.sin(t / 5.0)
-    y = 3.0 * np.cos(t / 5.0)
-    hits = (np.abs(y) < 1.0) & ((t % 37.0) < 25.0)
-    mission = Mission.build("vehicle", nav=pd.DataFrame({"time": times, "x_m": x, "y_m": y}),
-                            chem=pd.DataFrame({"time": times,
-                                               "value": np.where(hits, 1.0, 0.05)}))
-    return write_alog(mission, path)
-
-
-def test_an_alog_and_a_pd0_written_side_by_side(tmp_path):
-    """The PD0 reader moves every ensemble by the median GPS-minus-ADCP clock offset of
-    all the file's fixes, and differences GGA fixes on both sides of an ensemble: rows
-    already read change as the file grows, so events may be revised; the end is still
-    ``declare``'s."""
-    alog = _vehicle_and_fluorometer(tmp_path / "vehicle.alog")
-    options = IngestOptions(profile="moos-nav", origin="44.92,-66.99")
-    events = check_case([alog, WINRIVER], tmp_path, seed=8, chunks=5, options=options,
-                        revisable=True).events
-    assert any(e.kind == "lag" for e in events) or any(e.kind == "lcdp" for e in events)
 
 
 def test_a_replaced_log_is_said_and_followed_to_the_same_end(tmp_path):
