@@ -60,6 +60,10 @@ MIN_PERCENT_GOOD = 50.0
 """A cell is good when at least this percentage of its pings gave a valid velocity."""
 GPS_GAP_S = 30.0
 """GGA fixes further apart than this (s) are not differenced into a velocity."""
+LEAD_FIXES = 3
+"""The GPS fixes a part of the file needs before a row to give it the whole file's: a
+velocity from GGA positions takes the fix before, and DOLfYN's choice of an ensemble's
+GPS record the record before (one more for safety)."""
 WGS84_A_M, WGS84_E2 = 6378137.0, 6.69437999014e-3
 """The WGS84 ellipsoid (semi-major axis, first eccentricity squared): the local metres
 between two nearby GPS fixes."""
@@ -187,9 +191,10 @@ def _order(data: np.ndarray, found: Pd0Layout, time_ns: np.ndarray, nav: pd.Data
     every fixed leader has the same cell count (DOLfYN reads a file with the last
     ensemble's configuration and sizes the cells by the ensembles it reads:
     docs/notes/2026-12-25-pd0-decoding-locality.md).  A row's velocity from GGA
-    positions takes the fix before it (the reach: the longest span of three
-    consecutive fixes, so that a part of the file holding three fixes before a row
-    gives it the whole file's) and the fix after it (``final_ns``: the last fix's,
+    positions takes the fix before it (the reach: the longest span of
+    ``LEAD_FIXES`` intervals between fixes, so that any stretch longer than it holds
+    ``LEAD_FIXES`` fixes, and a part of the file holding them before a row gives it
+    the whole file's) and the fix after it (``final_ns``: the last fix's,
     until the ensembles are more than twice ``GPS_GAP_S`` past it, when no fix to come
     is differenced with it).
     """
@@ -200,7 +205,8 @@ def _order(data: np.ndarray, found: Pd0Layout, time_ns: np.ndarray, nav: pd.Data
     return RecordOrder(
         first_ns=int(time_ns[0]), last_ns=int(time_ns.max()),
         ordered=bool(np.all(np.diff(time_ns) >= 0) and np.all(np.diff(times) >= 0)),
-        reach_ns=int(np.max(times[2:] - times[:-2])) if len(times) >= 3 else 0,
+        reach_ns=int(np.max(times[LEAD_FIXES:] - times[:-LEAD_FIXES]))
+        if len(times) > LEAD_FIXES else 0,
         local=local, final_ns=int(times[-1]) if differenced and len(times) and (
             time_ns.max() - times[-1] <= 2 * GPS_GAP_S * 1e9) else None,
         clock=() if fixes is None else tuple(map(tuple, fixes.tolist())))

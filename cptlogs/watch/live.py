@@ -182,7 +182,8 @@ class LiveInputs:
         ``settled.read_to_ns`` of every stream it feeds (a line written late), or a CSV
         file's rows do not read in time order from its last one
         (:func:`cptlogs.watch.csvwindow.gained`), or an MCAP file gained more than
-        messages of the channels it had (:mod:`cptlogs.watch.mcapnews`)."""
+        messages of the channels it had (:mod:`cptlogs.watch.mcapnews`), or a PD0 file
+        gained anything."""
         gained = self._gained(settled)
         if gained is None or None in gained:
             return None
@@ -190,8 +191,9 @@ class LiveInputs:
 
     def _gained(self, settled: Settled | None) -> Gained:
         """Per copy, :meth:`news` of its own, or ``None`` for a copy whose news cannot be
-        told and whose window checks its own records' order (an MCAP file,
-        :meth:`~cptlogs.watch.window.Windows.holds`); ``None`` in all when an alog's or
+        told and whose window checks its own records' order (an MCAP file, a PD0 file
+        that gained ensembles, :meth:`~cptlogs.watch.window.Windows.holds`); ``None`` in
+        all when an alog's or
         a CSV folder's records cannot be told or may change the settled past."""
         windows = self.windows
         if (settled is None or windows.pinned is None or not windows.checkpoints
@@ -216,6 +218,9 @@ class LiveInputs:
             if fmt == "mcap":
                 out.append(self.windows.mcap_news.gained(copy, size, set(order.sources),
                                                          topics, settled.read_to_ns))
+                continue
+            if fmt == "pd0":  # nothing gained, or ensembles only its window checks
+                out.append([] if copy.stat().st_size == size else None)
                 continue
             if fmt not in NEWS_READ:
                 out.append(None)

@@ -9,8 +9,8 @@ a window is read with it given (``[flow] gps_clock_offset_s``, :meth:`Pd0Clock.p
 and holds only when the copy's fixes with the window's still give it
 (:meth:`Pd0Clock.holds`): a fix that moves the median moves every row, and takes the
 whole copies.  A velocity from GGA positions takes the fix before it, so a window also
-needs three fixes before the first row the steps need (the reader's reach frames it
-so; :meth:`Pd0Clock.holds` checks it).  A profile that gives the correction itself
+needs ``LEAD_FIXES`` fixes before the first row the steps need (the reader's reach
+frames it so; :meth:`Pd0Clock.holds` checks it).  A profile that gives the correction itself
 needs none of this.  One PD0 input at most is read by windows.
 """
 
@@ -19,14 +19,11 @@ from dataclasses import replace
 import numpy as np
 
 from cptlogs.ingest import IngestResult
-from cptlogs.ingest.pd0 import clock_offset_ns
+from cptlogs.ingest.pd0 import LEAD_FIXES, clock_offset_ns
 from cptlogs.ingest.profile import Profile
 from cptlogs.ingest.source import RecordOrder
 
 FORMAT = "pd0"
-LEAD_FIXES = 3
-"""Fixes a window holds before its first needed row (the reach of a GGA velocity and
-of the reader's choice of each ensemble's GPS record)."""
 
 
 class Pd0Clock:

@@ -641,7 +641,7 @@ def test_the_order_says_what_a_part_of_the_file_read_alone_needs():
     flow = read(WINRIVER).streams["flow"]["time_ns"].to_numpy()
     assert order.local and order.ordered
     assert (order.first_ns, order.last_ns) == (flow[0], flow[-1])
-    assert order.reach_ns == max(fixes[2:] - fixes[:-2])  # three fixes: 21 s here
+    assert order.reach_ns == max(fixes[3:] - fixes[:-3])  # three intervals: 31 s here
     assert order.final_ns == fixes[-1]  # its last fix is 2.6 s before its last ensemble
     ds = dolfyn.read(str(WINRIVER))
     hdw = ds["hdwtime_gps"].values.astype("int64")

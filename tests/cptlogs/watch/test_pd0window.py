@@ -100,7 +100,7 @@ def test_a_window_is_read_with_the_median_of_every_fix_so_far_and_holds_while_it
     moved = _result([(3, 2.0), (4, 5.0)], nav)  # 1, 3, 2, 5 s: 2.5 s
     assert clock.holds(same, first_needed_ns=int(3.5e9), reach_ns=1)
     assert not clock.holds(moved, first_needed_ns=int(3.5e9), reach_ns=1)
-    # three fixes before the first row needed, when rows take fixes before them
+    # LEAD_FIXES (3) fixes before the first row needed, when rows take fixes before them
     assert not clock.holds(same, first_needed_ns=int(2.5e9), reach_ns=1)
     assert clock.holds(same, first_needed_ns=int(2.5e9), reach_ns=0)
     clock.settled(same, whole=False)
