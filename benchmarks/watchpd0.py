@@ -141,9 +141,10 @@ def main() -> None:
               f"`vmdas01_wh.ENX` and a 100 Hz alog {args.minutes:g} min in, gaining "
               f"{args.step:g} s of both per poll, {args.polls} polls",
               f"window polls median **{np.median(windows) if len(windows) else 0:.0f} ms** "
-              f"({len(windows)} polls), whole polls (the first {first}) median "
-              f"{np.median(whole):.0f} ms; **{share:.1f} %** of one core from the first "
-              "window on", "window poll flat with the file's length; <= 5 % of a core")
+              f"({len(windows)} polls), {len(whole)} whole polls (median "
+              f"{np.median(whole):.0f} ms, {int((kind[:first] == 'W').sum())} before the "
+              f"first window); **{share:.1f} %** of one core from the first window on",
+              "window poll flat with the file's length; <= 5 % of a core")
 
 
 if __name__ == "__main__":

@@ -19,12 +19,14 @@ horizon read: :meth:`cptlogs.watch.live.LiveInputs.news`) and its reader says
 file and that the sources are those the snapshot pinned; an MCAP file's records are
 checked on the window itself (what :mod:`cptlogs.watch.mcapnews` tells of them only
 lets a poll that cannot change anything skip its ingest): all in time order, none
-earlier than the checkpoint's latest.  A record written late leaves every
+earlier than the checkpoint's latest; a PD0 file's likewise, read with the clock
+correction the whole file takes and checked against its fixes
+(:mod:`cptlogs.watch.pd0window`).  A record written late leaves every
 checkpoint's latest time the latest of all the records before it.  Only plain alogs,
 CSV folders (a folder's files each have a checkpoint of their own, and their rows must
-lie in time order: :mod:`cptlogs.watch.csvwindow`) and MCAP files being recorded are
-read by windows; other formats, time offsets and files read again always take a whole
-snapshot (:mod:`cptlogs.watch.live`).
+lie in time order: :mod:`cptlogs.watch.csvwindow`), MCAP files being recorded and one
+PD0 file are read by windows; other formats, time offsets and files read again always
+take a whole snapshot (:mod:`cptlogs.watch.live`).
 """
 
 from dataclasses import dataclass, replace
