@@ -50,7 +50,7 @@ NUMBERS: dict[str, tuple[Callable[[float], bool], str]] = {
     "offset": (_within(math.inf), "a finite number"),
     "time_offset_s": (_within(math.inf), "a finite number of seconds"),
     "declination_deg": (_within(180.0), "an angle in [-180, 180] degrees"),
-    "gps_clock_offset_s": (_within(math.inf), "a finite number of seconds"),
+    "gps_clock_offset_s": (_within(1e9), "a number of seconds in [-1e9, 1e9]"),
 }
 """Every numeric key of a profile, ``mission.toml`` or ``cpt`` metadata: its rule and its text."""
 TEXTS = ("mission_id", "units")

@@ -61,11 +61,10 @@ class Pd0Clock:
         return replace(profile, flow=replace(profile.flow,
                                              gps_clock_offset_s=self.pinned_ns / 1e9))
 
-    def holds(self, result: IngestResult, first_needed_ns: int, reach_ns: int) -> bool:
+    def holds(self, result: IngestResult, first_needed_ns: int) -> bool:
         """Whether the PD0 rows of the window ``result`` are the whole copy's from
-        ``first_needed_ns`` on: its fixes leave the correction it was read with, and,
-        when the copy's rows take fixes before them (``reach_ns``, the pinned reach), it
-        holds :data:`LEAD_FIXES` before ``first_needed_ns``."""
+        ``first_needed_ns`` on: its fixes leave the correction it was read with, and it
+        has no fix or ``LEAD_FIXES`` before ``first_needed_ns``."""
         report = next((r for r in result.inputs if r.format == FORMAT), None)
         if report is None or report.order is None:
             return True
@@ -74,7 +73,7 @@ class Pd0Clock:
             if clock_offset_ns(joined[:, 1]) != self.pinned_ns:
                 return False
         nav_ns = report.times.get("nav", np.empty(0, dtype=np.int64))
-        return reach_ns == 0 or int(np.count_nonzero(nav_ns < first_needed_ns)) >= LEAD_FIXES
+        return not len(nav_ns) or int(np.count_nonzero(nav_ns < first_needed_ns)) >= LEAD_FIXES
 
 
 def _pd0_order(result: IngestResult) -> RecordOrder | None:

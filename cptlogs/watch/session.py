@@ -293,6 +293,8 @@ def still_changing(result: IngestResult) -> dict[str, int]:
     ``RecordOrder.final_ns`` of the inputs it took rows from."""
     records = result.mission.meta.ingest.inputs if result.mission.meta.ingest else ()
     final: dict[str, int] = {}
+    if len(records) != len(result.inputs):
+        return final
     for report, record in zip(result.inputs, records, strict=True):
         if report.order is None or report.order.final_ns is None:
             continue

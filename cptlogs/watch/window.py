@@ -162,10 +162,8 @@ class Windows:
         if start is None or pinned is None:
             return False
         orders = [r.order for r in result.inputs]
-        pd0_reach = max((o.reach_ns for o, f in zip(pinned, self.formats, strict=True)
-                         if f == "pd0"), default=0)
         return len(orders) == len(pinned) and self.pd0.holds(
-            result, self.first_needed_ns, pd0_reach) and all(
+            result, self.first_needed_ns) and all(
             csvwindow.holds(o, p, files) if files is not None else
             o is not None and o.local and set(o.sources) <= set(p.sources)
             and (fmt in NEWS_READ or (o.ordered and o.first_ns >= last))

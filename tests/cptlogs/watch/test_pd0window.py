@@ -98,13 +98,13 @@ def test_a_window_is_read_with_the_median_of_every_fix_so_far_and_holds_while_it
     nav = (1, 2, 3, 4)
     same = _result([(3, 2.0), (4, 2.0)], nav)  # 1, 3, 2, 2 s: the median stays 2 s
     moved = _result([(3, 2.0), (4, 5.0)], nav)  # 1, 3, 2, 5 s: 2.5 s
-    assert clock.holds(same, first_needed_ns=int(3.5e9), reach_ns=1)
-    assert not clock.holds(moved, first_needed_ns=int(3.5e9), reach_ns=1)
-    # LEAD_FIXES (3) fixes before the first row needed, when rows take fixes before them
-    assert not clock.holds(same, first_needed_ns=int(2.5e9), reach_ns=1)
-    assert clock.holds(same, first_needed_ns=int(2.5e9), reach_ns=0)
+    assert clock.holds(same, first_needed_ns=int(3.5e9))
+    assert not clock.holds(moved, first_needed_ns=int(3.5e9))
+    # LEAD_FIXES (3) fixes before the first row needed, unless the window has none
+    assert not clock.holds(same, first_needed_ns=int(2.5e9))
+    assert clock.holds(_result([(3, 2.0), (4, 2.0)], ()), first_needed_ns=int(2.5e9))
     clock.settled(same, whole=False)
     assert clock.fixes[:, 0].tolist() == [int(t * 1e9) for t in (1, 2, 3, 4)]
     given = Profile(flow=FlowSpec(gps_clock_offset_s=7.0))
     assert clock.pin(given) is given and clock.pinned_ns is None
-    assert clock.holds(moved, first_needed_ns=int(3.5e9), reach_ns=1)  # nothing pinned
+    assert clock.holds(moved, first_needed_ns=int(3.5e9))  # nothing pinned
