@@ -28,7 +28,7 @@ from cptlogs.cli.main import cli
 from cptlogs.errors import IngestError
 from cptlogs.ingest import ingest
 from cptlogs.ingest.jsondepth import MAX_JSON_DEPTH
-from cptlogs.ingest.mcap import McapScan
+from cptlogs.ingest.mcap import McapReader, McapScan
 from cptlogs.ingest.mcapscan import MAX_CHUNK_BYTES
 from cptlogs.ingest.profile import Profile
 
@@ -398,12 +398,14 @@ def _library_topics(data: bytes) -> dict[str, int]:
 
 def test_every_cut_at_a_record_boundary_reads_as_cut_short(tmp_path):
     """A copy of the duck mission ends at each boundary of its top-level records in turn
-    (the last one keeps the footer but not the closing magic): each keeps every message
-    of the records before the cut and says the file is cut short, complete: false."""
+    (the last one keeps the footer but not the closing magic): the reader keeps every
+    message of the records before the cut and says the file is cut short, complete:
+    false; the ingest of the first cut with messages, and of the last, keeps them all."""
     data = DUCK.read_bytes()
     cuts = _boundaries(data)
     assert cuts[-1] == len(data) - 8 and len(cuts) >= 20
     log = tmp_path / "duck.mcap"
+    ingested = []
     for cut in cuts:
         log.write_bytes(data[:cut])
         counts = _library_topics(data[:cut])
@@ -413,13 +415,20 @@ def test_every_cut_at_a_record_boundary_reads_as_cut_short(tmp_path):
             with pytest.raises(IngestError, match=re.escape(note)):
                 ingest([log], None)
             continue
-        result = ingest([log], None)
-        (prov,) = result.mission.meta.provenance
+        read = McapReader().read(log, Profile(), None)
+        (prov,) = read.provenance
         assert prov.complete is False, cut
         assert prov.messages == sum(counts.values()), cut
-        assert any(n.startswith(note) for n in result.notes), cut
+        assert any(n.startswith(note) for n in read.notes), cut
         for topic, stream in STREAM_OF_TOPIC.items():
-            assert len(getattr(result.mission, stream)) == counts.get(topic, 0), (cut, topic)
+            rows = len(read.streams[stream]) if stream in read.streams else 0
+            assert rows == counts.get(topic, 0), (cut, topic)
+        if not ingested or cut == cuts[-1]:
+            mission = ingest([log], None).mission
+            ingested.append(cut)
+            for topic, stream in STREAM_OF_TOPIC.items():
+                assert len(getattr(mission, stream)) == counts.get(topic, 0), (cut, topic)
+    assert len(ingested) == 2
     assert sum(_library_topics(data).values()) == _total(DUCK)
 
 

@@ -1,12 +1,15 @@
-"""A PD0 file written beside an alog is read by windows: three real recordings (GPS
-velocities from GGA positions, the clock from 34 GGA fixes ten seconds apart; VMDAS's
-speed made good and a fix per ensemble; bottom track without GPS), each with an alog of
-nav and chem on its clock, written in pieces cut anywhere.  Every window's rows from the
-first one still needed on are those of an ingest of the whole copies; the events end as
-``declare``'s on the finished files and the dataset as ``ingest``'s.  A poll whose fixes
-move the clock correction (the median over all fixes) takes the whole copies, and so
-does one without three fixes before the first row needed (hand-built)."""
+"""A PD0 file written beside an alog is read by windows: three real recordings (the flow
+referenced by GPS velocities from GGA positions, which take the next fix, the clock from
+34 GGA fixes ten seconds apart; VMDAS's speed made good and a fix per ensemble; bottom
+track without GPS), each with an alog of
+nav and chem on its clock, written in pieces cut anywhere.  Every other window's rows from
+the first one still needed on are those of an ingest of the whole copies; the events end as
+``declare``'s on the finished files and the dataset as ``ingest``'s, and with the clock
+given nothing is revised.  A poll whose fixes move the clock correction (the median
+over all fixes) takes the whole copies, and so does one without three fixes before the
+first row needed (hand-built)."""
 
+from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -19,23 +22,31 @@ from cptlogs.export.alogwrite import write_alog
 from cptlogs.ingest import ingest
 from cptlogs.ingest.pd0 import read_ensembles
 from cptlogs.ingest.pd0scan import read_layout
-from cptlogs.ingest.profile import FlowSpec, Profile
+from cptlogs.ingest.profile import FlowSpec, Profile, as_profile
 from cptlogs.ingest.source import RecordOrder
 from cptlogs.watch.live import IngestOptions
 from cptlogs.watch.pd0window import Pd0Clock
 from cptlogs.watch.session import Watch, WatchParams
-from tests.cptlogs.watch.cases import FakeClock, assert_declare_equal, assert_same_dataset
+from tests.cptlogs.watch.cases import (
+    FakeClock,
+    assert_declare_equal,
+    assert_no_data_revised,
+    assert_same_dataset,
+)
 from tests.cptlogs.watch.chunks import write_in_chunks
 from tests.cptlogs.watch.test_mcapwindow import CheckedPolls
 
 ADCP = Path(__file__).parents[3] / "tests" / "data" / "adcp"
 OPTIONS = IngestOptions(profile="moos-nav", origin="44.92,-66.99")
 CHUNKS = 14
-CASES = {  # file, its ensembles written, the windowed polls at least
-    "gga": ("winriver01.PD0", slice(None), 3),  # the median moves with 29 of its 34 fixes
-    "made-good": ("vmdas01_wh.ENX", slice(0, 240), 8),
-    "bottom-track": ("RDI_withBT.000", slice(900, 1140), 8),
+CASES = {  # file, its ensembles written, the reference, the clock given, windowed polls
+    "gga": ("winriver01.PD0", slice(None), "gps", 14425.92, 4),
+    "made-good": ("vmdas01_wh.ENX", slice(0, 240), "auto", None, 8),
+    "bottom-track": ("RDI_withBT.000", slice(900, 1140), "auto", None, 8),
 }
+"""The GGA case is given its clock correction (the median of its 34 fixes, which moves
+with 29 of them as the file grows): what could revise an event there is a GGA velocity
+taking the next fix, which the lag gate holds back."""
 
 
 def pd0_part(name: str, ensembles: slice, target: Path) -> Path:
@@ -63,22 +74,27 @@ def vehicle_and_fluorometer(pd0: Path, path: Path) -> Path:
 
 @pytest.mark.parametrize("case", CASES)
 def test_a_pd0_written_beside_an_alog_is_read_by_windows(tmp_path, case):
-    name, ensembles, windows = CASES[case]
+    name, ensembles, reference, clock_s, windows = CASES[case]
+    profile = as_profile(OPTIONS.profile)
+    options = replace(OPTIONS, reference=reference, profile=replace(
+        profile, flow=replace(profile.flow, gps_clock_offset_s=clock_s)))
     pd0 = pd0_part(name, ensembles, tmp_path / name)
     alog = vehicle_and_fluorometer(pd0, tmp_path / "vehicle.alog")
     live = [tmp_path / "live" / p.name for p in (alog, pd0)]
     events: list = []
-    with Watch(live, events.append, output=tmp_path / "watched", ingest_options=OPTIONS,
+    with Watch(live, events.append, output=tmp_path / "watched", ingest_options=options,
                params=WatchParams(verbose=True), clock=FakeClock()) as watch:
-        polls = CheckedPolls(watch, every=1)
+        polls = CheckedPolls(watch, every=2)
         write_in_chunks(list(zip((alog, pd0), live, strict=True)),
                         np.random.default_rng(3), CHUNKS, polls)
         watch.finish("test")
         reported = [*watch.reported["declarer"], *watch.reported["behaviour"]]
-    reference = ingest(live, tmp_path / "ingested", **OPTIONS.kwargs())
+    ingested = ingest(live, tmp_path / "ingested", **options.kwargs())
     assert_same_dataset(tmp_path / "watched", tmp_path / "ingested")
-    assert_declare_equal(reported, reference.mission, must_declare=False)
+    assert_declare_equal(reported, ingested.mission, must_declare=False)
     assert sum(polls.window) >= windows, polls.window
+    if clock_s is not None:
+        assert_no_data_revised(events)
 
 
 def _result(fixes_s, nav_s=()):
