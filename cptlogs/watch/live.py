@@ -193,8 +193,8 @@ class LiveInputs:
         """Per copy, :meth:`news` of its own, or ``None`` for a copy whose news cannot be
         told and whose window checks its own records' order (an MCAP file, a PD0 file
         that gained ensembles, :meth:`~cptlogs.watch.window.Windows.holds`); ``None`` in
-        all when an alog's or
-        a CSV folder's records cannot be told or may change the settled past."""
+        all when an alog's or a CSV folder's records cannot be told or may change the
+        settled past."""
         windows = self.windows
         if (settled is None or windows.pinned is None or not windows.checkpoints
                 or self.profile is None):

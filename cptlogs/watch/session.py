@@ -219,7 +219,9 @@ class Watch:
             self._say(notice(line, "lag"))
         if horizon is None:
             missing = sorted({"nav", "flow", "chem"} - set(mission.streams))
-            self._wait(f"no {' and no '.join(missing)} stream yet")
+            held = sorted({"nav", "flow", "chem"} - set(self.gate.last_ns) - set(missing))
+            self._wait(f"no {' and no '.join(missing)} stream yet" if missing else
+                       f"no {' and no '.join(held)} row that later records cannot change yet")
             return
         self.waiting = None
         if snapshot.window and carried is not None:

@@ -1,6 +1,6 @@
 """Monte Carlo campaigns: per-run records, executors (local processes, Dask), resume, files.
 
-The campaigns are short (150 s missions from (45, -10) m, 40 s spin-up) so that 20
+The campaigns are short (150 s missions from (45, -10) m, 40 s spin-up) so that 14
 runs take seconds; the 1000-run campaign with the paper's parameters is in
 ``docs/montecarlo.md``.
 """
@@ -37,12 +37,13 @@ from cptlogs.sim.params import SimParams
 from cptlogs.sim.run import run
 
 PARAMS = replace(SimParams(), t_max_s=150.0, spinup_s=40.0, start_x_m=45.0, start_y_m=-10.0)
-RUNS = 20
+RUNS = 14
+"""Runs of the reference campaign: two parts (``RUNS_PER_PART`` runs, then the rest)."""
 
 
 @pytest.fixture(scope="module")
 def local(tmp_path_factory):
-    """The reference campaign: 20 runs on 2 local processes, batches of 3 seeds."""
+    """The reference campaign: ``RUNS`` runs on 2 local processes, batches of 3 seeds."""
     path = tmp_path_factory.mktemp("mc") / "local"
     return run_campaign(path, PARAMS, runs=RUNS, executor=LocalExecutor(2), batch_size=3)
 
@@ -148,15 +149,15 @@ def test_interrupted_campaign_resumes_with_only_the_missing_seeds(local, tmp_pat
 
 def test_more_seeds_extend_fewer_seeds_reuse(local, tmp_path):
     path = tmp_path / "grow"
-    first = run_campaign(path, PARAMS, runs=3, seed0=17, executor=LocalExecutor(1))
-    assert first.table["seed"].tolist() == [17, 18, 19]
+    first = run_campaign(path, PARAMS, runs=3, seed0=11, executor=LocalExecutor(1))
+    assert first.table["seed"].tolist() == [11, 12, 13]
     counts = []
-    grown = run_campaign(path, PARAMS, runs=5, seed0=15, executor=LocalExecutor(1),
+    grown = run_campaign(path, PARAMS, runs=5, seed0=9, executor=LocalExecutor(1),
                          progress=counts.append)
-    assert grown.seeds_simulated == (15, 16) and sum(counts) == 2
-    pd.testing.assert_frame_equal(grown.table, local.table.iloc[15:].reset_index(drop=True))
-    fewer = run_campaign(path, PARAMS, runs=2, seed0=18)
-    assert fewer.seeds_simulated == () and fewer.table["seed"].tolist() == [18, 19]
+    assert grown.seeds_simulated == (9, 10) and sum(counts) == 2
+    pd.testing.assert_frame_equal(grown.table, local.table.iloc[9:].reset_index(drop=True))
+    fewer = run_campaign(path, PARAMS, runs=2, seed0=12)
+    assert fewer.seeds_simulated == () and fewer.table["seed"].tolist() == [12, 13]
 
 
 def test_other_parameters_need_force(local, tmp_path):

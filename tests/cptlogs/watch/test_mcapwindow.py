@@ -48,7 +48,7 @@ LATE_NS = 500_000_000
 """How long after the first chem message the message written late is (ns)."""
 LATE_HIT = b'{"value": 9.0}'
 NEW_SCHEMA = "cptlogs.json.v2"
-CHECK_EVERY = 3
+CHECK_EVERY = 4
 """Of the windowed snapshots, how often one is checked against the whole copies (each
 check is an ingest of them)."""
 

@@ -124,3 +124,4 @@ def test_a_window_is_read_with_the_median_of_every_fix_so_far_and_holds_while_it
     given = Profile(flow=FlowSpec(gps_clock_offset_s=7.0))
     assert clock.pin(given) is given and clock.pinned_ns is None
     assert clock.holds(moved, first_needed_ns=int(3.5e9))  # nothing pinned
+
