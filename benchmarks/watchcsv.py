@@ -30,6 +30,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from pollcpu import follow, print_polls
 from resultrow import print_row
 
 from cptlogs.watch.session import Watch, WatchParams
@@ -100,27 +101,17 @@ def main() -> None:
         print(f"mission: {args.minutes:g} min, {size:.1f} MB of CSV")
         t_s = writer.end_s - args.tail
         writer.until(t_s)
-        cpu, kinds = [], []
+
+        def advance() -> None:
+            nonlocal t_s
+            t_s += args.step
+            writer.until(t_s)
+
         with Watch([writer.target], lambda event: None, params=WatchParams(verbose=True),
                    clock=time.monotonic) as watch:
-            for _ in range(args.polls):
-                live = watch.live
-                before, start = (live.snapshots, live.whole_ingests), time.process_time()
-                watch.step()
-                cpu.append(time.process_time() - start)
-                kinds.append("-w"[live.snapshots > before[0]]
-                             if live.whole_ingests == before[1] else "W")
-                t_s += args.step
-                writer.until(t_s)
+            ms, kind = follow(watch, args.polls, advance)
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-    ms, kind = np.array(cpu) * 1e3, np.array(kinds)
-    print("per poll (ms CPU; W: whole folder, w: window, -: nothing ingested):",
-          " ".join(f"{m:.0f}{k}" for m, k in zip(ms, kind, strict=True)))
-    for label, part in (("whole folder", ms[kind == "W"]), ("window", ms[kind == "w"]),
-                        ("nothing ingested", ms[kind == "-"])):
-        if len(part):
-            print(f"{label}: {len(part)} polls, median {np.median(part):.1f} ms, "
-                  f"p95 {np.percentile(part, 95):.1f} ms")
+    print_polls(ms, kind, "whole folder")
     later = ms[kind != "W"]
     if not len(later):
         return

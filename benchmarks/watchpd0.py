@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from pollcpu import follow, print_polls
 from resultrow import print_row
 
 from cptlogs import Mission
@@ -109,28 +110,18 @@ def main() -> None:
             parser.error(f"the recording ends before {args.polls} polls after "
                          f"{args.minutes:g} min")
         writer.until(t_s)
-        cpu, kinds = [], []
+
+        def advance() -> None:
+            nonlocal t_s
+            t_s += args.step
+            writer.until(t_s)
+
         with Watch(writer.targets, lambda event: None, ingest_options=OPTIONS,
                    params=WatchParams(verbose=True), clock=time.monotonic) as watch:
-            for _ in range(args.polls):
-                live = watch.live
-                before, start = (live.snapshots, live.whole_ingests), time.process_time()
-                watch.step()
-                cpu.append(time.process_time() - start)
-                kinds.append("-w"[live.snapshots > before[0]]
-                             if live.whole_ingests == before[1] else "W")
-                t_s += args.step
-                writer.until(t_s)
+            ms, kind = follow(watch, args.polls, advance)
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-    ms, kind = np.array(cpu) * 1e3, np.array(kinds)
     print(f"log: {args.minutes:g} min, {writer.done[1]} ensembles written by the end")
-    print("per poll (ms CPU; W: whole copies, w: window, -: nothing ingested):",
-          " ".join(f"{m:.0f}{k}" for m, k in zip(ms, kind, strict=True)))
-    for label, part in (("whole copies", ms[kind == "W"]), ("window", ms[kind == "w"]),
-                        ("nothing ingested", ms[kind == "-"])):
-        if len(part):
-            print(f"{label}: {len(part)} polls, median {np.median(part):.1f} ms, "
-                  f"p95 {np.percentile(part, 95):.1f} ms")
+    print_polls(ms, kind, "whole copies")
     first = int(np.argmax(kind == "w")) if (kind == "w").any() else len(kind)
     steady = ms[first:]
     share = steady.mean() / (args.step * 1e3) * 100 if len(steady) else float("nan")
