@@ -10,8 +10,8 @@ and holds only when the copy's fixes with the window's still give it
 (:meth:`Pd0Clock.holds`): a fix that moves the median moves every row, and takes the
 whole copies.  A velocity from GGA positions takes the fix before it, so a window also
 needs ``LEAD_FIXES`` fixes before the first row the steps need (the reader's reach
-frames it so; :meth:`Pd0Clock.holds` checks it).  A profile that gives the correction itself
-needs none of this.  One PD0 input at most is read by windows.
+frames it so; :meth:`Pd0Clock.holds` checks it).  A profile that gives the correction
+itself is read as it is, nothing pinned.  One PD0 input at most is read by windows.
 """
 
 from dataclasses import replace
