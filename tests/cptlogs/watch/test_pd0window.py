@@ -1,13 +1,13 @@
 """A PD0 file written beside an alog is read by windows: three real recordings (the flow
-referenced by GPS velocities from GGA positions, which take the next fix, the clock from
-34 GGA fixes ten seconds apart; VMDAS's speed made good and a fix per ensemble; bottom
-track without GPS), each with an alog of
-nav and chem on its clock, written in pieces cut anywhere.  Every other window's rows from
-the first one still needed on are those of an ingest of the whole copies; the events end as
-``declare``'s on the finished files and the dataset as ``ingest``'s, and with the clock
-given nothing is revised.  A poll whose fixes move the clock correction (the median
-over all fixes) takes the whole copies, and so does one without three fixes before the
-first row needed (hand-built)."""
+referenced by GPS velocities from GGA positions, which take the next fix, the clock
+correction given; VMDAS's speed made good, the clock from a fix per ensemble; bottom
+track without GPS), each with an alog of nav and chem on its clock, written in pieces
+cut anywhere.  Every other window's rows from the first one still needed on are those
+of an ingest of the whole copies; the events end as ``declare``'s on the finished files
+and the dataset as ``ingest``'s, and with the clock given nothing is revised.  A poll
+whose fixes move the clock correction (the median over all fixes) takes the whole
+copies, and so does one without three fixes before the first row needed
+(hand-built)."""
 
 from dataclasses import replace
 from pathlib import Path
