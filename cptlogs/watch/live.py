@@ -182,8 +182,8 @@ class LiveInputs:
         ``settled.read_to_ns`` of every stream it feeds (a line written late), or a CSV
         file's rows do not read in time order from its last one
         (:func:`cptlogs.watch.csvwindow.gained`), or an MCAP file gained more than
-        messages of the channels it had (:mod:`cptlogs.watch.mcapnews`), or a PD0 file
-        gained anything."""
+        messages of the channels it had (:mod:`cptlogs.watch.mcapnews`), or a file of
+        another format (a PD0 file) gained anything."""
         gained = self._gained(settled)
         if gained is None or None in gained:
             return None
@@ -215,12 +215,12 @@ class LiveInputs:
         out: list[list[tuple[int, frozenset[str]]] | None] = []
         for copy, size, order, files, fmt in zip(self.copies, last.sizes, pinned, last.files,
                                                  self.windows.formats, strict=True):
+            if files is None and copy.stat().st_size == size:  # a file that gained nothing
+                out.append([])
+                continue
             if fmt == "mcap":
                 out.append(self.windows.mcap_news.gained(copy, size, set(order.sources),
                                                          topics, settled.read_to_ns))
-                continue
-            if fmt == "pd0":  # nothing gained, or ensembles only its window checks
-                out.append([] if copy.stat().st_size == size else None)
                 continue
             if fmt not in NEWS_READ:
                 out.append(None)

@@ -186,8 +186,8 @@ class SoFar:
         """Per file of the whole snapshot, the records the whole file holds: those before
         its window's start (a length an earlier snapshot saw, or none from the file's
         start) and the window's own, none for a CSV file the window left out (it gained
-        none since); ``None`` when a
-        window's start is not known, or the window names a file the snapshot did not."""
+        none since); ``None`` when a window's start is not known, or the window names a
+        file the snapshot did not."""
         window = dict(zip(keys, result.mission.meta.provenance, strict=True))
         if not set(window) <= set(self.keys):
             return None
