@@ -401,7 +401,7 @@ def _has_heading(ds: Any, suffix: str) -> bool:
 
 def _profile(ds: Any, suffix: str, notes: list[str]) -> EarthProfile:
     """The plan's earth-frame profile, with bottom track matched to its ensembles."""
-    time_ns = times_ns(ds[_dim("time", suffix)])
+    time_ns = times_ns(ds[_dim("time", suffix)].values)
     vel_bt = _bottom_track(ds, time_ns, notes) if "vel_bt" in ds else None
     dist_bt = None
     if vel_bt is not None and "dist_bt" in ds:
@@ -431,7 +431,7 @@ def _bottom_track(ds: Any, time_ns: np.ndarray, notes: list[str]) -> np.ndarray:
 
 def _nearest(times: Any, values: np.ndarray, time_ns: np.ndarray) -> np.ndarray:
     """``values`` (at ``times``) at the nearest of ``time_ns`` no further than the gap; else NaN."""
-    return nearest_within(times_ns(times), values, time_ns, int(BOTTOM_TRACK_GAP_S * 1e9))
+    return nearest_within(times_ns(times.values), values, time_ns, int(BOTTOM_TRACK_GAP_S * 1e9))
 
 
 def nearest_within(t_ns: np.ndarray, values: np.ndarray, at_ns: np.ndarray,

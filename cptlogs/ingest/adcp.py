@@ -441,9 +441,10 @@ def round_ms(t_ns: Any) -> np.ndarray:
     return (np.asarray(t_ns, dtype="int64") + 500_000) // 1_000_000 * 1_000_000
 
 
-def times_ns(times: Any) -> np.ndarray:
-    """A DOLfYN time coordinate as int64 ns since the epoch, freed of its float round-off."""
-    return round_ms(times.values.astype("datetime64[ns]").astype("int64"))
+def times_ns(times: np.ndarray) -> np.ndarray:
+    """DOLfYN's times (a datetime64 array) as int64 ns since the epoch, freed of their
+    float round-off."""
+    return round_ms(times.astype("datetime64[ns]").astype("int64"))
 
 
 class _Collect(logging.Handler):

@@ -1,7 +1,8 @@
 """Teledyne RDI PD0 ADCP files: earth-frame water velocity, and GPS nav when the file has it.
 
-The binary is decoded by MHKiT's DOLfYN (extra ``cptlogs[adcp]``) and rotated to
-earth coordinates with the instrument's own heading, pitch and roll.  Per
+Files recorded in earth coordinates with the common data types are decoded by
+:mod:`cptlogs.ingest.pd0decode`, any other by MHKiT's DOLfYN (extra ``cptlogs[adcp]``)
+and rotated to earth coordinates with the instrument's own heading, pitch and roll.  Per
 ensemble, the chosen depth cells (``[flow] bins``) that pass the quality screen
 are averaged, and the platform's motion is removed with the reference
 ``[flow] reference`` chooses (bottom track, GPS from VTG or GGA, or none).
@@ -38,6 +39,14 @@ from cptlogs.ingest.adcp import (
     times_ns,
     water_flow,
 )
+from cptlogs.ingest.pd0decode import (
+    SENTINEL_MPS,
+    Pd0Decoded,
+    Pd0Gps,
+    decode,
+    good_cells,
+    takes_none,
+)
 from cptlogs.ingest.pd0scan import (
     Pd0Layout,
     cell_counts,
@@ -54,10 +63,6 @@ log = logging.getLogger(__name__)
 MAGIC = b"\x7f\x7f"
 END_BLOCK = b"\x7f\x79\x02\x00"
 """An empty 0x7F79 block: ends the intact copy of a damaged file (see ``_intact_copy``)."""
-SENTINEL_MPS = -32.768
-"""RDI's bad-velocity value (-32768 mm/s)."""
-MIN_PERCENT_GOOD = 50.0
-"""A cell is good when at least this percentage of its pings gave a valid velocity."""
 GPS_GAP_S = 30.0
 """GGA fixes further apart than this (s) are not differenced into a velocity."""
 LEAD_FIXES = 3
@@ -67,26 +72,6 @@ GPS record the record before (one more for safety)."""
 WGS84_A_M, WGS84_E2 = 6378137.0, 6.69437999014e-3
 """The WGS84 ellipsoid (semi-major axis, first eccentricity squared): the local metres
 between two nearby GPS fixes."""
-
-def good_cells(vel: np.ndarray, percent_good: np.ndarray | None, coord_sys: str) -> np.ndarray:
-    """Which (cell, ensemble) velocities are valid, from the data as recorded.
-
-    ``vel`` and ``percent_good`` have shape (4, cells, ensembles) in the recorded
-    coordinates.  In beam coordinates every beam must be good; otherwise the
-    percent-good fields are RDI's transformation statistics and the good share
-    is 3-beam plus 4-beam solutions (fields 1 and 4).  ``None``: the file has
-    no percent-good data, only sentinels and missing values count.
-    """
-    finite = np.isfinite(vel[:3]).all(axis=0) & (np.abs(vel[:3] - SENTINEL_MPS) > 1e-4).all(axis=0)
-    if percent_good is None:
-        return finite
-    pg = percent_good.astype(float)
-    if coord_sys == "beam":
-        enough = (pg >= MIN_PERCENT_GOOD).all(axis=0)
-    else:
-        enough = pg[0] + pg[3] >= MIN_PERCENT_GOOD
-    return finite & enough
-
 
 class Pd0Reader:
     """The RDI PD0 reader (``format = "pd0"``)."""
@@ -163,13 +148,16 @@ def read_ensembles(path: Path, spec: FlowSpec | None = None) -> Pd0Ensembles:
     if len(found.ensembles) < 2:
         raise IngestError(f"{path}: only 1 intact PD0 ensemble in the file; DOLfYN "
                           "decodes files of two or more")
-    ds, found = _decode(path, data, found)
-    ds = _earth(ds, path)
+    decoded = decode(data, found)
+    own = decoded is not None
+    if decoded is None:
+        ds, found = _decode(path, data, found)
+        decoded = _from_dolfyn(_earth(ds, path))
     notes = _layout_notes(found)
-    fixes = clock_fixes(ds)
+    fixes = clock_fixes(decoded.gps)
     offset_ns = _clock_offset(fixes, spec.gps_clock_offset_s, notes)
-    prof, differenced = _profile(ds, offset_ns, spec.declination_deg, notes)
-    nav = _nav(ds, offset_ns, notes) if "latitude_gps" in ds else None
+    prof, differenced = _profile(decoded, offset_ns, spec.declination_deg, notes)
+    nav = _nav(decoded.gps, offset_ns, notes) if decoded.gps is not None else None
     flow = water_flow(prof, path, spec, selection, notes)
     n_read = len(prof.time_ns)
     if n_read < len(found.ensembles):
@@ -179,18 +167,20 @@ def read_ensembles(path: Path, spec: FlowSpec | None = None) -> Pd0Ensembles:
         flow.drops, damaged=found.damaged_ensembles, not_decoded=len(found.ensembles) - n_read,
         cut_short=int(found.cut_at is not None and not found.cut_block))
     notes.append(drops.text(int(flow.kept.sum())))
-    order = _order(data, found, prof.time_ns, nav, differenced, fixes)
+    order = _order(data, found, prof.time_ns, nav, differenced, fixes, own)
     return Pd0Ensembles(found, prof, flow, drops, nav, tuple(notes), order)
 
 
 def _order(data: np.ndarray, found: Pd0Layout, time_ns: np.ndarray, nav: pd.DataFrame | None,
-           differenced: bool, fixes: np.ndarray | None) -> RecordOrder:
+           differenced: bool, fixes: np.ndarray | None, own: bool) -> RecordOrder:
     """How the ensembles lie in the file, for a watch reading it from a point on.
 
-    Local when nothing is damaged or skipped, DOLfYN decoded every intact ensemble and
-    every fixed leader has the same cell count (DOLfYN reads a file with the last
-    ensemble's configuration and sizes the cells by the ensembles it reads:
-    docs/notes/2026-12-25-pd0-decoding-locality.md).  A row's velocity from GGA
+    Local when nothing is damaged or skipped, every intact ensemble was decoded, every
+    fixed leader has the same cell count (DOLfYN reads a file with the last ensemble's
+    configuration and sizes the cells by the ensembles it reads:
+    docs/notes/2026-12-25-pd0-decoding-locality.md) and a part of the file is decoded
+    as the whole was (both by :mod:`~cptlogs.ingest.pd0decode`, or no ensemble one it
+    takes, so both by DOLfYN).  A row's velocity from GGA
     positions takes the fix before it (the reach: the longest span of
     ``LEAD_FIXES`` intervals between fixes, so that any stretch longer than it holds
     ``LEAD_FIXES`` fixes, and a part of the file holding them before a row gives it
@@ -201,7 +191,8 @@ def _order(data: np.ndarray, found: Pd0Layout, time_ns: np.ndarray, nav: pd.Data
     times = (nav["time_ns"].to_numpy() if nav is not None else np.empty(0, dtype=np.int64))
     counts = cell_counts(data, found)
     local = (not len(found.damaged) and not found.other_blocks and len(time_ns) == len(counts)
-             and counts[0] >= 0 and bool(np.all(counts == counts[0])))
+             and counts[0] >= 0 and bool(np.all(counts == counts[0]))
+             and (own or takes_none(data, found)))
     return RecordOrder(
         first_ns=int(time_ns[0]), last_ns=int(time_ns.max()),
         ordered=bool(np.all(np.diff(time_ns) >= 0) and np.all(np.diff(times) >= 0)),
@@ -281,6 +272,34 @@ def _load(source: Path, path: Path) -> Any:
     return dolfyn_read(source, path, "RDI PD0", log)
 
 
+def _from_dolfyn(ds: Any) -> Pd0Decoded:
+    """The arrays the reader uses of DOLfYN's dataset ``ds`` (after :func:`_earth`)."""
+    has_bt = "vel_bt" in ds
+    return Pd0Decoded(
+        time=ds["time"].values, range_m=ds["range"].values, vel=ds["vel"].values,
+        good=ds["cpt_good"].values, vel_bt=ds["vel_bt"].values if has_bt else None,
+        dist_bt=ds["dist_bt"].values if has_bt and "dist_bt" in ds else None,
+        beam_angle_deg=float(ds.attrs.get("beam_angle", 0.0)),
+        cell_size_m=float(ds.attrs.get("cell_size", 0.0)), gps=_dolfyn_gps(ds))
+
+
+def _dolfyn_gps(ds: Any) -> Pd0Gps | None:
+    """The GPS records of DOLfYN's dataset ``ds``; None without times and positions."""
+    if not {"time_gps", "hdwtime_gps", "latitude_gps", "longitude_gps"} <= set(ds.variables):
+        return None
+
+    def optional(name: str) -> np.ndarray | None:
+        return ds[name].values if name in ds else None
+
+    return Pd0Gps(
+        time=ds["time_gps"].values, adcp_time=ds["hdwtime_gps"].values,
+        lat=ds["latitude_gps"].values, lon=ds["longitude_gps"].values,
+        fix=optional("fix_gps"), speed_over_ground_mps=optional("speed_over_grnd_gps"),
+        track_deg=optional("dir_over_grnd_gps"),
+        speed_made_good_mps=optional("speed_made_good_gps"),
+        direction_made_good_deg=optional("dir_made_good_gps"))
+
+
 def _earth(ds: Any, path: Path) -> Any:
     """``ds`` with ``vel`` (and ``vel_bt``) in earth coordinates; IngestError without a heading.
 
@@ -322,15 +341,14 @@ def _has_heading(ds: Any) -> bool:
     return from_sensor or bool(np.any(heading[np.isfinite(heading)] != 0.0))
 
 
-def clock_fixes(ds: Any) -> np.ndarray | None:
-    """Per GPS fix with both times, its ADCP clock time and GPS UTC minus the ADCP clock
-    ((fixes, 2) int64 ns); None when the file has no such times."""
-    if "time_gps" not in ds or "hdwtime_gps" not in ds:
+def clock_fixes(gps: Pd0Gps | None) -> np.ndarray | None:
+    """Per GPS record with both times, its ADCP clock time and GPS UTC minus the ADCP
+    clock ((fixes, 2) int64 ns); None when the file has no GPS records."""
+    if gps is None:
         return None
-    gps, hdw = ds["time_gps"].values, ds["hdwtime_gps"].values
-    valid = ~(np.isnat(gps) | np.isnat(hdw))
-    hdw_ns = hdw.astype("int64")[valid]
-    return np.stack([hdw_ns, gps.astype("int64")[valid] - hdw_ns], axis=1)
+    valid = ~(np.isnat(gps.time) | np.isnat(gps.adcp_time))
+    hdw_ns = gps.adcp_time.astype("int64")[valid]
+    return np.stack([hdw_ns, gps.time.astype("int64")[valid] - hdw_ns], axis=1)
 
 
 def clock_offset_ns(diff_ns: np.ndarray) -> int:
@@ -359,75 +377,77 @@ def _clock_offset(fixes: np.ndarray | None, given_s: float | None, notes: list[s
     return offset
 
 
-def _profile(ds: Any, offset_ns: int, declination_deg: float, notes: list[str]
+def _profile(dec: Pd0Decoded, offset_ns: int, declination_deg: float, notes: list[str]
              ) -> tuple[EarthProfile, bool]:
-    """The earth-frame profile of ``ds`` (after :func:`_earth`), with its GPS velocity,
-    and whether an ensemble's GPS velocity is a difference of GGA positions."""
-    has_bt = "vel_bt" in ds
-    vel_gps, differenced = _gps_velocity(ds, declination_deg, notes)
+    """The earth-frame profile of ``dec``, with its GPS velocity, and whether an
+    ensemble's GPS velocity is a difference of GGA positions."""
+    vel_gps, differenced = _gps_velocity(dec, declination_deg, notes)
     return EarthProfile(
-        time_ns=times_ns(ds["time"]) + offset_ns,
-        range_m=ds["range"].values.astype(float),
-        vel=ds["vel"].values[:3].astype(float),
-        recorded=ds["cpt_good"].values,
-        vel_bt=ds["vel_bt"].values[:2].astype(float) if has_bt else None,
-        dist_bt=ds["dist_bt"].values.astype(float) if has_bt and "dist_bt" in ds else None,
-        beam_angle_deg=float(ds.attrs.get("beam_angle", 0.0)),
-        cell_size_m=float(ds.attrs.get("cell_size", 0.0)),
+        time_ns=times_ns(dec.time) + offset_ns,
+        range_m=dec.range_m.astype(float),
+        vel=dec.vel[:3].astype(float),
+        recorded=dec.good,
+        vel_bt=dec.vel_bt[:2].astype(float) if dec.vel_bt is not None else None,
+        dist_bt=dec.dist_bt.astype(float) if dec.dist_bt is not None else None,
+        beam_angle_deg=dec.beam_angle_deg,
+        cell_size_m=dec.cell_size_m,
         vel_gps=vel_gps,
     ), differenced
 
 
-def _nav(ds: Any, offset_ns: int, notes: list[str]) -> pd.DataFrame:
-    """The GPS fixes (WinRiver ``latitude_gps``/``longitude_gps``), on the ensembles' UTC clock."""
-    lat = ds["latitude_gps"].values.astype(float)
-    lon = ds["longitude_gps"].values.astype(float)
-    if "hdwtime_gps" in ds:
-        time_ns = times_ns(ds["hdwtime_gps"]) + offset_ns
-    else:
-        time_ns = times_ns(ds["time_gps"])
+def _fixed(gps: Pd0Gps) -> np.ndarray:
+    """Per GPS record: a position within range, with a fix where the records say."""
+    lat, lon = gps.lat.astype(float), gps.lon.astype(float)
     ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90) & (np.abs(lon) <= 360)
-    if "fix_gps" in ds:
-        ok &= ds["fix_gps"].values > 0
+    return ok if gps.fix is None else ok & (gps.fix > 0)
+
+
+def _nav(gps: Pd0Gps, offset_ns: int, notes: list[str]) -> pd.DataFrame:
+    """The GPS fixes, on the ensembles' UTC clock (each at its ensemble's ADCP time)."""
+    ok = _fixed(gps)
     notes.append(f"nav: {int(ok.sum())} GPS fixes, {int((~ok).sum())} without a fix dropped")
-    return pd.DataFrame({"time_ns": time_ns[ok], "lat": lat[ok], "lon": lon[ok]})
+    return pd.DataFrame({"time_ns": (times_ns(gps.adcp_time) + offset_ns)[ok],
+                         "lat": gps.lat.astype(float)[ok], "lon": gps.lon.astype(float)[ok]})
 
 
-def _gps_velocity(ds: Any, declination_deg: float, notes: list[str]
+def _gps_velocity(dec: Pd0Decoded, declination_deg: float, notes: list[str]
                   ) -> tuple[np.ndarray | None, bool]:
     """Per ensemble, the platform's velocity over ground from GPS (2, ensembles; m/s, NaN
     where none), turned into the compass frame of ``vel`` by ``-declination_deg``; None
     without GPS.  Also whether an ensemble's is a difference of GGA positions.
 
-    An ensemble has a GPS velocity when DOLfYN gives it a GPS record (WinRiver II:
-    its last GGA of a new time; VMDAS: its navigation block), matched by the
-    ensemble's own time (``hdwtime_gps``).  It is the record's VTG speed and
+    An ensemble has a GPS velocity when it holds a GPS record (WinRiver II: DOLfYN's
+    choice, its last GGA of a new time; VMDAS: its navigation block), matched by the
+    ensemble's own time (``adcp_time``).  It is the record's VTG speed and
     track over ground where present, else a difference of GGA positions: VMDAS's
     own speed and direction made good (from its first and last fix of the
     ensemble, at full resolution) where the file has them, else the difference
     of the fixes before and after the record (``_gga_velocity``).
     """
-    if "latitude_gps" not in ds or "hdwtime_gps" not in ds:
+    gps = dec.gps
+    if gps is None:
         return None, False
-    rows = _gps_rows(ds["time"].values, ds["hdwtime_gps"].values)
-    vtg = _track_velocity(ds, "speed_over_grnd_gps", "dir_over_grnd_gps")
-    made_good = _track_velocity(ds, "speed_made_good_gps", "dir_made_good_gps")
+    n = len(dec.time)
+    rows = _gps_rows(dec.time, gps.adcp_time)
+    vtg = _track_velocity(gps.speed_over_ground_mps, gps.track_deg, len(gps.time))
+    made_good = _track_velocity(gps.speed_made_good_mps, gps.direction_made_good_deg,
+                                len(gps.time))
     has_made_good = np.isfinite(made_good).all(axis=0)
-    gga = np.where(has_made_good, made_good, _gga_velocity(ds))
+    gga = np.where(has_made_good, made_good, _gga_velocity(gps))
     from_vtg = np.isfinite(vtg).all(axis=0)
     chosen = np.where(from_vtg, vtg, gga)
     has = np.isfinite(chosen).all(axis=0) & (rows >= 0)
-    vel = np.full((2, ds.sizes["time"]), np.nan)
+    vel = np.full((2, n), np.nan)
     vel[:, rows[has]] = rotate_clockwise(chosen[0, has], chosen[1, has], -declination_deg)
-    notes.append(f"GPS velocity for {int(has.sum())} of {ds.sizes['time']} ensembles: "
+    notes.append(f"GPS velocity for {int(has.sum())} of {n} ensembles: "
                  f"{int((has & from_vtg).sum())} from VTG, {int((has & ~from_vtg).sum())} from "
-                 f"differences of GGA positions ({_gga_method(ds)})")
+                 f"differences of GGA positions ({_gga_method(gps)})")
     return vel, bool(np.any(has & ~from_vtg & ~has_made_good))
 
 
-def _gga_method(ds: Any) -> str:
+def _gga_method(gps: Pd0Gps) -> str:
     """How this file's GGA differences are made, for the note."""
-    if "speed_made_good_gps" in ds:
+    if gps.speed_made_good_mps is not None:
         return "VMDAS's speed made good: its first and last fix of each ensemble"
     return (f"the fixes before and after, at most {GPS_GAP_S:g} s apart, over the time "
             "between their GGA UTC times")
@@ -440,40 +460,36 @@ def _gps_rows(ens_time: np.ndarray, gps_ens_time: np.ndarray) -> np.ndarray:
     return np.where(ens_time[order][pos] == gps_ens_time, order[pos], -1)
 
 
-def _track_velocity(ds: Any, speed_key: str, track_key: str) -> np.ndarray:
+def _track_velocity(speed_mps: np.ndarray | None, track_deg: np.ndarray | None, count: int
+                    ) -> np.ndarray:
     """Per GPS record, east and north (m/s) from a speed (m/s) and a true track (degrees).
 
     NaN where the file has none: a missing or negative value, or exactly 0 m/s
     toward exactly 0 degrees, which VMDAS writes when it had no sentence (a
     platform at rest then gets its velocity from the GGA positions).
     """
-    count = ds.sizes["time_gps"]
-    if speed_key not in ds or track_key not in ds:
+    if speed_mps is None or track_deg is None:
         return np.full((2, count), np.nan)
-    speed = ds[speed_key].values.astype(float)
-    degrees = ds[track_key].values.astype(float)
+    speed = speed_mps.astype(float)
+    degrees = track_deg.astype(float)
     speed = np.where((speed >= 0) & ((speed != 0) | (degrees != 0)), speed, np.nan)
     track = np.radians(degrees)
     return np.array([speed * np.sin(track), speed * np.cos(track)])
 
 
-def _gga_velocity(ds: Any) -> np.ndarray:
+def _gga_velocity(gps: Pd0Gps) -> np.ndarray:
     """Per GPS record, east and north (m/s) from the GGA positions of its neighbours.
 
     The central difference of the valid fixes before and after a record (its
     own position at either end of a run), over the difference of their GGA UTC
-    times (``time_gps``); a neighbour more than ``GPS_GAP_S`` away is not used.
+    times (``time``); a neighbour more than ``GPS_GAP_S`` away is not used.
     Positions are local metres on the WGS84 ellipsoid about each pair's mean
     latitude (its prime-vertical and meridional radii).
     """
-    lat = ds["latitude_gps"].values.astype(float)
-    lon = ds["longitude_gps"].values.astype(float)
-    t_s = ds["time_gps"].values.astype("datetime64[ns]").astype("int64") / 1e9
-    ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90) & (np.abs(lon) <= 360)
-    if "fix_gps" in ds:
-        ok &= ds["fix_gps"].values > 0
+    lat, lon = gps.lat.astype(float), gps.lon.astype(float)
+    t_s = gps.time.astype("datetime64[ns]").astype("int64") / 1e9
     vel = np.full((2, len(lat)), np.nan)
-    index = np.flatnonzero(ok)
+    index = np.flatnonzero(_fixed(gps))
     if len(index) < 2:
         return vel
     t, la, lo = t_s[index], lat[index], lon[index]

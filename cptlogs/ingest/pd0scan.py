@@ -94,15 +94,20 @@ def lone_data_types(data: np.ndarray, found: Pd0Layout) -> np.ndarray:
     an ID its first ensemble lacks).  A real but rare data type looks the same,
     so this is only a suspicion.  With fewer than 3 ensembles nothing is judged.
     """
-    starts = found.ensembles[:, 0]
-    lone = np.zeros(len(starts), dtype=bool)
-    if len(starts) < 3:
+    lone = np.zeros(len(found.ensembles), dtype=bool)
+    if len(lone) < 3:
         return lone
-    rows, ids = _data_type_ids(data, starts)
+    rows, ids = data_type_ids(data, found)
     held = np.unique(np.stack([ids, rows], axis=1), axis=0)  # each ID once per ensemble
     values, counts = np.unique(held[:, 0], return_counts=True)
     lone[held[np.isin(held[:, 0], values[counts == 1]), 1]] = True
     return lone
+
+
+def data_type_ids(data: np.ndarray, found: Pd0Layout) -> tuple[np.ndarray, np.ndarray]:
+    """The data-type IDs of the intact ensembles: (ensemble row, ID) int64 arrays, each
+    ensemble's in the order of its offset table."""
+    return _data_type_ids(data, found.ensembles[:, 0])
 
 
 def dropping(found: Pd0Layout, drop: np.ndarray) -> Pd0Layout:
