@@ -5,7 +5,10 @@ VMDAS's GPS fixes, 62 minutes) is written beside an alog of nav at 10 Hz and che
 100 Hz on its clock (``cptlogs.export.alogwrite.write_alog``).  A
 :class:`~cptlogs.watch.session.Watch` follows copies that first hold ``--minutes`` of
 both, then gain ``--step`` seconds of ensembles and lines before each poll (by default
-the watch's poll interval: loggers flushing in real time).
+the watch's poll interval: loggers flushing in real time), each ensemble ``--adcp-lag``
+seconds after its time (default 0, the costliest: an ensemble then often arrives before
+the nav line before it, and the next poll's lines move the horizon again; an ADCP
+writes its ensemble after the ping, so a real one lags).
 
 Measured: the CPU (``time.process_time``) of each ``Watch.step``, printed poll by poll
 with what it ingested: the whole copies (the first polls, until an earlier poll lies a
@@ -64,12 +67,13 @@ def vehicle_alog(time_ns: np.ndarray, path: Path) -> Path:
 
 
 class Writer:
-    """Appends the PD0's ensembles and the alog's lines up to a time to the copies."""
+    """Appends the PD0's ensembles and the alog's lines up to a time to the copies, the
+    ensembles ``lag_s`` later."""
 
-    def __init__(self, alog: Path, live: Path) -> None:
+    def __init__(self, alog: Path, live: Path, lag_s: float) -> None:
         data, layout = read_layout(PD0)
         self.pd0 = [data[s:e].tobytes() for s, e in layout.ensembles]
-        self.pd0_s = read_ensembles(PD0).profile.time_ns / NS_PER_S
+        self.pd0_s = read_ensembles(PD0).profile.time_ns / NS_PER_S + lag_s
         lines = alog.read_bytes().splitlines(keepends=True)
         header = [line for line in lines if line.startswith(b"%")]
         start_s = float(next(line.split()[2] for line in header if b"LOGSTART" in line))
@@ -98,13 +102,15 @@ def main() -> None:
     parser.add_argument("--polls", type=int, default=40, help="polls measured")
     parser.add_argument("--step", type=float, default=WatchParams.poll_s,
                         help="s of log before each poll")
+    parser.add_argument("--adcp-lag", type=float, default=0.0,
+                        help="s after its time an ensemble is written")
     args = parser.parse_args()
 
     print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     with tempfile.TemporaryDirectory() as tmp:
         ensembles_ns = read_ensembles(PD0).profile.time_ns
         alog = vehicle_alog(ensembles_ns, Path(tmp) / "vehicle.alog")
-        writer = Writer(alog, Path(tmp) / "live")
+        writer = Writer(alog, Path(tmp) / "live", args.adcp_lag)
         t_s = ensembles_ns[0] / NS_PER_S + args.minutes * 60.0
         if t_s + args.polls * args.step > ensembles_ns[-1] / NS_PER_S:
             parser.error(f"the recording ends before {args.polls} polls after "
@@ -130,7 +136,8 @@ def main() -> None:
     whole, windows = ms[kind == "W"], ms[kind == "w"]
     print_row(f"`watchpd0.py --minutes {args.minutes:g}`: a watch following the real PD0 "
               f"`vmdas01_wh.ENX` and a 100 Hz alog {args.minutes:g} min in, gaining "
-              f"{args.step:g} s of both per poll, {args.polls} polls",
+              f"{args.step:g} s of both per poll, each ensemble written {args.adcp_lag:g} s "
+              f"after its time, {args.polls} polls",
               f"window polls median **{np.median(windows) if len(windows) else 0:.0f} ms** "
               f"({len(windows)} polls), {len(whole)} whole polls (median "
               f"{np.median(whole):.0f} ms, {int((kind[:first] == 'W').sum())} before the "
