@@ -10,6 +10,9 @@ seconds after its time (default 0, the costliest: an ensemble then often arrives
 the nav line before it, and the next poll's lines move the horizon again; an ADCP
 writes its ensemble after the ping, so a real one lags).
 
+With ``--foxglove`` the watch also serves the live Foxglove view (on a free local port,
+no client), updated at every poll that reads something.
+
 Measured: the CPU (``time.process_time``) of each ``Watch.step``, printed poll by poll
 with what it ingested: the whole copies (the first polls, until an earlier poll lies a
 reach back, and any whose fixes move the clock correction), a window, or nothing; the
@@ -37,6 +40,7 @@ from cptlogs import Mission
 from cptlogs.export.alogwrite import write_alog
 from cptlogs.ingest.pd0 import read_ensembles
 from cptlogs.ingest.pd0scan import read_layout
+from cptlogs.watch.foxglove import FoxgloveSink, ServeAddress
 from cptlogs.watch.live import IngestOptions
 from cptlogs.watch.session import Watch, WatchParams
 
@@ -104,6 +108,8 @@ def main() -> None:
                         help="s of log before each poll")
     parser.add_argument("--adcp-lag", type=float, default=0.0,
                         help="s after its time an ensemble is written")
+    parser.add_argument("--foxglove", action="store_true",
+                        help="serve the live Foxglove view too")
     args = parser.parse_args()
 
     print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
@@ -122,8 +128,10 @@ def main() -> None:
             t_s += args.step
             writer.until(t_s)
 
+        sinks = [FoxgloveSink(ServeAddress("127.0.0.1", 0))] if args.foxglove else []
         with Watch(writer.targets, lambda event: None, ingest_options=OPTIONS,
-                   params=WatchParams(verbose=True), clock=time.monotonic) as watch:
+                   params=WatchParams(verbose=True), clock=time.monotonic,
+                   sinks=sinks) as watch:
             ms, kind = follow(watch, args.polls, advance)
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print(f"log: {args.minutes:g} min, {writer.done[1]} ensembles written by the end")
@@ -137,7 +145,8 @@ def main() -> None:
     print_row(f"`watchpd0.py --minutes {args.minutes:g}`: a watch following the real PD0 "
               f"`vmdas01_wh.ENX` and a 100 Hz alog {args.minutes:g} min in, gaining "
               f"{args.step:g} s of both per poll, each ensemble written {args.adcp_lag:g} s "
-              f"after its time, {args.polls} polls",
+              f"after its time, {args.polls} polls"
+              + (", the live Foxglove view served" if args.foxglove else ""),
               f"window polls median **{np.median(windows) if len(windows) else 0:.0f} ms** "
               f"({len(windows)} polls), {len(whole)} whole polls (median "
               f"{np.median(whole):.0f} ms, {int((kind[:first] == 'W').sum())} before the "

@@ -45,6 +45,7 @@ class Timed:
     polls that cannot change what it shows)."""
 
     settled_only = False
+    rows_only = True  # as the sink
 
     def __init__(self, sink: FoxgloveSink) -> None:
         self.sink, self.whole_s, self.update_s = sink, [], []

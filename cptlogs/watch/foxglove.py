@@ -117,9 +117,11 @@ class FoxgloveSink:
     which also answers the server's subscriptions (the server's callbacks only queue
     them), so that every message reaches every subscriber once and in order; it
     returns when the sender is done.  It publishes nothing past the horizon
-    (:attr:`~cptlogs.watch.sink.Sink.settled_only`)."""
+    (:attr:`~cptlogs.watch.sink.Sink.settled_only`) and draws the rows alone
+    (:attr:`~cptlogs.watch.sink.Sink.rows_only`)."""
 
     settled_only = True
+    rows_only = True
 
     def __init__(self, address: ServeAddress | None = None) -> None:
         address = address or ServeAddress()

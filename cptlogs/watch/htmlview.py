@@ -31,9 +31,11 @@ class HtmlView:
     paths the watch reads or writes besides, which the report may not be, hold or lie
     in; ``dpi``: the figures' resolution, ``cptlogs report``'s by default).  The report
     draws every row read, past the horizon too
-    (:attr:`~cptlogs.watch.sink.Sink.settled_only`)."""
+    (:attr:`~cptlogs.watch.sink.Sink.settled_only`), and the inputs' provenance and
+    ingest record (:attr:`~cptlogs.watch.sink.Sink.rows_only`)."""
 
     settled_only = False
+    rows_only = False
 
     def __init__(self, path: Path | str, every_s: float = DEFAULT_EVERY_S, force: bool = False,
                  inputs: Iterable[Path | str] = (), dpi: float = REPORT_DPI) -> None:

@@ -105,10 +105,11 @@ records are checked on its window; ``None`` in all when they cannot be told."""
 class LiveInputs:
     """Every input followed, and ingested on demand (close it, or use it as a context
     manager, to close the files and remove the copies); ``keep_whole``: keep the whole
-    mission so far for :meth:`so_far` (a watch with live views)."""
+    mission so far for :meth:`so_far` (a watch with live views), with ``rows_only`` its
+    rows and the log's own metadata alone (:class:`~cptlogs.watch.stitch.SoFar`)."""
 
     def __init__(self, inputs: Path | str | Sequence[Path | str], options: IngestOptions,
-                 keep_whole: bool = False) -> None:
+                 keep_whole: bool = False, rows_only: bool = False) -> None:
         self.paths = as_input_paths(inputs)
         check_distinct(self.paths)
         self.options = options
@@ -118,7 +119,7 @@ class LiveInputs:
         self.offsets = {_copy_key(key, self.paths, self.copies): s
                         for key, s in options.time_offsets.items()}
         self.windows = Windows(self.copies, self.folder / "window")
-        self.kept = SoFar(self.copies) if keep_whole else None
+        self.kept = SoFar(self.copies, rows_only) if keep_whole else None
         self.snapshots = 0
         """How many snapshots were taken."""
         self.whole_ingests = 0

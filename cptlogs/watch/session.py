@@ -92,7 +92,8 @@ class Watch:
                  clock: Callable[[], float] = time.monotonic) -> None:
         if output is not None:
             check_output(output, MISSION_OUTPUT, force, inputs=as_input_paths(inputs))
-        self.live = LiveInputs(inputs, ingest_options or IngestOptions(), keep_whole=bool(sinks))
+        self.live = LiveInputs(inputs, ingest_options or IngestOptions(), keep_whole=bool(sinks),
+                               rows_only=all(sink.rows_only for sink in sinks))
         self.emit, self.output, self.force = emit, output, force
         self.params = params or WatchParams()
         self.declarer, self.clock = declarer, clock

@@ -12,6 +12,11 @@ the whole mission so far, kept across the windows (:mod:`cptlogs.watch.stitch`),
 :meth:`~cptlogs.watch.replay.LiveReplay.kept_before` which of its rows are those of the
 whole mission it gave at an earlier update.
 
+A view whose :attr:`Sink.rows_only` is true draws the mission's rows and the log's own
+metadata, not the inputs' provenance and ingest record: when every view is one, the
+whole mission kept for them follows every input read by windows (a PD0 file too) and
+has neither.
+
 A view whose :attr:`Sink.settled_only` is true shows only what the lag gate settled: the
 rows up to the horizon and the evaluations made.  A poll whose lines can move neither
 (:meth:`~cptlogs.watch.gate.LagGate.still`) changes nothing such a view shows, so when
@@ -28,6 +33,10 @@ class Sink(Protocol):
 
     settled_only: bool
     """Whether the view shows nothing past the horizon (see the module docstring)."""
+
+    rows_only: bool
+    """Whether the view draws the rows and the log's own metadata alone (see the module
+    docstring)."""
 
     def update(self, live: LiveReplay, horizon_ns: int | None, now: float) -> None:
         """Show ``live``: the evaluations up to ``horizon_ns`` (ns since the epoch;

@@ -43,11 +43,17 @@ The metadata is what ``ingest`` of the whole copies gives, made as follows:
 Cleaning's own counts (rows dropped, duplicates, values nulled) are in no mission, only
 in an ingest's result.  What cannot be reproduced falls back to the ingest of the whole
 copies (:meth:`SoFar.mission` gives ``None``): an input that is neither a plain alog, a
-CSV folder nor an MCAP file being recorded (a PD0 file, a single CSV file); a damaged
-input (its malformed lines are counted, and the first one numbered, over the whole
-file; an MCAP file with any note but the missing footer); a time offset; merge notes
-other than the overlap (disagreeing metadata, an origin the logs override), which these
-inputs do not give.
+CSV folder nor an MCAP file being recorded (a PD0 file, whose notes count the whole
+file, a single CSV file); a damaged input (its malformed lines are counted, and the
+first one numbered, over the whole file; an MCAP file with any note but the missing
+footer); a time offset; merge notes other than the overlap (disagreeing metadata, an
+origin the logs override), which these inputs do not give.
+
+With ``rows_only`` (every view draws the rows alone: the live Foxglove server) the kept
+mission is the whole copies' tables and the log's own metadata (id, origin, chem,
+source, attributes: the last whole snapshot's, which every window keeps); a stitched one
+has no provenance and no ingest record.  It then follows every input that windows read,
+a PD0 file too, and a window read with the clock correction pinned.
 """
 
 import hashlib
@@ -125,8 +131,8 @@ class SoFar:
     """The mission of the whole ``copies`` at the last snapshot (see the module
     docstring); fed every snapshot of the copies."""
 
-    def __init__(self, copies: list[Path]) -> None:
-        self.copies = copies
+    def __init__(self, copies: list[Path], rows_only: bool = False) -> None:
+        self.copies, self.rows_only = copies, rows_only
         self.pieces: list[Piece] = []
         self.keys: list[Key] = []
         """The files of the last whole snapshot's provenance, in its order."""
@@ -146,6 +152,9 @@ class SoFar:
     def restart(self, result: IngestResult) -> None:
         """A snapshot of the whole copies: its mission is the mission so far."""
         self.pieces = []
+        if self.rows_only:
+            self.pieces = [Piece(result.mission, (), FIRST_NS, {}, {}, {})]
+            return
         keys = _keys(result)
         sizes = self._sizes(keys or [])
         if keys is None or not _kept(result, keys, sizes):
@@ -163,6 +172,9 @@ class SoFar:
     def extend(self, result: IngestResult, from_ns: int, start: Checkpoint | None) -> None:
         """A window snapshot whose rows from ``from_ns`` (ns since the epoch) on are the
         whole copies' rows; ``start``: where each copy's window started."""
+        if self.rows_only:
+            self._append(Piece(result.mission, (), from_ns, {}, {}, {}))
+            return
         base = self.pieces[0].mission.meta.ingest if self.pieces else None
         record = result.mission.meta.ingest
         keys = _keys(result)
@@ -178,8 +190,13 @@ class SoFar:
             return
         self._note_read(read, sizes)
         ignored = {**{k: () for k in self.keys}, **_ignored(result, keys)}
-        self.pieces = [p for p in self.pieces if p.from_ns < from_ns]
-        self.pieces.append(Piece(result.mission, _raw(result), from_ns, sizes, read, ignored))
+        self._append(Piece(result.mission, _raw(result), from_ns, sizes, read, ignored))
+
+    def _append(self, piece: Piece) -> None:
+        """Add a window's piece: the rows from its ``from_ns`` on replace the pieces'."""
+        if self.pieces:
+            self.pieces = [p for p in self.pieces if p.from_ns < piece.from_ns]
+            self.pieces.append(piece)
 
     def _read(self, result: IngestResult, keys: list[Key], start: Checkpoint,
               sizes: dict[Key, int]) -> dict[Key, int | None] | None:
@@ -245,6 +262,12 @@ class SoFar:
         pieces, base = self.pieces, self.pieces[0].mission.meta
         until = [p.from_ns for p in pieces[1:]] + [None]
         tables = {name: _rows(name, pieces, until) for name in TABLES}
+        if self.rows_only:
+            mission = Mission.build(base.mission_id, **{s: tables[s] for s in STREAMS},
+                                    flow_profile=tables[PROFILE], origin=base.origin,
+                                    chem_info=base.chem, source=base.source,
+                                    provenance=(), attributes=base.attributes, ingest=None)
+            return Piece(mission, (), FIRST_NS, {}, {}, {})
         raw = tuple({name: times for name in STREAMS
                      if len(times := _times(name, i, pieces, until))}
                     for i in range(len(self.copies)))

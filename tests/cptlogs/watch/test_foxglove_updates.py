@@ -18,7 +18,7 @@ class Rebuilding:
     """The Foxglove view told nothing of which rows the mission kept: at every update it
     builds every message and compares all of them with those it published."""
 
-    settled_only = True
+    settled_only = rows_only = True
 
     def __init__(self) -> None:
         self.sink = FoxgloveSink(ServeAddress("127.0.0.1", 0))

@@ -256,7 +256,7 @@ def test_strict_refuses_a_damaged_log_at_the_end_only(tmp_path):
 class RecordingSink:
     """A live view that keeps what it is shown."""
 
-    settled_only = False
+    settled_only = rows_only = False
 
     def __init__(self) -> None:
         self.shown, self.closed = [], 0

@@ -152,7 +152,7 @@ class Shown:
     """A live view that keeps nothing (what it shows is looked at elsewhere)."""
 
     def __init__(self, settled_only: bool) -> None:
-        self.settled_only = settled_only
+        self.settled_only, self.rows_only = settled_only, False
 
     def update(self, live, horizon_ns, now) -> None:
         pass

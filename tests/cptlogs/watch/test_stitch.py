@@ -4,7 +4,10 @@ ingest of the whole copies makes (``LiveInputs.whole``, run beside it as the
 reference): every table row for row and bit for bit, and every field of its metadata
 (``mission.json`` as written, key order included); and it is kept, not ingested, at
 most updates.  What the kept mission cannot follow (a malformed line, a line out of
-time order) takes that ingest instead, and the views still get its mission."""
+time order) takes that ingest instead, and the views still get its mission.  For views
+that draw the rows alone (``rows_only``, the live Foxglove server) the kept mission is
+the ingest's tables and metadata without the provenance and ingest record, and follows
+a PD0 file too."""
 
 import json
 from pathlib import Path
@@ -19,6 +22,8 @@ from cptlogs.watch.session import Watch, WatchParams
 from tests.cptlogs.watch.cases import PLAIN, FakeClock
 from tests.cptlogs.watch.chunks import sources, write_in_chunks
 from tests.cptlogs.watch.test_mcapwindow import rewritten
+from tests.cptlogs.watch.test_pd0window import OPTIONS as PD0_OPTIONS
+from tests.cptlogs.watch.test_pd0window import pd0_part, vehicle_and_fluorometer
 from tests.cptlogs.watch.test_window import ALOG, _jostled
 
 
@@ -38,13 +43,15 @@ def assert_same_mission(kept: Mission, whole: Mission) -> None:
 
 class Compare:
     """A live view that checks, at every update over a window, the whole mission it gets
-    against an ingest of the whole copies, and notes each update: ``"kept"`` (the
-    mission kept), ``"ingested"`` (the kept mission given up: the ingest instead) or
-    ``"whole"`` (a replay of a whole snapshot, whose own mission is the whole log)."""
+    against an ingest of the whole copies (without its provenance and ingest record
+    when ``rows_only``), and notes each update: ``"kept"`` (the mission kept),
+    ``"ingested"`` (the kept mission given up: the ingest instead) or ``"whole"`` (a
+    replay of a whole snapshot, whose own mission is the whole log)."""
 
     settled_only = False  # updated at every poll that read something
 
-    def __init__(self) -> None:
+    def __init__(self, rows_only: bool = False) -> None:
+        self.rows_only = rows_only
         self.watch: Watch | None = None
         self.updates: list[str] = []
         self.disrupted_at: int | None = None
@@ -56,7 +63,10 @@ class Compare:
             return
         before = self.watch.live.whole_ingests
         self.updates.append("kept" if self.watch.live.kept.pieces else "ingested")
-        assert_same_mission(live.whole_mission(), self.watch.live.whole())
+        whole = self.watch.live.whole()
+        if self.rows_only:
+            whole = whole.with_meta(provenance=(), ingest=None)
+        assert_same_mission(live.whole_mission(), whole)
         assert self.watch.live.whole_ingests == before  # whole() is not a snapshot
 
     def close(self) -> None:
@@ -72,11 +82,11 @@ class Compare:
 
 
 def watch_compared(pairs: list[tuple[Path, Path]], tmp_path: Path, chunks: int, seed: int,
-                   disrupt=None, options=ALOG, inputs=None) -> Compare:
+                   disrupt=None, options=ALOG, inputs=None, rows_only=False) -> Compare:
     """Write ``pairs`` (source, live path) in ``chunks`` pieces, polling a watch of
     ``inputs`` (default: the live paths) with a :class:`Compare` view after each;
     ``disrupt(live paths)`` half-way."""
-    compare = Compare()
+    compare = Compare(rows_only)
     rng = np.random.default_rng(seed)
     targets = inputs or list(dict.fromkeys(target for _, target in pairs))
     with Watch(targets, lambda event: None, ingest_options=options,
@@ -212,3 +222,18 @@ def test_a_csv_folder_is_kept_file_by_file(simulated, tmp_path):
     compare = watch_compared(sources(folder, live), tmp_path, chunks=30, seed=5,
                              options=PLAIN, inputs=[live])
     assert "ingested" not in compare.updates and compare.updates.count("kept") > 8
+
+
+def test_a_pd0_file_beside_an_alog_is_kept_for_views_of_the_rows(tmp_path):
+    """240 ensembles of ``RDI_withBT.000`` beside an alog on its clock, both written in
+    pieces: the rows a window reads from the PD0 file are carried on for views of the
+    rows; for views of the inputs' record too the whole copies are ingested instead
+    (the PD0 reader's notes count the whole file)."""
+    pd0 = pd0_part("RDI_withBT.000", slice(900, 1140), tmp_path / "bt.000")
+    alog = vehicle_and_fluorometer(pd0, tmp_path / "vehicle.alog")
+    pairs = [(alog, tmp_path / "live" / alog.name), (pd0, tmp_path / "live" / pd0.name)]
+    for rows_only in (True, False):
+        compare = watch_compared(pairs, tmp_path / str(rows_only), chunks=14, seed=3,
+                                 options=PD0_OPTIONS, rows_only=rows_only)
+        kept = compare.updates.count("kept")
+        assert kept >= 8 if rows_only else kept == 0, " ".join(compare.updates)
