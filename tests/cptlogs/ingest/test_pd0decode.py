@@ -22,11 +22,11 @@ WITH_BT, VMDAS = DATA / "RDI_withBT.000", DATA / "vmdas01_wh.ENX"
 ENSEMBLES = 40
 
 
-def first_ensembles(path: Path) -> bytearray:
-    """The first ``ENSEMBLES`` ensembles of ``path``."""
+def first_ensembles(path: Path, start: int = 0) -> bytearray:
+    """``ENSEMBLES`` ensembles of ``path`` from its ``start``-th on."""
     data = np.fromfile(path, dtype=np.uint8)
-    found = layout(data)
-    return bytearray(data[:found.ensembles[ENSEMBLES - 1, 1]].tobytes())
+    spans = layout(data).ensembles
+    return bytearray(data[spans[start, 0]:spans[start + ENSEMBLES - 1, 1]].tobytes())
 
 
 def block(raw: bytearray, ensemble: int, index: int) -> tuple[int, int]:
@@ -99,3 +99,15 @@ def test_the_reader_decodes_a_taken_file_without_dolfyn(tmp_path, monkeypatch):
     assert len(found.profile.time_ns) == ENSEMBLES and found.order.local
     with pytest.raises(AssertionError, match="DOLfYN called"):
         pd0.read_ensembles(DATA / "winriver02.PD0")
+
+
+def test_a_file_dolfyn_decodes_with_ensembles_taken_alone_is_not_read_by_windows(tmp_path):
+    """One ensemble in beam coordinates: DOLfYN decodes the file, while a part without
+    that ensemble would be decoded here, otherwise; so a watch reads it whole."""
+    raw = first_ensembles(WITH_BT, 900)  # the first ones have no valid cell
+    mixed, plain = tmp_path / "mixed.000", tmp_path / "plain.000"
+    mixed.write_bytes(changed(raw, 10, 0, (25, 0x07)).tobytes())
+    plain.write_bytes(bytes(raw))
+    assert pd0.read_ensembles(plain).order.local
+    order = pd0.read_ensembles(mixed).order
+    assert not order.local and order.ordered
