@@ -12,9 +12,7 @@ DOLfYN's own data. Which ensembles DOLfYN made up is read from DOLfYN's own
 documented marker (a status word of 0), not from cptlogs.
 """
 
-import logging
 import shutil
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +28,7 @@ from cptlogs.ingest.ad2cp import (
     earth_ensembles,
 )
 from cptlogs.ingest.profile import Profile, resolve_profile
+from tests.dolfynquiet import dolfyn_quiet
 
 dolfyn = pytest.importorskip("mhkit.dolfyn", reason="the AD2CP reference needs the adcp extra")
 
@@ -52,17 +51,12 @@ def dolfyn_plans(path: Path, folder: Path) -> dict:
     read from a copy in ``folder`` (DOLfYN writes an index beside the file it reads)."""
     copy = folder / path.name
     shutil.copyfile(path, copy)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        logging.disable(logging.WARNING)
-        try:
-            raw = dolfyn.read(str(copy), userdata=False)
-            datasets = raw if isinstance(raw, tuple) else (raw,)
-            return {plan: (ds, dolfyn.rotate2(ds, "earth", inplace=False))
-                    for plan, suffix in SUFFIXES.items() for ds in datasets
-                    if f"vel{suffix}" in ds}
-        finally:
-            logging.disable(logging.NOTSET)
+    with dolfyn_quiet():
+        raw = dolfyn.read(str(copy), userdata=False)
+        datasets = raw if isinstance(raw, tuple) else (raw,)
+        return {plan: (ds, dolfyn.rotate2(ds, "earth", inplace=False))
+                for plan, suffix in SUFFIXES.items() for ds in datasets
+                if f"vel{suffix}" in ds}
 
 
 @pytest.fixture(scope="module")

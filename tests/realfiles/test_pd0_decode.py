@@ -11,10 +11,6 @@ no ensemble of them is one it takes alone (so no part of them is decoded by it e
 And a part of a file decodes to the whole file's values for its ensembles.
 """
 
-import contextlib
-import io
-import logging
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +20,7 @@ from corpus import of_kind
 from cptlogs.ingest.pd0 import END_BLOCK
 from cptlogs.ingest.pd0decode import decode, good_cells, takes_none
 from cptlogs.ingest.pd0scan import Pd0Layout, intact_bytes, read_layout
+from tests.dolfynquiet import dolfyn_quiet
 
 pytest.importorskip("mhkit")
 
@@ -51,13 +48,8 @@ def dolfyn_of(data: np.ndarray, found: Pd0Layout, tmp_path: Path):
 
     copy = tmp_path / "intact.pd0"
     copy.write_bytes(intact_bytes(data, found) + END_BLOCK)
-    with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
-        warnings.simplefilter("ignore")
-        logging.disable(logging.WARNING)
-        try:
-            return dolfyn.read(str(copy), userdata=False)
-        finally:
-            logging.disable(logging.NOTSET)
+    with dolfyn_quiet():
+        return dolfyn.read(str(copy), userdata=False)
 
 
 def assert_same(ours: np.ndarray, theirs: np.ndarray, name: str) -> None:

@@ -17,10 +17,8 @@ its values are checked against DOLfYN's decode of the file followed by an empty 
 block, which DOLfYN skips.
 """
 
-import logging
 import re
 import struct
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +26,7 @@ import pytest
 from corpus import of_kind
 
 from cptlogs.ingest.pd0 import read_ensembles
+from tests.dolfynquiet import dolfyn_quiet
 
 pytest.importorskip("mhkit")
 
@@ -72,14 +71,9 @@ def dolfyn_earth(path: Path):
     """DOLfYN's dataset of ``path`` and its earth-coordinate velocities (3, cells, times)."""
     from mhkit import dolfyn
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        logging.disable(logging.WARNING)
-        try:
-            ds = dolfyn.read(str(path), userdata=False)
-            earth = dolfyn.rotate2(ds, "earth", inplace=False)
-        finally:
-            logging.disable(logging.NOTSET)
+    with dolfyn_quiet():
+        ds = dolfyn.read(str(path), userdata=False)
+        earth = dolfyn.rotate2(ds, "earth", inplace=False)
     return ds, earth["vel"].values[:3].astype(float)
 
 

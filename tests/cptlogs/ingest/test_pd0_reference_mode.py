@@ -6,7 +6,6 @@ against positions projected by pyproj (GGA differences), not against the reader'
 
 import functools
 import logging
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +21,7 @@ from cptlogs.ingest import ingest
 from cptlogs.ingest.adcp import average_cells
 from cptlogs.ingest.pd0 import read_ensembles
 from cptlogs.ingest.profile import FlowSpec, parse_profile
+from tests.dolfynquiet import dolfyn_quiet
 
 pytest.importorskip("mhkit")
 
@@ -41,13 +41,8 @@ def ensembles(path: Path, reference: str = "auto", declination_deg: float = 0.0)
 def dolfyn_ds(path: Path):
     from mhkit import dolfyn
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        logging.disable(logging.WARNING)
-        try:
-            return dolfyn.read(str(path), userdata=False)
-        finally:
-            logging.disable(logging.NOTSET)
+    with dolfyn_quiet():
+        return dolfyn.read(str(path), userdata=False)
 
 
 def gps_rows(ds) -> np.ndarray:
