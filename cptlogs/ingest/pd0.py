@@ -145,12 +145,12 @@ def read_ensembles(path: Path, spec: FlowSpec | None = None) -> Pd0Ensembles:
     if not len(found.ensembles):
         raise IngestError(f"{path}: not a readable RDI PD0 file: no ensemble with a "
                           "consistent header and a matching checksum")
-    if len(found.ensembles) < 2:
-        raise IngestError(f"{path}: only 1 intact PD0 ensemble in the file; DOLfYN "
-                          "decodes files of two or more")
     decoded = decode(data, found)
     own = decoded is not None
     if decoded is None:
+        if len(found.ensembles) < 2:
+            raise IngestError(f"{path}: only 1 intact PD0 ensemble in the file; DOLfYN "
+                              "decodes files of two or more")
         ds, found = _decode(path, data, found)
         decoded = _from_dolfyn(_earth(ds, path))
     notes = _layout_notes(found)

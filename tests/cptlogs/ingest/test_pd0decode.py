@@ -111,3 +111,13 @@ def test_a_file_dolfyn_decodes_with_ensembles_taken_alone_is_not_read_by_windows
     assert pd0.read_ensembles(plain).order.local
     order = pd0.read_ensembles(mixed).order
     assert not order.local and order.ordered
+
+
+def test_a_single_ensemble_it_takes_is_read(tmp_path):
+    """DOLfYN decodes files of two ensembles or more; one the own decoding takes is read
+    alone."""
+    one = tmp_path / "one.000"
+    data = np.frombuffer(bytes(first_ensembles(WITH_BT, 900)), dtype=np.uint8)
+    one.write_bytes(data[:layout(data).ensembles[0, 1]].tobytes())
+    found = pd0.read_ensembles(one)
+    assert len(found.profile.time_ns) == 1 and len(found.flow.flow) == 1
