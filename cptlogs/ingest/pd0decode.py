@@ -122,6 +122,32 @@ def good_cells(vel: np.ndarray, percent_good: np.ndarray | None, coord_sys: str)
 def decode(data: np.ndarray, found: Pd0Layout) -> Pd0Decoded | None:
     """The intact ensembles of ``found`` (in the bytes ``data``) decoded, or None when
     the file is not one this module takes (the module's docstring)."""
+    taken = _taken(data, found)
+    if taken is None:
+        return None
+    blocks, (firmware, n_cells, cell_size, bin1_m, beam_angle), time = taken
+    vel = _cells(data, blocks[VELOCITY], n_cells, "<i2")
+    vel = (vel * 0.001).astype(np.float32)
+    vel[vel == np.float32(SENTINEL_MPS)] = np.nan
+    percent_good = (_cells(data, blocks[PERCENT_GOOD], n_cells, "u1")
+                    if PERCENT_GOOD in blocks else None)
+    vel_bt, dist_bt = _bottom(data, blocks[BOTTOM], firmware) if BOTTOM in blocks else (
+        None, None)
+    gps = _vmdas(data, blocks[VMDAS_NAV], time) if VMDAS_NAV in blocks else None
+    if VMDAS_NAV in blocks and gps is None:
+        return None
+    cs = round(np.float32(cell_size), 3)
+    return Pd0Decoded(
+        time=_datetime64(time), range_m=(bin1_m + np.arange(n_cells) * cs).astype(np.float32),
+        vel=vel, good=good_cells(vel, percent_good, "earth"), vel_bt=vel_bt, dist_bt=dist_bt,
+        beam_angle_deg=float(beam_angle), cell_size_m=float(cs), gps=gps)
+
+
+def _taken(data: np.ndarray, found: Pd0Layout
+           ) -> tuple[dict[int, np.ndarray], tuple[float, int, float, float, int],
+                      np.ndarray] | None:
+    """Where each block lies, the fixed leaders' configuration and the ensembles' clock
+    (microseconds since the epoch), when every block holds the fields read; else None."""
     if not len(found.ensembles):
         return None
     found_blocks = _blocks(data, found.ensembles)
@@ -131,32 +157,14 @@ def decode(data: np.ndarray, found: Pd0Layout) -> Pd0Decoded | None:
     fixed = _fixed(data, blocks[FIXED], room[FIXED])
     if fixed is None:
         return None
-    firmware, n_cells, cell_size, bin1_m, beam_angle = fixed
+    firmware, n_cells = fixed[0], fixed[1]
     time = _clock(data, blocks[VARIABLE], room[VARIABLE], firmware)
     if time is None or any(np.any(room[kind] < 2 + 4 * n_cells * width) for kind, width in
                            ((VELOCITY, 2), (PERCENT_GOOD, 1)) if kind in blocks):
         return None
     if BOTTOM in blocks and firmware >= _RANGE_MSB_FIRMWARE and np.any(room[BOTTOM] < 81):
         return None
-    vel = _cells(data, blocks[VELOCITY], n_cells, "<i2")
-    vel = (vel * 0.001).astype(np.float32)
-    vel[vel == np.float32(SENTINEL_MPS)] = np.nan
-    percent_good = (_cells(data, blocks[PERCENT_GOOD], n_cells, "u1")
-                    if PERCENT_GOOD in blocks else None)
-    vel_bt = dist_bt = None
-    if BOTTOM in blocks:
-        vel_bt, dist_bt = _bottom(data, blocks[BOTTOM], firmware)
-    gps = None
-    if VMDAS_NAV in blocks:
-        gps = _vmdas(data, blocks[VMDAS_NAV], time)
-        if gps is None:
-            return None
-    cs = np.float32(cell_size)
-    return Pd0Decoded(
-        time=_datetime64(time), range_m=(bin1_m + np.arange(n_cells) * round(cs, 3)
-                                         ).astype(np.float32),
-        vel=vel, good=good_cells(vel, percent_good, "earth"), vel_bt=vel_bt, dist_bt=dist_bt,
-        beam_angle_deg=float(beam_angle), cell_size_m=float(round(cs, 3)), gps=gps)
+    return blocks, fixed, time
 
 
 def takes_none(data: np.ndarray, found: Pd0Layout) -> bool:
