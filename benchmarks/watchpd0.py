@@ -6,9 +6,10 @@ VMDAS's GPS fixes, 62 minutes) is written beside an alog of nav at 10 Hz and che
 :class:`~cptlogs.watch.session.Watch` follows copies that first hold ``--minutes`` of
 both, then gain ``--step`` seconds of ensembles and lines before each poll (by default
 the watch's poll interval: loggers flushing in real time), each ensemble ``--adcp-lag``
-seconds after its time (default 0, the costliest: an ensemble then often arrives before
-the nav line before it, and the next poll's lines move the horizon again; an ADCP
-writes its ensemble after the ping, so a real one lags).
+seconds after its time (default 1: an ensemble's time is its first ping's, and it is
+written after its last, an ensemble interval later; 0 is the costliest case, where an
+ensemble often arrives before the nav line before it and the next poll's lines move the
+horizon again).
 
 With ``--foxglove`` the watch also serves the live Foxglove view (on a free local port,
 no client), updated at every poll that reads something.
@@ -106,7 +107,7 @@ def main() -> None:
     parser.add_argument("--polls", type=int, default=40, help="polls measured")
     parser.add_argument("--step", type=float, default=WatchParams.poll_s,
                         help="s of log before each poll")
-    parser.add_argument("--adcp-lag", type=float, default=0.0,
+    parser.add_argument("--adcp-lag", type=float, default=1.0,
                         help="s after its time an ensemble is written")
     parser.add_argument("--foxglove", action="store_true",
                         help="serve the live Foxglove view too")
