@@ -2,14 +2,14 @@
 
 A decoding that depends on each ensemble's bytes alone, so that a part of a file
 decodes to the rows the whole file gives (``cptlogs watch`` reads a PD0 file being
-written from a point on), and about a thousand times cheaper than DOLfYN on a few
-ensembles.  It gives the values DOLfYN gives (the same scalings, the same float32
+written from a point on), and 30 times cheaper than DOLfYN on a few ensembles, a
+hundred on a whole file.  It gives the values DOLfYN gives (the same scalings, the same float32
 storage, the same time arithmetic and the same choice of GPS records: checked on the
 real files by ``tests/realfiles/test_pd0_decode.py``) for the files it takes:
 
 - every ensemble holds the same data types, in the same order, all of them among the
   fixed and variable leaders, velocity, correlation, echo intensity, percent good,
-  status, bottom track (0x0000, 0x0080, 0x0100-0x0500, 0x0600) and VMDAS's navigation
+  status, bottom track (0x0000, 0x0080, 0x0100 to 0x0500, 0x0600) and VMDAS's navigation
   (0x2000), each block long enough for the fields read;
 - every fixed leader gives the same firmware, cell count, cell size, bin-1 distance
   and beam angle, and earth coordinates (no rotation to reproduce);
