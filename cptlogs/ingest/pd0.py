@@ -395,7 +395,7 @@ def _profile(dec: Pd0Decoded, offset_ns: int, declination_deg: float, notes: lis
     ), differenced
 
 
-def _fixed(gps: Pd0Gps) -> np.ndarray:
+def _has_fix(gps: Pd0Gps) -> np.ndarray:
     """Per GPS record: a position within range, with a fix where the records say."""
     lat, lon = gps.lat.astype(float), gps.lon.astype(float)
     ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90) & (np.abs(lon) <= 360)
@@ -404,7 +404,7 @@ def _fixed(gps: Pd0Gps) -> np.ndarray:
 
 def _nav(gps: Pd0Gps, offset_ns: int, notes: list[str]) -> pd.DataFrame:
     """The GPS fixes, on the ensembles' UTC clock (each at its ensemble's ADCP time)."""
-    ok = _fixed(gps)
+    ok = _has_fix(gps)
     notes.append(f"nav: {int(ok.sum())} GPS fixes, {int((~ok).sum())} without a fix dropped")
     return pd.DataFrame({"time_ns": (times_ns(gps.adcp_time) + offset_ns)[ok],
                          "lat": gps.lat.astype(float)[ok], "lon": gps.lon.astype(float)[ok]})
@@ -489,7 +489,7 @@ def _gga_velocity(gps: Pd0Gps) -> np.ndarray:
     lat, lon = gps.lat.astype(float), gps.lon.astype(float)
     t_s = gps.time.astype("datetime64[ns]").astype("int64") / 1e9
     vel = np.full((2, len(lat)), np.nan)
-    index = np.flatnonzero(_fixed(gps))
+    index = np.flatnonzero(_has_fix(gps))
     if len(index) < 2:
         return vel
     t, la, lo = t_s[index], lat[index], lon[index]

@@ -179,11 +179,16 @@ def takes_none(data: np.ndarray, found: Pd0Layout) -> bool:
     at = found.ensembles[:, 0] + _u16(data, found.ensembles[:, 0] + 6)
     at = at[~unknown & (at + 26 <= found.ensembles[:, 1])]
     at = at[_u16(data, at) == FIXED]
+    return not _leader_taken(data, at).any()
+
+
+def _leader_taken(data: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Per fixed leader at ``at``: in earth coordinates, from an instrument that is
+    neither a BroadBand nor an Ocean Surveyor, with firmware below 56."""
     version = data[at + 2].astype(np.int64)
     firmware = version + data[at + 3] * 0.01
-    takes = (((data[at + 25] >> 3) & 3 == _COORD_EARTH)
-             & ~np.isin(version, list(_BROADBAND_OR_SURVEYOR)) & (firmware < _LAST_FIRMWARE))
-    return not takes.any()
+    return (((data[at + 25] >> 3) & 3 == _COORD_EARTH)
+            & ~np.isin(version, list(_BROADBAND_OR_SURVEYOR)) & (firmware < _LAST_FIRMWARE))
 
 
 def _u16(data: np.ndarray, pos: np.ndarray) -> np.ndarray:
@@ -222,13 +227,11 @@ def _fixed(data: np.ndarray, at: np.ndarray, room: np.ndarray
     fields = np.stack([data[at + 2], data[at + 3], data[at + 5] & 3, data[at + 9],
                        _u16(data, at + 12), _u16(data, at + 32), (data[at + 25] >> 3) & 3],
                       axis=1)
-    if np.any(fields != fields[0]):
+    if np.any(fields != fields[0]) or not _leader_taken(data, at[:1])[0]:
         return None
-    version, revision, angle_bits, n_cells, cell_cm, bin1_cm, coord = (
-        int(v) for v in fields[0])
+    version, revision, angle_bits, n_cells, cell_cm, bin1_cm, _ = (int(v) for v in fields[0])
     firmware = float(version + revision * 0.01)
-    if (coord != _COORD_EARTH or version in _BROADBAND_OR_SURVEYOR or firmware >= _LAST_FIRMWARE
-            or n_cells == 0):
+    if n_cells == 0:
         return None
     beam_angle = _BEAM_ANGLES[angle_bits] or (25 if version in _ANGLE_25 else 0)
     if not beam_angle and firmware >= 9.68:
@@ -318,20 +321,21 @@ def _vmdas(data: np.ndarray, at: np.ndarray, adcp_us: np.ndarray) -> Pd0Gps | No
         return None  # a day skipped: DOLfYN's correction of it is not reproduced
     first = np.unique(seconds, return_index=True)[1]
 
-    def angle(pos: np.ndarray, scale: np.float32, signed: bool) -> np.ndarray:
-        raw = (_u32(data, pos) if not signed else _u32(data, pos).astype(np.uint32).view(np.int32))
-        return raw.astype(np.float32) * scale
+    def degrees(raw: np.ndarray, scale: np.float32) -> np.ndarray:
+        return (raw.astype(np.float32) * scale)[first]
 
-    def u16(pos: np.ndarray) -> np.ndarray:
-        return _u16(data, pos)
+    def speed(pos: np.ndarray) -> np.ndarray:
+        return (_u16(data, pos) * 0.001).astype(np.float32)[first]
+
+    def signed32(pos: np.ndarray) -> np.ndarray:
+        return _u32(data, pos).astype(np.uint32).view(np.int32)
 
     return Pd0Gps(
         time=_datetime64(utc_us[first]), adcp_time=_datetime64(adcp_us[first]),
-        lat=angle(at + 26, _CFAC32, True)[first], lon=angle(at + 30, _CFAC32, True)[first],
-        speed_over_ground_mps=(u16(at + 34) * 0.001).astype(np.float32)[first],
-        track_deg=(u16(at + 36).astype(np.float32) * _CFAC16)[first],
-        speed_made_good_mps=(u16(at + 40) * 0.001).astype(np.float32)[first],
-        direction_made_good_deg=(u16(at + 42).astype(np.float32) * _CFAC16)[first])
+        lat=degrees(signed32(at + 26), _CFAC32), lon=degrees(signed32(at + 30), _CFAC32),
+        speed_over_ground_mps=speed(at + 34), track_deg=degrees(_u16(data, at + 36), _CFAC16),
+        speed_made_good_mps=speed(at + 40),
+        direction_made_good_deg=degrees(_u16(data, at + 42), _CFAC16))
 
 
 def _u32(data: np.ndarray, pos: np.ndarray) -> np.ndarray:

@@ -103,6 +103,12 @@ class Piece:
     read: dict[Key, int | None]
     ignored: dict[Key, tuple[str, ...]]
 
+    @classmethod
+    def rows(cls, mission: Mission, from_ns: int) -> "Piece":
+        """A piece of a mission kept for its rows alone (``SoFar.rows_only``): nothing
+        of its files."""
+        return cls(mission, (), from_ns, {}, {}, {})
+
 
 class CopyDigest:
     """The SHA-256 and the newline count of a file's first bytes, carried on as it
@@ -153,7 +159,7 @@ class SoFar:
         """A snapshot of the whole copies: its mission is the mission so far."""
         self.pieces = []
         if self.rows_only:
-            self.pieces = [Piece(result.mission, (), FIRST_NS, {}, {}, {})]
+            self.pieces = [Piece.rows(result.mission, FIRST_NS)]
             return
         keys = _keys(result)
         sizes = self._sizes(keys or [])
@@ -173,7 +179,7 @@ class SoFar:
         """A window snapshot whose rows from ``from_ns`` (ns since the epoch) on are the
         whole copies' rows; ``start``: where each copy's window started."""
         if self.rows_only:
-            self._append(Piece(result.mission, (), from_ns, {}, {}, {}))
+            self._append(Piece.rows(result.mission, from_ns))
             return
         base = self.pieces[0].mission.meta.ingest if self.pieces else None
         record = result.mission.meta.ingest
@@ -267,7 +273,7 @@ class SoFar:
                                     flow_profile=tables[PROFILE], origin=base.origin,
                                     chem_info=base.chem, source=base.source,
                                     provenance=(), attributes=base.attributes, ingest=None)
-            return Piece(mission, (), FIRST_NS, {}, {}, {})
+            return Piece.rows(mission, FIRST_NS)
         raw = tuple({name: times for name in STREAMS
                      if len(times := _times(name, i, pieces, until))}
                     for i in range(len(self.copies)))
